@@ -1,0 +1,60 @@
+# crimp_twin: developer and CI entry points. `make help` lists the targets.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.stamp
+
+# Every process started from here (colcon, pytest, the demo) stays on this host and on its
+# own DDS domain. The discovery range is not overridable; the domain id is.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+ROS_DOMAIN_ID ?= 42
+export ROS_DOMAIN_ID
+# Numba keeps its default cache location (next to the sources, else the user cache).
+unexport NUMBA_CACHE_DIR
+
+.PHONY: help venv build test demo bench clean distclean
+
+help:
+	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
+	@echo 'make build      colcon build of this package into build/ and install/'
+	@echo 'make test       venv + build + pytest (including the ament linters)'
+	@echo 'make demo       venv + build + python -m crimp_twin crimp'
+	@echo 'make bench      venv + bench/run.py'
+	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
+	@echo 'make distclean  clean, and remove $(VENV)'
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt requirements-ros.txt
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -r requirements-ros.txt -r requirements.txt
+	touch $@
+
+# colcon must see an ament_python package (valid package.xml): check for the ament index
+# marker and the console script that only the ament_python build puts in lib/crimp_twin,
+# and that the Python package itself was installed (find_packages needs __init__.py files).
+build: venv
+	$(VENV)/bin/colcon build --merge-install --base-paths . --build-base build --install-base install
+	test -f install/share/ament_index/resource_index/packages/crimp_twin
+	test -x install/lib/crimp_twin/crimp
+	ls install/lib/python3*/site-packages/crimp_twin/__init__.py
+
+test: venv build
+	$(VPY) -m pytest -q test
+
+demo: venv build
+	$(VPY) -m crimp_twin crimp
+
+bench: venv
+	$(VPY) bench/run.py
+
+clean:
+	rm -rf build install log .pytest_cache *.egg-info
+	find . -path ./$(VENV) -prune -o -type d -name __pycache__ -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)

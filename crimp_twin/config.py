@@ -1,0 +1,128 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Read parameter files (YAML) into validated ToolParams; the shell side of the core."""
+
+import copy
+import os
+import sys
+
+import yaml
+
+from .model.params import ParamError, ToolParams
+
+DEFAULT_TOOL_FILE = 'm18_force_logic_12t.yaml'
+
+
+def config_dir():
+    """
+    Folder of the packaged configuration files.
+
+    The ament index share folder when the package was installed by colcon (or apt),
+    else the installed data folder under sys.prefix, else the source tree's config/.
+    """
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(os.path.join(get_package_share_directory('crimp_twin'), 'config'))
+    except Exception:  # noqa: B902  (no ament index, or package not in it)
+        pass
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates.append(os.path.join(os.path.dirname(here), 'config'))
+    candidates.append(os.path.join(sys.prefix, 'share', 'crimp_twin', 'config'))
+    for cand in candidates:
+        if os.path.isfile(os.path.join(cand, DEFAULT_TOOL_FILE)):
+            return cand
+    raise ParamError('cannot find the packaged config folder (looked in %s)'
+                     % ', '.join(candidates))
+
+
+def default_params_file():
+    return os.path.join(config_dir(), DEFAULT_TOOL_FILE)
+
+
+def read_yaml(path):
+    """Parse a YAML file; ParamError naming the file on any failure."""
+    try:
+        with open(path, 'r', encoding='utf-8') as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise ParamError('%s: cannot read (%s)' % (path, exc.strerror or exc)) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = ' line %d' % (mark.line + 1) if mark is not None else ''
+        raise ParamError('%s:%s not valid YAML (%s)'
+                         % (path, where, getattr(exc, 'problem', exc))) from None
+    return doc
+
+
+def parse_override(text):
+    """Split ``KEY=VALUE`` into (dotted key, YAML-parsed value)."""
+    if '=' not in text:
+        raise ParamError('override %r: expected KEY=VALUE, e.g. gear.ratio=25' % text)
+    key, value = text.split('=', 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split('.')):
+        raise ParamError('override %r: empty parameter path' % text)
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise ParamError('override %r: value is not a number or YAML scalar' % text) from None
+    if isinstance(parsed, str):
+        # YAML 1.1 reads '1e7' as a string; a plain float literal is meant
+        try:
+            parsed = float(parsed)
+        except ValueError:
+            pass
+    return key, parsed
+
+
+def apply_overrides(doc, overrides):
+    """
+    Return a copy of the raw document with ``[(dotted.key, value), ...]`` applied.
+
+    The key addresses a parameter entry (its ``value`` is replaced), e.g.
+    ``gear.ratio`` or ``connectors.750mcm_cu_splice.exponent``.
+    """
+    doc = copy.deepcopy(doc)
+    for key, value in overrides:
+        node = doc
+        parts = key.split('.')
+        for i, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                raise ParamError('unknown parameter path %r (no %r in %s)'
+                                 % (key, part, '.'.join(parts[:i]) or 'the file'))
+            if i == len(parts) - 1:
+                entry = node[part]
+                if isinstance(entry, dict) and 'value' in entry:
+                    entry['value'] = value
+                elif not isinstance(entry, dict):
+                    node[part] = value
+                else:
+                    raise ParamError('parameter path %r names a section, not a value' % key)
+            node = node[part]
+    return doc
+
+
+def load_tool(path=None, overrides=()):
+    """Load and validate a tool parameter file (default: the packaged M18 file)."""
+    path = path or default_params_file()
+    doc = read_yaml(path)
+    if overrides:
+        doc = apply_overrides(doc, [parse_override(o) if isinstance(o, str) else o
+                                    for o in overrides])
+    try:
+        return ToolParams.from_mapping(doc)
+    except ParamError as exc:
+        raise ParamError('%s: %s' % (path, exc)) from None

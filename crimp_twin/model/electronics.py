@@ -1,0 +1,89 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Tool electronics: the 700 bar pressure sensor and the motor cutoff latch.
+
+The electronics work on a sample clock (period T_SAMPLE).  At each sample the sensor
+reads the cylinder pressure (optional Gaussian noise, clipped to its range, quantised
+to its resolution); while the advance trigger is held, a reading at or above the
+cutoff set point latches the motor off until the trigger is released.  The release
+trigger opens the return valve and also keeps the motor off.
+"""
+
+import math
+
+from ._jit import kernel
+from .states import E, P
+
+_M = 2147483647  # 2^31 - 1, the Park-Miller modulus
+
+
+@kernel
+def _uniform(seed, k, lane):
+    """
+    Counter-based uniform in (0, 1) from (seed, sample index, lane).
+
+    A pure function of its arguments, so the noise of sample k is the same however
+    the run is split into calls, and identical in the compiled and the Python path.
+    """
+    v = (int(seed) * 7919 + k * 4 + lane * 2 + 1) % _M
+    if v == 0:
+        v = 1
+    for _ in range(4):
+        v = (v * 48271) % _M
+    return (v + 0.5) / (_M + 1.0)
+
+
+@kernel
+def sensor_reading(p_cyl, k, prm):
+    """Return the emulated pressure sensor reading at sample k, gauge [Pa]."""
+    reading = p_cyl
+    sigma = prm[P.SENS_NOISE]
+    if sigma > 0.0:
+        u1 = _uniform(prm[P.SENS_SEED], k, 0)
+        u2 = _uniform(prm[P.SENS_SEED], k, 1)
+        reading += sigma * math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    reading = min(max(reading, 0.0), prm[P.SENS_RANGE])
+    step = prm[P.SENS_STEP]
+    if step > 0.0:
+        reading = math.floor(reading / step + 0.5) * step
+    return reading
+
+
+@kernel
+def update(est, t, trigger, retract, p_cyl, prm):
+    """
+    Advance the electronics state ``est`` (see states.E) at sample time t.
+
+    Returns the motor drive decision (1.0 on, 0.0 off).
+    """
+    k = int(est[E.SAMPLE])
+    pressed = trigger > 0.5
+    if pressed and est[E.TRIGGER] < 0.5:
+        est[E.TRIGGER_T] = t
+        est[E.CUTOFF_T] = -1.0
+    if not pressed:
+        est[E.LATCHED] = 0.0
+    reading = sensor_reading(p_cyl, k, prm)
+    est[E.SENSOR] = reading
+    if pressed and est[E.LATCHED] < 0.5 and reading >= prm[P.P_CUT]:
+        est[E.LATCHED] = 1.0
+        if est[E.CUTOFF_T] < 0.0:
+            est[E.CUTOFF_T] = t
+    on = 1.0 if (pressed and est[E.LATCHED] < 0.5 and retract < 0.5) else 0.0
+    est[E.MOTOR_ON] = on
+    est[E.TRIGGER] = 1.0 if pressed else 0.0
+    est[E.SAMPLE] = k + 1
+    return on

@@ -1,0 +1,61 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Motor: field-controlled DC model (Eqs. 3-4) and linear current model (Eq. 5)."""
+
+from ._jit import kernel
+from .states import P
+
+
+@kernel
+def field_current_rate(i_f, omega_m, on, voltage, prm):
+    """
+    Rate of the field current, Eq. 3; returns (rate, d/di_f, d/domega_m).
+
+    When the electronics switch the motor off the bridge is open: the winding current
+    decays through the freewheel path with time constant T_OFF and there is no braking
+    (the paper: software braking is not modelled).  Deviation: the paper does not say
+    what V_f is when the motor is off.
+    """
+    if on > 0.5:
+        inv_l = 1.0 / prm[P.L_F]
+        return ((voltage - prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
+                -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
+    return -i_f / prm[P.T_OFF], -1.0 / prm[P.T_OFF], 0.0
+
+
+@kernel
+def speed_rate(i_f, omega_m, load_torque, prm):
+    """
+    Motor acceleration, Eq. 4 (Eq. 17 row 3 corrected, erratum 3).
+
+    The printed row divides by R_GT I_m and multiplies c_m by the angle x_2; Eq. 4 is
+    the consistent form: I_m omega' = K_T i_f - c_m omega - T_L.  Returns
+    (rate, d/di_f, d/domega, d/dT_L).
+    """
+    inv_i = 1.0 / prm[P.I_M]
+    return ((prm[P.K_T] * i_f - prm[P.C_M] * omega_m - load_torque) * inv_i,
+            prm[P.K_T] * inv_i, -prm[P.C_M] * inv_i, -inv_i)
+
+
+@kernel
+def linear_current(load_torque, on, prm):
+    """
+    Motor current of Eq. 5 (Eq. 21 with c_is for i_mc, erratum 7) [A].
+
+    Zero while the motor is off, not i_o.  Returns (current, d/dT_L).
+    """
+    if on > 0.5:
+        return prm[P.C_IS] * load_torque + prm[P.I_O], prm[P.C_IS]
+    return 0.0, 0.0

@@ -1,0 +1,515 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Frozen, validated parameter structures, one per subsystem, and their packing.
+
+Every field is SI, its unit in the name and in the field metadata.  ``from_mapping``
+builds a structure from a plain mapping of ``key -> {value, unit, provenance}`` (as the
+YAML shell reads it) and rejects missing keys, unknown keys, wrong types, wrong units
+and non-physical values with an error naming the key and the value.  Nothing falls
+back to a default.
+"""
+
+import dataclasses
+import math
+from typing import Dict, Tuple
+
+import numpy as np
+
+from .states import (LOAD_NONE, LOAD_POWER_LAW, LOAD_TABLE, MAX_TABLE, N_PARAMS, P, V,
+                     VALVE_SIZE)
+
+PROVENANCE_KINDS = ('paper', 'derived', 'fitted', 'assumed')
+
+
+class ParamError(ValueError):
+    """A parameter file or value is unusable; the message names the key and value."""
+
+
+def _f(unit, check):
+    return dataclasses.field(metadata={'unit': unit, 'check': check})
+
+
+_CHECKS = {
+    'pos': (lambda v: v > 0.0, 'must be > 0'),
+    'nonneg': (lambda v: v >= 0.0, 'must be >= 0'),
+    'eff': (lambda v: 0.0 < v <= 1.0, 'must be in (0, 1]'),
+    'frac': (lambda v: 0.0 <= v < 1.0, 'must be in [0, 1)'),
+    'poly': (lambda v: 1.0 <= v <= 1.67, 'must be in [1, 1.67] (isothermal to adiabatic)'),
+    'ge1': (lambda v: v >= 1.0, 'must be >= 1'),
+    'any': (lambda v: True, ''),
+}
+
+
+class _Validated:
+    """Mixin: type, finiteness and range checks of every float field."""
+
+    def __post_init__(self):
+        for fld in dataclasses.fields(self):
+            check = fld.metadata.get('check')
+            if check is None:
+                continue
+            value = getattr(self, fld.name)
+            where = '%s.%s' % (self.section, fld.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParamError('%s: expected a number, got %r' % (where, value))
+            value = float(value)
+            if not math.isfinite(value):
+                raise ParamError('%s: must be finite, got %r' % (where, value))
+            ok, why = _CHECKS[check]
+            if not ok(value):
+                raise ParamError('%s: %s, got %r' % (where, why, value))
+            object.__setattr__(self, fld.name, value)
+        self._check_relations()
+
+    def _check_relations(self):
+        pass
+
+    @classmethod
+    def from_mapping(cls, mapping, section=None):
+        """Build from ``{key: {value, unit, provenance}}``; reject anything else."""
+        section = section or cls.__dataclass_fields__['section'].default
+        if not isinstance(mapping, dict):
+            raise ParamError('%s: expected a mapping of parameters, got %r'
+                             % (section, type(mapping).__name__))
+        names = [f.name for f in dataclasses.fields(cls) if 'unit' in f.metadata]
+        unknown = sorted(set(mapping) - set(names))
+        if unknown:
+            raise ParamError('%s.%s: unknown key (valid keys: %s)'
+                             % (section, unknown[0], ', '.join(names)))
+        missing = [n for n in names if n not in mapping]
+        if missing:
+            raise ParamError('%s.%s: missing key' % (section, missing[0]))
+        kwargs = {}
+        for fld in dataclasses.fields(cls):
+            if 'unit' not in fld.metadata:
+                continue
+            kwargs[fld.name] = parse_entry(mapping[fld.name], '%s.%s' % (section, fld.name),
+                                           fld.metadata['unit'])
+        return cls(section=section, **kwargs)
+
+
+def parse_entry(entry, where, unit):
+    """Check one ``{value, unit, provenance}`` entry and return its value."""
+    if not isinstance(entry, dict):
+        raise ParamError('%s: expected {value, unit, provenance}, got %r' % (where, entry))
+    keys = set(entry)
+    if keys != {'value', 'unit', 'provenance'}:
+        extra = sorted(keys - {'value', 'unit', 'provenance'})
+        lack = sorted({'value', 'unit', 'provenance'} - keys)
+        what = ('unknown field %r' % extra[0]) if extra else ('missing field %r' % lack[0])
+        raise ParamError('%s: %s (need value, unit, provenance)' % (where, what))
+    if entry['unit'] != unit:
+        raise ParamError('%s: unit must be %r, got %r' % (where, unit, entry['unit']))
+    prov = entry['provenance']
+    if not isinstance(prov, str) or not prov.strip().split(':')[0] in PROVENANCE_KINDS:
+        raise ParamError('%s: provenance must start with one of %s, got %r'
+                         % (where, '/'.join(PROVENANCE_KINDS), prov))
+    value = entry['value']
+    if unit.startswith('list'):
+        if not isinstance(value, list):
+            raise ParamError('%s: expected a list of numbers, got %r' % (where, value))
+        for item in value:
+            if isinstance(item, bool) or not isinstance(item, (int, float)):
+                raise ParamError('%s: expected numbers, got %r' % (where, item))
+        return tuple(float(v) for v in value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParamError('%s: expected a number, got %r' % (where, value))
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class MotorParams(_Validated):
+    """Field-controlled DC motor (Eqs. 3-4) and linear current model (Eq. 5)."""
+
+    inductance_h: float = _f('H', 'pos')
+    resistance_ohm: float = _f('ohm', 'pos')
+    back_emf_v_s_per_rad: float = _f('V s/rad', 'pos')
+    torque_constant_n_m_per_a: float = _f('N m/A', 'pos')
+    inertia_kg_m2: float = _f('kg m^2', 'pos')
+    damping_n_m_s_per_rad: float = _f('N m s/rad', 'nonneg')
+    current_slope_a_per_n_m: float = _f('A/(N m)', 'pos')
+    current_offset_a: float = _f('A', 'nonneg')
+    off_decay_time_s: float = _f('s', 'pos')
+    section: str = dataclasses.field(default='motor', repr=False, compare=False)
+
+    def _check_relations(self):
+        # V c_is T >= T omega for omega <= V / K_b: the linear current model must not
+        # deliver more mechanical than electrical power.
+        if self.current_slope_a_per_n_m * self.back_emf_v_s_per_rad < 1.0:
+            raise ParamError(
+                'motor.current_slope_a_per_n_m: must be >= 1/back_emf_v_s_per_rad = %.4g '
+                'or the motor would deliver more power than it draws, got %r'
+                % (1.0 / self.back_emf_v_s_per_rad, self.current_slope_a_per_n_m))
+
+
+@dataclasses.dataclass(frozen=True)
+class GearParams(_Validated):
+    """Gear train (Eqs. 6-7)."""
+
+    ratio: float = _f('1', 'pos')
+    efficiency: float = _f('1', 'eff')
+    torque_smoothing_n_m: float = _f('N m', 'pos')
+    section: str = dataclasses.field(default='gear', repr=False, compare=False)
+
+
+@dataclasses.dataclass(frozen=True)
+class PumpParams(_Validated):
+    """Radial piston pump (Eqs. 8-10)."""
+
+    piston_diameter_m: float = _f('m', 'pos')
+    eccentric_m: float = _f('m', 'pos')
+    piston_mass_kg: float = _f('kg', 'pos')
+    piston_damping_per_circumference_n_s_per_m2: float = _f('N s/m^2', 'nonneg')
+    dead_volume_m3: float = _f('m^3', 'pos')
+    section: str = dataclasses.field(default='pump', repr=False, compare=False)
+
+    @property
+    def piston_area_m2(self):
+        return math.pi * self.piston_diameter_m ** 2 / 4.0
+
+    @property
+    def piston_damping_n_s_per_m(self):
+        """c_p: viscous shear in the piston clearance scales with its circumference."""
+        return self.piston_damping_per_circumference_n_s_per_m2 * math.pi * self.piston_diameter_m
+
+
+@dataclasses.dataclass(frozen=True)
+class CheckValveParams(_Validated):
+    """Spring-loaded ball check valve (Eqs. 12-14)."""
+
+    ball_diameter_m: float = _f('m', 'pos')
+    seat_diameter_m: float = _f('m', 'pos')
+    ball_mass_kg: float = _f('kg', 'pos')
+    damping_n_s_per_m: float = _f('N s/m', 'nonneg')
+    spring_rate_n_per_m: float = _f('N/m', 'pos')
+    spring_preload_m: float = _f('m', 'nonneg')
+    lift_max_m: float = _f('m', 'pos')
+    leakage_area_m2: float = _f('m^2', 'nonneg')
+    contact_stiffness_n_per_m: float = _f('N/m', 'pos')
+    contact_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
+    contact_smoothing_m: float = _f('m', 'pos')
+    section: str = dataclasses.field(default='check_valve', repr=False, compare=False)
+
+    def _check_relations(self):
+        if self.seat_diameter_m >= self.ball_diameter_m:
+            raise ParamError('%s.seat_diameter_m: must be smaller than ball_diameter_m '
+                             '(%r), got %r' % (self.section, self.ball_diameter_m,
+                                               self.seat_diameter_m))
+
+
+@dataclasses.dataclass(frozen=True)
+class FluidParams(_Validated):
+    """Hydraulic oil with entrained air (Eq. 11) and orifice law (Eq. 2)."""
+
+    density_kg_per_m3: float = _f('kg/m^3', 'pos')
+    liquid_bulk_modulus_pa: float = _f('Pa', 'pos')
+    air_fraction: float = _f('1', 'frac')
+    polytropic_index: float = _f('1', 'poly')
+    atmospheric_pressure_pa: float = _f('Pa', 'pos')
+    discharge_coefficient: float = _f('1', 'eff')
+    transition_pressure_pa: float = _f('Pa', 'pos')
+    min_absolute_pressure_pa: float = _f('Pa', 'pos')
+    reservoir_pressure_pa: float = _f('Pa', 'nonneg')
+    section: str = dataclasses.field(default='fluid', repr=False, compare=False)
+
+    def _check_relations(self):
+        if self.min_absolute_pressure_pa >= self.atmospheric_pressure_pa:
+            raise ParamError('fluid.min_absolute_pressure_pa: must be below '
+                             'atmospheric_pressure_pa, got %r' % self.min_absolute_pressure_pa)
+
+
+@dataclasses.dataclass(frozen=True)
+class CylinderParams(_Validated):
+    """Single-acting spring-return cylinder (Eqs. 15-16) and return valve."""
+
+    ram_diameter_m: float = _f('m', 'pos')
+    ram_mass_kg: float = _f('kg', 'pos')
+    ram_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
+    spring_rate_n_per_m: float = _f('N/m', 'nonneg')
+    spring_preload_m: float = _f('m', 'nonneg')
+    dead_volume_m3: float = _f('m^3', 'pos')
+    stroke_m: float = _f('m', 'pos')
+    end_stop_stiffness_n_per_m: float = _f('N/m', 'pos')
+    end_stop_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
+    end_stop_smoothing_m: float = _f('m', 'pos')
+    return_valve_area_m2: float = _f('m^2', 'pos')
+    section: str = dataclasses.field(default='cylinder', repr=False, compare=False)
+
+    @property
+    def ram_area_m2(self):
+        return math.pi * self.ram_diameter_m ** 2 / 4.0
+
+
+@dataclasses.dataclass(frozen=True)
+class ElectronicsParams(_Validated):
+    """Pressure sensor and motor cutoff of the tool electronics."""
+
+    sensor_range_pa: float = _f('Pa', 'pos')
+    sensor_resolution_pa: float = _f('Pa', 'nonneg')
+    sensor_noise_pa: float = _f('Pa', 'nonneg')
+    sensor_seed: float = _f('1', 'nonneg')
+    sample_period_s: float = _f('s', 'pos')
+    cutoff_pressure_pa: float = _f('Pa', 'pos')
+    section: str = dataclasses.field(default='electronics', repr=False, compare=False)
+
+    def _check_relations(self):
+        if self.cutoff_pressure_pa > self.sensor_range_pa:
+            raise ParamError('electronics.cutoff_pressure_pa: must be within the sensor '
+                             'range (%r Pa), got %r' % (self.sensor_range_pa,
+                                                        self.cutoff_pressure_pa))
+        if self.sensor_seed != int(self.sensor_seed):
+            raise ParamError('electronics.sensor_seed: must be an integer, got %r'
+                             % self.sensor_seed)
+
+
+@dataclasses.dataclass(frozen=True)
+class BatteryParams(_Validated):
+    """Battery pack: nominal voltage and usable energy."""
+
+    nominal_voltage_v: float = _f('V', 'pos')
+    pack_energy_j: float = _f('J', 'pos')
+    max_voltage_v: float = _f('V', 'pos')
+    section: str = dataclasses.field(default='battery', repr=False, compare=False)
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverParams(_Validated):
+    """Integrator settings (Rodas4 with error control)."""
+
+    rtol: float = _f('1', 'pos')
+    atol_scale: float = _f('1', 'pos')
+    max_step_s: float = _f('s', 'pos')
+    time_limit_s: float = _f('s', 'pos')
+    output_period_s: float = _f('s', 'pos')
+    section: str = dataclasses.field(default='solver', repr=False, compare=False)
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadParams:
+    """Application load model F_A(x_r), chosen by connector name."""
+
+    name: str
+    model: str
+    contact_position_m: float = 0.0
+    rated_force_n: float = 0.0
+    travel_to_rated_m: float = 1.0
+    exponent: float = 1.0
+    smoothing_m: float = 1e-5
+    position_m: Tuple[float, ...] = ()
+    force_n: Tuple[float, ...] = ()
+
+    MODELS = {
+        'none': {},
+        'power_law': {'contact_position_m': ('m', 'nonneg'), 'rated_force_n': ('N', 'pos'),
+                      'travel_to_rated_m': ('m', 'pos'), 'exponent': ('1', 'ge1'),
+                      'smoothing_m': ('m', 'pos')},
+        'table': {'position_m': ('list m', None), 'force_n': ('list N', None)},
+    }
+
+    @classmethod
+    def from_mapping(cls, name, mapping):
+        where = 'connectors.%s' % name
+        if not isinstance(mapping, dict) or 'model' not in mapping:
+            raise ParamError('%s: expected a mapping with a "model" key' % where)
+        model = mapping['model']
+        if model not in cls.MODELS:
+            raise ParamError('%s.model: unknown load model %r (valid: %s)'
+                             % (where, model, ', '.join(cls.MODELS)))
+        spec = cls.MODELS[model]
+        keys = set(mapping) - {'model', 'description'}
+        unknown = sorted(keys - set(spec))
+        if unknown:
+            raise ParamError('%s.%s: unknown key for model %r' % (where, unknown[0], model))
+        missing = sorted(set(spec) - keys)
+        if missing:
+            raise ParamError('%s.%s: missing key for model %r' % (where, missing[0], model))
+        kwargs = {}
+        for key, (unit, check) in spec.items():
+            value = parse_entry(mapping[key], '%s.%s' % (where, key), unit)
+            if check is not None:
+                value = float(value)
+                ok, why = _CHECKS[check]
+                if not math.isfinite(value) or not ok(value):
+                    raise ParamError('%s.%s: %s, got %r' % (where, key, why or 'finite', value))
+            kwargs[key] = value
+        obj = cls(name=name, model=model, **kwargs)
+        obj.check()
+        return obj
+
+    def check(self):
+        where = 'connectors.%s' % self.name
+        if self.model != 'table':
+            return
+        xs, fs = self.position_m, self.force_n
+        if len(xs) != len(fs) or not 2 <= len(xs) <= MAX_TABLE:
+            raise ParamError('%s: position_m and force_n need the same length, 2 to %d '
+                             'points, got %d and %d' % (where, MAX_TABLE, len(xs), len(fs)))
+        if any(not math.isfinite(v) for v in xs + fs):
+            raise ParamError('%s: table values must be finite' % where)
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            raise ParamError('%s.position_m: must increase strictly, got %r' % (where, xs))
+        if any(f < 0.0 for f in fs):
+            raise ParamError('%s.force_n: must be >= 0, got %r' % (where, fs))
+
+
+@dataclasses.dataclass(frozen=True)
+class ToolParams:
+    """All parameters of one tool."""
+
+    name: str
+    motor: MotorParams
+    gear: GearParams
+    pump: PumpParams
+    inlet_valve: CheckValveParams
+    outlet_valve: CheckValveParams
+    fluid: FluidParams
+    cylinder: CylinderParams
+    electronics: ElectronicsParams
+    battery: BatteryParams
+    solver: SolverParams
+    connectors: Dict[str, LoadParams]
+
+    SECTIONS = {'motor': MotorParams, 'gear': GearParams, 'pump': PumpParams,
+                'inlet_valve': CheckValveParams, 'outlet_valve': CheckValveParams,
+                'fluid': FluidParams, 'cylinder': CylinderParams,
+                'electronics': ElectronicsParams, 'battery': BatteryParams,
+                'solver': SolverParams}
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        """Build from the whole parameter document (already parsed from YAML)."""
+        if not isinstance(mapping, dict):
+            raise ParamError('parameter file: expected a mapping at the top level')
+        allowed = set(cls.SECTIONS) | {'tool', 'connectors'}
+        unknown = sorted(set(mapping) - allowed)
+        if unknown:
+            raise ParamError('%s: unknown section (valid: %s)'
+                             % (unknown[0], ', '.join(sorted(allowed))))
+        for sec in ['tool', 'connectors'] + list(cls.SECTIONS):
+            if sec not in mapping:
+                raise ParamError('%s: missing section' % sec)
+        tool = mapping['tool']
+        if not isinstance(tool, dict) or not isinstance(tool.get('name'), str):
+            raise ParamError('tool.name: missing or not a string')
+        kwargs = {name: klass.from_mapping(mapping[name], name)
+                  for name, klass in cls.SECTIONS.items()}
+        conns = mapping['connectors']
+        if not isinstance(conns, dict) or not conns:
+            raise ParamError('connectors: expected a non-empty mapping of connector models')
+        kwargs['connectors'] = {str(k): LoadParams.from_mapping(str(k), v)
+                                for k, v in conns.items()}
+        return cls(name=tool['name'], **kwargs)
+
+    def connector(self, name):
+        """Return the load model called ``name``; ParamError naming the valid ones."""
+        if name not in self.connectors:
+            raise ParamError('unknown connector %r (valid: %s)'
+                             % (name, ', '.join(sorted(self.connectors))))
+        return self.connectors[name]
+
+    def replace(self, section, **changes):
+        """Return a copy with fields of one section replaced (validated again)."""
+        sub = dataclasses.replace(getattr(self, section), **changes)
+        return dataclasses.replace(self, **{section: sub})
+
+
+def _pack_valve(prm, base, v: CheckValveParams):
+    rb = v.ball_diameter_m / 2.0
+    rv = v.seat_diameter_m / 2.0
+    prm[base + V.R_B] = rb
+    prm[base + V.R_V] = rv
+    prm[base + V.Z0] = math.sqrt(rb * rb - rv * rv)
+    prm[base + V.M_B] = v.ball_mass_kg
+    prm[base + V.C_B] = v.damping_n_s_per_m
+    prm[base + V.K_CV] = v.spring_rate_n_per_m
+    prm[base + V.X_CV] = v.spring_preload_m
+    prm[base + V.X_MAX] = v.lift_max_m
+    prm[base + V.A_LEAK] = v.leakage_area_m2
+    prm[base + V.A_ORIF] = math.pi * rv * rv
+    prm[base + V.K_C] = v.contact_stiffness_n_per_m
+    prm[base + V.C_C] = v.contact_damping_n_s_per_m
+    prm[base + V.D_C] = v.contact_smoothing_m
+
+
+def pack(tool: ToolParams, connector: str, cutoff_pressure_pa=None) -> np.ndarray:
+    """Flatten the parameters and one connector's load into the compiled layout."""
+    prm = np.zeros(N_PARAMS)
+    m, g, pu, fl, cy, el = (tool.motor, tool.gear, tool.pump, tool.fluid, tool.cylinder,
+                            tool.electronics)
+    prm[P.L_F] = m.inductance_h
+    prm[P.R_F] = m.resistance_ohm
+    prm[P.K_B] = m.back_emf_v_s_per_rad
+    prm[P.K_T] = m.torque_constant_n_m_per_a
+    prm[P.I_M] = m.inertia_kg_m2
+    prm[P.C_M] = m.damping_n_m_s_per_rad
+    prm[P.C_IS] = m.current_slope_a_per_n_m
+    prm[P.I_O] = m.current_offset_a
+    prm[P.T_OFF] = m.off_decay_time_s
+    prm[P.R_GT] = g.ratio
+    prm[P.K_GEAR] = 1.0 / g.efficiency - 1.0
+    prm[P.T_EPS] = g.torque_smoothing_n_m
+    prm[P.ECC] = pu.eccentric_m
+    prm[P.A_P] = pu.piston_area_m2
+    prm[P.M_P] = pu.piston_mass_kg
+    prm[P.C_P] = pu.piston_damping_n_s_per_m
+    prm[P.V_PO] = pu.dead_volume_m3
+    prm[P.RHO] = fl.density_kg_per_m3
+    prm[P.BETA_L] = fl.liquid_bulk_modulus_pa
+    prm[P.ALPHA] = fl.air_fraction
+    prm[P.N_POLY] = fl.polytropic_index
+    prm[P.P_ATM] = fl.atmospheric_pressure_pa
+    prm[P.C_D] = fl.discharge_coefficient
+    prm[P.P_CR] = fl.transition_pressure_pa
+    prm[P.P_MIN] = fl.min_absolute_pressure_pa
+    prm[P.P_OR] = fl.reservoir_pressure_pa
+    prm[P.SQ2RHO] = math.sqrt(2.0 / fl.density_kg_per_m3)
+    prm[P.A_R] = cy.ram_area_m2
+    prm[P.M_R] = cy.ram_mass_kg
+    prm[P.C_R] = cy.ram_damping_n_s_per_m
+    prm[P.K_R] = cy.spring_rate_n_per_m
+    prm[P.X_RO] = cy.spring_preload_m
+    prm[P.V_CO] = cy.dead_volume_m3
+    prm[P.STROKE] = cy.stroke_m
+    prm[P.K_STOP] = cy.end_stop_stiffness_n_per_m
+    prm[P.C_STOP] = cy.end_stop_damping_n_s_per_m
+    prm[P.D_STOP] = cy.end_stop_smoothing_m
+    prm[P.A_RET] = cy.return_valve_area_m2
+    load = tool.connector(connector)
+    kind = {'none': LOAD_NONE, 'power_law': LOAD_POWER_LAW, 'table': LOAD_TABLE}[load.model]
+    prm[P.LD_KIND] = kind
+    prm[P.LD_XC] = load.contact_position_m
+    prm[P.LD_F] = load.rated_force_n
+    prm[P.LD_TRAVEL] = load.travel_to_rated_m
+    prm[P.LD_EXP] = load.exponent
+    prm[P.LD_SMOOTH] = load.smoothing_m
+    prm[P.LD_NTAB] = len(load.position_m)
+    for j, (xv, fv) in enumerate(zip(load.position_m, load.force_n)):
+        prm[P.LD_TAB_X + j] = xv
+        prm[P.LD_TAB_F + j] = fv
+    prm[P.SENS_RANGE] = el.sensor_range_pa
+    prm[P.SENS_STEP] = el.sensor_resolution_pa
+    prm[P.SENS_NOISE] = el.sensor_noise_pa
+    prm[P.SENS_SEED] = el.sensor_seed
+    prm[P.T_SAMPLE] = el.sample_period_s
+    cut = el.cutoff_pressure_pa if cutoff_pressure_pa is None else float(cutoff_pressure_pa)
+    if not (math.isfinite(cut) and 0.0 < cut <= el.sensor_range_pa):
+        raise ParamError('cutoff pressure: must be in (0, %g] Pa, got %r'
+                         % (el.sensor_range_pa, cut))
+    prm[P.P_CUT] = cut
+    _pack_valve(prm, P.VALVE_IN, tool.inlet_valve)
+    _pack_valve(prm, P.VALVE_OUT, tool.outlet_valve)
+    assert VALVE_SIZE == P.VALVE_OUT - P.VALVE_IN
+    return prm

@@ -1,0 +1,246 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The assembled right-hand side, Eq. 17, and its exact Jacobian.
+
+``rhs_jac`` is the compiled hot path: it fills dx/dt and, on request, the analytic
+Jacobian d(dx/dt)/dx, built by the chain rule from the subsystem functions (each of
+which returns its own partial derivatives).  ``rhs(t, x, u, p)`` is the checked public
+wrapper.  Rows follow Eq. 17; comments give the equation and every deviation.
+"""
+
+import numpy as np
+
+from . import check_valve, cylinder, fluid, gear, load, motor, pump
+from ._jit import kernel
+from .states import N_STATES, P, S, U
+
+
+@kernel
+def rhs_jac(x, u, prm, f, jac, want_jac):
+    """Fill ``f`` with dx/dt and, if ``want_jac``, ``jac`` with df/dx (in place)."""
+    i_f = x[S.I_F]            # A
+    theta = x[S.THETA_M]      # rad
+    omega = x[S.OMEGA_M]      # rad/s
+    p_p = x[S.P_PUMP]         # Pa (gauge)
+    xbi = x[S.XB_IN]          # m
+    vbi = x[S.VB_IN]          # m/s
+    xbo = x[S.XB_OUT]         # m
+    vbo = x[S.VB_OUT]         # m/s
+    p_c = x[S.P_CYL]          # Pa (gauge)
+    x_r = x[S.X_RAM]          # m
+    v_r = x[S.V_RAM]          # m/s
+    on = u[U.MOTOR_ON]
+    volt = u[U.VOLTAGE]
+    p_or = prm[P.P_OR]
+
+    # Motor electrical, Eq. 3 (row 1).
+    di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, prm)
+
+    # Cam torque, Eqs. 10/18 (erratum 6), and load torque on the motor, Eq. 7.
+    ts, dts_dth, dts_dom, dts_dpp = pump.cam_torque(theta, omega, p_p, prm)
+    tl, dtl_dts = gear.load_torque(ts, prm)
+
+    # Motor mechanical, Eq. 4 (row 3, erratum 3).
+    dom, dom_di, dom_dom, dom_dtl = motor.speed_rate(i_f, omega, tl, prm)
+
+    # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).
+    _, xpd, dxpd_dth, dxpd_dom, s, c, _ = pump.piston(theta, omega, prm)
+    v_p, dvp_dth = pump.chamber_volume(c, s, prm)
+
+    # Check-valve areas (Eqs. 12, 14, erratum 8) and flows (Eqs. 19-20, erratum 2).
+    a_in, da_in, apb_in, dapb_in = check_valve.geometry(xbi, prm, P.VALVE_IN)
+    a_out, da_out, apb_out, dapb_out = check_valve.geometry(xbo, prm, P.VALVE_OUT)
+    q_in, dqin_da, dqin_ddp = fluid.orifice(a_in, p_or - p_p, prm)
+    q_out, dqout_da, dqout_ddp = fluid.orifice(a_out, p_p - p_c, prm)
+    # Return valve (release trigger): an orifice from cylinder to reservoir.
+    q_ret, _, dqret_ddp = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
+
+    # Pump pressure, Eq. 8 / row 4: p' = beta / V (Q_in - Q_out + A_p xdot_p).
+    beta_p, dbeta_p = fluid.bulk_modulus(p_p, prm)
+    ap = prm[P.A_P]
+    n4 = q_in - q_out + ap * xpd
+    k4 = beta_p / v_p
+    dpp = k4 * n4
+
+    # Ball valves, Eq. 13 (rows 6 and 8).
+    abi, dabi_dx, dabi_dv, dabi_ddp = check_valve.ball_acceleration(
+        xbi, vbi, p_or - p_p, apb_in, dapb_in, prm, P.VALVE_IN)
+    abo, dabo_dx, dabo_dv, dabo_ddp = check_valve.ball_acceleration(
+        xbo, vbo, p_p - p_c, apb_out, dapb_out, prm, P.VALVE_OUT)
+
+    # Cylinder pressure, Eq. 15 / row 9 (erratum 5: the swept volume enters as -A_r v).
+    beta_c, dbeta_c = fluid.bulk_modulus(p_c, prm)
+    v_c = cylinder.volume(x_r, prm)
+    ar = prm[P.A_R]
+    n9 = q_out - ar * v_r - q_ret
+    k9 = beta_c / v_c
+    dpc = k9 * n9
+
+    # Ram, Eq. 16 (row 11) with the application force F_A(x_r).
+    fa, dfa = load.application_force(x_r, prm)
+    ar_acc, dar_dx, dar_dv, dar_dpc = cylinder.ram_acceleration(x_r, v_r, p_c, fa, dfa, prm)
+
+    # Electrical energy (auxiliary): V * i with i from Eq. 5.
+    cur, dcur_dtl = motor.linear_current(tl, on, prm)
+
+    f[S.I_F] = di
+    f[S.THETA_M] = omega
+    f[S.OMEGA_M] = dom
+    f[S.P_PUMP] = dpp
+    f[S.XB_IN] = vbi
+    f[S.VB_IN] = abi
+    f[S.XB_OUT] = vbo
+    f[S.VB_OUT] = abo
+    f[S.P_CYL] = dpc
+    f[S.X_RAM] = v_r
+    f[S.V_RAM] = ar_acc
+    f[S.ENERGY] = volt * cur
+
+    if not want_jac:
+        return
+    jac[:, :] = 0.0
+    # row 1
+    jac[S.I_F, S.I_F] = di_di
+    jac[S.I_F, S.OMEGA_M] = di_dom
+    # row 2
+    jac[S.THETA_M, S.OMEGA_M] = 1.0
+    # row 3: through T_L(T_s(theta, omega, p_p))
+    g = dom_dtl * dtl_dts
+    jac[S.OMEGA_M, S.I_F] = dom_di
+    jac[S.OMEGA_M, S.THETA_M] = g * dts_dth
+    jac[S.OMEGA_M, S.OMEGA_M] = dom_dom + g * dts_dom
+    jac[S.OMEGA_M, S.P_PUMP] = g * dts_dpp
+    # row 4
+    dn4_dpp = -dqin_ddp - dqout_ddp
+    jac[S.P_PUMP, S.THETA_M] = -dpp / v_p * dvp_dth + k4 * ap * dxpd_dth
+    jac[S.P_PUMP, S.OMEGA_M] = k4 * ap * dxpd_dom
+    jac[S.P_PUMP, S.P_PUMP] = dbeta_p / v_p * n4 + k4 * dn4_dpp
+    jac[S.P_PUMP, S.XB_IN] = k4 * dqin_da * da_in
+    jac[S.P_PUMP, S.XB_OUT] = -k4 * dqout_da * da_out
+    jac[S.P_PUMP, S.P_CYL] = k4 * dqout_ddp
+    # rows 5-6
+    jac[S.XB_IN, S.VB_IN] = 1.0
+    jac[S.VB_IN, S.XB_IN] = dabi_dx
+    jac[S.VB_IN, S.VB_IN] = dabi_dv
+    jac[S.VB_IN, S.P_PUMP] = -dabi_ddp
+    # rows 7-8
+    jac[S.XB_OUT, S.VB_OUT] = 1.0
+    jac[S.VB_OUT, S.XB_OUT] = dabo_dx
+    jac[S.VB_OUT, S.VB_OUT] = dabo_dv
+    jac[S.VB_OUT, S.P_PUMP] = dabo_ddp
+    jac[S.VB_OUT, S.P_CYL] = -dabo_ddp
+    # row 9
+    jac[S.P_CYL, S.P_PUMP] = k9 * dqout_ddp
+    jac[S.P_CYL, S.XB_OUT] = k9 * dqout_da * da_out
+    jac[S.P_CYL, S.P_CYL] = dbeta_c / v_c * n9 + k9 * (-dqout_ddp - dqret_ddp)
+    jac[S.P_CYL, S.X_RAM] = -dpc / v_c * ar
+    jac[S.P_CYL, S.V_RAM] = -k9 * ar
+    # rows 10-11
+    jac[S.X_RAM, S.V_RAM] = 1.0
+    jac[S.V_RAM, S.P_CYL] = dar_dpc
+    jac[S.V_RAM, S.X_RAM] = dar_dx
+    jac[S.V_RAM, S.V_RAM] = dar_dv
+    # energy row
+    ge = volt * dcur_dtl * dtl_dts
+    jac[S.ENERGY, S.THETA_M] = ge * dts_dth
+    jac[S.ENERGY, S.OMEGA_M] = ge * dts_dom
+    jac[S.ENERGY, S.P_PUMP] = ge * dts_dpp
+
+
+@kernel
+def outputs_into(x, u, prm, y):
+    """Fill the derived outputs ``y`` (see states.Y) for state x and input u."""
+    theta = x[S.THETA_M]
+    omega = x[S.OMEGA_M]
+    p_p = x[S.P_PUMP]
+    p_c = x[S.P_CYL]
+    on = u[U.MOTOR_ON]
+    p_or = prm[P.P_OR]
+    ts, _, _, _ = pump.cam_torque(theta, omega, p_p, prm)
+    tl, _ = gear.load_torque(ts, prm)
+    cur, _ = motor.linear_current(tl, on, prm)
+    x_p, xpd, _, _, _, _, _ = pump.piston(theta, omega, prm)
+    a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN)
+    a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT)
+    q_in, _, _ = fluid.orifice(a_in, p_or - p_p, prm)
+    q_out, _, _ = fluid.orifice(a_out, p_p - p_c, prm)
+    q_ret, _, _ = fluid.orifice(u[2] * prm[P.A_RET], p_c - p_or, prm)
+    fa, _ = load.application_force(x[S.X_RAM], prm)
+    beta_p, _ = fluid.bulk_modulus(p_p, prm)
+    beta_c, _ = fluid.bulk_modulus(p_c, prm)
+    v_r = x[S.V_RAM]
+    y[0] = cur
+    y[1] = u[U.VOLTAGE] * cur
+    y[2] = fa
+    y[3] = prm[P.K_T] * x[S.I_F]
+    y[4] = tl
+    y[5] = ts
+    y[6] = q_in
+    y[7] = q_out
+    y[8] = q_ret
+    y[9] = x_p
+    y[10] = beta_p
+    y[11] = beta_c
+    y[12] = gear.gear_loss_power(ts, omega, prm)
+    y[13] = pump.piston_loss_power(xpd, prm)
+    y[14] = prm[P.C_R] * v_r * v_r
+    y[15] = fa * v_r
+    y[16] = tl * omega
+    y[17] = prm[P.C_M] * omega * omega
+
+
+def rhs(t, x, u, p):
+    """
+    Evaluate Eq. 17: dx/dt for state x, input u and packed parameters p.
+
+    Parameters
+    ----------
+    t : float
+        Time [s]; unused (the model is autonomous for fixed inputs), kept for the
+        ``rhs(t, x, u, p)`` convention.
+    x : array_like, shape (12,)
+        State (see ``states.S``).
+    u : array_like, shape (3,)
+        Input (see ``states.U``).
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters from ``params.pack``.
+
+    Returns
+    -------
+    ndarray, shape (12,)
+        Time derivative of the state.
+
+    """
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if x.shape != (N_STATES,):
+        raise ValueError('state must have shape (%d,), got %s' % (N_STATES, x.shape))
+    if u.shape != (3,):
+        raise ValueError('input must have shape (3,), got %s' % (u.shape,))
+    f = np.empty(N_STATES)
+    jac = np.empty((N_STATES, N_STATES))
+    rhs_jac(x, u, p, f, jac, False)
+    return f
+
+
+def jacobian(t, x, u, p):
+    """Analytic Jacobian d(dx/dt)/dx, shape (12, 12); arguments as for ``rhs``."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    f = np.empty(N_STATES)
+    jac = np.empty((N_STATES, N_STATES))
+    rhs_jac(x, u, p, f, jac, True)
+    return jac

@@ -1,0 +1,242 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Python-facing simulation API: input schedules, initial state, runs and results."""
+
+import dataclasses
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+from . import driver
+from .integrator import make_work, N_STATS, NON_FINITE, OK, STEP_TOO_SMALL
+from .params import pack, ParamError, ToolParams
+from .states import E, N_ELECTRONICS, N_STATES, P, S, V, Y
+
+
+class IntegrationError(RuntimeError):
+    """The integrator could not continue (step size underflow or non-finite state)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class InputSchedule:
+    """Piecewise-constant inputs: from ``t_s[j]`` on, the j-th values apply."""
+
+    t_s: np.ndarray
+    trigger: np.ndarray
+    voltage_v: np.ndarray
+    retract: np.ndarray
+
+    def __post_init__(self):
+        arrays = [np.asarray(a, dtype=float).ravel() for a in
+                  (self.t_s, self.trigger, self.voltage_v, self.retract)]
+        n = arrays[0].size
+        if n == 0 or any(a.size != n for a in arrays):
+            raise ValueError('input schedule: all columns need the same, non-zero length')
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            raise ValueError('input schedule: values must be finite')
+        if np.any(np.diff(arrays[0]) < 0.0):
+            raise ValueError('input schedule: times must not decrease')
+        if np.any(arrays[2] < 0.0):
+            raise ValueError('input schedule: voltage must be >= 0 V')
+        for name, a in zip(('t_s', 'trigger', 'voltage_v', 'retract'), arrays):
+            object.__setattr__(self, name, np.ascontiguousarray(a))
+
+    @classmethod
+    def constant(cls, *, trigger=True, voltage_v=18.0, retract=False):
+        """Hold the inputs from t = 0 on."""
+        return cls(np.array([0.0]), np.array([float(trigger)]), np.array([voltage_v]),
+                   np.array([float(retract)]))
+
+
+@dataclasses.dataclass
+class SimResult:
+    """Time series of a run, sampled every output period."""
+
+    t: np.ndarray            # (n,) time [s]
+    x: np.ndarray            # (n, 12) states, see states.S
+    y: np.ndarray            # (n, 18) derived outputs, see states.Y
+    sensor_pa: np.ndarray    # (n,) emulated sensor reading, gauge [Pa]
+    latched: np.ndarray      # (n,) cutoff latch
+    trigger: np.ndarray      # (n,) trigger input
+    motor_on: np.ndarray     # (n,) motor drive
+    retract: np.ndarray      # (n,) release trigger input
+    voltage_v: np.ndarray    # (n,) battery voltage input [V]
+    final_state: np.ndarray  # (12,) state at the end of the run
+    t_end: float             # time at the end of the run [s]
+    cutoff_time_s: float     # first cutoff time after the last trigger press, nan if none
+    trigger_time_s: float    # time of the last trigger press, nan if none
+    stats: dict              # integrator counters
+    wall_time_s: float       # wall-clock time of the integration [s]
+
+    def state(self, s):
+        """Column of state ``s`` (a states.S member)."""
+        return self.x[:, int(s)]
+
+    def output(self, o):
+        """Column of derived output ``o`` (a states.Y member)."""
+        return self.y[:, int(o)]
+
+
+def tolerances(tool: ToolParams, rtol=None, atol_scale=None):
+    """Return the relative tolerance and per-state absolute tolerances in state units."""
+    sol = tool.solver
+    rtol = sol.rtol if rtol is None else float(rtol)
+    scale = sol.atol_scale if atol_scale is None else float(atol_scale)
+    # typical magnitudes of each state: the absolute tolerance is scale * typical
+    typical = np.empty(N_STATES)
+    typical[S.I_F] = 10.0                       # A
+    typical[S.THETA_M] = 10.0                   # rad
+    typical[S.OMEGA_M] = 1000.0                 # rad/s
+    typical[S.P_PUMP] = 1.0e6                   # Pa
+    typical[S.XB_IN] = tool.inlet_valve.lift_max_m
+    typical[S.VB_IN] = 0.1                      # m/s
+    typical[S.XB_OUT] = tool.outlet_valve.lift_max_m
+    typical[S.VB_OUT] = 0.1                     # m/s
+    typical[S.P_CYL] = 1.0e6                    # Pa
+    typical[S.X_RAM] = tool.cylinder.stroke_m
+    typical[S.V_RAM] = 0.01                     # m/s
+    typical[S.ENERGY] = 100.0                   # J
+    return rtol, scale * typical
+
+
+def _contact_rest(k_contact, d, force):
+    """Penetration at which a penalty contact k pos(pen, d) carries ``force``."""
+    # k * 0.5 * (pen + sqrt(pen^2 + d^2)) = force  ->  solve for pen in closed form
+    a = force / k_contact
+    return a - d * d / (4.0 * a) if a > 0.0 else 0.0
+
+
+def initial_state(tool: ToolParams):
+    """Tool at rest: balls seated on their springs, ram on its rear stop, no pressure."""
+    x = np.zeros(N_STATES)
+    for idx, v in ((S.XB_IN, tool.inlet_valve), (S.XB_OUT, tool.outlet_valve)):
+        # seat force equals the spring force k (x + x_cv) at x = -pen (pen << x_cv)
+        pen = _contact_rest(v.contact_stiffness_n_per_m, v.contact_smoothing_m,
+                            v.spring_rate_n_per_m * v.spring_preload_m)
+        x[idx] = -pen
+    cy = tool.cylinder
+    pen = _contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
+                        cy.spring_rate_n_per_m * cy.spring_preload_m)
+    x[S.X_RAM] = -pen
+    return x
+
+
+def initial_electronics():
+    est = np.zeros(N_ELECTRONICS)
+    est[E.CUTOFF_T] = -1.0
+    est[E.TRIGGER_T] = -1.0
+    return est
+
+
+def check_status(status, t):
+    if status == STEP_TOO_SMALL:
+        raise IntegrationError('integrator step size underflow at t = %.6f s' % t)
+    if status == NON_FINITE:
+        raise IntegrationError('non-finite state at t = %.6f s' % t)
+
+
+def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
+             stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
+             rtol=None, atol_scale=None, output_period_s=None, x0=None) -> SimResult:
+    """
+    Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
+
+    Parameters
+    ----------
+    tool : ToolParams
+        Validated parameters.
+    connector : str
+        Name of the application load in ``tool.connectors``.
+    schedule : InputSchedule
+        Trigger, voltage and retract inputs.
+    t_end : float
+        End time [s].
+    stop_after_cutoff : float, optional
+        Stop this long [s] after the cutoff latches.
+    cutoff_pressure_pa : float, optional
+        Override of the cutoff set point [Pa, gauge].
+    rtol, atol_scale : float, optional
+        Override of the solver tolerances.
+    output_period_s : float, optional
+        Recording period, a multiple of the electronics sample period [s].
+    x0 : ndarray, optional
+        Initial state.
+
+    Returns
+    -------
+    SimResult
+
+    """
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
+        raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
+    prm = pack(tool, connector, cutoff_pressure_pa)
+    ts = prm[P.T_SAMPLE]
+    period = tool.solver.output_period_s if output_period_s is None else output_period_s
+    out_every = max(1, int(round(period / ts)))
+    if abs(out_every * ts - period) > 1e-9 * period:
+        raise ParamError('output period %g s is not a multiple of the sample period %g s'
+                         % (period, ts))
+    n_samples = int(math.ceil(t_end / ts - 1e-9))
+    rtol, atol = tolerances(tool, rtol, atol_scale)
+    x = initial_state(tool) if x0 is None else np.array(x0, dtype=float)
+    est = initial_electronics()
+    out = np.empty((n_samples // out_every + 2, driver.N_COLS))
+    stats = np.zeros(N_STATS, dtype=np.int64)
+    work = make_work(N_STATES)
+    u = np.zeros(3)
+    stop = -1.0 if stop_after_cutoff is None else float(stop_after_cutoff)
+    start = time.perf_counter()
+    status, h, done, rows = driver.run(
+        x, est, n_samples, schedule.t_s, schedule.trigger, schedule.voltage_v,
+        schedule.retract, prm, rtol, atol, tool.solver.max_step_s, 1e-6, stats, work, out,
+        out_every, 0, stop, u)
+    wall = time.perf_counter() - start
+    t_final = est[E.SAMPLE] * ts
+    check_status(status, t_final)
+    # final row, so the result always ends at the final state
+    if rows < out.shape[0]:
+        from .rhs import outputs_into
+        y = np.empty(out.shape[1] - driver.COL_Y - 6)
+        outputs_into(x, u, prm, y)
+        row = out[rows]
+        row[driver.COL_T] = t_final
+        row[driver.COL_X:driver.COL_Y] = x
+        row[driver.COL_Y:driver.COL_SENSOR] = y
+        row[driver.COL_SENSOR] = est[E.SENSOR]
+        row[driver.COL_LATCHED] = est[E.LATCHED]
+        row[driver.COL_TRIGGER] = out[rows - 1, driver.COL_TRIGGER] if rows else 0.0
+        row[driver.COL_MOTOR_ON] = u[0]
+        row[driver.COL_RETURN] = u[2]
+        row[driver.COL_VOLTAGE] = u[1]
+        rows += 1
+    out = out[:rows]
+    return SimResult(
+        t=out[:, driver.COL_T].copy(), x=out[:, driver.COL_X:driver.COL_Y].copy(),
+        y=out[:, driver.COL_Y:driver.COL_SENSOR].copy(),
+        sensor_pa=out[:, driver.COL_SENSOR].copy(), latched=out[:, driver.COL_LATCHED].copy(),
+        trigger=out[:, driver.COL_TRIGGER].copy(), motor_on=out[:, driver.COL_MOTOR_ON].copy(),
+        retract=out[:, driver.COL_RETURN].copy(), voltage_v=out[:, driver.COL_VOLTAGE].copy(),
+        final_state=x.copy(), t_end=t_final,
+        cutoff_time_s=est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0 else float('nan'),
+        trigger_time_s=est[E.TRIGGER_T] if est[E.TRIGGER_T] >= 0 else float('nan'),
+        stats={'steps': int(stats[0]), 'rejected': int(stats[1]), 'rhs': int(stats[2]),
+               'jacobians': int(stats[3]), 'status': int(status)},
+        wall_time_s=wall)
+
+
+__all__ = ['InputSchedule', 'IntegrationError', 'SimResult', 'initial_state', 'simulate',
+           'tolerances', 'V', 'Y', 'OK']

@@ -1,0 +1,54 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Smooth replacements for max, min and abs, with their derivatives.
+
+Hard corners (clamps, abs, the square root at zero pressure drop) make a stiff
+integrator take tiny steps or fail its Newton/Rosenbrock solves.  Each helper here is
+C-infinity with a named smoothing scale; the derivative is returned alongside so the
+Jacobian stays exact.
+"""
+
+import math
+
+from ._jit import kernel
+
+
+@kernel
+def pos(z, d):
+    """Smooth positive part: 0.5 (z + sqrt(z^2 + d^2)); returns (value, d/dz)."""
+    r = math.sqrt(z * z + d * d)
+    return 0.5 * (z + r), 0.5 * (1.0 + z / r)
+
+
+@kernel
+def pos_curvature(z, d):
+    """Second derivative of ``pos`` with respect to z."""
+    r2 = z * z + d * d
+    return 0.5 * d * d / (r2 * math.sqrt(r2))
+
+
+@kernel
+def sabs(z, d):
+    """Smooth absolute value sqrt(z^2 + d^2) - d; returns (value, d/dz)."""
+    r = math.sqrt(z * z + d * d)
+    return r - d, z / r
+
+
+@kernel
+def smin(a, b, d):
+    """Smooth minimum of a and b; returns (value, d/da)."""
+    r = math.sqrt((a - b) * (a - b) + d * d)
+    return 0.5 * (a + b - r), 0.5 * (1.0 - (a - b) / r)

@@ -1,0 +1,191 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Named indices of the state, input, output and packed-parameter vectors.
+
+The eleven states are those of Eq. 17 of the paper, in its order; one auxiliary
+quadrature (electrical energy) is appended so that energy is integrated with the same
+accuracy as the dynamics.  It does not feed back into the model.
+"""
+
+from enum import IntEnum
+
+
+class S(IntEnum):
+    """State vector x (Eq. 17, x_1 ... x_11, zero-based here) plus the energy integral."""
+
+    I_F = 0       # field current i_f [A]
+    THETA_M = 1   # motor angle theta_m [rad]
+    OMEGA_M = 2   # motor speed omega_m [rad/s]
+    P_PUMP = 3    # pump chamber pressure p_p, gauge [Pa]
+    XB_IN = 4     # inlet ball lift x_bi (0 = seated, + = open) [m]
+    VB_IN = 5     # inlet ball velocity [m/s]
+    XB_OUT = 6    # outlet ball lift x_bo [m]
+    VB_OUT = 7    # outlet ball velocity [m/s]
+    P_CYL = 8     # cylinder pressure p_c, gauge [Pa]
+    X_RAM = 9     # ram position x_r (0 = retracted) [m]
+    V_RAM = 10    # ram velocity [m/s]
+    ENERGY = 11   # electrical energy drawn, integral of V * i dt [J] (auxiliary)
+
+
+N_STATES = 12
+N_PHYSICAL_STATES = 11
+
+
+class U(IntEnum):
+    """Input vector u of the right-hand side (piecewise constant)."""
+
+    MOTOR_ON = 0  # 1 when the electronics drive the motor, else 0
+    VOLTAGE = 1   # battery terminal voltage [V]
+    RETURN = 2    # 1 when the return (release) valve is open, else 0
+
+
+N_INPUTS = 3
+
+
+class Y(IntEnum):
+    """Derived outputs computed from (x, u) at each output sample."""
+
+    CURRENT = 0         # motor current, Eq. 5/21, 0 A when the motor is off [A]
+    POWER = 1           # electrical power V * i [W]
+    RAM_FORCE = 2       # force of the ram on the application, F_A(x_r) [N]
+    MOTOR_TORQUE = 3    # electromagnetic torque K_T i_f [N m]
+    LOAD_TORQUE = 4     # load torque on the motor T_L (Eq. 7) [N m]
+    CAM_TORQUE = 5      # cam shaft torque T_s (Eq. 10) [N m]
+    Q_INLET = 6         # inlet check-valve flow into the pump [m^3/s]
+    Q_OUTLET = 7        # outlet check-valve flow into the cylinder [m^3/s]
+    Q_RETURN = 8        # return-valve flow, cylinder to reservoir [m^3/s]
+    PISTON_POS = 9      # pump piston position x_p (Eq. 9) [m]
+    BETA_PUMP = 10      # effective bulk modulus in the pump chamber [Pa]
+    BETA_CYL = 11       # effective bulk modulus in the cylinder [Pa]
+    P_GEAR_LOSS = 12    # power lost in the gear train [W]
+    P_PISTON_LOSS = 13  # power lost in piston damping c_p xdot_p^2 [W]
+    P_RAM_LOSS = 14     # power lost in ram damping c_r v^2 [W]
+    P_LOAD = 15         # power delivered to the application F_A v [W]
+    P_SHAFT = 16        # mechanical power the motor delivers, T_L omega [W]
+    P_MOTOR_LOSS = 17   # power lost in motor damping c_m omega^2 [W]
+
+
+N_OUTPUTS = 18
+
+
+class E(IntEnum):
+    """Electronics (sensor and cutoff) state carried between samples."""
+
+    SAMPLE = 0       # index of the next sensor sample
+    LATCHED = 1      # 1 while the cutoff latch is set
+    SENSOR = 2       # last sensor reading, gauge [Pa]
+    MOTOR_ON = 3     # motor drive decided at the last sample
+    CUTOFF_T = 4     # time of the first cutoff since the last reset [s], -1 if none
+    TRIGGER = 5      # trigger level seen at the last sample
+    TRIGGER_T = 6    # time of the last trigger press [s], -1 if none
+
+
+N_ELECTRONICS = 7
+
+
+class P(IntEnum):
+    """Packed parameter vector used by the compiled kernels (see params.pack)."""
+
+    # motor (Eqs. 3-5)
+    L_F = 0
+    R_F = 1
+    K_B = 2
+    K_T = 3
+    I_M = 4
+    C_M = 5
+    C_IS = 6
+    I_O = 7
+    T_OFF = 8
+    # gear train (Eqs. 6-7)
+    R_GT = 9
+    K_GEAR = 10      # 1/eta - 1
+    T_EPS = 11       # torque smoothing for |T_s| [N m]
+    # pump (Eqs. 8-10)
+    ECC = 12
+    A_P = 13
+    M_P = 14
+    C_P = 15
+    V_PO = 16
+    # fluid (Eqs. 2, 11)
+    RHO = 17
+    BETA_L = 18
+    ALPHA = 19
+    N_POLY = 20
+    P_ATM = 21
+    C_D = 22
+    P_CR = 23
+    P_MIN = 24
+    P_OR = 25
+    SQ2RHO = 26
+    # cylinder (Eqs. 15-16)
+    A_R = 27
+    M_R = 28
+    C_R = 29
+    K_R = 30
+    X_RO = 31
+    V_CO = 32
+    STROKE = 33
+    K_STOP = 34
+    C_STOP = 35
+    D_STOP = 36
+    A_RET = 37
+    # load F_A(x_r)
+    LD_KIND = 38
+    LD_XC = 39
+    LD_F = 40
+    LD_TRAVEL = 41
+    LD_EXP = 42
+    LD_SMOOTH = 43
+    LD_NTAB = 44
+    # electronics
+    SENS_RANGE = 45
+    SENS_STEP = 46
+    SENS_NOISE = 47
+    SENS_SEED = 48
+    T_SAMPLE = 49
+    P_CUT = 50
+    # check valves: two blocks of VALVE_SIZE starting at VALVE_IN and VALVE_OUT
+    VALVE_IN = 51
+    VALVE_OUT = 51 + 13
+    LD_TAB_X = 51 + 26
+    LD_TAB_F = 51 + 26 + 32
+
+
+class V(IntEnum):
+    """Offsets inside one check-valve block of the packed parameters."""
+
+    R_B = 0        # ball radius [m]
+    R_V = 1        # seat orifice radius [m]
+    Z0 = 2         # ball-centre height above the seat edge when seated [m]
+    M_B = 3        # ball mass [kg]
+    C_B = 4        # ball damping [N s/m]
+    K_CV = 5       # spring rate [N/m]
+    X_CV = 6       # spring preload length [m]
+    X_MAX = 7      # lift stop [m]
+    A_LEAK = 8     # leakage area when seated [m^2]
+    A_ORIF = 9     # orifice area cap [m^2]
+    K_C = 10       # seat / stop contact stiffness [N/m]
+    C_C = 11       # seat / stop contact damping [N s/m]
+    D_C = 12       # contact smoothing length [m]
+
+
+VALVE_SIZE = 13
+MAX_TABLE = 32
+N_PARAMS = int(P.LD_TAB_F) + MAX_TABLE
+
+LOAD_NONE = 0
+LOAD_POWER_LAW = 1
+LOAD_TABLE = 2

@@ -1,0 +1,175 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A stepper with a small surface, for real-time shells: set_input, step_until, outputs, reset.
+
+The model runs on the electronics sample clock (1 kHz by default): ``step_until(t)``
+advances whole samples while the next sample time is at or before t, so the model time
+trails the requested time by less than one sample.  Inputs set with ``set_input`` apply
+from the next sample on.  The stepper knows nothing of ROS: time is a float in seconds.
+"""
+
+import math
+
+import numpy as np
+
+from . import driver
+from .integrator import make_work, N_STATS
+from .params import pack, ToolParams
+from .simulate import check_status, initial_electronics, initial_state, tolerances
+from .states import E, N_OUTPUTS, N_STATES, P, S, U, Y
+
+
+class Stepper:
+    """Advance the crimper model in real time under changing inputs."""
+
+    def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
+                 cutoff_pressure_pa=None, record_rows=0):
+        """
+        Build a stepper at rest.
+
+        Parameters
+        ----------
+        tool : ToolParams
+            Validated parameters.
+        connector : str
+            Application load name.
+        voltage_v : float, optional
+            Initial battery voltage [V] (default: the pack's nominal voltage).
+        cutoff_pressure_pa : float, optional
+            Cutoff set point [Pa, gauge] (default: from the parameters).
+        record_rows : int
+            Size of a ring of recorded samples (0: no recording); see ``drain``.
+
+        """
+        self.tool = tool
+        self.connector = connector
+        self.prm = pack(tool, connector, cutoff_pressure_pa)
+        self.sample_period_s = float(self.prm[P.T_SAMPLE])
+        self.rtol, self.atol = tolerances(tool)
+        self._work = make_work(N_STATES)
+        self.stats = np.zeros(N_STATS, dtype=np.int64)
+        self._record = np.empty((max(int(record_rows), 1), driver.N_COLS))
+        self._record_on = record_rows > 0
+        self._rows = 0
+        self._u = np.zeros(3)
+        self._y = np.empty(N_OUTPUTS)
+        v0 = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
+        self._trigger = 0.0
+        self._retract = 0.0
+        self._voltage = v0
+        self._initial_voltage = v0
+        self.reset()
+
+    def reset(self):
+        """Return states, energy, clock-relative latches and the sensor to rest."""
+        self.x = initial_state(self.tool)
+        self.est = initial_electronics()
+        # keep the sample clock where it is: a reset does not move time
+        if hasattr(self, '_k'):
+            self.est[E.SAMPLE] = self._k
+        self._k = int(self.est[E.SAMPLE])
+        self.h = 1e-6
+        self._work[-1][0] = 1.0
+        self._u[:] = 0.0
+        self._u[U.VOLTAGE] = self._voltage
+
+    @property
+    def t(self):
+        """Model time [s]: the time of the next sample to run."""
+        return self.est[E.SAMPLE] * self.sample_period_s
+
+    def set_time(self, t):
+        """Place the sample clock at time t (used when a shell starts on a wall clock)."""
+        self.est[E.SAMPLE] = math.floor(t / self.sample_period_s + 1e-9)
+        self._k = int(self.est[E.SAMPLE])
+
+    def set_input(self, *, trigger=None, retract=None, voltage_v=None):
+        """Set the inputs applied from the next sample on; None leaves one unchanged."""
+        if trigger is not None:
+            self._trigger = 1.0 if trigger else 0.0
+        if retract is not None:
+            self._retract = 1.0 if retract else 0.0
+        if voltage_v is not None:
+            v = float(voltage_v)
+            if not math.isfinite(v) or v < 0.0:
+                raise ValueError('voltage must be finite and >= 0 V, got %r' % voltage_v)
+            self._voltage = v
+
+    def step_until(self, t, max_samples=None):
+        """
+        Run every sample whose time is at or before t; return the number run.
+
+        ``max_samples`` bounds the work of one call (a real-time shell that fell behind
+        jumps its clock instead, see ``skip_to``).
+        """
+        target = math.floor(t / self.sample_period_s + 1e-9) + 1
+        n = target - int(self.est[E.SAMPLE])
+        if max_samples is not None:
+            n = min(n, int(max_samples))
+        if n <= 0:
+            return 0
+        sched = np.array([0.0])
+        rows_free = self._record.shape[0] - self._rows if self._record_on else 0
+        status, self.h, done, rows = driver.run(
+            self.x, self.est, n, sched, np.array([self._trigger]), np.array([self._voltage]),
+            np.array([self._retract]), self.prm, self.rtol, self.atol,
+            self.tool.solver.max_step_s, self.h, self.stats, self._work,
+            self._record[self._rows:] if rows_free > 0 else self._record[:0],
+            1 if rows_free > 0 else 0, 0, -1.0, self._u)
+        self._rows += rows
+        self._k = int(self.est[E.SAMPLE])
+        check_status(status, self.t)
+        return done
+
+    def skip_to(self, t):
+        """Jump the sample clock forward to t without integrating (state held)."""
+        k = math.floor(t / self.sample_period_s + 1e-9)
+        if k > self.est[E.SAMPLE]:
+            self.est[E.SAMPLE] = k
+            self._k = k
+
+    def drain(self):
+        """Return and clear the recorded rows, shape (n, driver.N_COLS)."""
+        rows = self._record[:self._rows].copy()
+        self._rows = 0
+        return rows
+
+    def outputs(self):
+        """Current state and derived outputs as a dict of floats (SI, gauge pressures)."""
+        from .rhs import outputs_into
+        outputs_into(self.x, self._u, self.prm, self._y)
+        x, y, est = self.x, self._y, self.est
+        return {
+            't': self.t,
+            'pump_pressure_pa': float(x[S.P_PUMP]),
+            'cylinder_pressure_pa': float(x[S.P_CYL]),
+            'sensor_pa': float(est[E.SENSOR]),
+            'ram_position_m': float(x[S.X_RAM]),
+            'ram_velocity_m_s': float(x[S.V_RAM]),
+            'ram_force_n': float(y[Y.RAM_FORCE]),
+            'motor_angle_rad': float(x[S.THETA_M]),
+            'motor_speed_rad_s': float(x[S.OMEGA_M]),
+            'motor_torque_nm': float(y[Y.LOAD_TORQUE]),
+            'motor_current_a': float(y[Y.CURRENT]),
+            'energy_j': float(x[S.ENERGY]),
+            'motor_on': bool(est[E.MOTOR_ON] > 0.5),
+            'latched': bool(est[E.LATCHED] > 0.5),
+            'trigger': bool(self._trigger > 0.5),
+            'retract': bool(self._retract > 0.5),
+            'voltage_v': self._voltage,
+            'cutoff_time_s': float(est[E.CUTOFF_T]) if est[E.CUTOFF_T] >= 0 else None,
+            'trigger_time_s': float(est[E.TRIGGER_T]) if est[E.TRIGGER_T] >= 0 else None,
+        }

@@ -1,0 +1,32 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>crimp_twin</name>
+  <version>0.1.0</version>
+  <description>
+    Digital twin of a battery electrohydraulic crimping tool: a lumped-parameter model of
+    motor, gear train, pump, check valve, cylinder, fluid, load and electronics, with an rclpy
+    node and command-line tools for simulation, parameter sweeps and validation.
+  </description>
+  <maintainer email="crimp-twin@example.com">crimp_twin maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

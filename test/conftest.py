@@ -1,0 +1,34 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Test-session setup: keep ROS on this host and import the package from the source tree."""
+
+import os
+import sys
+
+# Assigned, not defaulted, before any test module can import rclpy: every node a test starts
+# talks only to this host, on a domain of its own (pytest-xdist workers share the
+# controller's pid as base and add their index). Ids stay in 1..101, the range that cannot
+# collide with the ephemeral ports on Linux.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _worker[2:].isdigit():
+    _base, _index = os.getppid(), int(_worker[2:])
+else:
+    _base, _index = os.getpid(), 0
+os.environ['ROS_DOMAIN_ID'] = str(1 + (_base + _index) % 101)
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if REPO_ROOT not in sys.path:
+    sys.path.insert(0, REPO_ROOT)
