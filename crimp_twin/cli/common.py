@@ -1,0 +1,135 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Shared helpers of the command-line tools: validators, error handling, safe writes."""
+
+import argparse
+import contextlib
+import math
+import os
+import sys
+import tempfile
+
+from ..model.params import ParamError
+from ..model.simulate import IntegrationError
+
+EXIT_OK = 0
+EXIT_FAIL = 1
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user's mistake: reported as one line, exit status 2."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with a one-line error and exit status 2 (argparse's own convention)."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, '%s: error: %s\n' % (self.prog, message))
+
+
+def positive_float(text):
+    """``type=`` validator: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError('expected a number, got %r' % text) from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError('expected a finite number > 0, got %r' % text)
+    return value
+
+
+def voltage(text):
+    """``type=`` validator: a battery voltage in [0, 30] V."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError('expected a voltage in volts, got %r' % text) from None
+    if not math.isfinite(value) or not 0.0 <= value <= 30.0:
+        raise argparse.ArgumentTypeError('voltage must be within 0-30 V, got %r' % text)
+    return value
+
+
+def positive_int(text):
+    """``type=`` validator: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError('expected an integer, got %r' % text) from None
+    if value < 1:
+        raise argparse.ArgumentTypeError('expected an integer >= 1, got %r' % text)
+    return value
+
+
+def run_main(prog, add_arguments, body, argv=None, description=None):
+    """Parse ``argv`` and run ``body(args)``; user errors become one line and exit 2."""
+    parser = ArgumentParser(prog=prog, description=description)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return body(args)
+    except (UsageError, ParamError) as exc:
+        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        return EXIT_USAGE
+    except IntegrationError as exc:
+        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        return EXIT_FAIL
+    except KeyboardInterrupt:
+        print('%s: interrupted' % prog, file=sys.stderr)
+        return 130
+
+
+@contextlib.contextmanager
+def atomic_write(path, mode='w'):
+    """
+    Open a temporary file beside ``path`` and rename it into place on success.
+
+    A failure or interruption leaves no half-written file under the final name.
+    ``path`` '-' writes to standard output.
+    """
+    if path == '-':
+        yield sys.stdout
+        sys.stdout.flush()
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError('%s: folder %s does not exist' % (path, folder))
+    fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.', suffix='.part',
+                               dir=folder)
+    try:
+        with os.fdopen(fd, mode, encoding=None if 'b' in mode else 'utf-8') as fh:
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def load_tool_args(args):
+    """Load the parameter file named by ``--params`` with the ``--set`` overrides."""
+    from ..config import load_tool
+    return load_tool(getattr(args, 'params', None), getattr(args, 'set', None) or ())
+
+
+def add_params_arguments(parser):
+    """Add ``--params``, ``--connector`` and ``--set`` to a parser."""
+    parser.add_argument('--params', metavar='FILE',
+                        help='tool parameter file (default: the packaged M18 file)')
+    parser.add_argument('--connector', default='750mcm_cu_splice',
+                        help='application load by name (default: %(default)s)')
+    parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
+                        help='override a parameter by its dotted YAML path, repeatable, '
+                             'e.g. --set gear.ratio=25')
