@@ -1,0 +1,93 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``crimp``: one crimp, trigger pressed at t = 0 until the cutoff, as a summary."""
+
+import json
+import sys
+import time
+
+from .common import (add_params_arguments, atomic_write, EXIT_OK, load_tool_args,
+                     positive_float, run_main, UsageError, voltage)
+
+DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
+
+
+def add_arguments(parser):
+    add_params_arguments(parser)
+    parser.add_argument('--voltage', type=voltage, default=None,
+                        help='battery voltage in V (default: the pack nominal voltage)')
+    parser.add_argument('--time-limit', type=positive_float, default=None,
+                        help='end a crimp that never cuts off after this many seconds')
+    parser.add_argument('--json', metavar='PATH', help="write the summary as JSON ('-': stdout)")
+    parser.add_argument('--plot', metavar='PNG', help='write a figure of the crimp')
+    parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag')
+    parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                        help='bag storage format (default: %(default)s)')
+    parser.add_argument('--quiet', action='store_true', help='no summary on stdout')
+
+
+def format_summary(s):
+    lines = [
+        'crimp: %s at %.2f V: %s' % (s.connector, s.voltage_v,
+                                     'completed' if s.completed else 'NOT COMPLETED'),
+        '  %s' % s.reason,
+        '  crimp time              %8.3f s' % s.crimp_time_s,
+        '  energy                  %8.1f J' % s.energy_j,
+        '  crimps per charge       %8.1f' % s.crimps_per_charge,
+        '  cylinder p at cutoff    %8.1f bar' % (s.cutoff_cylinder_pressure_pa / 1e5),
+        '  peak pump pressure      %8.1f bar' % (s.peak_pump_pressure_pa / 1e5),
+        '  ram travel              %8.2f mm' % (s.ram_travel_m * 1e3),
+        '  ram force at cutoff     %8.1f kN' % (s.ram_force_at_cutoff_n / 1e3),
+        '  mean motor torque       %8.4f N m' % s.mean_motor_torque_nm,
+        '  low-to-high transition  %8.2f s' % s.transition_time_s,
+        '  wall time               %8.3f s (%.1f x real time)' % (s.wall_time_s,
+                                                                s.real_time_factor),
+    ]
+    return '\n'.join(lines)
+
+
+def _body(args):
+    from ..model.crimp import run_crimp
+    started = time.perf_counter()
+    tool = load_tool_args(args)
+    tool.connector(args.connector)
+    summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
+                                time_limit_s=args.time_limit)
+    data = summary.as_dict()
+    data['params_file'] = args.params or 'packaged'
+    data['overrides'] = list(args.set)
+    data['command_wall_time_s'] = time.perf_counter() - started
+    if args.json:
+        with atomic_write(args.json) as fh:
+            json.dump(data, fh, indent=2, sort_keys=True)
+            fh.write('\n')
+    if args.plot:
+        from ..plotting import plot_crimp
+        with atomic_write(args.plot, 'wb') as fh:
+            plot_crimp(result, summary, fh)
+    if args.bag:
+        try:
+            from ..bag.recorder import write_result_bag
+        except ImportError as exc:
+            raise UsageError('bag recording is not available: %s' % exc) from None
+        write_result_bag(result, tool, args.bag, storage=args.storage)
+    if not args.quiet and args.json != '-':
+        print(format_summary(summary))
+    return EXIT_OK
+
+
+def main(argv=None):
+    return run_main('crimp', add_arguments, _body, sys.argv[1:] if argv is None else argv,
+                    DESCRIPTION)

@@ -1,0 +1,120 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``sweep``: the paper's Table 2 design sweep, or any grid of parameters, in parallel."""
+
+import csv
+import json
+import os
+import sys
+import time
+
+from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_int, run_main, UsageError)
+
+DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
+               'connector, in parallel; report energy, crimp time, mean torque and crimps '
+               'per charge.')
+CSV_FIELDS = ['name', 'gear_ratio', 'efficiency', 'piston_diameter_m', 'completed',
+              'energy_j', 'crimp_time_s', 'mean_motor_torque_nm', 'crimps_per_charge',
+              'ram_force_at_cutoff_n', 'piston_damping_loss_j', 'gear_loss_j', 'error',
+              'wall_time_s']
+
+
+def add_arguments(parser):
+    parser.add_argument('--params', metavar='FILE',
+                        help='tool parameter file (default: the packaged M18 file)')
+    parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
+                        help='override a parameter of every design, repeatable')
+    parser.add_argument('--connector', default=None,
+                        help='application load (default: the sweep file\'s, 750mcm_cu_splice)')
+    parser.add_argument('--table', metavar='FILE', help='sweep file (default: Table 2)')
+    parser.add_argument('--grid', action='append', metavar='KEY=V1,V2,...', default=[],
+                        help='sweep these values instead of Table 2 (repeatable: cartesian)')
+    parser.add_argument('--jobs', type=positive_int, default=None,
+                        help='worker processes (default: the number of cores)')
+    parser.add_argument('--json', metavar='PATH', help="write the rows as JSON ('-': stdout)")
+    parser.add_argument('--csv', metavar='PATH', help='write the rows as CSV')
+    parser.add_argument('--plot', metavar='PNG', help='energy and time against gear ratio')
+    parser.add_argument('--quiet', action='store_true', help='no table on stdout')
+
+
+def format_table(rows):
+    out = ['%-16s %7s %5s %8s %9s %8s %9s %8s' % ('design', 'ratio', 'eta', 'd_pp mm',
+                                                  'energy J', 'time s', 'torque Nm',
+                                                  'crimps')]
+    for r in rows:
+        if r.get('error'):
+            out.append('%-16s FAILED: %s' % (r['name'][:16], r['error']))
+            continue
+        mark = ' ' if r['completed'] else '>'
+        out.append('%-16s %7.3f %5.2f %8.3f %s%8.1f %s%7.3f %9.4f %8.1f%s' % (
+            r['name'][:16], r['gear_ratio'], r['efficiency'], r['piston_diameter_m'] * 1e3,
+            mark, r['energy_j'], mark, r['crimp_time_s'], r['mean_motor_torque_nm'],
+            r['crimps_per_charge'], '' if r['completed'] else '  (no cutoff: lower bounds)'))
+    return '\n'.join(out)
+
+
+def _body(args):
+    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
+    from ..model.params import ToolParams
+    from ..sweep import grid, monotonic_decrease, run_sweep, table2
+    doc = read_yaml(args.params or default_params_file())
+    if args.set:
+        doc = apply_overrides(doc, [parse_override(s) for s in args.set])
+    ToolParams.from_mapping(doc)  # the base file must be valid before any worker starts
+    connector, designs, points = table2(args.table)
+    if args.grid:
+        designs, points = grid(args.grid), []
+        for d in designs:  # unknown paths are a usage error, not 20 failed designs
+            apply_overrides(doc, d['overrides'])
+    connector = args.connector or connector
+    ToolParams.from_mapping(doc).connector(connector)
+    for path in (args.json, args.csv, args.plot):
+        if path and path != '-' and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+            raise UsageError('%s: folder does not exist' % path)
+    start = time.perf_counter()
+    rows = run_sweep(doc, connector, designs, jobs=args.jobs,
+                     progress=sys.stderr if sys.stderr.isatty() else None)
+    wall = time.perf_counter() - start
+    result = {'connector': connector, 'wall_time_s': wall, 'designs': rows,
+              'energy_decreasing': monotonic_decrease(rows, 'energy_j'),
+              'time_decreasing': monotonic_decrease(rows, 'crimp_time_s'),
+              'failed': sum(1 for r in rows if r.get('error')),
+              'not_completed': sum(1 for r in rows if not r.get('error')
+                                   and not r.get('completed'))}
+    if args.json:
+        with atomic_write(args.json) as fh:
+            json.dump(result, fh, indent=2)
+            fh.write('\n')
+    if args.csv:
+        with atomic_write(args.csv) as fh:
+            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction='ignore')
+            w.writeheader()
+            for r in rows:
+                w.writerow(r)
+    if args.plot:
+        from ..plotting import plot_sweep
+        with atomic_write(args.plot, 'wb') as fh:
+            plot_sweep(rows, fh, points)
+    if not args.quiet and args.json != '-':
+        print(format_table(rows))
+        print('%d designs in %.1f s; energy falls monotonically: %s; time falls '
+              'monotonically: %s' % (len(rows), wall, result['energy_decreasing'],
+                                     result['time_decreasing']))
+    return EXIT_FAIL if result['failed'] else EXIT_OK
+
+
+def main(argv=None):
+    return run_main('sweep', add_arguments, _body, sys.argv[1:] if argv is None else argv,
+                    DESCRIPTION)

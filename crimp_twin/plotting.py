@@ -1,0 +1,91 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Figures of the offline tools (matplotlib, Agg backend: no screen needed)."""
+
+import math
+
+import numpy as np
+
+from .model.states import S, Y
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_crimp(result, summary, path_or_file, title=None):
+    """Write the crimp figure: ram position and energy (the paper's Fig. 14), pressures, current."""
+    plt = _pyplot()
+    t = result.t
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    ax = axes[0]
+    ax.plot(t, result.x[:, S.X_RAM] * 1e3, color='tab:blue', label='ram position')
+    ax.set_ylabel('ram position [mm]', color='tab:blue')
+    ax2 = ax.twinx()
+    ax2.plot(t, result.x[:, S.ENERGY], color='tab:red', label='energy')
+    ax2.set_ylabel('energy [J]', color='tab:red')
+    ax.set_title(title or 'crimp: %s, %.1f V' % (summary.connector, summary.voltage_v))
+    ax = axes[1]
+    ax.plot(t, result.x[:, S.P_PUMP] / 1e5, color='tab:orange', lw=0.6, label='pump')
+    ax.plot(t, result.x[:, S.P_CYL] / 1e5, color='tab:green', lw=1.2, label='cylinder')
+    ax.set_ylabel('pressure, gauge [bar]')
+    ax.set_ylim(-5, max(50.0, 1.1 * float(np.max(result.x[:, S.P_PUMP])) / 1e5))
+    ax.legend(loc='upper left')
+    ax = axes[2]
+    ax.plot(t, result.y[:, Y.CURRENT], color='tab:purple', lw=0.5)
+    ax.set_ylabel('motor current [A]')
+    ax.set_xlabel('time [s]')
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        if summary.completed and math.isfinite(summary.crimp_time_s):
+            a.axvline(summary.crimp_time_s, color='k', ls='--', lw=0.8)
+    text = ('%.2f s, %.0f J, %.1f kN at cutoff, %.0f crimps per charge'
+            % (summary.crimp_time_s, summary.energy_j, summary.ram_force_at_cutoff_n / 1e3,
+               summary.crimps_per_charge))
+    if not summary.completed:
+        text = 'NOT COMPLETED: ' + summary.reason
+    fig.text(0.5, 0.005, text, ha='center', va='bottom')
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    fig.savefig(path_or_file, dpi=110, format='png')
+    plt.close(fig)
+
+
+def plot_sweep(rows, path_or_file, paper_points=()):
+    """Energy and crimp time against gear ratio (the paper's Figs. 16-17)."""
+    plt = _pyplot()
+    ok = [r for r in rows if r.get('completed')]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    ratio = [r['gear_ratio'] for r in ok]
+    for ax, key, label in ((axes[0], 'energy_j', 'energy per crimp [J]'),
+                           (axes[1], 'crimp_time_s', 'crimp time [s]')):
+        ax.plot(ratio, [r[key] for r in ok], 'o-', label='twin')
+        bound = [r for r in rows if not r.get('completed') and not r.get('error')]
+        if bound:
+            ax.plot([r['gear_ratio'] for r in bound], [r[key] for r in bound], '^',
+                    color='tab:red', label='twin, no cutoff by the time limit (lower bound)')
+        for name, point in paper_points:
+            ax.plot(point['gear_ratio'], point[key], 's', ms=9, mfc='none', mew=2,
+                    label='paper: %s' % name)
+        ax.set_xlabel('gear ratio (piston diameter linked by Eq. 22)')
+        ax.set_ylabel(label)
+        ax.set_yscale('log')
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path_or_file, dpi=110, format='png')
+    plt.close(fig)

@@ -1,0 +1,170 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Design sweeps: the paper's Table 2 or a cartesian grid, run in parallel processes."""
+
+import itertools
+import math
+import multiprocessing
+import os
+import sys
+import time
+
+from .config import apply_overrides, config_dir, read_yaml
+from .model.crimp import run_crimp
+from .model.params import ParamError, ToolParams
+
+TABLE2_FILE = 'table2_sweep.yaml'
+
+
+def table2(path=None):
+    """Return (connector, designs, paper_points) of the Table 2 sweep file."""
+    path = path or os.path.join(config_dir(), TABLE2_FILE)
+    doc = read_yaml(path)
+    try:
+        designs = []
+        for row in doc['designs']:
+            designs.append({
+                'name': str(row['name']),
+                'overrides': [('gear.ratio', float(row['gear_ratio'])),
+                              ('gear.efficiency', float(row['efficiency'])),
+                              ('pump.piston_diameter_m', float(row['piston_diameter_mm']) * 1e-3)],
+            })
+        points = [(k, dict(v)) for k, v in doc.get('paper_points', {}).items()]
+        return str(doc['connector']), designs, points
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ParamError('%s: malformed sweep file (%s)' % (path, exc)) from None
+
+
+def grid(specs):
+    """Designs of the cartesian product of ``['KEY=V1,V2,...', ...]``."""
+    axes = []
+    for spec in specs:
+        if '=' not in spec:
+            raise ParamError('--grid %r: expected KEY=V1,V2,...' % spec)
+        key, values = spec.split('=', 1)
+        key = key.strip()
+        try:
+            vals = [float(v) for v in values.split(',') if v.strip()]
+        except ValueError:
+            raise ParamError('--grid %r: values must be numbers' % spec) from None
+        if not key or not vals:
+            raise ParamError('--grid %r: needs a key and at least one value' % spec)
+        axes.append([(key, v) for v in vals])
+    designs = []
+    for combo in itertools.product(*axes):
+        name = ', '.join('%s=%g' % kv for kv in combo)
+        designs.append({'name': name, 'overrides': list(combo)})
+    return designs
+
+
+def _run_one(job):
+    """Worker: run one design; never raises (a failed design is reported as such)."""
+    doc, connector, design = job
+    start = time.perf_counter()
+    row = {'name': design['name'], 'overrides': {k: v for k, v in design['overrides']}}
+    try:
+        tool = ToolParams.from_mapping(apply_overrides(doc, design['overrides']))
+        summary, _ = run_crimp(tool, connector)
+        row.update({
+            'gear_ratio': tool.gear.ratio, 'efficiency': tool.gear.efficiency,
+            'piston_diameter_m': tool.pump.piston_diameter_m,
+            'completed': summary.completed, 'reason': summary.reason,
+            'energy_j': summary.energy_j, 'crimp_time_s': summary.crimp_time_s,
+            'mean_motor_torque_nm': summary.mean_motor_torque_nm,
+            'crimps_per_charge': summary.crimps_per_charge,
+            'ram_force_at_cutoff_n': summary.ram_force_at_cutoff_n,
+            'piston_damping_loss_j': summary.losses_j['piston_damping_j'],
+            'gear_loss_j': summary.losses_j['gear_j'],
+            'error': None,
+        })
+    except Exception as exc:  # noqa: B902  (one failing design must not stop the rest)
+        row.update({'completed': False, 'error': '%s: %s' % (type(exc).__name__, exc)})
+    row['wall_time_s'] = time.perf_counter() - start
+    return row
+
+
+def _progress(done, total, stream):
+    width = 30
+    filled = int(width * done / total) if total else width
+    stream.write('\r[%s%s] %d/%d designs' % ('#' * filled, '.' * (width - filled), done, total))
+    stream.flush()
+
+
+def run_sweep(doc, connector, designs, *, jobs=None, progress=None):
+    """
+    Run every design (a list of {'name', 'overrides'}) on ``connector``.
+
+    Parameters
+    ----------
+    doc : dict
+        The raw parameter document (overrides are applied to it per design).
+    connector : str
+        Application load.
+    designs : list of dict
+        Designs to run.
+    jobs : int, optional
+        Worker processes (default: the number of cores).
+    progress : file, optional
+        Stream for a progress bar (e.g. sys.stderr on a terminal).
+
+    Returns
+    -------
+    list of dict
+        One row per design, in the given order.
+
+    """
+    jobs = jobs or os.cpu_count() or 1
+    work = [(doc, connector, d) for d in designs]
+    rows = [None] * len(work)
+    if jobs == 1 or len(work) == 1:
+        for i, job in enumerate(work):
+            rows[i] = _run_one(job)
+            if progress:
+                _progress(i + 1, len(work), progress)
+    else:
+        ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
+        with ctx.Pool(min(jobs, len(work))) as pool:
+            # longest first: the slow low-ratio designs then do not end the sweep alone
+            for n, (i, row) in enumerate(pool.imap_unordered(_indexed, list(enumerate(work)))):
+                rows[i] = row
+                if progress:
+                    _progress(n + 1, len(work), progress)
+    if progress:
+        progress.write('\n')
+    return rows
+
+
+def _indexed(item):
+    i, job = item
+    return i, _run_one(job)
+
+
+def monotonic_decrease(rows, key):
+    """
+    Return True when ``key`` falls strictly from row to row, in the given order.
+
+    A design that reached no cutoff within the time limit reports its figures at the
+    limit, lower bounds of the true ones; the check holds for them when they already
+    exceed the next design's value.  A design that failed with an error fails it.
+    """
+    vals = [r.get(key, math.nan) for r in rows]
+    if any(r.get('error') or not math.isfinite(v) for r, v in zip(rows, vals)):
+        return False
+    for prev, a, b, nxt in zip(rows, vals, vals[1:], rows[1:]):
+        if not nxt.get('completed'):
+            return False  # an upper design point that is only a lower bound proves nothing
+        if not b < a:
+            return False
+    return True
