@@ -75,8 +75,8 @@ cylinder:
   spring_preload_m: {value: 0.03, unit: m, provenance: "assumed: 240 N preload; no-load pressure under 1 % of 700 bar as the paper says"}
   dead_volume_m3: {value: 1.2e-5, unit: m^3, provenance: "assumed: cylinder end clearance, drillings, return valve and sensor port"}
   stroke_m: {value: 0.042, unit: m, provenance: "assumed: above the ~36 mm full scale implied by Table 1 (1.717 mm = 4.77 %)"}
-  end_stop_stiffness_n_per_m: {value: 1.0e+8, unit: N/m, provenance: "assumed: steel stop"}
-  end_stop_damping_n_s_per_m: {value: 15000.0, unit: N s/m, provenance: "assumed: near critical for the stop (2 sqrt(k m) = 17,900)"}
+  end_stop_stiffness_n_per_m: {value: 2.0e+9, unit: N/m, provenance: "assumed: steel stop, 55 um under the full 110 kN"}
+  end_stop_damping_n_s_per_m: {value: 80000.0, unit: N s/m, provenance: "assumed: near critical for the stop (2 sqrt(k m) = 80,000)"}
   end_stop_smoothing_m: {value: 1.0e-6, unit: m, provenance: "assumed: numerical smoothing of the stop onset"}
   return_valve_area_m2: {value: 3.0e-6, unit: m^2, provenance: "assumed: return valve, ram returns 36 mm in about 2 s on its spring"}
 

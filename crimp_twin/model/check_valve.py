@@ -17,7 +17,7 @@
 import math
 
 from ._jit import kernel
-from .smooth import pos, smin
+from .smooth import cap, pos
 from .states import V
 
 
@@ -38,7 +38,7 @@ def geometry(x_b, prm, b):
     """
     rb = prm[b + V.R_B]
     rv = prm[b + V.R_V]
-    y, dy = pos(x_b, 0.5 * prm[b + V.D_C])
+    y, dy = pos(x_b, 0.1 * prm[b + V.D_C])
     z = prm[b + V.Z0] + y
     dist = math.sqrt(rv * rv + z * z)
     s = dist - rb
@@ -48,7 +48,7 @@ def geometry(x_b, prm, b):
     a_geo = math.pi * (rv + rp) * s
     da_geo = math.pi * (drp * s + (rv + rp) * ddist)
     a_orif = prm[b + V.A_ORIF]
-    a_cap, da_cap = smin(a_geo, a_orif, 0.02 * a_orif)
+    a_cap, da_cap = cap(a_geo, a_orif)
     area = prm[b + V.A_LEAK] + a_cap
     darea = da_cap * da_geo * dy
     apb = math.pi * rp * rp

@@ -51,7 +51,7 @@ def bulk_modulus(p_gauge, prm):
     n = prm[P.N_POLY]
     pmin = prm[P.P_MIN]
     pa = prm[P.P_ATM]
-    pabs, dpabs = pos(pa + p_gauge - pmin, 0.5 * pmin)
+    pabs, dpabs = pos(pa + p_gauge - pmin, 0.1 * pmin)
     pabs += pmin
     a1 = alpha * math.exp(math.log(pa / pabs) / n)     # air volume fraction at pabs
     num = 1.0 + a1

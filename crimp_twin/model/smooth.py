@@ -48,6 +48,21 @@ def sabs(z, d):
 
 
 @kernel
+def cap(a, b):
+    """
+    Smooth cap of a >= 0 at b > 0: a b / (a^4 + b^4)^(1/4); returns (value, d/da).
+
+    Unlike a shifted smooth minimum it is exactly 0 at a = 0 and never negative, so a
+    closed valve has no spurious (negative) flow area.
+    """
+    a4 = a * a * a * a
+    b4 = b * b * b * b
+    s = a4 + b4
+    r = math.sqrt(math.sqrt(s))
+    return a * b / r, b4 * b / (s * r)
+
+
+@kernel
 def smin(a, b, d):
     """Smooth minimum of a and b; returns (value, d/da)."""
     r = math.sqrt((a - b) * (a - b) + d * d)

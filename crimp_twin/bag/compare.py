@@ -1,0 +1,349 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Replay a recording's inputs through the model offline and compare its outputs (Table 1).
+
+The recorded trigger, battery voltage and release trigger become a piecewise-constant
+InputSchedule; the model starts at rest ``lead_s`` before the recorded trigger press and
+runs with the same integrator and tolerances as the node.  Both sides are then put on a
+time axis that starts at their own trigger rising edge, and the twin (1 kHz) is linearly
+interpolated onto the recorded signal's sample times.  Per signal: max |twin - recorded|,
+that as a percentage of the recorded signal's peak |value| over the compared window, and
+the RMS error (the columns of the paper's Table 1; error = simulation minus experiment,
+as in its Fig. 15).  NaN samples are excluded and counted.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .errors import BagError
+
+LEAD_S = 0.5  # model time before the trigger press, if the recording has it [s]
+
+
+@dataclasses.dataclass(frozen=True)
+class Signal:
+    """A comparable output: where it is in a bag and in a SimResult."""
+
+    name: str
+    label: str
+    key: str        # topic key in the bag
+    column: str     # field of the topic's Series
+    unit: str       # display unit
+    scale: float    # SI value * scale = display value
+    pressure: bool = False  # FluidPressure: absolute in the bag, gauge in the model
+
+
+SIGNALS = (
+    Signal('ram_position', 'Ram position', 'ram', 'position', 'mm', 1e3),
+    Signal('cylinder_pressure', 'Cylinder pressure', 'cylinder_pressure', 'value', 'bar', 1e-5,
+           True),
+    Signal('pump_pressure', 'Pump pressure', 'pump_pressure', 'value', 'bar', 1e-5, True),
+    Signal('sensor_pressure', 'Pressure sensor', 'pressure_sensor', 'value', 'bar', 1e-5, True),
+    Signal('motor_current', 'Motor current', 'motor_current', 'value', 'A', 1.0),
+    Signal('energy', 'Energy', 'energy', 'value', 'J', 1.0),
+)
+SIGNAL_NAMES = tuple(s.name for s in SIGNALS)
+
+
+def twin_series(result, name):
+    """Model counterpart [SI, gauge pressures] of signal ``name``, shape (n,)."""
+    from ..model.states import S, Y
+    if name == 'ram_position':
+        return result.x[:, S.X_RAM]
+    if name == 'cylinder_pressure':
+        return result.x[:, S.P_CYL]
+    if name == 'pump_pressure':
+        return result.x[:, S.P_PUMP]
+    if name == 'sensor_pressure':
+        return result.sensor_pa
+    if name == 'motor_current':
+        return result.y[:, Y.CURRENT]
+    if name == 'energy':
+        return result.x[:, S.ENERGY]
+    raise KeyError(name)
+
+
+@dataclasses.dataclass
+class SignalResult:
+    """Metrics of one signal, in display units."""
+
+    name: str
+    label: str
+    topic: str
+    unit: str
+    samples: int
+    nan_excluded: int
+    full_scale: float     # peak |recorded| over the window
+    max_error: float      # max |twin - recorded|
+    max_error_signed: float
+    max_error_time_s: float  # since the trigger press
+    max_pct: float        # max_error / full_scale * 100
+    rms_error: float
+    rms_pct: float
+    derived: str = ''     # how the recorded signal was obtained, if not recorded directly
+    limit_max_pct: float = None
+    limit_rms_pct: float = None
+    passed: bool = True
+    # for the plot
+    t_s: np.ndarray = dataclasses.field(default=None, repr=False)
+    recorded: np.ndarray = dataclasses.field(default=None, repr=False)
+    twin: np.ndarray = dataclasses.field(default=None, repr=False)
+
+    def as_dict(self):
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+             if f.name not in ('t_s', 'recorded', 'twin')}
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in d.items()}
+
+
+@dataclasses.dataclass
+class Comparison:
+    """Everything a report needs."""
+
+    bag: str
+    storage: str
+    synthetic: bool
+    bag_note: str
+    connector: str
+    overrides: list
+    signals: list
+    missing: list            # signal names not in the bag
+    trigger_topic: str
+    trigger_edge_s: float    # recorded press, s after the bag's first sample
+    twin_edge_s: float       # twin press, model time
+    lead_s: float
+    model_time_s: float
+    wall_time_s: float
+    voltage_source: str
+    cutoff_time_s: float     # twin cutoff after its press, nan if none
+    input_nan: dict
+
+    @property
+    def passed(self):
+        return all(s.passed for s in self.signals)
+
+    def as_dict(self):
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        d['signals'] = [s.as_dict() for s in self.signals]
+        d['passed'] = self.passed
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in d.items()}
+
+
+def _finite(series, column, rec_path, valid_min=1):
+    """Return (t_ns, values, n_nan) without the NaN samples; BagError if none is left."""
+    v = series.columns[column]
+    ok = np.isfinite(v)
+    n_nan = int(v.size - ok.sum())
+    if ok.sum() < valid_min:
+        raise BagError('%s: topic %s: all %d samples are NaN or infinite'
+                       % (rec_path, series.topic, v.size))
+    return series.t_ns[ok], v[ok], n_nan
+
+
+def _hold(t_events, values, t_query):
+    """Sample-and-hold of an event series at t_query (before the first event: first value)."""
+    idx = np.searchsorted(t_events, t_query, side='right') - 1
+    return values[np.clip(idx, 0, values.size - 1)]
+
+
+def rising_edge(t, v):
+    """Time of the first False -> True transition (a True first sample counts), or None."""
+    on = v > 0.5
+    if not on.any():
+        return None
+    k = int(np.argmax(on))
+    return t[k]
+
+
+def build_schedule(rec, t0_ns, *, voltage_v=None):
+    """
+    InputSchedule from the recorded inputs, model time 0 at ``t0_ns``.
+
+    Returns (schedule, voltage source text, {topic: NaN count}).
+    """
+    from ..model.simulate import InputSchedule
+    nan = {}
+    events = []
+    trig = rec.series['trigger']
+    tt, tv, nan[trig.topic] = _finite(trig, 'value', rec.path)
+    events.append(('trigger', tt, tv))
+    if 'retract' in rec.series:
+        r = rec.series['retract']
+        rt, rv, nan[r.topic] = _finite(r, 'value', rec.path)
+        events.append(('retract', rt, rv))
+    if voltage_v is None:
+        vs = rec.series['battery_voltage']
+        vt, vv, nan[vs.topic] = _finite(vs, 'value', rec.path)
+        if np.any(vv < 0.0):
+            raise BagError('%s: topic %s: negative battery voltage %g V'
+                           % (rec.path, vs.topic, float(vv.min())))
+        events.append(('voltage', vt, vv))
+        source = '%s (%d samples, %.2f-%.2f V)' % (vs.topic, vv.size, vv.min(), vv.max())
+    else:
+        source = 'constant %.2f V (--voltage)' % voltage_v
+    times = np.unique(np.concatenate([np.maximum(e[1], t0_ns) for e in events]))
+    cols = {name: _hold(t, v, times) for name, t, v in events}
+    t_s = (times - t0_ns) * 1e-9
+    t_s[0] = 0.0
+    n = t_s.size
+    sched = InputSchedule(
+        t_s, cols['trigger'] > 0.5,
+        cols['voltage'] if 'voltage' in cols else np.full(n, float(voltage_v)),
+        cols['retract'] > 0.5 if 'retract' in cols else np.zeros(n))
+    return sched, source, nan
+
+
+def _derived_energy(rec, t_ns, current):
+    """Integral of recorded voltage x current [J] on the current's sample times."""
+    vs = rec.series['battery_voltage']
+    ok = np.isfinite(vs.columns['value'])
+    v = _hold(vs.t_ns[ok], vs.columns['value'][ok], t_ns)
+    p = v * current
+    t = t_ns * 1e-9
+    e = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
+    return e
+
+
+def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEAD_S,
+            cutoff_pressure_pa=None, overrides=(), signals=None):
+    """
+    Drive the model with a Recording's inputs and compare the outputs it recorded.
+
+    Parameters
+    ----------
+    rec : Recording
+        From ``reader.read_bag`` with at least ``trigger`` (and ``battery_voltage`` unless
+        ``voltage_v`` is given).
+    tool : ToolParams
+        The twin's parameters.
+    connector : str
+        Application load.
+    thresholds : dict, optional
+        Signal name -> {'max_pct': float or None, 'rms_pct': float or None}.
+    voltage_v : float, optional
+        Constant battery voltage instead of the recorded one [V].
+    lead_s : float
+        Model time simulated before the trigger press, at most what the recording has [s].
+    cutoff_pressure_pa : float, optional
+        Cutoff set point override [Pa, gauge].
+    overrides : sequence of str
+        The ``--set`` overrides, for the report.
+    signals : iterable of str, optional
+        Compare only these signals.
+
+    Returns
+    -------
+    Comparison
+
+    """
+    from ..model.simulate import simulate
+    thresholds = thresholds or {}
+    trig = rec.series.get('trigger')
+    if trig is None:
+        raise BagError('%s: topic /trigger: not in the bag' % rec.path)
+    tt, tv, _ = _finite(trig, 'value', rec.path)
+    edge_ns = rising_edge(tt, tv)
+    if edge_ns is None:
+        raise BagError('%s: topic %s: the trigger is never pressed (%d messages, all false)'
+                       % (rec.path, trig.topic, tv.size))
+    wanted = [s for s in SIGNALS if signals is None or s.name in signals]
+    present, missing = [], []
+    for sig in wanted:
+        if sig.key in rec.series:
+            present.append(sig)
+        elif (sig.name == 'energy' and 'motor_current' in rec.series
+              and 'battery_voltage' in rec.series):
+            present.append(sig)
+        else:
+            missing.append(sig.name)
+    if not present:
+        raise BagError('%s: topic %s: no recorded output to compare (looked for %s)'
+                       % (rec.path, trig.topic, ', '.join(s.key for s in wanted)))
+    out_start = min(int(rec.series[s.key].t_ns[0]) for s in present if s.key in rec.series)
+    out_end = max(int(rec.series[s.key].t_ns[-1]) for s in present if s.key in rec.series)
+    lead_ns = int(round(max(0.0, min(lead_s, (edge_ns - min(out_start, int(tt[0]))) * 1e-9))
+                        * 1e9))
+    t0_ns = edge_ns - lead_ns
+    if out_end <= edge_ns:
+        raise BagError('%s: topic %s: the recorded outputs end before the trigger press'
+                       % (rec.path, present[0].key))
+    sched, vsource, input_nan = build_schedule(rec, t0_ns, voltage_v=voltage_v)
+    t_end = (out_end - t0_ns) * 1e-9 + 2e-3
+    res = simulate(tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa)
+    on = res.trigger > 0.5
+    if not on.any():
+        raise BagError('%s: topic %s: the twin never saw the trigger press' % (rec.path,
+                                                                                trig.topic))
+    twin_edge = float(res.t[int(np.argmax(on))])
+    t_twin = res.t - twin_edge
+    atm = tool.fluid.atmospheric_pressure_pa
+    results = []
+    for sig in present:
+        derived = ''
+        if sig.key in rec.series:
+            s = rec.series[sig.key]
+            t_ns, v, n_nan = _finite(s, sig.column, rec.path)
+            topic = s.topic
+            if sig.pressure:
+                v = v - atm
+        else:
+            s = rec.series['motor_current']
+            t_ns, cur, n_nan = _finite(s, 'value', rec.path, valid_min=2)
+            v = _derived_energy(rec, t_ns, cur)
+            topic = '%s x %s' % (rec.series['battery_voltage'].topic, s.topic)
+            derived = 'integral of battery_voltage x motor_current (energy not recorded)'
+        t_rec = (t_ns - edge_ns) * 1e-9
+        twin_full = twin_series(res, sig.name)
+        keep = (t_rec >= t_twin[0]) & (t_rec <= t_twin[-1])
+        if not keep.any():
+            raise BagError('%s: topic %s: no samples inside the simulated window'
+                           % (rec.path, topic))
+        t_rec, v = t_rec[keep], v[keep]
+        w = np.interp(t_rec, t_twin, twin_full)
+        if sig.name == 'energy':
+            # energy since the press: both zeroed at their trigger edge
+            v = v - np.interp(0.0, t_rec, v)
+            w = w - np.interp(0.0, t_twin, twin_full)
+        v, w = v * sig.scale, w * sig.scale
+        err = w - v
+        k = int(np.argmax(np.abs(err)))
+        full = float(np.max(np.abs(v)))
+        max_err = float(abs(err[k]))
+        rms = float(np.sqrt(np.mean(err * err)))
+        pct = 100.0 * max_err / full if full > 0 else math.inf
+        rms_pct = 100.0 * rms / full if full > 0 else math.inf
+        lim = thresholds.get(sig.name) or {}
+        lmax, lrms = lim.get('max_pct'), lim.get('rms_pct')
+        passed = (lmax is None or pct <= lmax) and (lrms is None or rms_pct <= lrms)
+        results.append(SignalResult(
+            name=sig.name, label=sig.label, topic=topic, unit=sig.unit, samples=int(v.size),
+            nan_excluded=n_nan, full_scale=full, max_error=max_err,
+            max_error_signed=float(err[k]), max_error_time_s=float(t_rec[k]), max_pct=pct,
+            rms_error=rms, rms_pct=rms_pct, derived=derived, limit_max_pct=lmax,
+            limit_rms_pct=lrms, passed=passed, t_s=t_rec, recorded=v, twin=w))
+    meta = (rec.custom_data.get('synthetic', '') + ' ' + rec.metadata_text()).lower()
+    synthetic = 'synthetic: true' in meta or rec.custom_data.get('synthetic') == 'true'
+    cut = res.cutoff_time_s - twin_edge if math.isfinite(res.cutoff_time_s) else math.nan
+    return Comparison(
+        bag=rec.path, storage=rec.storage, synthetic=synthetic,
+        bag_note=rec.custom_data.get('description', ''), connector=connector,
+        overrides=list(overrides), signals=results, missing=missing, trigger_topic=trig.topic,
+        trigger_edge_s=(edge_ns - rec.start_ns) * 1e-9, twin_edge_s=twin_edge,
+        lead_s=lead_ns * 1e-9, model_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
+        voltage_source=vsource, cutoff_time_s=cut, input_nan=input_nan)

@@ -1,0 +1,243 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Read the node's topics from a bag into arrays; unusable input is one BagError line.
+
+Times are integer nanoseconds: the header stamp for stamped types (``stamps='header'``),
+else the bag's log (receive) time.  Checks: the bag exists and opens, the wanted topics are
+present with the expected types and have messages, every message decodes, the number read
+matches the bag's index (a truncated storage file reads short), stamps never go backwards.
+"""
+
+import dataclasses
+import os
+
+import numpy as np
+
+from . import convert
+from .errors import BagError
+from .topics import BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
+
+# topic key -> fields read from it, each (field name, extractor)
+FIELDS = {
+    'trigger': (('value', convert.data),),
+    'retract': (('value', convert.data),),
+    'battery_voltage': (('value', convert.data),),
+    'pump_pressure': (('value', convert.fluid_pressure),),
+    'cylinder_pressure': (('value', convert.fluid_pressure),),
+    'pressure_sensor': (('value', convert.fluid_pressure),),
+    'ram': (('position', convert.joint_position), ('velocity', convert.joint_velocity),
+            ('effort', convert.joint_effort)),
+    'motor': (('position', convert.joint_position), ('velocity', convert.joint_velocity),
+              ('effort', convert.joint_effort)),
+    'motor_current': (('value', convert.data),),
+    'energy': (('value', convert.data),),
+}
+TEXT_KEYS = ('tool_state', 'metadata')
+STAMPED = (FLUID_PRESSURE, JOINT_STATE)
+_READ_ERRORS = (Exception,)
+
+
+@dataclasses.dataclass
+class Series:
+    """One topic's samples: times [ns] and named float columns."""
+
+    topic: str
+    msgtype: str
+    t_ns: np.ndarray
+    columns: dict
+    text: list = dataclasses.field(default_factory=list)
+
+    @property
+    def size(self):
+        return int(self.t_ns.size)
+
+
+@dataclasses.dataclass
+class Recording:
+    """The topics read from one bag."""
+
+    path: str
+    storage: str
+    topics: dict            # every topic in the bag: name -> message type
+    series: dict            # topic key -> Series
+    custom_data: dict
+    start_ns: int
+
+    def metadata_text(self):
+        s = self.series.get('metadata')
+        return s.text[0] if s is not None and s.text else ''
+
+
+def default_names():
+    """Topic key -> the node's bag topic name."""
+    return {k: t.name for k, t in BY_KEY.items()}
+
+
+def _storage_of(path):
+    if os.path.isdir(path):
+        for name in os.listdir(path):
+            if name.endswith('.mcap'):
+                return 'mcap'
+            if name.endswith('.db3'):
+                return 'sqlite3'
+        return 'unknown'
+    return {'.mcap': 'mcap', '.db3': 'sqlite3'}.get(os.path.splitext(path)[1], 'unknown')
+
+
+def _one_line(exc):
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else type(exc).__name__).rstrip('.')
+
+
+def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
+    """
+    Read topics of a bag; return a Recording.
+
+    Parameters
+    ----------
+    path : str
+        Bag folder (or a single .mcap / .db3 file).
+    names : dict, optional
+        Topic key -> bag topic name (default: the node's names).
+    required : iterable of str
+        Keys that must be present with messages.
+    optional : iterable of str, optional
+        Further keys read when present (default: all other known keys).
+    stamps : {'header', 'log'}
+        Time source of stamped messages.
+
+    Returns
+    -------
+    Recording
+
+    """
+    from rosbags.rosbag2 import Reader
+
+    path = os.fspath(path)
+    names = dict(default_names(), **(names or {}))
+    required = list(required)
+    optional = [k for k in (names if optional is None else optional) if k not in required]
+    wanted = {k: names[k] for k in required + optional if k in BY_KEY}
+    if not os.path.exists(path):
+        raise BagError('%s: no such bag' % path)
+    reader = None
+    try:
+        reader = Reader(path)
+        reader.open()
+    except _READ_ERRORS as exc:
+        if reader is not None and reader.is_open:
+            reader.close()
+        first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
+        raise BagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
+                       % (path, first, _one_line(exc))) from None
+    try:
+        return _read(reader, path, wanted, required, stamps)
+    finally:
+        try:
+            reader.close()
+        except _READ_ERRORS:
+            pass
+
+
+def _read(reader, path, wanted, required, stamps):
+    topics = {c.topic: c.msgtype for c in reader.connections}
+    if reader.message_count == 0:
+        first = wanted[required[0]] if required else 'any topic'
+        raise BagError('%s: topic %s: empty bag (no messages on any topic)' % (path, first))
+    conns = {}
+    for key, name in wanted.items():
+        found = [c for c in reader.connections if c.topic == name]
+        if not found:
+            if key in required:
+                raise BagError('%s: topic %s: not in the bag (it has %s)'
+                               % (path, name, ', '.join(sorted(topics)) or 'no topics'))
+            continue
+        expected = BY_KEY[key].msgtype
+        for c in found:
+            if c.msgtype != expected:
+                raise BagError('%s: topic %s: message type %s, expected %s'
+                               % (path, name, c.msgtype, expected))
+        conns[key] = found
+    by_id = {c.id: key for key, cs in conns.items() for c in cs}
+    store = convert.typestore(convert.DEFAULT_DISTRO)
+    raw = {key: [] for key in conns}
+    selected = [c for cs in conns.values() for c in cs]
+    current = None
+    try:
+        for conn, t_ns, data in reader.messages(connections=selected):
+            current = conn.topic
+            raw[by_id[conn.id]].append((t_ns, data))
+    except _READ_ERRORS as exc:
+        raise BagError('%s: topic %s: storage file truncated or corrupt (%s)'
+                       % (path, current or ', '.join(sorted(set(wanted.values()))),
+                          _one_line(exc))) from None
+    series = {}
+    for key, cs in conns.items():
+        name = cs[0].topic
+        listed = sum(c.msgcount for c in cs)
+        msgs = raw[key]
+        if listed and len(msgs) < listed:
+            raise BagError('%s: topic %s: only %d of the %d indexed messages are readable, '
+                           'the storage file is truncated or corrupt'
+                           % (path, name, len(msgs), listed))
+        if not msgs:
+            if key in required:
+                raise BagError('%s: topic %s: no messages' % (path, name))
+            continue
+        series[key] = _decode(path, name, key, cs[0].msgtype, msgs, store, stamps)
+    start = min((int(s.t_ns[0]) for s in series.values() if s.size), default=0)
+    custom = dict(getattr(reader.storage, 'metadata', None) and
+                  (reader.storage.metadata.custom or {}) or {})
+    return Recording(path=path, storage=_storage_of(path), topics=topics, series=series,
+                     custom_data=custom, start_ns=start)
+
+
+def _decode(path, name, key, msgtype, msgs, store, stamps):
+    n = len(msgs)
+    t_ns = np.empty(n, dtype=np.int64)
+    fields = FIELDS.get(key, ())
+    cols = {f: np.empty(n) for f, _ in fields}
+    text = []
+    use_header = stamps == 'header' and msgtype in STAMPED
+    joint = BY_KEY[key].name.lstrip('/') if msgtype == JOINT_STATE else None
+    for i, (log_ns, data) in enumerate(msgs):
+        try:
+            msg = store.deserialize_cdr(data, msgtype)
+        except _READ_ERRORS as exc:
+            raise BagError('%s: topic %s: message %d does not decode as %s (%s)'
+                           % (path, name, i, msgtype, _one_line(exc))) from None
+        t_ns[i] = convert.stamp_ns(msg) if use_header else log_ns
+        if joint is not None and len(msg.name) > 1 and joint in list(msg.name):
+            j = list(msg.name).index(joint)
+            cols['position'][i] = msg.position[j] if len(msg.position) > j else np.nan
+            cols['velocity'][i] = msg.velocity[j] if len(msg.velocity) > j else np.nan
+            cols['effort'][i] = msg.effort[j] if len(msg.effort) > j else np.nan
+            continue
+        for f, get in fields:
+            cols[f][i] = get(msg)
+        if msgtype == STRING:
+            text.append(str(msg.data))
+    if n > 1:
+        back = np.flatnonzero(np.diff(t_ns) < 0)
+        if back.size:
+            j = int(back[0]) + 1
+            raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
+                           % (path, name, 'header' if use_header else 'log', j,
+                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
+    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+
+
+__all__ = ['BOOL', 'FLOAT64', 'read_bag', 'Recording', 'Series']

@@ -1,0 +1,75 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The node's topics as they appear in a bag: names, message types, QoS profiles."""
+
+import dataclasses
+
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+
+BOOL = 'std_msgs/msg/Bool'
+FLOAT64 = 'std_msgs/msg/Float64'
+STRING = 'std_msgs/msg/String'
+FLUID_PRESSURE = 'sensor_msgs/msg/FluidPressure'
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+
+_ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
+
+
+def _qos(reliability, durability, depth):
+    return Qos(QosHistory.KEEP_LAST, depth, reliability, durability, _ZERO, _ZERO,
+               QosLiveliness.AUTOMATIC, _ZERO, False)
+
+
+# rclpy's qos_profile_sensor_data (streams), the default reliable profile (commands) and a
+# latched profile (tool_state), as the node offers them
+SENSOR_QOS = _qos(QosReliability.BEST_EFFORT, QosDurability.VOLATILE, 5)
+COMMAND_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
+LATCHED_QOS = _qos(QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, 1)
+METADATA_QOS = LATCHED_QOS
+
+
+@dataclasses.dataclass(frozen=True)
+class Topic:
+    """One topic of the node: bag name, message type, offered QoS, role."""
+
+    key: str
+    name: str
+    msgtype: str
+    qos: Qos
+    role: str  # 'input', 'output' or 'meta'
+
+
+TOPICS = (
+    Topic('trigger', '/trigger', BOOL, COMMAND_QOS, 'input'),
+    Topic('retract', '/retract', BOOL, COMMAND_QOS, 'input'),
+    Topic('battery_voltage', '/battery_voltage', FLOAT64, COMMAND_QOS, 'input'),
+    Topic('pump_pressure', '/pump_pressure', FLUID_PRESSURE, SENSOR_QOS, 'output'),
+    Topic('cylinder_pressure', '/cylinder_pressure', FLUID_PRESSURE, SENSOR_QOS, 'output'),
+    Topic('pressure_sensor', '/pressure_sensor', FLUID_PRESSURE, SENSOR_QOS, 'output'),
+    Topic('ram', '/ram', JOINT_STATE, SENSOR_QOS, 'output'),
+    Topic('motor', '/motor', JOINT_STATE, SENSOR_QOS, 'output'),
+    Topic('motor_current', '/motor_current', FLOAT64, SENSOR_QOS, 'output'),
+    Topic('energy', '/energy', FLOAT64, SENSOR_QOS, 'output'),
+    Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
+    Topic('metadata', '/metadata', STRING, METADATA_QOS, 'meta'),
+)
+
+BY_KEY = {t.key: t for t in TOPICS}
+INPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'input')
+OUTPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'output')
+
+# the tool states the node publishes on tool_state
+IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT = 'IDLE', 'ADVANCING', 'CUTOFF', 'RETRACTING', 'FAULT'

@@ -1,0 +1,346 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Write bags: a streaming recorder (the node) and a whole SimResult at once (``crimp --bag``).
+
+A bag is written as ``DIR.partial/DIR`` (so its storage file already has its final name)
+and moved to ``DIR`` only once it was closed successfully.  An interrupted or failed
+recording is closed as far as possible and left in ``DIR.partial/`` beside an
+``INCOMPLETE.txt`` note, so nothing half-written ever sits under the final name.
+"""
+
+import contextlib
+import os
+import sys
+
+import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+
+from . import convert
+from .errors import BagError
+from .topics import BY_KEY, TOPICS
+
+PARTIAL_SUFFIX = '.partial'
+INCOMPLETE_NOTE = 'INCOMPLETE.txt'
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+
+
+def partial_path(path):
+    """Where a bag is written until it is complete."""
+    return os.fspath(path).rstrip('/') + PARTIAL_SUFFIX
+
+
+class BagRecorder:
+    """
+    Stream the node's inputs and outputs into a rosbag2 bag; use it as a context manager.
+
+    Times passed in are seconds on the caller's clock; ``epoch_offset_s`` is added for the
+    header stamps and the bag's log times.
+    """
+
+    def __init__(self, path, *, storage='mcap', distro=convert.DEFAULT_DISTRO,
+                 atmospheric_pa=101325.0, epoch_offset_s=0.0, metadata=None, topics=None,
+                 compress=False, names=None):
+        """
+        Prepare a recorder; nothing is written before ``open``.
+
+        Parameters
+        ----------
+        path : str
+            Bag folder to create; it must not exist.
+        storage : {'mcap', 'sqlite3'}
+            Storage plugin.
+        distro : {'humble', 'jazzy', 'kilted'}
+            Type store (message definitions and hashes) and bag version.
+        atmospheric_pa : float
+            Added to the model's gauge pressures: FluidPressure is absolute [Pa].
+        epoch_offset_s : float
+            Added to every time [s].
+        metadata : dict of str, optional
+            Written to the bag's custom_data and, as YAML-ish text, on ``/metadata``.
+        topics : iterable of str, optional
+            Topic keys to record (default: all of topics.TOPICS).
+        compress : bool
+            zstd chunk compression (MCAP only).
+        names : dict, optional
+            Topic key -> bag topic name, for remapped names.
+
+        """
+        if storage not in STORAGES:
+            raise BagError('%s: unknown storage %r (expected mcap or sqlite3)' % (path, storage))
+        self.path = os.fspath(path).rstrip('/')
+        self.partial = partial_path(self.path)
+        self.inner = os.path.join(self.partial, os.path.basename(self.path))
+        self.storage = storage
+        self.distro = distro
+        self.factory = convert.MessageFactory(convert.typestore(distro))
+        self.atmospheric_pa = float(atmospheric_pa)
+        self.epoch_ns = convert.to_ns(epoch_offset_s)
+        self.metadata = dict(metadata or {})
+        keys = [t.key for t in TOPICS] if topics is None else list(topics)
+        unknown = [k for k in keys if k not in BY_KEY]
+        if unknown:
+            raise BagError('%s: unknown topic key(s) %s' % (self.path, ', '.join(unknown)))
+        if self.metadata and 'metadata' not in keys:
+            keys.append('metadata')
+        self.keys = keys
+        self.names = dict(names or {})
+        self.compress = compress
+        self._writer = None
+        self._conns = {}
+        self._last_state = None
+        self._meta_written = False
+        self.closed = False
+        self.incomplete = False
+        self.count = 0
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def open(self):
+        """Create ``DIR.partial`` and register the topics."""
+        for p in (self.path, self.partial):
+            if os.path.lexists(p):
+                raise BagError('%s: exists already, not overwriting%s'
+                               % (p, ' (an interrupted recording: remove it)'
+                                  if p == self.partial else ''))
+        parent = os.path.dirname(os.path.abspath(self.path))
+        if not os.path.isdir(parent):
+            raise BagError('%s: folder %s does not exist' % (self.path, parent))
+        try:
+            os.mkdir(self.partial)
+        except OSError as exc:
+            raise BagError('%s: cannot create (%s)' % (self.partial, exc.strerror)) from None
+        writer = Writer(self.inner, version=convert.BAG_VERSION[self.distro],
+                        storage_plugin=STORAGES[self.storage])
+        if self.compress and self.storage == 'mcap':
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        for key, value in self.metadata.items():
+            writer.set_custom_data(str(key), str(value))
+        try:
+            writer.open()
+        except Exception as exc:  # noqa: B902  (rosbags raises several kinds)
+            raise BagError('%s: cannot create bag (%s)' % (self.partial, exc)) from None
+        self._writer = writer
+        store = self.factory.store
+        for key in self.keys:
+            top = BY_KEY[key]
+            self._conns[key] = writer.add_connection(
+                self.names.get(key, top.name), top.msgtype, typestore=store,
+                serialization_format='cdr', offered_qos_profiles=[top.qos])
+        return self
+
+    def close(self):
+        """Finish the bag and move it to its final name; return that path."""
+        if self.closed:
+            return self.path
+        self._writer.close()
+        self._writer = None
+        os.replace(self.inner, self.path)
+        os.rmdir(self.partial)
+        self.closed = True
+        return self.path
+
+    def abort(self, reason='interrupted'):
+        """Close what can be closed and leave the bag under ``DIR.partial``, marked."""
+        writer, self._writer = self._writer, None
+        self.incomplete = True
+        if writer is not None:
+            try:
+                writer.close()  # readable up to the last message written
+            except BaseException:  # noqa: B902  (best effort while failing)
+                with contextlib.suppress(BaseException):
+                    writer.abort()
+        if os.path.isdir(self.partial):
+            with contextlib.suppress(OSError):
+                with open(os.path.join(self.partial, INCOMPLETE_NOTE), 'w',
+                          encoding='utf-8') as fh:
+                    fh.write('incomplete recording (%s): %d messages were written; '
+                             'the bag %s was not moved to %s\n'
+                             % (reason, self.count, self.inner, self.path))
+        print('bag: recording %s; incomplete bag left at %s' % (reason, self.inner),
+              file=sys.stderr)
+        self.closed = True
+
+    def __enter__(self):
+        return self.open()
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            try:
+                self.close()
+            except BaseException as err:
+                self.abort('failed to close: %s' % err)
+                raise
+        elif not self.closed:
+            reason = ('interrupted' if issubclass(exc_type, KeyboardInterrupt)
+                      else 'failed: %s' % (str(exc).splitlines() or [exc_type.__name__])[0])
+            self.abort(reason)
+        return False
+
+    # -- writing ---------------------------------------------------------------------------
+
+    def write(self, key, t_s, msg):
+        """Serialize and write one message of topic ``key`` at time ``t_s`` [s]."""
+        conn = self._conns.get(key)
+        if conn is None:
+            return
+        t_ns = convert.to_ns(t_s) + self.epoch_ns
+        if not self._meta_written and 'metadata' in self._conns and key != 'metadata':
+            self._meta_written = True
+            self.write('metadata', t_s, self.factory.string(self.metadata_text()))
+        self._writer.write(conn, t_ns, self.factory.serialize(msg, conn.msgtype))
+        self.count += 1
+
+    def metadata_text(self):
+        """The metadata as 'key: value' lines."""
+        return '\n'.join('%s: %s' % kv for kv in sorted(self.metadata.items()))
+
+    def write_inputs(self, t_s, *, trigger=None, retract=None, voltage_v=None):
+        """Write the inputs given (None: not written)."""
+        f = self.factory
+        if trigger is not None:
+            self.write('trigger', t_s, f.boolean(trigger))
+        if retract is not None:
+            self.write('retract', t_s, f.boolean(retract))
+        if voltage_v is not None:
+            self.write('battery_voltage', t_s, f.float64(voltage_v))
+
+    def write_outputs(self, t_s, out):
+        """
+        Write one sample of every output topic from a ``Stepper.outputs()``-like dict.
+
+        Keys used: pump_pressure_pa, cylinder_pressure_pa, sensor_pa (gauge Pa),
+        ram_position_m, ram_velocity_m_s, ram_force_n, motor_angle_rad, motor_speed_rad_s,
+        motor_torque_nm, motor_current_a, energy_j, and tool_state (a string) or the flags
+        motor_on, latched, retract.  tool_state is written when it changes.
+        """
+        f = self.factory
+        t_ns = convert.to_ns(t_s) + self.epoch_ns
+        atm = self.atmospheric_pa
+        c = self._conns
+        if 'pump_pressure' in c:
+            self.write('pump_pressure', t_s, f.fluid_pressure(t_ns, out['pump_pressure_pa'] + atm))
+        if 'cylinder_pressure' in c:
+            self.write('cylinder_pressure', t_s,
+                       f.fluid_pressure(t_ns, out['cylinder_pressure_pa'] + atm))
+        if 'pressure_sensor' in c:
+            self.write('pressure_sensor', t_s, f.fluid_pressure(t_ns, out['sensor_pa'] + atm))
+        if 'ram' in c:
+            self.write('ram', t_s, f.joint_state(t_ns, 'ram', out['ram_position_m'],
+                                                 out['ram_velocity_m_s'], out['ram_force_n']))
+        if 'motor' in c:
+            self.write('motor', t_s, f.joint_state(t_ns, 'motor', out['motor_angle_rad'],
+                                                   out['motor_speed_rad_s'],
+                                                   out['motor_torque_nm']))
+        if 'motor_current' in c:
+            self.write('motor_current', t_s, f.float64(out['motor_current_a']))
+        if 'energy' in c:
+            self.write('energy', t_s, f.float64(out['energy_j']))
+        if 'tool_state' in c:
+            state = out.get('tool_state') or convert.tool_state(
+                out.get('motor_on', False), out.get('latched', False), out.get('retract', False))
+            if state != self._last_state:
+                self._last_state = state
+                self.write('tool_state', t_s, f.string(state))
+
+
+def result_rows(result, tool, rate_hz=None):
+    """Indices of the SimResult rows to record at ``rate_hz`` (default: every row)."""
+    n = result.t.size
+    if n == 0:
+        return np.arange(0)
+    if rate_hz is None:
+        return np.arange(n)
+    if not rate_hz > 0:
+        raise BagError('rate must be > 0 Hz, got %r' % (rate_hz,))
+    period = float(np.median(np.diff(result.t))) if n > 1 else 1.0
+    every = max(1, int(round(1.0 / (rate_hz * period))))
+    idx = np.arange(0, n, every)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def result_outputs(result, i):
+    """Row ``i`` of a SimResult as a ``Stepper.outputs()``-like dict."""
+    from ..model.states import S, Y
+    x, y = result.x[i], result.y[i]
+    return {
+        'pump_pressure_pa': x[S.P_PUMP], 'cylinder_pressure_pa': x[S.P_CYL],
+        'sensor_pa': result.sensor_pa[i], 'ram_position_m': x[S.X_RAM],
+        'ram_velocity_m_s': x[S.V_RAM], 'ram_force_n': y[Y.RAM_FORCE],
+        'motor_angle_rad': x[S.THETA_M], 'motor_speed_rad_s': x[S.OMEGA_M],
+        'motor_torque_nm': y[Y.LOAD_TORQUE], 'motor_current_a': y[Y.CURRENT],
+        'energy_j': x[S.ENERGY], 'motor_on': result.motor_on[i] > 0.5,
+        'latched': result.latched[i] > 0.5, 'retract': result.retract[i] > 0.5,
+    }
+
+
+def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
+                     distro=convert.DEFAULT_DISTRO, epoch_offset_s=0.0, metadata=None,
+                     topics=None, compress=False):
+    """
+    Write a whole SimResult as a bag of the node's topics; return the bag path.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run (``simulate`` or ``run_crimp``).
+    tool : ToolParams
+        Its parameters (for the atmospheric pressure).
+    path : str
+        Bag folder to create (written as ``path.partial`` first).
+    storage : {'mcap', 'sqlite3'}
+        Storage plugin.
+    rate_hz : float, optional
+        Output rate (default: every row of the result, 1 kHz).
+    distro : {'humble', 'jazzy', 'kilted'}
+        Type store.
+    epoch_offset_s : float
+        Added to all stamps [s] (0: stamps are the run's time from 0).
+    metadata : dict of str, optional
+        custom_data and ``/metadata`` text.
+    topics : iterable of str, optional
+        Topic keys (default: all).
+    compress : bool
+        zstd chunk compression (MCAP only).
+
+    Returns
+    -------
+    str
+
+    """
+    meta = {'source': 'crimp_twin offline simulation'}
+    meta.update(metadata or {})
+    rec = BagRecorder(path, storage=storage, distro=distro,
+                      atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
+                      epoch_offset_s=epoch_offset_s, metadata=meta, topics=topics,
+                      compress=compress)
+    last = (None, None, None)
+    selected = np.zeros(result.t.size, dtype=bool)
+    selected[result_rows(result, tool, rate_hz)] = True
+    with rec:
+        for i in range(result.t.size):
+            t = float(result.t[i])
+            now = (result.trigger[i] > 0.5, result.retract[i] > 0.5, float(result.voltage_v[i]))
+            if now != last:
+                rec.write_inputs(t, trigger=now[0] if now[0] != last[0] else None,
+                                 retract=now[1] if now[1] != last[1] else None,
+                                 voltage_v=now[2] if now[2] != last[2] else None)
+                last = now
+            if selected[i]:
+                rec.write_outputs(t, result_outputs(result, i))
+    return rec.path

@@ -1,0 +1,205 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Real-time pacing of the model, free of ROS: clock mapping, input queue, tick statistics.
+
+The node's timer only calls into these helpers and the stepper; everything here works
+on plain numbers (clock times as integer nanoseconds, model times as float seconds), so
+it is tested without rclpy.
+"""
+
+import dataclasses
+import math
+
+IDLE = 'IDLE'
+ADVANCING = 'ADVANCING'
+CUTOFF = 'CUTOFF'
+RETRACTING = 'RETRACTING'
+FAULT = 'FAULT'
+STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT)
+
+TRIGGER = 'trigger'
+RETRACT = 'retract'
+VOLTAGE = 'voltage_v'
+INPUTS = (TRIGGER, RETRACT, VOLTAGE)
+
+
+def tool_state(outputs, fault=False):
+    """
+    Classify the tool from the stepper outputs.
+
+    FAULT after an integration failure (until a reset); RETRACTING while the release
+    trigger is held (it wins over the advance trigger: the return valve is open and the
+    motor off); CUTOFF while the advance trigger is held and the cutoff has latched;
+    ADVANCING while the advance trigger is held before the cutoff; IDLE otherwise.
+    """
+    if fault:
+        return FAULT
+    if outputs['retract']:
+        return RETRACTING
+    if outputs['trigger']:
+        return CUTOFF if outputs['latched'] else ADVANCING
+    return IDLE
+
+
+class ModelClock:
+    """
+    Map a clock (integer nanoseconds) to model time: t = t0 + rtf * (ns - ns0) * 1e-9.
+
+    The model starts near t = 0 rather than at the epoch: the integrator's steps are
+    microseconds, which a float holding 1.7e9 s could not resolve.
+    """
+
+    def __init__(self, clock_ns, model_s=0.0, rtf=1.0):
+        self.restart(clock_ns, model_s, rtf)
+
+    def restart(self, clock_ns, model_s, rtf=None):
+        """Anchor the model time ``model_s`` at ``clock_ns`` (optionally a new factor)."""
+        self.anchor_ns = int(clock_ns)
+        self.anchor_s = float(model_s)
+        if rtf is not None:
+            self.rtf = float(rtf)
+
+    def rebase(self, clock_ns, rtf):
+        """Change the factor from ``clock_ns`` on, without a jump in model time."""
+        self.restart(clock_ns, self.model_time(clock_ns), rtf)
+
+    def model_time(self, clock_ns):
+        """Model time [s] at clock time ``clock_ns``."""
+        return self.anchor_s + self.rtf * (int(clock_ns) - self.anchor_ns) * 1e-9
+
+    def clock_ns(self, model_s):
+        """Clock time [ns] of model time ``model_s`` (for message stamps)."""
+        return self.anchor_ns + int(round((float(model_s) - self.anchor_s) / self.rtf * 1e9))
+
+
+class InputQueue:
+    """
+    Time-stamped input changes between two ticks, coalesced per electronics sample.
+
+    A subscription callback only calls ``put``; the next tick replays the changes at
+    their model times (to the sample), so a press lands on the sample it arrived in, not
+    on the next tick.  Repeats of the current value are dropped and changes of one input
+    within one sample replace each other, so a flood of messages costs memory bounded by
+    the samples between two ticks (and at most ``limit`` entries in any case).
+    """
+
+    def __init__(self, sample_period_s, *, trigger=False, retract=False, voltage_v=0.0,
+                 limit=1024):
+        self.sample_period_s = float(sample_period_s)
+        self.latest = {TRIGGER: bool(trigger), RETRACT: bool(retract),
+                       VOLTAGE: float(voltage_v)}
+        self.limit = int(limit)
+        self.dropped = 0
+        self._events = []
+
+    def put(self, kind, value, model_s):
+        """Queue input ``kind`` taking ``value`` at model time ``model_s``; True if kept."""
+        if kind not in self.latest:
+            raise KeyError(kind)
+        value = float(value) if kind == VOLTAGE else bool(value)
+        k = math.floor(model_s / self.sample_period_s + 1e-9)
+        if self._events and self._events[-1][1] == kind and self._events[-1][3] == k:
+            self._events[-1] = (model_s, kind, value, k)
+        elif value == self.latest[kind]:
+            return False
+        else:
+            self._events.append((model_s, kind, value, k))
+            if len(self._events) > self.limit:
+                del self._events[0]
+                self.dropped += 1
+        self.latest[kind] = value
+        return True
+
+    def pop_all(self):
+        """Return the queued changes as [(model_s, kind, value), ...] in time order."""
+        events = [(t, kind, value) for t, kind, value, _ in self._events]
+        self._events = []
+        return events
+
+    def __len__(self):
+        return len(self._events)
+
+
+@dataclasses.dataclass
+class CrimpRecord:
+    """The figures of one crimp as the model latched them (model seconds, joules)."""
+
+    trigger_time_s: float
+    cutoff_time_s: float
+    crimp_time_s: float
+    energy_j: float
+
+
+class TickCounters:
+    """Accumulated figures of a run of ticks (seconds of model time, counts)."""
+
+    def __init__(self):
+        self.ticks = 0
+        self.late = 0
+        self.skips = 0
+        self.skipped_s = 0.0
+        self.lag_sum_s = 0.0
+        self.lag_max_s = 0.0
+        self.backlog_max_s = 0.0
+        self.lateness_max_s = 0.0
+
+    @property
+    def late_percent(self):
+        return 100.0 * self.late / self.ticks if self.ticks else 0.0
+
+    @property
+    def lag_mean_s(self):
+        return self.lag_sum_s / self.ticks if self.ticks else 0.0
+
+    def add(self, *, late, lateness_s, lag_s, backlog_s, skipped_s):
+        self.ticks += 1
+        self.late += int(late)
+        self.lag_sum_s += lag_s
+        self.lag_max_s = max(self.lag_max_s, lag_s)
+        self.backlog_max_s = max(self.backlog_max_s, backlog_s)
+        self.lateness_max_s = max(self.lateness_max_s, lateness_s)
+        if skipped_s > 0.0:
+            self.skips += 1
+            self.skipped_s += skipped_s
+
+
+class TickStats:
+    """
+    Counters of the real-time loop, in total and per diagnostics window.
+
+    A tick is *late* when its callback started more than one timer period after the
+    time the timer was due (``lateness_s > period_s``), or when the model could not
+    reach the tick's target time within the tick (``reached`` false, or a jump ahead).
+    ``lag_s`` is how far the model state trails the clock-derived model time when the
+    tick publishes; ``backlog_s`` how far it trailed when the tick began.
+    """
+
+    def __init__(self):
+        self.total = TickCounters()
+        self.window = TickCounters()
+
+    def record(self, *, lateness_s, period_s, reached, lag_s, backlog_s, skipped_s=0.0):
+        """Count one tick; return True if it was late."""
+        late = lateness_s > period_s or not reached or skipped_s > 0.0
+        for acc in (self.total, self.window):
+            acc.add(late=late, lateness_s=lateness_s, lag_s=lag_s, backlog_s=backlog_s,
+                    skipped_s=skipped_s)
+        return late
+
+    def roll_window(self):
+        """Return the counters since the previous call and start a new window."""
+        window, self.window = self.window, TickCounters()
+        return window

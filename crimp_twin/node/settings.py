@@ -1,0 +1,148 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Node parameters: names, descriptions and checks, free of ROS.
+
+The node declares what is listed here and runs every value through these checks, at
+start (a failure is one line and exit status 2) and on ``ros2 param set`` (a failure
+is the reason of an unsuccessful SetParametersResult).
+"""
+
+import dataclasses
+import math
+
+from ..model.params import ParamError
+
+DEFAULT_CONNECTOR = '750mcm_cu_splice'
+DEFAULT_PUBLISH_RATE_HZ = 100.0
+DEFAULT_REAL_TIME_FACTOR = 1.0
+DEFAULT_MAX_LAG_S = 0.1
+
+# A timer faster than the 1 kHz electronics sample clock would tick without a sample to
+# run; slower than 1 Hz the streams are no longer a live view.
+RATE_RANGE_HZ = (1.0, 1000.0)
+# Above ~40 the model cannot keep up on one core (bench/node_bench.py).
+RTF_MAX = 100.0
+MAX_LAG_MAX_S = 10.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """One node parameter: its name, what it means and whether it may change at runtime."""
+
+    name: str
+    description: str
+    read_only: bool
+
+
+SPECS = (
+    Spec('params_file', 'tool parameter file (YAML); default: the packaged M18 file', True),
+    Spec('connector', 'application load by name, a key of connectors: in the params file',
+         True),
+    Spec('initial_voltage_v', 'battery voltage until a battery_voltage message arrives [V]',
+         True),
+    Spec('cutoff_pressure_bar', 'motor cutoff set point, gauge [bar]; default: the params '
+         'file', True),
+    Spec('publish_rate_hz', 'timer rate: model advance and stream publication [Hz]', False),
+    Spec('real_time_factor', 'model seconds per clock second; ignored under use_sim_time',
+         False),
+    Spec('max_lag_s', 'largest backlog of model time [s] before the model jumps ahead',
+         False),
+)
+RUNTIME = tuple(s.name for s in SPECS if not s.read_only)
+
+
+def _where(name):
+    return 'parameter %r' % name
+
+
+def number(name, value, low, high, *, low_open=False):
+    """Return ``value`` as a float in [low, high] (or (low, high]); ParamError otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParamError('%s: expected a number, got %r' % (_where(name), value))
+    value = float(value)
+    inside = (low < value if low_open else low <= value) and value <= high
+    if not (math.isfinite(value) and inside):
+        raise ParamError('%s: must be a number in %s%g, %g], got %r'
+                         % (_where(name), '(' if low_open else '[', low, high, value))
+    return value
+
+
+def text(name, value):
+    """Return ``value`` if it is a string; ParamError otherwise."""
+    if not isinstance(value, str):
+        raise ParamError('%s: expected a string, got %r' % (_where(name), value))
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class Pacing:
+    """The runtime-changeable settings of the real-time loop."""
+
+    publish_rate_hz: float
+    real_time_factor: float
+    max_lag_s: float
+
+    @property
+    def period_s(self):
+        return 1.0 / self.publish_rate_hz
+
+
+def check_pacing(publish_rate_hz, real_time_factor, max_lag_s):
+    """
+    Check the pacing settings alone and together; return a Pacing.
+
+    The lag bound must leave room for two ticks of model time, else an ordinary tick
+    (one period behind) or a slightly late one would make the model jump ahead.
+    """
+    rate = number('publish_rate_hz', publish_rate_hz, *RATE_RANGE_HZ)
+    rtf = number('real_time_factor', real_time_factor, 0.0, RTF_MAX, low_open=True)
+    lag = number('max_lag_s', max_lag_s, 0.0, MAX_LAG_MAX_S, low_open=True)
+    need = 2.0 * rtf / rate
+    if lag < need:
+        raise ParamError('%s: must be at least two ticks of model time, 2 * real_time_factor'
+                         ' / publish_rate_hz = %g s, got %g' % (_where('max_lag_s'), need, lag))
+    return Pacing(rate, rtf, lag)
+
+
+def check_connector(tool, value):
+    """Return the connector name if ``tool`` has it."""
+    name = text('connector', value)
+    if name not in tool.connectors:
+        raise ParamError('%s: unknown connector %r (known: %s)'
+                         % (_where('connector'), name, ', '.join(sorted(tool.connectors))))
+    return name
+
+
+def check_voltage(tool, value):
+    """Return the initial battery voltage [V], within 0 and the pack's maximum."""
+    return number('initial_voltage_v', value, 0.0, tool.battery.max_voltage_v)
+
+
+def check_cutoff_bar(tool, value):
+    """Return the cutoff set point in Pa (gauge), within the sensor range."""
+    return 1e5 * number('cutoff_pressure_bar', value, 0.0,
+                        tool.electronics.sensor_range_pa / 1e5, low_open=True)
+
+
+def voltage_problem(tool, value):
+    """Return why a battery_voltage reading is rejected, or None if it is usable."""
+    if not math.isfinite(value):
+        return 'not finite (%r)' % value
+    if value < 0.0:
+        return 'negative (%g V)' % value
+    if value > tool.battery.max_voltage_v:
+        return 'above the pack maximum %g V (%g V)' % (tool.battery.max_voltage_v, value)
+    return None

@@ -1,0 +1,50 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Shared fixtures of the model tests: the packaged tool and small scenario builders."""
+
+import functools
+
+import numpy as np
+
+from crimp_twin.config import load_tool
+from crimp_twin.model.params import pack
+
+CONNECTOR = '750mcm_cu_splice'
+
+
+@functools.lru_cache(maxsize=None)
+def tool(*overrides):
+    """Return the packaged M18 tool with dotted-path overrides applied."""
+    return load_tool(overrides=overrides)
+
+
+def packed(*overrides, connector=CONNECTOR):
+    return pack(tool(*overrides), connector)
+
+
+def fd_jacobian(fun, x, rel=1e-6):
+    """Central-difference Jacobian of fun at x (for checking the analytic one)."""
+    from crimp_twin.model.simulate import tolerances
+    _, typical = tolerances(tool(), atol_scale=1.0)
+    n = x.size
+    jac = np.empty((n, n))
+    for j in range(n):
+        h = rel * max(abs(x[j]), 1e-3 * typical[j])
+        xp = x.copy()
+        xm = x.copy()
+        xp[j] += h
+        xm[j] -= h
+        jac[:, j] = (fun(xp) - fun(xm)) / (2.0 * h)
+    return jac
