@@ -77,7 +77,10 @@ def run_main(prog, add_arguments, body, argv=None, description=None):
     """Parse ``argv`` and run ``body(args)``; user errors become one line and exit 2."""
     parser = ArgumentParser(prog=prog, description=description)
     add_arguments(parser)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2): a status, not a raise
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     try:
         return body(args)
     except (UsageError, ParamError) as exc:

@@ -1,0 +1,12 @@
+# Parameters of the crimp_twin node (ros2 run crimp_twin sim --ros-args --params-file
+# config/sim.yaml). The values are the defaults; docs/node.md describes each one.
+# params_file (the tool parameter file) defaults to the packaged M18 file; cutoff_pressure_bar
+# and initial_voltage_v default to that file's cutoff and the pack's nominal voltage.
+crimp_twin:
+  ros__parameters:
+    connector: 750mcm_cu_splice
+    initial_voltage_v: 18.0
+    cutoff_pressure_bar: 690.0
+    publish_rate_hz: 100.0
+    real_time_factor: 1.0
+    max_lag_s: 0.1

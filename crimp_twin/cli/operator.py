@@ -1,0 +1,212 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``operator``: a scripted tool operator: press, wait for the cutoff, release, retract."""
+
+import sys
+import time
+
+from .common import (ArgumentParser, EXIT_FAIL, EXIT_OK, EXIT_USAGE, positive_float,
+                     positive_int, voltage)
+
+DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, wait for '
+               'CUTOFF, release, hold the release trigger, repeat. Prints each crimp\'s '
+               'time (press to CUTOFF, on this node\'s clock) and energy (the energy topic '
+               'at CUTOFF minus at the press).')
+
+
+class OperatorTimeout(Exception):
+    """The tool did not reach the awaited state in time."""
+
+
+def add_arguments(parser):
+    parser.add_argument('--crimps', type=positive_int, default=1,
+                        help='number of crimps (default: %(default)s)')
+    parser.add_argument('--timeout', type=positive_float, default=60.0, metavar='S',
+                        help='longest wait for the sim to appear and for each cutoff, in '
+                             'seconds (default: %(default)s)')
+    parser.add_argument('--retract-s', type=positive_float, default=2.0, metavar='S',
+                        help='how long to hold the release trigger after each crimp '
+                             '(default: %(default)s)')
+    parser.add_argument('--voltage', type=voltage, default=None, metavar='V',
+                        help='publish this battery voltage before each crimp')
+
+
+def make_operator_node(context=None):
+    """Return the operator node: command publishers and state/energy subscriptions."""
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Bool, Float64, String
+
+    from ..node.sim_node import COMMAND_QOS, STATE_QOS
+
+    class OperatorNode(Node):
+        """Publishes the operator's inputs; remembers the latest state and energy."""
+
+        def __init__(self):
+            super().__init__('crimp_operator', context=context)
+            self.trigger = self.create_publisher(Bool, 'trigger', COMMAND_QOS)
+            self.retract = self.create_publisher(Bool, 'retract', COMMAND_QOS)
+            self.voltage = self.create_publisher(Float64, 'battery_voltage', COMMAND_QOS)
+            self.state = None
+            self.state_ns = 0
+            self.energy = None
+            self.energy_count = 0
+            self.create_subscription(String, 'tool_state', self._on_state, STATE_QOS)
+            self.create_subscription(Float64, 'energy', self._on_energy, qos_profile_sensor_data)
+
+        def now_ns(self):
+            return self.get_clock().now().nanoseconds
+
+        def _on_state(self, msg):
+            self.state = msg.data
+            self.state_ns = self.now_ns()
+
+        def _on_energy(self, msg):
+            self.energy = msg.data
+            self.energy_count += 1
+
+        def press(self, publisher, value):
+            publisher.publish(Bool(data=bool(value)))
+
+    return OperatorNode()
+
+
+class Script:
+    """The operator's script on one node, spun in the calling thread."""
+
+    def __init__(self, node, executor, *, timeout_s, retract_s, voltage_v=None, out=None):
+        self.node = node
+        self.executor = executor
+        self.timeout_s = timeout_s
+        self.retract_s = retract_s
+        self.voltage_v = voltage_v
+        self.out = out or sys.stdout
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.01, max(end - time.monotonic(), 0.0)))
+
+    def wait(self, what, predicate, timeout_s=None):
+        """Spin until ``predicate()`` holds; OperatorTimeout after the timeout."""
+        timeout_s = self.timeout_s if timeout_s is None else timeout_s
+        end = time.monotonic() + timeout_s
+        while not predicate():
+            if time.monotonic() > end:
+                raise OperatorTimeout('timed out after %g s waiting for %s (tool_state %s)'
+                                      % (timeout_s, what, self.node.state))
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def connect(self):
+        """Wait for the sim: its tool_state, and our publishers matched to its subscriptions."""
+        node = self.node
+        pubs = [node.trigger, node.retract] + ([node.voltage] if self.voltage_v is not None
+                                               else [])
+        self.wait('the sim (tool_state and input subscriptions)',
+                  lambda: node.state is not None and node.energy is not None
+                  and all(p.get_subscription_count() > 0 for p in pubs))
+        if node.state == 'FAULT':
+            raise OperatorTimeout('the sim is in FAULT; call its ~/reset service')
+        node.press(node.trigger, False)
+        node.press(node.retract, False)
+        self.wait('IDLE', lambda: node.state == 'IDLE')
+
+    def crimp(self):
+        """Run one crimp; return (time_s, energy_j)."""
+        node = self.node
+        if self.voltage_v is not None:
+            node.voltage.publish(convert_float(self.voltage_v))
+            self.spin_for(0.05)
+        count = node.energy_count
+        self.wait('an energy reading', lambda: node.energy_count > count)
+        e_press = node.energy
+        t_press = node.now_ns()
+        node.press(node.trigger, True)
+        self.wait('CUTOFF', lambda: node.state in ('CUTOFF', 'FAULT'))
+        if node.state == 'FAULT':
+            raise OperatorTimeout('the sim went to FAULT during the crimp')
+        t_cut = node.state_ns
+        count = node.energy_count
+        self.wait('an energy reading after CUTOFF', lambda: node.energy_count > count)
+        e_cut = node.energy
+        node.press(node.trigger, False)
+        self.wait('IDLE after releasing the trigger', lambda: node.state == 'IDLE')
+        node.press(node.retract, True)
+        self.wait('RETRACTING', lambda: node.state == 'RETRACTING')
+        self.spin_for(self.retract_s)
+        node.press(node.retract, False)
+        self.wait('IDLE after the retract', lambda: node.state == 'IDLE')
+        return (t_cut - t_press) * 1e-9, e_cut - e_press
+
+    def run(self, crimps):
+        """Connect and run ``crimps`` crimps, printing each; return [(time_s, energy_j)]."""
+        self.connect()
+        results = []
+        for i in range(crimps):
+            t, e = self.crimp()
+            results.append((t, e))
+            print('crimp %d: %.3f s, %.1f J' % (i + 1, t, e), file=self.out, flush=True)
+        return results
+
+
+def convert_float(value):
+    from std_msgs.msg import Float64
+    return Float64(data=float(value))
+
+
+def main(argv=None):
+    """Run the script; exit status 0, 1 on a timeout or fault, 2 on bad arguments."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prog = 'operator'
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.utilities import remove_ros_args
+
+    parser = ArgumentParser(prog=prog, description=DESCRIPTION)
+    add_arguments(parser)
+    try:
+        own = remove_ros_args([prog] + argv)[1:]
+    except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)
+        print('%s: error: %s' % (prog, str(exc).splitlines()[0]), file=sys.stderr)
+        return EXIT_USAGE
+    args = parser.parse_args(own)
+    rclpy.init(args=[prog] + argv)
+    node = None
+    try:
+        node = make_operator_node()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        script = Script(node, executor, timeout_s=args.timeout, retract_s=args.retract_s,
+                        voltage_v=args.voltage)
+        results = script.run(args.crimps)
+        if len(results) > 1:
+            print('mean: %.3f s, %.1f J over %d crimps'
+                  % (sum(r[0] for r in results) / len(results),
+                     sum(r[1] for r in results) / len(results), len(results)))
+        return EXIT_OK
+    except OperatorTimeout as exc:
+        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        return EXIT_FAIL
+    except (KeyboardInterrupt, ExternalShutdownException):
+        print('%s: interrupted' % prog, file=sys.stderr)
+        return 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

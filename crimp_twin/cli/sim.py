@@ -1,0 +1,79 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``sim``: run the crimp_twin node (``ros2 run crimp_twin sim [--ros-args ...]``)."""
+
+import sys
+
+from .common import ArgumentParser, EXIT_OK, EXIT_USAGE
+from ..model.params import ParamError
+
+DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
+               '--ros-args --params-file FILE (see config/sim.yaml) or -p NAME:=VALUE.')
+EPILOG = ('example: sim --ros-args --params-file config/sim.yaml '
+          '-p cutoff_pressure_bar:=30.0 -r __ns:=/tool1')
+
+
+def add_arguments(parser):
+    """Add the options of ``sim`` (none besides the ROS arguments, which rclpy parses)."""
+    parser.epilog = EPILOG
+
+
+def _rcl_message(exc):
+    """Return rcl's error text without the C source locations it appends."""
+    return str(exc).splitlines()[0].split(', at /')[0]
+
+
+def main(argv=None):
+    """Run the node until SIGINT or SIGTERM; exit status 0, or 2 for a bad parameter."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prog = 'sim'
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.utilities import remove_ros_args
+
+    parser = ArgumentParser(prog=prog, description=DESCRIPTION)
+    add_arguments(parser)
+    try:
+        own = remove_ros_args([prog] + argv)[1:]
+    except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)
+        print('%s: error: %s' % (prog, _rcl_message(exc)), file=sys.stderr)
+        return EXIT_USAGE
+    parser.parse_args(own)
+    try:
+        rclpy.init(args=[prog] + argv)
+    except Exception as exc:  # noqa: B902
+        print('%s: error: %s' % (prog, _rcl_message(exc)), file=sys.stderr)
+        return EXIT_USAGE
+    node = None
+    try:
+        from ..node.sim_node import SimNode
+        node = SimNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except ParamError as exc:
+        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        return EXIT_USAGE
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return EXIT_OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())

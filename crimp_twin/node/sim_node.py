@@ -1,0 +1,396 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``crimp_twin`` node: the crimper model as a live ROS component.
+
+The class only wires parameters, subscriptions, publishers, timers and the reset
+service; the pacing arithmetic lives in ``realtime``, the checks in ``settings`` and the
+message conversions in ``convert``.  All callbacks share the node's default (mutually
+exclusive) callback group, so the model is never stepped from two threads at once,
+whatever executor spins the node.
+"""
+
+import math
+import time
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from rclpy.time import Time
+from rclpy.timer import TimerInfo
+from std_msgs.msg import Bool, Float64
+from std_srvs.srv import Trigger
+
+from . import convert, realtime, settings
+from ..config import default_params_file, load_tool
+from ..model.params import ParamError
+from ..model.simulate import IntegrationError
+from ..model.stepper import Stepper
+
+NODE_NAME = 'crimp_twin'
+FRAME_ID = 'crimp_twin'
+DIAGNOSTICS_PERIOD_S = 1.0
+# Diagnostics stay at WARN this long after a rejected input or a jump ahead [s].
+WARN_HOLD_S = 5.0
+# Rate limit of the warnings about rejected inputs and jumps ahead [s].
+WARN_THROTTLE_S = 5.0
+# Late ticks in one diagnostics window above this share make the status WARN [%].
+LATE_WARN_PERCENT = 1.0
+
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+
+
+def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
+    """Load (or compile) the model's kernels on a throwaway stepper, for a punctual start."""
+    stepper = Stepper(tool, connector, voltage_v=voltage_v,
+                      cutoff_pressure_pa=cutoff_pressure_pa)
+    stepper.set_input(trigger=True)
+    stepper.step_until(0.01)
+    stepper.set_input(trigger=False, retract=True)
+    stepper.step_until(0.02)
+    stepper.outputs()
+
+
+class SimNode(Node):
+    """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
+
+    def __init__(self, node_name=NODE_NAME, **kwargs):
+        super().__init__(node_name, **kwargs)
+        try:
+            self._setup()
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    # -- wiring -------------------------------------------------------------------------
+
+    def _setup(self):
+        path = settings.text('params_file', self._declare('params_file', default_params_file()))
+        try:
+            self.tool = load_tool(path or None)
+        except ParamError as exc:
+            raise ParamError("parameter 'params_file': %s" % exc) from None
+        tool = self.tool
+        self.connector = settings.check_connector(
+            tool, self._declare('connector', settings.DEFAULT_CONNECTOR))
+        voltage = settings.check_voltage(
+            tool, self._declare('initial_voltage_v', tool.battery.nominal_voltage_v))
+        self.cutoff_pressure_pa = settings.check_cutoff_bar(
+            tool, self._declare('cutoff_pressure_bar',
+                                tool.electronics.cutoff_pressure_pa / 1e5))
+        self.pacing = settings.check_pacing(
+            self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ),
+            self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR),
+            self._declare('max_lag_s', settings.DEFAULT_MAX_LAG_S))
+
+        self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
+                               % (tool.name, self.connector, voltage,
+                                  self.cutoff_pressure_pa / 1e5))
+        warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
+        self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
+                               cutoff_pressure_pa=self.cutoff_pressure_pa)
+        self.sample_period_s = self.stepper.sample_period_s
+        self._atm_pa = tool.fluid.atmospheric_pressure_pa
+        self._sensor_variance = tool.electronics.sensor_noise_pa ** 2
+
+        self.inputs = realtime.InputQueue(self.sample_period_s, voltage_v=voltage)
+        self.stats = realtime.TickStats()
+        self.fault = None
+        self.state = None
+        self.inputs_received = 0
+        self.rejected_inputs = 0
+        self.last_rejection = ''
+        self.crimps = []
+        self._applied_trigger = False
+        self._press_energy_j = 0.0
+        self._last_cutoff_s = None
+        self._warn_until = 0.0
+        self._last_clock_ns = 0
+        self._anchor_stale = True
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.model_clock = realtime.ModelClock(self.get_clock().now().nanoseconds,
+                                               self.stepper.t, self._effective_rtf())
+
+        stream = qos_profile_sensor_data
+        self._pub_pump = self.create_publisher(convert.FluidPressure, 'pump_pressure', stream)
+        self._pub_cyl = self.create_publisher(convert.FluidPressure, 'cylinder_pressure',
+                                              stream)
+        self._pub_sensor = self.create_publisher(convert.FluidPressure, 'pressure_sensor',
+                                                 stream)
+        self._pub_ram = self.create_publisher(convert.JointState, 'ram', stream)
+        self._pub_motor = self.create_publisher(convert.JointState, 'motor', stream)
+        self._pub_current = self.create_publisher(Float64, 'motor_current', stream)
+        self._pub_energy = self.create_publisher(Float64, 'energy', stream)
+        self._pub_state = self.create_publisher(convert.String, 'tool_state', STATE_QOS)
+        self._pub_diag = self.create_publisher(convert.DiagnosticArray, '/diagnostics',
+                                               DIAGNOSTICS_QOS)
+        self.create_subscription(Bool, 'trigger', self._on_trigger, COMMAND_QOS)
+        self.create_subscription(Bool, 'retract', self._on_retract, COMMAND_QOS)
+        self.create_subscription(Float64, 'battery_voltage', self._on_voltage, COMMAND_QOS)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self._publish_state(realtime.IDLE)
+        self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
+        # diagnostics on the steady clock: reported even while a simulated clock stands
+        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
+                                             clock=self._steady)
+        self.get_logger().info('ready: %g Hz, real-time factor %g%s'
+                               % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
+                                  ' (ignored: use_sim_time)' if self._sim_time() else ''))
+
+    def _declare(self, name, default):
+        spec = next(s for s in settings.SPECS if s.name == name)
+        descriptor = ParameterDescriptor(description=spec.description,
+                                         read_only=spec.read_only, dynamic_typing=True)
+        return self.declare_parameter(name, default, descriptor).value
+
+    def _sim_time(self):
+        return bool(self.get_parameter('use_sim_time').value)
+
+    def _effective_rtf(self):
+        return 1.0 if self._sim_time() else self.pacing.real_time_factor
+
+    # -- inputs -------------------------------------------------------------------------
+
+    def _model_now(self):
+        return self.model_clock.model_time(self.get_clock().now().nanoseconds)
+
+    def _on_trigger(self, msg):
+        self.inputs_received += 1
+        self.inputs.put(realtime.TRIGGER, msg.data, self._model_now())
+
+    def _on_retract(self, msg):
+        self.inputs_received += 1
+        self.inputs.put(realtime.RETRACT, msg.data, self._model_now())
+
+    def _on_voltage(self, msg):
+        self.inputs_received += 1
+        problem = settings.voltage_problem(self.tool, msg.data)
+        if problem is not None:
+            self._reject('battery_voltage %s: kept %g V'
+                         % (problem, self.inputs.latest[realtime.VOLTAGE]))
+            return
+        self.inputs.put(realtime.VOLTAGE, msg.data, self._model_now())
+
+    def _reject(self, why):
+        self.rejected_inputs += 1
+        self.last_rejection = why
+        self._warn_until = time.monotonic() + WARN_HOLD_S
+        self.get_logger().warning('rejected %s (%d rejected so far)'
+                                  % (why, self.rejected_inputs),
+                                  throttle_duration_sec=WARN_THROTTLE_S)
+
+    def _apply(self, kind, value):
+        if kind == realtime.TRIGGER:
+            if value and not self._applied_trigger:
+                self._press_energy_j = self.stepper.outputs()['energy_j']
+            self._applied_trigger = value
+            self.stepper.set_input(trigger=value)
+        elif kind == realtime.RETRACT:
+            self.stepper.set_input(retract=value)
+        else:
+            self.stepper.set_input(voltage_v=value)
+
+    # -- the real-time loop -------------------------------------------------------------
+
+    def _on_tick(self, info: TimerInfo = None):
+        clock_ns = self.get_clock().now().nanoseconds
+        if clock_ns <= 0:
+            return  # use_sim_time and no /clock yet
+        if self._anchor_stale or clock_ns < self._last_clock_ns:
+            # first tick, clock source switched or the clock jumped back: carry on from here
+            self.model_clock.restart(clock_ns, self.stepper.t, self._effective_rtf())
+            self._anchor_stale = False
+            lateness_s = 0.0
+        elif info is not None:
+            lateness_s = max(0.0, (clock_ns - info.expected_call_time.nanoseconds) * 1e-9)
+        else:
+            lateness_s = 0.0
+        self._last_clock_ns = clock_ns
+        ts = self.sample_period_s
+        target = self.model_clock.model_time(clock_ns)
+        backlog = target - self.stepper.t
+        skipped = 0.0
+        if backlog > self.pacing.max_lag_s:
+            skipped = backlog
+            self.stepper.skip_to(target)
+            self._warn_until = time.monotonic() + WARN_HOLD_S
+            self.get_logger().warning(
+                'model %.0f ms behind the clock (max_lag_s %g): jumped ahead, state held'
+                % (1e3 * backlog, self.pacing.max_lag_s), throttle_duration_sec=WARN_THROTTLE_S)
+        events = self.inputs.pop_all()
+        if self.fault is None:
+            try:
+                budget = int(math.ceil(self.pacing.max_lag_s / ts)) + 1
+                for t_event, kind, value in events:
+                    budget -= self.stepper.step_until(t_event - ts, max_samples=max(budget, 0))
+                    self._apply(kind, value)
+                self.stepper.step_until(target - ts, max_samples=max(budget, 0))
+            except IntegrationError as exc:
+                self._enter_fault(exc)
+        if self.fault is not None:
+            for _, kind, value in events:
+                self._apply(kind, value)
+            self.stepper.skip_to(target)
+        reached = self.stepper.t > target - ts - 1e-9
+        out = self.stepper.outputs()
+        self._note_crimp(out)
+        if self.fault is None:
+            self._publish_streams(out)
+        self._publish_state(realtime.tool_state(out, self.fault is not None))
+        lag = self.model_clock.model_time(self.get_clock().now().nanoseconds) - self.stepper.t
+        self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
+                          reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
+                          skipped_s=skipped)
+
+    def _enter_fault(self, exc):
+        self.fault = str(exc)
+        self.get_logger().error('model failed, FAULT until ~/reset: %s' % exc)
+
+    def _note_crimp(self, out):
+        cut = out['cutoff_time_s']
+        if cut is None or cut == self._last_cutoff_s:
+            return
+        self._last_cutoff_s = cut
+        start = out['trigger_time_s'] if out['trigger_time_s'] is not None else cut
+        record = realtime.CrimpRecord(
+            trigger_time_s=start, cutoff_time_s=cut, crimp_time_s=cut - start,
+            energy_j=out['energy_j'] - self._press_energy_j)
+        self.crimps.append(record)
+        self.get_logger().info('cutoff: crimp %d took %.3f s, %.1f J'
+                               % (len(self.crimps), record.crimp_time_s, record.energy_j))
+
+    def _publish_streams(self, out):
+        stamp = Time(nanoseconds=self.model_clock.clock_ns(out['t'])).to_msg()
+        atm = self._atm_pa
+        self._pub_pump.publish(convert.fluid_pressure(stamp, FRAME_ID, out['pump_pressure_pa'],
+                                                      atm))
+        self._pub_cyl.publish(convert.fluid_pressure(stamp, FRAME_ID,
+                                                     out['cylinder_pressure_pa'], atm))
+        self._pub_sensor.publish(convert.fluid_pressure(stamp, FRAME_ID, out['sensor_pa'], atm,
+                                                        self._sensor_variance))
+        self._pub_ram.publish(convert.joint_state(stamp, FRAME_ID, 'ram', out['ram_position_m'],
+                                                  out['ram_velocity_m_s'], out['ram_force_n']))
+        self._pub_motor.publish(convert.joint_state(
+            stamp, FRAME_ID, 'motor', out['motor_angle_rad'], out['motor_speed_rad_s'],
+            out['motor_torque_nm']))
+        self._pub_current.publish(convert.float64(out['motor_current_a']))
+        self._pub_energy.publish(convert.float64(out['energy_j']))
+
+    def _publish_state(self, state):
+        if state == self.state:
+            return
+        if self.state is not None:
+            self.get_logger().info('%s -> %s' % (self.state, state))
+        self.state = state
+        self._pub_state.publish(convert.string(state))
+
+    # -- reset, diagnostics, parameters -------------------------------------------------
+
+    def _on_reset(self, request, response):
+        self.stepper.reset()
+        self.fault = None
+        self._press_energy_j = 0.0
+        self._last_cutoff_s = None
+        self._publish_state(realtime.tool_state(self.stepper.outputs()))
+        response.success = True
+        response.message = 'model reset at model time %.3f s' % self.stepper.t
+        self.get_logger().info(response.message)
+        return response
+
+    def diagnostic_values(self):
+        """Return the diagnostics key-value pairs as a dict (also for tests and benches)."""
+        total = self.stats.total
+        last = self.crimps[-1] if self.crimps else None
+        return {
+            'state': self.state,
+            'model_time_s': float(self.stepper.t),
+            'real_time_factor': self._effective_rtf(),
+            'use_sim_time': self._sim_time(),
+            'publish_rate_hz': self.pacing.publish_rate_hz,
+            'voltage_v': self.inputs.latest[realtime.VOLTAGE],
+            'ticks': total.ticks,
+            'late_ticks': total.late,
+            'late_tick_percent': total.late_percent,
+            'lag_mean_ms': 1e3 * total.lag_mean_s,
+            'lag_max_ms': 1e3 * total.lag_max_s,
+            'backlog_max_ms': 1e3 * total.backlog_max_s,
+            'jump_aheads': total.skips,
+            'jumped_s': total.skipped_s,
+            'inputs_received': self.inputs_received,
+            'rejected_inputs': self.rejected_inputs,
+            'last_rejection': self.last_rejection,
+            'crimps': len(self.crimps),
+            'last_crimp_time_s': last.crimp_time_s if last else None,
+            'last_crimp_energy_j': last.energy_j if last else None,
+            'fault': self.fault or '',
+        }
+
+    def _on_diagnostics(self):
+        window = self.stats.roll_window()
+        values = self.diagnostic_values()
+        values['window_late_tick_percent'] = window.late_percent
+        values['window_lag_max_ms'] = 1e3 * window.lag_max_s
+        if self.fault is not None:
+            level, message = convert.ERROR, 'FAULT: %s' % self.fault
+        elif time.monotonic() < self._warn_until and self.last_rejection:
+            level, message = convert.WARN, 'rejected %s' % self.last_rejection
+        elif time.monotonic() < self._warn_until or window.late_percent > LATE_WARN_PERCENT:
+            level, message = convert.WARN, ('%.1f %% late ticks, %d jumps ahead (%.3f s)'
+                                            % (window.late_percent, window.skips,
+                                               window.skipped_s))
+        else:
+            level, message = convert.OK, 'running, %s' % self.state
+        self._pub_diag.publish(convert.diagnostics(
+            self.get_clock().now().to_msg(), name='%s: real-time model'
+            % self.get_fully_qualified_name(), hardware_id=self.tool.name, level=level,
+            message=message, values=values))
+
+    def _check_parameters(self, params):
+        changes = {p.name: p.value for p in params}
+        pacing = {name: changes.get(name, getattr(self.pacing, name))
+                  for name in settings.RUNTIME}
+        try:
+            settings.check_pacing(**pacing)
+        except ParamError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        names = {p.name for p in params}
+        if names & set(settings.RUNTIME):
+            old = self.pacing
+            self.pacing = settings.check_pacing(
+                **{n: self.get_parameter(n).value for n in settings.RUNTIME})
+            if self.pacing.publish_rate_hz != old.publish_rate_hz:
+                self.destroy_timer(self._timer)
+                self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
+            if self.pacing.real_time_factor != old.real_time_factor:
+                self.model_clock.rebase(self.get_clock().now().nanoseconds,
+                                        self._effective_rtf())
+        if 'use_sim_time' in names:
+            self._anchor_stale = True

@@ -1,0 +1,113 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The offline tools: crimp and sweep, their outputs and their one-line user errors."""
+
+import json
+import os
+import subprocess
+import sys
+
+from crimp_twin.cli import crimp as crimp_cli
+from crimp_twin.cli import sweep as sweep_cli
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_crimp_writes_json_and_plot(tmp_path, capsys):
+    js = tmp_path / 'c.json'
+    png = tmp_path / 'c.png'
+    assert crimp_cli.main(['--json', str(js), '--plot', str(png)]) == 0
+    data = json.loads(js.read_text())
+    for key in ('crimp_time_s', 'energy_j', 'cutoff_cylinder_pressure_pa',
+                'peak_pump_pressure_pa', 'ram_travel_m', 'ram_force_at_cutoff_n',
+                'mean_motor_torque_nm', 'crimps_per_charge', 'wall_time_s',
+                'real_time_factor'):
+        assert key in data
+    assert data['completed'] is True
+    assert data['crimps_per_charge'] == pytest.approx(129600.0 / data['energy_j'])
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert 'crimp time' in capsys.readouterr().out
+    assert not [p for p in os.listdir(tmp_path) if p.endswith('.part')]
+
+
+def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
+    assert crimp_cli.main(['--voltage', '2', '--time-limit', '1.0', '--json', '-']) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data['completed'] is False and 'time limit' in data['reason']
+
+
+@pytest.mark.parametrize('argv,match', [
+    (['--connector', 'nope'], "unknown connector 'nope'"),
+    (['--set', 'gear.nope=1'], "unknown parameter path 'gear.nope'"),
+    (['--set', 'gear.ratio'], 'expected KEY=VALUE'),
+    (['--set', 'gear.ratio=-3'], r'gear\.ratio: must be > 0'),
+    (['--params', '/no/such.yaml'], 'cannot read'),
+    (['--voltage', 'lots'], 'expected a voltage'),
+    (['--json', '/no/such/dir/x.json'], 'does not exist'),
+])
+def test_crimp_user_errors_are_one_line_exit_2(argv, match, capsys):
+    assert crimp_cli.main(argv + ['--time-limit', '0.5']) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err or __import__('re').search(match, err)
+    assert len(err.splitlines()) == 1 and 'Traceback' not in err
+
+
+def test_sweep_table2_monotonic_and_outputs(tmp_path):
+    js, csv_path, png = tmp_path / 's.json', tmp_path / 's.csv', tmp_path / 's.png'
+    rc = sweep_cli.main(['--jobs', '2', '--json', str(js), '--csv', str(csv_path),
+                         '--plot', str(png), '--quiet'])
+    assert rc == 0
+    data = json.loads(js.read_text())
+    assert len(data['designs']) == 11
+    assert data['energy_decreasing'] and data['time_decreasing']
+    asis = [r for r in data['designs'] if r['name'] == 'tool as is'][0]
+    rec = [r for r in data['designs'] if r['name'] == 'simulation 9'][0]
+    assert rec['energy_j'] < 0.8 * asis['energy_j']
+    assert csv_path.read_text().count('\n') == 12
+    assert png.stat().st_size > 1000
+
+
+def test_sweep_grid_with_one_failing_design(capsys):
+    # an efficiency of 1.5 is refused by the parameter checks: that design fails
+    rc = sweep_cli.main(['--grid', 'gear.efficiency=0.96,1.5', '--jobs', '2',
+                         '--json', '-', '--set', 'solver.time_limit_s=2.0'])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    assert [r['error'] is None for r in out['designs']] == [True, False]
+    assert 'gear.efficiency' in out['designs'][1]['error']
+
+
+@pytest.mark.parametrize('argv,match', [
+    (['--grid', 'gear.ratio'], 'expected KEY=V1,V2'),
+    (['--grid', 'gear.ratio=a,b'], 'values must be numbers'),
+    (['--grid', 'gear.nope=1,2'], "unknown parameter path 'gear.nope'"),
+    (['--connector', 'nope'], "unknown connector 'nope'"),
+    (['--jobs', '0'], 'expected an integer >= 1'),
+])
+def test_sweep_user_errors(argv, match, capsys):
+    assert sweep_cli.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1
+
+
+def test_python_dash_m_entry_point():
+    env = dict(os.environ, PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, '-m', 'crimp_twin', 'crimp', '--connector', 'x'],
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 2 and "unknown connector 'x'" in out.stderr
+    out = subprocess.run([sys.executable, '-m', 'crimp_twin', 'bogus'], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2

@@ -1,0 +1,79 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Conservation: oil volume (pump outflow = swept volume + compression) and energy."""
+
+from crimp_twin.model import fluid
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.states import P, S, Y
+from helpers import CONNECTOR, packed, tool
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope='module')
+def crimp():
+    return run_crimp(tool(), CONNECTOR)
+
+
+def test_cylinder_volume_balance(crimp):
+    """int Q_out dt = A_r (x_end - x_0) + int V_c dp_c / beta(p_c)."""
+    summary, res = crimp
+    prm = packed()
+    t = res.t
+    q_in = np.trapezoid(res.y[:, Y.Q_OUTLET] - res.y[:, Y.Q_RETURN], t)
+    swept = prm[P.A_R] * (res.x[-1, S.X_RAM] - res.x[0, S.X_RAM])
+    p = res.x[:, S.P_CYL]
+    vol = prm[P.V_CO] + prm[P.A_R] * res.x[:, S.X_RAM]
+    beta = np.array([fluid.bulk_modulus(pk, prm)[0] for pk in p])
+    g = vol / beta
+    compression = np.sum(0.5 * (g[1:] + g[:-1]) * np.diff(p))
+    assert compression > 0.05 * swept          # air and oil compliance matter here
+    assert q_in == pytest.approx(swept + compression, rel=0.01)
+
+
+def test_pump_chamber_volume_balance():
+    """
+    int (Q_in - Q_out) dt = int V_p dp_p / beta(p_p) + V_p(end) - V_p(0).
+
+    Volume flows are not conserved through the pump: oil drawn at reservoir pressure is
+    delivered compressed (air and liquid), a loss of several per cent at 690 bar.  The
+    pump pressure swings every stroke, so this runs with 10 kHz output.
+    """
+    over = ('electronics.sample_period_s=1e-4', 'solver.output_period_s=1e-4')
+    summary, res = run_crimp(tool(*over), CONNECTOR, cutoff_pressure_pa=300e5)
+    prm = packed(*over)
+    t = res.t
+    net = np.trapezoid(res.y[:, Y.Q_INLET] - res.y[:, Y.Q_OUTLET], t)
+    p = res.x[:, S.P_PUMP]
+    theta_s = res.x[:, S.THETA_M] / prm[P.R_GT]
+    vol = prm[P.V_PO] + prm[P.A_P] * prm[P.ECC] * (1.0 + np.cos(theta_s))
+    beta = np.array([fluid.bulk_modulus(pk, prm)[0] for pk in p])
+    g = vol / beta
+    compression = np.sum(0.5 * (g[1:] + g[:-1]) * np.diff(p))
+    drawn = np.trapezoid(res.y[:, Y.Q_INLET], t)
+    assert net > 0.02 * drawn               # the compression loss is real
+    assert net == pytest.approx(compression + vol[-1] - vol[0], rel=0.03)
+
+
+def test_energy_balance(crimp):
+    """Electrical energy >= work on the connector + every modelled loss."""
+    summary, _ = crimp
+    loss = summary.losses_j
+    accounted = (loss['application_work_j'] + loss['piston_damping_j'] + loss['gear_j']
+                 + loss['ram_damping_j'] + loss['motor_damping_j'])
+    assert summary.energy_j >= loss['shaft_work_j'] >= accounted
+    assert loss['application_work_j'] > 0.2 * summary.energy_j
+    # the shaft work is accounted for, up to valve throttling and compression losses
+    assert accounted > 0.85 * loss['shaft_work_j']

@@ -1,0 +1,48 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The model core imports neither rclpy nor rosbags: proved by making both unimportable."""
+
+import os
+import subprocess
+import sys
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+PROBE = '''
+import sys
+
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('rclpy', 'rosbags', 'std_msgs', 'sensor_msgs'):
+            raise ImportError('blocked: ' + name)
+        return None
+
+sys.meta_path.insert(0, Block())
+import crimp_twin.model
+import crimp_twin.model.crimp, crimp_twin.model.stepper, crimp_twin.config
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.config import load_tool
+s, _ = run_crimp(load_tool(), '750mcm_cu_splice', cutoff_pressure_pa=20e5)
+assert s.completed
+print('ok', sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags')))
+'''
+
+
+def test_model_runs_with_rclpy_and_rosbags_unimportable():
+    env = dict(os.environ, PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, '-c', PROBE], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == 'ok []'

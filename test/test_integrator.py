@@ -1,0 +1,116 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Integrator: the compiled fast path against references.
+
+* tight tolerance (rtol 1e-9) against the default settings, full crimp: 0.5 % on crimp
+  time and energy (issue: model core, item 7);
+* an independent integrator (scipy Radau at rtol 1e-10) on the same right-hand side;
+* the plain-Python reference path (the same kernels interpreted, NUMBA_DISABLE_JIT=1,
+  in a subprocess) across a cutoff, a trigger release and a retraction.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+from crimp_twin.model import rhs
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.simulate import InputSchedule, simulate, tolerances
+from crimp_twin.model.states import S
+from helpers import CONNECTOR, packed, tool
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+SCENARIO = '''
+import json, sys
+import numpy as np
+from crimp_twin.config import load_tool
+from crimp_twin.model.simulate import InputSchedule, simulate
+tool = load_tool(overrides=['cylinder.stroke_m=0.001'])
+sched = InputSchedule(np.array([0.0, 0.6, 0.65, 0.8]), np.array([1.0, 0.0, 0.0, 0.0]),
+                      np.array([18.0, 18.0, 18.0, 17.0]), np.array([0.0, 0.0, 1.0, 0.0]))
+r = simulate(tool, 'no_load', sched, 0.9, cutoff_pressure_pa=20e5, output_period_s=0.05)
+json.dump({'cutoff': r.cutoff_time_s, 'final': r.final_state.tolist(), 'x': r.x.tolist(),
+           'y': r.y.tolist(), 'motor_on': r.motor_on.tolist(), 'jit': __import__(
+               'crimp_twin.model._jit', fromlist=['DISABLED']).DISABLED}, sys.stdout)
+'''
+
+
+def _run_scenario(pure):
+    env = dict(os.environ)
+    env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
+    env['NUMBA_DISABLE_JIT'] = '1' if pure else '0'
+    out = subprocess.run([sys.executable, '-c', SCENARIO], env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    return json.loads(out.stdout)
+
+
+def test_plain_python_reference_path_agrees_with_compiled_path():
+    fast = _run_scenario(pure=False)
+    ref = _run_scenario(pure=True)
+    assert ref['jit'] is True and fast['jit'] is False
+    assert fast['cutoff'] == pytest.approx(ref['cutoff'], abs=1.5e-3)
+    assert fast['motor_on'] == ref['motor_on']            # same cutoff and release sequence
+    _, typical = tolerances(tool(), atol_scale=1.0)
+    xf, xr = np.array(fast['x']), np.array(ref['x'])
+    assert np.all(np.abs(xf - xr) <= 1e-3 * typical + 1e-3 * np.abs(xr))
+    assert fast['final'][S.ENERGY] == pytest.approx(ref['final'][S.ENERGY], rel=1e-3)
+    assert np.allclose(np.array(fast['y']), np.array(ref['y']), rtol=1e-2, atol=1e-3)
+
+
+def test_tight_tolerance_reference_agrees_on_crimp_time_and_energy():
+    t = tool()
+    default, _ = run_crimp(t, CONNECTOR)
+    tight, _ = run_crimp(t, CONNECTOR, rtol=1e-9, atol_scale=1e-9)
+    assert default.completed and tight.completed
+    assert default.crimp_time_s == pytest.approx(tight.crimp_time_s, rel=5e-3)
+    assert default.energy_j == pytest.approx(tight.energy_j, rel=5e-3)
+    assert default.ram_force_at_cutoff_n == pytest.approx(tight.ram_force_at_cutoff_n, rel=5e-3)
+
+
+def test_independent_integrator_agrees_on_free_running_segment():
+    """Rodas4 at default settings against scipy's Radau (rtol 1e-10) with the same RHS."""
+    t = tool()
+    prm = packed()
+    x0 = simulate(t, CONNECTOR, InputSchedule.constant(trigger=False), 0.001).final_state
+    t_end = 0.25
+    res = simulate(t, CONNECTOR, InputSchedule.constant(trigger=True, voltage_v=18.0), t_end,
+                   x0=x0)
+    u = np.array([1.0, 18.0, 0.0])
+    f = np.empty(x0.size)
+    jac = np.empty((x0.size, x0.size))
+
+    def fun(_t, x):
+        rhs.rhs_jac(x, u, prm, f, jac, False)
+        return f.copy()
+
+    def fjac(_t, x):
+        rhs.rhs_jac(x, u, prm, f, jac, True)
+        return jac.copy()
+
+    _, typical = tolerances(t, atol_scale=1.0)
+    ref = solve_ivp(fun, (0.0, t_end), x0, method='Radau', jac=fjac, rtol=1e-10,
+                    atol=1e-10 * typical, max_step=1e-3)
+    assert ref.success
+    xr = ref.y[:, -1]
+    xf = res.final_state
+    for s, tol in ((S.OMEGA_M, 1e-3), (S.THETA_M, 1e-4), (S.P_CYL, 1e-3), (S.X_RAM, 1e-3),
+                   (S.ENERGY, 1e-3)):
+        assert xf[s] == pytest.approx(xr[s], rel=tol), S(s).name

@@ -1,0 +1,262 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``validate BAG``: the synthetic reference passes, wrong twins fail, bad input exits 2."""
+
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from crimp_twin.bag.writer import BagRecorder, result_outputs, write_result_bag
+from crimp_twin.cli import validate
+from crimp_twin.config import load_tool
+from crimp_twin.model.simulate import InputSchedule, simulate
+
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data')
+REFERENCE = os.path.join(DATA, 'reference_750mcm')
+REFERENCE_SQLITE = os.path.join(DATA, 'reference_750mcm_sqlite3')
+
+
+def run(capsys, *argv):
+    rc = validate.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def metrics(path):
+    with open(path, encoding='utf-8') as fh:
+        doc = json.load(fh)
+    return {s['name']: s for s in doc['signals']}, doc
+
+
+@pytest.fixture(scope='module')
+def reference_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp('ref')
+    rc = validate.main([REFERENCE, '--report', str(out / 'ref'), '--quiet'])
+    return rc, out / 'ref'
+
+
+def test_reference_within_thresholds(reference_report):
+    rc, prefix = reference_report
+    assert rc == 0
+    sig, doc = metrics(str(prefix) + '.json')
+    assert doc['passed'] and doc['synthetic']
+    assert set(sig) == {'ram_position', 'cylinder_pressure', 'motor_current', 'energy'}
+    assert sig['energy']['derived']  # not recorded: voltage x current
+    assert sig['ram_position']['max_pct'] < 2.0
+    assert sig['energy']['max_pct'] < 2.0
+    assert os.path.getsize(str(prefix) + '.png') > 10000
+    with open(str(prefix) + '.md', encoding='utf-8') as fh:
+        text = fh.read()
+    assert 'Synthetic recording' in text and '| Ram position |' in text
+
+
+def test_sqlite3_and_mcap_agree(reference_report, tmp_path, capsys):
+    _, prefix = reference_report
+    rc, _, _ = run(capsys, REFERENCE_SQLITE, '--report', tmp_path / 'sq', '--quiet')
+    assert rc == 0
+    a, doc_a = metrics(str(prefix) + '.json')
+    b, doc_b = metrics(str(tmp_path / 'sq') + '.json')
+    assert doc_a['storage'] == 'mcap' and doc_b['storage'] == 'sqlite3'
+    for name in a:
+        for field in ('samples', 'max_error', 'max_pct', 'rms_error', 'full_scale'):
+            assert a[name][field] == pytest.approx(b[name][field], rel=1e-12), (name, field)
+
+
+@pytest.mark.parametrize('override,flagged', [
+    ('gear.ratio=11.646', 'ram_position'),                       # gear ratio +10 %
+    ('electronics.cutoff_pressure_pa=65550000', 'cylinder_pressure'),  # cutoff -5 %
+])
+def test_wrong_parameter_is_flagged(capsys, tmp_path, override, flagged):
+    rc, out, _ = run(capsys, REFERENCE, '--set', override, '--out', tmp_path)
+    assert rc == 1
+    assert '**EXCEEDED**' in out
+    sig, doc = metrics(str(tmp_path / 'validate.json'))
+    assert not doc['passed'] and not sig[flagged]['passed']
+    assert doc['overrides'] == [override]
+
+
+def test_limit_options(capsys, tmp_path):
+    # a limit tighter than the instrument noise flags the reference itself
+    rc, out, _ = run(capsys, REFERENCE, '--max-pct', 'ram_position=0.01', '--quiet')
+    assert rc == 1
+    rc, _, err = run(capsys, REFERENCE, '--max-pct', 'speed=3')
+    assert rc == 2 and 'unknown signal' in err
+    bad = tmp_path / 'limits.yaml'
+    bad.write_text('thresholds:\n  ram_position: {max_pct: -1}\n')
+    rc, _, err = run(capsys, REFERENCE, '--thresholds', bad)
+    assert rc == 2 and str(bad) in err and len(err.strip().splitlines()) == 1
+
+
+# -- small bags for the bad-input cases ------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def tool():
+    return load_tool()
+
+
+@pytest.fixture(scope='module')
+def short_run(tool):
+    sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
+                          np.array([0.0, 0.0]))
+    return simulate(tool, '750mcm_cu_splice', sched, 1.0)
+
+
+def custom_bag(path, tool, res, *, topics=None, names=None, nan_every=0, backwards_at=None,
+               all_nan=False, write=True):
+    rec = BagRecorder(str(path), topics=topics, names=names,
+                      atmospheric_pa=tool.fluid.atmospheric_pressure_pa)
+    with rec:
+        if not write:
+            return str(path)
+        rec.write_inputs(0.0, trigger=False, retract=False, voltage_v=18.0)
+        rec.write_inputs(0.1, trigger=True)
+        for i in range(0, res.t.size, 10):
+            out = result_outputs(res, i)
+            t = float(res.t[i])
+            if all_nan or (nan_every and (i // 10) % nan_every == 1):
+                out['ram_position_m'] = float('nan')
+            if backwards_at is not None and i == backwards_at:
+                t -= 0.05
+            rec.write_outputs(t, out)
+    return str(path)
+
+
+def assert_one_line(err, *needles):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert 'Traceback' not in err
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+
+
+def test_twin_bag_matches_twin(capsys, tmp_path, tool, short_run):
+    path = write_result_bag(short_run, tool, str(tmp_path / 'twin'), rate_hz=200.0)
+    rc, _, _ = run(capsys, path, '--report', tmp_path / 'r', '--quiet')
+    assert rc == 0
+    sig, _ = metrics(str(tmp_path / 'r.json'))
+    assert set(sig) == {'ram_position', 'cylinder_pressure', 'pump_pressure',
+                        'sensor_pressure', 'motor_current', 'energy'}
+    assert not sig['energy']['derived']
+    for s in sig.values():
+        assert s['max_pct'] < 0.5, s
+
+
+@pytest.mark.parametrize('distro', ['humble', 'jazzy', 'kilted'])
+def test_distro_bags_validate(capsys, distro):
+    rc, out, err = run(capsys, os.path.join(DATA, 'twin_%s' % distro), '--quiet')
+    assert rc == 0, err
+
+
+def test_missing_topic(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, topics=['battery_voltage', 'ram'])
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/trigger', 'not in the bag')
+    rc, _, err = run(capsys, os.path.join(DATA, 'twin_jazzy'), '--map', 'ram=/tool/ram')
+    assert rc == 2
+    assert_one_line(err, 'twin_jazzy', '/tool/ram', 'not in the bag')
+
+
+def test_map_renamed_topics(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run,
+                      names={'trigger': '/tool/trigger', 'ram': '/tool/ram'})
+    rc, _, err = run(capsys, path, '--quiet')
+    assert rc == 2 and '/trigger' in err
+    rc, _, err = run(capsys, path, '--map', 'trigger=/tool/trigger', '--map',
+                     'ram=tool/ram', '--quiet')
+    assert rc == 0, err
+
+
+def test_wrong_message_type(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run,
+                      topics=['trigger', 'battery_voltage', 'motor_current'],
+                      names={'motor_current': '/ram'})
+    rc, _, err = run(capsys, path, '--map', 'ram=/ram')
+    assert rc == 2
+    assert_one_line(err, path, '/ram', 'std_msgs/msg/Float64', 'sensor_msgs/msg/JointState')
+
+
+def test_empty_bag(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, write=False)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/trigger', 'empty bag')
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_truncated_file(capsys, tmp_path, tool, short_run, storage):
+    path = write_result_bag(short_run, tool, str(tmp_path / 'b'), storage=storage)
+    name = os.path.join(path, 'b.' + ('mcap' if storage == 'mcap' else 'db3'))
+    size = os.path.getsize(name)
+    with open(name, 'r+b') as fh:
+        fh.truncate(size // 2)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/trigger', 'truncated or corrupt')
+
+
+def test_garbage_file(capsys, tmp_path):
+    path = tmp_path / 'junk'
+    shutil.copytree(os.path.join(DATA, 'twin_jazzy'), path)
+    (path / 'twin_jazzy.mcap').write_bytes(b'\x89MCAP0\r\n' + b'\x00' * 100)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, str(path), 'truncated or corrupt')
+
+
+def test_no_such_bag(capsys, tmp_path):
+    rc, _, err = run(capsys, tmp_path / 'nope')
+    assert rc == 2
+    assert_one_line(err, 'nope', 'no such bag')
+
+
+def test_backwards_timestamps(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, backwards_at=500)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, 'backwards')
+    assert '/ram' in err or '/pump_pressure' in err
+
+
+def test_nan_samples_are_excluded_and_counted(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, nan_every=4)
+    rc, _, err = run(capsys, path, '--report', tmp_path / 'r', '--quiet')
+    assert rc == 0, err
+    sig, _ = metrics(str(tmp_path / 'r.json'))
+    assert sig['ram_position']['nan_excluded'] == 25
+    assert sig['ram_position']['samples'] == 101 - 25
+    assert sig['cylinder_pressure']['nan_excluded'] == 0
+
+
+def test_all_nan_is_unusable(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, all_nan=True)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/ram', 'NaN')
+
+
+def test_trigger_never_pressed(capsys, tmp_path, tool, short_run):
+    path = str(tmp_path / 'b')
+    rec = BagRecorder(path, topics=['trigger', 'battery_voltage', 'ram'])
+    with rec:
+        rec.write_inputs(0.0, trigger=False, voltage_v=18.0)
+        rec.write_outputs(0.0, result_outputs(short_run, 0))
+        rec.write_outputs(0.5, result_outputs(short_run, 1))
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/trigger', 'never pressed')
