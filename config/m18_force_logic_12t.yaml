@@ -9,13 +9,13 @@ tool:
 
 motor:
   inductance_h: {value: 6.0e-5, unit: H, provenance: "assumed: phase inductance of an 18 V power-tool BLDC motor, 20-100 uH"}
-  resistance_ohm: {value: 0.23934, unit: ohm, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  resistance_ohm: {value: 0.217248, unit: ohm, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
   back_emf_v_s_per_rad: {value: 0.009, unit: V s/rad, provenance: "assumed: no-load speed 18 V / K_b = 2000 rad/s (19,000 rpm), typical of M18 tools"}
   torque_constant_n_m_per_a: {value: 0.009, unit: N m/A, provenance: "assumed: equal to K_b in SI (ideal DC machine)"}
   inertia_kg_m2: {value: 1.5e-5, unit: kg m^2, provenance: "assumed: rotor, pinion and first gear stage reflected to the motor"}
   damping_n_m_s_per_rad: {value: 2.0e-6, unit: N m s/rad, provenance: "assumed: bearing and windage drag, 4 mN m at 2000 rad/s"}
   current_slope_a_per_n_m: {value: 120.0, unit: A/(N m), provenance: "assumed: c_is >= 1/K_b = 111 so electrical power >= shaft power"}
-  current_offset_a: {value: 0.349267, unit: A, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  current_offset_a: {value: 0.313178, unit: A, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
   off_decay_time_s: {value: 2.0e-4, unit: s, provenance: "assumed: winding current decay through the freewheel path when the bridge opens"}
 
 gear:
@@ -25,9 +25,9 @@ gear:
 
 pump:
   piston_diameter_m: {value: 6.693e-3, unit: m, provenance: "paper: Table 2, tool as is"}
-  eccentric_m: {value: 0.00264962, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  eccentric_m: {value: 0.00264692, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
   piston_mass_kg: {value: 6.0e-3, unit: kg, provenance: "assumed: steel piston 6.7 mm x 20 mm with retainer"}
-  piston_damping_per_circumference_n_s_per_m2: {value: 43479.6, unit: N s/m^2, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  piston_damping_per_circumference_n_s_per_m2: {value: 43620.5, unit: N s/m^2, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
   dead_volume_m3: {value: 1.5e-7, unit: m^3, provenance: "assumed: pump chamber at top dead centre plus valve cavities and drillings"}
 
 inlet_valve:
@@ -107,7 +107,7 @@ connectors:
   750mcm_cu_splice:
     model: power_law
     description: 750 MCM copper splice, the paper's validation crimp
-    contact_position_m: {value: 0.00662226, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+    contact_position_m: {value: 0.00668872, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
     rated_force_n: {value: 110000.0, unit: N, provenance: "paper: rated force of the tool, reached at the end of the crimp"}
     travel_to_rated_m: {value: 0.022, unit: m, provenance: "assumed: crimp travel from die contact to rated force"}
     exponent: {value: 2.0, unit: '1', provenance: "assumed: force rising with the square of die travel"}

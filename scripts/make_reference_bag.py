@@ -38,8 +38,6 @@ import os
 import shutil
 import sys
 
-import numpy as np
-
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
@@ -48,6 +46,7 @@ from crimp_twin.bag.writer import BagRecorder, write_result_bag  # noqa: E402
 from crimp_twin.config import load_tool  # noqa: E402
 from crimp_twin.model.simulate import InputSchedule, simulate  # noqa: E402
 from crimp_twin.model.states import S, Y  # noqa: E402
+import numpy as np  # noqa: E402
 
 CONNECTOR = '750mcm_cu_splice'
 VOLTAGE_V = 18.0
@@ -75,7 +74,7 @@ DESCRIPTION = ('SYNTHETIC recording, not measured data: a tight-tolerance (rtol 
 
 
 def reference_solve(tool):
-    """The 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff."""
+    """Solve the 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff."""
     sched = InputSchedule(np.array([0.0, PRESS_S]), np.array([0.0, 1.0]),
                           np.array([VOLTAGE_V, VOLTAGE_V]), np.array([0.0, 0.0]))
     return simulate(tool, CONNECTOR, sched, PRESS_S + tool.solver.time_limit_s,

@@ -18,16 +18,15 @@ import os
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-import yaml
-
 from crimp_twin.bag import BagError
 from crimp_twin.bag.reader import read_bag
 from crimp_twin.bag.writer import BagRecorder, partial_path, write_result_bag
 from crimp_twin.config import load_tool
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import S, Y
+import numpy as np
+import pytest
+import yaml
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data')
 ALL_OUTPUTS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor', 'ram', 'motor',

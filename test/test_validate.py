@@ -18,13 +18,12 @@ import json
 import os
 import shutil
 
-import numpy as np
-import pytest
-
 from crimp_twin.bag.writer import BagRecorder, result_outputs, write_result_bag
 from crimp_twin.cli import validate
 from crimp_twin.config import load_tool
 from crimp_twin.model.simulate import InputSchedule, simulate
+import numpy as np
+import pytest
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data')
 REFERENCE = os.path.join(DATA, 'reference_750mcm')
@@ -130,9 +129,8 @@ def custom_bag(path, tool, res, *, topics=None, names=None, nan_every=0, backwar
             t = float(res.t[i])
             if all_nan or (nan_every and (i // 10) % nan_every == 1):
                 out['ram_position_m'] = float('nan')
-            if backwards_at is not None and i == backwards_at:
-                t -= 0.05
-            rec.write_outputs(t, out)
+            stamp = t - 0.05 if backwards_at is not None and i == backwards_at else None
+            rec.write_outputs(t, out, stamp_s=stamp)
     return str(path)
 
 

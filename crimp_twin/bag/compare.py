@@ -173,7 +173,7 @@ def rising_edge(t, v):
 
 def build_schedule(rec, t0_ns, *, voltage_v=None):
     """
-    InputSchedule from the recorded inputs, model time 0 at ``t0_ns``.
+    Build the InputSchedule of the recorded inputs, model time 0 at ``t0_ns``.
 
     Returns (schedule, voltage source text, {topic: NaN count}).
     """
@@ -288,8 +288,8 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
     res = simulate(tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa)
     on = res.trigger > 0.5
     if not on.any():
-        raise BagError('%s: topic %s: the twin never saw the trigger press' % (rec.path,
-                                                                                trig.topic))
+        raise BagError('%s: topic %s: the twin never saw the trigger press'
+                       % (rec.path, trig.topic))
     twin_edge = float(res.t[int(np.argmax(on))])
     t_twin = res.t - twin_edge
     atm = tool.fluid.atmospheric_pressure_pa

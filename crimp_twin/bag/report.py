@@ -40,7 +40,7 @@ def _limit(v):
 
 
 def table(cmp):
-    """The Table 1 columns as Markdown lines."""
+    """Return the Table 1 columns as Markdown lines."""
     lines = ['| Signal | Topic | Samples | NaN excluded | Max error | Max % error | RMS(error) '
              '| RMS % | Full scale | Limit max % | Limit RMS % | Result |',
              '|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
@@ -54,7 +54,7 @@ def table(cmp):
 
 
 def markdown(cmp, title=None):
-    """The whole report as Markdown text."""
+    """Return the whole report as Markdown text."""
     out = ['# %s' % (title or 'Validation of the twin against `%s`' % cmp.bag), '']
     if cmp.synthetic:
         out += ['> **Synthetic recording**: this bag was generated from the model through '
@@ -71,8 +71,8 @@ def markdown(cmp, title=None):
         % (cmp.lead_s, cmp.model_time_s, cmp.wall_time_s),
         '- Twin cutoff: %s after the press' % (
             '%.3f s' % cmp.cutoff_time_s if math.isfinite(cmp.cutoff_time_s) else 'none'),
-        '- Error = twin - recorded (as the paper\'s Fig. 15); max %% error and RMS %% are '
-        'relative to the recorded signal\'s peak |value| over the compared window (full '
+        "- Error = twin - recorded (as the paper's Fig. 15); max % error and RMS % are "
+        "relative to the recorded signal's peak |value| over the compared window (full "
         'scale column); the twin is interpolated onto the recorded sample times.',
     ]
     if any(cmp.input_nan.values()):
@@ -87,7 +87,7 @@ def markdown(cmp, title=None):
             'Result: **%s**' % ('all signals within their limits' if cmp.passed
                                 else 'limits exceeded: ' + ', '.join(
                                     s.name for s in cmp.signals if not s.passed)),
-            '', 'For reference, the paper\'s Table 1 (model vs. the real tool):', '',
+            '', "For reference, the paper's Table 1 (model vs. the real tool):", '',
             '| Model Output | Max error | Max% error | RMS(error) |', '|---|---:|---:|---:|']
     out += ['| %s | %s | %s | %s |' % row for row in PAPER_TABLE_1]
     return '\n'.join(out) + '\n'

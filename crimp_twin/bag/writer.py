@@ -109,7 +109,7 @@ class BagRecorder:
 
     # -- lifecycle -------------------------------------------------------------------------
 
-    def open(self):
+    def open(self):  # noqa: A003  (the Writer and file idiom)
         """Create ``DIR.partial`` and register the topics."""
         for p in (self.path, self.partial):
             if os.path.lexists(p):
@@ -205,7 +205,7 @@ class BagRecorder:
         self.count += 1
 
     def metadata_text(self):
-        """The metadata as 'key: value' lines."""
+        """Return the metadata as 'key: value' lines."""
         return '\n'.join('%s: %s' % kv for kv in sorted(self.metadata.items()))
 
     def write_inputs(self, t_s, *, trigger=None, retract=None, voltage_v=None):
@@ -218,17 +218,18 @@ class BagRecorder:
         if voltage_v is not None:
             self.write('battery_voltage', t_s, f.float64(voltage_v))
 
-    def write_outputs(self, t_s, out):
+    def write_outputs(self, t_s, out, stamp_s=None):
         """
         Write one sample of every output topic from a ``Stepper.outputs()``-like dict.
 
         Keys used: pump_pressure_pa, cylinder_pressure_pa, sensor_pa (gauge Pa),
         ram_position_m, ram_velocity_m_s, ram_force_n, motor_angle_rad, motor_speed_rad_s,
         motor_torque_nm, motor_current_a, energy_j, and tool_state (a string) or the flags
-        motor_on, latched, retract.  tool_state is written when it changes.
+        motor_on, latched, retract.  tool_state is written when it changes.  ``stamp_s``:
+        header stamp if it differs from the log time ``t_s`` (e.g. the node clock).
         """
         f = self.factory
-        t_ns = convert.to_ns(t_s) + self.epoch_ns
+        t_ns = convert.to_ns(t_s if stamp_s is None else stamp_s) + self.epoch_ns
         atm = self.atmospheric_pa
         c = self._conns
         if 'pump_pressure' in c:
@@ -258,7 +259,7 @@ class BagRecorder:
 
 
 def result_rows(result, tool, rate_hz=None):
-    """Indices of the SimResult rows to record at ``rate_hz`` (default: every row)."""
+    """Return the SimResult rows to record at ``rate_hz`` (default: every row)."""
     n = result.t.size
     if n == 0:
         return np.arange(0)

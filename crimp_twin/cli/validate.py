@@ -23,7 +23,7 @@ from .common import (add_params_arguments, atomic_write, EXIT_FAIL, EXIT_OK, loa
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max %% error and '
-               'RMS error per signal (the paper\'s Table 1). Exit 0: all within the limits, '
+               "RMS error per signal (the paper's Table 1). Exit 0: all within the limits, "
                '1: a limit exceeded, 2: unusable input.')
 THRESHOLDS_FILE = 'validate.yaml'
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
@@ -44,7 +44,7 @@ def add_arguments(parser):
     parser.add_argument('--map', action='append', type=key_value, default=[],
                         metavar='KEY=TOPIC',
                         help='bag topic of a node topic, repeatable, e.g. '
-                             '--map trigger=/tool/trigger (keys: the node\'s topic names); '
+                             "--map trigger=/tool/trigger (keys: the node's topic names); "
                              'a mapped topic must be in the bag')
     parser.add_argument('--thresholds', metavar='FILE',
                         help='limits file (default: the packaged config/validate.yaml)')

@@ -1,0 +1,208 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark of the compiled hot path (``make bench``): prints and writes JSON.
+
+Measures, on one core unless stated:
+
+* the as-is 750 MCM crimp, cold (fresh numba cache: compile included) and warm;
+* start-up: ``crimp`` command start to its first integration step, cache warm;
+* the Table 2 sweep with 2 jobs;
+* peak resident memory of a full crimp recorded at 1 kHz;
+* the same model through ``scipy.integrate.solve_ivp(method='LSODA')`` with the
+  plain-Python right-hand side (NUMBA_DISABLE_JIT=1), over a segment of the crimp,
+  and the speed-up of the compiled path as a ratio of real-time factors.
+
+Each measurement runs in a fresh subprocess so caches and memory are honest.
+"""
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+CRIMP = r'''
+import json, resource, sys, time
+t0 = time.perf_counter()
+from crimp_twin.config import load_tool
+from crimp_twin.model.crimp import run_crimp
+tool = load_tool()
+s, r = run_crimp(tool, '750mcm_cu_splice')
+print(json.dumps({'wall_s': s.wall_time_s, 'sim_s': s.simulated_time_s,
+                  'crimp_time_s': s.crimp_time_s, 'energy_j': s.energy_j,
+                  'steps': s.steps, 'rows': int(r.t.size),
+                  'process_s': time.perf_counter() - t0,
+                  'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+'''
+
+STARTUP = r'''
+import json, sys, time
+t0 = float(sys.argv[1])
+import crimp_twin.model.driver as drv
+orig = drv.run
+first = []
+def wrapped(*a, **k):
+    if not first:
+        first.append(time.time())
+    return orig(*a, **k)
+drv.run = wrapped
+import crimp_twin.model.simulate as sim
+sim.driver.run = wrapped
+from crimp_twin.cli import crimp
+crimp.main(['--quiet', '--time-limit', '0.01'])
+print(json.dumps({'startup_s': first[0] - t0}))
+'''
+
+LSODA = r'''
+import json, sys, time
+import numpy as np
+from scipy.integrate import solve_ivp
+from crimp_twin.config import load_tool
+from crimp_twin.model import rhs
+from crimp_twin.model.params import pack
+from crimp_twin.model.simulate import initial_state, tolerances
+seg = float(sys.argv[1])
+tool = load_tool()
+prm = pack(tool, '750mcm_cu_splice')
+rtol, atol = tolerances(tool)
+u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0])
+calls = [0]
+def f(t, x):
+    calls[0] += 1
+    return rhs.rhs(t, x, u, prm)
+t0 = time.perf_counter()
+sol = solve_ivp(f, (0.0, seg), initial_state(tool), method='LSODA', rtol=rtol, atol=atol)
+wall = time.perf_counter() - t0
+print(json.dumps({'segment_s': seg, 'wall_s': wall, 'success': bool(sol.success),
+                  'rhs_calls': calls[0], 'steps': int(sol.t.size),
+                  'energy_j': float(sol.y[11, -1])}))
+'''
+
+SEGMENT = r'''
+import json, sys
+from crimp_twin.config import load_tool
+from crimp_twin.model.simulate import InputSchedule, simulate
+seg = float(sys.argv[1])
+tool = load_tool()
+simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), 0.01)
+r = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), seg)
+print(json.dumps({'segment_s': seg, 'wall_s': r.wall_time_s, 'energy_j': float(r.x[-1, 11])}))
+'''
+
+
+def _py(code, *args, env_extra=None, timeout=3600):
+    env = dict(os.environ)
+    env['PYTHONPATH'] = ROOT + os.pathsep + env.get('PYTHONPATH', '')
+    env.update(env_extra or {})
+    out = subprocess.run([sys.executable, '-c', code, *args], env=env, capture_output=True,
+                         text=True, timeout=timeout)
+    if out.returncode != 0:
+        raise SystemExit('benchmark step failed:\n' + out.stderr[-2000:])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def machine():
+    info = {'python': platform.python_version(), 'platform': platform.platform(),
+            'processor': platform.processor() or platform.machine(), 'cores': os.cpu_count()}
+    try:
+        with open('/proc/cpuinfo') as fh:
+            for line in fh:
+                if line.startswith('model name'):
+                    info['cpu'] = line.split(':', 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        import numba
+        import numpy
+        import scipy
+        info.update(numba=numba.__version__, numpy=numpy.__version__, scipy=scipy.__version__)
+    except ImportError:
+        pass
+    return info
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description='crimp_twin benchmark')
+    ap.add_argument('--out', default=os.path.join(ROOT, 'bench', 'results.json'))
+    ap.add_argument('--lsoda-segment', type=float, default=1.0,
+                    help='simulated seconds of the crimp run through LSODA (default 1.0)')
+    ap.add_argument('--repeat', type=int, default=3, help='warm crimp repetitions')
+    args = ap.parse_args(argv)
+    res = {'machine': machine(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
+    print('machine: %s' % json.dumps(res['machine']))
+
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _py(CRIMP, env_extra={'NUMBA_CACHE_DIR': cache})
+        warm = [_py(CRIMP, env_extra={'NUMBA_CACHE_DIR': cache}) for _ in range(args.repeat)]
+        startup = [_py(STARTUP, repr(time.time()), env_extra={'NUMBA_CACHE_DIR': cache})
+                   for _ in range(3)]
+        seg = _py(SEGMENT, str(args.lsoda_segment), env_extra={'NUMBA_CACHE_DIR': cache})
+        start = time.perf_counter()
+        env = dict(os.environ, PYTHONPATH=ROOT, NUMBA_CACHE_DIR=cache)
+        out = subprocess.run([sys.executable, '-m', 'crimp_twin', 'sweep', '--jobs', '2',
+                              '--json', '-', '--quiet'], env=env, capture_output=True,
+                             text=True, timeout=3600)
+        sweep_process = time.perf_counter() - start
+        sweep = json.loads(out.stdout)
+    best = min(warm, key=lambda w: w['wall_s'])
+    res['crimp_cold'] = dict(cold, real_time_factor=cold['sim_s'] / cold['process_s'])
+    res['crimp_warm'] = dict(best, real_time_factor=best['sim_s'] / best['wall_s'],
+                             all_wall_s=[w['wall_s'] for w in warm])
+    res['startup_s'] = min(s['startup_s'] for s in startup)
+    res['sweep'] = {'wall_s': sweep['wall_time_s'], 'process_s': sweep_process, 'jobs': 2,
+                    'designs': len(sweep['designs']), 'energy_decreasing':
+                    sweep['energy_decreasing'], 'time_decreasing': sweep['time_decreasing']}
+    res['memory_peak_mb'] = max([cold['maxrss_mb']] + [w['maxrss_mb'] for w in warm])
+    lsoda = _py(LSODA, str(args.lsoda_segment), env_extra={'NUMBA_DISABLE_JIT': '1'})
+    lsoda['real_time_factor'] = lsoda['segment_s'] / lsoda['wall_s']
+    res['lsoda_plain_python'] = lsoda
+    res['compiled_segment'] = dict(seg, real_time_factor=seg['segment_s'] / seg['wall_s'])
+    res['speedup_vs_lsoda'] = res['compiled_segment']['real_time_factor'] / lsoda['real_time_factor']
+
+    print('as-is 750 MCM crimp (%.2f s simulated, %d steps, %d rows at 1 kHz):'
+          % (best['sim_s'], best['steps'], best['rows']))
+    print('  warm: %.3f s wall, real-time factor %.1f (target >= 20)'
+          % (best['wall_s'], res['crimp_warm']['real_time_factor']))
+    print('  cold: %.2f s for the whole process incl. compile, real-time factor %.1f'
+          % (cold['process_s'], res['crimp_cold']['real_time_factor']))
+    print('  start-up to the first integration step (cache warm): %.2f s (target < 3)'
+          % res['startup_s'])
+    print('  peak resident memory: %.0f MB (target < 200)' % res['memory_peak_mb'])
+    print('Table 2 sweep, 11 designs, 2 jobs: %.2f s (target < 10); monotonic energy %s, '
+          'time %s' % (sweep['wall_time_s'], sweep['energy_decreasing'],
+                       sweep['time_decreasing']))
+    print('LSODA, plain-Python RHS, first %.2f s of the crimp: %.1f s wall, real-time factor '
+          '%.4f; compiled Rodas4 same segment: real-time factor %.1f; speed-up %.0f x'
+          % (lsoda['segment_s'], lsoda['wall_s'], lsoda['real_time_factor'],
+             res['compiled_segment']['real_time_factor'], res['speedup_vs_lsoda']))
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    tmp = args.out + '.part'
+    with open(tmp, 'w') as fh:
+        json.dump(res, fh, indent=2)
+        fh.write('\n')
+    os.replace(tmp, args.out)
+    print('written %s' % args.out)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

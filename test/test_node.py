@@ -1,0 +1,490 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The crimp_twin node in-process, over DDS on loopback (test/conftest.py sets the domain).
+
+One rclpy context and one node for the module, spun in a background thread; a probe
+node in a second thread plays the other ROS tools (its own publishers, subscriptions,
+service and parameter clients).  The node runs with a 30 bar cutoff and a real-time
+factor of 4 so a crimp takes about a second of wall time.  Nothing here asserts a
+timing figure: bench/node_bench.py measures those.
+"""
+
+import collections
+import math
+import threading
+import time
+
+from crimp_twin.config import load_tool
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.params import ParamError
+from crimp_twin.model.simulate import IntegrationError
+from crimp_twin.node import realtime, settings
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from sensor_msgs.msg import FluidPressure, JointState  # noqa: E402
+from std_msgs.msg import Bool, Float64, String  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS  # noqa: E402, I100
+
+CUTOFF_BAR = 30.0
+RTF = 4.0
+ATM = 101325.0
+WAIT_S = 30.0
+
+
+def wait_for(predicate, what, timeout=WAIT_S):
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+        time.sleep(0.005)
+
+
+class Probe(Node):
+    """The rest of the ROS graph: inputs to the twin, and everything it publishes."""
+
+    def __init__(self, context):
+        super().__init__('crimp_probe', context=context)
+        self.pub_trigger = self.create_publisher(Bool, 'trigger', COMMAND_QOS)
+        self.pub_retract = self.create_publisher(Bool, 'retract', COMMAND_QOS)
+        self.pub_voltage = self.create_publisher(Float64, 'battery_voltage', COMMAND_QOS)
+        self.states = []
+        self.diagnostics = []
+        self.latest = {}
+        self.counts = collections.Counter()
+        self.cylinder = collections.deque(maxlen=2000)
+        sensor = qos_profile_sensor_data
+        for topic, kind in (('pump_pressure', FluidPressure), ('cylinder_pressure', FluidPressure),
+                            ('pressure_sensor', FluidPressure), ('ram', JointState),
+                            ('motor', JointState), ('motor_current', Float64),
+                            ('energy', Float64)):
+            self.create_subscription(kind, topic, self._keeper(topic), sensor)
+        self.create_subscription(String, 'tool_state', lambda m: self.states.append(m.data),
+                                 STATE_QOS)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
+        self.reset_client = self.create_client(Trigger, '/crimp_twin/reset')
+        self.params = AsyncParameterClient(self, 'crimp_twin')
+
+    def _keeper(self, topic):
+        def keep(msg):
+            self.latest[topic] = msg
+            self.counts[topic] += 1
+            if topic == 'cylinder_pressure':
+                self.cylinder.append(msg.fluid_pressure)
+        return keep
+
+    @property
+    def state(self):
+        return self.states[-1] if self.states else None
+
+    def value(self, topic):
+        msg = self.latest[topic]
+        if isinstance(msg, FluidPressure):
+            return msg.fluid_pressure
+        if isinstance(msg, JointState):
+            return msg.position[0]
+        return msg.data
+
+    def fresh(self, topic):
+        """Return the value of the next message on ``topic``."""
+        n = self.counts[topic]
+        wait_for(lambda: self.counts[topic] > n, 'a message on %s' % topic)
+        return self.value(topic)
+
+
+class Rig:
+    def __init__(self, node, probe):
+        self.node = node
+        self.probe = probe
+
+    def press(self, trigger=None, retract=None):
+        if trigger is not None:
+            self.probe.pub_trigger.publish(Bool(data=trigger))
+        if retract is not None:
+            self.probe.pub_retract.publish(Bool(data=retract))
+
+    def reset(self):
+        future = self.probe.reset_client.call_async(Trigger.Request())
+        wait_for(future.done, 'the ~/reset response')
+        return future.result()
+
+    def wait_state(self, state, timeout=WAIT_S):
+        wait_for(lambda: self.probe.state == state, 'tool_state %s (now %s)'
+                 % (state, self.probe.state), timeout)
+
+    def rest(self):
+        """Release both triggers, reset the model and wait for IDLE at zero energy."""
+        self.press(trigger=False, retract=False)
+        wait_for(lambda: not self.node.stepper.outputs()['trigger']
+                 and not self.node.stepper.outputs()['retract'], 'the releases to apply')
+        assert self.reset().success
+        self.wait_state('IDLE')
+        wait_for(lambda: self.probe.fresh('energy') == 0.0, 'energy back to zero')
+
+
+@pytest.fixture(scope='module')
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture(scope='module')
+def rig(context):
+    node = SimNode(context=context, parameter_overrides=[
+        Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+        Parameter('real_time_factor', value=RTF),
+        # generous: a loaded CI machine must not make the model jump ahead mid-crimp
+        Parameter('max_lag_s', value=2.0)])
+    probe = Probe(context)
+    executors, threads = [], []
+    for n in (node, probe):
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(n)
+        th = threading.Thread(target=ex.spin, daemon=True)
+        th.start()
+        executors.append(ex)
+        threads.append(th)
+    rig = Rig(node, probe)
+    try:
+        wait_for(lambda: probe.pub_trigger.get_subscription_count() > 0
+                 and probe.pub_retract.get_subscription_count() > 0
+                 and probe.pub_voltage.get_subscription_count() > 0
+                 and probe.reset_client.service_is_ready()
+                 and probe.counts['energy'] > 0, 'discovery of the twin and the probe')
+        yield rig
+    finally:
+        for ex in executors:
+            ex.shutdown(timeout_sec=5.0)
+        for th in threads:
+            th.join(timeout=5.0)
+        probe.destroy_node()
+        node.destroy_node()
+
+
+def offline(tool):
+    summary, _ = run_crimp(tool, '750mcm_cu_splice', voltage_v=18.0,
+                           cutoff_pressure_pa=CUTOFF_BAR * 1e5)
+    return summary
+
+
+# -- the node over DDS ------------------------------------------------------------------
+
+
+def test_late_subscriber_gets_the_current_state(rig, context):
+    rig.rest()
+    late = Node('late_listener', context=context)
+    got = []
+    late.create_subscription(String, 'tool_state', lambda m: got.append(m.data), STATE_QOS)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(late)
+    try:
+        end = time.monotonic() + WAIT_S
+        while not got and time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        ex.shutdown()
+        late.destroy_node()
+    assert got == ['IDLE']
+
+
+def test_crimp_rises_cuts_off_and_matches_offline(rig):
+    rig.rest()
+    probe, node = rig.probe, rig.node
+    assert abs(probe.fresh('cylinder_pressure') - ATM) < 0.1e5  # at rest: atmospheric
+    probe.cylinder.clear()
+    rig.press(trigger=True)
+    rig.wait_state('ADVANCING')
+    wait_for(lambda: probe.value('cylinder_pressure') > ATM + 5e5, 'the pressure to rise')
+    rig.wait_state('CUTOFF')
+    # the sensor read at least the set point when the motor cut off
+    assert probe.fresh('pressure_sensor') >= ATM + CUTOFF_BAR * 1e5 - 0.2e5
+    rising = list(probe.cylinder)
+    assert rising[-1] > rising[0] + CUTOFF_BAR * 1e5 * 0.9
+    # motor off after the cutoff: the winding current has decayed to zero
+    time.sleep(0.1)
+    assert probe.fresh('motor_current') == pytest.approx(0.0, abs=1e-6)
+    energy_topic = probe.fresh('energy')
+    rig.press(trigger=False)
+    rig.wait_state('IDLE')
+
+    ref = offline(node.tool)
+    record = node.crimps[-1]
+    assert record.crimp_time_s == pytest.approx(ref.crimp_time_s, rel=0.01)
+    assert record.energy_j == pytest.approx(ref.energy_j, rel=0.01)
+    assert energy_topic == pytest.approx(ref.energy_j, rel=0.01)  # pressed at zero energy
+    assert node.diagnostic_values()['last_crimp_time_s'] == record.crimp_time_s
+
+
+def test_retract_returns_the_ram(rig):
+    rig.rest()
+    probe = rig.probe
+    rig.press(trigger=True)
+    wait_for(lambda: probe.value('ram') > 5e-3, 'the ram to advance 5 mm')
+    rig.press(trigger=False)
+    rig.wait_state('IDLE')
+    held = probe.fresh('ram')
+    assert held > 5e-3  # the check valve holds the oil: the ram stays out
+    rig.press(retract=True)
+    rig.wait_state('RETRACTING')
+    wait_for(lambda: probe.value('ram') < 0.5e-3, 'the ram to return')
+    assert probe.fresh('cylinder_pressure') < ATM + 1e5
+    assert probe.fresh('motor_current') == 0.0
+    rig.press(retract=False)
+    rig.wait_state('IDLE')
+
+
+def test_retract_wins_over_a_held_trigger(rig):
+    rig.rest()
+    rig.press(trigger=True)
+    rig.wait_state('ADVANCING')
+    rig.press(retract=True)
+    rig.wait_state('RETRACTING')
+    assert rig.probe.fresh('motor_current') == 0.0
+    rig.press(trigger=False, retract=False)
+    rig.wait_state('IDLE')
+
+
+def test_reset_service_returns_to_rest(rig):
+    rig.rest()
+    probe = rig.probe
+    rig.press(trigger=True)
+    wait_for(lambda: probe.value('energy') > 50.0, '50 J of work')
+    rig.press(trigger=False)
+    rig.wait_state('IDLE')
+    assert probe.fresh('ram') > 1e-3
+    response = rig.reset()
+    assert response.success and 'reset' in response.message
+    wait_for(lambda: probe.fresh('energy') == 0.0, 'energy back to zero')
+    assert abs(probe.fresh('ram')) < 1e-5
+    assert abs(probe.fresh('cylinder_pressure') - ATM) < 0.1e5
+    assert probe.state == 'IDLE'
+
+
+@pytest.mark.parametrize('bad', [float('nan'), float('inf'), -1.0, 1e6])
+def test_bad_voltage_is_rejected_and_the_node_lives_on(rig, bad):
+    rig.rest()
+    node, probe = rig.node, rig.probe
+    rejected = node.rejected_inputs
+    n_diag = len(probe.diagnostics)
+    probe.pub_voltage.publish(Float64(data=bad))
+    wait_for(lambda: node.rejected_inputs == rejected + 1, 'the rejection')
+    assert node.inputs.latest['voltage_v'] == 18.0
+    wait_for(lambda: len(probe.diagnostics) > n_diag
+             and probe.diagnostics[-1].status[0].level == DiagnosticStatus.WARN,
+             'a WARN diagnostics report', timeout=5.0)
+    status = probe.diagnostics[-1].status[0]
+    assert 'battery_voltage' in status.message
+    values = {kv.key: kv.value for kv in status.values}
+    assert int(values['rejected_inputs']) >= rejected + 1
+    assert float(values['voltage_v']) == 18.0
+    # still stepping, still accepting good readings
+    ticks = node.stats.total.ticks
+    wait_for(lambda: node.stats.total.ticks > ticks + 5, 'more ticks')
+    probe.pub_voltage.publish(Float64(data=16.0))
+    wait_for(lambda: node.stepper.outputs()['voltage_v'] == 16.0, 'a good voltage to apply')
+    probe.pub_voltage.publish(Float64(data=18.0))
+    wait_for(lambda: node.stepper.outputs()['voltage_v'] == 18.0, 'the voltage to return')
+
+
+def test_trigger_flood_does_not_stall_the_model_clock(rig):
+    rig.rest()
+    node = rig.node
+    ticks, received, t_model = (node.stats.total.ticks, node.inputs_received,
+                                node.stepper.t)
+    msgs = [Bool(data=bool(i % 2)) for i in range(100)]
+    start = time.monotonic()
+    for burst in range(100):  # 10,000 messages in about a second
+        for msg in msgs:
+            rig.probe.pub_trigger.publish(msg)
+        time.sleep(max(0.0, start + 0.01 * (burst + 1) - time.monotonic()))
+    rig.press(trigger=False)
+    # the timer kept ticking and the model clock kept up with the node clock
+    assert node.stats.total.ticks > ticks + 10
+    assert node.stepper.t > t_model + 0.5
+    wait_for(lambda: node.model_clock.model_time(node.get_clock().now().nanoseconds)
+             - node.stepper.t < node.pacing.max_lag_s, 'the model clock to be current')
+    assert node.inputs_received > received + 100
+    assert len(node.inputs) <= node.inputs.limit
+    rig.wait_state('IDLE')
+
+
+def test_integration_failure_is_a_fault_until_reset(rig):
+    rig.rest()
+    node, probe = rig.node, rig.probe
+    stepper = node.stepper
+
+    def broken(t, max_samples=None):
+        raise IntegrationError('non-finite state at t = %.6f s' % t)
+
+    n_diag = len(probe.diagnostics)
+    stepper.step_until = broken
+    try:
+        rig.wait_state('FAULT')
+        wait_for(lambda: len(probe.diagnostics) > n_diag
+                 and probe.diagnostics[-1].status[0].level == DiagnosticStatus.ERROR,
+                 'an ERROR diagnostics report', timeout=5.0)
+    finally:
+        del stepper.step_until
+    assert 'non-finite' in probe.diagnostics[-1].status[0].message
+    assert rig.reset().success
+    rig.wait_state('IDLE')
+    ticks = probe.counts['energy']
+    wait_for(lambda: probe.counts['energy'] > ticks + 3, 'streams to resume')
+
+
+def test_parameters_are_checked_when_set(rig):
+    node, params = rig.node, rig.probe.params
+    assert params.wait_for_services(timeout_sec=WAIT_S)
+
+    def set_one(name, value):
+        future = params.set_parameters([Parameter(name, value=value)])
+        wait_for(future.done, 'the parameter service')
+        return future.result().results[0]
+
+    for name, value, words in [('publish_rate_hz', -1.0, 'publish_rate_hz'),
+                               ('publish_rate_hz', 'fast', 'expected a number'),
+                               ('real_time_factor', float('nan'), 'real_time_factor'),
+                               ('max_lag_s', 0.001, 'two ticks'),
+                               ('connector', 'no_load', 'read-only'),
+                               ('cutoff_pressure_bar', 100.0, 'read-only')]:
+        result = set_one(name, value)
+        assert not result.successful, name
+        assert words in result.reason, result.reason
+    assert node.pacing.publish_rate_hz == 100.0
+    result = set_one('publish_rate_hz', 50)
+    assert result.successful, result.reason
+    assert node.pacing.publish_rate_hz == 50.0
+    ticks = node.stats.total.ticks
+    wait_for(lambda: node.stats.total.ticks > ticks + 5, 'ticks at the new rate')
+    assert set_one('publish_rate_hz', 100.0).successful
+    assert set_one('real_time_factor', 2.0).successful
+    assert node.model_clock.rtf == 2.0
+    assert set_one('real_time_factor', RTF).successful
+
+
+@pytest.mark.parametrize('name, value, words', [
+    ('publish_rate_hz', -5.0, r"'publish_rate_hz': must be a number in \[1, 1000\]"),
+    ('publish_rate_hz', 5000, 'publish_rate_hz'),
+    ('real_time_factor', 0.0, 'real_time_factor'),
+    ('real_time_factor', 'x', "'real_time_factor': expected a number"),
+    ('max_lag_s', 0.005, 'max_lag_s'),
+    ('initial_voltage_v', 30.0, 'initial_voltage_v'),
+    ('initial_voltage_v', float('nan'), 'initial_voltage_v'),
+    ('cutoff_pressure_bar', 800.0, 'cutoff_pressure_bar'),
+    ('cutoff_pressure_bar', 0.0, 'cutoff_pressure_bar'),
+    ('connector', 'nope', "unknown connector 'nope'"),
+    ('connector', 7, "'connector': expected a string"),
+    ('params_file', '/nonexistent/tool.yaml', 'params_file.*cannot read'),
+])
+def test_bad_parameters_are_refused_at_start(context, name, value, words):
+    with pytest.raises(ParamError, match=words):
+        SimNode(node_name='crimp_twin_refused', context=context,
+                parameter_overrides=[Parameter(name, value=value)])
+
+
+# -- the plain-Python helpers -----------------------------------------------------------
+
+
+@pytest.mark.parametrize('trigger, retract, latched, fault, state', [
+    (False, False, False, False, 'IDLE'),
+    (True, False, False, False, 'ADVANCING'),
+    (True, False, True, False, 'CUTOFF'),
+    (False, True, False, False, 'RETRACTING'),
+    (True, True, True, False, 'RETRACTING'),
+    (True, False, False, True, 'FAULT'),
+])
+def test_tool_state_table(trigger, retract, latched, fault, state):
+    out = {'trigger': trigger, 'retract': retract, 'latched': latched}
+    assert realtime.tool_state(out, fault) == state
+
+
+def test_model_clock_maps_and_rebases_without_a_jump():
+    clock = realtime.ModelClock(10**18, 0.0, rtf=4.0)
+    assert clock.model_time(10**18 + 500_000_000) == pytest.approx(2.0)
+    assert clock.clock_ns(2.0) == 10**18 + 500_000_000
+    clock.rebase(10**18 + 10**9, 1.0)
+    assert clock.model_time(10**18 + 10**9) == pytest.approx(4.0)
+    assert clock.model_time(10**18 + 2 * 10**9) == pytest.approx(5.0)
+
+
+def test_input_queue_coalesces_per_sample():
+    queue = realtime.InputQueue(1e-3, voltage_v=18.0, limit=5)
+    assert not queue.put('trigger', False, 0.0101)  # no change
+    assert queue.put('trigger', True, 0.0101)
+    assert queue.put('trigger', False, 0.0104)      # same sample: replaces
+    assert queue.put('trigger', True, 0.0104)
+    assert queue.put('voltage_v', 17.0, 0.0105)
+    assert queue.put('trigger', False, 0.0121)
+    assert [(kind, value) for _, kind, value in queue.pop_all()] == [
+        ('trigger', True), ('voltage_v', 17.0), ('trigger', False)]
+    for i in range(10):
+        queue.put('trigger', bool(i % 2 == 0), 0.02 + i * 1e-3)
+    assert len(queue) == 5 and queue.dropped == 5
+    with pytest.raises(KeyError):
+        queue.put('speed', 1.0, 0.0)
+
+
+def test_tick_stats_late_definition():
+    stats = realtime.TickStats()
+    period = 0.01
+    assert not stats.record(lateness_s=0.002, period_s=period, reached=True, lag_s=1e-3,
+                            backlog_s=0.012)
+    assert stats.record(lateness_s=0.015, period_s=period, reached=True, lag_s=1e-3,
+                        backlog_s=0.025)
+    assert stats.record(lateness_s=0.0, period_s=period, reached=False, lag_s=0.05,
+                        backlog_s=0.05)
+    assert stats.record(lateness_s=0.0, period_s=period, reached=True, lag_s=0.0,
+                        backlog_s=0.5, skipped_s=0.5)
+    assert stats.total.ticks == 4 and stats.total.late == 3 and stats.total.skips == 1
+    assert stats.total.late_percent == 75.0
+    assert stats.total.lag_max_s == 0.05
+    window = stats.roll_window()
+    assert window.late == 3 and stats.window.ticks == 0
+
+
+@pytest.mark.parametrize('rate, rtf, lag, ok', [
+    (100.0, 1.0, 0.1, True), (100.0, 4.0, 0.08, True), (100.0, 10.0, 0.1, False),
+    (1000.0, 1.0, 0.002, True), (0.5, 1.0, 5.0, False), (100, 1, 1, True),
+    (True, 1.0, 0.1, False), (100.0, math.inf, 0.1, False),
+])
+def test_check_pacing(rate, rtf, lag, ok):
+    if ok:
+        pacing = settings.check_pacing(rate, rtf, lag)
+        assert isinstance(pacing.publish_rate_hz, float)
+        assert pacing.period_s == pytest.approx(1.0 / rate)
+    else:
+        with pytest.raises(ParamError, match='parameter'):
+            settings.check_pacing(rate, rtf, lag)
+
+
+@pytest.mark.parametrize('value, ok', [
+    (18.0, True), (0.0, True), (21.0, True), (21.5, False), (-1.0, False),
+    (float('nan'), False), (float('-inf'), False),
+])
+def test_voltage_problem(value, ok):
+    tool = load_tool()
+    assert (settings.voltage_problem(tool, value) is None) == ok
