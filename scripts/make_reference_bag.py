@@ -163,20 +163,27 @@ def _clear(path, force):
         shutil.rmtree(path)
 
 
+def write_references(out, force=False, storages=('mcap', 'sqlite3')):
+    """Solve, emulate and write the reference bags into ``out``; return (result, paths)."""
+    tool = load_tool()
+    res = reference_solve(tool)
+    meas = instruments(res, tool, np.random.default_rng(SEED))
+    written = []
+    names = {'mcap': 'reference_750mcm', 'sqlite3': 'reference_750mcm_sqlite3'}
+    for storage in storages:
+        path = os.path.join(out, names[storage])
+        _clear(path, force)
+        written.append(write_reference(res, tool, meas, path, storage))
+    return res, written
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--out', default=os.path.join(os.path.dirname(HERE), 'test', 'data'))
     parser.add_argument('--force', action='store_true', help='replace existing bags')
     args = parser.parse_args(argv)
-    tool = load_tool()
-    res = reference_solve(tool)
-    meas = instruments(res, tool, np.random.default_rng(SEED))
-    written = []
-    for storage, name in (('mcap', 'reference_750mcm'), ('sqlite3', 'reference_750mcm_sqlite3')):
-        path = os.path.join(args.out, name)
-        _clear(path, args.force)
-        written.append(write_reference(res, tool, meas, path, storage))
-    written += write_distro_bags(tool, args.out, args.force)
+    res, written = write_references(args.out, args.force)
+    written += write_distro_bags(load_tool(), args.out, args.force)
     print('reference solve: press at %.3f s, cutoff at %.3f s, %d samples'
           % (res.trigger_time_s, res.cutoff_time_s, res.t.size))
     for p in written:

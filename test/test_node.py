@@ -32,21 +32,18 @@ from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ParamError
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import realtime, settings
+from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
-
-rclpy = pytest.importorskip('rclpy')
-
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
-from rclpy.qos import qos_profile_sensor_data  # noqa: E402
-from sensor_msgs.msg import FluidPressure, JointState  # noqa: E402
-from std_msgs.msg import Bool, Float64, String  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
-
-from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS  # noqa: E402, I100
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import FluidPressure, JointState
+from std_msgs.msg import Bool, Float64, String
+from std_srvs.srv import Trigger
 
 CUTOFF_BAR = 30.0
 RTF = 4.0
@@ -115,6 +112,8 @@ class Probe(Node):
 
 
 class Rig:
+    """The twin under test and the probe, with the moves of an operator."""
+
     def __init__(self, node, probe):
         self.node = node
         self.probe = probe
@@ -137,8 +136,8 @@ class Rig:
     def rest(self):
         """Release both triggers, reset the model and wait for IDLE at zero energy."""
         self.press(trigger=False, retract=False)
-        wait_for(lambda: not self.node.stepper.outputs()['trigger']
-                 and not self.node.stepper.outputs()['retract'], 'the releases to apply')
+        wait_for(lambda: not self.node.outputs['trigger'] and not self.node.outputs['retract'],
+                 'the releases to apply')
         assert self.reset().success
         self.wait_state('IDLE')
         wait_for(lambda: self.probe.fresh('energy') == 0.0, 'energy back to zero')
@@ -305,9 +304,9 @@ def test_bad_voltage_is_rejected_and_the_node_lives_on(rig, bad):
     ticks = node.stats.total.ticks
     wait_for(lambda: node.stats.total.ticks > ticks + 5, 'more ticks')
     probe.pub_voltage.publish(Float64(data=16.0))
-    wait_for(lambda: node.stepper.outputs()['voltage_v'] == 16.0, 'a good voltage to apply')
+    wait_for(lambda: node.outputs['voltage_v'] == 16.0, 'a good voltage to apply')
     probe.pub_voltage.publish(Float64(data=18.0))
-    wait_for(lambda: node.stepper.outputs()['voltage_v'] == 18.0, 'the voltage to return')
+    wait_for(lambda: node.outputs['voltage_v'] == 18.0, 'the voltage to return')
 
 
 def test_trigger_flood_does_not_stall_the_model_clock(rig):

@@ -1,4 +1,4 @@
-# Copyright 2026 crimp_twin contributors
+# Copyright 2026 crimp_twin contributors  # noqa: A005
 #
 # Licensed under the Apache License, Version 2.0 (the "License");
 # you may not use this file except in compliance with the License.
@@ -21,9 +21,9 @@ from .common import (ArgumentParser, EXIT_FAIL, EXIT_OK, EXIT_USAGE, positive_fl
                      positive_int, voltage)
 
 DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, wait for '
-               'CUTOFF, release, hold the release trigger, repeat. Prints each crimp\'s '
-               'time (press to CUTOFF, on this node\'s clock) and energy (the energy topic '
-               'at CUTOFF minus at the press).')
+               'CUTOFF, release, hold the release trigger, repeat. Prints the time of each '
+               'crimp (press to CUTOFF, on the clock of this node) and its energy (the '
+               'energy topic at CUTOFF minus at the press).')
 
 
 class OperatorTimeout(Exception):

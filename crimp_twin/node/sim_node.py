@@ -123,6 +123,7 @@ class SimNode(Node):
         self.rejected_inputs = 0
         self.last_rejection = ''
         self.crimps = []
+        self.outputs = self.stepper.outputs()
         self._applied_trigger = False
         self._press_energy_j = 0.0
         self._last_cutoff_s = None
@@ -258,6 +259,7 @@ class SimNode(Node):
             self.stepper.skip_to(target)
         reached = self.stepper.t > target - ts - 1e-9
         out = self.stepper.outputs()
+        self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._note_crimp(out)
         if self.fault is None:
             self._publish_streams(out)

@@ -1,0 +1,200 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The installed node: colcon build into a temporary workspace, ``ros2 run``-style start.
+
+``sim`` is resolved as ros2run does it (the ament index prefix that has the package, then
+``lib/crimp_twin/sim``), started with the environment ``install/setup.bash`` would give
+(AMENT_PREFIX_PATH, PYTHONPATH) plus this session's ROS_DOMAIN_ID and localhost discovery
+(test/conftest.py), driven through a crimp over DDS and stopped with SIGINT.  The first
+start compiles the model's kernels in the installed copy, hence the generous timeouts.
+"""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import FluidPressure
+from std_msgs.msg import Bool, String
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PACKAGE = 'crimp_twin'
+START_TIMEOUT_S = 120.0
+ATM = 101325.0
+
+
+def colcon():
+    exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
+    if not os.access(exe, os.X_OK):
+        pytest.skip('colcon is not installed')
+    return exe
+
+
+def get_prefix_path(package, ament_prefix_path):
+    """Return the first prefix whose ament index lists ``package`` (ament_index_python)."""
+    for prefix in ament_prefix_path.split(os.pathsep):
+        marker = os.path.join(prefix, 'share', 'ament_index', 'resource_index', 'packages',
+                              package)
+        if prefix and os.path.isfile(marker):
+            return prefix
+    return None
+
+
+def get_executable_path(package, executable, ament_prefix_path):
+    """Resolve ``ros2 run package executable``: ``<prefix>/lib/<package>/<executable>``."""
+    prefix = get_prefix_path(package, ament_prefix_path)
+    assert prefix is not None, 'package %s not in the ament index' % package
+    path = os.path.join(prefix, 'lib', package, executable)
+    assert os.path.isfile(path) and os.access(path, os.X_OK), path
+    return path
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    ws = tmp_path_factory.mktemp('ws')
+    done = subprocess.run(
+        [colcon(), '--log-base', str(ws / 'log'), 'build', '--merge-install',
+         '--base-paths', REPO, '--build-base', str(ws / 'build'),
+         '--install-base', str(ws / 'install')],
+        cwd=str(ws), capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return ws
+
+
+@pytest.fixture(scope='module')
+def env(workspace):
+    """The environment of ``source install/setup.bash`` on top of this one."""
+    install = str(workspace / 'install')
+    site = os.path.join(install, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
+    env = dict(os.environ)
+    for name, value in (('AMENT_PREFIX_PATH', install), ('PYTHONPATH', site)):
+        env[name] = os.pathsep.join(p for p in (value, env.get(name)) if p)
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST' and env['ROS_DOMAIN_ID']
+    return env
+
+
+def installed(env, executable):
+    return get_executable_path(PACKAGE, executable, env['AMENT_PREFIX_PATH'])
+
+
+def test_the_installed_package_is_the_one_imported(env, workspace):
+    out = subprocess.run([sys.executable, '-c', 'import crimp_twin; print(crimp_twin.__file__)'],
+                         env=env, cwd=str(workspace), capture_output=True, text=True,
+                         timeout=60)
+    assert out.stdout.strip().startswith(str(workspace / 'install')), out.stdout + out.stderr
+
+
+@pytest.mark.parametrize('executable, args, words', [
+    ('sim', ['--ros-args', '-p', 'publish_rate_hz:=-5.0'], 'publish_rate_hz'),
+    ('sim', ['--ros-args', '-p', 'connector:=nope'], 'unknown connector'),
+    ('sim', ['--frobnicate'], 'unrecognized arguments'),
+    ('operator', ['--crimps', '0'], '--crimps'),
+    ('operator', ['--voltage', 'nan'], '--voltage'),
+])
+def test_bad_arguments_exit_2_with_one_line(env, workspace, executable, args, words):
+    done = subprocess.run([installed(env, executable)] + args, env=env, cwd=str(workspace),
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert words in done.stderr
+    assert 'Traceback' not in done.stderr
+    assert len([line for line in done.stderr.splitlines() if 'error' in line]) == 1
+
+
+class Driver(Node):
+    """Presses the trigger of the subprocess twin and watches it."""
+
+    def __init__(self, context):
+        super().__init__('crimp_driver', context=context)
+        self.trigger = self.create_publisher(Bool, 'trigger', 10)
+        self.states = []
+        self.pressure = None
+        state_qos = rclpy.qos.QoSProfile(
+            depth=1, reliability=rclpy.qos.ReliabilityPolicy.RELIABLE,
+            durability=rclpy.qos.DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(String, 'tool_state', lambda m: self.states.append(m.data),
+                                 state_qos)
+        self.create_subscription(FluidPressure, 'cylinder_pressure', self._on_pressure,
+                                 qos_profile_sensor_data)
+        self.peak = 0.0
+
+    def _on_pressure(self, msg):
+        self.pressure = msg.fluid_pressure
+        self.peak = max(self.peak, msg.fluid_pressure)
+
+
+def spin_until(executor, predicate, what, timeout, proc=None):
+    end = time.monotonic() + timeout
+    while not predicate():
+        if proc is not None and proc.poll() is not None:
+            raise AssertionError('sim exited (%s) while waiting for %s' % (proc.returncode, what))
+        if time.monotonic() > end:
+            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+        executor.spin_once(timeout_sec=0.02)
+
+
+def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
+    err_path = workspace / 'sim.err'
+    with open(err_path, 'w') as err:
+        proc = subprocess.Popen(
+            [installed(env, 'sim'), '--ros-args', '-p', 'cutoff_pressure_bar:=30.0'],
+            env=env, cwd=str(workspace), stdout=subprocess.DEVNULL, stderr=err)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    driver = Driver(context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(driver)
+    try:
+        spin_until(executor, lambda: driver.states[-1:] == ['IDLE']
+                   and driver.trigger.get_subscription_count() > 0
+                   and driver.pressure is not None, 'the sim to come up', START_TIMEOUT_S,
+                   proc)
+        assert abs(driver.pressure - ATM) < 0.1e5
+        driver.trigger.publish(Bool(data=True))
+        spin_until(executor, lambda: driver.states[-1] == 'CUTOFF', 'CUTOFF', 60.0, proc)
+        assert driver.peak > ATM + 29e5
+        driver.trigger.publish(Bool(data=False))
+        spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', 30.0, proc)
+
+        # the scripted operator, also as ros2 run would start it
+        op = subprocess.run([installed(env, 'operator'), '--crimps', '1', '--retract-s', '0.5',
+                             '--timeout', '60'], env=env, cwd=str(workspace),
+                            capture_output=True, text=True, timeout=120)
+        assert op.returncode == 0, op.stdout + op.stderr
+        assert op.stdout.startswith('crimp 1: ') and ' J' in op.stdout
+        assert proc.poll() is None
+    finally:
+        executor.shutdown()
+        driver.destroy_node()
+        rclpy.try_shutdown(context=context)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            rc = proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            raise
+    stderr = err_path.read_text()
+    assert rc == 0, stderr
+    assert 'Traceback' not in stderr, stderr
+    assert 'cutoff: crimp 1 took' in stderr
