@@ -78,11 +78,13 @@ def _body(args):
         with atomic_write(args.plot, 'wb') as fh:
             plot_crimp(result, summary, fh)
     if args.bag:
+        from ..bag.errors import BagError
+        from ..bag.writer import write_result_bag
         try:
-            from ..bag.recorder import write_result_bag
-        except ImportError as exc:
-            raise UsageError('bag recording is not available: %s' % exc) from None
-        write_result_bag(result, tool, args.bag, storage=args.storage)
+            write_result_bag(result, tool, args.bag, storage=args.storage,
+                             metadata={'source': 'crimp_twin crimp (offline model run)'})
+        except BagError as exc:
+            raise UsageError(str(exc)) from None
     if not args.quiet and args.json != '-':
         print(format_summary(summary))
     return EXIT_OK
