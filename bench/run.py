@@ -39,7 +39,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-CRIMP = r'''
+CRIMP = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
 from crimp_twin.config import load_tool
@@ -51,9 +51,9 @@ print(json.dumps({'wall_s': s.wall_time_s, 'sim_s': s.simulated_time_s,
                   'steps': s.steps, 'rows': int(r.t.size),
                   'process_s': time.perf_counter() - t0,
                   'maxrss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
-'''
+"""
 
-STARTUP = r'''
+STARTUP = r"""
 import json, sys, time
 t0 = float(sys.argv[1])
 import crimp_twin.model.driver as drv
@@ -67,9 +67,9 @@ drv.run = wrapped
 from crimp_twin.cli import crimp
 crimp.main(['--quiet', '--time-limit', '0.01'])
 print(json.dumps({'startup_s': first[0] - t0}))
-'''
+"""
 
-LSODA = r'''
+LSODA = r"""
 import json, sys, time
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -92,9 +92,9 @@ wall = time.perf_counter() - t0
 print(json.dumps({'segment_s': seg, 'wall_s': wall, 'success': bool(sol.success),
                   'rhs_calls': calls[0], 'steps': int(sol.t.size),
                   'energy_j': float(sol.y[11, -1])}))
-'''
+"""
 
-SEGMENT = r'''
+SEGMENT = r"""
 import json, sys
 from crimp_twin.config import load_tool
 from crimp_twin.model.simulate import InputSchedule, simulate
@@ -103,7 +103,7 @@ tool = load_tool()
 simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), 0.01)
 r = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), seg)
 print(json.dumps({'segment_s': seg, 'wall_s': r.wall_time_s, 'energy_j': float(r.x[-1, 11])}))
-'''
+"""
 
 
 def _py(code, *args, env_extra=None, timeout=3600):
@@ -177,7 +177,8 @@ def main(argv=None):
     lsoda['real_time_factor'] = lsoda['segment_s'] / lsoda['wall_s']
     res['lsoda_plain_python'] = lsoda
     res['compiled_segment'] = dict(seg, real_time_factor=seg['segment_s'] / seg['wall_s'])
-    res['speedup_vs_lsoda'] = res['compiled_segment']['real_time_factor'] / lsoda['real_time_factor']
+    res['speedup_vs_lsoda'] = (res['compiled_segment']['real_time_factor']
+                               / lsoda['real_time_factor'])
 
     print('as-is 750 MCM crimp (%.2f s simulated, %d steps, %d rows at 1 kHz):'
           % (best['sim_s'], best['steps'], best['rows']))

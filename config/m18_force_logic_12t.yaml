@@ -16,7 +16,6 @@ motor:
   damping_n_m_s_per_rad: {value: 2.0e-6, unit: N m s/rad, provenance: "assumed: bearing and windage drag, 4 mN m at 2000 rad/s"}
   current_slope_a_per_n_m: {value: 120.0, unit: A/(N m), provenance: "assumed: c_is >= 1/K_b = 111 so electrical power >= shaft power"}
   current_offset_a: {value: 0.313178, unit: A, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
-  off_decay_time_s: {value: 2.0e-4, unit: s, provenance: "assumed: winding current decay through the freewheel path when the bridge opens"}
 
 gear:
   ratio: {value: 10.587, unit: '1', provenance: "paper: Table 2, tool as is"}

@@ -29,7 +29,7 @@ def _pyplot():
 
 
 def plot_crimp(result, summary, path_or_file, title=None):
-    """Write the crimp figure: ram position and energy (the paper's Fig. 14), pressures, current."""
+    """Write the crimp figure: ram position and energy (Fig. 14), pressures, current."""
     plt = _pyplot()
     t = result.t
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)

@@ -73,7 +73,7 @@ def _run_one(job):
     """Worker: run one design; never raises (a failed design is reported as such)."""
     doc, connector, design = job
     start = time.perf_counter()
-    row = {'name': design['name'], 'overrides': {k: v for k, v in design['overrides']}}
+    row = {'name': design['name'], 'overrides': dict(design['overrides'])}
     try:
         tool = ToolParams.from_mapping(apply_overrides(doc, design['overrides']))
         summary, _ = run_crimp(tool, connector)

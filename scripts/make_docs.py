@@ -91,7 +91,7 @@ def validation():
         '',
         '## Where the saving comes from',
         '',
-        'Energy of each crimp, integrated from the model\'s power outputs:',
+        'Energy of each crimp, integrated from the power outputs of the model:',
         '',
         '| | as is | recommended | change |',
         '|---|---|---|---|',
@@ -101,9 +101,9 @@ def validation():
                        ('gear_j', 'gear-train loss'),
                        ('motor_damping_j', 'motor bearing/windage loss'),
                        ('shaft_work_j', 'mechanical work of the motor')):
-        lines.append('| %s | %.0f J | %.0f J | %+.0f J |' % (label, a.losses_j[key],
-                                                              r.losses_j[key],
-                                                              r.losses_j[key] - a.losses_j[key]))
+        before, after = a.losses_j[key], r.losses_j[key]
+        lines.append('| %s | %.0f J | %.0f J | %+.0f J |'
+                     % (label, before, after, after - before))
     lines.append('| electrical energy (V x i) | %.0f J | %.0f J | %+.0f J |'
                  % (a.energy_j, r.energy_j, r.energy_j - a.energy_j))
     lines.append('| mean motor speed while on | %.0f rad/s | %.0f rad/s | %+.0f rad/s |'
@@ -116,7 +116,7 @@ def validation():
         'a higher ratio turns the cam slower, and the piston friction power c_p xdot_p^2 with',
         'c_p proportional to the seal circumference scales as d_pp / R_GT^2. That loss falls',
         'by the amount in the table, more than the lower gear efficiency adds; less torque',
-        'means less current (Eq. 5) and, on the motor\'s speed-torque line, more speed, so',
+        'means less current (Eq. 5) and, on the speed-torque line of the motor, more speed, so',
         'the crimp is also shorter.',
         '',
         '## Table 2 sweep',
@@ -153,15 +153,17 @@ def calibration_tables():
     lines = [BEGIN, '', '### Free parameters (scripts/calibrate.py)', '',
              '| parameter | start | fitted | bounds |', '|---|---|---|---|']
     for key, v in rec['free_parameters'].items():
-        lines.append('| `%s` | %.5g | %.5g | %.3g to %.3g |' % (key, v['start'], v['fitted'],
-                                                               v['bounds'][0], v['bounds'][1]))
+        lo, hi = v['bounds']
+        lines.append('| `%s` | %.5g | %.5g | %.3g to %.3g |'
+                     % (key, v['start'], v['fitted'], lo, hi))
     lines += ['', '### Targets and result', '', '| target | paper | fitted twin | weight |',
               '|---|---|---|---|']
     for key, val in rec['targets'].items():
-        lines.append('| %s | %.4g | %.4g | %.2g |' % (key, val, rec['result'][key],
-                                                      rec['weights'].get(key, 1.0)))
-    lines += ['', '%d model evaluations, %.0f s, %s' % (rec['evaluations'], rec['wall_time_s'],
-                                                       rec['status']), '', END]
+        lines.append('| %s | %.4g | %.4g | %.2g |'
+                     % (key, val, rec['result'][key], rec['weights'].get(key, 1.0)))
+    summary = '%d model evaluations, %.0f s, %s' % (
+        rec['evaluations'], rec['wall_time_s'], rec['status'])
+    lines += ['', summary, '', END]
     doc = os.path.join(ROOT, 'docs', 'calibration.md')
     with open(doc, encoding='utf-8') as fh:
         text = fh.read()

@@ -16,10 +16,9 @@
 
 import functools
 
-import numpy as np
-
 from crimp_twin.config import load_tool
 from crimp_twin.model.params import pack
+import numpy as np
 
 CONNECTOR = '750mcm_cu_splice'
 

@@ -75,8 +75,8 @@ def test_pressurised_cylinder_holds_behind_the_closed_outlet_valve():
     leak = prm[P.VALVE_OUT + V.A_LEAK]
     q_leak_max = abs(fluid.orifice(leak, -310e5, prm)[0])
     # the motor coasts down through a few more strokes: look once it has stopped
-    stopped = res.t[np.argmax(np.abs(res.x[:, S.OMEGA_M]) < 1.0)]
-    later = res.t > stopped + 0.05
+    moving = np.nonzero(np.abs(res.x[:, S.OMEGA_M]) > 1.0)[0]
+    later = res.t > res.t[moving[-1]] + 0.05
     assert later.sum() > 100
     assert res.x[later, S.XB_OUT].max() < 0.0            # the ball stays seated
     assert res.y[later, Y.Q_OUTLET].min() >= -1.05 * q_leak_max   # reverse flow <= leakage

@@ -28,7 +28,7 @@ def crimp():
 
 
 def test_cylinder_volume_balance(crimp):
-    """int Q_out dt = A_r (x_end - x_0) + int V_c dp_c / beta(p_c)."""
+    """Check int Q_out dt = A_r (x_end - x_0) + int V_c dp_c / beta(p_c)."""
     summary, res = crimp
     prm = packed()
     t = res.t
@@ -45,7 +45,7 @@ def test_cylinder_volume_balance(crimp):
 
 def test_pump_chamber_volume_balance():
     """
-    int (Q_in - Q_out) dt = int V_p dp_p / beta(p_p) + V_p(end) - V_p(0).
+    Check int (Q_in - Q_out) dt = int V_p dp_p / beta(p_p) + V_p(end) - V_p(0).
 
     Volume flows are not conserved through the pump: oil drawn at reservoir pressure is
     delivered compressed (air and liquid), a loss of several per cent at 690 bar.  The

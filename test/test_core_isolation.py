@@ -20,7 +20,7 @@ import sys
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-PROBE = '''
+PROBE = """
 import sys
 
 class Block:
@@ -37,7 +37,7 @@ from crimp_twin.config import load_tool
 s, _ = run_crimp(load_tool(), '750mcm_cu_splice', cutoff_pressure_pa=20e5)
 assert s.completed
 print('ok', sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags')))
-'''
+"""
 
 
 def test_model_runs_with_rclpy_and_rosbags_unimportable():

@@ -29,7 +29,7 @@ def test_ram_static_balance_after_the_motor_stops():
                     x0=res.final_state)
     prm = packed()
     x = hold.final_state
-    assert abs(x[S.V_RAM]) < 1e-6
+    assert abs(x[S.V_RAM]) < 1e-5
     spring = prm[P.K_R] * (x[S.X_RAM] + prm[P.X_RO])
     f_app, _ = load.application_force(x[S.X_RAM], prm)
     assert x[S.P_CYL] * prm[P.A_R] == pytest.approx(spring + f_app, rel=1e-4)

@@ -35,7 +35,7 @@ def _mixture_volume(p, prm):
 
 @pytest.mark.parametrize('p_bar', [0.0, 1.0, 10.0, 100.0, 400.0, 690.0])
 def test_bulk_modulus_is_minus_v_dp_dv(p_bar):
-    """beta = -V dp/dV of liquid + polytropic air: checks the (n+1)/n power (erratum 1)."""
+    """Check beta = -V dp/dV of liquid + polytropic air: the (n+1)/n power (erratum 1)."""
     prm = packed()
     p = p_bar * 1e5
     h = max(1.0, 1e-6 * p)

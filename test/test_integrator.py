@@ -38,7 +38,7 @@ from scipy.integrate import solve_ivp
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-SCENARIO = '''
+SCENARIO = """
 import json, sys
 import numpy as np
 from crimp_twin.config import load_tool
@@ -50,7 +50,7 @@ r = simulate(tool, 'no_load', sched, 0.9, cutoff_pressure_pa=20e5, output_period
 json.dump({'cutoff': r.cutoff_time_s, 'final': r.final_state.tolist(), 'x': r.x.tolist(),
            'y': r.y.tolist(), 'motor_on': r.motor_on.tolist(), 'jit': __import__(
                'crimp_twin.model._jit', fromlist=['DISABLED']).DISABLED}, sys.stdout)
-'''
+"""
 
 
 def _run_scenario(pure):

@@ -56,7 +56,8 @@ def test_packaged_file_loads_and_every_entry_has_provenance():
     ('motor.inertia_kg_m2', _DELETE, r'motor\.inertia_kg_m2: missing key'),
     ('motor.colour', {'value': 1, 'unit': '1', 'provenance': 'assumed: x'},
      r'motor\.colour: unknown key'),
-    ('motor.inertia_kg_m2.value', 'heavy', r"motor\.inertia_kg_m2: expected a number, got 'heavy'"),
+    ('motor.inertia_kg_m2.value', 'heavy',
+     r"motor\.inertia_kg_m2: expected a number, got 'heavy'"),
     ('motor.inertia_kg_m2.value', True, r'motor\.inertia_kg_m2: expected a number'),
     ('motor.inertia_kg_m2.value', -1.0, r'motor\.inertia_kg_m2: must be > 0, got -1\.0'),
     ('cylinder.ram_mass_kg.value', -0.8, r'cylinder\.ram_mass_kg: must be > 0'),
@@ -108,8 +109,10 @@ def test_table_connector_is_usable():
     from crimp_twin.model.params import pack
     doc = _with('connectors.tab', {
         'model': 'table',
-        'position_m': {'value': [0.005, 0.01, 0.02], 'unit': 'list m', 'provenance': 'assumed: t'},
-        'force_n': {'value': [0.0, 1000.0, 5000.0], 'unit': 'list N', 'provenance': 'assumed: t'}})
+        'position_m': {'value': [0.005, 0.01, 0.02], 'unit': 'list m',
+                       'provenance': 'assumed: t'},
+        'force_n': {'value': [0.0, 1000.0, 5000.0], 'unit': 'list N',
+                    'provenance': 'assumed: t'}})
     prm = pack(ToolParams.from_mapping(doc), 'tab')
     assert load.application_force(0.0, prm) == (0.0, 0.0)
     f, df = load.application_force(0.015, prm)

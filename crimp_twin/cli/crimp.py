@@ -52,8 +52,8 @@ def format_summary(s):
         '  ram force at cutoff     %8.1f kN' % (s.ram_force_at_cutoff_n / 1e3),
         '  mean motor torque       %8.4f N m' % s.mean_motor_torque_nm,
         '  low-to-high transition  %8.2f s' % s.transition_time_s,
-        '  wall time               %8.3f s (%.1f x real time)' % (s.wall_time_s,
-                                                                s.real_time_factor),
+        '  wall time               %8.3f s (%.1f x real time)'
+        % (s.wall_time_s, s.real_time_factor),
     ]
     return '\n'.join(lines)
 

@@ -37,7 +37,7 @@ def add_arguments(parser):
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a parameter of every design, repeatable')
     parser.add_argument('--connector', default=None,
-                        help='application load (default: the sweep file\'s, 750mcm_cu_splice)')
+                        help='application load (default: the one of the sweep file)')
     parser.add_argument('--table', metavar='FILE', help='sweep file (default: Table 2)')
     parser.add_argument('--grid', action='append', metavar='KEY=V1,V2,...', default=[],
                         help='sweep these values instead of Table 2 (repeatable: cartesian)')

@@ -24,6 +24,7 @@ Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python (the reference
 
 import hashlib
 import os
+import shutil
 import tempfile
 
 import numba
@@ -68,8 +69,22 @@ def _cache_folder():
                                    tag)]
     for target in candidates:
         if _writable(target):
+            _prune_stale(target)
             return target
     return None
+
+
+def _prune_stale(target):
+    """Remove cache folders of older sources beside ``target`` (best effort)."""
+    parent = os.path.dirname(target)
+    try:
+        names = os.listdir(parent)
+    except OSError:
+        return
+    for name in names:
+        path = os.path.join(parent, name)
+        if name.startswith('crimp_twin-') and path != target:
+            shutil.rmtree(path, ignore_errors=True)
 
 
 _FOLDER = _cache_folder()

@@ -23,16 +23,15 @@ def field_current_rate(i_f, omega_m, on, voltage, prm):
     """
     Rate of the field current, Eq. 3; returns (rate, d/di_f, d/domega_m).
 
-    When the electronics switch the motor off the bridge is open: the winding current
-    decays through the freewheel path with time constant T_OFF and there is no braking
-    (the paper: software braking is not modelled).  Deviation: the paper does not say
-    what V_f is when the motor is off.
+    When the electronics switch the motor off they short the winding through the
+    bridge (V_f = 0): the back EMF drives a braking current, the "software braking" the
+    paper mentions but does not model.  Deviation: the paper does not say what V_f is
+    when the motor is off.  No battery current flows then (see ``linear_current``).
     """
-    if on > 0.5:
-        inv_l = 1.0 / prm[P.L_F]
-        return ((voltage - prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
-                -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
-    return -i_f / prm[P.T_OFF], -1.0 / prm[P.T_OFF], 0.0
+    inv_l = 1.0 / prm[P.L_F]
+    v = voltage if on > 0.5 else 0.0
+    return ((v - prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
+            -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
 
 
 @kernel

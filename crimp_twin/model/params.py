@@ -142,7 +142,6 @@ class MotorParams(_Validated):
     damping_n_m_s_per_rad: float = _f('N m s/rad', 'nonneg')
     current_slope_a_per_n_m: float = _f('A/(N m)', 'pos')
     current_offset_a: float = _f('A', 'nonneg')
-    off_decay_time_s: float = _f('s', 'pos')
     section: str = dataclasses.field(default='motor', repr=False, compare=False)
 
     def _check_relations(self):
@@ -457,7 +456,6 @@ def pack(tool: ToolParams, connector: str, cutoff_pressure_pa=None) -> np.ndarra
     prm[P.C_M] = m.damping_n_m_s_per_rad
     prm[P.C_IS] = m.current_slope_a_per_n_m
     prm[P.I_O] = m.current_offset_a
-    prm[P.T_OFF] = m.off_decay_time_s
     prm[P.R_GT] = g.ratio
     prm[P.K_GEAR] = 1.0 / g.efficiency - 1.0
     prm[P.T_EPS] = g.torque_smoothing_n_m

@@ -108,7 +108,7 @@ class P(IntEnum):
     C_M = 5
     C_IS = 6
     I_O = 7
-    T_OFF = 8
+    # 8: unused
     # gear train (Eqs. 6-7)
     R_GT = 9
     K_GEAR = 10      # 1/eta - 1

@@ -148,7 +148,7 @@ class Stepper:
         return rows
 
     def outputs(self):
-        """Current state and derived outputs as a dict of floats (SI, gauge pressures)."""
+        """Return the current state and derived outputs as a dict (SI, gauge pressures)."""
         from .rhs import outputs_into
         outputs_into(self.x, self._u, self.prm, self._y)
         x, y, est = self.x, self._y, self.est

@@ -258,16 +258,17 @@ class SimNode(Node):
                 self._apply(kind, value)
             self.stepper.skip_to(target)
         reached = self.stepper.t > target - ts - 1e-9
+        # the lag: how far the model's time trails the clock once the tick has stepped
+        lag = self.model_clock.model_time(self.get_clock().now().nanoseconds) - self.stepper.t
+        self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
+                          reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
+                          skipped_s=skipped)
         out = self.stepper.outputs()
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._note_crimp(out)
         if self.fault is None:
             self._publish_streams(out)
         self._publish_state(realtime.tool_state(out, self.fault is not None))
-        lag = self.model_clock.model_time(self.get_clock().now().nanoseconds) - self.stepper.t
-        self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
-                          reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
-                          skipped_s=skipped)
 
     def _enter_fault(self, exc):
         self.fault = str(exc)

@@ -1,0 +1,215 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark of the node in real time: late ticks and model-vs-clock lag during a crimp.
+
+Starts ``python -m crimp_twin sim`` (default settings unless told: 100 Hz, real-time
+factor 1, 750 MCM, 18 V, the file's 690 bar cutoff) as its own process, presses the
+trigger from this process over DDS, and reads the node's own counters from
+/diagnostics: ticks and late ticks during the crimp, the largest per-window lag, and the
+mean lag.  ``--load`` adds busy-loop processes (one per core but one, by default), so
+the node competes for the CPU.  The crimp time and energy the node latched are compared
+with the offline ``run_crimp`` of the same inputs.  Prints JSON (and writes it with
+``--out``).
+
+The per-crimp window runs from the diagnostics report before the press to the one
+after the cutoff, so it includes up to a second of idle ticks at either end.
+"""
+
+import argparse
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--crimps', type=int, default=1)
+    parser.add_argument('--load', type=int, nargs='?', const=-1, default=0, metavar='N',
+                        help='busy-loop processes alongside (no N: cores - 1)')
+    parser.add_argument('--real-time-factor', type=float, default=1.0)
+    parser.add_argument('--rate', type=float, default=100.0, help='publish_rate_hz')
+    parser.add_argument('--cutoff-bar', type=float, default=None)
+    parser.add_argument('--voltage', type=float, default=18.0)
+    parser.add_argument('--connector', default='750mcm_cu_splice')
+    parser.add_argument('--retract-s', type=float, default=2.5)
+    parser.add_argument('--domain-id', type=int, default=None,
+                        help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else one from the pid)')
+    parser.add_argument('--out', default=None, help='also write the JSON here')
+    return parser.parse_args(argv)
+
+
+def ros_env(args):
+    """Pin this process and its children to localhost and a domain of their own."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    elif not os.environ.get('ROS_DOMAIN_ID'):
+        os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 101)
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (ROOT, env.get('PYTHONPATH')) if p)
+    return env
+
+
+def values_of(msg):
+    return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def main(argv=None):
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    env = ros_env(args)
+    sys.path.insert(0, ROOT)
+
+    import rclpy  # after ros_env: never without localhost discovery and a domain
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Bool, Float64, String
+
+    from crimp_twin.config import load_tool
+    from crimp_twin.model.crimp import run_crimp
+    from crimp_twin.node.sim_node import COMMAND_QOS, STATE_QOS
+
+    tool = load_tool()
+    cutoff_bar = (tool.electronics.cutoff_pressure_pa / 1e5 if args.cutoff_bar is None
+                  else args.cutoff_bar)
+    ros_args = ['--ros-args', '-p', 'publish_rate_hz:=%r' % args.rate,
+                '-p', 'real_time_factor:=%r' % args.real_time_factor,
+                '-p', 'initial_voltage_v:=%r' % args.voltage,
+                '-p', 'cutoff_pressure_bar:=%r' % cutoff_bar,
+                '-p', 'connector:=%s' % args.connector,
+                '-p', 'max_lag_s:=%r' % max(0.1, 2.0 * args.real_time_factor / args.rate)]
+    n_load = (os.cpu_count() or 2) - 1 if args.load < 0 else args.load
+    loads = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+             for _ in range(n_load)]
+    sim = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'sim'] + ros_args, env=env,
+                           cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True)
+
+    rclpy.init()
+    node = Node('crimp_bench')
+    trigger = node.create_publisher(Bool, 'trigger', COMMAND_QOS)
+    retract = node.create_publisher(Bool, 'retract', COMMAND_QOS)
+    seen = {'state': None, 'diag': [], 'energy': None, 'energy_n': 0}
+    node.create_subscription(String, 'tool_state', lambda m: seen.__setitem__('state', m.data),
+                             STATE_QOS)
+    node.create_subscription(DiagnosticArray, '/diagnostics',
+                             lambda m: seen['diag'].append(values_of(m)), 10)
+
+    def on_energy(msg):
+        seen['energy'] = msg.data
+        seen['energy_n'] += 1
+    node.create_subscription(Float64, 'energy', on_energy, qos_profile_sensor_data)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+
+    def spin_until(predicate, what, timeout=120.0):
+        end = time.monotonic() + timeout
+        while not predicate():
+            if sim.poll() is not None:
+                raise SystemExit('sim exited: %s' % sim.stderr.read())
+            if time.monotonic() > end:
+                raise SystemExit('timed out waiting for %s' % what)
+            executor.spin_once(timeout_sec=0.01)
+
+    def next_diag():
+        n = len(seen['diag'])
+        spin_until(lambda: len(seen['diag']) > n, 'diagnostics')
+        return seen['diag'][-1]
+
+    results = []
+    try:
+        spin_until(lambda: seen['state'] == 'IDLE' and trigger.get_subscription_count() > 0
+                   and retract.get_subscription_count() > 0, 'the sim')
+        next_diag()
+        for _ in range(args.crimps):
+            before = next_diag()
+            n_window = len(seen['diag'])
+            e0 = seen['energy']
+            t0 = time.monotonic()
+            trigger.publish(Bool(data=True))
+            spin_until(lambda: seen['state'] == 'CUTOFF', 'CUTOFF')
+            wall = time.monotonic() - t0
+            n = seen['energy_n']
+            spin_until(lambda: seen['energy_n'] > n, 'energy')
+            e1 = seen['energy']
+            trigger.publish(Bool(data=False))
+            after = next_diag()
+            windows = seen['diag'][n_window:]
+            ticks = int(after['ticks']) - int(before['ticks'])
+            late = int(after['late_ticks']) - int(before['late_ticks'])
+            lag_sum = (float(after['lag_mean_ms']) * int(after['ticks'])
+                       - float(before['lag_mean_ms']) * int(before['ticks']))
+            results.append({
+                'ticks': ticks, 'late_ticks': late,
+                'late_tick_percent': 100.0 * late / ticks if ticks else None,
+                'lag_mean_ms': lag_sum / ticks if ticks else None,
+                'lag_max_ms': max(float(w['window_lag_max_ms']) for w in windows),
+                'jump_aheads': int(after['jump_aheads']) - int(before['jump_aheads']),
+                'crimp_time_s': float(after['last_crimp_time_s']),
+                'energy_j': float(after['last_crimp_energy_j']),
+                'operator_time_s': wall, 'operator_energy_j': e1 - e0})
+            retract.publish(Bool(data=True))
+            spin_until(lambda: seen['state'] == 'RETRACTING', 'RETRACTING')
+            end = time.monotonic() + args.retract_s
+            spin_until(lambda: time.monotonic() > end, 'the retract')
+            retract.publish(Bool(data=False))
+            spin_until(lambda: seen['state'] == 'IDLE', 'IDLE')
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if sim.poll() is None:
+            sim.send_signal(signal.SIGINT)
+        sim_rc = sim.wait(timeout=30)
+        for proc in loads:
+            proc.kill()
+            proc.wait()
+
+    summary, _ = run_crimp(tool, args.connector, voltage_v=args.voltage,
+                           cutoff_pressure_pa=cutoff_bar * 1e5)
+    first = results[0]
+    report = {
+        'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
+                    'platform': platform.platform()},
+        'settings': {'publish_rate_hz': args.rate, 'real_time_factor': args.real_time_factor,
+                     'cutoff_bar': cutoff_bar, 'voltage_v': args.voltage,
+                     'connector': args.connector, 'load_processes': n_load},
+        'crimps': results,
+        'late_tick_percent_max': max(r['late_tick_percent'] for r in results),
+        'lag_max_ms': max(r['lag_max_ms'] for r in results),
+        'lag_mean_ms': sum(r['lag_mean_ms'] for r in results) / len(results),
+        'offline': {'crimp_time_s': summary.crimp_time_s, 'energy_j': summary.energy_j},
+        'crimp_time_error_percent': 100.0 * (first['crimp_time_s'] / summary.crimp_time_s - 1),
+        'energy_error_percent': 100.0 * (first['energy_j'] / summary.energy_j - 1),
+        'sim_exit_status': sim_rc,
+    }
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.out:
+        with open(args.out, 'w', encoding='utf-8') as fh:
+            fh.write(text + '\n')
+    return 0 if sim_rc == 0 else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
