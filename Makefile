@@ -16,13 +16,15 @@ export ROS_DOMAIN_ID
 # Numba keeps its default cache location (next to the sources, else the user cache).
 unexport NUMBA_CACHE_DIR
 
-.PHONY: help venv build test demo bench clean distclean
+.PHONY: help venv build test demo bench reference docs clean distclean
 
 help:
 	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
 	@echo 'make build      colcon build of this package into build/ and install/'
 	@echo 'make test       venv + build + pytest (including the ament linters)'
-	@echo 'make demo       venv + build + python -m crimp_twin crimp'
+	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
+	@echo 'make reference  regenerate the synthetic reference bags in test/data'
+	@echo 'make docs       regenerate docs/validation.md and the calibration tables'
 	@echo 'make bench      venv + bench/run.py'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -46,14 +48,26 @@ build: venv
 test: venv build
 	$(VPY) -m pytest -q test
 
+# The main job: one as-is 750 MCM crimp offline (summary, JSON and plot in out/), then the
+# same crimp through the ROS node, driven by the scripted operator over DDS on localhost.
 demo: venv build
-	$(VPY) -m crimp_twin crimp
+	mkdir -p out
+	$(VPY) -m crimp_twin crimp --json out/crimp_750mcm.json --plot out/crimp_750mcm.png
+	@echo 'wrote out/crimp_750mcm.json and out/crimp_750mcm.png'
+	$(VPY) scripts/demo_node.py --install install
+
+# Regenerate the synthetic reference recordings (test/data) and the generated docs.
+reference: venv
+	$(VPY) scripts/make_reference_bag.py --force
+
+docs: venv
+	$(VPY) scripts/make_docs.py
 
 bench: venv
 	$(VPY) bench/run.py
 
 clean:
-	rm -rf build install log .pytest_cache *.egg-info
+	rm -rf build install log out .pytest_cache *.egg-info
 	find . -path ./$(VENV) -prune -o -type d -name __pycache__ -prune -exec rm -rf {} +
 
 distclean: clean

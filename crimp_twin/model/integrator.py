@@ -59,7 +59,9 @@ C63 = -31.52159432874371
 C64 = 16.31930543123136
 C65 = -6.058818238834054
 
-# PI controller exponents for an error estimate of order 3 (k = 4): 0.7/k and 0.4/k
+# Step-size controller h_new = 0.9 h err^-ALPHA err_prev^BETA.  A PI controller
+# (ALPHA = 0.7/4, BETA = 0.4/4) was measured here: fewer rejections but more steps and
+# more time in all; the plain I controller (BETA = 0) is kept.
 PI_ALPHA = 0.25
 PI_BETA = 0.0
 

@@ -24,7 +24,8 @@ import numpy as np
 from . import driver
 from .integrator import make_work, N_STATS, NON_FINITE, OK, STEP_TOO_SMALL
 from .params import pack, ParamError, ToolParams
-from .states import E, N_ELECTRONICS, N_STATES, P, S, V, Y
+from .rhs import outputs_into
+from .states import E, N_ELECTRONICS, N_OUTPUTS, N_STATES, P, S, V, Y
 
 
 class IntegrationError(RuntimeError):
@@ -209,8 +210,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     check_status(status, t_final)
     # final row, so the result always ends at the final state
     if rows < out.shape[0]:
-        from .rhs import outputs_into
-        y = np.empty(out.shape[1] - driver.COL_Y - 6)
+        y = np.empty(N_OUTPUTS)
         outputs_into(x, u, prm, y)
         row = out[rows]
         row[driver.COL_T] = t_final
