@@ -487,3 +487,38 @@ def test_check_pacing(rate, rtf, lag, ok):
 def test_voltage_problem(value, ok):
     tool = load_tool()
     assert (settings.voltage_problem(tool, value) is None) == ok
+
+
+def test_under_use_sim_time_the_model_follows_clock(context):
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rosgraph_msgs.msg import Clock
+
+    node = SimNode(node_name='crimp_twin_simtime', context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('real_time_factor', value=4.0)])
+    feeder = Node('clock_feeder', context=context)
+    clock_pub = feeder.create_publisher(Clock, '/clock', 10)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    try:
+        wait_for(lambda: clock_pub.get_subscription_count() > 0, 'the /clock subscription')
+        assert node.stats.total.ticks == 0  # no /clock yet: no ticks
+        start_ns = 1000 * 10**9
+        for i in range(151):  # 1.5 s of simulated time in 10 ms steps
+            stamp = start_ns + i * 10**7
+            clock_pub.publish(Clock(clock=TimeMsg(sec=stamp // 10**9, nanosec=stamp % 10**9)))
+            time.sleep(0.004)
+        wait_for(lambda: node.get_clock().now().nanoseconds == start_ns + 150 * 10**7,
+                 'the last /clock')
+        assert node.model_clock.rtf == 1.0  # real_time_factor ignored under use_sim_time
+        expected = (start_ns + 150 * 10**7 - node.model_clock.anchor_ns) * 1e-9
+        assert expected > 1.0
+        wait_for(lambda: abs(node.stepper.t - expected) <= 2 * node.sample_period_s,
+                 'the model at the last /clock (%.3f s)' % expected, timeout=5.0)
+        assert node.diagnostic_values()['use_sim_time'] is True
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        feeder.destroy_node()
+        node.destroy_node()

@@ -83,7 +83,7 @@ def workspace(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def env(workspace):
-    """The environment of ``source install/setup.bash`` on top of this one."""
+    """Return the environment ``source install/setup.bash`` would give, on top of this one."""
     install = str(workspace / 'install')
     site = os.path.join(install, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
     env = dict(os.environ)

@@ -28,12 +28,17 @@ import numpy as np
 from . import driver
 from .integrator import make_work, N_STATS
 from .params import pack, ToolParams
+from .rhs import outputs_into
 from .simulate import check_status, initial_electronics, initial_state, tolerances
 from .states import E, N_OUTPUTS, N_STATES, P, S, U, Y
 
 
 class Stepper:
-    """Advance the crimper model in real time under changing inputs."""
+    """
+    Advance the crimper model in real time under changing inputs.
+
+    Not thread-safe: one thread steps and reads it (the node keeps a snapshot).
+    """
 
     def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
                  cutoff_pressure_pa=None, record_rows=0):
@@ -65,7 +70,6 @@ class Stepper:
         self._record_on = record_rows > 0
         self._rows = 0
         self._u = np.zeros(3)
-        self._y = np.empty(N_OUTPUTS)
         v0 = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
         self._trigger = 0.0
         self._retract = 0.0
@@ -149,11 +153,11 @@ class Stepper:
 
     def outputs(self):
         """Return the current state and derived outputs as a dict (SI, gauge pressures)."""
-        from .rhs import outputs_into
-        outputs_into(self.x, self._u, self.prm, self._y)
-        x, y, est = self.x, self._y, self.est
+        y = np.empty(N_OUTPUTS)  # per call: kernels release the GIL, no shared buffer
+        outputs_into(self.x, self._u, self.prm, y)
+        x, est = self.x, self.est
         return {
-            't': self.t,
+            't': float(self.t),
             'pump_pressure_pa': float(x[S.P_PUMP]),
             'cylinder_pressure_pa': float(x[S.P_CYL]),
             'sensor_pa': float(est[E.SENSOR]),
