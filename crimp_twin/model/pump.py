@@ -38,7 +38,7 @@ def piston(theta_m, omega_m, prm):
 
 
 @kernel
-def cam_torque(theta_m, omega_m, p_pump, prm):
+def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     """
     Cam shaft torque T_s, Eq. 10/18 with the lever arm corrected (erratum 6).
 
@@ -46,7 +46,8 @@ def cam_torque(theta_m, omega_m, p_pump, prm):
     lever arm dx_p/dtheta_s = e sin(theta_s); the printed pressure term lacks the sine
     and the printed damping term lacks one sine (its mean would be zero).  The small
     term m_p e sin(theta_s) omega_s' (variable inertia m_p e^2 sin^2, under 1e-4 of
-    I_m R_GT^2 here) is neglected, as in the paper.
+    I_m R_GT^2 here) is neglected, as in the paper.  Takes sin and cos of the cam angle
+    and the cam speed from ``piston`` (computed once per right-hand side).
     Returns (T_s, dT_s/dtheta_m, dT_s/domega_m, dT_s/dp_p).
     """
     r = prm[P.R_GT]
@@ -54,10 +55,9 @@ def cam_torque(theta_m, omega_m, p_pump, prm):
     mp = prm[P.M_P]
     cp = prm[P.C_P]
     ap = prm[P.A_P]
-    th = theta_m / r
-    om = omega_m / r
-    s = math.sin(th)
-    c = math.cos(th)
+    s = sin_s
+    c = cos_s
+    om = omega_s
     force = mp * e * om * om * c + cp * e * om * s + p_pump * ap
     dforce_dth = -mp * e * om * om * s + cp * e * om * c
     ts = e * s * force

@@ -49,16 +49,16 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # Motor electrical, Eq. 3 (row 1).
     di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, prm)
 
+    # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).
+    _, xpd, dxpd_dth, dxpd_dom, s, c, om_s = pump.piston(theta, omega, prm)
+    v_p, dvp_dth = pump.chamber_volume(c, s, prm)
+
     # Cam torque, Eqs. 10/18 (erratum 6), and load torque on the motor, Eq. 7.
-    ts, dts_dth, dts_dom, dts_dpp = pump.cam_torque(theta, omega, p_p, prm)
+    ts, dts_dth, dts_dom, dts_dpp = pump.cam_torque(s, c, om_s, p_p, prm)
     tl, dtl_dts = gear.load_torque(ts, prm)
 
     # Motor mechanical, Eq. 4 (row 3, erratum 3).
     dom, dom_di, dom_dom, dom_dtl = motor.speed_rate(i_f, omega, tl, prm)
-
-    # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).
-    _, xpd, dxpd_dth, dxpd_dom, s, c, _ = pump.piston(theta, omega, prm)
-    v_p, dvp_dth = pump.chamber_volume(c, s, prm)
 
     # Check-valve areas (Eqs. 12, 14, erratum 8) and flows (Eqs. 19-20, erratum 2).
     a_in, da_in, apb_in, dapb_in = check_valve.geometry(xbi, prm, P.VALVE_IN)
@@ -169,10 +169,10 @@ def outputs_into(x, u, prm, y):
     p_c = x[S.P_CYL]
     on = u[U.MOTOR_ON]
     p_or = prm[P.P_OR]
-    ts, _, _, _ = pump.cam_torque(theta, omega, p_p, prm)
+    x_p, xpd, _, _, s, c, om_s = pump.piston(theta, omega, prm)
+    ts, _, _, _ = pump.cam_torque(s, c, om_s, p_p, prm)
     tl, _ = gear.load_torque(ts, prm)
     cur, _ = motor.linear_current(tl, on, prm)
-    x_p, xpd, _, _, _, _, _ = pump.piston(theta, omega, prm)
     a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN)
     a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT)
     q_in, _, _ = fluid.orifice(a_in, p_or - p_p, prm)
