@@ -46,3 +46,19 @@ def test_model_runs_with_rclpy_and_rosbags_unimportable():
                          text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == 'ok []'
+
+
+def test_unwritable_cache_is_not_an_error(tmp_path):
+    """With no writable cache folder the kernels compile in memory and the model runs."""
+    blocked = tmp_path / 'ro'
+    blocked.write_text('a file, so no cache folder can be made below it')
+    env = dict(os.environ, PYTHONPATH=REPO, NUMBA_CACHE_DIR=str(blocked / 'cache'))
+    code = ('import crimp_twin.model._jit as j; assert not j._CACHE, j._FOLDER\n'
+            'from crimp_twin.model.crimp import run_crimp\n'
+            'from crimp_twin.config import load_tool\n'
+            's, _ = run_crimp(load_tool(), "no_load", cutoff_pressure_pa=5e5)\n'
+            'print(s.completed)\n')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == 'True'
