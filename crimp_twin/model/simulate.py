@@ -81,7 +81,7 @@ class SimResult:
     cutoff_time_s: float     # first cutoff time after the last trigger press, nan if none
     trigger_time_s: float    # time of the last trigger press, nan if none
     stats: dict              # integrator counters
-    wall_time_s: float       # wall-clock time of the integration [s]
+    wall_time_s: float       # wall-clock time of the integration, compilation excluded [s]
 
     def state(self, s):
         """Column of state ``s`` (a states.S member)."""
@@ -200,6 +200,11 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     work = make_work(N_STATES)
     u = np.zeros(3)
     stop = -1.0 if stop_after_cutoff is None else float(stop_after_cutoff)
+    # a call of zero samples compiles (or loads) the kernels, so wall_time_s and the
+    # real-time factor measure the integration alone
+    driver.run(x, est, 0, schedule.t_s, schedule.trigger, schedule.voltage_v,
+               schedule.retract, prm, rtol, atol, tool.solver.max_step_s, 1e-6, stats, work,
+               out, out_every, 0, stop, u)
     start = time.perf_counter()
     status, h, done, rows = driver.run(
         x, est, n_samples, schedule.t_s, schedule.trigger, schedule.voltage_v,
