@@ -10,3 +10,5 @@ crimp_twin:
     publish_rate_hz: 100.0
     real_time_factor: 1.0
     max_lag_s: 0.1
+    record_bag: ''         # a new bag folder to record into; empty: no recording
+    record_storage: mcap

@@ -23,10 +23,15 @@ timing figure: bench/node_bench.py measures those.
 """
 
 import collections
+import json
 import math
+import os
 import threading
 import time
 
+from crimp_twin.bag import reader
+from crimp_twin.bag.topics import BY_KEY
+from crimp_twin.cli import validate
 from crimp_twin.config import load_tool
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ParamError
@@ -62,8 +67,8 @@ def wait_for(predicate, what, timeout=WAIT_S):
 class Probe(Node):
     """The rest of the ROS graph: inputs to the twin, and everything it publishes."""
 
-    def __init__(self, context):
-        super().__init__('crimp_probe', context=context)
+    def __init__(self, context, namespace=None):
+        super().__init__('crimp_probe', context=context, namespace=namespace)
         self.pub_trigger = self.create_publisher(Bool, 'trigger', COMMAND_QOS)
         self.pub_retract = self.create_publisher(Bool, 'retract', COMMAND_QOS)
         self.pub_voltage = self.create_publisher(Float64, 'battery_voltage', COMMAND_QOS)
@@ -398,11 +403,82 @@ def test_parameters_are_checked_when_set(rig):
     ('connector', 'nope', "unknown connector 'nope'"),
     ('connector', 7, "'connector': expected a string"),
     ('params_file', '/nonexistent/tool.yaml', 'params_file.*cannot read'),
+    ('record_storage', 'rosbag', "'record_storage': expected one of mcap, sqlite3"),
+    ('record_bag', os.path.dirname(os.path.abspath(__file__)), "'record_bag': .* exists already"),
 ])
 def test_bad_parameters_are_refused_at_start(context, name, value, words):
     with pytest.raises(ParamError, match=words):
         SimNode(node_name='crimp_twin_refused', context=context,
                 parameter_overrides=[Parameter(name, value=value)])
+
+
+@pytest.mark.parametrize('storage', ['mcap'])
+def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys, storage):
+    # real time: the stamps are node clock, so only a factor-1 bag is on the model's time
+    bag = str(tmp_path / 'run')
+    node = SimNode(node_name='crimp_twin_rec', namespace='rec', context=context,
+                   parameter_overrides=[
+                       Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+                       Parameter('max_lag_s', value=2.0),
+                       Parameter('record_bag', value=bag),
+                       Parameter('record_storage', value=storage)])
+    probe = Probe(context, namespace='rec')
+    published = []
+    probe.create_subscription(JointState, 'ram', lambda m: published.append(
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+    ex = SingleThreadedExecutor(context=context)
+    for n in (node, probe):
+        ex.add_node(n)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    try:
+        wait_for(lambda: probe.pub_trigger.get_subscription_count() > 0
+                 and probe.counts['energy'] > 0, 'discovery of the recording twin')
+        assert os.path.isdir(bag + '.partial') and not os.path.exists(bag)
+        probe.pub_trigger.publish(Bool(data=True))
+        wait_for(lambda: probe.state == 'CUTOFF', 'CUTOFF')
+        probe.pub_trigger.publish(Bool(data=False))
+        wait_for(lambda: probe.state == 'IDLE' and node.outputs['trigger'] is False, 'IDLE')
+        time.sleep(0.1)
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        probe.destroy_node()
+        node.destroy_node()  # closes the bag: complete, under its name
+    assert os.path.isdir(bag) and not os.path.exists(bag + '.partial')
+
+    names = {key: '/rec/' + key for key in BY_KEY if key != 'metadata'}
+    rec = reader.read_bag(bag, names, required=list(names))
+    assert rec.storage == storage
+    assert {name: rec.topics[name] for name in names.values()} == {
+        name: BY_KEY[key].msgtype for key, name in names.items()}
+    assert list(rec.series['trigger'].columns['value']) == [0.0, 1.0, 0.0]
+    assert list(rec.series['battery_voltage'].columns['value']) == [18.0]
+    assert rec.series['tool_state'].text == ['IDLE', 'ADVANCING', 'CUTOFF', 'IDLE']
+    assert 'crimp_twin sim node /rec/crimp_twin_rec' in rec.metadata_text()
+    ram = rec.series['ram'].t_ns
+    assert set(published) <= set(ram.tolist())  # the stamps the node published
+    assert len(published) > 0.9 * ram.size       # (best effort: a few may be lost)
+    by_log = reader.read_bag(bag, names, required=['ram'], stamps='log')
+    assert (by_log.series['ram'].t_ns == ram).all()  # log time = header stamp
+    press = rec.series['trigger'].t_ns[1]
+    cut = rec.series['tool_state'].t_ns[2]
+    record = node.crimps[-1]
+    assert (cut - press) * 1e-9 == pytest.approx(record.crimp_time_s, abs=0.011)
+    energy = rec.series['energy'].columns['value']
+    assert energy[-1] == pytest.approx(record.energy_j, rel=1e-3)
+
+    # and the offline twin, driven by the recorded inputs, agrees with the recorded outputs
+    argv = [bag, '--set', 'electronics.cutoff_pressure_pa=%g' % (CUTOFF_BAR * 1e5), '--quiet',
+            '--out', str(tmp_path / 'report')]
+    for key, name in names.items():
+        if key != 'tool_state' and key != 'motor':
+            argv += ['--map', '%s=%s' % (key, name)]
+    assert validate.main(argv) == 0, capsys.readouterr()
+    with open(str(tmp_path / 'report' / 'validate.json'), encoding='utf-8') as fh:
+        signals = {sig['name']: sig for sig in json.load(fh)['signals']}
+    assert signals['ram_position']['max_pct'] < 0.01  # the node is the offline model
+    assert signals['motor_current']['max_pct'] < 0.01
 
 
 # -- the plain-Python helpers -----------------------------------------------------------

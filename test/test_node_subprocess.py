@@ -29,6 +29,7 @@ import subprocess
 import sys
 import time
 
+from crimp_twin.bag.reader import read_bag
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -156,7 +157,8 @@ def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
     err_path = workspace / 'sim.err'
     with open(err_path, 'w') as err:
         proc = subprocess.Popen(
-            [installed(env, 'sim'), '--ros-args', '-p', 'cutoff_pressure_bar:=30.0'],
+            [installed(env, 'sim'), '--ros-args', '-p', 'cutoff_pressure_bar:=30.0',
+             '-p', 'record_bag:=%s' % (workspace / 'sim_bag')],
             env=env, cwd=str(workspace), stdout=subprocess.DEVNULL, stderr=err)
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -198,3 +200,7 @@ def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
     assert rc == 0, stderr
     assert 'Traceback' not in stderr, stderr
     assert 'cutoff: crimp 1 took' in stderr
+    # SIGINT closed the recording: complete, under its own name
+    assert not os.path.exists(str(workspace / 'sim_bag') + '.partial')
+    rec = read_bag(str(workspace / 'sim_bag'), required=['trigger', 'ram', 'tool_state'])
+    assert 'CUTOFF' in rec.series['tool_state'].text

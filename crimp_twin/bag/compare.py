@@ -132,6 +132,7 @@ class Comparison:
     voltage_source: str
     cutoff_time_s: float     # twin cutoff after its press, nan if none
     input_nan: dict
+    twin_source: str = 'offline model'
 
     @property
     def passed(self):
@@ -220,6 +221,81 @@ def _derived_energy(rec, t_ns, current):
     return e
 
 
+@dataclasses.dataclass
+class Plan:
+    """What a recording offers to compare: its trigger press, outputs and time window."""
+
+    trigger: object       # the trigger Series
+    edge_ns: int          # recorded press
+    present: list         # Signals to compare
+    missing: list         # signal names not in the bag
+    t0_ns: int            # start of the twin's run: the press minus the lead
+    lead_ns: int
+    out_end_ns: int       # last recorded output sample
+
+
+@dataclasses.dataclass
+class Twin:
+    """The twin's side: per signal, time since its own press [s] and value [SI, gauge Pa]."""
+
+    series: dict          # signal name -> (t_s, values), t_s increasing
+    edge_s: float         # its press on its own time axis [s]
+    model_time_s: float
+    wall_time_s: float
+    cutoff_time_s: float  # after its press [s], nan if none
+    source: str = 'offline model'
+
+
+def plan(rec, *, lead_s=LEAD_S, signals=None):
+    """
+    Find the recorded press, the outputs to compare and the window of the twin's run.
+
+    Parameters
+    ----------
+    rec : Recording
+        From ``reader.read_bag`` with at least ``trigger``.
+    lead_s : float
+        Model time before the press, at most what the recording has [s].
+    signals : iterable of str, optional
+        Compare only these signals.
+
+    Returns
+    -------
+    Plan
+
+    """
+    trig = rec.series.get('trigger')
+    if trig is None:
+        raise BagError('%s: topic /trigger: not in the bag' % rec.path)
+    tt, tv, _ = _finite(trig, 'value', rec.path)
+    edge_ns = rising_edge(tt, tv)
+    if edge_ns is None:
+        raise BagError('%s: topic %s: the trigger is never pressed (%d messages, all false)'
+                       % (rec.path, trig.topic, tv.size))
+    wanted = [s for s in SIGNALS if signals is None or s.name in signals]
+    present, missing = [], []
+    for sig in wanted:
+        if sig.key in rec.series:
+            present.append(sig)
+        elif (sig.name == 'energy' and 'motor_current' in rec.series
+              and 'battery_voltage' in rec.series):
+            present.append(sig)
+        else:
+            missing.append(sig.name)
+    if not present:
+        raise BagError('%s: topic %s: no recorded output to compare (looked for %s)'
+                       % (rec.path, trig.topic, ', '.join(s.key for s in wanted)))
+    out_start = min(int(rec.series[s.key].t_ns[0]) for s in present if s.key in rec.series)
+    out_end = max(int(rec.series[s.key].t_ns[-1]) for s in present if s.key in rec.series)
+    lead_ns = int(round(max(0.0, min(lead_s, (edge_ns - min(out_start, int(tt[0]))) * 1e-9))
+                        * 1e9))
+    if out_end <= edge_ns:
+        raise BagError('%s: topic %s: the recorded outputs end before the trigger press'
+                       % (rec.path, present[0].key))
+    return Plan(trigger=trig, edge_ns=int(edge_ns), present=present, missing=missing,
+                t0_ns=int(edge_ns) - lead_ns, lead_ns=lead_ns, out_end_ns=out_end)
+
+
 def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEAD_S,
             cutoff_pressure_pa=None, overrides=(), signals=None):
     """
@@ -253,48 +329,60 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
 
     """
     from ..model.simulate import simulate
-    thresholds = thresholds or {}
-    trig = rec.series.get('trigger')
-    if trig is None:
-        raise BagError('%s: topic /trigger: not in the bag' % rec.path)
-    tt, tv, _ = _finite(trig, 'value', rec.path)
-    edge_ns = rising_edge(tt, tv)
-    if edge_ns is None:
-        raise BagError('%s: topic %s: the trigger is never pressed (%d messages, all false)'
-                       % (rec.path, trig.topic, tv.size))
-    wanted = [s for s in SIGNALS if signals is None or s.name in signals]
-    present, missing = [], []
-    for sig in wanted:
-        if sig.key in rec.series:
-            present.append(sig)
-        elif (sig.name == 'energy' and 'motor_current' in rec.series
-              and 'battery_voltage' in rec.series):
-            present.append(sig)
-        else:
-            missing.append(sig.name)
-    if not present:
-        raise BagError('%s: topic %s: no recorded output to compare (looked for %s)'
-                       % (rec.path, trig.topic, ', '.join(s.key for s in wanted)))
-    out_start = min(int(rec.series[s.key].t_ns[0]) for s in present if s.key in rec.series)
-    out_end = max(int(rec.series[s.key].t_ns[-1]) for s in present if s.key in rec.series)
-    lead_ns = int(round(max(0.0, min(lead_s, (edge_ns - min(out_start, int(tt[0]))) * 1e-9))
-                        * 1e9))
-    t0_ns = edge_ns - lead_ns
-    if out_end <= edge_ns:
-        raise BagError('%s: topic %s: the recorded outputs end before the trigger press'
-                       % (rec.path, present[0].key))
-    sched, vsource, input_nan = build_schedule(rec, t0_ns, voltage_v=voltage_v)
-    t_end = (out_end - t0_ns) * 1e-9 + 2e-3
+    pl = plan(rec, lead_s=lead_s, signals=signals)
+    sched, vsource, input_nan = build_schedule(rec, pl.t0_ns, voltage_v=voltage_v)
+    t_end = (pl.out_end_ns - pl.t0_ns) * 1e-9 + 2e-3
     res = simulate(tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa)
     on = res.trigger > 0.5
     if not on.any():
         raise BagError('%s: topic %s: the twin never saw the trigger press'
-                       % (rec.path, trig.topic))
+                       % (rec.path, pl.trigger.topic))
     twin_edge = float(res.t[int(np.argmax(on))])
     t_twin = res.t - twin_edge
+    cut = res.cutoff_time_s - twin_edge if math.isfinite(res.cutoff_time_s) else math.nan
+    twin = Twin(series={s.name: (t_twin, twin_series(res, s.name)) for s in pl.present},
+                edge_s=twin_edge, model_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
+                cutoff_time_s=cut)
+    return assess(rec, pl, twin, tool, connector=connector, thresholds=thresholds,
+                  overrides=overrides, voltage_source=vsource, input_nan=input_nan)
+
+
+def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
+           voltage_source='', input_nan=None):
+    """
+    Compare a twin's outputs with the recorded ones, signal by signal (Table 1).
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording.
+    pl : Plan
+        From ``plan(rec)``.
+    twin : Twin
+        The twin's outputs on its own time axis, zero at its press.
+    tool : ToolParams
+        For the atmospheric pressure (the bag's pressures are absolute).
+    connector : str
+        For the report.
+    thresholds : dict, optional
+        Signal name -> {'max_pct': float or None, 'rms_pct': float or None}.
+    overrides : sequence of str
+        For the report.
+    voltage_source : str
+        For the report.
+    input_nan : dict, optional
+        Topic -> NaN input samples excluded, for the report.
+
+    Returns
+    -------
+    Comparison
+
+    """
+    thresholds = thresholds or {}
+    edge_ns = pl.edge_ns
     atm = tool.fluid.atmospheric_pressure_pa
     results = []
-    for sig in present:
+    for sig in pl.present:
         derived = ''
         if sig.key in rec.series:
             s = rec.series[sig.key]
@@ -309,11 +397,13 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
             topic = '%s x %s' % (rec.series['battery_voltage'].topic, s.topic)
             derived = 'integral of battery_voltage x motor_current (energy not recorded)'
         t_rec = (t_ns - edge_ns) * 1e-9
-        twin_full = twin_series(res, sig.name)
-        keep = (t_rec >= t_twin[0]) & (t_rec <= t_twin[-1])
+        t_twin, twin_full = twin.series.get(sig.name, (np.empty(0), np.empty(0)))
+        keep = ((t_rec >= t_twin[0]) & (t_rec <= t_twin[-1]) if t_twin.size > 1
+                else np.zeros(t_rec.size, dtype=bool))
         if not keep.any():
-            raise BagError('%s: topic %s: no samples inside the simulated window'
-                           % (rec.path, topic))
+            raise BagError('%s: topic %s: no samples inside the %s window'
+                           % (rec.path, topic, 'simulated' if twin.source == 'offline model'
+                              else "twin's"))
         t_rec, v = t_rec[keep], v[keep]
         w = np.interp(t_rec, t_twin, twin_full)
         if sig.name == 'energy':
@@ -339,11 +429,12 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
             limit_rms_pct=lrms, passed=passed, t_s=t_rec, recorded=v, twin=w))
     meta = (rec.custom_data.get('synthetic', '') + ' ' + rec.metadata_text()).lower()
     synthetic = 'synthetic: true' in meta or rec.custom_data.get('synthetic') == 'true'
-    cut = res.cutoff_time_s - twin_edge if math.isfinite(res.cutoff_time_s) else math.nan
     return Comparison(
         bag=rec.path, storage=rec.storage, synthetic=synthetic,
         bag_note=rec.custom_data.get('description', ''), connector=connector,
-        overrides=list(overrides), signals=results, missing=missing, trigger_topic=trig.topic,
-        trigger_edge_s=(edge_ns - rec.start_ns) * 1e-9, twin_edge_s=twin_edge,
-        lead_s=lead_ns * 1e-9, model_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
-        voltage_source=vsource, cutoff_time_s=cut, input_nan=input_nan)
+        overrides=list(overrides), signals=results, missing=pl.missing,
+        trigger_topic=pl.trigger.topic, trigger_edge_s=(edge_ns - rec.start_ns) * 1e-9,
+        twin_edge_s=twin.edge_s, lead_s=pl.lead_ns * 1e-9, model_time_s=twin.model_time_s,
+        wall_time_s=twin.wall_time_s, voltage_source=voltage_source,
+        cutoff_time_s=twin.cutoff_time_s, input_nan=dict(input_nan or {}),
+        twin_source=twin.source)

@@ -62,8 +62,9 @@ def markdown(cmp, title=None):
     out += [
         '- Bag: `%s` (%s)%s' % (cmp.bag, cmp.storage,
                                 '; ' + cmp.bag_note if cmp.bag_note else ''),
-        '- Twin: connector `%s`, overrides: %s' % (
-            cmp.connector, ', '.join('`%s`' % o for o in cmp.overrides) or 'none'),
+        '- Twin: %s, connector `%s`, overrides: %s' % (
+            cmp.twin_source, cmp.connector,
+            ', '.join('`%s`' % o for o in cmp.overrides) or 'none'),
         '- Inputs: trigger from `%s` (press at %.3f s after the first sample), voltage %s'
         % (cmp.trigger_topic, cmp.trigger_edge_s, cmp.voltage_source),
         '- Alignment: both time axes start at their own trigger rising edge; the model ran '

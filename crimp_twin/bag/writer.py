@@ -251,11 +251,14 @@ class BagRecorder:
         if 'energy' in c:
             self.write('energy', t_s, f.float64(out['energy_j']))
         if 'tool_state' in c:
-            state = out.get('tool_state') or convert.tool_state(
-                out.get('motor_on', False), out.get('latched', False), out.get('retract', False))
-            if state != self._last_state:
-                self._last_state = state
-                self.write('tool_state', t_s, f.string(state))
+            self.write_state(t_s, out.get('tool_state') or convert.tool_state(
+                out.get('motor_on', False), out.get('latched', False), out.get('retract', False)))
+
+    def write_state(self, t_s, state):
+        """Write the tool state string if it differs from the last one written."""
+        if 'tool_state' in self._conns and state != self._last_state:
+            self._last_state = state
+            self.write('tool_state', t_s, self.factory.string(state))
 
 
 def result_rows(result, tool, rate_hz=None):

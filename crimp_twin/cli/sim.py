@@ -67,7 +67,14 @@ def main(argv=None):
         print('%s: error: %s' % (prog, exc), file=sys.stderr)
         return EXIT_USAGE
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        pass  # SIGINT or SIGTERM: destroy_node closes a recording as complete
+    except Exception as exc:  # noqa: B902
+        if rclpy.ok():
+            if node is not None:
+                node.stop_recording('failed: %s' % (str(exc).splitlines() or [repr(exc)])[0])
+            raise
+        # else SIGINT or SIGTERM shut the context down while spin() was building its
+        # wait set, and rclpy raised RCLError instead of ExternalShutdownException
     finally:
         if node is not None:
             node.destroy_node()

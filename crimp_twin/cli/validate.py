@@ -66,7 +66,14 @@ def add_arguments(parser):
                         help='write DIR/validate.md, .json and .png (DIR is created)')
     parser.add_argument('--live', action='store_true',
                         help='feed the inputs to a running sim node over DDS instead of the '
-                             'offline model (needs rclpy)')
+                             'offline model (needs rclpy; resets the node first)')
+    parser.add_argument('--live-timeout', type=positive_float, default=10.0, metavar='S',
+                        help='--live: how long to wait for the node and each of its answers '
+                             '(default: %(default)s s)')
+    parser.add_argument('--namespace', default='/', metavar='NS',
+                        help="--live: the sim node's namespace (default: %(default)s)")
+    parser.add_argument('--node', default='crimp_twin', metavar='NAME',
+                        help="--live: the sim node's name (default: %(default)s)")
     parser.add_argument('--quiet', action='store_true', help='no report on stdout')
 
 
@@ -158,15 +165,70 @@ def write_reports(cmp, args):
     return written
 
 
+def schedule_events(sched):
+    """Return an InputSchedule as input changes [(t_s, topic key, value)], all at t = 0."""
+    cols = (('trigger', sched.trigger > 0.5), ('retract', sched.retract > 0.5),
+            ('battery_voltage', sched.voltage_v))
+    events, last = [], {}
+    for i, t in enumerate(sched.t_s):
+        for key, col in cols:
+            value = col[i].item()
+            if i == 0 or value != last[key]:
+                events.append((float(t), key, value))
+                last[key] = value
+    return events
+
+
+def compare_live(rec, tool, args, *, limits, lead_s):
+    """Feed the recording's inputs to a running sim node and compare what it published."""
+    from ..bag import compare as cmp_mod
+    # on this host unless the caller chose otherwise; ROS_DOMAIN_ID is the caller's
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    try:
+        import rclpy
+        from ..node import live
+    except ImportError as exc:
+        raise UsageError('--live needs rclpy (%s)' % exc) from None
+    pl = cmp_mod.plan(rec, lead_s=lead_s)
+    sched, vsource, input_nan = cmp_mod.build_schedule(rec, pl.t0_ns, voltage_v=args.voltage)
+    context = rclpy.Context()
+    rclpy.init(context=context, args=['validate'])
+    try:
+        run = live.run_live(schedule_events(sched), end_s=(pl.out_end_ns - pl.t0_ns) * 1e-9,
+                            context=context, namespace=args.namespace, node_name=args.node,
+                            timeout_s=args.live_timeout, signals=[s.name for s in pl.present])
+    except live.LiveError as exc:
+        raise UsageError('--live: %s' % exc) from None
+    finally:
+        rclpy.try_shutdown(context=context)
+    atm = tool.fluid.atmospheric_pressure_pa
+    series = {}
+    for sig in pl.present:
+        if sig.name not in run.series:
+            raise UsageError('--live: %s published nothing on %s'
+                             % (run.node, live.STREAMS[sig.name][0]))
+        stamp_ns, value = run.series[sig.name]
+        series[sig.name] = (run.model_seconds(stamp_ns), value - atm if sig.pressure else value)
+    twin = cmp_mod.Twin(
+        series=series, edge_s=pl.lead_ns * 1e-9,
+        model_time_s=run.wall_time_s * run.real_time_factor, wall_time_s=run.wall_time_s,
+        cutoff_time_s=run.cutoff_after_press_s(),
+        source='live node `%s` over DDS (real-time factor %g, %g Hz, %d inputs sent; the '
+        'press took effect %.2f ms after it was published)'
+        % (run.node, run.real_time_factor, run.publish_rate_hz, run.inputs_sent,
+           (run.press_ns - run.published_ns) * 1e-6))
+    return cmp_mod.assess(rec, pl, twin, tool, connector=run.connector, thresholds=limits,
+                          voltage_source=vsource, input_nan=input_nan)
+
+
 def body(args):
     from ..bag import BagError
     from ..bag import compare as cmp_mod
     from ..bag import reader
     from ..bag import report
-    if args.live:
-        raise UsageError('--live is not available yet: it needs the sim node '
-                         '(crimp_twin/node/sim_node.py); see docs/bags.md for the '
-                         'ros2 bag play recipe')
+    if args.live and args.set:
+        raise UsageError('--set changes the offline model; with --live the running node '
+                         'is the twin: set its parameters instead')
     lead, limits = load_limits(args.thresholds)
     limits = apply_limit_options(limits, args)
     if args.lead is not None:
@@ -180,8 +242,16 @@ def body(args):
     required += [k for k in mapped if k not in required]
     try:
         rec = reader.read_bag(args.bag, mapped, required=required, stamps=args.stamps)
-        cmp = cmp_mod.compare(rec, tool, args.connector, thresholds=limits,
-                              voltage_v=args.voltage, lead_s=lead, overrides=args.set)
+        factor = rec.custom_data.get('real_time_factor', '1')
+        if factor != '1':
+            raise UsageError('%s: recorded by a node at real_time_factor %s: its stamps are '
+                             'clock time, not model time; record at factor 1 to validate'
+                             % (args.bag, factor))
+        if args.live:
+            cmp = compare_live(rec, tool, args, limits=limits, lead_s=lead)
+        else:
+            cmp = cmp_mod.compare(rec, tool, args.connector, thresholds=limits,
+                                  voltage_v=args.voltage, lead_s=lead, overrides=args.set)
     except BagError as exc:
         raise UsageError(str(exc)) from None
     written = write_reports(cmp, args)

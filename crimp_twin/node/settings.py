@@ -29,6 +29,7 @@ DEFAULT_CONNECTOR = '750mcm_cu_splice'
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
 DEFAULT_MAX_LAG_S = 0.1
+DEFAULT_STORAGE = 'mcap'
 
 # A timer faster than the 1 kHz electronics sample clock would tick without a sample to
 # run; slower than 1 Hz the streams are no longer a live view.
@@ -36,6 +37,7 @@ RATE_RANGE_HZ = (1.0, 1000.0)
 # Above ~40 the model cannot keep up on one core (bench/node_bench.py).
 RTF_MAX = 100.0
 MAX_LAG_MAX_S = 10.0
+STORAGES = ('mcap', 'sqlite3')  # crimp_twin.bag.writer.STORAGES, without importing rosbags
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +62,9 @@ SPECS = (
          False),
     Spec('max_lag_s', 'largest backlog of model time [s] before the model jumps ahead',
          False),
+    Spec('record_bag', 'record inputs and outputs into this new rosbag2 folder; empty: off',
+         True),
+    Spec('record_storage', 'storage of record_bag: mcap or sqlite3', True),
 )
 RUNTIME = tuple(s.name for s in SPECS if not s.read_only)
 
@@ -135,6 +140,15 @@ def check_cutoff_bar(tool, value):
     """Return the cutoff set point in Pa (gauge), within the sensor range."""
     return 1e5 * number('cutoff_pressure_bar', value, 0.0,
                         tool.electronics.sensor_range_pa / 1e5, low_open=True)
+
+
+def check_storage(value):
+    """Return the bag storage name if it is one of STORAGES."""
+    name = text('record_storage', value)
+    if name not in STORAGES:
+        raise ParamError('%s: expected one of %s, got %r'
+                         % (_where('record_storage'), ', '.join(STORAGES), name))
+    return name
 
 
 def voltage_problem(tool, value):

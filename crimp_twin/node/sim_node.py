@@ -23,6 +23,7 @@ whatever executor spins the node.
 """
 
 import math
+import sys
 import time
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -81,6 +82,7 @@ class SimNode(Node):
         try:
             self._setup()
         except BaseException:
+            self.stop_recording('the node failed to start')
             self.destroy_node()
             raise
 
@@ -104,6 +106,11 @@ class SimNode(Node):
             self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ),
             self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR),
             self._declare('max_lag_s', settings.DEFAULT_MAX_LAG_S))
+        storage = settings.check_storage(
+            self._declare('record_storage', settings.DEFAULT_STORAGE))
+        bag_path = settings.text('record_bag', self._declare('record_bag', ''))
+        # opened before the slow warm-up, so that a bad path is refused at once
+        self.recorder = self._open_bag(bag_path, storage, voltage) if bag_path else None
 
         self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
                                % (tool.name, self.connector, voltage,
@@ -126,6 +133,7 @@ class SimNode(Node):
         self.outputs = self.stepper.outputs()
         self._applied_trigger = False
         self._press_energy_j = 0.0
+        self._press_stamp_ns = None
         self._last_cutoff_s = None
         self._warn_until = 0.0
         self._last_clock_ns = 0
@@ -133,6 +141,8 @@ class SimNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.model_clock = realtime.ModelClock(self.get_clock().now().nanoseconds,
                                                self.stepper.t, self._effective_rtf())
+        self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
+                     voltage_v=voltage)
 
         stream = qos_profile_sensor_data
         self._pub_pump = self.create_publisher(convert.FluidPressure, 'pump_pressure', stream)
@@ -168,6 +178,77 @@ class SimNode(Node):
         descriptor = ParameterDescriptor(description=spec.description,
                                          read_only=spec.read_only, dynamic_typing=True)
         return self.declare_parameter(name, default, descriptor).value
+
+    def _open_bag(self, path, storage, voltage):
+        try:
+            from ..bag.errors import BagError
+            from ..bag.topics import TOPICS
+            from ..bag.writer import BagRecorder
+        except ImportError as exc:
+            raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
+                             % exc) from None
+        tool = self.tool
+        # bag times are seconds since a whole second of the clock, which converts to and
+        # from nanoseconds exactly: the header stamps in the bag are the published ones
+        epoch_s = self.get_clock().now().nanoseconds // 10**9
+        self._bag_epoch_ns = epoch_s * 10**9
+        names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS if t.role != 'meta'}
+        metadata = {
+            'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
+            'tool': tool.name, 'connector': self.connector,
+            'params_file': self.get_parameter('params_file').value or default_params_file(),
+            'cutoff_pressure_bar': '%g' % (self.cutoff_pressure_pa / 1e5),
+            'initial_voltage_v': '%g' % voltage,
+            'real_time_factor': '%g' % self._effective_rtf(),
+            'use_sim_time': str(self._sim_time()).lower(),
+            'stamps': 'node clock of the model state; log time = header stamp',
+        }
+        try:
+            recorder = BagRecorder(path, storage=storage,
+                                   atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
+                                   epoch_offset_s=float(epoch_s), metadata=metadata,
+                                   names=names)
+            recorder.open()
+        except BagError as exc:
+            raise ParamError("parameter 'record_bag': %s" % exc) from None
+        self.get_logger().info('recording to %s (%s)' % (recorder.path, storage))
+        return recorder
+
+    def _record(self, method, model_s, *args, **kwargs):
+        """Write to the bag at the clock time of model time ``model_s``, if recording."""
+        if self.recorder is None:
+            return
+        t_s = (self.model_clock.clock_ns(model_s) - self._bag_epoch_ns) * 1e-9
+        try:
+            getattr(self.recorder, method)(t_s, *args, **kwargs)
+        except Exception as exc:  # noqa: B902  (rosbags and the file system raise several)
+            self.get_logger().error('recording to %s failed, stopped: %s'
+                                    % (self.recorder.path, exc))
+            self.stop_recording('failed: %s' % exc)
+
+    def stop_recording(self, failure=None):
+        """Close the bag under its name, or after ``failure`` leave it marked incomplete."""
+        recorder, self.recorder = getattr(self, 'recorder', None), None
+        if recorder is None or recorder.closed:
+            return
+        if failure is not None:
+            recorder.abort(failure)
+            return
+        try:
+            recorder.close()
+        except Exception as exc:  # noqa: B902
+            recorder.abort('failed to close: %s' % exc)
+            return
+        message = 'recorded %d messages into %s' % (recorder.count, recorder.path)
+        if self.context.ok():
+            self.get_logger().info(message)
+        else:  # after SIGINT: /rosout went with the context
+            print('[%s] %s' % (self.get_fully_qualified_name(), message), file=sys.stderr)
+
+    def destroy_node(self):
+        """Close the recording (if any), then destroy the node."""
+        self.stop_recording()
+        return super().destroy_node()
 
     def _sim_time(self):
         return bool(self.get_parameter('use_sim_time').value)
@@ -209,12 +290,15 @@ class SimNode(Node):
         if kind == realtime.TRIGGER:
             if value and not self._applied_trigger:
                 self._press_energy_j = self.stepper.outputs()['energy_j']
+                self._press_stamp_ns = self.model_clock.clock_ns(self.stepper.t)
             self._applied_trigger = value
             self.stepper.set_input(trigger=value)
         elif kind == realtime.RETRACT:
             self.stepper.set_input(retract=value)
         else:
             self.stepper.set_input(voltage_v=value)
+        # the input kinds are write_inputs' keywords; it applies from the next sample on
+        self._record('write_inputs', self.stepper.t, **{kind: value})
 
     # -- the real-time loop -------------------------------------------------------------
 
@@ -266,9 +350,11 @@ class SimNode(Node):
         out = self.stepper.outputs()
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._note_crimp(out)
+        state = realtime.tool_state(out, self.fault is not None)
         if self.fault is None:
             self._publish_streams(out)
-        self._publish_state(realtime.tool_state(out, self.fault is not None))
+            self._record('write_outputs', out['t'], dict(out, tool_state=state))
+        self._publish_state(state)
 
     def _enter_fault(self, exc):
         self.fault = str(exc)
@@ -311,6 +397,7 @@ class SimNode(Node):
             self.get_logger().info('%s -> %s' % (self.state, state))
         self.state = state
         self._pub_state.publish(convert.string(state))
+        self._record('write_state', self.stepper.t, state)
 
     # -- reset, diagnostics, parameters -------------------------------------------------
 
@@ -350,6 +437,7 @@ class SimNode(Node):
             'crimps': len(self.crimps),
             'last_crimp_time_s': last.crimp_time_s if last else None,
             'last_crimp_energy_j': last.energy_j if last else None,
+            'last_press_stamp_ns': self._press_stamp_ns,
             'fault': self.fault or '',
         }
 

@@ -1,0 +1,100 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``validate --live``: the node, in real time in-process over DDS, fed a recording's inputs.
+
+The sim node runs in this process (test/conftest.py keeps DDS on this host, on a domain
+of its own) at real-time factor 1, publishing every model sample (1 kHz) so that the
+pump-stroke ripple of the motor current is resolved as the offline twin resolves it.
+The recording is the synthetic reference, regenerated with the current model.  The run
+takes as long as the recording, about 13 s.  Nothing here asserts a timing figure.
+"""
+
+import importlib.util
+import json
+import os
+import threading
+
+from crimp_twin.cli import validate
+from crimp_twin.node.sim_node import SimNode
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCRIPT = os.path.join(os.path.dirname(HERE), 'scripts', 'make_reference_bag.py')
+NAMESPACE = '/live'
+
+
+@pytest.fixture(scope='module')
+def reference(tmp_path_factory):
+    """Regenerate the synthetic MCAP reference with the current model; return its path."""
+    spec = importlib.util.spec_from_file_location('make_reference_bag', SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    _, paths = mod.write_references(str(tmp_path_factory.mktemp('reference')))
+    return paths[0]
+
+
+@pytest.fixture(scope='module')
+def sim():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = SimNode(namespace=NAMESPACE, context=context, parameter_overrides=[
+        Parameter('publish_rate_hz', value=1000.0)])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield node
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_live_node_fed_the_reference_stays_within_thresholds(sim, reference, tmp_path, capsys):
+    rc = validate.main(['--live', reference, '--namespace', NAMESPACE, '--out', str(tmp_path)])
+    out, err = capsys.readouterr()
+    assert rc == 0, out + err
+    assert 'live node `/live/crimp_twin` over DDS' in out
+    with open(str(tmp_path / 'validate.json'), encoding='utf-8') as fh:
+        doc = json.load(fh)
+    assert doc['passed'] and doc['synthetic']
+    signals = {s['name']: s for s in doc['signals']}
+    assert set(signals) == {'ram_position', 'cylinder_pressure', 'motor_current', 'energy'}
+    assert signals['ram_position']['max_pct'] < 2.0
+    assert signals['energy']['max_pct'] < 2.0
+    # the node crimped once, from rest, as the recording did, and was left released
+    assert len(sim.crimps) == 1
+    assert sim.crimps[0].crimp_time_s == pytest.approx(doc['cutoff_time_s'], abs=0.02)
+    assert sim.outputs['trigger'] is False and sim.outputs['retract'] is False
+
+
+def test_no_node_is_one_line_and_exit_2(reference, capsys):
+    rc = validate.main(['--live', reference, '--namespace', '/nobody', '--live-timeout', '1'])
+    out, err = capsys.readouterr()
+    assert rc == 2
+    assert 'no sim node answered on /nobody/tool_state within 1 s' in err
+    assert len(err.strip().splitlines()) == 1 and 'Traceback' not in err
+
+
+def test_set_is_refused_with_live(reference, capsys):
+    rc = validate.main(['--live', reference, '--set', 'gear.ratio=11.646'])
+    assert rc == 2
+    assert '--set changes the offline model' in capsys.readouterr().err
