@@ -38,6 +38,9 @@ import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
 
 
 def parse_args(argv):
@@ -59,12 +62,7 @@ def parse_args(argv):
 
 def ros_env(args):
     """Pin this process and its children to localhost and a domain of their own."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    if args.domain_id is not None:
-        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
-    elif not os.environ.get('ROS_DOMAIN_ID'):
-        os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 101)
-    env = dict(os.environ)
+    env = pin_to_localhost(args.domain_id)
     env['PYTHONPATH'] = os.pathsep.join(p for p in (ROOT, env.get('PYTHONPATH')) if p)
     return env
 

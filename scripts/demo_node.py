@@ -29,6 +29,9 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
 PACKAGE = 'crimp_twin'
 
 WATCH = """
@@ -61,12 +64,7 @@ def parse_args(argv):
 
 def environment(args):
     """Localhost discovery, one domain and, for an install prefix, its setup.bash paths."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    if args.domain_id is not None:
-        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
-    elif not os.environ.get('ROS_DOMAIN_ID'):
-        os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 101)
-    env = dict(os.environ)
+    env = pin_to_localhost(args.domain_id)
     if args.install:
         prefix = os.path.abspath(args.install)
         site = os.path.join(prefix, 'lib', 'python%d.%d' % sys.version_info[:2],
