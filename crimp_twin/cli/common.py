@@ -94,6 +94,32 @@ def run_main(prog, add_arguments, body, argv=None, description=None):
         return 130
 
 
+def rcl_message(exc):
+    """Return rcl's error text without the C source locations it appends."""
+    return str(exc).splitlines()[0].split(', at /')[0]
+
+
+def parse_ros_cli(prog, argv, add_arguments, description=None):
+    """
+    Parse the own options of a ROS command line, leaving ``--ros-args ...`` to rclpy.
+
+    Returns the parsed arguments, or an int exit status (0 for --help, 2 for a usage or
+    ROS-argument error, reported as one line).
+    """
+    from rclpy.utilities import remove_ros_args
+    parser = ArgumentParser(prog=prog, description=description)
+    add_arguments(parser)
+    try:
+        own = remove_ros_args([prog] + argv)[1:]
+    except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)
+        print('%s: error: %s' % (prog, rcl_message(exc)), file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        return parser.parse_args(own)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode='w'):
     """

@@ -17,8 +17,8 @@
 import sys
 import time
 
-from .common import (ArgumentParser, EXIT_FAIL, EXIT_OK, EXIT_USAGE, positive_float,
-                     positive_int, voltage)
+from .common import (EXIT_FAIL, EXIT_OK, parse_ros_cli, positive_float, positive_int,
+                     voltage)
 
 DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, wait for '
                'CUTOFF, release, hold the release trigger, repeat. Prints the time of each '
@@ -172,16 +172,10 @@ def main(argv=None):
     prog = 'operator'
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.utilities import remove_ros_args
 
-    parser = ArgumentParser(prog=prog, description=DESCRIPTION)
-    add_arguments(parser)
-    try:
-        own = remove_ros_args([prog] + argv)[1:]
-    except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)
-        print('%s: error: %s' % (prog, str(exc).splitlines()[0]), file=sys.stderr)
-        return EXIT_USAGE
-    args = parser.parse_args(own)
+    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
+    if isinstance(args, int):
+        return args
     rclpy.init(args=[prog] + argv)
     node = None
     try:

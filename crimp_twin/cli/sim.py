@@ -16,7 +16,7 @@
 
 import sys
 
-from .common import ArgumentParser, EXIT_OK, EXIT_USAGE
+from .common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message
 from ..model.params import ParamError
 
 DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
@@ -30,31 +30,20 @@ def add_arguments(parser):
     parser.epilog = EPILOG
 
 
-def _rcl_message(exc):
-    """Return rcl's error text without the C source locations it appends."""
-    return str(exc).splitlines()[0].split(', at /')[0]
-
-
 def main(argv=None):
     """Run the node until SIGINT or SIGTERM; exit status 0, or 2 for a bad parameter."""
     argv = sys.argv[1:] if argv is None else list(argv)
     prog = 'sim'
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.utilities import remove_ros_args
 
-    parser = ArgumentParser(prog=prog, description=DESCRIPTION)
-    add_arguments(parser)
-    try:
-        own = remove_ros_args([prog] + argv)[1:]
-    except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)
-        print('%s: error: %s' % (prog, _rcl_message(exc)), file=sys.stderr)
-        return EXIT_USAGE
-    parser.parse_args(own)
+    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
+    if isinstance(args, int):
+        return args
     try:
         rclpy.init(args=[prog] + argv)
     except Exception as exc:  # noqa: B902
-        print('%s: error: %s' % (prog, _rcl_message(exc)), file=sys.stderr)
+        print('%s: error: %s' % (prog, rcl_message(exc)), file=sys.stderr)
         return EXIT_USAGE
     node = None
     try:
