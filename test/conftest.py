@@ -32,3 +32,41 @@ os.environ['ROS_DOMAIN_ID'] = str(1 + (_base + _index) % 101)
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if REPO_ROOT not in sys.path:
     sys.path.insert(0, REPO_ROOT)
+
+
+import pytest  # noqa: E402  (after the environment is pinned)
+
+SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
+
+
+@pytest.fixture(scope='session')
+def references(tmp_path_factory):
+    """
+    Regenerate the synthetic reference recordings (MCAP, sqlite3) with the current model.
+
+    The bags in test/data are a snapshot for docs and readers; a recalibration of the
+    model would leave them behind, so the checks use a fresh bag of the same recipe.
+    """
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('make_reference_bag', SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    _, paths = mod.write_references(str(tmp_path_factory.mktemp('reference')))
+    return paths
+
+
+@pytest.fixture(scope='session')
+def tool():
+    """Return the packaged M18 parameters, for the bag tests."""
+    from crimp_twin.config import load_tool
+    return load_tool()
+
+
+@pytest.fixture(scope='session')
+def short_run(tool):
+    """Run one second of the as-is tool, trigger pressed at 0.1 s."""
+    import numpy as np
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
+                          np.array([0.0, 0.0]))
+    return simulate(tool, '750mcm_cu_splice', sched, 1.0)

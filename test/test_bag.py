@@ -21,8 +21,6 @@ import sys
 from crimp_twin.bag import BagError
 from crimp_twin.bag.reader import read_bag
 from crimp_twin.bag.writer import BagRecorder, partial_path, write_result_bag
-from crimp_twin.config import load_tool
-from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import S, Y
 import numpy as np
 import pytest
@@ -31,18 +29,6 @@ import yaml
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data')
 ALL_OUTPUTS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor', 'ram', 'motor',
                'motor_current', 'energy', 'tool_state')
-
-
-@pytest.fixture(scope='module')
-def tool():
-    return load_tool()
-
-
-@pytest.fixture(scope='module')
-def short_run(tool):
-    sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
-                          np.array([0.0, 0.0]))
-    return simulate(tool, '750mcm_cu_splice', sched, 1.0)
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

@@ -22,9 +22,7 @@ The recording is the synthetic reference, regenerated with the current model.  T
 takes as long as the recording, about 13 s.  Nothing here asserts a timing figure.
 """
 
-import importlib.util
 import json
-import os
 import threading
 
 from crimp_twin.cli import validate
@@ -34,19 +32,13 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-SCRIPT = os.path.join(os.path.dirname(HERE), 'scripts', 'make_reference_bag.py')
 NAMESPACE = '/live'
 
 
 @pytest.fixture(scope='module')
-def reference(tmp_path_factory):
-    """Regenerate the synthetic MCAP reference with the current model; return its path."""
-    spec = importlib.util.spec_from_file_location('make_reference_bag', SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    _, paths = mod.write_references(str(tmp_path_factory.mktemp('reference')))
-    return paths[0]
+def reference(references):
+    """Return the fresh MCAP reference bag, made once per session in conftest."""
+    return references[0]
 
 
 @pytest.fixture(scope='module')

@@ -14,33 +14,16 @@
 
 """``validate BAG``: the synthetic reference passes, wrong twins fail, bad input exits 2."""
 
-import importlib.util
 import json
 import os
 import shutil
 
 from crimp_twin.bag.writer import BagRecorder, result_outputs, write_result_bag
 from crimp_twin.cli import validate
-from crimp_twin.config import load_tool
-from crimp_twin.model.simulate import InputSchedule, simulate
-import numpy as np
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.join(HERE, 'data')
-SCRIPT = os.path.join(os.path.dirname(HERE), 'scripts', 'make_reference_bag.py')
-
-
-@pytest.fixture(scope='module')
-def references(tmp_path_factory):
-    """Regenerate the synthetic reference (MCAP, sqlite3) with the current model."""
-    # the fixtures in test/data are a snapshot for docs and readers; a recalibration of the
-    # model would leave them behind, so the checks below use a fresh, identical recipe
-    spec = importlib.util.spec_from_file_location('make_reference_bag', SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    _, paths = mod.write_references(str(tmp_path_factory.mktemp('reference')))
-    return paths
 
 
 def run(capsys, *argv):
@@ -115,18 +98,6 @@ def test_limit_options(capsys, tmp_path, references):
 
 
 # -- small bags for the bad-input cases ------------------------------------------------------
-
-@pytest.fixture(scope='module')
-def tool():
-    return load_tool()
-
-
-@pytest.fixture(scope='module')
-def short_run(tool):
-    sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
-                          np.array([0.0, 0.0]))
-    return simulate(tool, '750mcm_cu_splice', sched, 1.0)
-
 
 def custom_bag(path, tool, res, *, topics=None, names=None, nan_every=0, backwards_at=None,
                all_nan=False, write=True):
