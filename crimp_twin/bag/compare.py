@@ -210,6 +210,18 @@ def build_schedule(rec, t0_ns, *, voltage_v=None):
     return sched, source, nan
 
 
+def _held_at_press(t_s, v):
+    """
+    Return the energy at the press (t = 0): the last sample at or before it.
+
+    The motor is off until the trigger is pressed, so the energy is flat up to the press
+    and kinks there; interpolating across the kink would count part of the first
+    sample interval's work as already done.  With no sample before the press, the first.
+    """
+    i = int(np.searchsorted(t_s, 0.0, side='right')) - 1
+    return float(v[max(i, 0)])
+
+
 def _derived_energy(rec, t_ns, current):
     """Integral of recorded voltage x current [J] on the current's sample times."""
     vs = rec.series['battery_voltage']
@@ -408,8 +420,8 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         w = np.interp(t_rec, t_twin, twin_full)
         if sig.name == 'energy':
             # energy since the press: both zeroed at their trigger edge
-            v = v - np.interp(0.0, t_rec, v)
-            w = w - np.interp(0.0, t_twin, twin_full)
+            v = v - _held_at_press(t_rec, v)
+            w = w - _held_at_press(t_twin, twin_full)
         v, w = v * sig.scale, w * sig.scale
         err = w - v
         k = int(np.argmax(np.abs(err)))
