@@ -54,6 +54,7 @@ CUTOFF_BAR = 30.0
 RTF = 4.0
 ATM = 101325.0
 WAIT_S = 30.0
+QUIET_S = 0.5  # [s] of no input arriving: the probe's messages have all landed
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
@@ -138,14 +139,42 @@ class Rig:
         wait_for(lambda: self.probe.state == state, 'tool_state %s (now %s)'
                  % (state, self.probe.state), timeout)
 
+    def settle(self, quiet_s=QUIET_S):
+        """
+        Wait until the twin has taken in every input the probe sent.
+
+        Reliable delivery keeps order but not pace: after a burst, the tail can arrive a
+        while later on a loaded machine.  Settled means no input for ``quiet_s``, none
+        queued for the next tick, and both triggers released in the model.
+        """
+        node = self.node
+        seen = [node.inputs_received, time.monotonic()]
+
+        def quiet():
+            now = time.monotonic()
+            if node.inputs_received != seen[0]:
+                seen[:] = [node.inputs_received, now]
+                return False
+            return (now - seen[1] >= quiet_s and len(node.inputs) == 0
+                    and not node.outputs['trigger'] and not node.outputs['retract'])
+        wait_for(quiet, 'the inputs to settle with both triggers released')
+
     def rest(self):
         """Release both triggers, reset the model and wait for IDLE at zero energy."""
         self.press(trigger=False, retract=False)
-        wait_for(lambda: not self.node.outputs['trigger'] and not self.node.outputs['retract'],
-                 'the releases to apply')
+        self.settle()
         assert self.reset().success
         self.wait_state('IDLE')
-        wait_for(lambda: self.probe.fresh('energy') == 0.0, 'energy back to zero')
+        received = self.node.inputs_received
+        try:
+            wait_for(lambda: self.probe.fresh('energy') == 0.0, 'energy back to zero')
+        except AssertionError as exc:
+            raise AssertionError('%s: energy %r, outputs trigger %r retract %r, inputs %d -> %d, '
+                                 'states %r' % (exc, self.probe.value('energy'),
+                                                self.node.outputs['trigger'],
+                                                self.node.outputs['retract'], received,
+                                                self.node.inputs_received,
+                                                self.probe.states[-6:])) from None
 
 
 @pytest.fixture(scope='module')
@@ -333,6 +362,7 @@ def test_trigger_flood_does_not_stall_the_model_clock(rig):
              - node.stepper.t < node.pacing.max_lag_s, 'the model clock to be current')
     assert node.inputs_received > received + 100
     assert len(node.inputs) <= node.inputs.limit
+    rig.settle()
     rig.wait_state('IDLE')
 
 
@@ -464,7 +494,14 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     press = rec.series['trigger'].t_ns[1]
     cut = rec.series['tool_state'].t_ns[2]
     record = node.crimps[-1]
-    assert (cut - press) * 1e-9 == pytest.approx(record.crimp_time_s, abs=0.011)
+    # the state is stamped at the end of the tick that latched the cutoff: at most the
+    # model time that tick stepped (its backlog, one period when the machine keeps up)
+    # after the latch, and a sample either way for the press
+    span = (cut - press) * 1e-9
+    ts = node.sample_period_s
+    assert record.crimp_time_s - 2 * ts <= span, (span, record)
+    assert span <= record.crimp_time_s + node.stats.total.backlog_max_s + 2 * ts, (
+        span, record, node.stats.total.backlog_max_s)
     energy = rec.series['energy'].columns['value']
     assert energy[-1] == pytest.approx(record.energy_j, rel=1e-3)
 
@@ -477,11 +514,10 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     assert validate.main(argv) == 0, capsys.readouterr()
     with open(str(tmp_path / 'report' / 'validate.json'), encoding='utf-8') as fh:
         signals = {sig['name']: sig for sig in json.load(fh)['signals']}
-    assert signals['ram_position']['max_pct'] < 0.01  # the node is the offline model
-    # the current matches too; on a heavily loaded machine one sample near an input
-    # change has been seen off by ~1.6 A (2 % of peak), so the peak check is loose
-    assert signals['motor_current']['rms_pct'] < 0.2
-    assert signals['motor_current']['max_pct'] < 5.0
+    # the node is the offline model, sample for sample: also the current on the samples
+    # where the motor switches on at the press and off at the cutoff
+    for name in ('ram_position', 'cylinder_pressure', 'motor_current', 'energy'):
+        assert signals[name]['max_pct'] < 1e-3, (name, signals[name]['max_pct'])
 
 
 # -- the plain-Python helpers -----------------------------------------------------------
@@ -566,6 +602,29 @@ def test_check_pacing(rate, rtf, lag, ok):
 def test_voltage_problem(value, ok):
     tool = load_tool()
     assert (settings.voltage_problem(tool, value) is None) == ok
+
+
+def test_reset_applies_the_inputs_queued_before_it(context):
+    # a press and release that arrived before the reset request, but after the last tick,
+    # act before the reset: the next tick must not replay them on the reset model
+    node = SimNode(node_name='crimp_twin_queued', context=context)  # not spun: driven here
+    try:
+        node._on_tick()
+        t0 = node.stepper.t
+        assert node.inputs.put(realtime.TRIGGER, True, t0 + 0.002)
+        assert node.inputs.put(realtime.TRIGGER, False, t0 + 0.004)
+        response = node._on_reset(Trigger.Request(), Trigger.Response())
+        assert response.success
+        assert len(node.inputs) == 0
+        time.sleep(0.05)
+        node._on_tick()
+        out = node.outputs
+        assert out['t'] > t0 + 0.004
+        assert not out['trigger']
+        assert out['energy_j'] == 0.0
+        assert out['motor_speed_rad_s'] == pytest.approx(0.0, abs=1e-6)
+    finally:
+        node.destroy_node()
 
 
 def test_under_use_sim_time_the_model_follows_clock(context):

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from . import driver
+from . import driver, electronics
 from .integrator import make_work, N_STATS
 from .params import pack, ToolParams
 from .rhs import outputs_into
@@ -152,12 +152,26 @@ class Stepper:
         return rows
 
     def outputs(self):
-        """Return the current state and derived outputs as a dict (SI, gauge pressures)."""
+        """
+        Return the state and derived outputs at model time ``t`` (SI, gauge pressures).
+
+        The electronics of the sample at ``t`` (sensor reading, cutoff latch, motor drive)
+        are evaluated, on a copy, with the inputs now set: the dict is the row an offline
+        run records at ``t``, so a shell that publishes it agrees with ``simulate`` sample
+        for sample, also on the sample where the motor switches.
+        """
+        x = self.x
+        t = self.t
+        est = self.est.copy()
+        u = np.empty(3)
+        u[U.MOTOR_ON] = electronics.update(est, t, self._trigger, self._retract, x[S.P_CYL],
+                                           self.prm)
+        u[U.VOLTAGE] = self._voltage
+        u[U.RETURN] = self._retract
         y = np.empty(N_OUTPUTS)  # per call: kernels release the GIL, no shared buffer
-        outputs_into(self.x, self._u, self.prm, y)
-        x, est = self.x, self.est
+        outputs_into(x, u, self.prm, y)
         return {
-            't': float(self.t),
+            't': float(t),
             'pump_pressure_pa': float(x[S.P_PUMP]),
             'cylinder_pressure_pa': float(x[S.P_CYL]),
             'sensor_pa': float(est[E.SENSOR]),

@@ -131,6 +131,7 @@ class SimNode(Node):
         self.last_rejection = ''
         self.crimps = []
         self.outputs = self.stepper.outputs()
+        self._published_t = -math.inf  # model time of the last published sample [s]
         self._applied_trigger = False
         self._press_energy_j = 0.0
         self._press_stamp_ns = None
@@ -331,8 +332,12 @@ class SimNode(Node):
         if self.fault is None:
             try:
                 budget = int(math.ceil(self.pacing.max_lag_s / ts)) + 1
+                # a change never acts on a sample already published: one that arrived
+                # within the sample the last tick published applies from the next one
+                earliest = self._published_t + ts
                 for t_event, kind, value in events:
-                    budget -= self.stepper.step_until(t_event - ts, max_samples=max(budget, 0))
+                    budget -= self.stepper.step_until(max(t_event, earliest) - ts,
+                                                      max_samples=max(budget, 0))
                     self._apply(kind, value)
                 self.stepper.step_until(target - ts, max_samples=max(budget, 0))
             except IntegrationError as exc:
@@ -349,6 +354,7 @@ class SimNode(Node):
                           skipped_s=skipped)
         out = self.stepper.outputs()
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
+        self._published_t = out['t']
         self._note_crimp(out)
         state = realtime.tool_state(out, self.fault is not None)
         if self.fault is None:
@@ -402,6 +408,10 @@ class SimNode(Node):
     # -- reset, diagnostics, parameters -------------------------------------------------
 
     def _on_reset(self, request, response):
+        # inputs that arrived before the request act before it: a press queued for the
+        # next tick must not run the freshly reset model (it is held, not replayed)
+        for _, kind, value in self.inputs.pop_all():
+            self._apply(kind, value)
         self.stepper.reset()
         self.fault = None
         self._press_energy_j = 0.0
