@@ -18,8 +18,10 @@ import json
 import os
 import shutil
 
+from crimp_twin.bag import compare
 from crimp_twin.bag.writer import BagRecorder, result_outputs, write_result_bag
 from crimp_twin.cli import validate
+import numpy as np
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -54,6 +56,7 @@ def test_reference_within_thresholds(reference_report):
     assert sig['energy']['derived']  # not recorded: voltage x current
     assert sig['ram_position']['max_pct'] < 2.0
     assert sig['energy']['max_pct'] < 2.0
+    assert all(s['twin_gaps'] == 0 for s in sig.values())  # the offline grid is regular
     assert os.path.getsize(str(prefix) + '.png') > 10000
     with open(str(prefix) + '.md', encoding='utf-8') as fh:
         text = fh.read()
@@ -243,3 +246,14 @@ def test_trigger_never_pressed(capsys, tmp_path, tool, short_run):
     rc, _, err = run(capsys, path)
     assert rc == 2
     assert_one_line(err, path, '/trigger', 'never pressed')
+
+
+def test_twin_gaps_are_not_interpolated_across():
+    t_twin = np.concatenate([np.arange(0.0, 0.0105, 0.001), np.arange(0.015, 0.0205, 0.001)])
+    t = np.array([0.0, 0.0005, 0.010, 0.0112, 0.0125, 0.0149, 0.015, 0.0155, 0.020])
+    covered = compare.twin_covers(t, t_twin)
+    # 10 ms -> 15 ms is a 5-spacing gap: only its end points are compared
+    assert covered.tolist() == [True, True, True, False, False, False, True, True, True]
+    # one missing sample (a 2 ms gap) is still interpolated at the default factor
+    assert compare.twin_covers([0.0045], np.array([0.0, 0.001, 0.002, 0.003, 0.004, 0.006]))[0]
+    assert not compare.twin_covers([0.5], np.array([0.0])).any()  # one sample: nothing

@@ -33,6 +33,8 @@ import numpy as np
 from .errors import BagError
 
 LEAD_S = 0.5  # model time before the trigger press, if the recording has it [s]
+# A gap in the twin's samples wider than this many typical spacings is not interpolated.
+TWIN_GAP_FACTOR = 2.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,6 +101,7 @@ class SignalResult:
     limit_max_pct: float = None
     limit_rms_pct: float = None
     passed: bool = True
+    twin_gaps: int = 0    # recorded samples not compared: the twin had a gap there
     # for the plot
     t_s: np.ndarray = dataclasses.field(default=None, repr=False)
     recorded: np.ndarray = dataclasses.field(default=None, repr=False)
@@ -208,6 +211,27 @@ def build_schedule(rec, t0_ns, *, voltage_v=None):
         cols['voltage'] if 'voltage' in cols else np.full(n, float(voltage_v)),
         cols['retract'] > 0.5 if 'retract' in cols else np.zeros(n))
     return sched, source, nan
+
+
+def twin_covers(t_s, t_twin, factor=TWIN_GAP_FACTOR):
+    """
+    Mark the times ``t_s`` at which the twin's samples are close enough to interpolate.
+
+    A live twin's stream can miss samples (best-effort delivery, a tick that stepped
+    several samples and published the last); interpolating a rippling signal such as the
+    motor current across that gap invents values.  A time is covered when it is one of
+    the twin's sample times, or its two neighbours are at most ``factor`` typical twin
+    spacings (the median) apart.  An offline twin's regular grid covers every time.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    t_twin = np.asarray(t_twin, dtype=float)
+    if t_twin.size < 2:
+        return np.zeros(t_s.shape, dtype=bool)
+    spacing = float(np.median(np.diff(t_twin)))
+    j = np.clip(np.searchsorted(t_twin, t_s), 1, t_twin.size - 1)
+    near = 1e-9 + 1e-9 * np.abs(t_s)
+    on_sample = (np.abs(t_twin[j] - t_s) <= near) | (np.abs(t_twin[j - 1] - t_s) <= near)
+    return on_sample | (t_twin[j] - t_twin[j - 1] <= factor * spacing)
 
 
 def _held_at_press(t_s, v):
@@ -417,6 +441,12 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
                            % (rec.path, topic, 'simulated' if twin.source == 'offline model'
                               else "twin's"))
         t_rec, v = t_rec[keep], v[keep]
+        covered = twin_covers(t_rec, t_twin)
+        gaps = int(np.count_nonzero(~covered))
+        if not covered.any():
+            raise BagError('%s: topic %s: the twin has no samples close enough to any '
+                           'recorded one to compare' % (rec.path, topic))
+        t_rec, v = t_rec[covered], v[covered]
         w = np.interp(t_rec, t_twin, twin_full)
         if sig.name == 'energy':
             # energy since the press: both zeroed at their trigger edge
@@ -435,7 +465,7 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         passed = (lmax is None or pct <= lmax) and (lrms is None or rms_pct <= lrms)
         results.append(SignalResult(
             name=sig.name, label=sig.label, topic=topic, unit=sig.unit, samples=int(v.size),
-            nan_excluded=n_nan, full_scale=full, max_error=max_err,
+            nan_excluded=n_nan, twin_gaps=gaps, full_scale=full, max_error=max_err,
             max_error_signed=float(err[k]), max_error_time_s=float(t_rec[k]), max_pct=pct,
             rms_error=rms, rms_pct=rms_pct, derived=derived, limit_max_pct=lmax,
             limit_rms_pct=lrms, passed=passed, t_s=t_rec, recorded=v, twin=w))

@@ -17,6 +17,8 @@
 import json
 import math
 
+from .compare import TWIN_GAP_FACTOR
+
 PAPER_TABLE_1 = (
     ('Position', '1.717 mm', '4.77%', '1.194 mm'),
     ('Energy', '199 J', '7.59%', '58.5 J'),
@@ -41,12 +43,13 @@ def _limit(v):
 
 def table(cmp):
     """Return the Table 1 columns as Markdown lines."""
-    lines = ['| Signal | Topic | Samples | NaN excluded | Max error | Max % error | RMS(error) '
-             '| RMS % | Full scale | Limit max % | Limit RMS % | Result |',
-             '|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
+    lines = ['| Signal | Topic | Samples | NaN excluded | Twin gaps | Max error | Max % error '
+             '| RMS(error) | RMS % | Full scale | Limit max % | Limit RMS % | Result |',
+             '|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|']
     for s in cmp.signals:
-        lines.append('| %s%s | `%s` | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |' % (
+        lines.append('| %s%s | `%s` | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |' % (
             s.label, ' (derived)' if s.derived else '', s.topic, s.samples, s.nan_excluded,
+            s.twin_gaps,
             _num(s.max_error, s.unit), _pct(s.max_pct), _num(s.rms_error, s.unit),
             _pct(s.rms_pct), _num(s.full_scale, s.unit), _limit(s.limit_max_pct),
             _limit(s.limit_rms_pct), 'within' if s.passed else '**EXCEEDED**'))
@@ -84,6 +87,11 @@ def markdown(cmp, title=None):
     for s in cmp.signals:
         if s.derived:
             out.append('- %s: %s' % (s.label, s.derived))
+    gaps = ['%s %d' % (s.name, s.twin_gaps) for s in cmp.signals if s.twin_gaps]
+    if gaps:
+        out.append("- Recorded samples not compared because the twin's stream had a gap there "
+                   '(neighbouring twin samples over %g typical spacings apart, not '
+                   'interpolated across): %s' % (TWIN_GAP_FACTOR, ', '.join(gaps)))
     out += ['', *table(cmp), '',
             'Result: **%s**' % ('all signals within their limits' if cmp.passed
                                 else 'limits exceeded: ' + ', '.join(
