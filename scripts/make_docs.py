@@ -206,28 +206,13 @@ def _validate_table(argv):
 
 def _live_table(bag, rate_hz):
     """Validate ``bag --live`` against a sim node run in this process at ``rate_hz``."""
-    import threading
     from crimp_twin.rosenv import pin_to_localhost
     pin_to_localhost()  # before rclpy starts: DDS stays on this host
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from crimp_twin.node.sim_node import SimNode
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = SimNode(namespace='/docs', context=context, parameter_overrides=[
-        Parameter('publish_rate_hz', value=float(rate_hz))])
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
+    from crimp_twin.node.sim_node import running
+    with running(namespace='/docs', parameter_overrides=[
+            Parameter('publish_rate_hz', value=float(rate_hz))]):
         return _validate_table(['--live', bag, '--namespace', '/docs'])
-    finally:
-        executor.shutdown(timeout_sec=5.0)
-        thread.join(timeout=5.0)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def bag_reports(live=True):

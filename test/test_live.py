@@ -23,13 +23,10 @@ takes as long as the recording, about 13 s.  Nothing here asserts a timing figur
 """
 
 import json
-import threading
 
 from crimp_twin.cli import validate
-from crimp_twin.node.sim_node import SimNode
+from crimp_twin.node.sim_node import running
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 NAMESPACE = '/live'
@@ -43,21 +40,9 @@ def reference(references):
 
 @pytest.fixture(scope='module')
 def sim():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = SimNode(namespace=NAMESPACE, context=context, parameter_overrides=[
-        Parameter('publish_rate_hz', value=1000.0)])
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
+    with running(namespace=NAMESPACE, parameter_overrides=[
+            Parameter('publish_rate_hz', value=1000.0)]) as node:
         yield node
-    finally:
-        executor.shutdown(timeout_sec=5.0)
-        thread.join(timeout=5.0)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def test_live_node_fed_the_reference_stays_within_thresholds(sim, reference, tmp_path, capsys):

@@ -214,7 +214,7 @@ def compare_live(rec, tool, args, *, limits, lead_s):
         model_time_s=run.wall_time_s * run.real_time_factor, wall_time_s=run.wall_time_s,
         cutoff_time_s=run.cutoff_after_press_s(),
         source='live node `%s` over DDS (real-time factor %g, %g Hz, %d inputs sent; the '
-        'press took effect %.2f ms after it was published)'
+        'press took effect in the sample starting %+.2f ms from its publication)'
         % (run.node, run.real_time_factor, run.publish_rate_hz, run.inputs_sent,
            (run.press_ns - run.published_ns) * 1e-6))
     return cmp_mod.assess(rec, pl, twin, tool, connector=run.connector, thresholds=limits,

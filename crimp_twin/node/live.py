@@ -22,8 +22,9 @@ and keeps every output the node publishes.  Stamped outputs keep their header st
 ``motor_current`` and ``energy`` have no header: each takes the stamp of the stamped
 message the node sent just before it in the same tick, matched by DDS source timestamps.
 The node's time axis starts at the press as the node applied it (``last_press_stamp_ns``
-in its diagnostics: the sample the press took effect in, which trails the publication
-by the delivery and the node's callback) and is scaled by the factor back to model
+in its diagnostics: the sample the press took effect in, which starts at most one
+sample before its arrival, and arrives after the publication by the delivery and the
+node's callback) and is scaled by the factor back to model
 seconds, so it lines up with the recording's.  This module is a shell: it returns plain
 arrays, and ``crimp_twin.bag.compare`` does the comparison.
 """

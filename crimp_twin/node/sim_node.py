@@ -22,12 +22,16 @@ exclusive) callback group, so the model is never stepped from two threads at onc
 whatever executor spins the node.
 """
 
+import contextlib
 import math
 import sys
+import threading
 import time
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
@@ -495,3 +499,32 @@ class SimNode(Node):
                                         self._effective_rtf())
         if 'use_sim_time' in names:
             self._anchor_stale = True
+
+
+@contextlib.contextmanager
+def running(**node_kwargs):
+    """
+    Run a ``SimNode`` in a context of its own, spun on a background thread; yield it.
+
+    For in-process use (the live validation test, scripts/make_docs.py): the caller has
+    pinned DDS to this host first (``crimp_twin.rosenv``).  ``node_kwargs`` go to
+    ``SimNode``; the node, its executor and the context are shut down on exit.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = None
+    try:
+        node = SimNode(context=context, **node_kwargs)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        try:
+            yield node
+        finally:
+            executor.shutdown(timeout_sec=5.0)
+            thread.join(timeout=5.0)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
