@@ -404,7 +404,8 @@ def test_parameters_are_checked_when_set(rig):
                                ('real_time_factor', float('nan'), 'real_time_factor'),
                                ('max_lag_s', 0.001, 'two ticks'),
                                ('connector', 'no_load', 'read-only'),
-                               ('cutoff_pressure_bar', 100.0, 'read-only')]:
+                               ('cutoff_pressure_bar', 800.0, 'cutoff_pressure_bar'),
+                               ('cutoff_pressure_bar', 'high', 'expected a number')]:
         result = set_one(name, value)
         assert not result.successful, name
         assert words in result.reason, result.reason
@@ -418,6 +419,36 @@ def test_parameters_are_checked_when_set(rig):
     assert set_one('real_time_factor', 2.0).successful
     assert node.model_clock.rtf == 2.0
     assert set_one('real_time_factor', RTF).successful
+    assert node.stepper.cutoff_pressure_pa == CUTOFF_BAR * 1e5  # the refusals changed nothing
+
+
+def test_cutoff_set_point_changes_at_runtime(rig):
+    rig.rest()
+    node, probe, params = rig.node, rig.probe, rig.probe.params
+    assert params.wait_for_services(timeout_sec=WAIT_S)
+
+    def set_cutoff(bar):
+        future = params.set_parameters([Parameter('cutoff_pressure_bar', value=bar)])
+        wait_for(future.done, 'the parameter service')
+        return future.result().results[0]
+
+    low = CUTOFF_BAR - 10.0
+    result = set_cutoff(low)
+    try:
+        assert result.successful, result.reason
+        assert node.stepper.cutoff_pressure_pa == low * 1e5
+        assert node.diagnostic_values()['cutoff_pressure_bar'] == low
+        rig.press(trigger=True)
+        rig.wait_state('CUTOFF')
+        # cut off at the new set point, well before the old one
+        held = probe.fresh('cylinder_pressure') - ATM
+        assert low * 1e5 * 0.98 <= held < (low + CUTOFF_BAR) / 2 * 1e5, held
+        assert probe.fresh('pressure_sensor') - ATM >= low * 1e5 - 0.2e5
+        rig.press(trigger=False)
+        rig.wait_state('IDLE')
+    finally:
+        assert set_cutoff(CUTOFF_BAR).successful
+    assert node.stepper.cutoff_pressure_pa == CUTOFF_BAR * 1e5
 
 
 @pytest.mark.parametrize('name, value, words', [
@@ -465,6 +496,9 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
         wait_for(lambda: probe.pub_trigger.get_subscription_count() > 0
                  and probe.counts['energy'] > 0, 'discovery of the recording twin')
         assert os.path.isdir(bag + '.partial') and not os.path.exists(bag)
+        refused = node.set_parameters([Parameter('cutoff_pressure_bar', value=20.0)])[0]
+        assert not refused.successful and 'while recording' in refused.reason
+        assert node.stepper.cutoff_pressure_pa == CUTOFF_BAR * 1e5
         probe.pub_trigger.publish(Bool(data=True))
         wait_for(lambda: probe.state == 'CUTOFF', 'CUTOFF')
         probe.pub_trigger.publish(Bool(data=False))

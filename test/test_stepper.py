@@ -94,3 +94,28 @@ def test_outputs_do_not_advance_the_stepper(tool):
     assert first['motor_on'] and first['trigger_time_s'] == 0.0
     assert (stepper.est == before[0]).all() and (stepper.x == before[1]).all()
     assert stepper.t == before[2]
+
+
+def test_set_cutoff_is_the_offline_set_point(tool):
+    ts = tool.electronics.sample_period_s
+    stepper = Stepper(tool, '750mcm_cu_splice', voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
+    low = 0.5 * CUTOFF_PA
+    stepper.set_cutoff(low)
+    assert stepper.cutoff_pressure_pa == low
+    stepper.set_input(trigger=True)
+    while stepper.outputs()['cutoff_time_s'] is None:
+        assert stepper.step_until(stepper.t) == 1
+        assert stepper.t < 30.0, 'no cutoff'
+    out = stepper.outputs()
+    assert low <= out['sensor_pa'] < CUTOFF_PA
+    offline = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(voltage_v=18.0),
+                       out['t'] + 0.1, cutoff_pressure_pa=low, output_period_s=ts)
+    assert out['cutoff_time_s'] == pytest.approx(offline.cutoff_time_s, abs=1e-12)
+
+
+@pytest.mark.parametrize('bad', [0.0, -1e5, float('nan'), float('inf')])
+def test_set_cutoff_refuses_a_non_physical_set_point(tool, bad):
+    stepper = Stepper(tool, '750mcm_cu_splice')
+    with pytest.raises(ValueError, match='cutoff set point'):
+        stepper.set_cutoff(bad)
+    assert stepper.cutoff_pressure_pa == tool.electronics.cutoff_pressure_pa

@@ -112,6 +112,24 @@ class Stepper:
                 raise ValueError('voltage must be finite and >= 0 V, got %r' % voltage_v)
             self._voltage = v
 
+    def set_cutoff(self, pressure_pa):
+        """
+        Set the cutoff set point [Pa, gauge] from the next sample on.
+
+        The latch compares each sample's sensor reading with it, so a set point below the
+        pressure already reached cuts the motor off at the next sample of a held trigger.
+        """
+        p = float(pressure_pa)
+        if not (math.isfinite(p) and p > 0.0):
+            raise ValueError('cutoff set point must be finite and > 0 Pa, got %r'
+                             % (pressure_pa,))
+        self.prm[P.P_CUT] = p
+
+    @property
+    def cutoff_pressure_pa(self):
+        """Return the cutoff set point [Pa, gauge]."""
+        return float(self.prm[P.P_CUT])
+
     def step_until(self, t, max_samples=None):
         """
         Run every sample whose time is at or before t; return the number run.

@@ -56,7 +56,7 @@ SPECS = (
     Spec('initial_voltage_v', 'battery voltage until a battery_voltage message arrives [V]',
          True),
     Spec('cutoff_pressure_bar', 'motor cutoff set point, gauge [bar]; default: the params '
-         'file', True),
+         'file; at runtime, not while recording a bag', False),
     Spec('publish_rate_hz', 'timer rate: model advance and stream publication [Hz]', False),
     Spec('real_time_factor', 'model seconds per clock second; ignored under use_sim_time',
          False),
@@ -67,6 +67,7 @@ SPECS = (
     Spec('record_storage', 'storage of record_bag: mcap or sqlite3', True),
 )
 RUNTIME = tuple(s.name for s in SPECS if not s.read_only)
+PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
 
 def _where(name):

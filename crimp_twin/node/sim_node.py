@@ -437,6 +437,7 @@ class SimNode(Node):
             'use_sim_time': self._sim_time(),
             'publish_rate_hz': self.pacing.publish_rate_hz,
             'voltage_v': self.inputs.latest[realtime.VOLTAGE],
+            'cutoff_pressure_bar': self.stepper.cutoff_pressure_pa / 1e5,
             'ticks': total.ticks,
             'late_ticks': total.late,
             'late_tick_percent': total.late_percent,
@@ -478,19 +479,31 @@ class SimNode(Node):
     def _check_parameters(self, params):
         changes = {p.name: p.value for p in params}
         pacing = {name: changes.get(name, getattr(self.pacing, name))
-                  for name in settings.RUNTIME}
+                  for name in settings.PACING}
         try:
             settings.check_pacing(**pacing)
+            if 'cutoff_pressure_bar' in changes:
+                settings.check_cutoff_bar(self.tool, changes['cutoff_pressure_bar'])
+                if self.recorder is not None:
+                    raise ParamError('parameter %r: not while recording to %s (its metadata '
+                                     'holds the set point)'
+                                     % ('cutoff_pressure_bar', self.recorder.path))
         except ParamError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
         names = {p.name for p in params}
-        if names & set(settings.RUNTIME):
+        if 'cutoff_pressure_bar' in names:
+            self.cutoff_pressure_pa = settings.check_cutoff_bar(
+                self.tool, self.get_parameter('cutoff_pressure_bar').value)
+            self.stepper.set_cutoff(self.cutoff_pressure_pa)
+            self.get_logger().info('cutoff set point %.1f bar from the next sample on'
+                                   % (self.cutoff_pressure_pa / 1e5))
+        if names & set(settings.PACING):
             old = self.pacing
             self.pacing = settings.check_pacing(
-                **{n: self.get_parameter(n).value for n in settings.RUNTIME})
+                **{n: self.get_parameter(n).value for n in settings.PACING})
             if self.pacing.publish_rate_hz != old.publish_rate_hz:
                 self.destroy_timer(self._timer)
                 self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
