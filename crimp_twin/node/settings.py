@@ -66,7 +66,6 @@ SPECS = (
          True),
     Spec('record_storage', 'storage of record_bag: mcap or sqlite3', True),
 )
-RUNTIME = tuple(s.name for s in SPECS if not s.read_only)
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
 
