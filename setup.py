@@ -49,6 +49,7 @@ setup(
             'sweep = crimp_twin.cli.sweep:main',
             'operator = crimp_twin.cli.operator:main',
             'validate = crimp_twin.cli.validate:main',
+            'recover = crimp_twin.cli.recover:main',
         ],
     },
 )

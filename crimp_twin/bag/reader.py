@@ -133,6 +133,12 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
     wanted = {k: names[k] for k in required + optional if k in BY_KEY}
     if not os.path.exists(path):
         raise BagError('%s: no such bag' % path)
+    partial = [p for p in (path.rstrip('/'), os.path.dirname(path.rstrip('/')))
+               if p.endswith('.partial')]
+    if partial and os.path.isdir(path) and not os.path.isfile(
+            os.path.join(path, 'metadata.yaml')):
+        raise BagError('%s: an interrupted recording (no metadata.yaml): make it a bag with '
+                       '`python -m crimp_twin recover %s`' % (path, partial[0]))
     reader = None
     try:
         reader = Reader(path)

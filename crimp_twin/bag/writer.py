@@ -19,11 +19,19 @@ A bag is written as ``DIR.partial/DIR`` (so its storage file already has its fin
 and moved to ``DIR`` only once it was closed successfully.  An interrupted or failed
 recording is closed as far as possible and left in ``DIR.partial/`` beside an
 ``INCOMPLETE.txt`` note, so nothing half-written ever sits under the final name.
+
+A streaming recording is made resilient the way rosbag2's ``resilient`` storage preset
+does it: at least every ``flush_period_s`` of wall time the open MCAP chunk is closed and
+flushed to the file (sqlite3: the open transaction is committed), so a killed process
+leaves everything written until about then on disk.  ``crimp_twin.bag.recover`` turns
+such a ``DIR.partial`` into a readable bag.
 """
 
 import contextlib
+import math
 import os
 import sys
+import time
 
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -36,6 +44,9 @@ from .topics import BY_KEY, TOPICS
 PARTIAL_SUFFIX = '.partial'
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+# Wall time between two flushes of a streaming recording [s]: a kill loses at most this
+# much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
+FLUSH_PERIOD_S = 0.5
 
 
 def partial_path(path):
@@ -53,7 +64,7 @@ class BagRecorder:
 
     def __init__(self, path, *, storage='mcap', distro=convert.DEFAULT_DISTRO,
                  atmospheric_pa=101325.0, epoch_offset_s=0.0, metadata=None, topics=None,
-                 compress=False, names=None):
+                 compress=False, names=None, flush_period_s=None):
         """
         Prepare a recorder; nothing is written before ``open``.
 
@@ -77,6 +88,9 @@ class BagRecorder:
             zstd chunk compression (MCAP only).
         names : dict, optional
             Topic key -> bag topic name, for remapped names.
+        flush_period_s : float, optional
+            Flush what was written to the file at least this often [s of wall time]
+            (None: only on close, for bags written at once).
 
         """
         if storage not in STORAGES:
@@ -99,6 +113,8 @@ class BagRecorder:
         self.keys = keys
         self.names = dict(names or {})
         self.compress = compress
+        self.flush_period_s = flush_period_s
+        self._flush_due = math.inf
         self._writer = None
         self._conns = {}
         self._last_state = None
@@ -140,7 +156,29 @@ class BagRecorder:
             self._conns[key] = writer.add_connection(
                 self.names.get(key, top.name), top.msgtype, typestore=store,
                 serialization_format='cdr', offered_qos_profiles=[top.qos])
+        if self.flush_period_s is not None:
+            self._flush_due = time.monotonic()  # the first message goes to disk at once
         return self
+
+    def flush(self):
+        """
+        Put everything written so far into the file, readable after a kill.
+
+        MCAP: close the open chunk (schemas, channels and messages, with its message
+        index) and flush the file buffer; sqlite3: commit the open transaction.  This uses
+        the rosbags storage writers' own chunk and connection objects (rosbags 0.10-0.11).
+        """
+        storage = self._writer.storage if self._writer is not None else None
+        if storage is None:
+            return
+        if self.storage == 'mcap':
+            if storage.chunk.msgs:  # (a chunk without messages has no time range)
+                storage.close_chunk()
+            storage.bio.flush()
+        else:
+            storage.conn.commit()
+        if self.flush_period_s is not None:
+            self._flush_due = time.monotonic() + self.flush_period_s
 
     def close(self):
         """Finish the bag and move it to its final name; return that path."""
@@ -203,6 +241,8 @@ class BagRecorder:
             self.write('metadata', t_s, self.factory.string(self.metadata_text()))
         self._writer.write(conn, t_ns, self.factory.serialize(msg, conn.msgtype))
         self.count += 1
+        if time.monotonic() >= self._flush_due:
+            self.flush()
 
     def metadata_text(self):
         """Return the metadata as 'key: value' lines."""

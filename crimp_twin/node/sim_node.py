@@ -188,7 +188,7 @@ class SimNode(Node):
         try:
             from ..bag.errors import BagError
             from ..bag.topics import TOPICS
-            from ..bag.writer import BagRecorder
+            from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
         except ImportError as exc:
             raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
                              % exc) from None
@@ -212,7 +212,7 @@ class SimNode(Node):
             recorder = BagRecorder(path, storage=storage,
                                    atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
                                    epoch_offset_s=float(epoch_s), metadata=metadata,
-                                   names=names)
+                                   names=names, flush_period_s=FLUSH_PERIOD_S)
             recorder.open()
         except BagError as exc:
             raise ParamError("parameter 'record_bag': %s" % exc) from None
@@ -224,8 +224,11 @@ class SimNode(Node):
         if self.recorder is None:
             return
         t_s = (self.model_clock.clock_ns(model_s) - self._bag_epoch_ns) * 1e-9
+        self._record_call(getattr(self.recorder, method), t_s, *args, **kwargs)
+
+    def _record_call(self, func, *args, **kwargs):
         try:
-            getattr(self.recorder, method)(t_s, *args, **kwargs)
+            func(*args, **kwargs)
         except Exception as exc:  # noqa: B902  (rosbags and the file system raise several)
             self.get_logger().error('recording to %s failed, stopped: %s'
                                     % (self.recorder.path, exc))
@@ -457,6 +460,8 @@ class SimNode(Node):
         }
 
     def _on_diagnostics(self):
+        if self.recorder is not None:  # also while no message is written (FAULT, no /clock)
+            self._record_call(self.recorder.flush)
         window = self.stats.roll_window()
         values = self.diagnostic_values()
         values['window_late_tick_percent'] = window.late_percent

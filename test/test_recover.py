@@ -1,0 +1,152 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A recording survives its recorder being killed: flush, kill -9, ``recover``, read."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from crimp_twin.bag import reader
+from crimp_twin.bag.errors import BagError
+from crimp_twin.bag.recover import recover
+from crimp_twin.bag.writer import BagRecorder
+from crimp_twin.cli import recover as recover_cli
+from crimp_twin.cli import validate
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+KILL_AFTER_S = 13.0   # into the crimp, as in issue 11 (an MCAP chunk of 1 MiB holds ~18 s)
+LOSS_BOUND_S = 1.0    # what a kill may lose at most: the recorder flushes every 0.5 s
+
+
+def outputs(i):
+    return {'pump_pressure_pa': 1e5 * i, 'cylinder_pressure_pa': 1e5 * i, 'sensor_pa': 0.0,
+            'ram_position_m': 1e-4 * i, 'ram_velocity_m_s': 0.0, 'ram_force_n': 0.0,
+            'motor_angle_rad': 0.0, 'motor_speed_rad_s': 0.0, 'motor_torque_nm': 0.0,
+            'motor_current_a': 1.0, 'energy_j': float(i), 'tool_state': 'ADVANCING'}
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_what_was_flushed_is_recovered_and_nothing_else(tmp_path, storage):
+    bag = str(tmp_path / 'run')
+    rec = BagRecorder(bag, storage=storage, metadata={'real_time_factor': '1'},
+                      flush_period_s=3600.0)
+    rec.open()
+    for i in range(300):
+        rec.write_outputs(0.01 * i, outputs(i))
+    rec.flush()
+    for i in range(300, 400):  # written, never flushed: lost with the process
+        rec.write_outputs(0.01 * i, outputs(i))
+    # what a kill leaves on disk: the files as they are now (the writer never closes)
+    killed = tmp_path / 'killed.partial'
+    shutil.copytree(bag + '.partial', str(killed))
+    os.rename(str(killed / 'run'), str(killed / 'killed'))
+    for name in os.listdir(str(killed / 'killed')):  # run.mcap, run.db3, run.db3-journal
+        os.rename(str(killed / 'killed' / name),
+                  str(killed / 'killed' / name.replace('run', 'killed')))
+    rec.close()
+    out, count, last_ns = recover(str(tmp_path / 'killed.partial'))
+    assert out == str(tmp_path / 'killed')
+    got = reader.read_bag(out, required=['ram', 'energy'])
+    assert list(got.series['energy'].columns['value']) == [float(i) for i in range(300)]
+    assert got.series['ram'].t_ns.tolist() == [10**7 * i for i in range(300)]
+    assert got.custom_data == {'real_time_factor': '1'}
+    assert last_ns == 10**7 * 299
+    with pytest.raises(BagError, match='exists already'):
+        recover(str(tmp_path / 'killed.partial'))
+
+
+def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
+    assert recover_cli.main([str(tmp_path)]) == 2
+    assert 'expected an interrupted recording' in capsys.readouterr().err
+    (tmp_path / 'x.partial').mkdir()
+    assert recover_cli.main([str(tmp_path / 'x.partial')]) == 2
+    assert 'not a crimp_twin recording' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys, storage):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool, String
+
+    from crimp_twin.node.sim_node import COMMAND_QOS, STATE_QOS
+
+    bag = str(tmp_path / 'run')
+    env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'crimp_twin', 'sim', '--ros-args', '-p', 'record_bag:=' + bag,
+         '-p', 'record_storage:=' + storage, '-r', '__ns:=/killed_' + storage],
+        cwd=str(tmp_path), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('killer', namespace='/killed_' + storage, context=context)
+    seen = {'state': None, 'stamps': []}
+    node.create_subscription(String, 'tool_state',
+                             lambda m: seen.__setitem__('state', m.data), STATE_QOS)
+    node.create_subscription(
+        JointState, 'ram', lambda m: seen['stamps'].append(
+            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+    trigger = node.create_publisher(Bool, 'trigger', COMMAND_QOS)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    try:
+        end = time.monotonic() + 120.0
+        while not (seen['stamps'] and trigger.get_subscription_count()):
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < end, 'the recording node did not come up'
+            ex.spin_once(timeout_sec=0.05)
+        trigger.publish(Bool(data=True))
+        end = time.monotonic() + KILL_AFTER_S
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+        proc.send_signal(signal.SIGKILL)  # no handler, no close: the files as they are
+        proc.wait(timeout=10.0)
+        published = list(seen['stamps'])
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stderr.close()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert proc.returncode == -signal.SIGKILL
+    assert not os.path.exists(bag) and os.path.isdir(bag + '.partial')
+
+    assert recover_cli.main([bag + '.partial']) == 0
+    assert 'recovered' in capsys.readouterr().out
+    got = reader.read_bag(bag, {'ram': '/killed_%s/ram' % storage},
+                          required=['ram'], optional=[])
+    ram = set(got.series['ram'].t_ns.tolist())
+    # every sample published up to a second before the kill is in the bag (and nothing
+    # the node did not publish: the test saw all but a few of the best-effort messages)
+    upto = max(published) - LOSS_BOUND_S * 1e9
+    assert len(published) > KILL_AFTER_S * 100 * 0.9
+    assert [t for t in published if t <= upto and t not in ram] == []
+    assert len(ram) < len(published) * 1.1
+    # and the offline model reads it: the crimp (11.3 s) cut off before the kill at 13 s
+    names = {k: '/killed_%s/%s' % (storage, k)
+             for k in ('trigger', 'battery_voltage', 'ram', 'cylinder_pressure',
+                       'pressure_sensor', 'pump_pressure', 'motor_current', 'energy',
+                       'tool_state')}
+    argv = [bag, '--quiet', '--out', str(tmp_path / 'report')]
+    argv += ['--map=%s=%s' % kv for kv in names.items()]
+    assert validate.main(argv) in (0, 1), capsys.readouterr()
+    assert os.path.isfile(str(tmp_path / 'report' / 'validate.json'))
