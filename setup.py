@@ -47,6 +47,7 @@ setup(
             'sim = crimp_twin.cli.sim:main',
             'crimp = crimp_twin.cli.crimp:main',
             'sweep = crimp_twin.cli.sweep:main',
+            'rig = crimp_twin.cli.rig:main',
             'operator = crimp_twin.cli.operator:main',
             'validate = crimp_twin.cli.validate:main',
             'recover = crimp_twin.cli.recover:main',

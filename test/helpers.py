@@ -47,3 +47,27 @@ def fd_jacobian(fun, x, rel=1e-6):
         xm[j] -= h
         jac[:, j] = (fun(xp) - fun(xm)) / (2.0 * h)
     return jac
+
+
+def assert_jacobian_matches(prm, x, u):
+    """Assert the analytic Jacobian of Eq. 17 equals central differences at (x, u)."""
+    from crimp_twin.model import rhs
+    jac = rhs.jacobian(0.0, x, u, prm)
+    num = fd_jacobian(lambda z: rhs.rhs(0.0, z, u, prm), x)
+    scale = np.abs(num).max(axis=1, keepdims=True) + 1e-30
+    assert np.all(np.abs(jac - num) <= 2e-4 * scale + 1e-6 * np.abs(num))
+
+
+def run_python(code, *, pure):
+    """Run ``code`` in a fresh interpreter (numba off if ``pure``); return its JSON stdout."""
+    import json
+    import os
+    import subprocess
+    import sys
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ)
+    env['PYTHONPATH'] = repo + os.pathsep + env.get('PYTHONPATH', '')
+    env['NUMBA_DISABLE_JIT'] = '1' if pure else '0'
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    return json.loads(out.stdout)

@@ -22,21 +22,14 @@ Integrator: the compiled fast path against references.
   in a subprocess) across a cutoff, a trigger release and a retraction.
 """
 
-import json
-import os
-import subprocess
-import sys
-
 from crimp_twin.model import rhs
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import InputSchedule, simulate, tolerances
 from crimp_twin.model.states import S
-from helpers import CONNECTOR, packed, tool
+from helpers import CONNECTOR, packed, run_python, tool
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 SCENARIO = """
 import json, sys
@@ -54,12 +47,7 @@ json.dump({'cutoff': r.cutoff_time_s, 'final': r.final_state.tolist(), 'x': r.x.
 
 
 def _run_scenario(pure):
-    env = dict(os.environ)
-    env['PYTHONPATH'] = REPO + os.pathsep + env.get('PYTHONPATH', '')
-    env['NUMBA_DISABLE_JIT'] = '1' if pure else '0'
-    out = subprocess.run([sys.executable, '-c', SCENARIO], env=env, capture_output=True,
-                         text=True, timeout=600, check=True)
-    return json.loads(out.stdout)
+    return run_python(SCENARIO, pure=pure)
 
 
 def test_plain_python_reference_path_agrees_with_compiled_path():

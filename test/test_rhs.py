@@ -17,7 +17,7 @@
 from crimp_twin.model import rhs
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import S
-from helpers import fd_jacobian, packed, tool
+from helpers import assert_jacobian_matches, packed, tool
 import numpy as np
 import pytest
 
@@ -37,13 +37,7 @@ STATES = _states()
 @pytest.mark.parametrize('k', range(len(STATES)))
 @pytest.mark.parametrize('u', [(1.0, 18.0, 0.0), (0.0, 0.0, 1.0)])
 def test_analytic_jacobian_matches_finite_differences(k, u):
-    prm = packed()
-    x = STATES[k]
-    u = np.array(u)
-    jac = rhs.jacobian(0.0, x, u, prm)
-    num = fd_jacobian(lambda z: rhs.rhs(0.0, z, u, prm), x)
-    scale = np.abs(num).max(axis=1, keepdims=True) + 1e-30
-    assert np.all(np.abs(jac - num) <= 2e-4 * scale + 1e-6 * np.abs(num))
+    assert_jacobian_matches(packed(), STATES[k], np.array(u))
 
 
 def test_rhs_checks_its_arguments():

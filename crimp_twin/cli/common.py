@@ -40,15 +40,25 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, '%s: error: %s\n' % (self.prog, message))
 
 
-def positive_float(text):
-    """``type=`` validator: a finite number > 0."""
+def _number(text, low, strict):
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError('expected a number, got %r' % text) from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError('expected a finite number > 0, got %r' % text)
+    if not math.isfinite(value) or value < low or (strict and value == low):
+        raise argparse.ArgumentTypeError('expected a finite number %s %g, got %r'
+                                         % ('>' if strict else '>=', low, text))
     return value
+
+
+def positive_float(text):
+    """``type=`` validator: a finite number > 0."""
+    return _number(text, 0.0, True)
+
+
+def nonneg_float(text):
+    """``type=`` validator: a finite number >= 0."""
+    return _number(text, 0.0, False)
 
 
 def voltage(text):

@@ -14,6 +14,8 @@
 
 """Motor: field-controlled DC model (Eqs. 3-4) and linear current model (Eq. 5)."""
 
+import math
+
 from ._jit import kernel
 from .states import P
 
@@ -27,8 +29,12 @@ def field_current_rate(i_f, omega_m, on, voltage, prm):
     bridge (V_f = 0): the back EMF drives a braking current, the "software braking" the
     paper mentions but does not model.  Deviation: the paper does not say what V_f is
     when the motor is off.  No battery current flows then (see ``linear_current``).
+    On a coasting bench (``bench.Bench.coast_when_off``) the winding is open instead.
     """
     inv_l = 1.0 / prm[P.L_F]
+    if on <= 0.5 and prm[P.B_COAST] > 0.5:
+        # bench only (bench.py): winding open, the current decays through R_f / L_f
+        return -prm[P.R_F] * i_f * inv_l, -prm[P.R_F] * inv_l, 0.0
     v = voltage if on > 0.5 else 0.0
     return ((v - prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
             -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
@@ -58,3 +64,18 @@ def linear_current(load_torque, on, prm):
     if on > 0.5:
         return prm[P.C_IS] * load_torque + prm[P.I_O], prm[P.C_IS]
     return 0.0, 0.0
+
+
+@kernel
+def brake_torque(omega_m, prm):
+    """
+    Bench brake on the motor shaft, T_b tanh(omega_m / 1 rad/s); returns (T, dT/domega).
+
+    A dynamometer brake opposes the motion; the tanh makes it vanish smoothly at rest so
+    a brake larger than the stall torque holds the rotor instead of reversing it.
+    """
+    tb = prm[P.B_BRAKE]
+    if tb == 0.0:
+        return 0.0, 0.0
+    th = math.tanh(omega_m)
+    return tb * th, tb * (1.0 - th * th)

@@ -49,13 +49,25 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # Motor electrical, Eq. 3 (row 1).
     di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, prm)
 
-    # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).
+    # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).  On a bench with
+    # the gear train disengaged (bench.py) the piston stands still: cam = 0.
+    cam = 1.0 - prm[P.B_CAM_OFF]
     _, xpd, dxpd_dth, dxpd_dom, s, c, om_s = pump.piston(theta, omega, prm)
+    xpd *= cam
+    dxpd_dth *= cam
+    dxpd_dom *= cam
     v_p, dvp_dth = pump.chamber_volume(c, s, prm)
 
-    # Cam torque, Eqs. 10/18 (erratum 6), and load torque on the motor, Eq. 7.
+    # Cam torque, Eqs. 10/18 (erratum 6), and load torque on the motor, Eq. 7, plus a
+    # bench brake on the motor shaft (zero in the tool).
     ts, dts_dth, dts_dom, dts_dpp = pump.cam_torque(s, c, om_s, p_p, prm)
+    ts *= cam
+    dts_dth *= cam
+    dts_dom *= cam
+    dts_dpp *= cam
     tl, dtl_dts = gear.load_torque(ts, prm)
+    tb, dtb_dom = motor.brake_torque(omega, prm)
+    tl += tb
 
     # Motor mechanical, Eq. 4 (row 3, erratum 3).
     dom, dom_di, dom_dom, dom_dtl = motor.speed_rate(i_f, omega, tl, prm)
@@ -65,6 +77,14 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     a_out, da_out, apb_out, dapb_out = check_valve.geometry(xbo, prm, P.VALVE_OUT)
     q_in, dqin_da, dqin_ddp = fluid.orifice(a_in, p_or - p_p, prm)
     q_out, dqout_da, dqout_ddp = fluid.orifice(a_out, p_p - p_c, prm)
+    # A bench with the valves blocked (bench.py): no flow through either valve.
+    open_v = 1.0 - prm[P.B_NO_VALVES]
+    q_in *= open_v
+    dqin_da *= open_v
+    dqin_ddp *= open_v
+    q_out *= open_v
+    dqout_da *= open_v
+    dqout_ddp *= open_v
     # Return valve (release trigger): an orifice from cylinder to reservoir.
     q_ret, _, dqret_ddp = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
 
@@ -108,6 +128,22 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     f[S.X_RAM] = v_r
     f[S.V_RAM] = ar_acc
     f[S.ENERGY] = volt * cur
+    # Bench conditions (bench.py): a held speed, a held cylinder pressure, a clamped ram.
+    fix_om = prm[P.B_FIX_OMEGA] > 0.5
+    hold_pc = prm[P.B_HOLD_PC] > 0.5
+    lock = prm[P.B_LOCK_RAM] > 0.5
+    if fix_om:
+        f[S.OMEGA_M] = 0.0
+    if hold_pc:
+        f[S.P_CYL] = 0.0
+    if lock:
+        f[S.X_RAM] = 0.0
+        f[S.V_RAM] = 0.0
+    if open_v == 0.0:
+        f[S.XB_IN] = 0.0
+        f[S.VB_IN] = 0.0
+        f[S.XB_OUT] = 0.0
+        f[S.VB_OUT] = 0.0
 
     if not want_jac:
         return
@@ -121,7 +157,7 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     g = dom_dtl * dtl_dts
     jac[S.OMEGA_M, S.I_F] = dom_di
     jac[S.OMEGA_M, S.THETA_M] = g * dts_dth
-    jac[S.OMEGA_M, S.OMEGA_M] = dom_dom + g * dts_dom
+    jac[S.OMEGA_M, S.OMEGA_M] = dom_dom + g * dts_dom + dom_dtl * dtb_dom
     jac[S.OMEGA_M, S.P_PUMP] = g * dts_dpp
     # row 4
     dn4_dpp = -dqin_ddp - dqout_ddp
@@ -156,8 +192,17 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # energy row
     ge = volt * dcur_dtl * dtl_dts
     jac[S.ENERGY, S.THETA_M] = ge * dts_dth
-    jac[S.ENERGY, S.OMEGA_M] = ge * dts_dom
+    jac[S.ENERGY, S.OMEGA_M] = ge * dts_dom + volt * dcur_dtl * dtb_dom
     jac[S.ENERGY, S.P_PUMP] = ge * dts_dpp
+    if fix_om:
+        jac[S.OMEGA_M, :] = 0.0
+    if hold_pc:
+        jac[S.P_CYL, :] = 0.0
+    if lock:
+        jac[S.X_RAM, :] = 0.0
+        jac[S.V_RAM, :] = 0.0
+    if open_v == 0.0:
+        jac[S.XB_IN:S.VB_OUT + 1, :] = 0.0
 
 
 @kernel
@@ -169,14 +214,19 @@ def outputs_into(x, u, prm, y):
     p_c = x[S.P_CYL]
     on = u[U.MOTOR_ON]
     p_or = prm[P.P_OR]
+    cam = 1.0 - prm[P.B_CAM_OFF]
     x_p, xpd, _, _, s, c, om_s = pump.piston(theta, omega, prm)
+    xpd *= cam
     ts, _, _, _ = pump.cam_torque(s, c, om_s, p_p, prm)
+    ts *= cam
     tl, _ = gear.load_torque(ts, prm)
+    tl += motor.brake_torque(omega, prm)[0]
     cur, _ = motor.linear_current(tl, on, prm)
     a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN)
     a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT)
-    q_in, _, _ = fluid.orifice(a_in, p_or - p_p, prm)
-    q_out, _, _ = fluid.orifice(a_out, p_p - p_c, prm)
+    open_v = 1.0 - prm[P.B_NO_VALVES]
+    q_in = fluid.orifice(a_in, p_or - p_p, prm)[0] * open_v
+    q_out = fluid.orifice(a_out, p_p - p_c, prm)[0] * open_v
     q_ret, _, _ = fluid.orifice(u[2] * prm[P.A_RET], p_c - p_or, prm)
     fa, _ = load.application_force(x[S.X_RAM], prm)
     beta_p, _ = fluid.bulk_modulus(p_p, prm)

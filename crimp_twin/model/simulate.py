@@ -152,7 +152,8 @@ def check_status(status, t):
 
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
-             rtol=None, atol_scale=None, output_period_s=None, x0=None) -> SimResult:
+             rtol=None, atol_scale=None, output_period_s=None, x0=None,
+             bench=None) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -176,6 +177,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         Recording period, a multiple of the electronics sample period [s].
     x0 : ndarray, optional
         Initial state.
+    bench : bench.Bench, optional
+        Test-bench configuration (the paper's subsystem experiments); None: the tool.
 
     Returns
     -------
@@ -185,6 +188,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
         raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
     prm = pack(tool, connector, cutoff_pressure_pa)
+    if bench is not None:
+        bench.apply(prm)
     ts = prm[P.T_SAMPLE]
     period = tool.solver.output_period_s if output_period_s is None else output_period_s
     out_every = max(1, int(round(period / ts)))

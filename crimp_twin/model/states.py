@@ -162,6 +162,14 @@ class P(IntEnum):
     VALVE_OUT = 51 + 13
     LD_TAB_X = 51 + 26
     LD_TAB_F = 51 + 26 + 32
+    # test-bench configuration (bench.py); all zero for the tool itself
+    B_BRAKE = 51 + 26 + 64      # brake torque on the motor shaft [N m]
+    B_CAM_OFF = 51 + 26 + 65    # 1: gear train disengaged, the piston stands still
+    B_FIX_OMEGA = 51 + 26 + 66  # 1: motor speed held by a drive (speed state frozen)
+    B_HOLD_PC = 51 + 26 + 67    # 1: cylinder pressure held by an ideal relief valve
+    B_LOCK_RAM = 51 + 26 + 68   # 1: ram clamped (closed test volume)
+    B_COAST = 51 + 26 + 69      # 1: motor off = winding open (coasting), not shorted
+    B_NO_VALVES = 51 + 26 + 70  # 1: both check valves blocked (closed pump volume)
 
 
 class V(IntEnum):
@@ -184,7 +192,8 @@ class V(IntEnum):
 
 VALVE_SIZE = 13
 MAX_TABLE = 32
-N_PARAMS = int(P.LD_TAB_F) + MAX_TABLE
+N_PARAMS = int(P.B_NO_VALVES) + 1
+assert int(P.LD_TAB_F) + MAX_TABLE <= int(P.B_BRAKE)
 
 LOAD_NONE = 0
 LOAD_POWER_LAW = 1
