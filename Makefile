@@ -7,6 +7,10 @@ PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.stamp
+# The ROS 2 command-line tools (ros2 run/topic/param/lifecycle, ros2 launch) as wheels, where
+# this checkout sits beside them; the tests that need `ros2` skip without them.
+ROS_TOOLS ?= ../shared/ros-tools
+ROS_TOOLS_STAMP := $(if $(wildcard $(ROS_TOOLS)/*.whl),$(VENV)/.ros-tools-stamp)
 
 # Every process started from here (colcon, pytest, the demo) stays on this host and on its
 # own DDS domain. The discovery range is not overridable; the domain id is.
@@ -20,6 +24,7 @@ unexport NUMBA_CACHE_DIR
 
 help:
 	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
+	@echo '                (and the ros2 CLI wheels of $(ROS_TOOLS), if that folder exists)'
 	@echo 'make build      colcon build of this package into build/ and install/'
 	@echo 'make test       venv + build + pytest (including the ament linters)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
@@ -29,11 +34,16 @@ help:
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
 
-venv: $(STAMP)
+venv: $(STAMP) $(ROS_TOOLS_STAMP)
 
 $(STAMP): requirements.txt requirements-ros.txt
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -r requirements-ros.txt -r requirements.txt
+	touch $@
+
+$(VENV)/.ros-tools-stamp: $(STAMP) $(wildcard $(ROS_TOOLS)/*.whl)
+	$(VPY) -m pip install -r $(ROS_TOOLS)/requirements.txt
+	$(VPY) -m pip install --no-deps $(ROS_TOOLS)/*.whl
 	touch $@
 
 # colcon must see an ament_python package (valid package.xml): check for the ament index

@@ -14,11 +14,39 @@
 
 from glob import glob
 import os
+import sys
 
 from setuptools import find_packages
 from setuptools import setup
 
 package_name = 'crimp_twin'
+
+# What the model and the offline tools import (package.xml names the same as rosdep keys).
+# rclpy and the message packages come from ROS (package.xml, requirements-ros.txt), not pip.
+INSTALL_REQUIRES = [
+    'numpy>=1.26',
+    'numba>=0.60',
+    'pyyaml>=6.0',
+    'matplotlib>=3.8',
+    'rosbags>=0.10',
+]
+
+# One command on a pip user's PATH; `python -m crimp_twin VERB` is the same.
+CONSOLE_SCRIPTS = ['crimp-twin = crimp_twin.__main__:main']
+# colcon (ament_python) runs `setup.py ... install` or `develop`, which put the scripts in
+# lib/crimp_twin (setup.cfg), where `ros2 run crimp_twin VERB` finds them: only there do the
+# generic names belong. pip builds a wheel, whose scripts would land on PATH.
+ROS_EXECUTABLES = [
+    'sim = crimp_twin.cli.sim:main',
+    'crimp = crimp_twin.cli.crimp:main',
+    'sweep = crimp_twin.cli.sweep:main',
+    'rig = crimp_twin.cli.rig:main',
+    'operator = crimp_twin.cli.operator:main',
+    'validate = crimp_twin.cli.validate:main',
+    'recover = crimp_twin.cli.recover:main',
+]
+if {'install', 'develop'} & set(sys.argv[1:]):
+    CONSOLE_SCRIPTS += ROS_EXECUTABLES
 
 setup(
     name=package_name,
@@ -29,8 +57,9 @@ setup(
             ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+        (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
     ],
-    install_requires=['setuptools'],
+    install_requires=INSTALL_REQUIRES,
     zip_safe=True,
     maintainer='crimp_twin maintainers',
     maintainer_email='crimp-twin@example.com',
@@ -43,14 +72,6 @@ setup(
         ],
     },
     entry_points={
-        'console_scripts': [
-            'sim = crimp_twin.cli.sim:main',
-            'crimp = crimp_twin.cli.crimp:main',
-            'sweep = crimp_twin.cli.sweep:main',
-            'rig = crimp_twin.cli.rig:main',
-            'operator = crimp_twin.cli.operator:main',
-            'validate = crimp_twin.cli.validate:main',
-            'recover = crimp_twin.cli.recover:main',
-        ],
+        'console_scripts': CONSOLE_SCRIPTS,
     },
 )

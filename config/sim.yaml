@@ -2,7 +2,9 @@
 # config/sim.yaml). The values are the defaults; docs/node.md describes each one.
 # params_file (the tool parameter file) defaults to the packaged M18 file; cutoff_pressure_bar
 # and initial_voltage_v default to that file's cutoff and the pack's nominal voltage.
-crimp_twin:
+# Keyed /** so that the file applies whatever the node's name and namespace (-r __ns:=/tool1,
+# or launch/sim.launch.py namespace:=tool1); a key `crimp_twin:` would match only /crimp_twin.
+/**:
   ros__parameters:
     connector: 750mcm_cu_splice
     initial_voltage_v: 18.0

@@ -13,3 +13,6 @@
 # limitations under the License.
 
 """Digital twin of a battery electrohydraulic crimping tool."""
+
+# the release; package.xml and setup.py carry the same (test/test_dependencies.py)
+__version__ = '0.1.0'

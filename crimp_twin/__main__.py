@@ -12,23 +12,53 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``python -m crimp_twin COMMAND [args]``: the executables without a ROS install."""
+"""``python -m crimp_twin COMMAND [args]`` and ``crimp-twin COMMAND``: every tool in one."""
 
+import ast
 import importlib
+import importlib.util
 import sys
 
+from . import __version__
 from .cli import COMMANDS
+
+PROG = 'crimp-twin'
+
+
+def summary(command):
+    """Return the one-line summary of a command: its module docstring, read, not imported."""
+    spec = importlib.util.find_spec('crimp_twin.cli.' + command)
+    with open(spec.origin, 'r', encoding='utf-8') as fh:
+        doc = ast.get_docstring(ast.parse(fh.read())) or ''
+    line = doc.strip().splitlines()[0] if doc.strip() else ''
+    # the docstrings open with ```name ARGS``: what it does.``
+    return line.split(': ', 1)[1] if line.startswith('``') and ': ' in line else line
+
+
+def usage():
+    width = max(len(c) for c in COMMANDS)
+    lines = ['usage: %s [--version] COMMAND [options]' % PROG, '',
+             'The crimp_twin tools (COMMAND --help for the options of each):', '']
+    lines += ['  %-*s  %s' % (width, c, summary(c)) for c in COMMANDS]
+    return '\n'.join(lines)
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or argv[0] in ('-h', '--help') or argv[0] not in COMMANDS:
-        print('usage: python -m crimp_twin {%s} [options]' % ','.join(COMMANDS),
-              file=sys.stderr if argv and argv[0] not in ('-h', '--help') else sys.stdout)
-        if argv and argv[0] not in ('-h', '--help'):
-            print('python -m crimp_twin: error: unknown command %r' % argv[0], file=sys.stderr)
-            return 2
-        return 0 if argv else 2
+    if not argv:
+        print(usage(), file=sys.stderr)
+        return 2
+    if argv[0] in ('-h', '--help'):
+        print(usage())
+        return 0
+    if argv[0] == '--version':
+        print('%s %s' % (PROG, __version__))
+        return 0
+    if argv[0] not in COMMANDS:
+        print('usage: %s [--version] {%s} [options]' % (PROG, ','.join(COMMANDS)),
+              file=sys.stderr)
+        print('%s: error: unknown command %r' % (PROG, argv[0]), file=sys.stderr)
+        return 2
     module = importlib.import_module('crimp_twin.cli.' + argv[0])
     return module.main(argv[1:])
 

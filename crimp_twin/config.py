@@ -30,7 +30,8 @@ def config_dir():
     Folder of the packaged configuration files.
 
     The ament index share folder when the package was installed by colcon (or apt),
-    else the installed data folder under sys.prefix, else the source tree's config/.
+    else the source tree's config/, else the data folder pip installed (under sys.prefix,
+    or the prefix the package was installed into).
     """
     candidates = []
     try:
@@ -41,6 +42,10 @@ def config_dir():
     here = os.path.dirname(os.path.abspath(__file__))
     candidates.append(os.path.join(os.path.dirname(here), 'config'))
     candidates.append(os.path.join(sys.prefix, 'share', 'crimp_twin', 'config'))
+    # pip --user or --prefix: PREFIX/lib/pythonX.Y/site-packages/crimp_twin beside
+    # PREFIX/share/crimp_twin
+    prefix = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(here))))
+    candidates.append(os.path.join(prefix, 'share', 'crimp_twin', 'config'))
     for cand in candidates:
         if os.path.isfile(os.path.join(cand, DEFAULT_TOOL_FILE)):
             return cand

@@ -70,3 +70,59 @@ def short_run(tool):
     sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
                           np.array([0.0, 0.0]))
     return simulate(tool, '750mcm_cu_splice', sched, 1.0)
+
+
+@pytest.fixture(scope='session')
+def ros_workspace(tmp_path_factory):
+    """Build this package with colcon into a temporary workspace (once per session)."""
+    import shutil
+    import subprocess
+    exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
+    if not os.access(exe, os.X_OK):
+        pytest.skip('colcon is not installed')
+    ws = tmp_path_factory.mktemp('ws')
+    done = subprocess.run(
+        [exe, '--log-base', str(ws / 'log'), 'build', '--merge-install',
+         '--base-paths', REPO_ROOT, '--build-base', str(ws / 'build'),
+         '--install-base', str(ws / 'install')],
+        cwd=str(ws), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return ws
+
+
+@pytest.fixture(scope='session')
+def ros_env(ros_workspace):
+    """Return the environment ``source install/setup.bash`` would give, on top of this one."""
+    install = str(ros_workspace / 'install')
+    site = os.path.join(install, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
+    env = dict(os.environ)
+    for name, value in (('AMENT_PREFIX_PATH', install), ('PYTHONPATH', site)):
+        env[name] = os.pathsep.join(p for p in (value, env.get(name)) if p)
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST' and env['ROS_DOMAIN_ID']
+    return env
+
+
+ROS2_VERBS = ('ros2launch', 'ros2lifecycle', 'ros2param', 'ros2topic', 'ros2run')
+
+
+@pytest.fixture(scope='session')
+def ros2():
+    """
+    Return the path of the real ``ros2`` command, or skip.
+
+    It is the one of this interpreter's environment (the wheels of ../shared/ros-tools,
+    which `make venv` installs where they exist) or that of a sourced ROS 2 install.
+    """
+    import importlib.util
+    import shutil
+    local = os.path.join(os.path.dirname(sys.executable), 'ros2')
+    if os.access(local, os.X_OK):
+        missing = [m for m in ROS2_VERBS if importlib.util.find_spec(m) is None]
+        if missing:
+            pytest.skip('the ros2 command here lacks %s' % ', '.join(missing))
+        return local
+    found = shutil.which('ros2')
+    if found is None or not os.environ.get('ROS_DISTRO'):
+        pytest.skip('no ros2 command: neither the ros-tools wheels (make venv beside '
+                    '../shared/ros-tools) nor a sourced ROS 2 install')
+    return found

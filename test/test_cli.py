@@ -111,3 +111,52 @@ def test_python_dash_m_entry_point():
     out = subprocess.run([sys.executable, '-m', 'crimp_twin', 'bogus'], env=env,
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
+
+
+def test_help_lists_every_verb_with_a_line_and_version():
+    env = dict(os.environ, PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, '-m', 'crimp_twin', '--help'], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0
+    from crimp_twin.cli import COMMANDS
+    listed = {line.split()[0]: line for line in out.stdout.splitlines()
+              if line.startswith('  ') and line.split()}
+    assert set(listed) == set(COMMANDS)
+    assert all(len(line.split()) > 3 for line in listed.values())
+    out = subprocess.run([sys.executable, '-m', 'crimp_twin', '--version'], env=env,
+                         capture_output=True, text=True, timeout=120)
+    import crimp_twin
+    assert out.returncode == 0 and out.stdout.split()[-1] == crimp_twin.__version__
+
+
+NO_RCLPY = """
+import sys
+
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] == 'rclpy':
+            raise ImportError('No module named %r' % name)
+        return None
+
+sys.meta_path.insert(0, Block())
+from crimp_twin.__main__ import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize('verb', ['sim', 'operator'])
+def test_ros_verbs_without_rclpy_say_so_in_one_line(verb):
+    env = dict(os.environ, PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, '-c', NO_RCLPY, verb], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.count('\n') == 1 and 'rclpy' in out.stderr
+    assert 'Traceback' not in out.stderr
+
+
+def test_validate_help_shows_percent_signs_once():
+    env = dict(os.environ, PYTHONPATH=REPO)
+    out = subprocess.run([sys.executable, '-m', 'crimp_twin', 'validate', '--help'], env=env,
+                         capture_output=True, text=True, timeout=120)
+    text = ' '.join(out.stdout.split())
+    assert out.returncode == 0 and '%%' not in text and 'max % error' in text

@@ -23,7 +23,6 @@ start compiles the model's kernels in the installed copy, hence the generous tim
 """
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -42,13 +41,6 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGE = 'crimp_twin'
 START_TIMEOUT_S = 120.0
 ATM = 101325.0
-
-
-def colcon():
-    exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
-    if not os.access(exe, os.X_OK):
-        pytest.skip('colcon is not installed')
-    return exe
 
 
 def get_prefix_path(package, ament_prefix_path):
@@ -71,27 +63,13 @@ def get_executable_path(package, executable, ament_prefix_path):
 
 
 @pytest.fixture(scope='module')
-def workspace(tmp_path_factory):
-    ws = tmp_path_factory.mktemp('ws')
-    done = subprocess.run(
-        [colcon(), '--log-base', str(ws / 'log'), 'build', '--merge-install',
-         '--base-paths', REPO, '--build-base', str(ws / 'build'),
-         '--install-base', str(ws / 'install')],
-        cwd=str(ws), capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return ws
+def workspace(ros_workspace):
+    return ros_workspace
 
 
 @pytest.fixture(scope='module')
-def env(workspace):
-    """Return the environment ``source install/setup.bash`` would give, on top of this one."""
-    install = str(workspace / 'install')
-    site = os.path.join(install, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
-    env = dict(os.environ)
-    for name, value in (('AMENT_PREFIX_PATH', install), ('PYTHONPATH', site)):
-        env[name] = os.pathsep.join(p for p in (value, env.get(name)) if p)
-    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST' and env['ROS_DOMAIN_ID']
-    return env
+def env(ros_env):
+    return ros_env
 
 
 def installed(env, executable):

@@ -109,13 +109,28 @@ def rcl_message(exc):
     return str(exc).splitlines()[0].split(', at /')[0]
 
 
+def have_rclpy(prog):
+    """Return True if rclpy imports; else say so in one line on stderr and return False."""
+    try:
+        import rclpy  # noqa: F401
+        import rclpy.utilities  # noqa: F401
+    except ImportError as exc:
+        print('%s: error: needs ROS 2 (rclpy), which is not importable (%s): source a ROS 2 '
+              'install, or pip install the wheels of requirements-ros.txt' % (prog, exc),
+              file=sys.stderr)
+        return False
+    return True
+
+
 def parse_ros_cli(prog, argv, add_arguments, description=None):
     """
     Parse the own options of a ROS command line, leaving ``--ros-args ...`` to rclpy.
 
     Returns the parsed arguments, or an int exit status (0 for --help, 2 for a usage or
-    ROS-argument error, reported as one line).
+    ROS-argument error, reported as one line; 2 also when rclpy is missing).
     """
+    if not have_rclpy(prog):
+        return EXIT_USAGE
     from rclpy.utilities import remove_ros_args
     parser = ArgumentParser(prog=prog, description=description)
     add_arguments(parser)

@@ -170,12 +170,12 @@ def main(argv=None):
     """Run the script; exit status 0, 1 on a timeout or fault, 2 on bad arguments."""
     argv = sys.argv[1:] if argv is None else list(argv)
     prog = 'operator'
+    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
+    if isinstance(args, int):
+        return args  # --help, a usage error, or no rclpy
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
-    if isinstance(args, int):
-        return args
     rclpy.init(args=[prog] + argv)
     node = None
     try:

@@ -34,12 +34,12 @@ def main(argv=None):
     """Run the node until SIGINT or SIGTERM; exit status 0, or 2 for a bad parameter."""
     argv = sys.argv[1:] if argv is None else list(argv)
     prog = 'sim'
+    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
+    if isinstance(args, int):
+        return args  # --help, a usage error, or no rclpy
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
-    if isinstance(args, int):
-        return args
     try:
         rclpy.init(args=[prog] + argv)
     except Exception as exc:  # noqa: B902

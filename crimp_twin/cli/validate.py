@@ -22,7 +22,7 @@ from .common import (add_params_arguments, atomic_write, EXIT_FAIL, EXIT_OK, loa
                      positive_float, run_main, UsageError, voltage)
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
-               'and compare its outputs with the recorded ones: max error, max %% error and '
+               'and compare its outputs with the recorded ones: max error, max % error and '
                "RMS error per signal (the paper's Table 1). Exit 0: all within the limits, "
                '1: a limit exceeded, 2: unusable input.')
 THRESHOLDS_FILE = 'validate.yaml'

@@ -1,0 +1,74 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Start the crimper twin, and optionally the scripted operator, under one namespace.
+
+    ros2 launch crimp_twin sim.launch.py namespace:=tool1 publish_rate_hz:=200 operator:=true
+
+An argument left empty leaves the value of the ROS parameter file (``params_file``,
+default: the installed config/sim.yaml) in force.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch_ros.actions import Node
+
+PACKAGE = 'crimp_twin'
+ARGUMENTS = (
+    ('namespace', '', 'namespace of the node (and the operator); empty: the root'),
+    ('params_file', None, 'ROS parameter file of the node (keyed /**)'),
+    ('tool_params_file', '', 'tool parameter file (YAML); empty: the packaged M18 file'),
+    ('use_sim_time', 'false', 'follow /clock instead of the system clock'),
+    ('record_bag', '', 'record inputs and outputs into this new bag folder; empty: off'),
+    ('publish_rate_hz', '', 'timer rate [Hz]; empty: the parameter file'),
+    ('operator', 'false', 'also start the scripted operator'),
+    ('crimps', '1', 'crimps the operator makes'),
+)
+
+
+def _true(text):
+    if text.lower() not in ('true', 'false'):
+        raise ValueError('expected true or false, got %r' % text)
+    return text.lower() == 'true'
+
+
+def _nodes(context):
+    arg = {name: context.launch_configurations[name] for name, _, _ in ARGUMENTS}
+    overrides = {'use_sim_time': _true(arg['use_sim_time'])}
+    if arg['tool_params_file']:
+        overrides['params_file'] = arg['tool_params_file']
+    if arg['record_bag']:
+        overrides['record_bag'] = arg['record_bag']
+    if arg['publish_rate_hz']:
+        overrides['publish_rate_hz'] = float(arg['publish_rate_hz'])
+    nodes = [Node(package=PACKAGE, executable='sim',
+                  name='crimp_twin', namespace=arg['namespace'], output='screen',
+                  parameters=[arg['params_file'], overrides])]
+    if _true(arg['operator']):
+        nodes.append(Node(package=PACKAGE, executable='operator', namespace=arg['namespace'],
+                          output='screen', arguments=['--crimps', arg['crimps']],
+                          parameters=[{'use_sim_time': overrides['use_sim_time']}]))
+    return nodes
+
+
+def generate_launch_description():
+    default_params = os.path.join(get_package_share_directory(PACKAGE), 'config', 'sim.yaml')
+    return LaunchDescription(
+        [DeclareLaunchArgument(name, default_value=default_params if value is None else value,
+                               description=text) for name, value, text in ARGUMENTS]
+        + [OpaqueFunction(function=_nodes)])

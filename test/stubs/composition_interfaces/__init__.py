@@ -1,0 +1,21 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Stand-in for composition_interfaces, which the ROS 2 wheels on the package index lack.
+
+launch_ros.actions imports it for LoadComposableNodes, which crimp_twin does not use; a
+ROS 2 install has the real package, and the tests put this folder on the path only when
+the real one is missing (test_ros2_cli.py).
+"""

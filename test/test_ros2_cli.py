@@ -1,0 +1,125 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The package through the real ``ros2`` client: launch, param, topic, lifecycle.
+
+The client is the one of this environment (the ros-tools wheels) or of a ROS 2 install;
+without either the tests skip (conftest.ros2).  Each command runs with ``--no-daemon``, so
+no ros2 daemon outlives the test, on this session's domain and on localhost only.  The
+first start of the installed node compiles the model's kernels: generous timeouts, and
+every wait is a poll for an outcome, not a timing assertion.
+"""
+
+import importlib.util
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+STUBS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'stubs')
+START_TIMEOUT_S = 240.0
+
+
+@pytest.fixture(scope='module')
+def env(ros_env):
+    env = dict(ros_env)
+    if importlib.util.find_spec('composition_interfaces') is None:
+        # the ROS 2 wheels lack it, and launch_ros.actions imports it (test/stubs)
+        env['PYTHONPATH'] = os.pathsep.join((STUBS, env['PYTHONPATH']))
+    return env
+
+
+def ros2_until(ros2, env, args, expect, timeout=120.0):
+    """Run ``ros2 ARGS`` until its output holds ``expect`` (discovery takes a while)."""
+    end = time.monotonic() + timeout
+    while True:
+        done = subprocess.run([ros2] + list(args), env=env, capture_output=True, text=True,
+                              timeout=max(timeout, 60.0))
+        if expect in done.stdout:
+            return done.stdout
+        if time.monotonic() > end:
+            raise AssertionError('ros2 %s: no %r after %g s:\n%s%s'
+                                 % (' '.join(args), expect, timeout, done.stdout, done.stderr))
+        time.sleep(1.0)
+
+
+class Started:
+    """A process in a session of its own, its output in a file; stopped with SIGINT."""
+
+    def __init__(self, argv, env, path):
+        self.path = path
+        with open(path, 'w') as out:
+            self.proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                         start_new_session=True)
+
+    def output(self):
+        with open(self.path, 'r', errors='replace') as fh:
+            return fh.read()
+
+    def wait_for(self, text, timeout=START_TIMEOUT_S):
+        end = time.monotonic() + timeout
+        while text not in self.output():
+            assert self.proc.poll() is None or text in self.output(), \
+                'exited (%s) before %r:\n%s' % (self.proc.returncode, text, self.output())
+            assert time.monotonic() < end, \
+                'no %r after %g s:\n%s' % (text, timeout, self.output())
+            time.sleep(0.5)
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            return self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)  # the group of this process only
+            self.proc.wait()
+            raise
+
+
+def test_sim_yaml_applies_under_any_namespace():
+    import yaml
+    root = os.path.dirname(STUBS.rstrip(os.sep))
+    with open(os.path.join(os.path.dirname(root), 'config', 'sim.yaml')) as fh:
+        doc = yaml.safe_load(fh)
+    assert list(doc) == ['/**'] and 'ros__parameters' in doc['/**']
+
+
+def test_ros2_launch_namespace_parameter_file_and_operator(ros2, env, tmp_path):
+    share = os.path.join(env['AMENT_PREFIX_PATH'].split(os.pathsep)[0], 'share', 'crimp_twin')
+    assert os.path.isfile(os.path.join(share, 'launch', 'sim.launch.py'))
+    with open(os.path.join(share, 'config', 'sim.yaml')) as fh:
+        text = fh.read()
+    assert 'max_lag_s: 0.1' in text
+    params = tmp_path / 'mine.yaml'
+    params.write_text(text.replace('max_lag_s: 0.1', 'max_lag_s: 0.25'))
+    launch = Started([ros2, 'launch', 'crimp_twin', 'sim.launch.py', 'namespace:=tool1',
+                      'params_file:=%s' % params, 'publish_rate_hz:=50', 'operator:=true',
+                      'crimps:=1'], env, str(tmp_path / 'launch.out'))
+    try:
+        launch.wait_for('crimp 1: ')
+        assert '[tool1.crimp_twin]' in launch.output()
+        # the file keyed /** reached the node under /tool1; the argument overrode the rate
+        ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/tool1/crimp_twin',
+                               'max_lag_s'], 'Double value is: 0.25')
+        ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/tool1/crimp_twin',
+                               'publish_rate_hz'], 'Double value is: 50.0')
+    finally:
+        rc = launch.stop()
+    out = launch.output()
+    assert rc == 0, out
+    assert 'Traceback' not in out, out
+    assert out.count('process has finished cleanly') == 2, out
