@@ -78,7 +78,7 @@ class Probe(Node):
         self.latest = {}
         self.counts = collections.Counter()
         self.cylinder = collections.deque(maxlen=2000)
-        sensor = qos_profile_sensor_data
+        sensor = 10  # a default subscriber (reliable): REP 2003, the node's default streams
         for topic, kind in (('pump_pressure', FluidPressure), ('cylinder_pressure', FluidPressure),
                             ('pressure_sensor', FluidPressure), ('ram', JointState),
                             ('motor', JointState), ('motor_current', Float64),
@@ -400,19 +400,20 @@ def test_parameters_are_checked_when_set(rig):
         return future.result().results[0]
 
     for name, value, words in [('publish_rate_hz', -1.0, 'publish_rate_hz'),
-                               ('publish_rate_hz', 'fast', 'expected a number'),
+                               ('publish_rate_hz', 'fast', 'Wrong parameter type'),
                                ('real_time_factor', float('nan'), 'real_time_factor'),
                                ('max_lag_s', 0.001, 'two ticks'),
                                ('connector', 'no_load', 'read-only'),
                                ('cutoff_pressure_bar', 800.0, 'cutoff_pressure_bar'),
-                               ('cutoff_pressure_bar', 'high', 'expected a number')]:
+                               ('cutoff_pressure_bar', 'high', 'Wrong parameter type')]:
         result = set_one(name, value)
         assert not result.successful, name
         assert words in result.reason, result.reason
     assert node.pacing.publish_rate_hz == 100.0
-    result = set_one('publish_rate_hz', 50)
+    result = set_one('publish_rate_hz', 50)  # an integer: set as the double it is typed
     assert result.successful, result.reason
     assert node.pacing.publish_rate_hz == 50.0
+    assert node.get_parameter('publish_rate_hz').type_ == Parameter.Type.DOUBLE
     ticks = node.stats.total.ticks
     wait_for(lambda: node.stats.total.ticks > ticks + 5, 'ticks at the new rate')
     assert set_one('publish_rate_hz', 100.0).successful
@@ -471,6 +472,45 @@ def test_bad_parameters_are_refused_at_start(context, name, value, words):
     with pytest.raises(ParamError, match=words):
         SimNode(node_name='crimp_twin_refused', context=context,
                 parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_parameters_have_fixed_types_and_ranges(rig):
+    node = rig.node
+    for name, low, high in (('publish_rate_hz', 1.0, 1000.0), ('real_time_factor', 0.0, 100.0),
+                            ('cutoff_pressure_bar', 0.0, 700.0)):
+        described = node.describe_parameter(name)
+        assert described.type == Parameter.Type.DOUBLE.value and not described.dynamic_typing
+        (span,) = described.floating_point_range
+        assert (span.from_value, span.to_value) == (low, high), name
+    assert node.describe_parameter('connector').type == Parameter.Type.STRING.value
+    assert node.describe_parameter('connector').read_only
+
+
+def test_streams_are_reliable_by_default_and_best_effort_on_request(rig, context):
+    from rclpy.qos import ReliabilityPolicy
+    (info,) = rig.node.get_publishers_info_by_topic('/ram')
+    assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+    node = SimNode(node_name='crimp_twin_be', namespace='be', context=context,
+                   parameter_overrides=[Parameter('qos_reliability', value='best_effort'),
+                                        Parameter('real_time_factor', value=1)])
+    try:
+        (info,) = node.get_publishers_info_by_topic('/be/ram')
+        assert info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        # the integer override is the double it is typed as
+        assert node.get_parameter('real_time_factor').type_ == Parameter.Type.DOUBLE
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('overrides, words', [
+    ({'publish_rate': 50.0}, "unknown parameter 'publish_rate'"),
+    ({'cutoff_bar': 30.0, 'rtf': 2.0}, "unknown parameters 'cutoff_bar', 'rtf'"),
+    ({'qos_reliability': 'sometimes'}, "'qos_reliability': expected one of reliable"),
+])
+def test_undeclared_and_bad_names_are_refused_at_start(context, overrides, words):
+    with pytest.raises(ParamError, match=words):
+        SimNode(node_name='crimp_twin_typo', context=context,
+                parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
 
 
 @pytest.mark.parametrize('storage', ['mcap'])

@@ -58,7 +58,7 @@ def ros2_until(ros2, env, args, expect, timeout=120.0):
 
 
 class Started:
-    """A process in a session of its own, its output in a file; stopped with SIGINT."""
+    """A process in a session of its own, its output in a file; stopped as by Ctrl-C."""
 
     def __init__(self, argv, env, path):
         self.path = path
@@ -80,8 +80,9 @@ class Started:
             time.sleep(0.5)
 
     def stop(self):
+        """Ctrl-C: SIGINT to the process group (ros2 run leaves its child to the terminal's)."""
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
+            os.killpg(self.proc.pid, signal.SIGINT)
         try:
             return self.proc.wait(timeout=60)
         except subprocess.TimeoutExpired:
@@ -123,3 +124,52 @@ def test_ros2_launch_namespace_parameter_file_and_operator(ros2, env, tmp_path):
     assert rc == 0, out
     assert 'Traceback' not in out, out
     assert out.count('process has finished cleanly') == 2, out
+
+
+@pytest.fixture(scope='module')
+def sim(ros2, env, tmp_path_factory):
+    """``ros2 run crimp_twin sim`` under /cli, running for the tests below."""
+    folder = tmp_path_factory.mktemp('sim')
+    node = Started([ros2, 'run', 'crimp_twin', 'sim', '--ros-args', '-r', '__ns:=/cli'], env,
+                   str(folder / 'sim.out'))
+    try:
+        node.wait_for('ready: ')
+        yield node
+    finally:
+        rc = node.stop()
+    assert rc == 0, node.output()
+
+
+def test_ros2_topic_echo_with_reliable_qos_gets_the_streams(ros2, env, sim):
+    out = ros2_until(ros2, env, ['topic', 'echo', '--no-daemon', '--once',
+                                 '--qos-reliability', 'reliable', '/cli/ram'], 'position:')
+    assert 'ram' in out and 'effort:' in out
+
+
+def test_ros2_param_describe_shows_type_and_range(ros2, env, sim):
+    out = ros2_until(ros2, env, ['param', 'describe', '--no-daemon', '/cli/crimp_twin',
+                                 'real_time_factor'], 'Type: double')
+    assert 'Min value: 0.0' in out and 'Max value: 100.0' in out
+    out = ros2_until(ros2, env, ['param', 'describe', '--no-daemon', '/cli/crimp_twin',
+                                 'connector'], 'Type: string')
+    assert 'Read only: true' in out.replace('True', 'true')
+
+
+def test_ros2_param_set_an_integer_keeps_the_double(ros2, env, sim):
+    ros2_until(ros2, env, ['param', 'set', '--no-daemon', '/cli/crimp_twin',
+                           'real_time_factor', '1'], 'Set parameter successful')
+    ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/cli/crimp_twin',
+                           'real_time_factor'], 'Double value is: 1.0')
+    out = subprocess.run([ros2, 'param', 'set', '--no-daemon', '/cli/crimp_twin',
+                          'publish_rate_hz', '5000'], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert 'Setting parameter failed' in out.stdout + out.stderr
+    assert 'out of range' in out.stdout + out.stderr
+
+
+def test_ros2_run_refuses_an_undeclared_parameter(ros2, env):
+    out = subprocess.run([ros2, 'run', 'crimp_twin', 'sim', '--ros-args', '-p',
+                          'publish_rate:=50.0'], env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 2
+    assert "unknown parameter 'publish_rate'" in out.stderr and 'Traceback' not in out.stderr

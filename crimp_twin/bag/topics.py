@@ -33,9 +33,11 @@ def _qos(reliability, durability, depth):
                QosLiveliness.AUTOMATIC, _ZERO, False)
 
 
-# rclpy's qos_profile_sensor_data (streams), the default reliable profile (commands) and a
-# latched profile (tool_state), as the node offers them
+# the node's streams (reliable by default, REP 2003; qos_profile_sensor_data with
+# qos_reliability best_effort), the default reliable profile (commands) and a latched
+# profile (tool_state), as the node offers them
 SENSOR_QOS = _qos(QosReliability.BEST_EFFORT, QosDurability.VOLATILE, 5)
+STREAM_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
 COMMAND_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
 LATCHED_QOS = _qos(QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, 1)
 METADATA_QOS = LATCHED_QOS
@@ -56,13 +58,13 @@ TOPICS = (
     Topic('trigger', '/trigger', BOOL, COMMAND_QOS, 'input'),
     Topic('retract', '/retract', BOOL, COMMAND_QOS, 'input'),
     Topic('battery_voltage', '/battery_voltage', FLOAT64, COMMAND_QOS, 'input'),
-    Topic('pump_pressure', '/pump_pressure', FLUID_PRESSURE, SENSOR_QOS, 'output'),
-    Topic('cylinder_pressure', '/cylinder_pressure', FLUID_PRESSURE, SENSOR_QOS, 'output'),
-    Topic('pressure_sensor', '/pressure_sensor', FLUID_PRESSURE, SENSOR_QOS, 'output'),
-    Topic('ram', '/ram', JOINT_STATE, SENSOR_QOS, 'output'),
-    Topic('motor', '/motor', JOINT_STATE, SENSOR_QOS, 'output'),
-    Topic('motor_current', '/motor_current', FLOAT64, SENSOR_QOS, 'output'),
-    Topic('energy', '/energy', FLOAT64, SENSOR_QOS, 'output'),
+    Topic('pump_pressure', '/pump_pressure', FLUID_PRESSURE, STREAM_QOS, 'output'),
+    Topic('cylinder_pressure', '/cylinder_pressure', FLUID_PRESSURE, STREAM_QOS, 'output'),
+    Topic('pressure_sensor', '/pressure_sensor', FLUID_PRESSURE, STREAM_QOS, 'output'),
+    Topic('ram', '/ram', JOINT_STATE, STREAM_QOS, 'output'),
+    Topic('motor', '/motor', JOINT_STATE, STREAM_QOS, 'output'),
+    Topic('motor_current', '/motor_current', FLOAT64, STREAM_QOS, 'output'),
+    Topic('energy', '/energy', FLOAT64, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
     Topic('metadata', '/metadata', STRING, METADATA_QOS, 'meta'),
 )

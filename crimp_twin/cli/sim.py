@@ -14,6 +14,7 @@
 
 """``sim``: run the crimp_twin node (``ros2 run crimp_twin sim [--ros-args ...]``)."""
 
+import signal
 import sys
 
 from .common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message
@@ -65,6 +66,9 @@ def main(argv=None):
         # else SIGINT or SIGTERM shut the context down while spin() was building its
         # wait set, and rclpy raised RCLError instead of ExternalShutdownException
     finally:
+        # a Ctrl-C reaches the node twice under ros2 launch (from the terminal and from
+        # launch): the second one must not interrupt closing the bag
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

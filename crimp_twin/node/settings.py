@@ -38,6 +38,10 @@ RATE_RANGE_HZ = (1.0, 1000.0)
 RTF_MAX = 100.0
 MAX_LAG_MAX_S = 10.0
 STORAGES = ('mcap', 'sqlite3')  # crimp_twin.bag.writer.STORAGES, without importing rosbags
+# REP 2003: a driver offers reliable streams (SystemDefaultsQoS) and the consumer chooses;
+# best_effort is the sensor-data profile, for consumers that want it on a lossy link.
+RELIABILITIES = ('reliable', 'best_effort')
+DEFAULT_RELIABILITY = 'reliable'
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,8 +69,36 @@ SPECS = (
     Spec('record_bag', 'record inputs and outputs into this new rosbag2 folder; empty: off',
          True),
     Spec('record_storage', 'storage of record_bag: mcap or sqlite3', True),
+    Spec('qos_reliability', 'reliability of the output streams: reliable (REP 2003 '
+         'default) or best_effort (sensor-data profile)', True),
 )
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
+
+
+def limits(tool):
+    """
+    Return {name: (low, high)} of the numeric parameters, for the descriptors' ranges.
+
+    The ranges are closed; the checks below also refuse an open end (a rate or real-time
+    factor of 0) and the relation between the pacing settings.
+    """
+    return {
+        'initial_voltage_v': (0.0, tool.battery.max_voltage_v),
+        'cutoff_pressure_bar': (0.0, tool.electronics.sensor_range_pa / 1e5),
+        'publish_rate_hz': RATE_RANGE_HZ,
+        'real_time_factor': (0.0, RTF_MAX),
+        'max_lag_s': (0.0, MAX_LAG_MAX_S),
+    }
+
+
+CONSTRAINTS = {
+    'cutoff_pressure_bar': '> 0',
+    'real_time_factor': '> 0',
+    'max_lag_s': '>= 2 * real_time_factor / publish_rate_hz',
+    'connector': 'a key of connectors: in params_file',
+    'record_storage': ' or '.join(STORAGES),
+    'qos_reliability': ' or '.join(RELIABILITIES),
+}
 
 
 def _where(name):
@@ -142,13 +174,23 @@ def check_cutoff_bar(tool, value):
                         tool.electronics.sensor_range_pa / 1e5, low_open=True)
 
 
+def choice(name, value, choices):
+    """Return the string ``value`` if it is one of ``choices``; ParamError otherwise."""
+    word = text(name, value)
+    if word not in choices:
+        raise ParamError('%s: expected one of %s, got %r' % (_where(name), ', '.join(choices),
+                                                             word))
+    return word
+
+
 def check_storage(value):
     """Return the bag storage name if it is one of STORAGES."""
-    name = text('record_storage', value)
-    if name not in STORAGES:
-        raise ParamError('%s: expected one of %s, got %r'
-                         % (_where('record_storage'), ', '.join(STORAGES), name))
-    return name
+    return choice('record_storage', value, STORAGES)
+
+
+def check_reliability(value):
+    """Return the stream reliability name if it is one of RELIABILITIES."""
+    return choice('qos_reliability', value, RELIABILITIES)
 
 
 def voltage_problem(tool, value):

@@ -28,11 +28,14 @@ import sys
 import threading
 import time
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
 from rclpy.time import Time
@@ -62,6 +65,14 @@ COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# the streams (REP 2003: reliable, as SystemDefaultsQoS; qos_reliability best_effort gives
+# qos_profile_sensor_data instead)
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+DOUBLE = ParameterType.PARAMETER_DOUBLE
+TYPE_WORDS = {Parameter.Type.DOUBLE: 'number', Parameter.Type.STRING: 'string',
+              Parameter.Type.BOOL: 'boolean', Parameter.Type.INTEGER: 'integer'}
 DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
@@ -84,37 +95,65 @@ class SimNode(Node):
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
         try:
-            self._setup()
+            self._declare_parameters()
+            self._configure()
+            self._activate()
         except BaseException:
             self.stop_recording('the node failed to start')
             self.destroy_node()
             raise
 
     # -- wiring -------------------------------------------------------------------------
+    # Three steps, which the managed node (node/managed.py) takes as lifecycle transitions:
+    # parameters (node creation), model and interfaces (configure), timers (activate).
 
-    def _setup(self):
+    def _declare_parameters(self):
+        """Declare and check every parameter; refuse the ones not declared; load the tool."""
+        self.recorder = None
+        self.stepper = None
+        self._timer = None
+        self._entities = []
+        self._active = False
+        self.add_pre_set_parameters_callback(self._coerce_parameters)
         path = settings.text('params_file', self._declare('params_file', default_params_file()))
         try:
             self.tool = load_tool(path or None)
         except ParamError as exc:
             raise ParamError("parameter 'params_file': %s" % exc) from None
         tool = self.tool
+        limits = settings.limits(tool)
         self.connector = settings.check_connector(
             tool, self._declare('connector', settings.DEFAULT_CONNECTOR))
-        voltage = settings.check_voltage(
-            tool, self._declare('initial_voltage_v', tool.battery.nominal_voltage_v))
+        self.initial_voltage_v = settings.check_voltage(
+            tool, self._declare('initial_voltage_v', tool.battery.nominal_voltage_v, limits))
         self.cutoff_pressure_pa = settings.check_cutoff_bar(
             tool, self._declare('cutoff_pressure_bar',
-                                tool.electronics.cutoff_pressure_pa / 1e5))
+                                tool.electronics.cutoff_pressure_pa / 1e5, limits))
         self.pacing = settings.check_pacing(
-            self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ),
-            self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR),
-            self._declare('max_lag_s', settings.DEFAULT_MAX_LAG_S))
-        storage = settings.check_storage(
+            self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ, limits),
+            self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR, limits),
+            self._declare('max_lag_s', settings.DEFAULT_MAX_LAG_S, limits))
+        self.storage = settings.check_storage(
             self._declare('record_storage', settings.DEFAULT_STORAGE))
-        bag_path = settings.text('record_bag', self._declare('record_bag', ''))
+        self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
+        self.reliability = settings.check_reliability(
+            self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
+        # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored
+        unknown = sorted(set(self._parameter_overrides) - set(self._parameters))
+        if unknown:
+            raise ParamError('unknown parameter%s %s (declared: %s)'
+                             % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),
+                                ', '.join(sorted(self._parameters))))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+    def _configure(self):
+        """Open the bag, load and compile the model, create the topics and the service."""
+        tool = self.tool
+        voltage = self.initial_voltage_v
         # opened before the slow warm-up, so that a bad path is refused at once
-        self.recorder = self._open_bag(bag_path, storage, voltage) if bag_path else None
+        if self.bag_path:
+            self.recorder = self._open_bag(self.bag_path, self.storage, voltage)
 
         self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
                                % (tool.name, self.connector, voltage,
@@ -149,40 +188,102 @@ class SimNode(Node):
         self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
                      voltage_v=voltage)
 
-        stream = qos_profile_sensor_data
-        self._pub_pump = self.create_publisher(convert.FluidPressure, 'pump_pressure', stream)
-        self._pub_cyl = self.create_publisher(convert.FluidPressure, 'cylinder_pressure',
-                                              stream)
-        self._pub_sensor = self.create_publisher(convert.FluidPressure, 'pressure_sensor',
-                                                 stream)
-        self._pub_ram = self.create_publisher(convert.JointState, 'ram', stream)
-        self._pub_motor = self.create_publisher(convert.JointState, 'motor', stream)
-        self._pub_current = self.create_publisher(Float64, 'motor_current', stream)
-        self._pub_energy = self.create_publisher(Float64, 'energy', stream)
-        self._pub_state = self.create_publisher(convert.String, 'tool_state', STATE_QOS)
-        self._pub_diag = self.create_publisher(convert.DiagnosticArray, '/diagnostics',
-                                               DIAGNOSTICS_QOS)
-        self.create_subscription(Bool, 'trigger', self._on_trigger, COMMAND_QOS)
-        self.create_subscription(Bool, 'retract', self._on_retract, COMMAND_QOS)
-        self.create_subscription(Float64, 'battery_voltage', self._on_voltage, COMMAND_QOS)
-        self.create_service(Trigger, '~/reset', self._on_reset)
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        stream = STREAM_QOS if self.reliability == 'reliable' else qos_profile_sensor_data
+        pub = self._publisher
+        self._pub_pump = pub(convert.FluidPressure, 'pump_pressure', stream)
+        self._pub_cyl = pub(convert.FluidPressure, 'cylinder_pressure', stream)
+        self._pub_sensor = pub(convert.FluidPressure, 'pressure_sensor', stream)
+        self._pub_ram = pub(convert.JointState, 'ram', stream)
+        self._pub_motor = pub(convert.JointState, 'motor', stream)
+        self._pub_current = pub(Float64, 'motor_current', stream)
+        self._pub_energy = pub(Float64, 'energy', stream)
+        self._pub_state = pub(convert.String, 'tool_state', STATE_QOS)
+        self._pub_diag = pub(convert.DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
+        self._entities += [
+            self.create_subscription(Bool, 'trigger', self._on_trigger, COMMAND_QOS),
+            self.create_subscription(Bool, 'retract', self._on_retract, COMMAND_QOS),
+            self.create_subscription(Float64, 'battery_voltage', self._on_voltage, COMMAND_QOS),
+            self.create_service(Trigger, '~/reset', self._on_reset),
+        ]
 
-        self._publish_state(realtime.IDLE)
+    def _publisher(self, msg_type, topic, qos):
+        publisher = self.create_publisher(msg_type, topic, qos)
+        self._entities.append(publisher)
+        return publisher
+
+    def _activate(self):
+        """Start stepping and publishing; the model carries on from the state it holds."""
+        self._active = True
+        self._anchor_stale = True  # the model clock restarts at the held model time
+        self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
         # diagnostics on the steady clock: reported even while a simulated clock stands
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
                                              clock=self._steady)
-        self.get_logger().info('ready: %g Hz, real-time factor %g%s'
+        self.get_logger().info('ready: %g Hz, real-time factor %g%s, %s streams'
                                % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
-                                  ' (ignored: use_sim_time)' if self._sim_time() else ''))
+                                  ' (ignored: use_sim_time)' if self._sim_time() else '',
+                                  self.reliability))
 
-    def _declare(self, name, default):
+    def _deactivate(self):
+        """Stop the timers: the model holds its state, inputs wait for the next activation."""
+        for timer in (self._timer, self._diag_timer):
+            self.destroy_timer(timer)
+        self._timer = self._diag_timer = None
+        self._active = False
+
+    def _cleanup(self):
+        """Deactivate, close the bag and drop the model, the topics and the service."""
+        if self._active:
+            self._deactivate()
+        self.stop_recording()
+        for entity in self._entities:
+            if hasattr(entity, 'srv_type'):
+                self.destroy_service(entity)
+            elif hasattr(entity, 'callback'):
+                self.destroy_subscription(entity)
+            else:
+                self.destroy_publisher(entity)
+        self._entities = []
+        self.stepper = None
+        self.state = None
+
+    def _declare(self, name, default, limits=None):
+        """Declare a parameter of a fixed type (the default's), with its range if it has one."""
         spec = next(s for s in settings.SPECS if s.name == name)
-        descriptor = ParameterDescriptor(description=spec.description,
-                                         read_only=spec.read_only, dynamic_typing=True)
-        return self.declare_parameter(name, default, descriptor).value
+        kind = Parameter.Type.from_parameter_value(default)
+        descriptor = ParameterDescriptor(description=spec.description, type=kind.value,
+                                         read_only=spec.read_only,
+                                         additional_constraints=settings.CONSTRAINTS.get(
+                                             name, ''))
+        if limits and name in limits:
+            low, high = limits[name]
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                                  to_value=float(high))]
+        override = self._parameter_overrides.get(name)
+        if (kind == Parameter.Type.DOUBLE and override is not None
+                and override.type_ == Parameter.Type.INTEGER):
+            # -p real_time_factor:=1 means the double 1.0 (rclpy would refuse the type)
+            self._parameter_overrides[name] = Parameter(name, kind, float(override.value))
+        try:
+            return self.declare_parameter(name, default, descriptor).value
+        except InvalidParameterTypeException:
+            raise ParamError('parameter %r: expected a %s, got %r'
+                             % (name, TYPE_WORDS[kind], override.value)) from None
+        except InvalidParameterValueException:
+            low, high = limits[name]
+            raise ParamError('parameter %r: must be a number in [%g, %g], got %r'
+                             % (name, low, high, override.value)) from None
+
+    def _coerce_parameters(self, params):
+        """``ros2 param set NODE real_time_factor 2`` sets the double 2.0, not an integer."""
+        out = []
+        for param in params:
+            if (param.type_ == Parameter.Type.INTEGER and self.has_parameter(param.name)
+                    and self.describe_parameter(param.name).type == DOUBLE):
+                param = Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+            out.append(param)
+        return out
 
     def _open_bag(self, path, storage, voltage):
         try:
@@ -267,6 +368,8 @@ class SimNode(Node):
     # -- inputs -------------------------------------------------------------------------
 
     def _model_now(self):
+        if not self._active:
+            return self.stepper.t  # held: applies from the first sample after activation
         return self.model_clock.model_time(self.get_clock().now().nanoseconds)
 
     def _on_trigger(self, msg):
@@ -502,17 +605,18 @@ class SimNode(Node):
         if 'cutoff_pressure_bar' in names:
             self.cutoff_pressure_pa = settings.check_cutoff_bar(
                 self.tool, self.get_parameter('cutoff_pressure_bar').value)
-            self.stepper.set_cutoff(self.cutoff_pressure_pa)
+            if self.stepper is not None:  # else configure builds the stepper with it
+                self.stepper.set_cutoff(self.cutoff_pressure_pa)
             self.get_logger().info('cutoff set point %.1f bar from the next sample on'
                                    % (self.cutoff_pressure_pa / 1e5))
         if names & set(settings.PACING):
             old = self.pacing
             self.pacing = settings.check_pacing(
                 **{n: self.get_parameter(n).value for n in settings.PACING})
-            if self.pacing.publish_rate_hz != old.publish_rate_hz:
+            if self.pacing.publish_rate_hz != old.publish_rate_hz and self._timer is not None:
                 self.destroy_timer(self._timer)
                 self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
-            if self.pacing.real_time_factor != old.real_time_factor:
+            if self.pacing.real_time_factor != old.real_time_factor and self.stepper is not None:
                 self.model_clock.rebase(self.get_clock().now().nanoseconds,
                                         self._effective_rtf())
         if 'use_sim_time' in names:
