@@ -70,8 +70,8 @@ def test_qos_metadata(tool, short_run, tmp_path):
     qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
            for t in info['topics_with_message_count']}
     # version 9 writes the profiles as a list of mappings with names
-    assert qos['/ram'][0]['reliability'] == 'best_effort'     # sensor data
-    assert qos['/ram'][0]['depth'] == 5
+    assert qos['/ram'][0]['reliability'] == 'reliable'        # streams: REP 2003
+    assert qos['/ram'][0]['depth'] == 10
     assert qos['/trigger'][0]['reliability'] == 'reliable'    # commands
     assert qos['/tool_state'][0]['durability'] == 'transient_local'
     assert info['custom_data']['source'] == 'crimp_twin offline simulation'

@@ -83,7 +83,6 @@ def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
 def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys, storage):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Bool, String
 
@@ -101,9 +100,11 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
     seen = {'state': None, 'stamps': []}
     node.create_subscription(String, 'tool_state',
                              lambda m: seen.__setitem__('state', m.data), STATE_QOS)
+    # reliable (the node's streams are, REP 2003) and deep enough for the bursts between
+    # two spin_once calls: the test sees every message published
     node.create_subscription(
         JointState, 'ram', lambda m: seen['stamps'].append(
-            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+            m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 1000)
     trigger = node.create_publisher(Bool, 'trigger', COMMAND_QOS)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(node)
@@ -140,7 +141,9 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
     upto = max(published) - LOSS_BOUND_S * 1e9
     assert len(published) > KILL_AFTER_S * 100 * 0.9
     assert [t for t in published if t <= upto and t not in ram] == []
-    assert len(ram) < len(published) * 1.1
+    # (over the span the test saw: the bag starts before discovery lets the test listen)
+    seen_span = [t for t in ram if min(published) <= t <= max(published)]
+    assert len(seen_span) < len(published) * 1.1
     # and the offline model reads it: the crimp (11.3 s) cut off before the kill at 13 s
     names = {k: '/killed_%s/%s' % (storage, k)
              for k in ('trigger', 'battery_voltage', 'ram', 'cylinder_pressure',
