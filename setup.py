@@ -38,6 +38,7 @@ CONSOLE_SCRIPTS = ['crimp-twin = crimp_twin.__main__:main']
 # generic names belong. pip builds a wheel, whose scripts would land on PATH.
 ROS_EXECUTABLES = [
     'sim = crimp_twin.cli.sim:main',
+    'sim_managed = crimp_twin.cli.sim_managed:main',
     'crimp = crimp_twin.cli.crimp:main',
     'sweep = crimp_twin.cli.sweep:main',
     'rig = crimp_twin.cli.rig:main',

@@ -36,6 +36,7 @@ ARGUMENTS = (
     ('use_sim_time', 'false', 'follow /clock instead of the system clock'),
     ('record_bag', '', 'record inputs and outputs into this new bag folder; empty: off'),
     ('publish_rate_hz', '', 'timer rate [Hz]; empty: the parameter file'),
+    ('managed', 'false', 'start the lifecycle node sim_managed (unconfigured) instead of sim'),
     ('operator', 'false', 'also start the scripted operator'),
     ('crimps', '1', 'crimps the operator makes'),
 )
@@ -56,7 +57,7 @@ def _nodes(context):
         overrides['record_bag'] = arg['record_bag']
     if arg['publish_rate_hz']:
         overrides['publish_rate_hz'] = float(arg['publish_rate_hz'])
-    nodes = [Node(package=PACKAGE, executable='sim',
+    nodes = [Node(package=PACKAGE, executable='sim_managed' if _true(arg['managed']) else 'sim',
                   name='crimp_twin', namespace=arg['namespace'], output='screen',
                   parameters=[arg['params_file'], overrides])]
     if _true(arg['operator']):

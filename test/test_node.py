@@ -734,3 +734,50 @@ def test_under_use_sim_time_the_model_follows_clock(context):
         thread.join(timeout=5.0)
         feeder.destroy_node()
         node.destroy_node()
+
+
+def test_managed_node_configures_activates_holds_and_closes_its_bag(context, tmp_path):
+    from crimp_twin.node.managed import ManagedSimNode
+    from rclpy.lifecycle import TransitionCallbackReturn
+    ok = TransitionCallbackReturn.SUCCESS
+    bag = str(tmp_path / 'managed')
+    node = ManagedSimNode(node_name='crimp_twin_managed', namespace='managed', context=context,
+                          parameter_overrides=[Parameter('record_bag', value=bag),
+                                               Parameter('max_lag_s', value=2.0)])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def spin_until(predicate, what):
+        end = time.monotonic() + WAIT_S
+        while not predicate():
+            assert time.monotonic() < end, 'timed out waiting for %s' % what
+            executor.spin_once(timeout_sec=0.05)
+    try:
+        # unconfigured: parameters only, no model, no bag, no topics
+        assert node.stepper is None and not os.path.exists(bag + '.partial')
+        assert node.get_publishers_info_by_topic('/managed/ram') == []
+        assert node.trigger_configure() == ok
+        assert node.stepper is not None and os.path.isdir(bag + '.partial')
+        spin_until(lambda: True, 'nothing')
+        assert node.stepper.t == 0.0  # inactive: not stepping
+        assert node.trigger_activate() == ok
+        spin_until(lambda: node.stepper.t > 0.2, 'the model to step')
+        assert node.trigger_deactivate() == ok
+        held = node.stepper.t
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.02)
+        assert node.stepper.t == held  # deactivated: the state is held
+        assert node.trigger_activate() == ok
+        spin_until(lambda: node.stepper.t > held + 0.1, 'the model to resume')
+        # resumed from the held time: no jump over the inactive spell
+        assert node.stats.total.skips == 0
+        assert node.trigger_deactivate() == ok
+        assert node.trigger_cleanup() == ok
+        assert node.stepper is None and node.get_publishers_info_by_topic('/managed/ram') == []
+        assert os.path.isdir(bag) and not os.path.exists(bag + '.partial')
+        # configure again, and a bag path that exists now fails configure, not the node
+        assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+        assert node.stepper is None
+    finally:
+        executor.shutdown()
+        node.destroy_node()

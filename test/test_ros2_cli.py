@@ -173,3 +173,34 @@ def test_ros2_run_refuses_an_undeclared_parameter(ros2, env):
                          timeout=300)
     assert out.returncode == 2
     assert "unknown parameter 'publish_rate'" in out.stderr and 'Traceback' not in out.stderr
+
+
+def test_ros2_lifecycle_set_drives_sim_managed_and_shutdown_closes_the_bag(
+        ros2, env, tmp_path):
+    bag = tmp_path / 'managed_bag'
+    node = Started([ros2, 'run', 'crimp_twin', 'sim_managed', '--ros-args', '-r',
+                    '__ns:=/lc', '-p', 'record_bag:=%s' % bag], env, str(tmp_path / 'lc.out'))
+    name = '/lc/crimp_twin'
+    try:
+        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'unconfigured')
+        assert not os.path.exists(str(bag) + '.partial')
+        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'configure'],
+                   'Transitioning successful', timeout=START_TIMEOUT_S)
+        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'inactive')
+        assert os.path.isdir(str(bag) + '.partial')
+        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'activate'],
+                   'Transitioning successful')
+        ros2_until(ros2, env, ['topic', 'echo', '--no-daemon', '--once', '--qos-reliability',
+                               'reliable', '/lc/ram'], 'position:')
+        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'deactivate'],
+                   'Transitioning successful')
+        node.wait_for('inactive: model held at')
+        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'shutdown'],
+                   'Transitioning successful')
+        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'finalized')
+        # shutdown closed the recording: complete, under its own name
+        assert os.path.isdir(str(bag)) and not os.path.exists(str(bag) + '.partial')
+    finally:
+        rc = node.stop()
+    assert rc == 0, node.output()
+    assert 'Traceback' not in node.output()

@@ -14,4 +14,4 @@
 
 """Command-line shells: each module has add_arguments(parser) and main(argv) -> int."""
 
-COMMANDS = ('crimp', 'sweep', 'rig', 'sim', 'operator', 'validate', 'recover')
+COMMANDS = ('crimp', 'sweep', 'rig', 'sim', 'sim_managed', 'operator', 'validate', 'recover')

@@ -33,9 +33,13 @@ def add_arguments(parser):
 
 def main(argv=None):
     """Run the node until SIGINT or SIGTERM; exit status 0, or 2 for a bad parameter."""
+    return run('sim', argv, DESCRIPTION)
+
+
+def run(prog, argv, description, managed=False):
+    """Run ``SimNode`` (or, ``managed``, the lifecycle ``ManagedSimNode``) until a signal."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    prog = 'sim'
-    args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
+    args = parse_ros_cli(prog, argv, add_arguments, description)
     if isinstance(args, int):
         return args  # --help, a usage error, or no rclpy
     import rclpy
@@ -48,7 +52,10 @@ def main(argv=None):
         return EXIT_USAGE
     node = None
     try:
-        from ..node.sim_node import SimNode
+        if managed:
+            from ..node.managed import ManagedSimNode as SimNode
+        else:
+            from ..node.sim_node import SimNode
         node = SimNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)

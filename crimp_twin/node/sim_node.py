@@ -111,7 +111,7 @@ class SimNode(Node):
         """Declare and check every parameter; refuse the ones not declared; load the tool."""
         self.recorder = None
         self.stepper = None
-        self._timer = None
+        self._timer = self._diag_timer = None
         self._entities = []
         self._active = False
         self.add_pre_set_parameters_callback(self._coerce_parameters)

@@ -1,0 +1,77 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``sim_managed``: the crimper twin as a lifecycle (managed) node.
+
+The same parameters, topics and service as ``sim``, taken through the lifecycle states:
+
+* create: the parameters are declared and checked, the tool file is read;
+* configure: the bag (``record_bag``) is opened, the model loaded and compiled, the topics,
+  subscriptions and ``~/reset`` created;
+* activate: the model steps and the streams are published;
+* deactivate: the timers stop, the model holds its state (inputs wait for the next
+  activation, which carries on from the held model time);
+* cleanup, shutdown, error: the bag is closed under its name, the model and interfaces go.
+"""
+
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+from .sim_node import NODE_NAME, SimNode
+from ..model.params import ParamError
+
+SUCCESS = TransitionCallbackReturn.SUCCESS
+FAILURE = TransitionCallbackReturn.FAILURE
+
+
+class ManagedSimNode(SimNode, LifecycleNode):
+    """The twin with lifecycle transitions: configure, activate, deactivate, cleanup."""
+
+    def __init__(self, node_name=NODE_NAME, **kwargs):
+        LifecycleNode.__init__(self, node_name, **kwargs)
+        try:
+            self._declare_parameters()
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    def on_configure(self, state):
+        try:
+            self._configure()
+        except ParamError as exc:  # a bad record_bag, say: back to unconfigured
+            self.get_logger().error('configure failed: %s' % exc)
+            self._cleanup()
+            return FAILURE
+        return SUCCESS
+
+    def on_activate(self, state):
+        self._activate()
+        return super().on_activate(state)
+
+    def on_deactivate(self, state):
+        self._deactivate()
+        self.get_logger().info('inactive: model held at %.3f s' % self.stepper.t)
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state):
+        self._cleanup()
+        return SUCCESS
+
+    def on_shutdown(self, state):
+        self._cleanup()
+        return SUCCESS
+
+    def on_error(self, state):
+        self._cleanup()
+        return SUCCESS
