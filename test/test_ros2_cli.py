@@ -160,11 +160,9 @@ def test_ros2_param_set_an_integer_keeps_the_double(ros2, env, sim):
                            'real_time_factor', '1'], 'Set parameter successful')
     ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/cli/crimp_twin',
                            'real_time_factor'], 'Double value is: 1.0')
-    out = subprocess.run([ros2, 'param', 'set', '--no-daemon', '/cli/crimp_twin',
-                          'publish_rate_hz', '5000'], env=env, capture_output=True, text=True,
-                         timeout=120)
-    assert 'Setting parameter failed' in out.stdout + out.stderr
-    assert 'out of range' in out.stdout + out.stderr
+    out = ros2_until(ros2, env, ['param', 'set', '--no-daemon', '/cli/crimp_twin',
+                                 'publish_rate_hz', '5000'], 'Setting parameter failed')
+    assert 'out of range' in out
 
 
 def test_ros2_run_refuses_an_undeclared_parameter(ros2, env):
