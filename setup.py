@@ -29,6 +29,7 @@ INSTALL_REQUIRES = [
     'pyyaml>=6.0',
     'matplotlib>=3.8',
     'rosbags>=0.10',
+    'scipy>=1.11',
 ]
 
 # One command on a pip user's PATH; `python -m crimp_twin VERB` is the same.
@@ -42,6 +43,7 @@ ROS_EXECUTABLES = [
     'crimp = crimp_twin.cli.crimp:main',
     'sweep = crimp_twin.cli.sweep:main',
     'rig = crimp_twin.cli.rig:main',
+    'paper = crimp_twin.cli.paper:main',
     'operator = crimp_twin.cli.operator:main',
     'validate = crimp_twin.cli.validate:main',
     'recover = crimp_twin.cli.recover:main',

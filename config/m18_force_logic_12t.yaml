@@ -9,13 +9,18 @@ tool:
 
 motor:
   inductance_h: {value: 6.0e-5, unit: H, provenance: "assumed: phase inductance of an 18 V power-tool BLDC motor, 20-100 uH"}
-  resistance_ohm: {value: 0.217248, unit: ohm, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
-  back_emf_v_s_per_rad: {value: 0.009, unit: V s/rad, provenance: "assumed: no-load speed 18 V / K_b = 2000 rad/s (19,000 rpm), typical of M18 tools"}
-  torque_constant_n_m_per_a: {value: 0.009, unit: N m/A, provenance: "assumed: equal to K_b in SI (ideal DC machine)"}
+  resistance_ohm: {value: 0.182146, unit: ohm, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.05, 0.4], basis: "winding 0.02-0.1 ohm, bridge switches 0.01-0.03 ohm and the five-cell CP2.0 pack 0.1-0.2 ohm, which this field-circuit resistance lumps"}
+  back_emf_v_s_per_rad: {value: 0.00750001, unit: V s/rad, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.0075, 0.011], basis: "no-load speed 1640-2400 rad/s (16-23 krpm) at 18 V, the range of 18 V tool motors; the lower end keeps c_is K_b >= 1 within the c_is bounds"}
+  torque_constant_n_m_per_a: {value: 0.00750001, unit: N m/A, provenance: "derived: equal to motor.back_emf_v_s_per_rad in SI (an ideal machine), which scripts/calibrate.py fits"}
   inertia_kg_m2: {value: 1.5e-5, unit: kg m^2, provenance: "assumed: rotor, pinion and first gear stage reflected to the motor"}
   damping_n_m_s_per_rad: {value: 2.0e-6, unit: N m s/rad, provenance: "assumed: bearing and windage drag, 4 mN m at 2000 rad/s"}
-  current_slope_a_per_n_m: {value: 120.0, unit: A/(N m), provenance: "assumed: c_is >= 1/K_b = 111 so electrical power >= shaft power"}
-  current_offset_a: {value: 0.313178, unit: A, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  current_slope_a_per_n_m: {value: 136.813, unit: A/(N m), provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [135.0, 200.0], basis: "c_is = 1 / (K_T eta_drive) with motor-and-drive efficiency 0.55-0.82 at K_T 0.009 N m/A"}
+  current_offset_a: {value: 0.416473, unit: A, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.3, 4.0], basis: "standby and no-load losses of a BLDC drive at 18 V: 5-70 W"}
+  current_torque_smoothing_n_m: {value: 1.0e-5, unit: N m, provenance: "assumed: smoothing of the drive's positive part of T_L (no regeneration); it enters only the energy quadrature, so it can be small: 7e-4 A at T_L = 0"}
 
 gear:
   ratio: {value: 10.587, unit: '1', provenance: "paper: Table 2, tool as is"}
@@ -24,9 +29,18 @@ gear:
 
 pump:
   piston_diameter_m: {value: 6.693e-3, unit: m, provenance: "paper: Table 2, tool as is"}
-  eccentric_m: {value: 0.00264692, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  eccentric_m: {value: 0.002588, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.002, 0.003], basis: "the closed-volume cam torques (2 e A_p p at 140 and 420 bar, Fig. 9) imply 2.17-2.44 mm with the paper piston; +-0.3 mm"}
   piston_mass_kg: {value: 6.0e-3, unit: kg, provenance: "assumed: steel piston 6.7 mm x 20 mm with retainer"}
-  piston_damping_per_circumference_n_s_per_m2: {value: 43620.5, unit: N s/m^2, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+  piston_damping_per_circumference_n_s_per_m2: {value: 552.272, unit: N s/m^2, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.0, 750.0], basis: "viscous shear mu L / h of the piston clearance: mu 0.01-0.05 Pa s, L 5-15 mm, film h >= 1 um"}
+  seal_coulomb_friction_per_circumference_n_per_m: {value: 63.2793, unit: N/m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.0, 500.0], basis: "preload friction of an O-ring or lip seal, 0-10 N on a 6.7 mm piston"}
+  seal_pressure_friction_per_circumference_m: {value: 9.62298e-05, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.0, 2.0e-4], basis: "friction coefficient 0.02-0.15 times an energised contact width 0.5-1.5 mm: up to 12 % of the pressure force"}
+  seal_friction_velocity_m_s: {value: 2.0e-3, unit: m/s, provenance: "assumed: numerical smoothing of the friction reversal, under 1 % of the piston speed amplitude"}
+  leakage_conductance_per_circumference_m2_per_pa_s: {value: 4.63373e-13, unit: m^2/(Pa s), provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.0, 5.0e-13], basis: "annular clearance 0-12 um, viscosity 0.02-0.05 Pa s, seal length 5-15 mm"}
   dead_volume_m3: {value: 1.5e-7, unit: m^3, provenance: "assumed: pump chamber at top dead centre plus valve cavities and drillings"}
 
 inlet_valve:
@@ -58,7 +72,8 @@ outlet_valve:
 fluid:
   density_kg_per_m3: {value: 870.0, unit: kg/m^3, provenance: "assumed: mineral hydraulic oil"}
   liquid_bulk_modulus_pa: {value: 1.5e+9, unit: Pa, provenance: "assumed: mineral oil, 1.4-1.8 GPa"}
-  air_fraction: {value: 0.05, unit: '1', provenance: "paper: oil contains 5-10 % air (Eq. 11 text), lower end"}
+  air_fraction: {value: 0.0100002, unit: '1', provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.01, 0.1], basis: "the paper: oil contains 5-10 % air (Eq. 11 text); down to 1 % for well de-aerated oil"}
   polytropic_index: {value: 1.4, unit: '1', provenance: "assumed: adiabatic air, as in Simscape's fluid block"}
   atmospheric_pressure_pa: {value: 101325.0, unit: Pa, provenance: "assumed: standard atmosphere"}
   discharge_coefficient: {value: 0.65, unit: '1', provenance: "assumed: sharp-edged orifice, 0.6-0.7"}
@@ -73,7 +88,8 @@ cylinder:
   spring_rate_n_per_m: {value: 8000.0, unit: N/m, provenance: "assumed: return spring"}
   spring_preload_m: {value: 0.03, unit: m, provenance: "assumed: 240 N preload; no-load pressure under 1 % of 700 bar as the paper says"}
   dead_volume_m3: {value: 1.2e-5, unit: m^3, provenance: "assumed: cylinder end clearance, drillings, return valve and sensor port"}
-  stroke_m: {value: 0.042, unit: m, provenance: "assumed: above the ~36 mm full scale implied by Table 1 (1.717 mm = 4.77 %)"}
+  stroke_m: {value: 0.038, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+    bounds: [0.038, 0.045], basis: "the dies must close on the ~36 mm crimp travel of Table 1 at least 2 mm before the ram reaches its stop; 12 t crimpers have 40-45 mm"}
   end_stop_stiffness_n_per_m: {value: 2.0e+9, unit: N/m, provenance: "assumed: steel stop, 55 um under the full 110 kN"}
   end_stop_damping_n_s_per_m: {value: 80000.0, unit: N s/m, provenance: "assumed: near critical for the stop (2 sqrt(k m) = 80,000)"}
   end_stop_smoothing_m: {value: 1.0e-6, unit: m, provenance: "assumed: numerical smoothing of the stop onset"}
@@ -106,8 +122,11 @@ connectors:
   750mcm_cu_splice:
     model: power_law
     description: 750 MCM copper splice, the paper's validation crimp
-    contact_position_m: {value: 0.00668872, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper 2625 J / 11.4 s (as is), 1850 J / 10.4 s (recommended) and 4 s transition"}
+    contact_position_m: {value: 0.00691887, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+      bounds: [0.0, 0.02], basis: "die contact on the 750 MCM splice: after a free travel of up to half the crimp travel"}
     rated_force_n: {value: 110000.0, unit: N, provenance: "paper: rated force of the tool, reached at the end of the crimp"}
-    travel_to_rated_m: {value: 0.022, unit: m, provenance: "assumed: crimp travel from die contact to rated force"}
-    exponent: {value: 2.0, unit: '1', provenance: "assumed: force rising with the square of die travel"}
+    travel_to_rated_m: {value: 0.0293795, unit: m, provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+      bounds: [0.01, 0.036], basis: "die travel from contact to the rated force: at most the ~36 mm crimp travel of Table 1"}
+    exponent: {value: 1.03931, unit: '1', provenance: "fitted: scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests",
+      bounds: [1.0, 4.0], basis: "force rising linearly (elastic) to the fourth power (closing dies on a tube) of the die travel"}
     smoothing_m: {value: 1.0e-4, unit: m, provenance: "assumed: smooth die contact"}

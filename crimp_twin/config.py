@@ -131,3 +131,28 @@ def load_tool(path=None, overrides=()):
         return ToolParams.from_mapping(doc)
     except ParamError as exc:
         raise ParamError('%s: %s' % (path, exc)) from None
+
+
+def bounded_parameters(doc):
+    """
+    Return ``{dotted.key: (value, lo, hi, basis)}`` for every entry that declares bounds.
+
+    ``doc`` is a raw parameter document (``read_yaml``); the keys are the ``--set`` paths,
+    e.g. ``pump.eccentric_m`` or ``connectors.750mcm_cu_splice.exponent``.
+    """
+    from .model.params import parse_bounds
+    found = {}
+
+    def walk(node, path):
+        if not isinstance(node, dict):
+            return
+        if 'value' in node and 'unit' in node:
+            b = parse_bounds(node, path)
+            if b is not None:
+                found[path] = (node['value'],) + b
+            return
+        for key, sub in node.items():
+            walk(sub, '%s.%s' % (path, key) if path else str(key))
+
+    walk(doc, '')
+    return found

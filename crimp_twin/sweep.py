@@ -28,21 +28,66 @@ from .model.params import ParamError, ToolParams
 TABLE2_FILE = 'table2_sweep.yaml'
 
 
-def table2(path=None):
-    """Return (connector, designs, paper_points) of the Table 2 sweep file."""
+# How the losses follow the piston in a design study (docs/calibration.md, "design study"):
+# 'paper': the paper's procedure, only gear ratio, efficiency and piston diameter change
+# (every loss, the piston mass and the dead volume keep their as-is absolute values);
+# 'physical': seal friction, leakage and viscous damping scale with the seal circumference
+# (per-circumference parameters kept), piston mass and pump dead volume with its area.
+SCALINGS = ('paper', 'physical')
+PER_CIRCUMFERENCE = ('pump.piston_damping_per_circumference_n_s_per_m2',
+                     'pump.seal_coulomb_friction_per_circumference_n_per_m',
+                     'pump.seal_pressure_friction_per_circumference_m',
+                     'pump.leakage_conductance_per_circumference_m2_per_pa_s')
+PER_AREA = ('pump.piston_mass_kg', 'pump.dead_volume_m3')
+
+
+def _value(doc, key):
+    node = doc
+    for part in key.split('.'):
+        node = node[part]
+    return float(node['value'])
+
+
+def design_overrides(doc, design, scaling):
+    """
+    Return the overrides that turn the tool of ``doc`` into ``design`` ({key: value}).
+
+    With a new ``pump.piston_diameter_m`` the losses follow ``scaling`` (see SCALINGS).
+    """
+    if scaling not in SCALINGS:
+        raise ParamError('scaling must be one of %s, got %r' % ('/'.join(SCALINGS), scaling))
+    over = [(k, float(v)) for k, v in design.items()]
+    if 'pump.piston_diameter_m' not in design:
+        return over
+    ratio = float(design['pump.piston_diameter_m']) / _value(doc, 'pump.piston_diameter_m')
+    if scaling == 'paper':
+        over += [(k, _value(doc, k) / ratio) for k in PER_CIRCUMFERENCE]
+    else:
+        over += [(k, _value(doc, k) * ratio * ratio) for k in PER_AREA]
+    return over
+
+
+def table2(path=None, *, doc=None, scaling='physical'):
+    """
+    Return (connector, designs, paper_points) of the Table 2 sweep file.
+
+    Without ``doc`` the designs change only gear ratio, efficiency and piston diameter
+    (the per-circumference losses scale with the piston, as 'physical' but for mass and
+    dead volume); with ``doc`` the losses follow ``scaling``.
+    """
     path = path or os.path.join(config_dir(), TABLE2_FILE)
-    doc = read_yaml(path)
+    table = read_yaml(path)
     try:
         designs = []
-        for row in doc['designs']:
-            designs.append({
-                'name': str(row['name']),
-                'overrides': [('gear.ratio', float(row['gear_ratio'])),
-                              ('gear.efficiency', float(row['efficiency'])),
-                              ('pump.piston_diameter_m', float(row['piston_diameter_mm']) * 1e-3)],
-            })
-        points = [(k, dict(v)) for k, v in doc.get('paper_points', {}).items()]
-        return str(doc['connector']), designs, points
+        for row in table['designs']:
+            design = {'gear.ratio': float(row['gear_ratio']),
+                      'gear.efficiency': float(row['efficiency']),
+                      'pump.piston_diameter_m': float(row['piston_diameter_mm']) * 1e-3}
+            over = (list(design.items()) if doc is None
+                    else design_overrides(doc, design, scaling))
+            designs.append({'name': str(row['name']), 'overrides': over})
+        points = [(k, dict(v)) for k, v in table.get('paper_points', {}).items()]
+        return str(table['connector']), designs, points
     except (KeyError, TypeError, ValueError) as exc:
         raise ParamError('%s: malformed sweep file (%s)' % (path, exc)) from None
 
@@ -86,7 +131,11 @@ def _run_one(job):
             'crimps_per_charge': summary.crimps_per_charge,
             'ram_force_at_cutoff_n': summary.ram_force_at_cutoff_n,
             'piston_damping_loss_j': summary.losses_j['piston_damping_j'],
+            'seal_friction_loss_j': summary.losses_j['seal_friction_j'],
+            'leakage_loss_j': summary.losses_j['leakage_j'],
             'gear_loss_j': summary.losses_j['gear_j'],
+            'application_work_j': summary.losses_j['application_work_j'],
+            'mean_motor_speed_rad_s': summary.mean_motor_speed_rad_s,
             'error': None,
         })
     except Exception as exc:  # noqa: B902  (one failing design must not stop the rest)

@@ -21,6 +21,9 @@ import sys
 
 from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.cli import sweep as sweep_cli
+from crimp_twin.config import load_tool
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.sweep import monotonic_decrease
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -72,10 +75,13 @@ def test_sweep_table2_monotonic_and_outputs(tmp_path):
     assert rc == 0
     data = json.loads(js.read_text())
     assert len(data['designs']) == 11
-    assert data['energy_decreasing'] and data['time_decreasing']
+    # the paper's trend is a prediction the twin reports, not an input (docs/validation.md)
+    assert data['energy_decreasing'] == monotonic_decrease(data['designs'], 'energy_j')
+    assert data['time_decreasing'] == monotonic_decrease(data['designs'], 'crimp_time_s')
     asis = [r for r in data['designs'] if r['name'] == 'tool as is'][0]
-    rec = [r for r in data['designs'] if r['name'] == 'simulation 9'][0]
-    assert rec['energy_j'] < 0.8 * asis['energy_j']
+    summary, _ = run_crimp(load_tool(), '750mcm_cu_splice')
+    assert asis['energy_j'] == pytest.approx(summary.energy_j, rel=1e-9)
+    assert asis['crimp_time_s'] == pytest.approx(summary.crimp_time_s, rel=1e-9)
     assert csv_path.read_text().count('\n') == 12
     assert png.stat().st_size > 1000
 

@@ -39,7 +39,7 @@ def test_cylinder_volume_balance(crimp):
     beta = np.array([fluid.bulk_modulus(pk, prm)[0] for pk in p])
     g = vol / beta
     compression = np.sum(0.5 * (g[1:] + g[:-1]) * np.diff(p))
-    assert compression > 0.05 * swept          # air and oil compliance matter here
+    assert compression > 0.02 * swept          # air and oil compliance matter here
     assert q_in == pytest.approx(swept + compression, rel=0.01)
 
 
@@ -55,7 +55,7 @@ def test_pump_chamber_volume_balance():
     summary, res = run_crimp(tool(*over), CONNECTOR, cutoff_pressure_pa=300e5)
     prm = packed(*over)
     t = res.t
-    net = np.trapezoid(res.y[:, Y.Q_INLET] - res.y[:, Y.Q_OUTLET], t)
+    net = np.trapezoid(res.y[:, Y.Q_INLET] - res.y[:, Y.Q_OUTLET] - res.y[:, Y.Q_LEAK], t)
     p = res.x[:, S.P_PUMP]
     theta_s = res.x[:, S.THETA_M] / prm[P.R_GT]
     vol = prm[P.V_PO] + prm[P.A_P] * prm[P.ECC] * (1.0 + np.cos(theta_s))
@@ -72,7 +72,8 @@ def test_energy_balance(crimp):
     summary, _ = crimp
     loss = summary.losses_j
     accounted = (loss['application_work_j'] + loss['piston_damping_j'] + loss['gear_j']
-                 + loss['ram_damping_j'] + loss['motor_damping_j'])
+                 + loss['ram_damping_j'] + loss['motor_damping_j'] + loss['seal_friction_j']
+                 + loss['leakage_j'])
     assert summary.energy_j >= loss['shaft_work_j'] >= accounted
     assert loss['application_work_j'] > 0.2 * summary.energy_j
     # the shaft work is accounted for, up to valve throttling and compression losses

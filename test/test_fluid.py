@@ -99,7 +99,8 @@ def test_closed_chamber_compression_follows_bulk_modulus():
     """
     t = tool('inlet_valve.spring_preload_m=10.0', 'outlet_valve.spring_preload_m=10.0',
              'inlet_valve.leakage_area_m2=0.0', 'outlet_valve.leakage_area_m2=0.0',
-             'motor.inertia_kg_m2=1e6', 'pump.piston_damping_per_circumference_n_s_per_m2=0.0')
+             'motor.inertia_kg_m2=1e6', 'pump.piston_damping_per_circumference_n_s_per_m2=0.0',
+             'pump.leakage_conductance_per_circumference_m2_per_pa_s=0.0')
     prm = pack(t, 'no_load')
     x = initial_state(t)
     omega = 50.0

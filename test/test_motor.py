@@ -31,16 +31,36 @@ def test_no_load_speed_matches_the_motor_constants(volts):
     kt, kb, r, cm = prm[P.K_T], prm[P.K_B], prm[P.R_F], prm[P.C_M]
     expected = kt * volts / (r * cm + kt * kb)
     assert res.x[-1, S.OMEGA_M] == pytest.approx(expected, rel=1e-4)
-    # current model: i = c_is T_L + i_o with T_L ~ 0 when the motor runs free
-    assert res.y[-1, Y.CURRENT] == pytest.approx(prm[P.I_O], rel=1e-3)
+    # current model: i = c_is T_L + i_o with T_L ~ 0 when the motor runs free (the
+    # smoothing of the positive part adds c_is I_EPS / 2 at T_L = 0)
+    assert res.y[-1, Y.CURRENT] == pytest.approx(prm[P.I_O] + 0.5 * prm[P.C_IS] * prm[P.I_EPS],
+                                                 rel=3e-3)
 
 
 def test_current_is_zero_when_off_not_i_o():
     prm = packed()
     assert motor.linear_current(0.3, 0.0, prm) == (0.0, 0.0)
     i, di = motor.linear_current(0.3, 1.0, prm)
-    assert i == pytest.approx(prm[P.C_IS] * 0.3 + prm[P.I_O])
-    assert di == prm[P.C_IS]
+    assert i == pytest.approx(prm[P.C_IS] * 0.3 + prm[P.I_O], rel=1e-4)
+    assert di == pytest.approx(prm[P.C_IS], rel=1e-4)
+
+
+@pytest.mark.parametrize('tl', [-0.5, -0.05, -1e-3, 0.0, 1e-3])
+def test_battery_current_is_never_below_the_offset(tl):
+    """The drive does not regenerate: a back-driving load draws no negative current."""
+    prm = packed()
+    i, di = motor.linear_current(tl, 1.0, prm)
+    assert i >= prm[P.I_O] and di >= 0.0
+    if tl <= -0.05:
+        assert i == pytest.approx(prm[P.I_O], abs=1e-3)
+
+
+def test_battery_current_of_a_crimp_is_never_negative():
+    from crimp_twin.model.crimp import run_crimp
+    _, res = run_crimp(tool(), '750mcm_cu_splice')
+    on = res.motor_on > 0.5
+    assert res.y[on, Y.CURRENT].min() >= packed()[P.I_O]
+    assert res.y[~on, Y.CURRENT].max() == 0.0
 
 
 @pytest.mark.parametrize('ts', [2.0, 0.5, -0.5, -2.0])

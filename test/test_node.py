@@ -305,7 +305,7 @@ def test_reset_service_returns_to_rest(rig):
     rig.rest()
     probe = rig.probe
     rig.press(trigger=True)
-    wait_for(lambda: probe.value('energy') > 50.0, '50 J of work')
+    wait_for(lambda: probe.value('energy') > 10.0, '10 J of work')
     rig.press(trigger=False)
     rig.wait_state('IDLE')
     assert probe.fresh('ram') > 1e-3

@@ -454,6 +454,11 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
             w = w - _held_at_press(t_twin, twin_full)
         v, w = v * sig.scale, w * sig.scale
         err = w - v
+        if sig.name == 'sensor_pressure':
+            # a quantised instrument: readings one count apart (a pressure on a code
+            # boundary) are no model error, so one resolution step is forgiven
+            lsb = tool.electronics.sensor_resolution_pa * sig.scale
+            err = np.sign(err) * np.maximum(np.abs(err) - lsb * (1.0 + 1e-9), 0.0)
         k = int(np.argmax(np.abs(err)))
         full = float(np.max(np.abs(v)))
         max_err = float(abs(err[k]))

@@ -27,8 +27,8 @@ DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters
                'per charge.')
 CSV_FIELDS = ['name', 'gear_ratio', 'efficiency', 'piston_diameter_m', 'completed',
               'energy_j', 'crimp_time_s', 'mean_motor_torque_nm', 'crimps_per_charge',
-              'ram_force_at_cutoff_n', 'piston_damping_loss_j', 'gear_loss_j', 'error',
-              'wall_time_s']
+              'ram_force_at_cutoff_n', 'piston_damping_loss_j', 'seal_friction_loss_j',
+              'leakage_loss_j', 'gear_loss_j', 'error', 'wall_time_s']
 
 
 def add_arguments(parser):
@@ -39,6 +39,9 @@ def add_arguments(parser):
     parser.add_argument('--connector', default=None,
                         help='application load (default: the one of the sweep file)')
     parser.add_argument('--table', metavar='FILE', help='sweep file (default: Table 2)')
+    parser.add_argument('--scaling', choices=('paper', 'physical'), default='physical',
+                        help='how the pump losses, piston mass and dead volume follow the '
+                             'piston diameter of a sweep-file design (default: %(default)s)')
     parser.add_argument('--grid', action='append', metavar='KEY=V1,V2,...', default=[],
                         help='sweep these values instead of Table 2 (repeatable: cartesian)')
     parser.add_argument('--jobs', type=positive_int, default=None,
@@ -73,7 +76,7 @@ def _body(args):
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
     ToolParams.from_mapping(doc)  # the base file must be valid before any worker starts
-    connector, designs, points = table2(args.table)
+    connector, designs, points = table2(args.table, doc=doc, scaling=args.scaling)
     if args.grid:
         designs, points = grid(args.grid), []
         for d in designs:  # unknown paths are a usage error, not 20 failed designs

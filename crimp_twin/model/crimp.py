@@ -85,6 +85,8 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
     losses = {
         'gear_j': _integral(res.y[:, Y.P_GEAR_LOSS], t),
         'piston_damping_j': _integral(res.y[:, Y.P_PISTON_LOSS], t),
+        'seal_friction_j': _integral(res.y[:, Y.P_SEAL_LOSS], t),
+        'leakage_j': _integral(res.y[:, Y.P_LEAK_LOSS], t),
         'ram_damping_j': _integral(res.y[:, Y.P_RAM_LOSS], t),
         'motor_damping_j': _integral(res.y[:, Y.P_MOTOR_LOSS], t),
         'application_work_j': _integral(res.y[:, Y.P_LOAD], t),

@@ -17,6 +17,7 @@
 import math
 
 from ._jit import kernel
+from .smooth import pos
 from .states import P
 
 
@@ -57,12 +58,18 @@ def speed_rate(i_f, omega_m, load_torque, prm):
 @kernel
 def linear_current(load_torque, on, prm):
     """
-    Motor current of Eq. 5 (Eq. 21 with c_is for i_mc, erratum 7) [A].
+    Battery current of Eq. 5 (Eq. 21 with c_is for i_mc, erratum 7) [A].
 
-    Zero while the motor is off, not i_o.  Returns (current, d/dT_L).
+    i = c_is pos(T_L) + i_o while the motor is on, 0 A while off (not i_o).  Deviation:
+    Eq. 5 is a static map fitted at positive load; applied to the instantaneous T_L it
+    would draw negative current whenever the cam back-drives the motor (dead-volume
+    re-expansion, piston inertia).  The drive does not regenerate into the pack, so only
+    the positive part of T_L draws current (smoothed over I_EPS, 1e-5 N m).
+    Returns (current, d/dT_L).
     """
     if on > 0.5:
-        return prm[P.C_IS] * load_torque + prm[P.I_O], prm[P.C_IS]
+        tp, dtp = pos(load_torque, prm[P.I_EPS])
+        return prm[P.C_IS] * tp + prm[P.I_O], prm[P.C_IS] * dtp
     return 0.0, 0.0
 
 

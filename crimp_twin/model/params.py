@@ -101,16 +101,55 @@ class _Validated:
         return cls(section=section, **kwargs)
 
 
+ENTRY_FIELDS = ('value', 'unit', 'provenance')
+BOUND_FIELDS = ('bounds', 'basis')
+
+
+def parse_bounds(entry, where):
+    """
+    Return ``(lo, hi, basis)`` of an entry that declares calibration bounds, else None.
+
+    An entry that calibration may move carries ``bounds: [lo, hi]`` (lo < hi, finite)
+    and ``basis``: why those bounds are physically plausible.  The calibration never
+    leaves them; a user's ``--set`` may (a what-if is not a fit).
+    """
+    if 'bounds' not in entry and 'basis' not in entry:
+        return None
+    if 'bounds' not in entry or 'basis' not in entry:
+        raise ParamError('%s: bounds and basis come together (missing %r)'
+                         % (where, 'basis' if 'bounds' in entry else 'bounds'))
+    b = entry['bounds']
+    if (not isinstance(b, list) or len(b) != 2
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in b)
+            or not all(math.isfinite(v) for v in b) or not b[0] < b[1]):
+        raise ParamError('%s.bounds: expected [lo, hi] with finite lo < hi, got %s'
+                         % (where, short_repr(b)))
+    if not isinstance(entry['basis'], str) or not entry['basis'].strip():
+        raise ParamError('%s.basis: expected a sentence saying why the bounds are plausible'
+                         % where)
+    return float(b[0]), float(b[1]), entry['basis']
+
+
+def short_repr(value, limit=80):
+    """``repr`` cut to ``limit`` characters, for error messages about user data."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + '...'
+
+
 def parse_entry(entry, where, unit):
-    """Check one ``{value, unit, provenance}`` entry and return its value."""
+    """Check one ``{value, unit, provenance[, bounds, basis]}`` entry; return its value."""
     if not isinstance(entry, dict):
-        raise ParamError('%s: expected {value, unit, provenance}, got %r' % (where, entry))
+        raise ParamError('%s: expected {value, unit, provenance}, got %s'
+                         % (where, short_repr(entry)))
     keys = set(entry)
-    if keys != {'value', 'unit', 'provenance'}:
-        extra = sorted(keys - {'value', 'unit', 'provenance'})
-        lack = sorted({'value', 'unit', 'provenance'} - keys)
+    allowed = set(ENTRY_FIELDS) | set(BOUND_FIELDS)
+    if not set(ENTRY_FIELDS) <= keys <= allowed:
+        extra = sorted(keys - allowed)
+        lack = sorted(set(ENTRY_FIELDS) - keys)
         what = ('unknown field %r' % extra[0]) if extra else ('missing field %r' % lack[0])
-        raise ParamError('%s: %s (need value, unit, provenance)' % (where, what))
+        raise ParamError('%s: %s (need value, unit, provenance; optional bounds with basis)'
+                         % (where, what))
+    parse_bounds(entry, where)
     if entry['unit'] != unit:
         raise ParamError('%s: unit must be %r, got %r' % (where, unit, entry['unit']))
     prov = entry['provenance']
@@ -142,6 +181,7 @@ class MotorParams(_Validated):
     damping_n_m_s_per_rad: float = _f('N m s/rad', 'nonneg')
     current_slope_a_per_n_m: float = _f('A/(N m)', 'pos')
     current_offset_a: float = _f('A', 'nonneg')
+    current_torque_smoothing_n_m: float = _f('N m', 'pos')
     section: str = dataclasses.field(default='motor', repr=False, compare=False)
 
     def _check_relations(self):
@@ -172,6 +212,10 @@ class PumpParams(_Validated):
     eccentric_m: float = _f('m', 'pos')
     piston_mass_kg: float = _f('kg', 'pos')
     piston_damping_per_circumference_n_s_per_m2: float = _f('N s/m^2', 'nonneg')
+    seal_coulomb_friction_per_circumference_n_per_m: float = _f('N/m', 'nonneg')
+    seal_pressure_friction_per_circumference_m: float = _f('m', 'nonneg')
+    seal_friction_velocity_m_s: float = _f('m/s', 'pos')
+    leakage_conductance_per_circumference_m2_per_pa_s: float = _f('m^2/(Pa s)', 'nonneg')
     dead_volume_m3: float = _f('m^3', 'pos')
     section: str = dataclasses.field(default='pump', repr=False, compare=False)
 
@@ -180,9 +224,29 @@ class PumpParams(_Validated):
         return math.pi * self.piston_diameter_m ** 2 / 4.0
 
     @property
+    def circumference_m(self):
+        return math.pi * self.piston_diameter_m
+
+    @property
     def piston_damping_n_s_per_m(self):
         """c_p: viscous shear in the piston clearance scales with its circumference."""
-        return self.piston_damping_per_circumference_n_s_per_m2 * math.pi * self.piston_diameter_m
+        return self.piston_damping_per_circumference_n_s_per_m2 * self.circumference_m
+
+    @property
+    def seal_coulomb_friction_n(self):
+        """Coulomb seal friction force: preload of a seal scales with its length."""
+        return self.seal_coulomb_friction_per_circumference_n_per_m * self.circumference_m
+
+    @property
+    def seal_pressure_friction_m2(self):
+        """Seal friction per pascal of chamber pressure: contact width x coefficient x length."""
+        return self.seal_pressure_friction_per_circumference_m * self.circumference_m
+
+    @property
+    def leakage_conductance_m3_per_pa_s(self):
+        """Annular leakage c^3 / (12 mu L) per unit circumference, times the circumference."""
+        return (self.leakage_conductance_per_circumference_m2_per_pa_s
+                * self.circumference_m)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -464,6 +528,11 @@ def pack(tool: ToolParams, connector: str, cutoff_pressure_pa=None) -> np.ndarra
     prm[P.M_P] = pu.piston_mass_kg
     prm[P.C_P] = pu.piston_damping_n_s_per_m
     prm[P.V_PO] = pu.dead_volume_m3
+    prm[P.F_SEAL_C] = pu.seal_coulomb_friction_n
+    prm[P.F_SEAL_P] = pu.seal_pressure_friction_m2
+    prm[P.V_SEAL] = pu.seal_friction_velocity_m_s
+    prm[P.G_LEAK] = pu.leakage_conductance_m3_per_pa_s
+    prm[P.I_EPS] = m.current_torque_smoothing_n_m
     prm[P.RHO] = fl.density_kg_per_m3
     prm[P.BETA_L] = fl.liquid_bulk_modulus_pa
     prm[P.ALPHA] = fl.air_fraction

@@ -17,6 +17,7 @@
 import math
 
 from ._jit import kernel
+from .smooth import pos
 from .states import P
 
 
@@ -38,13 +39,34 @@ def piston(theta_m, omega_m, prm):
 
 
 @kernel
+def seal_friction(xdot_p, p_pump, prm):
+    """
+    Piston seal friction force, opposing the piston velocity [N].
+
+    F = (F_c + F_pp pos(p_p)) tanh(xdot_p / v_s): a Coulomb part (seal preload) and a
+    part proportional to the chamber pressure that energises the seal, both per unit
+    seal circumference in the parameter file (so they scale with pi d_pp).  The paper
+    lumps all piston losses into its viscous c_p (Eq. 10); this is the loss its
+    conclusion says it left out ("pump efficiency").  The tanh makes the reversal at the
+    dead centres smooth (v_s is a small fraction of the piston speed).
+    Returns (F, dF/dxdot_p, dF/dp_p).
+    """
+    pp, dpp = pos(p_pump, prm[P.P_CR])
+    fs = prm[P.F_SEAL_C] + prm[P.F_SEAL_P] * pp
+    vs = prm[P.V_SEAL]
+    th = math.tanh(xdot_p / vs)
+    return fs * th, fs * (1.0 - th * th) / vs, prm[P.F_SEAL_P] * dpp * th
+
+
+@kernel
 def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     """
     Cam shaft torque T_s, Eq. 10/18 with the lever arm corrected (erratum 6).
 
-    The piston force F = m_p e omega_s^2 cos + c_p xdot_p + p_p A_p acts on the cam with
-    lever arm dx_p/dtheta_s = e sin(theta_s); the printed pressure term lacks the sine
-    and the printed damping term lacks one sine (its mean would be zero).  The small
+    The piston force F = m_p e omega_s^2 cos + c_p xdot_p + p_p A_p + F_seal acts on the
+    cam with lever arm dx_p/dtheta_s = e sin(theta_s); the printed pressure term lacks
+    the sine and the printed damping term lacks one sine (its mean would be zero).  The
+    seal friction F_seal (``seal_friction``) is an addition to the paper.  The small
     term m_p e sin(theta_s) omega_s' (variable inertia m_p e^2 sin^2, under 1e-4 of
     I_m R_GT^2 here) is neglected, as in the paper.  Takes sin and cos of the cam angle
     and the cam speed from ``piston`` (computed once per right-hand side).
@@ -58,12 +80,27 @@ def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     s = sin_s
     c = cos_s
     om = omega_s
-    force = mp * e * om * om * c + cp * e * om * s + p_pump * ap
-    dforce_dth = -mp * e * om * om * s + cp * e * om * c
+    xpd = e * om * s
+    ff, dff_dv, dff_dp = seal_friction(xpd, p_pump, prm)
+    force = mp * e * om * om * c + cp * xpd + p_pump * ap + ff
+    dforce_dth = -mp * e * om * om * s + (cp + dff_dv) * e * om * c
+    dforce_dom = 2.0 * mp * e * om * c + (cp + dff_dv) * e * s
     ts = e * s * force
     dts_dth = e * c * force + e * s * dforce_dth
-    dts_dom = e * s * (2.0 * mp * e * om * c + cp * e * s)
-    return ts, dts_dth / r, dts_dom / r, e * s * ap
+    dts_dom = e * s * dforce_dom
+    return ts, dts_dth / r, dts_dom / r, e * s * (ap + dff_dp)
+
+
+@kernel
+def leakage(p_pump, prm):
+    """
+    Laminar leakage past the piston to the reservoir, g pi d_pp (p_p - p_OR) [m^3/s].
+
+    An annular clearance c over a seal length L passes pi d c^3 / (12 mu L) per pascal;
+    the paper assumes none ("the pump is sealed").  Returns (Q, dQ/dp_p).
+    """
+    g = prm[P.G_LEAK]
+    return g * (p_pump - prm[P.P_OR]), g
 
 
 @kernel
@@ -76,5 +113,11 @@ def chamber_volume(cos_s, sin_s, prm):
 
 @kernel
 def piston_loss_power(xdot_p, prm):
-    """Power dissipated by piston damping c_p xdot_p^2 [W]."""
+    """Power dissipated by viscous piston damping c_p xdot_p^2 [W]."""
     return prm[P.C_P] * xdot_p * xdot_p
+
+
+@kernel
+def seal_loss_power(xdot_p, p_pump, prm):
+    """Power dissipated by seal friction, F_seal xdot_p >= 0 [W]."""
+    return seal_friction(xdot_p, p_pump, prm)[0] * xdot_p

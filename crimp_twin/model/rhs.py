@@ -25,7 +25,7 @@ import numpy as np
 
 from . import check_valve, cylinder, fluid, gear, load, motor, pump
 from ._jit import kernel
-from .states import N_STATES, P, S, U
+from .states import N_STATES, P, S, U, Y
 
 
 @kernel
@@ -88,10 +88,12 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # Return valve (release trigger): an orifice from cylinder to reservoir.
     q_ret, _, dqret_ddp = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
 
-    # Pump pressure, Eq. 8 / row 4: p' = beta / V (Q_in - Q_out + A_p xdot_p).
+    # Pump pressure, Eq. 8 / row 4: p' = beta / V (Q_in - Q_out - Q_leak + A_p xdot_p),
+    # with the leakage past the piston (an addition to the paper, pump.leakage).
+    q_leak, dqleak_dpp = pump.leakage(p_p, prm)
     beta_p, dbeta_p = fluid.bulk_modulus(p_p, prm)
     ap = prm[P.A_P]
-    n4 = q_in - q_out + ap * xpd
+    n4 = q_in - q_out - q_leak + ap * xpd
     k4 = beta_p / v_p
     dpp = k4 * n4
 
@@ -160,7 +162,7 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     jac[S.OMEGA_M, S.OMEGA_M] = dom_dom + g * dts_dom + dom_dtl * dtb_dom
     jac[S.OMEGA_M, S.P_PUMP] = g * dts_dpp
     # row 4
-    dn4_dpp = -dqin_ddp - dqout_ddp
+    dn4_dpp = -dqin_ddp - dqout_ddp - dqleak_dpp
     jac[S.P_PUMP, S.THETA_M] = -dpp / v_p * dvp_dth + k4 * ap * dxpd_dth
     jac[S.P_PUMP, S.OMEGA_M] = k4 * ap * dxpd_dom
     jac[S.P_PUMP, S.P_PUMP] = dbeta_p / v_p * n4 + k4 * dn4_dpp
@@ -232,24 +234,28 @@ def outputs_into(x, u, prm, y):
     beta_p, _ = fluid.bulk_modulus(p_p, prm)
     beta_c, _ = fluid.bulk_modulus(p_c, prm)
     v_r = x[S.V_RAM]
-    y[0] = cur
-    y[1] = u[U.VOLTAGE] * cur
-    y[2] = fa
-    y[3] = prm[P.K_T] * x[S.I_F]
-    y[4] = tl
-    y[5] = ts
-    y[6] = q_in
-    y[7] = q_out
-    y[8] = q_ret
-    y[9] = x_p
-    y[10] = beta_p
-    y[11] = beta_c
-    y[12] = gear.gear_loss_power(ts, omega, prm)
-    y[13] = pump.piston_loss_power(xpd, prm)
-    y[14] = prm[P.C_R] * v_r * v_r
-    y[15] = fa * v_r
-    y[16] = tl * omega
-    y[17] = prm[P.C_M] * omega * omega
+    y[Y.CURRENT] = cur
+    y[Y.POWER] = u[U.VOLTAGE] * cur
+    y[Y.RAM_FORCE] = fa
+    y[Y.MOTOR_TORQUE] = prm[P.K_T] * x[S.I_F]
+    y[Y.LOAD_TORQUE] = tl
+    y[Y.CAM_TORQUE] = ts
+    y[Y.Q_INLET] = q_in
+    y[Y.Q_OUTLET] = q_out
+    y[Y.Q_RETURN] = q_ret
+    y[Y.PISTON_POS] = x_p
+    y[Y.BETA_PUMP] = beta_p
+    y[Y.BETA_CYL] = beta_c
+    y[Y.P_GEAR_LOSS] = gear.gear_loss_power(ts, omega, prm)
+    y[Y.P_PISTON_LOSS] = pump.piston_loss_power(xpd, prm)
+    y[Y.P_RAM_LOSS] = prm[P.C_R] * v_r * v_r
+    y[Y.P_LOAD] = fa * v_r
+    y[Y.P_SHAFT] = tl * omega
+    y[Y.P_MOTOR_LOSS] = prm[P.C_M] * omega * omega
+    y[Y.P_SEAL_LOSS] = pump.seal_loss_power(xpd, p_p, prm)
+    q_leak, _ = pump.leakage(p_p, prm)
+    y[Y.P_LEAK_LOSS] = q_leak * (p_p - p_or)
+    y[Y.Q_LEAK] = q_leak
 
 
 def rhs(t, x, u, p):

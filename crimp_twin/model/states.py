@@ -71,14 +71,17 @@ class Y(IntEnum):
     BETA_PUMP = 10      # effective bulk modulus in the pump chamber [Pa]
     BETA_CYL = 11       # effective bulk modulus in the cylinder [Pa]
     P_GEAR_LOSS = 12    # power lost in the gear train [W]
-    P_PISTON_LOSS = 13  # power lost in piston damping c_p xdot_p^2 [W]
+    P_PISTON_LOSS = 13  # power lost in viscous piston damping c_p xdot_p^2 [W]
     P_RAM_LOSS = 14     # power lost in ram damping c_r v^2 [W]
     P_LOAD = 15         # power delivered to the application F_A v [W]
     P_SHAFT = 16        # mechanical power the motor delivers, T_L omega [W]
     P_MOTOR_LOSS = 17   # power lost in motor damping c_m omega^2 [W]
+    P_SEAL_LOSS = 18    # power lost in piston seal friction [W]
+    P_LEAK_LOSS = 19    # power lost in leakage past the piston, Q_leak (p_p - p_OR) [W]
+    Q_LEAK = 20         # leakage past the piston, chamber to reservoir [m^3/s]
 
 
-N_OUTPUTS = 18
+N_OUTPUTS = 21
 
 
 class E(IntEnum):
@@ -170,6 +173,12 @@ class P(IntEnum):
     B_LOCK_RAM = 51 + 26 + 68   # 1: ram clamped (closed test volume)
     B_COAST = 51 + 26 + 69      # 1: motor off = winding open (coasting), not shorted
     B_NO_VALVES = 51 + 26 + 70  # 1: both check valves blocked (closed pump volume)
+    # pump losses (pump.py): piston seal friction and leakage past the piston
+    F_SEAL_C = 51 + 26 + 71     # Coulomb seal friction f_c pi d_pp [N]
+    F_SEAL_P = 51 + 26 + 72     # pressure-proportional seal friction f_p pi d_pp [m^2]
+    V_SEAL = 51 + 26 + 73       # friction smoothing velocity [m/s]
+    G_LEAK = 51 + 26 + 74       # leakage conductance past the piston g pi d_pp [m^3/(Pa s)]
+    I_EPS = 51 + 26 + 75        # smoothing of the drive's positive part of T_L [N m]
 
 
 class V(IntEnum):
@@ -192,7 +201,7 @@ class V(IntEnum):
 
 VALVE_SIZE = 13
 MAX_TABLE = 32
-N_PARAMS = int(P.B_NO_VALVES) + 1
+N_PARAMS = int(P.I_EPS) + 1
 assert int(P.LD_TAB_F) + MAX_TABLE <= int(P.B_BRAKE)
 
 LOAD_NONE = 0

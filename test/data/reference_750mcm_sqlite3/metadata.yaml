@@ -12,15 +12,15 @@ rosbag2_bagfile_information:
     seed: '20260101'
     synthetic: 'true'
   duration:
-    nanoseconds: 12294000000
+    nanoseconds: 12378000000
   files:
   - duration:
-      nanoseconds: 12294000000
-    message_count: 8855
+      nanoseconds: 12378000000
+    message_count: 8916
     path: reference_750mcm_sqlite3.db3
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
-  message_count: 8855
+  message_count: 8916
   relative_file_paths:
   - reference_750mcm_sqlite3.db3
   ros_distro: rosbags
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1767225600000000000
   storage_identifier: sqlite3
   topics_with_message_count:
-  - message_count: 124
+  - message_count: 125
     topic_metadata:
       name: /trigger
       offered_qos_profiles:
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Bool
       type_description_hash: 
         RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9
-  - message_count: 123
+  - message_count: 124
     topic_metadata:
       name: /retract
       offered_qos_profiles:
@@ -74,7 +74,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Bool
       type_description_hash: 
         RIHS01_feb91e995ff9ebd09c0cb3d2aed18b11077585839fb5db80193b62d74528f6c9
-  - message_count: 1230
+  - message_count: 1238
     topic_metadata:
       name: /battery_voltage
       offered_qos_profiles:
@@ -97,7 +97,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 2459
+  - message_count: 2476
     topic_metadata:
       name: /cylinder_pressure
       offered_qos_profiles:
@@ -120,7 +120,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/FluidPressure
       type_description_hash: 
         RIHS01_22dfb2b145a0bd5a31a1ac3882a1b32148b51d9b2f3bab250290d66f3595bc32
-  - message_count: 2459
+  - message_count: 2476
     topic_metadata:
       name: /ram
       offered_qos_profiles:
@@ -143,7 +143,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 2459
+  - message_count: 2476
     topic_metadata:
       name: /motor_current
       offered_qos_profiles:

@@ -1,0 +1,261 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Bounded calibration of dotted parameters, with the identifiability at the optimum.
+
+Generic over what is fitted: a ``Problem`` names the free parameters (each declares
+``bounds`` and ``basis`` in the parameter file), optional ties (a parameter that follows
+another), and a residual function of the raw parameter document.  ``fit`` minimises
+the residuals plus a weak prior that pulls each parameter to its starting (assumed)
+value, by scipy's bounded trust-region least squares on parameters normalised to their
+bounds (z = (theta - lo) / (hi - lo) in [0, 1]: the fit can never leave them), with a
+forward-difference Jacobian evaluated in parallel processes.
+
+At the optimum it reports, from that Jacobian: the sensitivity of every residual to a
+full-range move of every parameter, the posterior covariance (J^T J)^-1 of the
+normalised parameters with its correlations, a 95 % interval per parameter, and
+whether the data pin each parameter down (posterior spread under half the prior's).
+"""
+
+import dataclasses
+import multiprocessing
+import sys
+import time
+from typing import Callable, Dict, List, Sequence, Tuple
+
+import numpy as np
+
+from .config import apply_overrides, bounded_parameters
+from .model.params import ParamError
+
+
+@dataclasses.dataclass(frozen=True)
+class FreeParameter:
+    """A parameter the calibration may move, within [lo, hi] for the stated basis."""
+
+    key: str
+    start: float
+    lo: float
+    hi: float
+    basis: str
+
+    def value(self, z):
+        return self.lo + float(z) * (self.hi - self.lo)
+
+    def z(self, value):
+        return (float(value) - self.lo) / (self.hi - self.lo)
+
+
+def free_parameters(doc, keys: Sequence[str]) -> List[FreeParameter]:
+    """Return the named parameters of ``doc`` with their declared bounds (else ParamError)."""
+    declared = bounded_parameters(doc)
+    out = []
+    for key in keys:
+        if key not in declared:
+            raise ParamError('%s: cannot be fitted: the parameter file declares no bounds for '
+                             'it (bounded: %s)' % (key, ', '.join(sorted(declared))))
+        value, lo, hi, basis = declared[key]
+        start = min(max(float(value), lo), hi)
+        out.append(FreeParameter(key, start, lo, hi, basis))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    """What to fit: free parameters, ties, and ``residual_fn(doc) -> (r, info)``."""
+
+    doc: dict
+    free: Tuple[FreeParameter, ...]
+    residual_fn: Callable
+    residual_names: Tuple[str, ...]
+    ties: Tuple[Tuple[str, str], ...] = ()
+    prior_weight: float = 1.0
+
+    def overrides(self, values):
+        over = [(p.key, float(v)) for p, v in zip(self.free, values)]
+        lookup = dict(over)
+        over += [(dst, lookup[src]) for dst, src in self.ties]
+        return over
+
+    def document(self, values):
+        return apply_overrides(self.doc, self.overrides(values))
+
+    def evaluate_z(self, z):
+        """Residuals (data rows, then prior rows) and the info dict at normalised z."""
+        values = [p.value(zi) for p, zi in zip(self.free, z)]
+        try:
+            r, info = self.residual_fn(self.document(values))
+            r = np.asarray(r, dtype=float)
+            if not np.all(np.isfinite(r)):
+                raise ValueError('non-finite residual')
+        except Exception as exc:  # noqa: B902  (a failed model run is a large residual)
+            r = np.full(len(self.residual_names), 1e3)
+            info = {'error': '%s: %s' % (type(exc).__name__, exc)}
+        z0 = np.array([p.z(p.start) for p in self.free])
+        prior = self.prior_weight * (np.asarray(z, dtype=float) - z0)
+        return np.concatenate([r, prior]), info
+
+
+def _eval_job(args):
+    problem, z = args
+    return problem.evaluate_z(z)[0]
+
+
+@dataclasses.dataclass
+class FitResult:
+    """Outcome of ``fit``: values, residuals, Jacobian and identifiability."""
+
+    free: Tuple[FreeParameter, ...]
+    values: np.ndarray
+    residuals: np.ndarray          # data rows only
+    residual_names: Tuple[str, ...]
+    info: dict
+    jacobian: np.ndarray           # d(data residual) / d(z), z normalised to the bounds
+    covariance_z: np.ndarray       # posterior (J^T J)^-1, prior rows included
+    evaluations: int
+    status: str
+    wall_time_s: float
+    start_residuals: np.ndarray
+    start_info: dict
+    prior_weight: float = 1.0
+
+    def parameter_table(self) -> Dict[str, dict]:
+        sd = np.sqrt(np.maximum(np.diag(self.covariance_z), 0.0))
+        out = {}
+        for i, p in enumerate(self.free):
+            span = p.hi - p.lo
+            v = float(self.values[i])
+            lo = max(p.lo, v - 1.96 * sd[i] * span)
+            hi = min(p.hi, v + 1.96 * sd[i] * span)
+            z = p.z(v)
+            out[p.key] = {
+                'initial': p.start, 'value': v, 'bounds': [p.lo, p.hi], 'basis': p.basis,
+                'ci95': [lo, hi], 'at_bound': bool(z < 1e-3 or z > 1.0 - 1e-3),
+                'posterior_sd_of_range': float(sd[i]),
+                'pinned_by_data': bool(sd[i] < 0.5 / self.prior_weight),
+            }
+        return out
+
+    def correlations(self, threshold=0.8):
+        """Pairs of parameters whose posterior correlation exceeds ``threshold``."""
+        sd = np.sqrt(np.maximum(np.diag(self.covariance_z), 1e-300))
+        corr = self.covariance_z / np.outer(sd, sd)
+        pairs = []
+        for i in range(len(self.free)):
+            for j in range(i + 1, len(self.free)):
+                if abs(corr[i, j]) >= threshold:
+                    pairs.append((self.free[i].key, self.free[j].key, float(corr[i, j])))
+        return sorted(pairs, key=lambda t: -abs(t[2]))
+
+    def sensitivities(self) -> Dict[str, Dict[str, float]]:
+        """d(residual, in tolerances) for a full-range move of each parameter."""
+        return {name: {p.key: float(self.jacobian[i, j]) for j, p in enumerate(self.free)}
+                for i, name in enumerate(self.residual_names)}
+
+
+class _Evaluator:
+    """Residuals at z, cached, with a parallel forward-difference Jacobian."""
+
+    def __init__(self, problem, pool, step):
+        self.problem = problem
+        self.pool = pool
+        self.step = step
+        self.cache = {}
+        self.evaluations = 0
+
+    def _many(self, zs):
+        todo = [z for z in zs if tuple(z) not in self.cache]
+        if todo:
+            jobs = [(self.problem, z) for z in todo]
+            res = self.pool.map(_eval_job, jobs) if self.pool else [_eval_job(j) for j in jobs]
+            self.evaluations += len(todo)
+            for z, r in zip(todo, res):
+                self.cache[tuple(z)] = r
+        return [self.cache[tuple(z)] for z in zs]
+
+    def fun(self, z):
+        return self._many([np.asarray(z, dtype=float)])[0]
+
+    def jac(self, z):
+        z = np.asarray(z, dtype=float)
+        steps = np.where(z + self.step <= 1.0, self.step, -self.step)
+        pts = [z]
+        for j in range(z.size):
+            zp = z.copy()
+            zp[j] += steps[j]
+            pts.append(zp)
+        res = self._many(pts)
+        base = res[0]
+        return np.column_stack([(res[j + 1] - base) / steps[j] for j in range(z.size)])
+
+
+def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
+        progress=None) -> FitResult:
+    """
+    Fit ``problem`` within its bounds (see the module docstring).
+
+    ``loss`` is least_squares' loss: the default 'soft_l1' (quadratic within one
+    tolerance, linear beyond) keeps a published number that no parameter set inside the
+    bounds can meet from dominating every other; 'linear' is plain least squares.
+    """
+    from scipy.optimize import least_squares
+    z0 = np.array([p.z(p.start) for p in problem.free])
+    n_data = len(problem.residual_names)
+    started = time.perf_counter()
+    pool = None
+    if jobs > 1:
+        ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
+        pool = ctx.Pool(jobs)
+    try:
+        ev = _Evaluator(problem, pool, step)
+
+        def fun(z):
+            r = ev.fun(z)
+            if progress:
+                progress.write('  cost %.4g after %d evaluations\n'
+                               % (0.5 * float(r @ r), ev.evaluations))
+            return r
+
+        r0, info0 = problem.evaluate_z(z0)
+        sol = least_squares(fun, z0, jac=ev.jac, bounds=(0.0, 1.0), method='trf',
+                            x_scale=1.0, max_nfev=max_nfev, loss=loss, f_scale=1.0)
+        z = np.clip(sol.x, 0.0, 1.0)
+        jac_full = ev.jac(z)
+    finally:
+        if pool:
+            pool.close()
+            pool.join()
+    r, info = problem.evaluate_z(z)
+    jtj = jac_full.T @ jac_full
+    try:
+        cov = np.linalg.inv(jtj)
+    except np.linalg.LinAlgError:
+        cov = np.linalg.pinv(jtj)
+    values = np.array([p.value(zi) for p, zi in zip(problem.free, z)])
+    res = FitResult(free=problem.free, values=values, residuals=r[:n_data],
+                    residual_names=problem.residual_names, info=info,
+                    jacobian=jac_full[:n_data], covariance_z=cov,
+                    evaluations=ev.evaluations + 2, status=str(sol.message),
+                    wall_time_s=time.perf_counter() - started,
+                    start_residuals=r0[:n_data], start_info=info0,
+                    prior_weight=problem.prior_weight)
+    return res
+
+
+def cost(residuals):
+    """Half the sum of squared residuals (what least squares minimises)."""
+    r = np.asarray(residuals, dtype=float)
+    return 0.5 * float(r @ r) if r.size else 0.0

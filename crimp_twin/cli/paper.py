@@ -1,0 +1,86 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""``paper``: every number the paper publishes beside the twin's, in one command."""
+
+import json
+import math
+import sys
+
+from .common import (atomic_write, EXIT_OK, load_tool_args, positive_int, run_main)
+
+DESCRIPTION = ('Reproduce every published number of the paper (as-is crimp, rigs, '
+               'recommended design, Table 2 trend): paper, twin, difference, role '
+               '(fitted or predicted) and whether it is within tolerance.')
+
+
+def add_arguments(parser):
+    parser.add_argument('--params', metavar='FILE',
+                        help='tool parameter file (default: the packaged M18 file)')
+    parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
+                        help='override a parameter by its dotted YAML path, repeatable')
+    parser.add_argument('--scaling', choices=('paper', 'physical'), default='paper',
+                        help='how pump losses follow the piston in the predicted designs: '
+                             "the paper's procedure (default) or physically scaled")
+    parser.add_argument('--jobs', type=positive_int, default=None,
+                        help='worker processes for the Table 2 sweep (default: all cores)')
+    parser.add_argument('--json', metavar='PATH', help="write the rows as JSON ('-': stdout)")
+    parser.add_argument('--quiet', action='store_true', help='no table on stdout')
+
+
+def _num(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return 'n/a'
+    return '%.4g' % value
+
+
+def format_rows(rows):
+    head = ('quantity', 'paper', 'twin', 'diff', 'role', 'within')
+    out = ['%-64s %10s %10s %8s %-9s %s' % head]
+    for r in rows:
+        tol = ('<= paper' if r['kind'] == 'max' else '+-%g %%' % r['tolerance_pct'])
+        diff = '' if not math.isfinite(r['difference_pct']) else '%+.1f %%' % r['difference_pct']
+        out.append('%-64s %10s %10s %8s %-9s %s (%s)' % (
+            ('%s [%s]' % (r['quantity'], r['unit']))[:64], _num(r['paper']), _num(r['twin']),
+            diff, r['role'], 'yes' if r['within'] else 'NO', tol))
+    return '\n'.join(out)
+
+
+def _body(args):
+    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
+    from ..paper import measure, rows
+    load_tool_args(args)  # validates the file and the overrides: one-line errors
+    doc = read_yaml(args.params or default_params_file())
+    if args.set:
+        doc = apply_overrides(doc, [parse_override(s) for s in args.set])
+    table = rows(measure(doc, scaling=args.scaling, jobs=args.jobs or 0))
+    if args.json:
+        with atomic_write(args.json) as fh:
+            json.dump({'scaling': args.scaling, 'params_file': args.params or 'packaged',
+                       'overrides': list(args.set), 'rows': table}, fh, indent=2)
+            fh.write('\n')
+    if not args.quiet and args.json != '-':
+        print(format_rows(table))
+        n_fit = sum(1 for r in table if r['role'] == 'fitted')
+        print('within tolerance: %d of %d fitted, %d of %d predicted' % (
+            sum(1 for r in table if r['role'] == 'fitted' and r['within']), n_fit,
+            sum(1 for r in table if r['role'] == 'predicted' and r['within']),
+            len(table) - n_fit))
+    return EXIT_OK
+
+
+def main(argv=None):
+    return run_main('paper', add_arguments, _body, sys.argv[1:] if argv is None else argv,
+                    DESCRIPTION)

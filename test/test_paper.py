@@ -1,0 +1,118 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The paper's published numbers, the ``paper`` command and the design-study scalings."""
+
+import json
+
+from crimp_twin.cli import paper as paper_cli
+from crimp_twin.config import apply_overrides, default_params_file, read_yaml
+from crimp_twin.model.params import ParamError, ToolParams
+from crimp_twin.paper import measure_as_is, PUBLISHED, Published, residual, rows, within
+from crimp_twin.sweep import design_overrides, PER_AREA, PER_CIRCUMFERENCE, table2
+import pytest
+
+DOC = read_yaml(default_params_file())
+BIG = {'gear.ratio': 25.0, 'gear.efficiency': 0.9, 'pump.piston_diameter_m': 10.287e-3}
+
+
+def test_published_table_has_both_roles_and_the_headline_numbers():
+    keys = {p.key: p for p in PUBLISHED}
+    assert keys['as_is_energy_j'].paper == 2625.0 and keys['as_is_energy_j'].role == 'fitted'
+    assert keys['recommended_energy_j'].paper == 1850.0
+    # the other designs are predictions, never calibration inputs
+    for key in ('recommended_energy_j', 'recommended_crimp_time_s', 'sim8_mean_motor_torque_nm',
+                'table2_energy_falls'):
+        assert keys[key].role == 'predicted'
+    assert {p.role for p in PUBLISHED} == {'fitted', 'predicted'}
+
+
+def test_residual_and_within_for_values_and_upper_bounds():
+    value = Published('k', 'q', 'J', 100.0, 'fitted', 5.0, 's')
+    assert residual(value, 105.0) == pytest.approx(1.0)
+    assert within(value, 104.9) and not within(value, 106.0)
+    bound = Published('k', 'q', 'bar', 7.0, 'fitted', None, 's', kind='max')
+    assert residual(bound, 3.0) == 0.0 and within(bound, 3.0)
+    assert residual(bound, 14.0) == pytest.approx(1.0) and not within(bound, 14.0)
+    assert not within(value, float('nan'))
+
+
+def test_as_is_figures_of_the_packaged_tool():
+    m = measure_as_is(DOC)
+    table = {r['key']: r for r in rows(m)}
+    # the calibrated tool meets its crimp figures (docs/calibration.md)
+    for key in ('as_is_energy_j', 'as_is_crimp_time_s', 'as_is_ram_force_kn',
+                'as_is_ram_travel_mm', 'as_is_mean_motor_torque_nm', 'as_is_crimps_per_charge',
+                'cylinder_no_load_pressure_bar'):
+        assert table[key]['within'], (key, table[key]['twin'])
+    assert table['as_is_crimps_per_charge']['twin'] == pytest.approx(
+        129600.0 / table['as_is_energy_j']['twin'])
+
+
+def test_paper_command_json_rows(tmp_path):
+    out = tmp_path / 'paper.json'
+    assert paper_cli.main(['--json', str(out), '--quiet', '--jobs', '2']) == 0
+    data = json.loads(out.read_text())
+    assert len(data['rows']) == len(PUBLISHED)
+    for row in data['rows']:
+        assert {'quantity', 'unit', 'paper', 'twin', 'role', 'tolerance_pct',
+                'within'} <= set(row)
+        assert row['role'] in ('fitted', 'predicted')
+        assert isinstance(row['within'], bool)
+
+
+def test_paper_command_user_errors(capsys):
+    assert paper_cli.main(['--set', 'gear.nonsense=1']) == 2
+    assert 'unknown parameter path' in capsys.readouterr().err
+    assert paper_cli.main(['--scaling', 'magic']) == 2
+
+
+def _value(doc, key):
+    node = doc
+    for part in key.split('.'):
+        node = node[part]
+    return node['value']
+
+
+def test_paper_scaling_keeps_every_absolute_loss_of_the_as_is_tool():
+    base = ToolParams.from_mapping(DOC)
+    big = ToolParams.from_mapping(apply_overrides(DOC, design_overrides(DOC, BIG, 'paper')))
+    assert big.pump.piston_diameter_m == 10.287e-3 and big.gear.ratio == 25.0
+    assert big.pump.seal_coulomb_friction_n == pytest.approx(base.pump.seal_coulomb_friction_n)
+    assert big.pump.seal_pressure_friction_m2 == pytest.approx(base.pump.seal_pressure_friction_m2)
+    assert big.pump.leakage_conductance_m3_per_pa_s == pytest.approx(
+        base.pump.leakage_conductance_m3_per_pa_s)
+    assert big.pump.piston_damping_n_s_per_m == pytest.approx(base.pump.piston_damping_n_s_per_m)
+    assert big.pump.piston_mass_kg == base.pump.piston_mass_kg
+    assert big.pump.dead_volume_m3 == base.pump.dead_volume_m3
+
+
+def test_physical_scaling_follows_circumference_and_area():
+    base = ToolParams.from_mapping(DOC)
+    big = ToolParams.from_mapping(apply_overrides(DOC, design_overrides(DOC, BIG, 'physical')))
+    k = 10.287 / 6.693
+    assert big.pump.seal_coulomb_friction_n == pytest.approx(k * base.pump.seal_coulomb_friction_n)
+    assert big.pump.leakage_conductance_m3_per_pa_s == pytest.approx(
+        k * base.pump.leakage_conductance_m3_per_pa_s)
+    assert big.pump.piston_mass_kg == pytest.approx(k * k * base.pump.piston_mass_kg)
+    assert big.pump.dead_volume_m3 == pytest.approx(k * k * base.pump.dead_volume_m3)
+    for key in PER_CIRCUMFERENCE + PER_AREA:
+        assert _value(DOC, key) > 0.0, key
+
+
+def test_table2_designs_and_bad_scaling():
+    _, designs, _ = table2(doc=DOC, scaling='paper')
+    assert len(designs) == 11
+    with pytest.raises(ParamError, match='scaling must be one of'):
+        design_overrides(DOC, BIG, 'other')
