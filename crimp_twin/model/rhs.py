@@ -229,7 +229,7 @@ def outputs_into(x, u, prm, y):
     open_v = 1.0 - prm[P.B_NO_VALVES]
     q_in = fluid.orifice(a_in, p_or - p_p, prm)[0] * open_v
     q_out = fluid.orifice(a_out, p_p - p_c, prm)[0] * open_v
-    q_ret, _, _ = fluid.orifice(u[2] * prm[P.A_RET], p_c - p_or, prm)
+    q_ret, _, _ = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
     fa, _ = load.application_force(x[S.X_RAM], prm)
     beta_p, _ = fluid.bulk_modulus(p_p, prm)
     beta_c, _ = fluid.bulk_modulus(p_c, prm)
