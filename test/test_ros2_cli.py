@@ -32,6 +32,8 @@ import pytest
 
 STUBS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'stubs')
 START_TIMEOUT_S = 240.0
+# no daemon to outlive the test; and discovery gets longer than the default half second
+NO_DAEMON = ('--no-daemon', '--spin-time', '5')
 
 
 @pytest.fixture(scope='module')
@@ -43,17 +45,18 @@ def env(ros_env):
     return env
 
 
-def ros2_until(ros2, env, args, expect, timeout=120.0):
+def ros2_until(ros2, env, args, expect, timeout=120.0, log=None):
     """Run ``ros2 ARGS`` until its output holds ``expect`` (discovery takes a while)."""
     end = time.monotonic() + timeout
     while True:
         done = subprocess.run([ros2] + list(args), env=env, capture_output=True, text=True,
                               timeout=max(timeout, 60.0))
-        if expect in done.stdout:
-            return done.stdout
+        if expect in done.stdout + done.stderr:
+            return done.stdout + done.stderr
         if time.monotonic() > end:
-            raise AssertionError('ros2 %s: no %r after %g s:\n%s%s'
-                                 % (' '.join(args), expect, timeout, done.stdout, done.stderr))
+            raise AssertionError('ros2 %s: no %r after %g s:\n%s%s%s'
+                                 % (' '.join(args), expect, timeout, done.stdout, done.stderr,
+                                    '' if log is None else '\nnode output:\n' + log.output()))
         time.sleep(1.0)
 
 
@@ -114,9 +117,9 @@ def test_ros2_launch_namespace_parameter_file_and_operator(ros2, env, tmp_path):
         launch.wait_for('crimp 1: ')
         assert '[tool1.crimp_twin]' in launch.output()
         # the file keyed /** reached the node under /tool1; the argument overrode the rate
-        ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/tool1/crimp_twin',
+        ros2_until(ros2, env, ['param', 'get', *NO_DAEMON, '/tool1/crimp_twin',
                                'max_lag_s'], 'Double value is: 0.25')
-        ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/tool1/crimp_twin',
+        ros2_until(ros2, env, ['param', 'get', *NO_DAEMON, '/tool1/crimp_twin',
                                'publish_rate_hz'], 'Double value is: 50.0')
     finally:
         rc = launch.stop()
@@ -141,27 +144,28 @@ def sim(ros2, env, tmp_path_factory):
 
 
 def test_ros2_topic_echo_with_reliable_qos_gets_the_streams(ros2, env, sim):
-    out = ros2_until(ros2, env, ['topic', 'echo', '--no-daemon', '--once',
+    out = ros2_until(ros2, env, ['topic', 'echo', *NO_DAEMON, '--once',
                                  '--qos-reliability', 'reliable', '/cli/ram'], 'position:')
     assert 'ram' in out and 'effort:' in out
 
 
 def test_ros2_param_describe_shows_type_and_range(ros2, env, sim):
-    out = ros2_until(ros2, env, ['param', 'describe', '--no-daemon', '/cli/crimp_twin',
+    out = ros2_until(ros2, env, ['param', 'describe', *NO_DAEMON, '/cli/crimp_twin',
                                  'real_time_factor'], 'Type: double')
     assert 'Min value: 0.0' in out and 'Max value: 100.0' in out
-    out = ros2_until(ros2, env, ['param', 'describe', '--no-daemon', '/cli/crimp_twin',
+    out = ros2_until(ros2, env, ['param', 'describe', *NO_DAEMON, '/cli/crimp_twin',
                                  'connector'], 'Type: string')
     assert 'Read only: true' in out.replace('True', 'true')
 
 
 def test_ros2_param_set_an_integer_keeps_the_double(ros2, env, sim):
-    ros2_until(ros2, env, ['param', 'set', '--no-daemon', '/cli/crimp_twin',
+    ros2_until(ros2, env, ['param', 'set', *NO_DAEMON, '/cli/crimp_twin',
                            'real_time_factor', '1'], 'Set parameter successful')
-    ros2_until(ros2, env, ['param', 'get', '--no-daemon', '/cli/crimp_twin',
+    ros2_until(ros2, env, ['param', 'get', *NO_DAEMON, '/cli/crimp_twin',
                            'real_time_factor'], 'Double value is: 1.0')
-    out = ros2_until(ros2, env, ['param', 'set', '--no-daemon', '/cli/crimp_twin',
-                                 'publish_rate_hz', '5000'], 'Setting parameter failed')
+    out = ros2_until(ros2, env, ['param', 'set', *NO_DAEMON, '/cli/crimp_twin',
+                                 'publish_rate_hz', '5000'], 'Setting parameter failed',
+                     log=sim)
     assert 'out of range' in out
 
 
@@ -180,22 +184,22 @@ def test_ros2_lifecycle_set_drives_sim_managed_and_shutdown_closes_the_bag(
                     '__ns:=/lc', '-p', 'record_bag:=%s' % bag], env, str(tmp_path / 'lc.out'))
     name = '/lc/crimp_twin'
     try:
-        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'unconfigured')
+        ros2_until(ros2, env, ['lifecycle', 'get', *NO_DAEMON, name], 'unconfigured')
         assert not os.path.exists(str(bag) + '.partial')
-        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'configure'],
+        ros2_until(ros2, env, ['lifecycle', 'set', *NO_DAEMON, name, 'configure'],
                    'Transitioning successful', timeout=START_TIMEOUT_S)
-        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'inactive')
+        ros2_until(ros2, env, ['lifecycle', 'get', *NO_DAEMON, name], 'inactive')
         assert os.path.isdir(str(bag) + '.partial')
-        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'activate'],
+        ros2_until(ros2, env, ['lifecycle', 'set', *NO_DAEMON, name, 'activate'],
                    'Transitioning successful')
-        ros2_until(ros2, env, ['topic', 'echo', '--no-daemon', '--once', '--qos-reliability',
+        ros2_until(ros2, env, ['topic', 'echo', *NO_DAEMON, '--once', '--qos-reliability',
                                'reliable', '/lc/ram'], 'position:')
-        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'deactivate'],
+        ros2_until(ros2, env, ['lifecycle', 'set', *NO_DAEMON, name, 'deactivate'],
                    'Transitioning successful')
         node.wait_for('inactive: model held at')
-        ros2_until(ros2, env, ['lifecycle', 'set', '--no-daemon', name, 'shutdown'],
+        ros2_until(ros2, env, ['lifecycle', 'set', *NO_DAEMON, name, 'shutdown'],
                    'Transitioning successful')
-        ros2_until(ros2, env, ['lifecycle', 'get', '--no-daemon', name], 'finalized')
+        ros2_until(ros2, env, ['lifecycle', 'get', *NO_DAEMON, name], 'finalized')
         # shutdown closed the recording: complete, under its own name
         assert os.path.isdir(str(bag)) and not os.path.exists(str(bag) + '.partial')
     finally:
