@@ -30,6 +30,8 @@ INSTALL_REQUIRES = [
     'matplotlib>=3.8',
     'rosbags>=0.10',
     'scipy>=1.11',
+    'dask>=2024.1',
+    'distributed>=2024.1',
 ]
 
 # One command on a pip user's PATH; `python -m crimp_twin VERB` is the same.

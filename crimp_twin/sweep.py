@@ -12,13 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Design sweeps: the paper's Table 2 or a cartesian grid, run in parallel processes."""
+"""Design sweeps: the paper's Table 2 or a cartesian grid, run on a dask cluster."""
 
 import itertools
 import math
-import multiprocessing
 import os
-import sys
 import time
 
 from .config import apply_overrides, config_dir, read_yaml
@@ -114,14 +112,23 @@ def grid(specs):
     return designs
 
 
-def _run_one(job):
-    """Worker: run one design; never raises (a failed design is reported as such)."""
-    doc, connector, design = job
+MODELS = ('full', 'reduced')
+
+
+def run_design(doc, connector, design, model='full'):
+    """
+    Run one design (``{'name', 'overrides'}``) and return its row; never raises.
+
+    A design that fails (bad value, integrator error) is a row with its ``error`` set,
+    so one failing design does not stop the others.  ``model`` is 'full' (the
+    integrated model of Eq. 17) or 'reduced' (the per-revolution averaged model,
+    crimp_twin.model.reduced); the row has the same keys either way.
+    """
     start = time.perf_counter()
     row = {'name': design['name'], 'overrides': dict(design['overrides'])}
     try:
         tool = ToolParams.from_mapping(apply_overrides(doc, design['overrides']))
-        summary, _ = run_crimp(tool, connector)
+        summary = crimp_summary(tool, connector, model)
         row.update({
             'gear_ratio': tool.gear.ratio, 'efficiency': tool.gear.efficiency,
             'piston_diameter_m': tool.pump.piston_diameter_m,
@@ -144,6 +151,21 @@ def _run_one(job):
     return row
 
 
+def crimp_summary(tool, connector, model='full'):
+    """Return the CrimpSummary of one crimp of ``tool`` with the chosen model."""
+    if model == 'reduced':
+        from .model.reduced import run_crimp_reduced
+        return run_crimp_reduced(tool, connector)
+    if model != 'full':
+        raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
+    return run_crimp(tool, connector)[0]
+
+
+def _failed_row(design, error):
+    return {'name': design['name'], 'overrides': dict(design['overrides']),
+            'completed': False, 'error': error, 'wall_time_s': float('nan')}
+
+
 def _progress(done, total, stream):
     width = 30
     filled = int(width * done / total) if total else width
@@ -151,7 +173,26 @@ def _progress(done, total, stream):
     stream.flush()
 
 
-def run_sweep(doc, connector, designs, *, jobs=None, progress=None):
+def local_cluster(jobs):
+    """
+    Start a dask LocalCluster of ``jobs`` single-threaded worker processes.
+
+    Everything binds to 127.0.0.1: the scheduler, the nannies, the workers and the
+    scheduler's HTTP server (health and metrics routes; the dashboard itself is off),
+    that one on a free port so that two sweeps on one host do not collide.  Returns the
+    cluster (a context manager).
+    """
+    import logging
+
+    from distributed import LocalCluster
+    return LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                        host='127.0.0.1', dashboard_address=None,
+                        scheduler_kwargs={'dashboard_address': '127.0.0.1:0'},
+                        worker_dashboard_address=None, silence_logs=logging.ERROR)
+
+
+def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=None,
+              model='full'):
     """
     Run every design (a list of {'name', 'overrides'}) on ``connector``.
 
@@ -164,40 +205,70 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None):
     designs : list of dict
         Designs to run.
     jobs : int, optional
-        Worker processes (default: the number of cores).
+        Worker processes of the local dask cluster (default: the number of cores);
+        1 runs the designs in this process.
     progress : file, optional
         Stream for a progress bar (e.g. sys.stderr on a terminal).
+    scheduler : str, optional
+        Address of a running dask scheduler (``tcp://host:8786``): run on that
+        cluster instead of a local one; ``jobs`` is then ignored.
+    model : str
+        'full' or 'reduced' (see ``run_design``).
 
     Returns
     -------
     list of dict
-        One row per design, in the given order.
+        One row per design, in the given order.  The figures do not depend on where a
+        design ran: every design is one deterministic, single-threaded computation.
 
     """
+    if model not in MODELS:
+        raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
     jobs = jobs or os.cpu_count() or 1
-    work = [(doc, connector, d) for d in designs]
-    rows = [None] * len(work)
-    if jobs == 1 or len(work) == 1:
-        for i, job in enumerate(work):
-            rows[i] = _run_one(job)
+    rows = [None] * len(designs)
+    if scheduler is None and (jobs == 1 or len(designs) <= 1):
+        for i, design in enumerate(designs):
+            rows[i] = run_design(doc, connector, design, model)
             if progress:
-                _progress(i + 1, len(work), progress)
+                _progress(i + 1, len(designs), progress)
     else:
-        ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
-        with ctx.Pool(min(jobs, len(work))) as pool:
-            # longest first: the slow low-ratio designs then do not end the sweep alone
-            for n, (i, row) in enumerate(pool.imap_unordered(_indexed, list(enumerate(work)))):
-                rows[i] = row
-                if progress:
-                    _progress(n + 1, len(work), progress)
+        _run_dask(doc, connector, designs, rows, jobs=jobs, progress=progress,
+                  scheduler=scheduler, model=model)
     if progress:
         progress.write('\n')
     return rows
 
 
-def _indexed(item):
-    i, job = item
-    return i, _run_one(job)
+def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model):
+    """Fill ``rows`` by running the designs as dask futures (local or remote cluster)."""
+    from distributed import as_completed, Client
+    if scheduler is None:
+        cluster = local_cluster(min(jobs, len(designs)))
+        client = Client(cluster)
+    else:
+        cluster = None
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParamError('dask scheduler %s: %s' % (scheduler, exc)) from None
+    try:
+        shared = client.scatter(doc, broadcast=True)
+        futures = {}
+        for i, design in enumerate(designs):
+            fut = client.submit(run_design, shared, connector, design, model, pure=False)
+            futures[fut] = i
+        for n, fut in enumerate(as_completed(futures)):
+            i = futures[fut]
+            try:
+                rows[i] = fut.result()
+            except Exception as exc:  # noqa: B902  (a lost worker fails its design only)
+                rows[i] = _failed_row(designs[i], '%s: %s' % (type(exc).__name__, exc))
+            if progress:
+                _progress(n + 1, len(designs), progress)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def monotonic_decrease(rows, key):

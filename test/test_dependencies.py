@@ -42,11 +42,15 @@ PYTHON_LIBS = {
     'matplotlib': ('python3-matplotlib', 'matplotlib'),
     'rosbags': ('python3-rosbags-pip', 'rosbags'),
     'scipy': ('python3-scipy', 'scipy'),
+    'distributed': ('python3-distributed', 'distributed'),
+    'dask': ('python3-dask', 'dask'),
     'pytest': ('python3-pytest', 'pytest'),
     'setuptools': ('python3-setuptools', 'setuptools'),
 }
 # exec_depends that no module imports, and why they are there
-NOT_IMPORTED = {'ros2launch': 'provides the `ros2 launch` verb for launch/sim.launch.py'}
+NOT_IMPORTED = {'ros2launch': 'provides the `ros2 launch` verb for launch/sim.launch.py',
+                'python3-dask': 'the dask core that distributed runs on, and the `dask '
+                                'scheduler` / `dask worker` commands of docs/sweeps.md'}
 
 
 def imports_under(*folders):

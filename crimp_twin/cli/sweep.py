@@ -23,7 +23,7 @@ import time
 from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_int, run_main, UsageError)
 
 DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
-               'connector, in parallel; report energy, crimp time, mean torque and crimps '
+               'connector, in parallel on dask; report energy, crimp time, mean torque and crimps '
                'per charge.')
 CSV_FIELDS = ['name', 'gear_ratio', 'efficiency', 'piston_diameter_m', 'completed',
               'energy_j', 'crimp_time_s', 'mean_motor_torque_nm', 'crimps_per_charge',
@@ -45,7 +45,14 @@ def add_arguments(parser):
     parser.add_argument('--grid', action='append', metavar='KEY=V1,V2,...', default=[],
                         help='sweep these values instead of Table 2 (repeatable: cartesian)')
     parser.add_argument('--jobs', type=positive_int, default=None,
-                        help='worker processes (default: the number of cores)')
+                        help='worker processes of the local dask cluster, bound to 127.0.0.1 '
+                             '(default: the number of cores; 1: in this process)')
+    parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                        help='run on an existing dask cluster, e.g. tcp://10.0.0.5:8786 '
+                             '(docs/sweeps.md); --jobs is then ignored')
+    parser.add_argument('--model', choices=('full', 'reduced'), default='full',
+                        help='full model (Eq. 17) or the per-revolution reduced model '
+                             '(default: %(default)s)')
     parser.add_argument('--json', metavar='PATH', help="write the rows as JSON ('-': stdout)")
     parser.add_argument('--csv', metavar='PATH', help='write the rows as CSV')
     parser.add_argument('--plot', metavar='PNG', help='energy and time against gear ratio')
@@ -87,10 +94,11 @@ def _body(args):
         if path and path != '-' and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise UsageError('%s: folder does not exist' % path)
     start = time.perf_counter()
-    rows = run_sweep(doc, connector, designs, jobs=args.jobs,
-                     progress=sys.stderr if sys.stderr.isatty() else None)
+    rows = run_sweep(doc, connector, designs, jobs=args.jobs, scheduler=args.scheduler,
+                     model=args.model, progress=sys.stderr if sys.stderr.isatty() else None)
     wall = time.perf_counter() - start
-    result = {'connector': connector, 'wall_time_s': wall, 'designs': rows,
+    result = {'connector': connector, 'model': args.model, 'wall_time_s': wall,
+              'designs': rows,
               'energy_decreasing': monotonic_decrease(rows, 'energy_j'),
               'time_decreasing': monotonic_decrease(rows, 'crimp_time_s'),
               'failed': sum(1 for r in rows if r.get('error')),
