@@ -288,3 +288,45 @@ def monotonic_decrease(rows, key):
         if not b < a:
             return False
     return True
+
+
+# The main parameters of the reduced model's accuracy check, perturbed by +-20 % (only
+# +20 % where -20 % is refused: c_is K_b >= 1), with the keys that move together.
+PERTURBED = (
+    (('gear.ratio',), (-0.2, 0.2)),
+    (('pump.piston_diameter_m',), (-0.2, 0.2)),
+    (('pump.eccentric_m',), (-0.2, 0.2)),
+    (('pump.dead_volume_m3',), (-0.2, 0.2)),
+    (('pump.piston_mass_kg',), (-0.2, 0.2)),
+    (('pump.piston_damping_per_circumference_n_s_per_m2',), (-0.2, 0.2)),
+    (('pump.seal_coulomb_friction_per_circumference_n_per_m',), (-0.2, 0.2)),
+    (('pump.seal_pressure_friction_per_circumference_m',), (-0.2, 0.2)),
+    (('pump.leakage_conductance_per_circumference_m2_per_pa_s',), (-0.2, 0.2)),
+    (('motor.resistance_ohm',), (-0.2, 0.2)),
+    (('motor.back_emf_v_s_per_rad', 'motor.torque_constant_n_m_per_a'), (0.2,)),
+    (('motor.current_slope_a_per_n_m',), (0.2,)),
+    (('motor.current_offset_a',), (-0.2, 0.2)),
+    (('fluid.air_fraction',), (-0.2, 0.2)),
+    (('cylinder.dead_volume_m3',), (-0.2, 0.2)),
+    (('battery.nominal_voltage_v',), (-0.2, 0.2)),
+)
+
+
+def accuracy_designs(doc):
+    """
+    Designs on which the reduced model is held against the full one.
+
+    The Table 2 designs with both design-study scalings, then each PERTURBED parameter
+    of the as-is tool at +-20 %.  Returns a list of {'name', 'overrides', 'group'}.
+    """
+    designs = []
+    for scaling in SCALINGS:
+        for d in table2(doc=doc, scaling=scaling)[1]:
+            designs.append(dict(d, name='%s (%s)' % (d['name'], scaling),
+                                group='table2-%s' % scaling))
+    for keys, steps in PERTURBED:
+        for step in steps:
+            over = [(k, _value(doc, k) * (1.0 + step)) for k in keys]
+            designs.append({'name': '%s %+d %%' % (keys[0], round(100 * step)),
+                            'overrides': over, 'group': 'perturbed'})
+    return designs

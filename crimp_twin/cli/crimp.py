@@ -35,6 +35,9 @@ def add_arguments(parser):
     parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag')
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                         help='bag storage format (default: %(default)s)')
+    parser.add_argument('--model', choices=('full', 'reduced'), default='full',
+                        help='full model (Eq. 17) or the per-revolution reduced model, '
+                             'docs/reduced.md (default: %(default)s)')
     parser.add_argument('--quiet', action='store_true', help='no summary on stdout')
 
 
@@ -63,8 +66,15 @@ def _body(args):
     started = time.perf_counter()
     tool = load_tool_args(args)
     tool.connector(args.connector)
-    summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
-                                time_limit_s=args.time_limit)
+    if args.model == 'reduced':
+        if args.plot or args.bag:
+            raise UsageError('--plot and --bag need time series: use --model full')
+        from ..model.reduced import run_crimp_reduced
+        summary = run_crimp_reduced(tool, args.connector, voltage_v=args.voltage,
+                                    time_limit_s=args.time_limit)
+    else:
+        summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
+                                    time_limit_s=args.time_limit)
     data = summary.as_dict()
     data['params_file'] = args.params or 'packaged'
     data['overrides'] = list(args.set)
