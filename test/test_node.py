@@ -781,3 +781,39 @@ def test_managed_node_configures_activates_holds_and_closes_its_bag(context, tmp
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def test_battery_and_joint_states_are_stamped_in_the_frame_bags_use(rig, tool, short_run,
+                                                                    tmp_path):
+    import pathlib
+    from crimp_twin import streams
+    from crimp_twin.bag.writer import write_result_bag
+    from rosbags.highlevel import AnyReader
+    from sensor_msgs.msg import BatteryState
+    probe = rig.probe
+    got = {}
+    probe.create_subscription(BatteryState, 'battery', lambda m: got.setdefault('battery', m),
+                              10)
+    probe.create_subscription(JointState, 'joint_states',
+                              lambda m: got.setdefault('joint_states', m), 10)
+    probe.create_subscription(JointState, 'ram', lambda m: got.setdefault('ram', m), 10)
+    wait_for(lambda: len(got) == 3, 'battery, joint_states and ram')
+    battery, joints = got['battery'], got['joint_states']
+    assert list(joints.name) == ['ram', 'motor'] and len(joints.position) == 2
+    assert battery.voltage == pytest.approx(18.0)
+    pack = tool.battery
+    capacity = pack.pack_energy_j / pack.nominal_voltage_v / 3600.0
+    assert battery.capacity == pytest.approx(capacity, rel=1e-6)
+    assert 0.0 < battery.charge <= battery.capacity and battery.present
+    # the same frame live (root namespace: the node's name) and in an offline bag
+    assert {battery.header.frame_id, joints.header.frame_id, got['ram'].header.frame_id} == {
+        'crimp_twin'}
+    path = write_result_bag(short_run, tool, str(tmp_path / 'frames'), rate_hz=100.0)
+    frames = set()
+    with AnyReader([pathlib.Path(path)]) as bag:
+        conns = [c for c in bag.connections if c.topic in ('/ram', '/battery', '/joint_states')]
+        assert len(conns) == 3
+        for conn, _, raw in bag.messages(connections=conns):
+            frames.add(bag.deserialize(raw, conn.msgtype).header.frame_id)
+    assert frames == {'crimp_twin'}
+    assert streams.default_frame_id('/tool1/a', 'crimp_twin') == 'tool1_a'

@@ -57,20 +57,22 @@ def to_ns(t_s):
 class MessageFactory:
     """Build the node's messages from floats with one type store."""
 
-    def __init__(self, store):
+    def __init__(self, store, frame_id=''):
         self.store = store
+        self.frame_id = frame_id  # of every header, as the node's frame_id parameter
         t = store.types
         self._bool = t['std_msgs/msg/Bool']
         self._float = t['std_msgs/msg/Float64']
         self._string = t['std_msgs/msg/String']
         self._fluid = t['sensor_msgs/msg/FluidPressure']
         self._joint = t['sensor_msgs/msg/JointState']
+        self._battery = t['sensor_msgs/msg/BatteryState']
         self._header = t['std_msgs/msg/Header']
         self._time = t['builtin_interfaces/msg/Time']
 
-    def header(self, t_ns, frame_id=''):
+    def header(self, t_ns):
         sec, nsec = split_ns(t_ns)
-        return self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id=frame_id)
+        return self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id=self.frame_id)
 
     def boolean(self, value):
         return self._bool(data=bool(value))
@@ -90,6 +92,21 @@ class MessageFactory:
                            position=np.array([position], dtype=np.float64),
                            velocity=np.array([velocity], dtype=np.float64),
                            effort=np.array([effort], dtype=np.float64))
+
+    def joint_states(self, t_ns, fields):
+        """Return a JointState of several joints from ``streams.joint_fields``."""
+        names, position, velocity, effort = fields
+        return self._joint(header=self.header(t_ns), name=list(names),
+                           position=np.array(position, dtype=np.float64),
+                           velocity=np.array(velocity, dtype=np.float64),
+                           effort=np.array(effort, dtype=np.float64))
+
+    def battery_state(self, t_ns, fields):
+        """Return a BatteryState from ``streams.battery_fields``."""
+        empty = np.array([], dtype=np.float32)
+        return self._battery(header=self.header(t_ns), cell_voltage=empty,
+                             cell_temperature=empty, location='', serial_number='',
+                             **fields)
 
     def serialize(self, msg, msgtype):
         return self.store.serialize_cdr(msg, msgtype)

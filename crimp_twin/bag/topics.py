@@ -24,6 +24,7 @@ FLOAT64 = 'std_msgs/msg/Float64'
 STRING = 'std_msgs/msg/String'
 FLUID_PRESSURE = 'sensor_msgs/msg/FluidPressure'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
+BATTERY_STATE = 'sensor_msgs/msg/BatteryState'
 
 _ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
 
@@ -65,6 +66,8 @@ TOPICS = (
     Topic('motor', '/motor', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('motor_current', '/motor_current', FLOAT64, STREAM_QOS, 'output'),
     Topic('energy', '/energy', FLOAT64, STREAM_QOS, 'output'),
+    Topic('battery', '/battery', BATTERY_STATE, STREAM_QOS, 'output'),
+    Topic('joint_states', '/joint_states', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
     Topic('metadata', '/metadata', STRING, METADATA_QOS, 'meta'),
 )

@@ -40,9 +40,12 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from . import convert
 from .errors import BagError
 from .topics import BY_KEY, TOPICS
+from ..streams import battery_fields, joint_fields
 
 PARTIAL_SUFFIX = '.partial'
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
+# the frame of the offline bags: the node's default in the root namespace
+DEFAULT_FRAME_ID = 'crimp_twin'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 # Wall time between two flushes of a streaming recording [s]: a kill loses at most this
 # much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
@@ -64,7 +67,8 @@ class BagRecorder:
 
     def __init__(self, path, *, storage='mcap', distro=convert.DEFAULT_DISTRO,
                  atmospheric_pa=101325.0, epoch_offset_s=0.0, metadata=None, topics=None,
-                 compress=False, names=None, flush_period_s=None):
+                 compress=False, names=None, frame_id=DEFAULT_FRAME_ID, battery=None,
+                 flush_period_s=None):
         """
         Prepare a recorder; nothing is written before ``open``.
 
@@ -88,6 +92,10 @@ class BagRecorder:
             zstd chunk compression (MCAP only).
         names : dict, optional
             Topic key -> bag topic name, for remapped names.
+        frame_id : str
+            Header frame of every stamped message (the node's ``frame_id`` parameter).
+        battery : BatteryParams, optional
+            The pack, for the ``battery`` topic (not written without it).
         flush_period_s : float, optional
             Flush what was written to the file at least this often [s of wall time]
             (None: only on close, for bags written at once).
@@ -100,7 +108,8 @@ class BagRecorder:
         self.inner = os.path.join(self.partial, os.path.basename(self.path))
         self.storage = storage
         self.distro = distro
-        self.factory = convert.MessageFactory(convert.typestore(distro))
+        self.factory = convert.MessageFactory(convert.typestore(distro), frame_id=frame_id)
+        self.battery = battery
         self.atmospheric_pa = float(atmospheric_pa)
         self.epoch_ns = convert.to_ns(epoch_offset_s)
         self.metadata = dict(metadata or {})
@@ -264,8 +273,8 @@ class BagRecorder:
 
         Keys used: pump_pressure_pa, cylinder_pressure_pa, sensor_pa (gauge Pa),
         ram_position_m, ram_velocity_m_s, ram_force_n, motor_angle_rad, motor_speed_rad_s,
-        motor_torque_nm, motor_current_a, energy_j, and tool_state (a string) or the flags
-        motor_on, latched, retract.  tool_state is written when it changes.  ``stamp_s``:
+        motor_torque_nm, motor_current_a, energy_j, voltage_v, and tool_state (a string) or
+        the flags motor_on, latched, retract.  tool_state is written when it changes.  ``stamp_s``:
         header stamp if it differs from the log time ``t_s`` (e.g. the node clock).
         """
         f = self.factory
@@ -290,6 +299,10 @@ class BagRecorder:
             self.write('motor_current', t_s, f.float64(out['motor_current_a']))
         if 'energy' in c:
             self.write('energy', t_s, f.float64(out['energy_j']))
+        if 'battery' in c and self.battery is not None:
+            self.write('battery', t_s, f.battery_state(t_ns, battery_fields(out, self.battery)))
+        if 'joint_states' in c:
+            self.write('joint_states', t_s, f.joint_states(t_ns, joint_fields(out)))
         if 'tool_state' in c:
             self.write_state(t_s, out.get('tool_state') or convert.tool_state(
                 out.get('motor_on', False), out.get('latched', False), out.get('retract', False)))
@@ -328,7 +341,8 @@ def result_outputs(result, i):
         'ram_velocity_m_s': x[S.V_RAM], 'ram_force_n': y[Y.RAM_FORCE],
         'motor_angle_rad': x[S.THETA_M], 'motor_speed_rad_s': x[S.OMEGA_M],
         'motor_torque_nm': y[Y.LOAD_TORQUE], 'motor_current_a': y[Y.CURRENT],
-        'energy_j': x[S.ENERGY], 'motor_on': result.motor_on[i] > 0.5,
+        'energy_j': x[S.ENERGY], 'voltage_v': float(result.voltage_v[i]),
+        'motor_on': result.motor_on[i] > 0.5,
         'latched': result.latched[i] > 0.5, 'retract': result.retract[i] > 0.5,
     }
 
@@ -372,7 +386,7 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
     rec = BagRecorder(path, storage=storage, distro=distro,
                       atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
                       epoch_offset_s=epoch_offset_s, metadata=meta, topics=topics,
-                      compress=compress)
+                      compress=compress, battery=tool.battery)
     last = (None, None, None)
     selected = np.zeros(result.t.size, dtype=bool)
     selected[result_rows(result, tool, rate_hz)] = True

@@ -15,7 +15,7 @@
 """Messages from stepper outputs and back: the conversions at the ROS edge of the node."""
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from sensor_msgs.msg import FluidPressure, JointState
+from sensor_msgs.msg import BatteryState, FluidPressure, JointState
 from std_msgs.msg import Float64, String
 
 OK = DiagnosticStatus.OK
@@ -42,6 +42,27 @@ def joint_state(stamp, frame_id, name, position, velocity, effort):
     msg.position = [float(position)]
     msg.velocity = [float(velocity)]
     msg.effort = [float(effort)]
+    return msg
+
+
+def joint_states(stamp, frame_id, fields):
+    """Return a JointState of several joints from ``streams.joint_fields``."""
+    names, position, velocity, effort = fields
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.name = names
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def battery_state(stamp, frame_id, fields):
+    """Return a BatteryState from ``streams.battery_fields``."""
+    msg = BatteryState(**fields)
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
     return msg
 
 

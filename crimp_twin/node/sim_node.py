@@ -44,13 +44,13 @@ from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger
 
 from . import convert, realtime, settings
+from .. import streams
 from ..config import default_params_file, load_tool
 from ..model.params import ParamError
 from ..model.simulate import IntegrationError
 from ..model.stepper import Stepper
 
 NODE_NAME = 'crimp_twin'
-FRAME_ID = 'crimp_twin'
 DIAGNOSTICS_PERIOD_S = 1.0
 # Diagnostics stay at WARN this long after a rejected input or a jump ahead [s].
 WARN_HOLD_S = 5.0
@@ -138,6 +138,8 @@ class SimNode(Node):
         self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
+        self.frame_id = settings.text('frame_id', self._declare(
+            'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
         # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored
         unknown = sorted(set(self._parameter_overrides) - set(self._parameters))
         if unknown:
@@ -197,6 +199,8 @@ class SimNode(Node):
         self._pub_motor = pub(convert.JointState, 'motor', stream)
         self._pub_current = pub(Float64, 'motor_current', stream)
         self._pub_energy = pub(Float64, 'energy', stream)
+        self._pub_battery = pub(convert.BatteryState, 'battery', stream)
+        self._pub_joints = pub(convert.JointState, 'joint_states', stream)
         self._pub_state = pub(convert.String, 'tool_state', STATE_QOS)
         self._pub_diag = pub(convert.DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
         self._entities += [
@@ -313,7 +317,8 @@ class SimNode(Node):
             recorder = BagRecorder(path, storage=storage,
                                    atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
                                    epoch_offset_s=float(epoch_s), metadata=metadata,
-                                   names=names, flush_period_s=FLUSH_PERIOD_S)
+                                   names=names, flush_period_s=FLUSH_PERIOD_S,
+                                   frame_id=self.frame_id, battery=tool.battery)
             recorder.open()
         except BagError as exc:
             raise ParamError("parameter 'record_bag': %s" % exc) from None
@@ -492,19 +497,23 @@ class SimNode(Node):
     def _publish_streams(self, out):
         stamp = Time(nanoseconds=self.model_clock.clock_ns(out['t'])).to_msg()
         atm = self._atm_pa
-        self._pub_pump.publish(convert.fluid_pressure(stamp, FRAME_ID, out['pump_pressure_pa'],
+        frame = self.frame_id
+        self._pub_pump.publish(convert.fluid_pressure(stamp, frame, out['pump_pressure_pa'],
                                                       atm))
-        self._pub_cyl.publish(convert.fluid_pressure(stamp, FRAME_ID,
+        self._pub_cyl.publish(convert.fluid_pressure(stamp, frame,
                                                      out['cylinder_pressure_pa'], atm))
-        self._pub_sensor.publish(convert.fluid_pressure(stamp, FRAME_ID, out['sensor_pa'], atm,
+        self._pub_sensor.publish(convert.fluid_pressure(stamp, frame, out['sensor_pa'], atm,
                                                         self._sensor_variance))
-        self._pub_ram.publish(convert.joint_state(stamp, FRAME_ID, 'ram', out['ram_position_m'],
+        self._pub_ram.publish(convert.joint_state(stamp, frame, 'ram', out['ram_position_m'],
                                                   out['ram_velocity_m_s'], out['ram_force_n']))
         self._pub_motor.publish(convert.joint_state(
-            stamp, FRAME_ID, 'motor', out['motor_angle_rad'], out['motor_speed_rad_s'],
+            stamp, frame, 'motor', out['motor_angle_rad'], out['motor_speed_rad_s'],
             out['motor_torque_nm']))
         self._pub_current.publish(convert.float64(out['motor_current_a']))
         self._pub_energy.publish(convert.float64(out['energy_j']))
+        self._pub_battery.publish(convert.battery_state(
+            stamp, frame, streams.battery_fields(out, self.tool.battery)))
+        self._pub_joints.publish(convert.joint_states(stamp, frame, streams.joint_fields(out)))
 
     def _publish_state(self, state):
         if state == self.state:

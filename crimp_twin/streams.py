@@ -1,0 +1,70 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What the stamped outputs carry, free of ROS: the node and the bag writer share it.
+
+``battery`` (sensor_msgs/BatteryState) and ``joint_states`` (one JointState with both
+joints, for robot_state_publisher, Foxglove and PlotJuggler) beside the per-signal topics.
+"""
+
+import math
+
+JOINTS = ('ram', 'motor')  # the joint names, as in urdf/crimp_twin.urdf
+# sensor_msgs/BatteryState constants (the message's own values)
+POWER_SUPPLY_STATUS_DISCHARGING = 2
+POWER_SUPPLY_STATUS_NOT_CHARGING = 3
+POWER_SUPPLY_TECHNOLOGY_LION = 2
+
+
+def default_frame_id(namespace, node_name):
+    """Return the node's frame: its namespace without slashes (tool1/a: tool1_a), or its name."""
+    frame = namespace.strip('/').replace('/', '_')
+    return frame or node_name
+
+
+def joint_fields(out):
+    """Return (names, positions, velocities, efforts) of both joints from stepper outputs."""
+    return (list(JOINTS), [out['ram_position_m'], out['motor_angle_rad']],
+            [out['ram_velocity_m_s'], out['motor_speed_rad_s']],
+            [out['ram_force_n'], out['motor_torque_nm']])
+
+
+def battery_fields(out, battery):
+    """
+    Return the BatteryState numbers from stepper outputs and the pack's parameters.
+
+    The pack is described by its usable energy at the nominal voltage, so its capacity
+    [Ah] is ``pack_energy_j / nominal_voltage_v / 3600`` and the charge used is the energy
+    drawn since start or reset at that voltage.  BatteryState's current is negative while
+    discharging.
+    """
+    capacity_ah = battery.pack_energy_j / battery.nominal_voltage_v / 3600.0
+    used_ah = out['energy_j'] / battery.nominal_voltage_v / 3600.0
+    charge_ah = max(capacity_ah - used_ah, 0.0)
+    current = out['motor_current_a']
+    return {
+        'voltage': float(out['voltage_v']),
+        'temperature': math.nan,  # not modelled
+        'current': -float(current),
+        'charge': charge_ah,
+        'capacity': capacity_ah,
+        'design_capacity': capacity_ah,
+        'percentage': charge_ah / capacity_ah,
+        'power_supply_status': (POWER_SUPPLY_STATUS_DISCHARGING if current > 0.0
+                                else POWER_SUPPLY_STATUS_NOT_CHARGING),
+        'power_supply_health': 0,  # UNKNOWN
+        'power_supply_technology': POWER_SUPPLY_TECHNOLOGY_LION,
+        'present': True,
+    }
