@@ -45,6 +45,9 @@ def run(prog, argv, description, managed=False):
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    # SIGINT shuts the context down (rclpy's handler), which ends spin(); Python's own
+    # KeyboardInterrupt would land wherever the main thread is, even in a __del__
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     try:
         rclpy.init(args=[prog] + argv)
     except Exception as exc:  # noqa: B902
