@@ -23,7 +23,9 @@ Measures, on one core unless stated:
 * peak resident memory of a full crimp recorded at 1 kHz;
 * the same model through ``scipy.integrate.solve_ivp(method='LSODA')`` with the
   plain-Python right-hand side (NUMBA_DISABLE_JIT=1), over a segment of the crimp,
-  and the speed-up of the compiled path as a ratio of real-time factors.
+  and the speed-up of the compiled path as a ratio of real-time factors;
+* the design-exploration figures of bench/design_bench.py (reduced model, 1000-design
+  grids, dask overhead), unless ``--no-design``.
 
 Each measurement runs in a fresh subprocess so caches and memory are honest.
 """
@@ -144,6 +146,8 @@ def main(argv=None):
     ap.add_argument('--lsoda-segment', type=float, default=1.0,
                     help='simulated seconds of the crimp run through LSODA (default 1.0)')
     ap.add_argument('--repeat', type=int, default=3, help='warm crimp repetitions')
+    ap.add_argument('--no-design', action='store_true',
+                    help='skip the design-exploration benchmarks (bench/design_bench.py)')
     args = ap.parse_args(argv)
     res = {'machine': machine(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
     print('machine: %s' % json.dumps(res['machine']))
@@ -197,6 +201,16 @@ def main(argv=None):
           '%.4f; compiled Rodas4 same segment: real-time factor %.1f; speed-up %.0f x'
           % (lsoda['segment_s'], lsoda['wall_s'], lsoda['real_time_factor'],
              res['compiled_segment']['real_time_factor'], res['speedup_vs_lsoda']))
+    if not args.no_design:
+        # reduced model, 1000-design grids, dask overhead: in a subprocess, as the rest
+        out = subprocess.run([sys.executable, os.path.join(ROOT, 'bench', 'design_bench.py')],
+                             env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
+                             text=True, timeout=7200)
+        if out.returncode != 0:
+            raise SystemExit('design benchmark failed:\n' + out.stderr[-2000:])
+        text = out.stdout
+        print(text[:text.index('{')].rstrip())
+        res['design_exploration'] = json.loads(text[text.index('{'):])
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     tmp = args.out + '.part'
     with open(tmp, 'w') as fh:

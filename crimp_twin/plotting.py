@@ -147,3 +147,44 @@ def plot_rig(result, path_or_file):
     fig.tight_layout()
     fig.savefig(path_or_file, dpi=110, format='png')
     plt.close(fig)
+
+
+def plot_front(res, path_or_file):
+    """Energy against crimp time: screened designs, the confirmed front, as is, the paper's."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    scr = [r for r in res['screened'] if r.get('completed') and not r.get('error')]
+    ok = [r for r in scr if not r.get('violates')]
+    bad = [r for r in scr if r.get('violates')]
+    ax.plot([r['crimp_time_s'] for r in bad], [r['energy_j'] for r in bad], '.',
+            color='0.8', ms=4, label='screened (reduced model), infeasible')
+    ax.plot([r['crimp_time_s'] for r in ok], [r['energy_j'] for r in ok], '.',
+            color='tab:blue', ms=5, alpha=0.6, label='screened (reduced model), feasible')
+    front = res['front']
+    if front:
+        ax.plot([r['crimp_time_s'] for r in front], [r['energy_j'] for r in front], 'o-',
+                color='tab:red', label='Pareto front (full model)')
+    best = res['best_energy']
+    if best is not None:
+        ax.plot(best['crimp_time_s'], best['energy_j'], 'D', ms=10, mfc='none', mew=2,
+                color='tab:red', label='best energy (full model)')
+    a = res['as_is']
+    ax.plot(a['crimp_time_s'], a['energy_j'], 's', ms=9, color='k', label='tool as is')
+    p = res['paper_design']
+    ax.plot(p['crimp_time_s'], p['energy_j'], '*', ms=16, color='tab:orange',
+            label="paper's recommended design (R_GT 25, d_pp 10.287 mm), full model")
+    ax.plot(10.4, 1850.0, '*', ms=14, mfc='none', mew=1.5, color='tab:orange',
+            label="paper's printed figures for it (10.4 s, 1850 J)")
+    limit = res['constraints']['crimp_time_s']
+    ax.axvline(limit, color='k', ls=':', lw=1, label='crimp time limit (as is)')
+    ax.set_xlim(0.8 * min(limit, 10.4), 1.6 * limit)
+    ax.set_xlabel('crimp time [s]')
+    ax.set_ylabel('energy per crimp [J]')
+    ax.set_title('Design optimisation, %s: %s' % (
+        res['connector'], ', '.join('%s %g-%g' % (v['key'], v['lo'], v['hi'])
+                                    for v in res['vary'])), fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path_or_file, dpi=110, format='png')
+    plt.close(fig)
