@@ -171,3 +171,42 @@ def test_bag_package_needs_no_rclpy():
                          capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == 'ok'
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_bags_carry_type_hashes_and_the_ros_distro_as_rosbag2_writes_them(
+        tool, short_run, tmp_path, storage):
+    import sqlite3
+    from crimp_twin.bag.convert import typestore
+    path = write_result_bag(short_run, tool, str(tmp_path / storage), rate_hz=100.0,
+                            storage=storage, distro='kilted')
+    with open(os.path.join(path, 'metadata.yaml'), encoding='utf-8') as fh:
+        info = yaml.safe_load(fh)['rosbag2_bagfile_information']
+    assert info['ros_distro'] == 'kilted'
+    (name,) = info['relative_file_paths']
+    if storage == 'mcap':
+        raw = open(os.path.join(path, name), 'rb').read()
+        ram_hash = typestore('kilted').hash_rihs01('sensor_msgs/msg/JointState').encode()
+        # in every channel record: the chunk's and the summary's copy
+        assert raw.count(b'topic_type_hash') == 2 * len(info['topics_with_message_count'])
+        assert ram_hash in raw
+    else:
+        with sqlite3.connect(os.path.join(path, name)) as db:
+            assert db.execute('SELECT ros_distro FROM schema').fetchall() == [('kilted',)]
+    # and the bag still reads
+    assert read_bag(path, required=['ram']).series['ram'].size == 101
+
+
+def test_crimp_bag_epoch_is_a_real_date_by_default_and_settable(tmp_path):
+    from crimp_twin.cli import crimp as crimp_cli
+    import time
+    before = time.time()
+    base = ['--voltage', '18', '--time-limit', '0.2', '--quiet']
+    assert crimp_cli.main(base + ['--bag', str(tmp_path / 'now')]) == 0
+    start = read_bag(str(tmp_path / 'now'), required=['ram']).series['ram'].t_ns[0] * 1e-9
+    assert before - 1.0 <= start <= time.time()
+    assert crimp_cli.main(base + ['--bag', str(tmp_path / 'fixed'),
+                                  '--epoch', '2026-01-01T00:00:00Z']) == 0
+    start = read_bag(str(tmp_path / 'fixed'), required=['ram']).series['ram'].t_ns[0]
+    assert start == 1767225600 * 10**9
+    assert crimp_cli.main(base + ['--bag', str(tmp_path / 'bad'), '--epoch', 'soon']) == 2

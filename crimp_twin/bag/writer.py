@@ -37,7 +37,7 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
-from . import convert
+from . import convert, rosbag2
 from .errors import BagError
 from .topics import BY_KEY, TOPICS
 from ..streams import battery_fields, joint_fields
@@ -159,6 +159,7 @@ class BagRecorder:
         except Exception as exc:  # noqa: B902  (rosbags raises several kinds)
             raise BagError('%s: cannot create bag (%s)' % (self.partial, exc)) from None
         self._writer = writer
+        rosbag2.add_type_hashes(writer)
         store = self.factory.store
         for key in self.keys:
             top = BY_KEY[key]
@@ -195,6 +196,7 @@ class BagRecorder:
             return self.path
         self._writer.close()
         self._writer = None
+        rosbag2.set_ros_distro(self.inner, self.distro)
         os.replace(self.inner, self.path)
         os.rmdir(self.partial)
         self.closed = True

@@ -24,6 +24,24 @@ from .common import (add_params_arguments, atomic_write, EXIT_OK, load_tool_args
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
 
 
+def epoch(text):
+    """``type=`` validator: seconds since 1970, or an ISO 8601 date and time (UTC)."""
+    import argparse
+    import datetime
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    try:
+        when = datetime.datetime.fromisoformat(text.replace('Z', '+00:00'))
+    except ValueError:
+        raise argparse.ArgumentTypeError('expected seconds since 1970 or an ISO 8601 time, '
+                                         'got %r' % text) from None
+    if when.tzinfo is None:
+        when = when.replace(tzinfo=datetime.timezone.utc)
+    return when.timestamp()
+
+
 def add_arguments(parser):
     add_params_arguments(parser)
     parser.add_argument('--voltage', type=voltage, default=None,
@@ -38,6 +56,10 @@ def add_arguments(parser):
     parser.add_argument('--model', choices=('full', 'reduced'), default='full',
                         help='full model (Eq. 17) or the per-revolution reduced model, '
                              'docs/reduced.md (default: %(default)s)')
+    parser.add_argument('--epoch', type=epoch, default=None, metavar='TIME',
+                        help='bag time of t = 0: seconds since 1970 or an ISO 8601 UTC time '
+                             '(2026-01-01T00:00:00); default: when the run starts, to the '
+                             'second')
     parser.add_argument('--quiet', action='store_true', help='no summary on stdout')
 
 
@@ -64,6 +86,7 @@ def format_summary(s):
 def _body(args):
     from ..model.crimp import run_crimp
     started = time.perf_counter()
+    started_s = float(int(time.time()))  # the default bag epoch: a real date, whole seconds
     tool = load_tool_args(args)
     tool.connector(args.connector)
     if args.model == 'reduced':
@@ -92,6 +115,7 @@ def _body(args):
         from ..bag.writer import write_result_bag
         try:
             write_result_bag(result, tool, args.bag, storage=args.storage,
+                             epoch_offset_s=started_s if args.epoch is None else args.epoch,
                              metadata={'source': 'crimp_twin crimp (offline model run)'})
         except BagError as exc:
             raise UsageError(str(exc)) from None
