@@ -19,8 +19,8 @@ import json
 import os
 import sys
 
-from .common import atomic_write, EXIT_FAIL, EXIT_OK, positive_float, positive_int, run_main
-from .common import UsageError
+from .common import (add_params_arguments, atomic_write, EXIT_FAIL, EXIT_OK, positive_float,
+                     positive_int, run_main, UsageError)
 
 DESCRIPTION = ('Optimise the design: screen a grid of --vary parameters with the reduced '
                'model, confirm the Pareto front of energy against crimp time with the full '
@@ -32,12 +32,7 @@ CSV_FIELDS = ['name', 'energy_j', 'crimp_time_s', 'reduced_energy_j', 'reduced_c
 
 
 def add_arguments(parser):
-    parser.add_argument('--params', metavar='FILE',
-                        help='tool parameter file (default: the packaged M18 file)')
-    parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
-                        help='override a parameter of the tool as is, repeatable')
-    parser.add_argument('--connector', default='750mcm_cu_splice',
-                        help='application load (default: %(default)s)')
+    add_params_arguments(parser)
     parser.add_argument('--vary', action='append', metavar='KEY=LO:HI', default=[],
                         help='a parameter and its range, repeatable (default: gear.ratio='
                              '7.5:30 and pump.piston_diameter_m=0.0056:0.0113)')
