@@ -239,6 +239,24 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
     return rows
 
 
+def run_designs(doc, connector, designs, model='full'):
+    """Run several designs in one task (``run_design`` each); return their rows."""
+    return [run_design(doc, connector, d, model) for d in designs]
+
+
+def batch_size(model, n_designs, slots):
+    """
+    Return the number of designs per dask task.
+
+    One for the full model (a crimp is ~0.3 s); for the reduced model (~5 ms) enough to
+    hide the per-task overhead, while leaving at least four tasks per worker slot to
+    balance the load.
+    """
+    if model != 'reduced':
+        return 1
+    return max(1, min(50, n_designs // (4 * slots)))
+
+
 def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model):
     """Fill ``rows`` by running the designs as dask futures (local or remote cluster)."""
     from distributed import as_completed, Client
@@ -253,18 +271,26 @@ def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model
             raise ParamError('dask scheduler %s: %s' % (scheduler, exc)) from None
     try:
         shared = client.scatter(doc, broadcast=True)
+        slots = max(1, sum(client.nthreads().values()))
+        size = batch_size(model, len(designs), slots)
         futures = {}
-        for i, design in enumerate(designs):
-            fut = client.submit(run_design, shared, connector, design, model, pure=False)
-            futures[fut] = i
-        for n, fut in enumerate(as_completed(futures)):
-            i = futures[fut]
+        for lo in range(0, len(designs), size):
+            idx = list(range(lo, min(lo + size, len(designs))))
+            fut = client.submit(run_designs, shared, connector, [designs[i] for i in idx],
+                                model, pure=False)
+            futures[fut] = idx
+        done = 0
+        for fut in as_completed(futures):
+            idx = futures[fut]
             try:
-                rows[i] = fut.result()
-            except Exception as exc:  # noqa: B902  (a lost worker fails its design only)
-                rows[i] = _failed_row(designs[i], '%s: %s' % (type(exc).__name__, exc))
+                for i, row in zip(idx, fut.result()):
+                    rows[i] = row
+            except Exception as exc:  # noqa: B902  (a lost worker fails its designs only)
+                for i in idx:
+                    rows[i] = _failed_row(designs[i], '%s: %s' % (type(exc).__name__, exc))
+            done += len(idx)
             if progress:
-                _progress(n + 1, len(designs), progress)
+                _progress(done, len(designs), progress)
     finally:
         client.close()
         if cluster is not None:

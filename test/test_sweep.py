@@ -85,3 +85,12 @@ def test_unreachable_scheduler_is_a_one_line_user_error(capsys):
 def test_unknown_model_is_refused(model):
     with pytest.raises(ValueError, match='model must be one of'):
         run_sweep(_doc(), CONNECTOR, grid(['gear.ratio=9']), jobs=1, model=model)
+
+
+def test_reduced_model_batches_on_the_cluster_give_the_serial_rows():
+    doc = _doc()
+    designs = grid(['gear.ratio=9,10,11,12,13,14,15,16,17,18', 'pump.eccentric_m=0.0025,0.0027'])
+    serial = run_sweep(doc, CONNECTOR, designs, jobs=1, model='reduced')
+    dask = run_sweep(doc, CONNECTOR, designs, jobs=2, model='reduced')
+    assert _strip(dask) == _strip(serial)
+    assert [r['name'] for r in dask] == [d['name'] for d in designs]

@@ -46,7 +46,8 @@ hundred thousand integrator steps per crimp.  Here the fast motions are averaged
 
 The electronics are the full model's: the sensor reads p_c at each sample (quantised,
 ``electronics.sensor_reading``) and the first reading at the set point cuts the motor off.
-The integration is classical Runge-Kutta with one step per sensor sample.
+The integration is classical Runge-Kutta, 10 ms steps, with the sensor sampled on the cubic
+Hermite interpolant of each step.
 
 Validity (docs/reduced.md): the averaging needs many pump revolutions per motor time
 constant and a chamber that fills and empties each revolution.  It fails at low gear
@@ -70,7 +71,7 @@ N_THETA = 64        # cam angles per revolution in the averages
 N_PRESSURE = 40     # cylinder pressures of the table, quadratic spacing from 0
 N_HARMONICS = 6    # harmonics of the load torque in the motor speed ripple
 N_SPEED = 12        # cam speeds of the table, uniform from 0
-SAMPLES_PER_STEP = 5   # sensor samples per Runge-Kutta step (5 ms against tau_m ~ 50 ms)
+SAMPLES_PER_STEP = 10  # sensor samples per Runge-Kutta step (10 ms against tau_m ~ 50 ms)
 # Above this mean cam speed the check-valve balls lag the piston (docs/reduced.md): the
 # full model then delivers less per revolution than the averages, the reduced model's
 # crimp time is short by more than 2 %, and its summary says so in ``reason``.
