@@ -257,3 +257,83 @@ def test_twin_gaps_are_not_interpolated_across():
     # one missing sample (a 2 ms gap) is still interpolated at the default factor
     assert compare.twin_covers([0.0045], np.array([0.0, 0.001, 0.002, 0.003, 0.004, 0.006]))[0]
     assert not compare.twin_covers([0.5], np.array([0.0])).any()  # one sample: nothing
+
+
+def real_tool_bag(src, dst):
+    """
+    Rewrite a reference bag as a real tool's logger might have written it.
+
+    The ram is joint 1 (``ram_joint``, in mm) of a two-joint JointState on /arm, the
+    voltage and current come from a BatteryState on /pack, and the cylinder pressure is
+    gauge bar.
+    """
+    import pathlib
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import Writer
+    from crimp_twin.bag.convert import typestore
+    store = typestore('jazzy')
+    types = store.types
+    atm = 101325.0
+    with AnyReader([pathlib.Path(src)], default_typestore=store) as bag:
+        msgs = [(c.topic, t, bag.deserialize(raw, c.msgtype))
+                for c, t, raw in bag.messages()]
+    voltage = [m.data for topic, _, m in msgs if topic == '/battery_voltage'][0]
+    msgs.sort(key=lambda item: item[1])
+    writer = Writer(dst, version=9)
+    with writer:
+        conns = {}
+
+        def put(topic, msgtype, t, msg):
+            if topic not in conns:
+                conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(conns[topic], t, store.serialize_cdr(msg, msgtype))
+        for topic, t, msg in msgs:
+            if topic == '/battery_voltage':
+                voltage = msg.data  # the pack reports the voltage in force
+            elif topic == '/trigger':
+                put(topic, 'std_msgs/msg/Bool', t, msg)
+            elif topic == '/ram':
+                msg.name = ['clamp', 'ram_joint']
+                for field in ('position', 'velocity', 'effort'):
+                    value = getattr(msg, field)[0] * (1e3 if field != 'effort' else 1.0)
+                    setattr(msg, field, np.array([0.0, value]))
+                put('/arm', 'sensor_msgs/msg/JointState', t, msg)
+            elif topic == '/cylinder_pressure':
+                msg.fluid_pressure = (msg.fluid_pressure - atm) / 1e5
+                put(topic, 'sensor_msgs/msg/FluidPressure', t, msg)
+            elif topic == '/motor_current':
+                pack = types['sensor_msgs/msg/BatteryState'](
+                    header=types['std_msgs/msg/Header'](
+                        stamp=types['builtin_interfaces/msg/Time'](
+                            sec=t // 10**9, nanosec=t % 10**9), frame_id='pack'),
+                    voltage=voltage, temperature=np.nan, current=-msg.data, charge=np.nan,
+                    capacity=np.nan, design_capacity=np.nan, percentage=np.nan,
+                    power_supply_status=2, power_supply_health=0, power_supply_technology=2,
+                    present=True, cell_voltage=np.array([], dtype=np.float32),
+                    cell_temperature=np.array([], dtype=np.float32), location='',
+                    serial_number='')
+                put('/pack', 'sensor_msgs/msg/BatteryState', t, pack)
+    return dst
+
+
+def test_validate_reads_a_real_tool_bag_through_a_map_file(references, reference_report,
+                                                           tmp_path, capsys):
+    bag = real_tool_bag(references[0], str(tmp_path / 'tool_bag'))
+    mapping = tmp_path / 'map.yaml'
+    mapping.write_text('topics:\n  ram: /arm\n  battery_voltage: /pack\n  motor_current: /pack\n'
+                       'joints:\n  ram: ram_joint\n'
+                       'units:\n  ram: mm\n  cylinder_pressure: bar_gauge\n')
+    # without the joint: an error naming the joints, not joint 0 read silently
+    rc, _, err = run(capsys, bag, '--map-file', mapping, '--joint', 'ram=ram', '--quiet')
+    assert rc == 2 and "no joint 'ram'" in err and 'clamp, ram_joint' in err
+    rc, _, err = run(capsys, bag, '--map-file', mapping, '--report', tmp_path / 'tool',
+                     '--quiet')
+    got, _ = metrics(str(tmp_path / 'tool') + '.json')
+    want, _ = metrics(str(reference_report[1]) + '.json')
+    assert rc == 0, (err, {k: (v['max_pct'], want.get(k, {}).get('max_pct'))
+                           for k, v in got.items()})
+    for name in ('ram_position', 'cylinder_pressure', 'motor_current'):
+        # (BatteryState's current is a float32)
+        assert got[name]['max_pct'] == pytest.approx(want[name]['max_pct'], rel=1e-3), name
+    rc, _, err = run(capsys, bag, '--map-file', mapping, '--unit', 'ram=furlong', '--quiet')
+    assert rc == 2 and 'expected one of m, mm' in err

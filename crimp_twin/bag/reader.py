@@ -28,7 +28,7 @@ import numpy as np
 
 from . import convert
 from .errors import BagError
-from .topics import BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
+from .topics import BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
 
 # topic key -> fields read from it, each (field name, extractor)
 FIELDS = {
@@ -45,8 +45,14 @@ FIELDS = {
     'motor_current': (('value', convert.data),),
     'energy': (('value', convert.data),),
 }
+# other message types a real tool's bag may carry for a topic key: type -> extractor
+ALTERNATIVES = {
+    'battery_voltage': {BATTERY_STATE: lambda msg: float(msg.voltage)},
+    # BatteryState's current is negative while discharging; the motor draws it
+    'motor_current': {BATTERY_STATE: lambda msg: -float(msg.current)},
+}
 TEXT_KEYS = ('tool_state', 'metadata')
-STAMPED = (FLUID_PRESSURE, JOINT_STATE)
+STAMPED = (FLUID_PRESSURE, JOINT_STATE, BATTERY_STATE)
 _READ_ERRORS = (Exception,)
 
 
@@ -102,7 +108,7 @@ def _one_line(exc):
     return (text[0] if text else type(exc).__name__).rstrip('.')
 
 
-def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
+def read_bag(path, names=None, *, required=(), optional=None, stamps='header', joints=None):
     """
     Read topics of a bag; return a Recording.
 
@@ -118,6 +124,9 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
         Further keys read when present (default: all other known keys).
     stamps : {'header', 'log'}
         Time source of stamped messages.
+    joints : dict, optional
+        Topic key -> joint name read from a JointState (default: the key, or the only
+        joint of a one-joint message); a missing joint is a BagError naming the joints.
 
     Returns
     -------
@@ -150,7 +159,7 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
         raise BagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
                        % (path, first, _one_line(exc))) from None
     try:
-        return _read(reader, path, wanted, required, stamps)
+        return _read(reader, path, wanted, required, stamps, joints or {})
     finally:
         try:
             reader.close()
@@ -158,7 +167,7 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header'):
             pass
 
 
-def _read(reader, path, wanted, required, stamps):
+def _read(reader, path, wanted, required, stamps, joints):
     topics = {c.topic: c.msgtype for c in reader.connections}
     if reader.message_count == 0:
         first = wanted[required[0]] if required else 'any topic'
@@ -172,20 +181,25 @@ def _read(reader, path, wanted, required, stamps):
                                % (path, name, ', '.join(sorted(topics)) or 'no topics'))
             continue
         expected = BY_KEY[key].msgtype
+        accepted = [expected] + sorted(ALTERNATIVES.get(key, ()))
         for c in found:
-            if c.msgtype != expected:
+            if c.msgtype not in accepted:
                 raise BagError('%s: topic %s: message type %s, expected %s'
-                               % (path, name, c.msgtype, expected))
+                               % (path, name, c.msgtype, ' or '.join(accepted)))
         conns[key] = found
-    by_id = {c.id: key for key, cs in conns.items() for c in cs}
+    by_id = {}  # one topic may feed several keys (a BatteryState: voltage and current)
+    for key, cs in conns.items():
+        for c in cs:
+            by_id.setdefault(c.id, []).append(key)
     store = convert.typestore(convert.DEFAULT_DISTRO)
     raw = {key: [] for key in conns}
-    selected = [c for cs in conns.values() for c in cs]
+    selected = list({c.id: c for cs in conns.values() for c in cs}.values())
     current = None
     try:
         for conn, t_ns, data in reader.messages(connections=selected):
             current = conn.topic
-            raw[by_id[conn.id]].append((t_ns, data))
+            for key in by_id[conn.id]:
+                raw[key].append((t_ns, data))
     except _READ_ERRORS as exc:
         raise BagError('%s: topic %s: storage file truncated or corrupt (%s)'
                        % (path, current or ', '.join(sorted(set(wanted.values()))),
@@ -203,7 +217,8 @@ def _read(reader, path, wanted, required, stamps):
             if key in required:
                 raise BagError('%s: topic %s: no messages' % (path, name))
             continue
-        series[key] = _decode(path, name, key, cs[0].msgtype, msgs, store, stamps)
+        series[key] = _decode(path, name, key, cs[0].msgtype, msgs, store, stamps,
+                              joints.get(key))
     start = min((int(s.t_ns[0]) for s in series.values() if s.size), default=0)
     custom = dict(getattr(reader.storage, 'metadata', None) and
                   (reader.storage.metadata.custom or {}) or {})
@@ -211,14 +226,29 @@ def _read(reader, path, wanted, required, stamps):
                      custom_data=custom, start_ns=start)
 
 
-def _decode(path, name, key, msgtype, msgs, store, stamps):
+def _joint_index(path, name, key, names, joint, chosen):
+    """Index of the joint read from a JointState; BagError if it is not there."""
+    if joint in names:
+        return names.index(joint)
+    if len(names) == 1 and not chosen:
+        return 0  # a one-joint message: whatever its joint is called
+    raise BagError('%s: topic %s: no joint %r in its JointState (joints: %s); choose one '
+                   'with --joint %s=NAME' % (path, name, joint, ', '.join(names) or 'none',
+                                             key))
+
+
+def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
     n = len(msgs)
     t_ns = np.empty(n, dtype=np.int64)
     fields = FIELDS.get(key, ())
+    if msgtype in ALTERNATIVES.get(key, {}):
+        fields = (('value', ALTERNATIVES[key][msgtype]),)
     cols = {f: np.empty(n) for f, _ in fields}
     text = []
     use_header = stamps == 'header' and msgtype in STAMPED
-    joint = BY_KEY[key].name.lstrip('/') if msgtype == JOINT_STATE else None
+    chosen = joint is not None
+    if msgtype == JOINT_STATE and joint is None:
+        joint = BY_KEY[key].name.lstrip('/')
     for i, (log_ns, data) in enumerate(msgs):
         try:
             msg = store.deserialize_cdr(data, msgtype)
@@ -226,8 +256,8 @@ def _decode(path, name, key, msgtype, msgs, store, stamps):
             raise BagError('%s: topic %s: message %d does not decode as %s (%s)'
                            % (path, name, i, msgtype, _one_line(exc))) from None
         t_ns[i] = convert.stamp_ns(msg) if use_header else log_ns
-        if joint is not None and len(msg.name) > 1 and joint in list(msg.name):
-            j = list(msg.name).index(joint)
+        if msgtype == JOINT_STATE and 'position' in cols:
+            j = _joint_index(path, name, key, list(msg.name), joint, chosen)
             cols['position'][i] = msg.position[j] if len(msg.position) > j else np.nan
             cols['velocity'][i] = msg.velocity[j] if len(msg.velocity) > j else np.nan
             cols['effort'][i] = msg.effort[j] if len(msg.effort) > j else np.nan

@@ -26,6 +26,11 @@ DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in 
                "RMS error per signal (the paper's Table 1). Exit 0: all within the limits, "
                '1: a limit exceeded, 2: unusable input.')
 THRESHOLDS_FILE = 'validate.yaml'
+# recorded unit -> (scale to Pa, gauge: add the atmosphere)
+PRESSURE_UNITS = {'pa': (1.0, False), 'pa_gauge': (1.0, True), 'bar': (1e5, False),
+                  'bar_gauge': (1e5, True)}
+LENGTH_UNITS = {'m': 1.0, 'mm': 1e-3}
+PRESSURE_KEYS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
 
 
@@ -46,6 +51,17 @@ def add_arguments(parser):
                         help='bag topic of a node topic, repeatable, e.g. '
                              "--map trigger=/tool/trigger (keys: the node's topic names); "
                              'a mapped topic must be in the bag')
+    parser.add_argument('--joint', action='append', type=key_value, default=[],
+                        metavar='KEY=JOINT',
+                        help='joint of a JointState topic, e.g. --joint ram=ram_joint (a '
+                             'multi-joint message without it is an error)')
+    parser.add_argument('--unit', action='append', type=key_value, default=[],
+                        metavar='KEY=UNIT',
+                        help='unit of a recorded topic: pressures %s (default pa, absolute); '
+                             'ram m or mm (position and velocity)' % ', '.join(PRESSURE_UNITS))
+    parser.add_argument('--map-file', metavar='YAML',
+                        help='topics:, joints: and units: mappings (KEY: value) in one file; '
+                             '--map, --joint and --unit override it')
     parser.add_argument('--thresholds', metavar='FILE',
                         help='limits file (default: the packaged config/validate.yaml)')
     parser.add_argument('--max-pct', action='append', type=key_value, default=[],
@@ -140,6 +156,51 @@ def topic_names(pairs):
                 key, topic, key, ', '.join(k for k, t in BY_KEY.items() if t.role != 'meta')))
         names[key] = topic if topic.startswith('/') else '/' + topic
     return names
+
+
+def mappings(args):
+    """Return (topics, joints, units) from --map-file, then --map, --joint and --unit."""
+    doc = {}
+    if args.map_file:
+        from ..config import read_yaml
+        doc = read_yaml(args.map_file) or {}
+        unknown = sorted(set(doc) - {'topics', 'joints', 'units'}) if isinstance(doc, dict) \
+            else ['(not a mapping)']
+        if unknown:
+            raise UsageError('%s: unknown section(s) %s (expected topics, joints, units)'
+                             % (args.map_file, ', '.join(unknown)))
+    merged = []
+    for section, pairs in (('topics', args.map), ('joints', args.joint), ('units', args.unit)):
+        table = doc.get(section) or {}
+        if not isinstance(table, dict):
+            raise UsageError('%s: %s: expected KEY: value pairs' % (args.map_file, section))
+        table = {str(k): str(v) for k, v in table.items()}
+        table.update(dict(pairs))
+        merged.append(table)
+    topics, joints, units = merged
+    for key, unit in units.items():
+        allowed = (PRESSURE_UNITS if key in PRESSURE_KEYS
+                   else LENGTH_UNITS if key == 'ram' else None)
+        if allowed is None or unit not in allowed:
+            raise UsageError('--unit %s=%s: %s' % (
+                key, unit, 'units are for %s and ram' % ', '.join(PRESSURE_KEYS)
+                if allowed is None else 'expected one of %s' % ', '.join(allowed)))
+    return topic_names(topics.items()), joints, units
+
+
+def to_si(rec, units, atmospheric_pa):
+    """Convert the recorded series given in other units to the node's (absolute Pa, m)."""
+    for key, unit in units.items():
+        series = rec.series.get(key)
+        if series is None:
+            continue
+        if key == 'ram':
+            for col in ('position', 'velocity'):
+                series.columns[col] = series.columns[col] * LENGTH_UNITS[unit]
+        else:
+            scale, gauge = PRESSURE_UNITS[unit]
+            series.columns['value'] = (series.columns['value'] * scale
+                                       + (atmospheric_pa if gauge else 0.0))
 
 
 def write_reports(cmp, args):
@@ -237,11 +298,13 @@ def body(args):
     if args.connector not in tool.connectors:
         raise UsageError('unknown connector %r (known: %s)'
                          % (args.connector, ', '.join(sorted(tool.connectors))))
-    mapped = topic_names(args.map)
+    mapped, joints, units = mappings(args)
     required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
     required += [k for k in mapped if k not in required]
     try:
-        rec = reader.read_bag(args.bag, mapped, required=required, stamps=args.stamps)
+        rec = reader.read_bag(args.bag, mapped, required=required, stamps=args.stamps,
+                              joints=joints)
+        to_si(rec, units, tool.fluid.atmospheric_pressure_pa)
         factor = rec.custom_data.get('real_time_factor', '1')
         if factor != '1':
             raise UsageError('%s: recorded by a node at real_time_factor %s: its stamps are '
