@@ -75,6 +75,7 @@ docs: venv
 
 bench: venv
 	$(VPY) bench/run.py
+	$(VPY) bench/calibrate_bench.py
 
 clean:
 	rm -rf build install log out .pytest_cache *.egg-info

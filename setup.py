@@ -50,6 +50,7 @@ ROS_EXECUTABLES = [
     'operator = crimp_twin.cli.operator:main',
     'validate = crimp_twin.cli.validate:main',
     'recover = crimp_twin.cli.recover:main',
+    'calibrate = crimp_twin.cli.calibrate:main',
 ]
 if {'install', 'develop'} & set(sys.argv[1:]):
     CONSOLE_SCRIPTS += ROS_EXECUTABLES

@@ -30,6 +30,7 @@ normalised parameters with its correlations, a 95 % interval per parameter, and
 whether the data pin each parameter down (posterior spread under half the prior's).
 """
 
+import contextlib
 import dataclasses
 import multiprocessing
 import sys
@@ -131,6 +132,7 @@ class FitResult:
     start_residuals: np.ndarray
     start_info: dict
     prior_weight: float = 1.0
+    converged: bool = True         # least squares met a tolerance (not the evaluation cap)
 
     def parameter_table(self) -> Dict[str, dict]:
         sd = np.sqrt(np.maximum(np.diag(self.covariance_z), 0.0))
@@ -148,6 +150,60 @@ class FitResult:
                 'pinned_by_data': bool(sd[i] < 0.5 / self.prior_weight),
             }
         return out
+
+    def with_noise(self, groups, blocks=8, systematic=None):
+        """
+        Return a copy whose covariance reflects the errors of the residuals at the optimum.
+
+        ``groups`` are slices of data rows that form one time series each (one recorded
+        signal).  The covariance from ``fit`` assumes every data row has unit variance
+        and is independent; for a recording neither holds.  Two estimates are added:
+
+        * noise: each group's rows rescaled by their own RMS at the optimum times the
+          square root of their integrated autocorrelation time, so that a smooth misfit
+          counts as few independent samples;
+        * systematic: linearised delete-one jackknifes, over ``blocks`` contiguous
+          blocks of every group and over the groups (signals, bags) themselves.  An
+          error the fit absorbs into a parameter (a biased instrument, an unmodelled
+          effect) leaves no trace in the residuals, but the signals and the phases of
+          the crimp then disagree on the parameter, and the jackknife spread measures
+          that disagreement;
+        * ``systematic`` (optional, one value per data row): a known uncertainty of the
+          residuals themselves (e.g. of a signal derived from coarse samples),
+          propagated through the linearised fit as a bias of either sign.
+        """
+        jac = np.array(self.jacobian, dtype=float)
+        n = len(self.free)
+        prior = self.prior_weight ** 2 * np.eye(n)
+        scaled = jac.copy()
+        chunks = []
+        for g in groups:
+            r = self.residuals[g]
+            if r.size == 0:
+                continue
+            sigma = max(float(np.sqrt(np.mean(r * r))), 1e-12)
+            scaled[g] = jac[g] / (sigma * np.sqrt(autocorrelation_time(r)))
+            idx = np.arange(g.start, g.stop)
+            chunks += [c for c in np.array_split(idx, min(blocks, idx.size)) if c.size]
+        cov_noise = _inverse(scaled.T @ scaled + prior)
+        whole = [np.arange(g.start, g.stop) for g in groups if g.stop > g.start]
+        cov = cov_noise + self._jackknife(chunks, prior) + self._jackknife(whole, prior)
+        if systematic is not None:
+            shift = _inverse(jac.T @ jac + prior) @ (jac.T @ np.asarray(systematic, float))
+            cov = cov + np.outer(shift, shift)
+        return dataclasses.replace(self, covariance_z=cov)
+
+    def _jackknife(self, chunks, prior):
+        """Linearised delete-one jackknife covariance of z over row ``chunks``."""
+        n = len(self.free)
+        if len(chunks) < 2:
+            return np.zeros((n, n))
+        jac = self.jacobian
+        full = jac.T @ jac + prior
+        d = np.array([_inverse(full - jac[c].T @ jac[c]) @ (jac[c].T @ self.residuals[c])
+                      for c in chunks])
+        d -= d.mean(axis=0)
+        return (len(chunks) - 1) / len(chunks) * (d.T @ d)
 
     def correlations(self, threshold=0.8):
         """Pairs of parameters whose posterior correlation exceeds ``threshold``."""
@@ -202,8 +258,23 @@ class _Evaluator:
         return np.column_stack([(res[j + 1] - base) / steps[j] for j in range(z.size)])
 
 
+@contextlib.contextmanager
+def _pool(jobs):
+    """Yield a fork pool of ``jobs`` workers (None for one), closed and joined on exit."""
+    if jobs <= 1:
+        yield None
+        return
+    ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
+    pool = ctx.Pool(jobs)
+    try:
+        yield pool
+    finally:
+        pool.close()
+        pool.join()
+
+
 def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
-        progress=None) -> FitResult:
+        progress=None, x_scale=1.0, ftol=1e-8, xtol=1e-8) -> FitResult:
     """
     Fit ``problem`` within its bounds (see the module docstring).
 
@@ -215,11 +286,7 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
     z0 = np.array([p.z(p.start) for p in problem.free])
     n_data = len(problem.residual_names)
     started = time.perf_counter()
-    pool = None
-    if jobs > 1:
-        ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
-        pool = ctx.Pool(jobs)
-    try:
+    with _pool(jobs) as pool:
         ev = _Evaluator(problem, pool, step)
 
         def fun(z):
@@ -231,19 +298,12 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
 
         r0, info0 = problem.evaluate_z(z0)
         sol = least_squares(fun, z0, jac=ev.jac, bounds=(0.0, 1.0), method='trf',
-                            x_scale=1.0, max_nfev=max_nfev, loss=loss, f_scale=1.0)
+                            x_scale=x_scale, max_nfev=max_nfev, loss=loss, f_scale=1.0,
+                            ftol=ftol, xtol=xtol)
         z = np.clip(sol.x, 0.0, 1.0)
         jac_full = ev.jac(z)
-    finally:
-        if pool:
-            pool.close()
-            pool.join()
     r, info = problem.evaluate_z(z)
-    jtj = jac_full.T @ jac_full
-    try:
-        cov = np.linalg.inv(jtj)
-    except np.linalg.LinAlgError:
-        cov = np.linalg.pinv(jtj)
+    cov = _inverse(jac_full.T @ jac_full)
     values = np.array([p.value(zi) for p, zi in zip(problem.free, z)])
     res = FitResult(free=problem.free, values=values, residuals=r[:n_data],
                     residual_names=problem.residual_names, info=info,
@@ -251,8 +311,61 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
                     evaluations=ev.evaluations + 2, status=str(sol.message),
                     wall_time_s=time.perf_counter() - started,
                     start_residuals=r0[:n_data], start_info=info0,
-                    prior_weight=problem.prior_weight)
+                    prior_weight=problem.prior_weight, converged=bool(sol.status > 0))
     return res
+
+
+def linearise(problem: Problem, *, jobs=1, step=0.01) -> FitResult:
+    """
+    Return the residuals and Jacobian at the starting values, without fitting.
+
+    For an identifiability study: ``parameter_table``, ``with_noise`` and
+    ``correlations`` of the result tell what the data would pin down there.
+    """
+    z0 = np.array([p.z(p.start) for p in problem.free])
+    n_data = len(problem.residual_names)
+    started = time.perf_counter()
+    with _pool(jobs) as pool:
+        ev = _Evaluator(problem, pool, step)
+        jac = ev.jac(z0)
+    r, info = problem.evaluate_z(z0)
+    values = np.array([p.start for p in problem.free])
+    return FitResult(free=problem.free, values=values, residuals=r[:n_data],
+                     residual_names=problem.residual_names, info=info,
+                     jacobian=jac[:n_data], covariance_z=_inverse(jac.T @ jac),
+                     evaluations=ev.evaluations + 1, status='linearised at the start',
+                     wall_time_s=time.perf_counter() - started, start_residuals=r[:n_data],
+                     start_info=info, prior_weight=problem.prior_weight)
+
+
+def _inverse(jtj):
+    try:
+        return np.linalg.inv(jtj)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(jtj)
+
+
+def autocorrelation_time(r):
+    """
+    Integrated autocorrelation time of a series, in samples (1 for white noise).
+
+    The larger of 1 + 2 sum_k rho_k, summed while the autocorrelation rho_k stays
+    positive (the initial positive sequence), and twice the lag of its first zero (the
+    decorrelation length): the second is the larger, and the safer, for the slowly
+    wandering error of a cumulative signal such as an energy.  N / tau is the number
+    of independent samples.
+    """
+    r = np.asarray(r, dtype=float)
+    r = r - r.mean()
+    n = r.size
+    var = float(r @ r)
+    if n < 3 or var <= 0.0:
+        return 1.0
+    f = np.fft.rfft(r, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n] / var
+    neg = np.flatnonzero(acf[1:] <= 0.0)
+    stop = int(neg[0]) + 1 if neg.size else n
+    return max(1.0, 1.0 + 2.0 * float(np.sum(acf[1:stop])), 2.0 * stop)
 
 
 def cost(residuals):

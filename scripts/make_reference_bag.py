@@ -73,39 +73,45 @@ DESCRIPTION = ('SYNTHETIC recording, not measured data: a tight-tolerance (rtol 
                'started 0.5 s before the trigger press; scripts/make_reference_bag.py')
 
 
-def reference_solve(tool):
-    """Solve the 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff."""
+def reference_solve(tool, *, connector=CONNECTOR, voltage_v=VOLTAGE_V, duration_s=None):
+    """
+    Solve the 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff.
+
+    ``duration_s``: stop this long after the press instead (a short recording).
+    """
     sched = InputSchedule(np.array([0.0, PRESS_S]), np.array([0.0, 1.0]),
-                          np.array([VOLTAGE_V, VOLTAGE_V]), np.array([0.0, 0.0]))
-    return simulate(tool, CONNECTOR, sched, PRESS_S + tool.solver.time_limit_s,
-                    stop_after_cutoff=AFTER_CUTOFF_S, rtol=1e-8, atol_scale=1e-8)
+                          np.array([voltage_v, voltage_v]), np.array([0.0, 0.0]))
+    end = PRESS_S + (tool.solver.time_limit_s if duration_s is None else duration_s)
+    return simulate(tool, connector, sched, end, stop_after_cutoff=AFTER_CUTOFF_S,
+                    rtol=1e-8, atol_scale=1e-8)
 
 
-def instruments(res, tool, rng):
+def instruments(res, tool, rng, noise=1.0):
     """Emulated measurements at the solve's 1 kHz samples: dict of arrays (SI, gauge)."""
     n = res.t.size
     dt = float(np.median(np.diff(res.t)))
     step = SENSOR_RANGE_PA / 2 ** SENSOR_BITS
-    p = res.x[:, S.P_CYL] + rng.normal(0.0, PRESSURE_NOISE_PA, n)
+    p = res.x[:, S.P_CYL] + noise * rng.normal(0.0, PRESSURE_NOISE_PA, n)
     p = np.clip(np.round(p / step), 0, 2 ** SENSOR_BITS - 1) * step
-    x = res.x[:, S.X_RAM] + rng.normal(0.0, POSITION_NOISE_M, n)
+    x = res.x[:, S.X_RAM] + noise * rng.normal(0.0, POSITION_NOISE_M, n)
     alpha = 1.0 - np.exp(-2.0 * np.pi * CLAMP_CUTOFF_HZ * dt)  # exact first-order hold
     cur = np.empty(n)
     acc = 0.0
     for i, c in enumerate(res.y[:, Y.CURRENT]):
         acc += alpha * (c - acc)
         cur[i] = acc
-    cur += rng.normal(0.0, CURRENT_NOISE_A, n)
-    volt = np.round((res.voltage_v + rng.normal(0.0, VOLTAGE_NOISE_V, n)) / VOLTAGE_STEP_V)
+    cur += noise * rng.normal(0.0, CURRENT_NOISE_A, n)
+    volt = np.round((res.voltage_v + noise * rng.normal(0.0, VOLTAGE_NOISE_V, n)) / VOLTAGE_STEP_V)
     return {'cylinder_pa': p, 'position_m': x, 'current_a': cur,
             'voltage_v': volt * VOLTAGE_STEP_V, 'pressure_variance': step ** 2 / 12.0
-            + PRESSURE_NOISE_PA ** 2}
+            + (noise * PRESSURE_NOISE_PA) ** 2}
 
 
-def write_reference(res, tool, meas, path, storage):
+def write_reference(res, tool, meas, path, storage, *, description=DESCRIPTION,
+                    connector=CONNECTOR, seed=SEED):
     """Write the emulated recording as a bag."""
-    meta = {'synthetic': 'true', 'description': DESCRIPTION, 'connector': CONNECTOR,
-            'seed': str(SEED), 'generator': 'scripts/make_reference_bag.py'}
+    meta = {'synthetic': 'true', 'description': description, 'connector': connector,
+            'seed': str(seed), 'generator': 'scripts/make_reference_bag.py'}
     topics = ('trigger', 'retract', 'battery_voltage', 'cylinder_pressure', 'ram',
               'motor_current')
     atm = tool.fluid.atmospheric_pressure_pa
@@ -137,6 +143,26 @@ def write_reference(res, tool, meas, path, storage):
         # the operator lets go once the logger has seen the cutoff
         rec.write_inputs(float(res.t[-1]), trigger=False)
     return rec.path
+
+
+def record(path, overrides=(), *, connector=CONNECTOR, voltage_v=VOLTAGE_V, seed=SEED,
+           duration_s=None, noise=1.0, storage='mcap'):
+    """
+    Record the reference recipe from a tool with ``overrides`` (dotted path, value).
+
+    A twin with known perturbations, for the calibration tests; ``noise`` scales every
+    instrument's noise.  Returns the bag path.
+    """
+    tool = load_tool(overrides=list(overrides))
+    res = reference_solve(tool, connector=connector, voltage_v=voltage_v,
+                          duration_s=duration_s)
+    meas = instruments(res, tool, np.random.default_rng(seed), noise=noise)
+    note = ('SYNTHETIC recording of the reference recipe (scripts/make_reference_bag.py) from '
+            'a tool with %s, %s at %g V, noise x%g' % (
+                ', '.join('%s = %g' % kv for kv in overrides) or 'the packaged parameters',
+                connector, voltage_v, noise))
+    return write_reference(res, tool, meas, path, storage, description=note,
+                           connector=connector, seed=seed)
 
 
 def write_distro_bags(tool, out, force):

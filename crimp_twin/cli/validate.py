@@ -46,22 +46,7 @@ def key_value(text):
 def add_arguments(parser):
     parser.add_argument('bag', metavar='BAG', help='rosbag2 bag folder (or .mcap / .db3 file)')
     add_params_arguments(parser)
-    parser.add_argument('--map', action='append', type=key_value, default=[],
-                        metavar='KEY=TOPIC',
-                        help='bag topic of a node topic, repeatable, e.g. '
-                             "--map trigger=/tool/trigger (keys: the node's topic names); "
-                             'a mapped topic must be in the bag')
-    parser.add_argument('--joint', action='append', type=key_value, default=[],
-                        metavar='KEY=JOINT',
-                        help='joint of a JointState topic, e.g. --joint ram=ram_joint (a '
-                             'multi-joint message without it is an error)')
-    parser.add_argument('--unit', action='append', type=key_value, default=[],
-                        metavar='KEY=UNIT',
-                        help='unit of a recorded topic: pressures %s (default pa, absolute); '
-                             'ram m or mm (position and velocity)' % ', '.join(PRESSURE_UNITS))
-    parser.add_argument('--map-file', metavar='YAML',
-                        help='topics:, joints: and units: mappings (KEY: value) in one file; '
-                             '--map, --joint and --unit override it')
+    add_mapping_arguments(parser)
     parser.add_argument('--thresholds', metavar='FILE',
                         help='limits file (default: the packaged config/validate.yaml)')
     parser.add_argument('--max-pct', action='append', type=key_value, default=[],
@@ -91,6 +76,26 @@ def add_arguments(parser):
     parser.add_argument('--node', default='crimp_twin', metavar='NAME',
                         help="--live: the sim node's name (default: %(default)s)")
     parser.add_argument('--quiet', action='store_true', help='no report on stdout')
+
+
+def add_mapping_arguments(parser):
+    """Add --map, --joint, --unit and --map-file (validate and calibrate share them)."""
+    parser.add_argument('--map', action='append', type=key_value, default=[],
+                        metavar='KEY=TOPIC',
+                        help='bag topic of a node topic, repeatable, e.g. '
+                             "--map trigger=/tool/trigger (keys: the node's topic names); "
+                             'a mapped topic must be in the bag')
+    parser.add_argument('--joint', action='append', type=key_value, default=[],
+                        metavar='KEY=JOINT',
+                        help='joint of a JointState topic, e.g. --joint ram=ram_joint (a '
+                             'multi-joint message without it is an error)')
+    parser.add_argument('--unit', action='append', type=key_value, default=[],
+                        metavar='KEY=UNIT',
+                        help='unit of a recorded topic: pressures %s (default pa, absolute); '
+                             'ram m or mm (position and velocity)' % ', '.join(PRESSURE_UNITS))
+    parser.add_argument('--map-file', metavar='YAML',
+                        help='topics:, joints: and units: mappings (KEY: value) in one file; '
+                             '--map, --joint and --unit override it')
 
 
 def load_limits(path):
@@ -282,34 +287,52 @@ def compare_live(rec, tool, args, *, limits, lead_s):
                           voltage_source=vsource, input_nan=input_nan)
 
 
+def limits_and_lead(args):
+    """Return the lead time [s] and the limits file with --max-pct / --rms-pct applied."""
+    lead, limits = load_limits(args.thresholds)
+    limits = apply_limit_options(limits, args)
+    return (lead if args.lead is None else args.lead), limits
+
+
+def check_connector(tool, name):
+    if name not in tool.connectors:
+        raise UsageError('unknown connector %r (known: %s)'
+                         % (name, ', '.join(sorted(tool.connectors))))
+
+
+def open_recording(path, args, maps, atmospheric_pa):
+    """
+    Read a bag with the topics validate needs, in SI; BagError or UsageError if unusable.
+
+    ``maps`` is ``mappings(args)``: (topics, joints, units).
+    """
+    from ..bag import reader
+    mapped, joints, units = maps
+    required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
+    required += [k for k in mapped if k not in required]
+    rec = reader.read_bag(path, mapped, required=required, stamps=args.stamps,
+                          joints=joints)
+    to_si(rec, units, atmospheric_pa)
+    factor = rec.custom_data.get('real_time_factor', '1')
+    if factor != '1':
+        raise UsageError('%s: recorded by a node at real_time_factor %s: its stamps are '
+                         'clock time, not model time; record at factor 1 to validate'
+                         % (path, factor))
+    return rec
+
+
 def body(args):
     from ..bag import BagError
     from ..bag import compare as cmp_mod
-    from ..bag import reader
     from ..bag import report
     if args.live and args.set:
         raise UsageError('--set changes the offline model; with --live the running node '
                          'is the twin: set its parameters instead')
-    lead, limits = load_limits(args.thresholds)
-    limits = apply_limit_options(limits, args)
-    if args.lead is not None:
-        lead = args.lead
+    lead, limits = limits_and_lead(args)
     tool = load_tool_args(args)
-    if args.connector not in tool.connectors:
-        raise UsageError('unknown connector %r (known: %s)'
-                         % (args.connector, ', '.join(sorted(tool.connectors))))
-    mapped, joints, units = mappings(args)
-    required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
-    required += [k for k in mapped if k not in required]
+    check_connector(tool, args.connector)
     try:
-        rec = reader.read_bag(args.bag, mapped, required=required, stamps=args.stamps,
-                              joints=joints)
-        to_si(rec, units, tool.fluid.atmospheric_pressure_pa)
-        factor = rec.custom_data.get('real_time_factor', '1')
-        if factor != '1':
-            raise UsageError('%s: recorded by a node at real_time_factor %s: its stamps are '
-                             'clock time, not model time; record at factor 1 to validate'
-                             % (args.bag, factor))
+        rec = open_recording(args.bag, args, mappings(args), tool.fluid.atmospheric_pressure_pa)
         if args.live:
             cmp = compare_live(rec, tool, args, limits=limits, lead_s=lead)
         else:
