@@ -47,11 +47,13 @@ UNIT_PCT = 1.0   # residual unit: this percentage of the signal's full scale
 TIES = (('motor.torque_constant_n_m_per_a', 'motor.back_emf_v_s_per_rad'),)
 # What a crimp recording pins down (docs/calibrate_bag.md, scripts/bag_identifiability.py);
 # {connector} is each bag's connector.
+# The seal friction is pinned alone but not beside the resistance: from a 200 Hz bag the
+# derived energy is too uncertain to tell the two apart.
 DEFAULT_FIT = (
     'motor.resistance_ohm',
     'pump.eccentric_m',
-    'pump.seal_pressure_friction_per_circumference_m',
     'connectors.{connector}.contact_position_m',
+    'connectors.{connector}.exponent',
 )
 CONNECTOR_LAW = ('contact_position_m', 'travel_to_rated_m', 'exponent')
 # The recorded current enters through the energy (its integral with the voltage): its
