@@ -30,7 +30,7 @@ help:
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
-	@echo 'make bench      venv + bench/run.py'
+	@echo 'make bench      venv + bench/run.py + bench/calibrate_bench.py (calibrate recovery and fit time)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
 
