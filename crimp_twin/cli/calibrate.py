@@ -20,9 +20,9 @@ import os
 import sys
 
 from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_float, positive_int,
-                     run_main, UsageError, voltage)
-from .validate import (add_mapping_arguments, check_connector, key_value, limits_and_lead,
-                       mappings, open_recording)
+                     run_main, UsageError)
+from .validate import (add_mapping_arguments, add_replay_arguments, check_connector,
+                       key_value, limits_and_lead, mappings, open_recording)
 
 DESCRIPTION = ("Fit the twin to recorded crimps: drive it with each bag's recorded inputs "
                'exactly as `validate` does and minimise the error of the recorded outputs '
@@ -80,19 +80,7 @@ def add_arguments(parser):
     parser.add_argument('--smooth', type=positive_float, default=None, metavar='S',
                         help='Gaussian smoothing of both sides in the fit [s] '
                              '(default: 0.05, below the pump-stroke period)')
-    parser.add_argument('--thresholds', metavar='FILE',
-                        help='limits file (default: the packaged config/validate.yaml)')
-    parser.add_argument('--max-pct', action='append', type=key_value, default=[],
-                        metavar='SIGNAL=PCT', help='limit of the max %% error of a signal')
-    parser.add_argument('--rms-pct', action='append', type=key_value, default=[],
-                        metavar='SIGNAL=PCT', help='limit of the RMS %% error of a signal')
-    parser.add_argument('--voltage', type=voltage, default=None,
-                        help='constant battery voltage in V when the bags have none')
-    parser.add_argument('--stamps', choices=('header', 'log'), default='header',
-                        help='time of stamped messages (default: %(default)s)')
-    parser.add_argument('--lead', type=positive_float, default=None, metavar='S',
-                        help='model time before the trigger press (default: from the '
-                             'limits file, 0.5 s)')
+    add_replay_arguments(parser)
     parser.add_argument('--quiet', action='store_true', help='no report on stdout')
 
 

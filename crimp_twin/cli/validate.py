@@ -47,20 +47,7 @@ def add_arguments(parser):
     parser.add_argument('bag', metavar='BAG', help='rosbag2 bag folder (or .mcap / .db3 file)')
     add_params_arguments(parser)
     add_mapping_arguments(parser)
-    parser.add_argument('--thresholds', metavar='FILE',
-                        help='limits file (default: the packaged config/validate.yaml)')
-    parser.add_argument('--max-pct', action='append', type=key_value, default=[],
-                        metavar='SIGNAL=PCT', help='limit of the max %% error of a signal')
-    parser.add_argument('--rms-pct', action='append', type=key_value, default=[],
-                        metavar='SIGNAL=PCT', help='limit of the RMS %% error of a signal')
-    parser.add_argument('--voltage', type=voltage, default=None,
-                        help='constant battery voltage in V when the bag has none')
-    parser.add_argument('--stamps', choices=('header', 'log'), default='header',
-                        help='time of stamped messages: header stamp or bag log time '
-                             '(default: %(default)s)')
-    parser.add_argument('--lead', type=positive_float, default=None, metavar='S',
-                        help='model time before the trigger press (default: from the '
-                             'limits file, 0.5 s)')
+    add_replay_arguments(parser)
     parser.add_argument('--report', metavar='PREFIX',
                         help='write PREFIX.md, PREFIX.json and PREFIX.png')
     parser.add_argument('--out', metavar='DIR',
@@ -96,6 +83,24 @@ def add_mapping_arguments(parser):
     parser.add_argument('--map-file', metavar='YAML',
                         help='topics:, joints: and units: mappings (KEY: value) in one file; '
                              '--map, --joint and --unit override it')
+
+
+def add_replay_arguments(parser):
+    """Add the limits and replay options (validate and calibrate share them)."""
+    parser.add_argument('--thresholds', metavar='FILE',
+                        help='limits file (default: the packaged config/validate.yaml)')
+    parser.add_argument('--max-pct', action='append', type=key_value, default=[],
+                        metavar='SIGNAL=PCT', help='limit of the max %% error of a signal')
+    parser.add_argument('--rms-pct', action='append', type=key_value, default=[],
+                        metavar='SIGNAL=PCT', help='limit of the RMS %% error of a signal')
+    parser.add_argument('--voltage', type=voltage, default=None,
+                        help='constant battery voltage in V when the bag has none')
+    parser.add_argument('--stamps', choices=('header', 'log'), default='header',
+                        help='time of stamped messages: header stamp or bag log time '
+                             '(default: %(default)s)')
+    parser.add_argument('--lead', type=positive_float, default=None, metavar='S',
+                        help='model time before the trigger press (default: from the '
+                             'limits file, 0.5 s)')
 
 
 def load_limits(path):
