@@ -228,6 +228,10 @@ def _bad_cases(tmp_path, tool, short_run):
         'unknown signal limit': [os.path.join(DATA, 'twin_jazzy'), '--max-pct', 'x=1'],
         'bad map key': [os.path.join(DATA, 'twin_jazzy'), '--map', 'nope=/x'],
         'bad override': [os.path.join(DATA, 'twin_jazzy'), '--set', 'gear.nope=1'],
+        'bad unit': [os.path.join(DATA, 'twin_jazzy'), '--unit', 'ram=furlong'],
+        'missing map file': [os.path.join(DATA, 'twin_jazzy'), '--map-file',
+                             str(tmp_path / 'nope.yaml')],
+        'missing joint': [os.path.join(DATA, 'twin_jazzy'), '--joint', 'ram=nope_joint'],
     }
     for storage, ext in (('mcap', 'mcap'), ('sqlite3', 'db3')):
         path = write_result_bag(short_run, tool, str(tmp_path / ('t' + storage)),
