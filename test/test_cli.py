@@ -60,12 +60,45 @@ def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
     (['--params', '/no/such.yaml'], 'cannot read'),
     (['--voltage', 'lots'], 'expected a voltage'),
     (['--json', '/no/such/dir/x.json'], 'does not exist'),
+    (['--voltage', '25'], r'--voltage: above the pack maximum 21 V \(25 V\)'),
+    (['--voltage', '-1'], 'expected a finite voltage >= 0 V'),
+    (['--json', '/dev/null'], 'not a regular file'),
+    (['--plot', '/tmp'], 'is a folder'),
 ])
 def test_crimp_user_errors_are_one_line_exit_2(argv, match, capsys):
     assert crimp_cli.main(argv + ['--time-limit', '0.5']) == 2
     err = capsys.readouterr().err.strip()
     assert match in err or __import__('re').search(match, err)
     assert len(err.splitlines()) == 1 and 'Traceback' not in err
+
+
+def test_crimp_horizon_is_bounded(capsys):
+    assert crimp_cli.main(['--time-limit', '1e9']) == 2
+    err = capsys.readouterr().err
+    assert 'longer than the 600 s the simulation allows' in err and err.count('\n') == 1
+
+
+def test_outputs_keep_their_mode_and_fifos_are_refused(tmp_path, capsys, monkeypatch):
+    js = tmp_path / 'c.json'
+    js.write_text('{}')
+    os.chmod(str(js), 0o640)
+    assert crimp_cli.main(['--json', str(js), '--quiet', '--time-limit', '0.2']) == 0
+    assert os.stat(str(js)).st_mode & 0o777 == 0o640 and json.loads(js.read_text())
+    fifo = tmp_path / 'fifo'
+    os.mkfifo(str(fifo))
+    link = tmp_path / 'link.json'
+    link.symlink_to(js)
+    from crimp_twin.model import crimp as crimp_model
+
+    def no_run(*args, **kwargs):
+        raise AssertionError('the run started before the output path was checked')
+
+    monkeypatch.setattr(crimp_model, 'run_crimp', no_run)
+    for target, words in ((fifo, 'not a regular file'), (link, 'symbolic link'),
+                          (tmp_path, 'is a folder')):
+        assert crimp_cli.main(['--json', str(target)]) == 2
+        assert words in capsys.readouterr().err
+    assert os.path.islink(str(link)) and not os.path.isfile(str(fifo))
 
 
 def test_sweep_table2_monotonic_and_outputs(tmp_path):

@@ -374,8 +374,15 @@ def test_integration_failure_is_a_fault_until_reset(rig):
     def broken(t, max_samples=None):
         raise IntegrationError('non-finite state at t = %.6f s' % t)
 
+    real_outputs = stepper.outputs
+
+    def failed_state():  # what a failed integration leaves: a latch and garbage energy
+        return dict(real_outputs(), cutoff_time_s=stepper.t, energy_j=-9.99e19)
+
     n_diag = len(probe.diagnostics)
+    n_crimps = len(node.crimps)
     stepper.step_until = broken
+    stepper.outputs = failed_state
     try:
         rig.wait_state('FAULT')
         wait_for(lambda: len(probe.diagnostics) > n_diag
@@ -383,11 +390,47 @@ def test_integration_failure_is_a_fault_until_reset(rig):
                  'an ERROR diagnostics report', timeout=5.0)
     finally:
         del stepper.step_until
+        del stepper.outputs
+    assert len(node.crimps) == n_crimps  # a FAULT is not a crimp
+    values = {kv.key: kv.value for kv in probe.diagnostics[-1].status[0].values}
+    assert values['crimps'] == str(n_crimps)
     assert 'non-finite' in probe.diagnostics[-1].status[0].message
     assert rig.reset().success
     rig.wait_state('IDLE')
     ticks = probe.counts['energy']
     wait_for(lambda: probe.counts['energy'] > ticks + 3, 'streams to resume')
+
+
+def test_operator_reports_the_nodes_crimp_energy_and_refuses_a_rejected_voltage(rig, context):
+    from crimp_twin.cli import operator
+    rig.rest()
+    node = rig.node
+    op = operator.make_operator_node(context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(op)
+    out = __import__('io').StringIO()
+    try:
+        script = operator.Script(op, ex, timeout_s=WAIT_S, retract_s=1.2, out=out)
+        results = script.run(2)
+        # each crimp's energy is the node's own figure, not a stream reading that raced
+        # the state message (issue 11: 7 of 359 crimps were under-reported by up to 54 J)
+        for (_, energy), record in zip(results, node.crimps[-2:]):
+            assert energy == pytest.approx(record.energy_j, rel=1e-5)
+        assert out.getvalue().count('crimp ') == 2
+        rejected = node.rejected_inputs
+        script = operator.Script(op, ex, timeout_s=WAIT_S, retract_s=0.1, voltage_v=25.0)
+        with pytest.raises(operator.Rejected, match='above the pack maximum 21 V'):
+            script.crimp()
+        assert node.rejected_inputs == rejected + 1
+        assert node.state == 'IDLE'  # and the trigger was never pressed
+        # leaving, the operator releases what it holds
+        op.press(op.trigger, True)
+        rig.wait_state('ADVANCING')
+        operator.release(op, ex)
+        rig.wait_state('IDLE')
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        op.destroy_node()
 
 
 def test_parameters_are_checked_when_set(rig):
@@ -511,6 +554,22 @@ def test_undeclared_and_bad_names_are_refused_at_start(context, overrides, words
     with pytest.raises(ParamError, match=words):
         SimNode(node_name='crimp_twin_typo', context=context,
                 parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+
+
+def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context, tmp_path):
+    # valid, but the orifice transition at 1e-300 Pa makes the step size underflow at 1 ms
+    import re
+    from crimp_twin.config import default_params_file
+    text = open(default_params_file(), encoding='utf-8').read()
+    text, n = re.subn(r'transition_pressure_pa: \{value: [^,]*,',
+                      'transition_pressure_pa: {value: 1.0e-300,', text)
+    assert n == 1
+    path = tmp_path / 'stiff.yaml'
+    path.write_text(text)
+    with pytest.raises(ParamError, match="'params_file': .*stiff.yaml: the model fails in its "
+                       'first 20 ms .IntegrationError: integrator step size underflow'):
+        SimNode(node_name='crimp_twin_stiff', context=context,
+                parameter_overrides=[Parameter('params_file', value=str(path))])
 
 
 @pytest.mark.parametrize('storage', ['mcap'])

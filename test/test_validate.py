@@ -103,13 +103,13 @@ def test_limit_options(capsys, tmp_path, references):
 # -- small bags for the bad-input cases ------------------------------------------------------
 
 def custom_bag(path, tool, res, *, topics=None, names=None, nan_every=0, backwards_at=None,
-               all_nan=False, write=True):
+               all_nan=False, write=True, voltage_v=18.0, ahead_s=None):
     rec = BagRecorder(str(path), topics=topics, names=names,
                       atmospheric_pa=tool.fluid.atmospheric_pressure_pa)
     with rec:
         if not write:
             return str(path)
-        rec.write_inputs(0.0, trigger=False, retract=False, voltage_v=18.0)
+        rec.write_inputs(0.0, trigger=False, retract=False, voltage_v=voltage_v)
         rec.write_inputs(0.1, trigger=True)
         for i in range(0, res.t.size, 10):
             out = result_outputs(res, i)
@@ -118,6 +118,8 @@ def custom_bag(path, tool, res, *, topics=None, names=None, nan_every=0, backwar
                 out['ram_position_m'] = float('nan')
             stamp = t - 0.05 if backwards_at is not None and i == backwards_at else None
             rec.write_outputs(t, out, stamp_s=stamp)
+        if ahead_s is not None:  # one more sample, far ahead of the others
+            rec.write_outputs(float(res.t[-1]) + ahead_s, result_outputs(res, res.t.size - 1))
     return str(path)
 
 
@@ -209,6 +211,39 @@ def test_no_such_bag(capsys, tmp_path):
     rc, _, err = run(capsys, tmp_path / 'nope')
     assert rc == 2
     assert_one_line(err, 'nope', 'no such bag')
+
+
+@pytest.mark.parametrize('volts, words', [
+    (1e6, 'above the pack maximum 21 V'), (-1.0, 'negative'), (21.5, 'above the pack')])
+def test_voltage_the_node_would_reject_is_unusable(capsys, tmp_path, tool, short_run, volts,
+                                                   words):
+    # one rule for the node, the CLI and a bag: battery.max_voltage_v of the tool
+    path = custom_bag(tmp_path / 'b', tool, short_run, voltage_v=volts)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/battery_voltage', words)
+    rc, _, err = run(capsys, path, '--voltage', '25')
+    assert rc == 2
+    assert_one_line(err, '--voltage: above the pack maximum 21 V (25 V)')
+
+
+def test_a_stamp_far_ahead_is_refused_not_simulated(capsys, tmp_path, tool, short_run):
+    path = custom_bag(tmp_path / 'b', tool, short_run, ahead_s=1e5)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, 'longer than the 600 s the offline model simulates')
+
+
+def test_report_targets_are_checked_before_the_run(capsys, tmp_path):
+    bag = os.path.join(DATA, 'twin_jazzy')
+    (tmp_path / 'r.json').mkdir()
+    rc, _, err = run(capsys, bag, '--report', tmp_path / 'r')
+    assert rc == 2
+    assert_one_line(err, 'r.json: is a folder')
+    (tmp_path / 'file').write_text('x')
+    rc, _, err = run(capsys, bag, '--out', tmp_path / 'file')
+    assert rc == 2
+    assert_one_line(err, 'exists and is not a folder')
 
 
 def test_backwards_timestamps(capsys, tmp_path, tool, short_run):

@@ -175,13 +175,16 @@ def rising_edge(t, v):
     return t[k]
 
 
-def build_schedule(rec, t0_ns, *, voltage_v=None):
+def build_schedule(rec, t0_ns, *, tool, voltage_v=None):
     """
     Build the InputSchedule of the recorded inputs, model time 0 at ``t0_ns``.
 
-    Returns (schedule, voltage source text, {topic: NaN count}).
+    A recorded voltage the node would reject (``settings.voltage_problem``: negative or
+    above ``tool.battery.max_voltage_v``) makes the bag unusable.  Returns (schedule,
+    voltage source text, {topic: NaN count}).
     """
     from ..model.simulate import InputSchedule
+    from ..node.settings import voltage_problem
     nan = {}
     events = []
     trig = rec.series['trigger']
@@ -194,9 +197,11 @@ def build_schedule(rec, t0_ns, *, voltage_v=None):
     if voltage_v is None:
         vs = rec.series['battery_voltage']
         vt, vv, nan[vs.topic] = _finite(vs, 'value', rec.path)
-        if np.any(vv < 0.0):
-            raise BagError('%s: topic %s: negative battery voltage %g V'
-                           % (rec.path, vs.topic, float(vv.min())))
+        bad = [v for v in vv if voltage_problem(tool, v)]
+        if bad:  # the node's rule for its battery_voltage input, the pack's own limit
+            raise BagError('%s: topic %s: %d unusable battery voltage reading(s), e.g. %s'
+                           % (rec.path, vs.topic, len(bad),
+                              voltage_problem(tool, bad[0])))
         events.append(('voltage', vt, vv))
         source = '%s (%d samples, %.2f-%.2f V)' % (vs.topic, vv.size, vv.min(), vv.max())
     else:
@@ -328,6 +333,12 @@ def plan(rec, *, lead_s=LEAD_S, signals=None):
     if out_end <= edge_ns:
         raise BagError('%s: topic %s: the recorded outputs end before the trigger press'
                        % (rec.path, present[0].key))
+    from ..model.simulate import MAX_T_END_S
+    span_s = (out_end - (int(edge_ns) - lead_ns)) * 1e-9
+    if span_s > MAX_T_END_S:
+        raise BagError('%s: topic %s: the recorded outputs run %.6g s past the trigger press, '
+                       'longer than the %g s the offline model simulates (a stamp far '
+                       'ahead?)' % (rec.path, present[0].key, span_s, MAX_T_END_S))
     return Plan(trigger=trig, edge_ns=int(edge_ns), present=present, missing=missing,
                 t0_ns=int(edge_ns) - lead_ns, lead_ns=lead_ns, out_end_ns=out_end)
 
@@ -366,7 +377,7 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
     """
     from ..model.simulate import simulate
     pl = plan(rec, lead_s=lead_s, signals=signals)
-    sched, vsource, input_nan = build_schedule(rec, pl.t0_ns, voltage_v=voltage_v)
+    sched, vsource, input_nan = build_schedule(rec, pl.t0_ns, tool=tool, voltage_v=voltage_v)
     t_end = (pl.out_end_ns - pl.t0_ns) * 1e-9 + 2e-3
     res = simulate(tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa)
     on = res.trigger > 0.5

@@ -18,8 +18,8 @@ import json
 import sys
 import time
 
-from .common import (add_params_arguments, atomic_write, EXIT_OK, load_tool_args,
-                     positive_float, run_main, UsageError, voltage)
+from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_OK,
+                     load_tool_args, positive_float, run_main, UsageError, voltage)
 
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
 
@@ -87,8 +87,11 @@ def _body(args):
     from ..model.crimp import run_crimp
     started = time.perf_counter()
     started_s = float(int(time.time()))  # the default bag epoch: a real date, whole seconds
+    check_output(args.json, '--json')
+    check_output(args.plot, '--plot')
     tool = load_tool_args(args)
     tool.connector(args.connector)
+    check_voltage(tool, args.voltage)
     if args.model == 'reduced':
         if args.plot or args.bag:
             raise UsageError('--plot and --bag need time series: use --model full')

@@ -14,11 +14,12 @@
 
 """``operator``: a scripted tool operator: press, wait for the cutoff, release, retract."""
 
+import signal
 import sys
 import time
 
-from .common import (EXIT_FAIL, EXIT_OK, parse_ros_cli, positive_float, positive_int,
-                     voltage)
+from .common import (EXIT_FAIL, EXIT_OK, EXIT_USAGE, parse_ros_cli, positive_float,
+                     positive_int, voltage)
 
 DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, wait for '
                'CUTOFF, release, hold the release trigger, repeat. Prints the time of each '
@@ -28,6 +29,17 @@ DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, w
 
 class OperatorTimeout(Exception):
     """The tool did not reach the awaited state in time."""
+
+
+class Rejected(Exception):
+    """The sim refused an input the operator sent (a user error: exit status 2)."""
+
+
+class Terminated(Exception):
+    """SIGTERM: end like SIGINT, releasing the triggers first."""
+
+
+DIAGNOSTICS_SUFFIX = ': real-time model'  # the sim's status name: '<node fqn>: real-time model'
 
 
 def add_arguments(parser):
@@ -40,16 +52,18 @@ def add_arguments(parser):
                         help='how long to hold the release trigger after each crimp '
                              '(default: %(default)s)')
     parser.add_argument('--voltage', type=voltage, default=None, metavar='V',
-                        help='publish this battery voltage before each crimp')
+                        help='publish this battery voltage before each crimp (the sim '
+                             'refuses one above its pack maximum: exit status 2)')
 
 
 def make_operator_node(context=None):
     """Return the operator node: command publishers and state/energy subscriptions."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.node import Node
     from rclpy.qos import qos_profile_sensor_data
     from std_msgs.msg import Bool, Float64, String
 
-    from ..node.sim_node import COMMAND_QOS, STATE_QOS
+    from ..node.sim_node import COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
 
     class OperatorNode(Node):
         """Publishes the operator's inputs; remembers the latest state and energy."""
@@ -63,8 +77,14 @@ def make_operator_node(context=None):
             self.state_ns = 0
             self.energy = None
             self.energy_count = 0
+            self.diag = None  # the sim's latest diagnostics values, {key: text}
+            self.diag_count = 0
+            ns = self.get_namespace().rstrip('/')
+            self._diag_prefix = ns + '/'
             self.create_subscription(String, 'tool_state', self._on_state, STATE_QOS)
             self.create_subscription(Float64, 'energy', self._on_energy, qos_profile_sensor_data)
+            self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                     DIAGNOSTICS_QOS)
 
         def now_ns(self):
             return self.get_clock().now().nanoseconds
@@ -76,6 +96,20 @@ def make_operator_node(context=None):
         def _on_energy(self, msg):
             self.energy = msg.data
             self.energy_count += 1
+
+        def _on_diagnostics(self, msg):
+            for status in msg.status:
+                name = status.name
+                # the twin in this namespace (not one in a namespace below it)
+                if (name.endswith(DIAGNOSTICS_SUFFIX) and name.startswith(self._diag_prefix)
+                        and '/' not in name[len(self._diag_prefix):]):
+                    self.diag = {kv.key: kv.value for kv in status.values}
+                    self.diag_count += 1
+
+        def release(self):
+            """Release both triggers (best effort: before leaving, whatever the reason)."""
+            self.press(self.trigger, False)
+            self.press(self.retract, False)
 
         def press(self, publisher, value):
             publisher.publish(Bool(data=bool(value)))
@@ -123,15 +157,47 @@ class Script:
         node.press(node.retract, False)
         self.wait('IDLE', lambda: node.state == 'IDLE')
 
+    def set_voltage(self):
+        """
+        Publish ``--voltage`` and wait for the sim to report it in force.
+
+        Rejected on a rejection the sim counts (e.g. above its pack maximum): the sim's
+        tool file, not this process, holds the limit.
+        """
+        node = self.node
+        self.wait('a diagnostics report of the sim', lambda: node.diag is not None)
+        rejected = int(node.diag.get('rejected_inputs', '0'))
+        node.voltage.publish(convert_float(self.voltage_v))
+
+        def settled():
+            diag = node.diag
+            if int(diag.get('rejected_inputs', '0')) > rejected:
+                raise Rejected('the sim rejected --voltage %g: %s'
+                               % (self.voltage_v, diag.get('last_rejection', '')))
+            # (diagnostics print 6 significant digits)
+            return abs(float(diag.get('voltage_v', 'nan')) - self.voltage_v) <= (
+                1e-5 * max(abs(self.voltage_v), 1.0))
+
+        self.wait('the sim to report %g V in force' % self.voltage_v, settled)
+
     def crimp(self):
-        """Run one crimp; return (time_s, energy_j)."""
+        """
+        Run one crimp; return (time_s, energy_j).
+
+        The energy is the sim's own figure for the crimp (diagnostics
+        ``last_crimp_energy_j``: energy at the end of the cutoff tick minus at the press)
+        when its report arrives before the crimp's end, else the ``energy`` stream's rise:
+        the largest reading by the end of the crimp (energy never falls, and best-effort
+        readings can arrive after the reliable CUTOFF state) minus the one before the
+        press.
+        """
         node = self.node
         if self.voltage_v is not None:
-            node.voltage.publish(convert_float(self.voltage_v))
-            self.spin_for(0.05)
+            self.set_voltage()
         count = node.energy_count
         self.wait('an energy reading', lambda: node.energy_count > count)
         e_press = node.energy
+        crimps_before = self._diag_crimps()
         t_press = node.now_ns()
         node.press(node.trigger, True)
         self.wait('CUTOFF', lambda: node.state in ('CUTOFF', 'FAULT'))
@@ -142,13 +208,33 @@ class Script:
         self.wait('an energy reading after CUTOFF', lambda: node.energy_count > count)
         e_cut = node.energy
         node.press(node.trigger, False)
-        self.wait('IDLE after releasing the trigger', lambda: node.state == 'IDLE')
+        e_cut = self._wait_max_energy(e_cut, 'IDLE after releasing the trigger',
+                                      lambda: node.state == 'IDLE')
         node.press(node.retract, True)
-        self.wait('RETRACTING', lambda: node.state == 'RETRACTING')
+        e_cut = self._wait_max_energy(e_cut, 'RETRACTING', lambda: node.state == 'RETRACTING')
         self.spin_for(self.retract_s)
         node.press(node.retract, False)
         self.wait('IDLE after the retract', lambda: node.state == 'IDLE')
-        return (t_cut - t_press) * 1e-9, e_cut - e_press
+        energy = e_cut - e_press
+        if crimps_before is not None and self._diag_crimps() == crimps_before + 1:
+            energy = float(node.diag['last_crimp_energy_j'])
+        return (t_cut - t_press) * 1e-9, energy
+
+    def _diag_crimps(self):
+        diag = self.node.diag
+        return int(diag['crimps']) if diag and 'crimps' in diag else None
+
+    def _wait_max_energy(self, e_max, what, predicate):
+        node = self.node
+        seen = [e_max]
+
+        def done():
+            if node.energy is not None:
+                seen.append(node.energy)
+            return predicate()
+
+        self.wait(what, done)
+        return max(seen)
 
     def run(self, crimps):
         """Connect and run ``crimps`` crimps, printing each; return [(time_s, energy_j)]."""
@@ -176,8 +262,12 @@ def main(argv=None):
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    rclpy.init(args=[prog] + argv)
+    from rclpy.signals import SignalHandlerOptions
+    # own signal handling: the context must outlive SIGINT / SIGTERM to release the triggers
+    rclpy.init(args=[prog] + argv, signal_handler_options=SignalHandlerOptions.NO)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     node = None
+    executor = None
     try:
         node = make_operator_node()
         executor = SingleThreadedExecutor()
@@ -190,16 +280,37 @@ def main(argv=None):
                   % (sum(r[0] for r in results) / len(results),
                      sum(r[1] for r in results) / len(results), len(results)))
         return EXIT_OK
+    except Rejected as exc:
+        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        return EXIT_USAGE
     except OperatorTimeout as exc:
         print('%s: error: %s' % (prog, exc), file=sys.stderr)
         return EXIT_FAIL
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (KeyboardInterrupt, Terminated, ExternalShutdownException):
         print('%s: interrupted' % prog, file=sys.stderr)
         return 130
     finally:
+        signal.signal(signal.SIGTERM, previous)
         if node is not None:
+            if executor is not None and rclpy.ok():
+                release(node, executor)
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
+def release(node, executor, linger_s=0.2):
+    """Release both triggers, and spin a moment so the reliable messages go out."""
+    try:
+        node.release()
+        end = time.monotonic() + linger_s
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+    except (KeyboardInterrupt, Terminated):
+        pass  # a second signal: leave now
 
 
 if __name__ == '__main__':

@@ -18,6 +18,7 @@ import signal
 import sys
 
 from .common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message
+from ..config import clip
 from ..model.params import ParamError
 
 DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
@@ -64,7 +65,7 @@ def run(prog, argv, description, managed=False):
         executor.add_node(node)
         executor.spin()
     except ParamError as exc:
-        print('%s: error: %s' % (prog, exc), file=sys.stderr)
+        print('%s: error: %s' % (prog, clip(exc, 1000)), file=sys.stderr)
         return EXIT_USAGE
     except (KeyboardInterrupt, ExternalShutdownException):
         pass  # SIGINT or SIGTERM: destroy_node closes a recording as complete

@@ -16,11 +16,10 @@
 
 import csv
 import json
-import os
 import sys
 import time
 
-from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_int, run_main, UsageError)
+from .common import (atomic_write, check_output, EXIT_FAIL, EXIT_OK, positive_int, run_main)
 
 DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
                'connector, in parallel on dask; report energy, crimp time, mean torque and crimps '
@@ -90,9 +89,8 @@ def _body(args):
             apply_overrides(doc, d['overrides'])
     connector = args.connector or connector
     ToolParams.from_mapping(doc).connector(connector)
-    for path in (args.json, args.csv, args.plot):
-        if path and path != '-' and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
-            raise UsageError('%s: folder does not exist' % path)
+    for option, path in (('--json', args.json), ('--csv', args.csv), ('--plot', args.plot)):
+        check_output(path, option)
     start = time.perf_counter()
     rows = run_sweep(doc, connector, designs, jobs=args.jobs, scheduler=args.scheduler,
                      model=args.model, progress=sys.stderr if sys.stderr.isatty() else None)

@@ -18,8 +18,8 @@ import math
 import os
 import sys
 
-from .common import (add_params_arguments, atomic_write, EXIT_FAIL, EXIT_OK, load_tool_args,
-                     positive_float, run_main, UsageError, voltage)
+from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_FAIL,
+                     EXIT_OK, load_tool_args, positive_float, run_main, UsageError, voltage)
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max % error and '
@@ -213,16 +213,33 @@ def to_si(rec, units, atmospheric_pa):
                                        + (atmospheric_pa if gauge else 0.0))
 
 
+REPORT_EXTENSIONS = ('.md', '.json', '.png')
+
+
+def report_prefix(args):
+    """Return the report files' path prefix (or None), checked before any work."""
+    if args.out:
+        if os.path.lexists(args.out) and not os.path.isdir(args.out):
+            raise UsageError('--out %s: exists and is not a folder' % args.out)
+        prefix = os.path.join(args.out, 'validate')
+        if not os.path.isdir(args.out):
+            check_output(args.out, '--out')  # its parent must exist and be writable
+            return prefix
+    else:
+        prefix = args.report
+    for ext in REPORT_EXTENSIONS if prefix else ():
+        check_output(prefix + ext, '--out' if args.out else '--report')
+    return prefix
+
+
 def write_reports(cmp, args):
     from ..bag import report
+    prefix = report_prefix(args)
     if args.out:
         try:
             os.makedirs(args.out, exist_ok=True)
         except OSError as exc:
             raise UsageError('--out %s: %s' % (args.out, exc.strerror)) from None
-        prefix = os.path.join(args.out, 'validate')
-    else:
-        prefix = args.report
     if not prefix:
         return []
     written = []
@@ -232,7 +249,7 @@ def write_reports(cmp, args):
         fh.write(report.to_json(cmp))
     with atomic_write(prefix + '.png', 'wb') as fh:
         report.plot(cmp, fh)
-    written += [prefix + ext for ext in ('.md', '.json', '.png')]
+    written += [prefix + ext for ext in REPORT_EXTENSIONS]
     return written
 
 
@@ -261,7 +278,8 @@ def compare_live(rec, tool, args, *, limits, lead_s):
     except ImportError as exc:
         raise UsageError('--live needs rclpy (%s)' % exc) from None
     pl = cmp_mod.plan(rec, lead_s=lead_s)
-    sched, vsource, input_nan = cmp_mod.build_schedule(rec, pl.t0_ns, voltage_v=args.voltage)
+    sched, vsource, input_nan = cmp_mod.build_schedule(rec, pl.t0_ns, tool=tool,
+                                                       voltage_v=args.voltage)
     context = rclpy.Context()
     rclpy.init(context=context, args=['validate'])
     try:
@@ -333,8 +351,10 @@ def body(args):
     if args.live and args.set:
         raise UsageError('--set changes the offline model; with --live the running node '
                          'is the twin: set its parameters instead')
+    report_prefix(args)  # a bad report path is refused before the bag is read
     lead, limits = limits_and_lead(args)
     tool = load_tool_args(args)
+    check_voltage(tool, args.voltage)
     check_connector(tool, args.connector)
     try:
         rec = open_recording(args.bag, args, mappings(args), tool.fluid.atmospheric_pressure_pa)

@@ -28,6 +28,12 @@ from .rhs import outputs_into
 from .states import E, N_ELECTRONICS, N_OUTPUTS, N_STATES, P, S, V, Y
 
 
+# Longest run [s of model time]: a result holds ~0.6 MB per second at the 1 kHz output
+# period, so 600 s (fifty crimps of 11 s) stays under 0.4 GB (issue 11: 1e9 s asked for
+# terabytes and failed with a MemoryError).
+MAX_T_END_S = 600.0
+
+
 class IntegrationError(RuntimeError):
     """The integrator could not continue (step size underflow or non-finite state)."""
 
@@ -187,6 +193,9 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     """
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
         raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
+    if t_end > MAX_T_END_S:
+        raise ParamError('a run of %g s is longer than the %g s the simulation allows'
+                         % (t_end, MAX_T_END_S))
     prm = pack(tool, connector, cutoff_pressure_pa)
     if bench is not None:
         bench.apply(prm)

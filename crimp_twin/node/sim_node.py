@@ -45,7 +45,7 @@ from std_srvs.srv import Trigger
 
 from . import convert, realtime, settings
 from .. import streams
-from ..config import default_params_file, load_tool
+from ..config import clip, default_params_file, load_tool
 from ..model.params import ParamError
 from ..model.simulate import IntegrationError
 from ..model.stepper import Stepper
@@ -160,7 +160,12 @@ class SimNode(Node):
         self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
                                % (tool.name, self.connector, voltage,
                                   self.cutoff_pressure_pa / 1e5))
-        warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
+        try:
+            warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
+        except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
+            raise ParamError("parameter 'params_file': %s: the model fails in its first "
+                             '20 ms (%s: %s)' % (path or default_params_file(),
+                                                 type(exc).__name__, clip(exc))) from None
         self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
                                cutoff_pressure_pa=self.cutoff_pressure_pa)
         self.sample_period_s = self.stepper.sample_period_s
@@ -470,7 +475,8 @@ class SimNode(Node):
         out = self.stepper.outputs()
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._published_t = out['t']
-        self._note_crimp(out)
+        if self.fault is None:  # the state of a failed integration is no crimp
+            self._note_crimp(out)
         state = realtime.tool_state(out, self.fault is not None)
         if self.fault is None:
             self._publish_streams(out)
