@@ -62,3 +62,24 @@ def test_unwritable_cache_is_not_an_error(tmp_path):
                          text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == 'True'
+
+
+def test_cache_pruner_removes_only_its_own_marked_folders(tmp_path):
+    """Stale folders this module made go; a user's crimp_twin-* folders stay (issue 11)."""
+    from crimp_twin.model._jit import MARKER
+    cache = tmp_path / 'cache'
+    stale = cache / 'crimp_twin-0123456789abcdef'
+    users = [cache / 'crimp_twin-data', cache / 'crimp_twin-fedcba9876543210']
+    for folder in [stale] + users:
+        folder.mkdir(parents=True)
+        (folder / 'keep.txt').write_text('x')
+    (stale / MARKER).write_text('')
+    env = dict(os.environ, PYTHONPATH=REPO, NUMBA_CACHE_DIR=str(cache))
+    code = 'import crimp_twin.model._jit as j; print(j._FOLDER)\n'
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    made = out.stdout.strip()
+    assert os.path.isfile(os.path.join(made, MARKER))
+    assert not stale.exists()
+    assert all((folder / 'keep.txt').is_file() for folder in users)

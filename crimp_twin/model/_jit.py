@@ -24,10 +24,16 @@ Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python (the reference
 
 import hashlib
 import os
+import re
 import shutil
 import tempfile
 
 import numba
+
+# Written into every cache folder this module makes: the pruner removes only folders that
+# hold it, never a user's folder that happens to be named crimp_twin-* (issue 11).
+MARKER = 'CRIMP_TWIN_NUMBA_CACHE'
+_TAG = re.compile(r'crimp_twin-[0-9a-f]{16}$')
 
 
 def _source_hash():
@@ -68,14 +74,27 @@ def _cache_folder():
                       os.path.join(tempfile.gettempdir(), 'crimp_twin_numba_%d' % os.getuid(),
                                    tag)]
     for target in candidates:
-        if _writable(target):
+        if _writable(target) and _mark(target):
             _prune_stale(target)
             return target
     return None
 
 
+def _mark(folder):
+    """Mark ``folder`` as made by this module (idempotent); False if it cannot be."""
+    path = os.path.join(folder, MARKER)
+    if os.path.isfile(path):
+        return True
+    try:
+        with open(path, 'w', encoding='utf-8') as fh:
+            fh.write('numba cache of crimp_twin; removed when the model sources change\n')
+    except OSError:
+        return False
+    return True
+
+
 def _prune_stale(target):
-    """Remove cache folders of older sources beside ``target`` (best effort)."""
+    """Remove this module's cache folders of older sources beside ``target`` (best effort)."""
     parent = os.path.dirname(target)
     try:
         names = os.listdir(parent)
@@ -83,7 +102,8 @@ def _prune_stale(target):
         return
     for name in names:
         path = os.path.join(parent, name)
-        if name.startswith('crimp_twin-') and path != target:
+        if (_TAG.match(name) and path != target and not os.path.islink(path)
+                and os.path.isfile(os.path.join(path, MARKER))):
             shutil.rmtree(path, ignore_errors=True)
 
 
