@@ -37,7 +37,7 @@ from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ParamError
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import realtime, settings
-from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS
+from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS, WITH_MESSAGE_INFO
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
 import rclpy
@@ -348,6 +348,7 @@ def test_trigger_flood_does_not_stall_the_model_clock(rig):
     node = rig.node
     ticks, received, t_model = (node.stats.total.ticks, node.inputs_received,
                                 node.stepper.t)
+    lost = node.input_gaps[realtime.TRIGGER].lost
     msgs = [Bool(data=bool(i % 2)) for i in range(100)]
     start = time.monotonic()
     for burst in range(100):  # 10,000 messages in about a second
@@ -364,6 +365,12 @@ def test_trigger_flood_does_not_stall_the_model_clock(rig):
     assert len(node.inputs) <= node.inputs.limit
     rig.settle()
     rig.wait_state('IDLE')
+    if WITH_MESSAGE_INFO:  # every message sent was either taken or counted as lost
+        gaps = node.input_gaps[realtime.TRIGGER]
+        wait_for(lambda: (node.inputs_received - received) + (gaps.lost - lost) == 10001,
+                 'received + lost = sent (%d + %d)' % (node.inputs_received - received,
+                                                       gaps.lost - lost), timeout=5.0)
+        assert node.diagnostic_values()['inputs_lost'] >= gaps.lost - lost
 
 
 def test_integration_failure_is_a_fault_until_reset(rig):
@@ -713,6 +720,35 @@ def test_tick_stats_late_definition():
     assert window.late == 3 and stats.window.ticks == 0
 
 
+def test_missed_periods_are_counted_not_ticks():
+    stats = realtime.TickStats()
+    # at 1 kHz a tick 3.5 ms late stands for three periods that never ran
+    assert stats.record(lateness_s=0.0035, period_s=0.001, reached=True, lag_s=0.0,
+                        backlog_s=0.0)
+    stats.record(lateness_s=0.0002, period_s=0.001, reached=True, lag_s=0.0, backlog_s=0.0)
+    assert (stats.total.ticks, stats.total.missed, stats.total.late) == (2, 3, 1)
+    assert realtime.missed_periods(0.0, 0.01) == 0
+    assert realtime.missed_periods(0.01, 0.01) == 1
+
+
+def test_sequence_gaps_count_lost_messages_per_publisher():
+    gaps = realtime.SequenceGaps(sources=2)
+    assert [gaps.see('a', n) for n in (1, 2, 5, 6)] == [0, 0, 2, 0]
+    assert gaps.see('b', 10) == 0 and gaps.see('b', 13) == 2
+    assert gaps.see('a', 1) == 0  # a publisher restarted: counted afresh
+    assert gaps.lost == 4
+    gaps.see('c', 1)  # a third source: the oldest is forgotten
+    assert len(gaps._last) == 2
+
+
+def test_log_throttle_holds_a_flood_and_says_how_much():
+    throttle = realtime.LogThrottle(period_s=5.0, burst=2)
+    allowed = [throttle.allow(0.1 * i) for i in range(10)]  # 10 lines in one second
+    assert allowed == [0, 0] + [None] * 8
+    assert throttle.allow(5.5) == 8  # the next window's first line reports the held ones
+    assert throttle.allow(5.6) == 0
+
+
 @pytest.mark.parametrize('rate, rtf, lag, ok', [
     (100.0, 1.0, 0.1, True), (100.0, 4.0, 0.08, True), (100.0, 10.0, 0.1, False),
     (1000.0, 1.0, 0.002, True), (0.5, 1.0, 5.0, False), (100, 1, 1, True),
@@ -768,12 +804,19 @@ def test_under_use_sim_time_the_model_follows_clock(context):
         Parameter('use_sim_time', value=True), Parameter('real_time_factor', value=4.0)])
     feeder = Node('clock_feeder', context=context)
     clock_pub = feeder.create_publisher(Clock, '/clock', 10)
+    reports = []
+    feeder.create_subscription(DiagnosticArray, '/diagnostics', lambda m: reports.extend(
+        s for s in m.status if 'crimp_twin_simtime' in s.name), 10)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(node)
+    ex.add_node(feeder)
     thread = threading.Thread(target=ex.spin, daemon=True)
     thread.start()
     try:
         wait_for(lambda: clock_pub.get_subscription_count() > 0, 'the /clock subscription')
+        # while no /clock arrives the model waits, and says so
+        wait_for(lambda: reports and reports[-1].level == DiagnosticStatus.WARN
+                 and 'no /clock received' in reports[-1].message, 'a WARN without /clock')
         assert node.stats.total.ticks == 0  # no /clock yet: no ticks
         start_ns = 1000 * 10**9
         for i in range(151):  # 1.5 s of simulated time in 10 ms steps

@@ -21,8 +21,8 @@ import json
 import math
 import sys
 
-from .common import (ArgumentParser, atomic_write, EXIT_OK, load_tool_args, nonneg_float,
-                     positive_float, run_main, voltage)
+from .common import (ArgumentParser, atomic_write, check_output, check_voltage, EXIT_OK,
+                     load_tool_args, nonneg_float, positive_float, run_main, voltage)
 
 DESCRIPTION = ("Run one of the paper's subsystem experiments on the twin: motor (Figs. 7-8), "
                'pump (Figs. 9-10) or cylinder (Fig. 11).')
@@ -149,7 +149,10 @@ def write_csv(result, fh):
 
 
 def _body(args):
+    for option in ('json', 'csv', 'plot'):
+        check_output(getattr(args, option, None), '--' + option)
     tool = load_tool_args(args)
+    check_voltage(tool, args.voltage)
     result = run_rig(tool, args)
     if args.json:
         with atomic_write(args.json) as fh:

@@ -148,6 +148,7 @@ class TickCounters:
 
     def __init__(self):
         self.ticks = 0
+        self.missed = 0
         self.late = 0
         self.skips = 0
         self.skipped_s = 0.0
@@ -164,8 +165,9 @@ class TickCounters:
     def lag_mean_s(self):
         return self.lag_sum_s / self.ticks if self.ticks else 0.0
 
-    def add(self, *, late, lateness_s, lag_s, backlog_s, skipped_s):
+    def add(self, *, late, lateness_s, lag_s, backlog_s, skipped_s, missed=0):
         self.ticks += 1
+        self.missed += int(missed)
         self.late += int(late)
         self.lag_sum_s += lag_s
         self.lag_max_s = max(self.lag_max_s, lag_s)
@@ -183,6 +185,8 @@ class TickStats:
     A tick is *late* when its callback started more than one timer period after the
     time the timer was due (``lateness_s > period_s``), or when the model could not
     reach the tick's target time within the tick (``reached`` false, or a jump ahead).
+    A timer that falls behind skips the periods it missed and runs once (rcl's rule);
+    ``missed_periods`` counts those skipped periods, which never become ticks.
     ``lag_s`` is how far the model state trails the clock-derived model time when the
     tick publishes; ``backlog_s`` how far it trailed when the tick began.
     """
@@ -194,12 +198,74 @@ class TickStats:
     def record(self, *, lateness_s, period_s, reached, lag_s, backlog_s, skipped_s=0.0):
         """Count one tick; return True if it was late."""
         late = lateness_s > period_s or not reached or skipped_s > 0.0
+        missed = missed_periods(lateness_s, period_s)
         for acc in (self.total, self.window):
             acc.add(late=late, lateness_s=lateness_s, lag_s=lag_s, backlog_s=backlog_s,
-                    skipped_s=skipped_s)
+                    skipped_s=skipped_s, missed=missed)
         return late
 
     def roll_window(self):
         """Return the counters since the previous call and start a new window."""
         window, self.window = self.window, TickCounters()
         return window
+
+
+def missed_periods(lateness_s, period_s):
+    """Timer periods that passed without a tick, for a tick ``lateness_s`` after it was due."""
+    return int(math.floor(lateness_s / period_s + 1e-9)) if lateness_s > 0.0 else 0
+
+
+class SequenceGaps:
+    """
+    Messages lost between publishers and a subscription, from their sequence numbers.
+
+    Each publisher numbers its messages 1, 2, 3, ... (rmw ``publication_sequence_number``);
+    a jump from n to n + k means k - 1 messages never reached the callback (a full
+    subscription queue under a flood, or a lossy network).  ``see`` returns how many were
+    lost before this one.  A number that does not rise starts that publisher afresh; at
+    most ``sources`` publishers are remembered (the oldest is forgotten).
+    """
+
+    def __init__(self, sources=64):
+        self.sources = int(sources)
+        self.lost = 0
+        self._last = {}
+
+    def see(self, source, sequence):
+        """Note message ``sequence`` of publisher ``source``; return the messages lost."""
+        last = self._last.pop(source, None)
+        self._last[source] = sequence
+        if len(self._last) > self.sources:
+            del self._last[next(iter(self._last))]
+        if last is None or sequence <= last:
+            return 0
+        lost = sequence - last - 1
+        self.lost += lost
+        return lost
+
+
+class LogThrottle:
+    """
+    At most ``burst`` log lines per ``period_s`` for one kind of event; say what was held.
+
+    ``allow(now_s)`` returns None when the line is to be suppressed, else the number of
+    lines suppressed since the last one allowed (to be appended to it).
+    """
+
+    def __init__(self, period_s=5.0, burst=5):
+        self.period_s = float(period_s)
+        self.burst = int(burst)
+        self.suppressed = 0
+        self._window_start = -math.inf
+        self._in_window = 0
+
+    def allow(self, now_s):
+        if now_s - self._window_start >= self.period_s:
+            self._window_start = now_s
+            self._in_window = 0
+        if self._in_window >= self.burst:
+            self.suppressed += 1
+            return None
+        self._in_window += 1
+        held, self.suppressed = self.suppressed, 0
+        return held

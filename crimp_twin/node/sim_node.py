@@ -58,6 +58,16 @@ WARN_HOLD_S = 5.0
 WARN_THROTTLE_S = 5.0
 # Late ticks in one diagnostics window above this share make the status WARN [%].
 LATE_WARN_PERCENT = 1.0
+# State-change and reset log lines: at most LOG_BURST per LOG_PERIOD_S, then a count.
+LOG_PERIOD_S = 5.0
+LOG_BURST = 5
+# rclpy (Iron and newer) passes the rmw message info, with the publishers' sequence
+# numbers, to a two-argument callback: the node counts the input messages lost with it.
+try:
+    from rclpy.subscription import Subscription as _Subscription
+    WITH_MESSAGE_INFO = hasattr(_Subscription.CallbackType, 'WithMessageInfo')
+except (ImportError, AttributeError):
+    WITH_MESSAGE_INFO = False
 
 COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -174,9 +184,11 @@ class SimNode(Node):
 
         self.inputs = realtime.InputQueue(self.sample_period_s, voltage_v=voltage)
         self.stats = realtime.TickStats()
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.fault = None
         self.state = None
         self.inputs_received = 0
+        self.input_gaps = {kind: realtime.SequenceGaps() for kind in realtime.INPUTS}
         self.rejected_inputs = 0
         self.last_rejection = ''
         self.crimps = []
@@ -187,9 +199,11 @@ class SimNode(Node):
         self._press_stamp_ns = None
         self._last_cutoff_s = None
         self._warn_until = 0.0
+        self._log_state = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
+        self._log_reset = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
+        self._diag_steady_ns = self._steady_now_ns()
         self._last_clock_ns = 0
         self._anchor_stale = True
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.model_clock = realtime.ModelClock(self.get_clock().now().nanoseconds,
                                                self.stepper.t, self._effective_rtf())
         self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
@@ -208,12 +222,14 @@ class SimNode(Node):
         self._pub_joints = pub(convert.JointState, 'joint_states', stream)
         self._pub_state = pub(convert.String, 'tool_state', STATE_QOS)
         self._pub_diag = pub(convert.DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
-        self._entities += [
-            self.create_subscription(Bool, 'trigger', self._on_trigger, COMMAND_QOS),
-            self.create_subscription(Bool, 'retract', self._on_retract, COMMAND_QOS),
-            self.create_subscription(Float64, 'battery_voltage', self._on_voltage, COMMAND_QOS),
-            self.create_service(Trigger, '~/reset', self._on_reset),
-        ]
+        for msg_type, topic, callback in ((Bool, 'trigger', self._on_trigger),
+                                          (Bool, 'retract', self._on_retract),
+                                          (Float64, 'battery_voltage', self._on_voltage)):
+            if WITH_MESSAGE_INFO:
+                callback = self._counting(callback)
+            self._entities.append(self.create_subscription(msg_type, topic, callback,
+                                                           COMMAND_QOS))
+        self._entities.append(self.create_service(Trigger, '~/reset', self._on_reset))
 
     def _publisher(self, msg_type, topic, qos):
         publisher = self.create_publisher(msg_type, topic, qos)
@@ -224,6 +240,7 @@ class SimNode(Node):
         """Start stepping and publishing; the model carries on from the state it holds."""
         self._active = True
         self._anchor_stale = True  # the model clock restarts at the held model time
+        self._diag_steady_ns = self._steady_now_ns()
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
         # diagnostics on the steady clock: reported even while a simulated clock stands
@@ -382,6 +399,31 @@ class SimNode(Node):
             return self.stepper.t  # held: applies from the first sample after activation
         return self.model_clock.model_time(self.get_clock().now().nanoseconds)
 
+    def _steady_now_ns(self):
+        return self._steady.now().nanoseconds
+
+    def _counting(self, callback):
+        """Wrap an input callback to count the messages lost before each one."""
+        kind = {self._on_trigger: realtime.TRIGGER, self._on_retract: realtime.RETRACT,
+                self._on_voltage: realtime.VOLTAGE}[callback]
+        gaps = self.input_gaps[kind]
+
+        def with_info(msg, info):
+            gid = info.get('publisher_gid') if isinstance(info, dict) else None
+            seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
+            if gid is not None and seq and seq < 2**63:  # (0 or 2**64-1: unsupported)
+                lost = gaps.see(bytes(gid.get('data', b'')), seq)
+                if lost:
+                    self._warn_until = time.monotonic() + WARN_HOLD_S
+                    self.get_logger().warning(
+                        '%d %s message(s) lost before this one (%d in total): the input '
+                        'queue overflowed or the network dropped them' % (lost, kind,
+                                                                          gaps.lost),
+                        throttle_duration_sec=WARN_THROTTLE_S)
+            callback(msg)
+
+        return with_info
+
     def _on_trigger(self, msg):
         self.inputs_received += 1
         self.inputs.put(realtime.TRIGGER, msg.data, self._model_now())
@@ -521,11 +563,17 @@ class SimNode(Node):
             stamp, frame, streams.battery_fields(out, self.tool.battery)))
         self._pub_joints.publish(convert.joint_states(stamp, frame, streams.joint_fields(out)))
 
+    def _log_limited(self, throttle, text):
+        held = throttle.allow(time.monotonic())
+        if held is not None:
+            self.get_logger().info(text + (' (%d similar lines held back)' % held
+                                           if held else ''))
+
     def _publish_state(self, state):
         if state == self.state:
             return
         if self.state is not None:
-            self.get_logger().info('%s -> %s' % (self.state, state))
+            self._log_limited(self._log_state, '%s -> %s' % (self.state, state))
         self.state = state
         self._pub_state.publish(convert.string(state))
         self._record('write_state', self.stepper.t, state)
@@ -544,7 +592,7 @@ class SimNode(Node):
         self._publish_state(realtime.tool_state(self.stepper.outputs()))
         response.success = True
         response.message = 'model reset at model time %.3f s' % self.stepper.t
-        self.get_logger().info(response.message)
+        self._log_limited(self._log_reset, response.message)
         return response
 
     def diagnostic_values(self):
@@ -557,6 +605,7 @@ class SimNode(Node):
             'real_time_factor': self._effective_rtf(),
             'use_sim_time': self._sim_time(),
             'publish_rate_hz': self.pacing.publish_rate_hz,
+            'missed_periods': total.missed,
             'voltage_v': self.inputs.latest[realtime.VOLTAGE],
             'cutoff_pressure_bar': self.stepper.cutoff_pressure_pa / 1e5,
             'ticks': total.ticks,
@@ -568,6 +617,10 @@ class SimNode(Node):
             'jump_aheads': total.skips,
             'jumped_s': total.skipped_s,
             'inputs_received': self.inputs_received,
+            'inputs_lost': sum(g.lost for g in self.input_gaps.values()),
+            'inputs_lost_by_topic': ' '.join('%s=%d' % (k, g.lost)
+                                             for k, g in self.input_gaps.items()),
+            'input_queue_overflows': self.inputs.dropped,
             'rejected_inputs': self.rejected_inputs,
             'last_rejection': self.last_rejection,
             'crimps': len(self.crimps),
@@ -581,17 +634,33 @@ class SimNode(Node):
         if self.recorder is not None:  # also while no message is written (FAULT, no /clock)
             self._record_call(self.recorder.flush)
         window = self.stats.roll_window()
+        steady_ns = self._steady_now_ns()
+        elapsed_s = max((steady_ns - self._diag_steady_ns) * 1e-9, 1e-9)
+        self._diag_steady_ns = steady_ns
         values = self.diagnostic_values()
+        # what the timer achieved, per second of steady time, next to its set point
+        values['achieved_rate_hz'] = window.ticks / elapsed_s
+        values['window_missed_periods'] = window.missed
         values['window_late_tick_percent'] = window.late_percent
         values['window_lag_max_ms'] = 1e3 * window.lag_max_s
+        missed_share = 100.0 * window.missed / max(window.ticks + window.missed, 1)
+        clock_ns = self.get_clock().now().nanoseconds
         if self.fault is not None:
             level, message = convert.ERROR, 'FAULT: %s' % self.fault
+        elif self._sim_time() and (clock_ns <= 0 or window.ticks == 0):
+            level, message = convert.WARN, (
+                'use_sim_time: no /clock received, the model waits' if clock_ns <= 0 else
+                'use_sim_time: /clock stands at %.3f s, the model waits' % (clock_ns * 1e-9))
         elif time.monotonic() < self._warn_until and self.last_rejection:
             level, message = convert.WARN, 'rejected %s' % self.last_rejection
-        elif time.monotonic() < self._warn_until or window.late_percent > LATE_WARN_PERCENT:
-            level, message = convert.WARN, ('%.1f %% late ticks, %d jumps ahead (%.3f s)'
-                                            % (window.late_percent, window.skips,
-                                               window.skipped_s))
+        elif (time.monotonic() < self._warn_until or window.late_percent > LATE_WARN_PERCENT
+              or missed_share > LATE_WARN_PERCENT):
+            level, message = convert.WARN, (
+                '%.1f %% late ticks, %d missed periods (%.0f of %g Hz), %d jumps ahead '
+                '(%.3f s), %d inputs lost' % (
+                    window.late_percent, window.missed, values['achieved_rate_hz'],
+                    self.pacing.publish_rate_hz, window.skips, window.skipped_s,
+                    values['inputs_lost']))
         else:
             level, message = convert.OK, 'running, %s' % self.state
         self._pub_diag.publish(convert.diagnostics(
