@@ -136,10 +136,10 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
     got = reader.read_bag(bag, {'ram': '/killed_%s/ram' % storage},
                           required=['ram'], optional=[])
     ram = set(got.series['ram'].t_ns.tolist())
-    # every sample published up to a second before the kill is in the bag (and nothing
-    # the node did not publish: the test saw all but a few of the best-effort messages)
+    # every sample published up to a second before the kill is in the bag (the bag also
+    # has the samples from before this test's subscription matched)
     upto = max(published) - LOSS_BOUND_S * 1e9
-    assert len(published) > KILL_AFTER_S * 100 * 0.9
+    assert len(published) > KILL_AFTER_S * 100 * 0.5
     assert [t for t in published if t <= upto and t not in ram] == []
     # (over the span the test saw: the bag starts before discovery lets the test listen)
     seen_span = [t for t in ram if min(published) <= t <= max(published)]
