@@ -919,3 +919,52 @@ def test_battery_and_joint_states_are_stamped_in_the_frame_bags_use(rig, tool, s
             frames.add(bag.deserialize(raw, conn.msgtype).header.frame_id)
     assert frames == {'crimp_twin'}
     assert streams.default_frame_id('/tool1/a', 'crimp_twin') == 'tool1_a'
+
+
+def test_stepped_by_clock_the_node_crimps_exactly_as_offline(context):
+    # exact agreement without the wall clock: the test owns /clock and steps it one tick
+    # at a time, waiting for the node each time, so the machine's load cannot matter
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rosgraph_msgs.msg import Clock
+
+    node = SimNode(node_name='crimp_twin_stepped', namespace='stepped', context=context,
+                   parameter_overrides=[Parameter('use_sim_time', value=True),
+                                        Parameter('cutoff_pressure_bar', value=CUTOFF_BAR)])
+    driver = Node('clock_driver', namespace='stepped', context=context)
+    clock_pub = driver.create_publisher(Clock, '/clock', 10)
+    trigger = driver.create_publisher(Bool, 'trigger', COMMAND_QOS)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    period_ns = 10**7  # the node's 100 Hz
+    now = [500 * 10**9]
+
+    def step():
+        now[0] += period_ns
+        ticks = node.stats.total.ticks
+        clock_pub.publish(Clock(clock=TimeMsg(sec=now[0] // 10**9, nanosec=now[0] % 10**9)))
+        wait_for(lambda: node.stats.total.ticks > ticks, 'the tick at %d ns' % now[0])
+
+    try:
+        wait_for(lambda: clock_pub.get_subscription_count() > 0
+                 and trigger.get_subscription_count() > 0, 'the stepped twin')
+        for _ in range(3):
+            step()
+        trigger.publish(Bool(data=True))  # arrives while the clock stands
+        wait_for(lambda: node.inputs_received == 1, 'the press')
+        while not node.crimps:
+            step()
+            assert node.stepper.t < 30.0, 'no cutoff'
+        record = node.crimps[0]
+        stats = node.stats.total
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        driver.destroy_node()
+        node.destroy_node()
+    ref = offline(node.tool)
+    # the same samples: the press and the cutoff latch on the offline run's samples
+    assert record.crimp_time_s == pytest.approx(ref.crimp_time_s, abs=1e-9)
+    assert record.energy_j == pytest.approx(ref.energy_j, rel=1e-6)
+    assert stats.late == 0 and stats.skips == 0 and stats.missed == 0

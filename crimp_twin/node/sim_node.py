@@ -174,8 +174,9 @@ class SimNode(Node):
             warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
         except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
             raise ParamError("parameter 'params_file': %s: the model fails in its first "
-                             '20 ms (%s: %s)' % (path or default_params_file(),
-                                                 type(exc).__name__, clip(exc))) from None
+                             '20 ms (%s: %s)'
+                             % (self.get_parameter('params_file').value or default_params_file(),
+                                type(exc).__name__, clip(exc))) from None
         self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
                                cutoff_pressure_pa=self.cutoff_pressure_pa)
         self.sample_period_s = self.stepper.sample_period_s
