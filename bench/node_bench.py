@@ -25,7 +25,10 @@ with the offline ``run_crimp`` of the same inputs.  Prints JSON (and writes it w
 ``--out``).
 
 The per-crimp window runs from the diagnostics report before the press to the one
-after the cutoff, so it includes up to a second of idle ticks at either end.
+after the cutoff, so it includes up to a second of idle ticks at either end.  Over the
+same window the bench reads the sim process's CPU time from /proc (user + system, all
+its threads: the share of one core it used), the timer periods that never ran
+(``missed_periods``) and the ticks per second it achieved.
 """
 
 import argparse
@@ -56,6 +59,8 @@ def parse_args(argv):
     parser.add_argument('--retract-s', type=float, default=2.5)
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else one from the pid)')
+    parser.add_argument('--executor', choices=('events', 'single'), default=None,
+                        help="the sim's rclpy executor (sim --executor; default: the sim's)")
     parser.add_argument('--out', default=None, help='also write the JSON here')
     return parser.parse_args(argv)
 
@@ -69,6 +74,13 @@ def ros_env(args):
 
 def values_of(msg):
     return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of process ``pid`` and its threads [s] (Linux /proc)."""
+    with open('/proc/%d/stat' % pid, encoding='ascii') as fh:
+        fields = fh.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def main(argv=None):
@@ -99,7 +111,8 @@ def main(argv=None):
     n_load = (os.cpu_count() or 2) - 1 if args.load < 0 else args.load
     loads = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
              for _ in range(n_load)]
-    sim = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'sim'] + ros_args, env=env,
+    own = ['--executor', args.executor] if args.executor else []
+    sim = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'sim'] + own + ros_args, env=env,
                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                            text=True)
 
@@ -141,6 +154,7 @@ def main(argv=None):
         next_diag()
         for _ in range(args.crimps):
             before = next_diag()
+            cpu0, wall0 = cpu_seconds(sim.pid), time.monotonic()
             n_window = len(seen['diag'])
             e0 = seen['energy']
             t0 = time.monotonic()
@@ -152,6 +166,7 @@ def main(argv=None):
             e1 = seen['energy']
             trigger.publish(Bool(data=False))
             after = next_diag()
+            cpu1, wall1 = cpu_seconds(sim.pid), time.monotonic()
             windows = seen['diag'][n_window:]
             ticks = int(after['ticks']) - int(before['ticks'])
             late = int(after['late_ticks']) - int(before['late_ticks'])
@@ -163,6 +178,10 @@ def main(argv=None):
                 'lag_mean_ms': lag_sum / ticks if ticks else None,
                 'lag_max_ms': max(float(w['window_lag_max_ms']) for w in windows),
                 'jump_aheads': int(after['jump_aheads']) - int(before['jump_aheads']),
+                'missed_periods': (int(after.get('missed_periods', 0))
+                                   - int(before.get('missed_periods', 0))),
+                'ticks_per_s': ticks / (wall1 - wall0),
+                'cpu_percent_of_a_core': 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
                 'crimp_time_s': float(after['last_crimp_time_s']),
                 'energy_j': float(after['last_crimp_energy_j']),
                 'operator_time_s': wall, 'operator_energy_j': e1 - e0})
@@ -190,11 +209,15 @@ def main(argv=None):
         'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
                     'platform': platform.platform()},
         'settings': {'publish_rate_hz': args.rate, 'real_time_factor': args.real_time_factor,
+                     'executor': args.executor,
                      'cutoff_bar': cutoff_bar, 'voltage_v': args.voltage,
                      'connector': args.connector, 'load_processes': n_load},
         'crimps': results,
         'late_tick_percent_max': max(r['late_tick_percent'] for r in results),
         'lag_max_ms': max(r['lag_max_ms'] for r in results),
+        'cpu_percent_of_a_core': (sum(r['cpu_percent_of_a_core'] for r in results)
+                                  / len(results)),
+        'missed_periods': sum(r['missed_periods'] for r in results),
         'lag_mean_ms': sum(r['lag_mean_ms'] for r in results) / len(results),
         'offline': {'crimp_time_s': summary.crimp_time_s, 'energy_j': summary.energy_j},
         'crimp_time_error_percent': 100.0 * (first['crimp_time_s'] / summary.crimp_time_s - 1),

@@ -21,6 +21,7 @@ from .common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message
 from ..config import clip
 from ..model.params import ParamError
 
+EXECUTORS = ('events', 'single')
 DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
                '--ros-args --params-file FILE (see config/sim.yaml) or -p NAME:=VALUE.')
 EPILOG = ('example: sim --ros-args --params-file config/sim.yaml '
@@ -28,8 +29,38 @@ EPILOG = ('example: sim --ros-args --params-file config/sim.yaml '
 
 
 def add_arguments(parser):
-    """Add the options of ``sim`` (none besides the ROS arguments, which rclpy parses)."""
+    """Add the options of ``sim`` (the ROS arguments are rclpy's)."""
     parser.epilog = EPILOG
+    parser.add_argument('--executor', choices=EXECUTORS, default='single',
+                        help="rclpy executor: 'single' (SingleThreadedExecutor) or 'events' "
+                             "(rclpy's experimental EventsExecutor where rclpy has it: less "
+                             'CPU per tick, but no count of lost input messages) '
+                             '(default: %(default)s)')
+
+
+def make_executor(kind):
+    """Return the executor ``kind`` ('events' falls back to 'single' on an older rclpy)."""
+    from rclpy.executors import SingleThreadedExecutor
+    if kind == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # Humble and Jazzy before 2025: no EventsExecutor
+            return SingleThreadedExecutor()
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def spin(executor):
+    """Spin until shutdown (SIGINT or SIGTERM shut the context down)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    if isinstance(executor, SingleThreadedExecutor):
+        executor.spin()
+        return
+    # EventsExecutor.spin() of the Kilted wheels never returns, nor dispatches here;
+    # spin_once does both (each call runs the ready events, then waits up to 0.2 s)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.2)
 
 
 def main(argv=None):
@@ -60,10 +91,12 @@ def run(prog, argv, description, managed=False):
             from ..node.managed import ManagedSimNode as SimNode
         else:
             from ..node.sim_node import SimNode
+        executor = make_executor(args.executor)
+        if not isinstance(executor, SingleThreadedExecutor):
+            SimNode.count_lost_inputs = False  # EventsExecutor: one-argument callbacks only
         node = SimNode()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        spin(executor)
     except ParamError as exc:
         print('%s: error: %s' % (prog, clip(exc, 1000)), file=sys.stderr)
         return EXIT_USAGE

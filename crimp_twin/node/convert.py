@@ -70,6 +70,46 @@ def float64(value):
     return Float64(data=float(value))
 
 
+class Reused:
+    """
+    The stream messages of a tick, made once and refilled: the node's 1 kHz path.
+
+    Building seven messages per tick (with their headers and stamps) cost about as much
+    as publishing them; here every stamped message shares one ``builtin_interfaces/Time``
+    (set once per tick with ``stamp``), and a fill sets only the numbers.  rclpy
+    serialises a message when it is published, so refilling it afterwards is safe.
+    """
+
+    def __init__(self, frame_id, variance=0.0):
+        self.time = FluidPressure().header.stamp  # the shared stamp
+        self._variance = float(variance)
+        self.frame_id = frame_id
+
+    def stamp(self, ns):
+        """Set the shared stamp to the clock time ``ns`` [ns]."""
+        self.time.sec, self.time.nanosec = divmod(int(ns), 10**9)
+
+    def fluid_pressure(self, variance=0.0):
+        """Return a FluidPressure on the shared stamp, to refill with ``fill_pressure``."""
+        msg = FluidPressure()
+        msg.header.stamp = self.time
+        msg.header.frame_id = self.frame_id
+        msg.variance = float(variance)
+        return msg
+
+    def joint_state(self, name):
+        """Return a one-joint JointState on the shared stamp, to refill with ``fill_joint``."""
+        return joint_state(self.time, self.frame_id, name, 0.0, 0.0, 0.0)
+
+
+def fill_joint(msg, position, velocity, effort):
+    """Set the one joint of a ``Reused.joint_state`` message in place."""
+    msg.position[0] = position
+    msg.velocity[0] = velocity
+    msg.effort[0] = effort
+    return msg
+
+
 def string(value):
     return String(data=str(value))
 

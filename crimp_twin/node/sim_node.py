@@ -38,7 +38,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
-from rclpy.time import Time
 from rclpy.timer import TimerInfo
 from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger
@@ -101,6 +100,11 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
 
 class SimNode(Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
+
+    # Count lost input messages (two-argument callbacks with the rmw message info).  The
+    # EventsExecutor of the Kilted wheels cannot call such callbacks (SystemError), so a
+    # process spinning the node with it turns this off (cli/sim.py --executor events).
+    count_lost_inputs = WITH_MESSAGE_INFO
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
@@ -210,6 +214,7 @@ class SimNode(Node):
         self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
                      voltage_v=voltage)
 
+        self._make_stream_messages()
         stream = STREAM_QOS if self.reliability == 'reliable' else qos_profile_sensor_data
         pub = self._publisher
         self._pub_pump = pub(convert.FluidPressure, 'pump_pressure', stream)
@@ -226,7 +231,7 @@ class SimNode(Node):
         for msg_type, topic, callback in ((Bool, 'trigger', self._on_trigger),
                                           (Bool, 'retract', self._on_retract),
                                           (Float64, 'battery_voltage', self._on_voltage)):
-            if WITH_MESSAGE_INFO:
+            if self.count_lost_inputs:
                 callback = self._counting(callback)
             self._entities.append(self.create_subscription(msg_type, topic, callback,
                                                            COMMAND_QOS))
@@ -543,23 +548,41 @@ class SimNode(Node):
         self.get_logger().info('cutoff: crimp %d took %.3f s, %.1f J'
                                % (len(self.crimps), record.crimp_time_s, record.energy_j))
 
+    def _make_stream_messages(self):
+        reuse = self._reuse = convert.Reused(self.frame_id)
+        self._msg_pump = reuse.fluid_pressure()
+        self._msg_cyl = reuse.fluid_pressure()
+        self._msg_sensor = reuse.fluid_pressure(self._sensor_variance)
+        self._msg_ram = reuse.joint_state('ram')
+        self._msg_motor = reuse.joint_state('motor')
+        self._msg_current = convert.Float64()
+        self._msg_energy = convert.Float64()
+
     def _publish_streams(self, out):
-        stamp = Time(nanoseconds=self.model_clock.clock_ns(out['t'])).to_msg()
+        # the 1 kHz path: messages made once (convert.Reused), one stamp for all
+        self._reuse.stamp(self.model_clock.clock_ns(out['t']))
         atm = self._atm_pa
-        frame = self.frame_id
-        self._pub_pump.publish(convert.fluid_pressure(stamp, frame, out['pump_pressure_pa'],
-                                                      atm))
-        self._pub_cyl.publish(convert.fluid_pressure(stamp, frame,
-                                                     out['cylinder_pressure_pa'], atm))
-        self._pub_sensor.publish(convert.fluid_pressure(stamp, frame, out['sensor_pa'], atm,
-                                                        self._sensor_variance))
-        self._pub_ram.publish(convert.joint_state(stamp, frame, 'ram', out['ram_position_m'],
-                                                  out['ram_velocity_m_s'], out['ram_force_n']))
-        self._pub_motor.publish(convert.joint_state(
-            stamp, frame, 'motor', out['motor_angle_rad'], out['motor_speed_rad_s'],
+        m = self._msg_pump
+        m.fluid_pressure = out['pump_pressure_pa'] + atm
+        self._pub_pump.publish(m)
+        m = self._msg_cyl
+        m.fluid_pressure = out['cylinder_pressure_pa'] + atm
+        self._pub_cyl.publish(m)
+        m = self._msg_sensor
+        m.fluid_pressure = out['sensor_pa'] + atm
+        self._pub_sensor.publish(m)
+        self._pub_ram.publish(convert.fill_joint(
+            self._msg_ram, out['ram_position_m'], out['ram_velocity_m_s'], out['ram_force_n']))
+        self._pub_motor.publish(convert.fill_joint(
+            self._msg_motor, out['motor_angle_rad'], out['motor_speed_rad_s'],
             out['motor_torque_nm']))
-        self._pub_current.publish(convert.float64(out['motor_current_a']))
-        self._pub_energy.publish(convert.float64(out['energy_j']))
+        m = self._msg_current
+        m.data = out['motor_current_a']
+        self._pub_current.publish(m)
+        m = self._msg_energy
+        m.data = out['energy_j']
+        self._pub_energy.publish(m)
+        stamp, frame = self._reuse.time, self.frame_id
         self._pub_battery.publish(convert.battery_state(
             stamp, frame, streams.battery_fields(out, self.tool.battery)))
         self._pub_joints.publish(convert.joint_states(stamp, frame, streams.joint_fields(out)))
