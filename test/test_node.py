@@ -367,9 +367,10 @@ def test_trigger_flood_does_not_stall_the_model_clock(rig):
     rig.wait_state('IDLE')
     if WITH_MESSAGE_INFO:  # every message sent was either taken or counted as lost
         gaps = node.input_gaps[realtime.TRIGGER]
-        wait_for(lambda: (node.inputs_received - received) + (gaps.lost - lost) == 10001,
-                 'received + lost = sent (%d + %d)' % (node.inputs_received - received,
-                                                       gaps.lost - lost), timeout=5.0)
+        # (up to a few more: inputs of the previous moves still in flight at the snapshot)
+        wait_for(lambda: 10001 <= (node.inputs_received - received) + (gaps.lost - lost)
+                 <= 10001 + 10, 'received + lost = sent (%d + %d)'
+                 % (node.inputs_received - received, gaps.lost - lost), timeout=5.0)
         assert node.diagnostic_values()['inputs_lost'] >= gaps.lost - lost
 
 
