@@ -58,9 +58,17 @@ def spin(executor):
         executor.spin()
         return
     # EventsExecutor.spin() of the Kilted wheels never returns, nor dispatches here;
-    # spin_once does both (each call runs the ready events, then waits up to 0.2 s)
-    while rclpy.ok():
-        executor.spin_once(timeout_sec=0.2)
+    # spin_once does both (each call runs the ready events, then waits up to 0.2 s).  A
+    # signal is noted here and ends the loop between two calls.
+    stop = []
+    handlers = {s: signal.signal(s, lambda signum, frame: stop.append(signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        while rclpy.ok() and not stop:
+            executor.spin_once(timeout_sec=0.2)
+    finally:
+        for s, handler in handlers.items():
+            signal.signal(s, handler)
 
 
 def main(argv=None):
