@@ -117,3 +117,9 @@ def test_crimp_and_sweep_keys_are_unchanged(capsys):
 def test_plot_needs_the_full_model(capsys):
     assert crimp_cli.main(['--model', 'reduced', '--plot', 'x.png']) == 2
     assert 'use --model full' in capsys.readouterr().err
+
+
+def test_the_reduced_model_has_the_same_horizon_bound(capsys):
+    assert crimp_cli.main(['--model', 'reduced', '--time-limit', '1e9']) == 2
+    err = capsys.readouterr().err.strip()
+    assert 'longer than the 600 s' in err and len(err.splitlines()) == 1

@@ -65,6 +65,7 @@ from ._jit import kernel
 from .check_valve import contact, geometry
 from .crimp import CrimpSummary
 from .params import pack, ToolParams
+from .simulate import check_horizon
 from .states import P, V
 
 N_THETA = 64        # cam angles per revolution in the averages
@@ -507,6 +508,7 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
     """
     volt = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
+    check_horizon(limit)
     prm = pack(tool, connector, cutoff_pressure_pa)
     _compile(prm)
     start = time.perf_counter()

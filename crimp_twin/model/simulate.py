@@ -156,6 +156,15 @@ def check_status(status, t):
         raise IntegrationError('non-finite state at t = %.6f s' % t)
 
 
+def check_horizon(t_end):
+    """Refuse a simulated horizon that is not positive and finite, or beyond MAX_T_END_S."""
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
+        raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
+    if t_end > MAX_T_END_S:
+        raise ParamError('a run of %g s is longer than the %g s the simulation allows'
+                         % (t_end, MAX_T_END_S))
+
+
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
@@ -191,11 +200,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     SimResult
 
     """
-    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
-        raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
-    if t_end > MAX_T_END_S:
-        raise ParamError('a run of %g s is longer than the %g s the simulation allows'
-                         % (t_end, MAX_T_END_S))
+    check_horizon(t_end)
     prm = pack(tool, connector, cutoff_pressure_pa)
     if bench is not None:
         bench.apply(prm)
