@@ -91,12 +91,12 @@ def plot_sweep(rows, path_or_file, paper_points=()):
     plt.close(fig)
 
 
-def _twin_axes(ax, x, left, right, llabel, rlabel, xlabel):
-    ax.plot(x, left, color='tab:blue')
+def _twin_axes(ax, x, left, right, llabel, rlabel, xlabel, styles=('-', '-'), rlegend=None):
+    ax.plot(x, left, styles[0], color='tab:blue')
     ax.set_ylabel(llabel, color='tab:blue')
     ax.set_xlabel(xlabel)
     ax2 = ax.twinx()
-    ax2.plot(x, right, color='tab:red')
+    ax2.plot(x, right, styles[1], color='tab:red', label=rlegend)
     ax2.set_ylabel(rlabel, color='tab:red')
     ax.grid(True, alpha=0.3)
     return ax2
@@ -112,16 +112,11 @@ def plot_rig(result, path_or_file):
                    'current, Eq. 5 [A]', 'time [s]')
         title = 'Fig. 7 rig: motor dynamic response, %s' % d['stop_mode']
     elif result.rig == 'motor-static':
-        ax.plot(s['torque_nm'], s['speed_rad_s'], 'o-', color='tab:blue')
-        ax.set_ylabel('motor speed [rad/s]', color='tab:blue')
-        ax.set_xlabel('brake torque [N m]')
-        ax.grid(True, alpha=0.3)
-        ax2 = ax.twinx()
-        ax2.plot(s['torque_nm'], s['current_linear_a'], 's-', color='tab:red',
-                 label='linear model (Eq. 5)')
+        ax2 = _twin_axes(ax, s['torque_nm'], s['speed_rad_s'], s['current_linear_a'],
+                         'motor speed [rad/s]', 'current [A]', 'brake torque [N m]',
+                         styles=('o-', 's-'), rlegend='linear model (Eq. 5)')
         ax2.plot(s['torque_nm'], s['current_dynamic_a'], 'x--', color='tab:purple',
                  label='dynamic model (Eqs. 3-4)')
-        ax2.set_ylabel('current [A]', color='tab:red')
         ax2.legend(loc='lower right')
         title = 'Fig. 8 rig: motor static response'
     elif result.rig == 'pump-closed':
@@ -131,13 +126,9 @@ def plot_rig(result, path_or_file):
         title = ('Fig. 9 rig: closed volume at %.0f bar (%s)'
                  % (d['precharge_pressure_bar'], d['drive']))
     elif result.rig == 'pump-open':
-        ax.plot(s['load_pressure_bar'], s['flow_l_min'], 'o-', color='tab:blue')
-        ax.set_ylabel('delivered flow [L/min]', color='tab:blue')
-        ax.set_xlabel('load pressure [bar]')
-        ax.grid(True, alpha=0.3)
-        ax2 = ax.twinx()
-        ax2.plot(s['load_pressure_bar'], s['volumetric_efficiency'], 's--', color='tab:red')
-        ax2.set_ylabel('volumetric efficiency', color='tab:red')
+        _twin_axes(ax, s['load_pressure_bar'], s['flow_l_min'], s['volumetric_efficiency'],
+                   'delivered flow [L/min]', 'volumetric efficiency', 'load pressure [bar]',
+                   styles=('o-', 's--'))
         title = 'Fig. 10 rig: pump open volume response (%s)' % d['drive']
     else:
         _twin_axes(ax, s['t_s'], s['ram_position_mm'], s['cylinder_pressure_bar'],
