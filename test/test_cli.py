@@ -64,6 +64,9 @@ def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
     (['--voltage', '-1'], 'expected a finite voltage >= 0 V'),
     (['--json', '/dev/null'], 'not a regular file'),
     (['--plot', '/tmp'], 'is a folder'),
+    # the pack maximum is bounded by what the motor can be given (issue 19)
+    (['--set', 'battery.max_voltage_v=1e308', '--voltage', '1e300'],
+     r'battery\.max_voltage_v: .* at most 785\.4 V, got 1e\+308'),
 ])
 def test_crimp_user_errors_are_one_line_exit_2(argv, match, capsys):
     assert crimp_cli.main(argv + ['--time-limit', '0.5']) == 2

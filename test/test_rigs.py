@@ -236,6 +236,8 @@ def test_rig_command_writes_json_csv_and_plot(tmp_path, argv, keys):
     (['pump-open', '--voltage', 'abc'], 'voltage'),
     (['cylinder', '--json', '/nonexistent-folder/x.json'], 'does not exist'),
     (['bogus'], 'invalid choice'),
+    (['pump-open', '--cam-speed', '1e308'], 'cam speed: must be a number in (0, 3142] rad/s'),
+    (['pump-closed', '--pressure-bar', '1', '--cam-speed', '4000'], 'cam speed: must be'),
 ])
 def test_rig_user_errors_are_one_line_and_exit_2(capsys, argv, match):
     assert rig_cli.main(argv) == 2

@@ -445,6 +445,13 @@ class ToolParams:
     solver: SolverParams
     connectors: Dict[str, LoadParams]
 
+    # No electric machine turns faster than about 1,000,000 rpm (the fastest spindle and
+    # turbo-compressor motors reach a few 100,000 rpm); a battery voltage that would spin
+    # the motor beyond that at no load is a unit or typing mistake, and the model's
+    # arithmetic would not carry it either (a pump stroke shorter than the integrator's
+    # smallest step: a step-size underflow, not a crimp).
+    MAX_MOTOR_SPEED_RAD_S = 1.0e6 * 2.0 * math.pi / 60.0
+
     SECTIONS = {'motor': MotorParams, 'gear': GearParams, 'pump': PumpParams,
                 'inlet_valve': CheckValveParams, 'outlet_valve': CheckValveParams,
                 'fluid': FluidParams, 'cylinder': CylinderParams,
@@ -475,6 +482,22 @@ class ToolParams:
         kwargs['connectors'] = {str(k): LoadParams.from_mapping(str(k), v)
                                 for k, v in conns.items()}
         return cls(name=tool['name'], **kwargs)
+
+    def __post_init__(self):
+        """Check the relations across sections (each section checked itself already)."""
+        for name in ('nominal_voltage_v', 'max_voltage_v'):
+            volts = getattr(self.battery, name)
+            speed = volts / self.motor.back_emf_v_s_per_rad
+            if not speed <= self.MAX_MOTOR_SPEED_RAD_S:
+                raise ParamError(
+                    'battery.%s: the no-load motor speed %s / motor.back_emf_v_s_per_rad '
+                    '= %.4g rad/s must be at most %.4g rad/s (1,000,000 rpm), i.e. at most '
+                    '%.4g V, got %r' % (name, name, speed, self.MAX_MOTOR_SPEED_RAD_S,
+                                        self.voltage_ceiling_v(), volts))
+
+    def voltage_ceiling_v(self):
+        """Return the highest battery voltage the motor of this tool can be given [V]."""
+        return self.MAX_MOTOR_SPEED_RAD_S * self.motor.back_emf_v_s_per_rad
 
     def connector(self, name):
         """Return the load model called ``name``; ParamError naming the valid ones."""

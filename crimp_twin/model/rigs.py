@@ -47,6 +47,10 @@ STOP_FRACTION = 0.01
 MAX_STOP_S = 120.0
 # Sample (recording) period of the pump rigs: some 40 samples per pump stroke [s].
 RIG_SAMPLE_S = 1.0e-4
+# The revolution means need the cam angle sampled at least this often per revolution, which
+# bounds a held cam speed: 2 pi / (20 * RIG_SAMPLE_S), about 3100 rad/s (500 rev/s).
+MIN_SAMPLES_PER_REV = 20
+MAX_CAM_SPEED_RAD_S = 2.0 * math.pi / (MIN_SAMPLES_PER_REV * RIG_SAMPLE_S)
 # Closed-volume test (Fig. 9): the test volume joined to the pump chamber [m^3].  The paper
 # does not give it; 0.2 L (a test block with its hose and gauge) is assumed.  The pressure
 # ripple scales as 1 / (V_po + V_test); the cam torque does not depend on it.
@@ -187,9 +191,11 @@ def _cam_speed_arg(tool, cam_speed_rad_s):
     if cam_speed_rad_s is None:
         return None
     w = float(cam_speed_rad_s)
-    if not (math.isfinite(w) and w > 0.0):
-        raise ParamError('cam speed: must be a finite number > 0 rad/s, got %r'
-                         % (cam_speed_rad_s,))
+    if not (math.isfinite(w) and 0.0 < w <= MAX_CAM_SPEED_RAD_S):
+        raise ParamError('cam speed: must be a number in (0, %.0f] rad/s (%d samples of the '
+                         '%g kHz rig per revolution), got %r'
+                         % (MAX_CAM_SPEED_RAD_S, MIN_SAMPLES_PER_REV, 1e-3 / RIG_SAMPLE_S,
+                            cam_speed_rad_s))
     return w * tool.gear.ratio
 
 

@@ -159,7 +159,7 @@ def check_status(status, t):
 def check_horizon(t_end):
     """Refuse a simulated horizon that is not positive and finite, or beyond MAX_T_END_S."""
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0.0):
-        raise ValueError('t_end must be a positive finite time, got %r' % (t_end,))
+        raise ParamError('a run must last a positive finite time, got %r s' % (t_end,))
     if t_end > MAX_T_END_S:
         raise ParamError('a run of %g s is longer than the %g s the simulation allows'
                          % (t_end, MAX_T_END_S))
