@@ -15,5 +15,7 @@
 """
 The rclpy shell of the model: the ``crimp_twin`` node (``sim``) and its helpers.
 
-``realtime`` and ``settings`` are plain Python; ``convert`` and ``sim_node`` need rclpy.
+``realtime`` and ``settings`` are plain Python; ``convert``, ``sim_node`` and its parts
+(``interface``, ``parameters``, ``recording``, ``publishing``, ``inputs``, ``tick``,
+``diagnostics``) need rclpy.
 """

@@ -1,0 +1,160 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's parameters: declaration with types and ranges, and checked changes at run time.
+
+A mixin of ``SimNode``: the ranges and checks themselves live in ``settings``.
+"""
+
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.parameter import Parameter
+
+from . import settings
+from .. import streams
+from ..config import default_params_file, load_tool
+from ..model.params import ParamError
+
+DOUBLE = ParameterType.PARAMETER_DOUBLE
+TYPE_WORDS = {Parameter.Type.DOUBLE: 'number', Parameter.Type.STRING: 'string',
+              Parameter.Type.BOOL: 'boolean', Parameter.Type.INTEGER: 'integer'}
+
+
+class ParametersMixin:
+    """Declare, check and apply the node's parameters."""
+
+    def _declare_parameters(self):
+        """Declare and check every parameter; refuse the ones not declared; load the tool."""
+        self.recorder = None
+        self.stepper = None
+        self._timer = self._diag_timer = None
+        self._entities = []
+        self._active = False
+        self.add_pre_set_parameters_callback(self._coerce_parameters)
+        path = settings.text('params_file', self._declare('params_file', default_params_file()))
+        try:
+            self.tool = load_tool(path or None)
+        except ParamError as exc:
+            raise ParamError("parameter 'params_file': %s" % exc) from None
+        tool = self.tool
+        limits = settings.limits(tool)
+        self.connector = settings.check_connector(
+            tool, self._declare('connector', settings.DEFAULT_CONNECTOR))
+        self.initial_voltage_v = settings.check_voltage(
+            tool, self._declare('initial_voltage_v', tool.battery.nominal_voltage_v, limits))
+        self.cutoff_pressure_pa = settings.check_cutoff_bar(
+            tool, self._declare('cutoff_pressure_bar',
+                                tool.electronics.cutoff_pressure_pa / 1e5, limits))
+        self.pacing = settings.check_pacing(
+            self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ, limits),
+            self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR, limits),
+            self._declare('max_lag_s', settings.DEFAULT_MAX_LAG_S, limits))
+        self.storage = settings.check_storage(
+            self._declare('record_storage', settings.DEFAULT_STORAGE))
+        self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
+        self.reliability = settings.check_reliability(
+            self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
+        self.frame_id = settings.text('frame_id', self._declare(
+            'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
+        # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored
+        unknown = sorted(set(self._parameter_overrides) - set(self._parameters))
+        if unknown:
+            raise ParamError('unknown parameter%s %s (declared: %s)'
+                             % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),
+                                ', '.join(sorted(self._parameters))))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+    def _declare(self, name, default, limits=None):
+        """Declare a parameter of a fixed type (the default's), with its range if it has one."""
+        spec = next(s for s in settings.SPECS if s.name == name)
+        kind = Parameter.Type.from_parameter_value(default)
+        descriptor = ParameterDescriptor(description=spec.description, type=kind.value,
+                                         read_only=spec.read_only,
+                                         additional_constraints=settings.CONSTRAINTS.get(
+                                             name, ''))
+        if limits and name in limits:
+            low, high = limits[name]
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(low),
+                                                                  to_value=float(high))]
+        override = self._parameter_overrides.get(name)
+        if (kind == Parameter.Type.DOUBLE and override is not None
+                and override.type_ == Parameter.Type.INTEGER):
+            # -p real_time_factor:=1 means the double 1.0 (rclpy would refuse the type)
+            self._parameter_overrides[name] = Parameter(name, kind, float(override.value))
+        try:
+            return self.declare_parameter(name, default, descriptor).value
+        except InvalidParameterTypeException:
+            raise ParamError('parameter %r: expected a %s, got %r'
+                             % (name, TYPE_WORDS[kind], override.value)) from None
+        except InvalidParameterValueException:
+            low, high = limits[name]
+            raise ParamError('parameter %r: must be a number in [%g, %g], got %r'
+                             % (name, low, high, override.value)) from None
+
+    def _coerce_parameters(self, params):
+        """``ros2 param set NODE real_time_factor 2`` sets the double 2.0, not an integer."""
+        out = []
+        for param in params:
+            if (param.type_ == Parameter.Type.INTEGER and self.has_parameter(param.name)
+                    and self.describe_parameter(param.name).type == DOUBLE):
+                param = Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+            out.append(param)
+        return out
+
+    def _check_parameters(self, params):
+        changes = {p.name: p.value for p in params}
+        pacing = {name: changes.get(name, getattr(self.pacing, name))
+                  for name in settings.PACING}
+        try:
+            settings.check_pacing(**pacing)
+            if 'cutoff_pressure_bar' in changes:
+                settings.check_cutoff_bar(self.tool, changes['cutoff_pressure_bar'])
+                if self.recorder is not None:
+                    raise ParamError('parameter %r: not while recording to %s (its metadata '
+                                     'holds the set point)'
+                                     % ('cutoff_pressure_bar', self.recorder.path))
+        except ParamError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        names = {p.name for p in params}
+        if 'cutoff_pressure_bar' in names:
+            self.cutoff_pressure_pa = settings.check_cutoff_bar(
+                self.tool, self.get_parameter('cutoff_pressure_bar').value)
+            if self.stepper is not None:  # else configure builds the stepper with it
+                self.stepper.set_cutoff(self.cutoff_pressure_pa)
+            self.get_logger().info('cutoff set point %.1f bar from the next sample on'
+                                   % (self.cutoff_pressure_pa / 1e5))
+        if names & set(settings.PACING):
+            old = self.pacing
+            self.pacing = settings.check_pacing(
+                **{n: self.get_parameter(n).value for n in settings.PACING})
+            if self.pacing.publish_rate_hz != old.publish_rate_hz and self._timer is not None:
+                self.destroy_timer(self._timer)
+                self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
+            if self.pacing.real_time_factor != old.real_time_factor and self.stepper is not None:
+                self.model_clock.rebase(self.get_clock().now().nanoseconds,
+                                        self._effective_rtf())
+        if 'use_sim_time' in names:
+            self._anchor_stale = True
+
+    def _sim_time(self):
+        return bool(self.get_parameter('use_sim_time').value)
+
+    def _effective_rtf(self):
+        return 1.0 if self._sim_time() else self.pacing.real_time_factor

@@ -1,0 +1,98 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's optional recording (``record_bag``): open the bag, write to it, close it.
+
+A mixin of ``SimNode``; a failure to write stops the recording, never the node.
+"""
+
+import sys
+
+from ..config import default_params_file
+from ..model.params import ParamError
+
+
+class RecordingMixin:
+    """Record the node's inputs, outputs and states to a bag (``crimp_twin.bag``)."""
+
+    def _open_bag(self, path, storage, voltage):
+        try:
+            from ..bag.errors import BagError
+            from ..bag.topics import TOPICS
+            from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
+        except ImportError as exc:
+            raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
+                             % exc) from None
+        tool = self.tool
+        # bag times are seconds since a whole second of the clock, which converts to and
+        # from nanoseconds exactly: the header stamps in the bag are the published ones
+        epoch_s = self.get_clock().now().nanoseconds // 10**9
+        self._bag_epoch_ns = epoch_s * 10**9
+        names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS if t.role != 'meta'}
+        metadata = {
+            'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
+            'tool': tool.name, 'connector': self.connector,
+            'params_file': self.get_parameter('params_file').value or default_params_file(),
+            'cutoff_pressure_bar': '%g' % (self.cutoff_pressure_pa / 1e5),
+            'initial_voltage_v': '%g' % voltage,
+            'real_time_factor': '%g' % self._effective_rtf(),
+            'use_sim_time': str(self._sim_time()).lower(),
+            'stamps': 'node clock of the model state; log time = header stamp',
+        }
+        try:
+            recorder = BagRecorder(path, storage=storage,
+                                   atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
+                                   epoch_offset_s=float(epoch_s), metadata=metadata,
+                                   names=names, flush_period_s=FLUSH_PERIOD_S,
+                                   frame_id=self.frame_id, battery=tool.battery)
+            recorder.open()
+        except BagError as exc:
+            raise ParamError("parameter 'record_bag': %s" % exc) from None
+        self.get_logger().info('recording to %s (%s)' % (recorder.path, storage))
+        return recorder
+
+    def _record(self, method, model_s, *args, **kwargs):
+        """Write to the bag at the clock time of model time ``model_s``, if recording."""
+        if self.recorder is None:
+            return
+        t_s = (self.model_clock.clock_ns(model_s) - self._bag_epoch_ns) * 1e-9
+        self._record_call(getattr(self.recorder, method), t_s, *args, **kwargs)
+
+    def _record_call(self, func, *args, **kwargs):
+        try:
+            func(*args, **kwargs)
+        except Exception as exc:  # noqa: B902  (rosbags and the file system raise several)
+            self.get_logger().error('recording to %s failed, stopped: %s'
+                                    % (self.recorder.path, exc))
+            self.stop_recording('failed: %s' % exc)
+
+    def stop_recording(self, failure=None):
+        """Close the bag under its name, or after ``failure`` leave it marked incomplete."""
+        recorder, self.recorder = getattr(self, 'recorder', None), None
+        if recorder is None or recorder.closed:
+            return
+        if failure is not None:
+            recorder.abort(failure)
+            return
+        try:
+            recorder.close()
+        except Exception as exc:  # noqa: B902
+            recorder.abort('failed to close: %s' % exc)
+            return
+        message = 'recorded %d messages into %s' % (recorder.count, recorder.path)
+        if self.context.ok():
+            self.get_logger().info(message)
+        else:  # after SIGINT: /rosout went with the context
+            print('[%s] %s' % (self.get_fully_qualified_name(), message), file=sys.stderr)
