@@ -13,10 +13,10 @@ ROS_TOOLS ?= ../shared/ros-tools
 ROS_TOOLS_STAMP := $(if $(wildcard $(ROS_TOOLS)/*.whl),$(VENV)/.ros-tools-stamp)
 
 # Every process started from here (colcon, pytest, the demo) stays on this host and on its
-# own DDS domain. The discovery range is not overridable; the domain id is.
+# own DDS domain. The discovery range is not overridable; the domain id is the caller's
+# (make test ROS_DOMAIN_ID=7), else the tests and the demo pick one no participant on this
+# host uses (crimp_twin.rosenv.free_domain_id).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
-ROS_DOMAIN_ID ?= 42
-export ROS_DOMAIN_ID
 # Numba keeps its default cache location (next to the sources, else the user cache).
 unexport NUMBA_CACHE_DIR
 

@@ -58,7 +58,7 @@ def parse_args(argv):
     parser.add_argument('--connector', default='750mcm_cu_splice')
     parser.add_argument('--retract-s', type=float, default=2.5)
     parser.add_argument('--domain-id', type=int, default=None,
-                        help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else one from the pid)')
+                        help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a free one)')
     parser.add_argument('--executor', choices=('events', 'single'), default=None,
                         help="the sim's rclpy executor (sim --executor; default: the sim's)")
     parser.add_argument('--out', default=None, help='also write the JSON here')

@@ -16,17 +16,68 @@
 
 import os
 
+# Fast DDS (the rmw of requirements-ros.txt) puts domain d on the UDP ports
+# PB + DG * d + offset, PB = 7400 and DG = 250 (the RTPS specification's defaults): every
+# participant of the domain binds one or more ports in [7400 + 250 d, 7400 + 250 (d + 1)).
+PORT_BASE = 7400
+DOMAIN_GAIN = 250
+# Ids 1 to 101: the ports of domain 101 end just below 33000, clear of Linux's ephemeral
+# range (from 32768 on, with the participant ports well below it); 0 is everyone's default.
+DOMAIN_IDS = range(1, 102)
 
-def pin_to_localhost(domain_id=None):
+
+def bound_udp_ports():
+    """Return the set of UDP ports bound on this host (IPv4 and IPv6), from /proc."""
+    ports = set()
+    for table in ('/proc/net/udp', '/proc/net/udp6'):
+        try:
+            with open(table, encoding='ascii') as fh:
+                next(fh, None)
+                for line in fh:
+                    fields = line.split()
+                    if len(fields) > 1 and ':' in fields[1]:
+                        ports.add(int(fields[1].rsplit(':', 1)[1], 16))
+        except (OSError, ValueError):
+            continue
+    return ports
+
+
+def domain_in_use(domain_id, ports=None):
+    """Return True when a DDS participant of ``domain_id`` has a port bound on this host."""
+    ports = bound_udp_ports() if ports is None else ports
+    low = PORT_BASE + DOMAIN_GAIN * int(domain_id)
+    return any(low <= port < low + DOMAIN_GAIN for port in ports)
+
+
+def free_domain_id(start=None):
+    """
+    Return a ROS domain id in DOMAIN_IDS with no participant on this host.
+
+    The search begins at id ``start`` (wrapped into the range; default: one derived from
+    the process id, so that two sessions starting together try different ids first) and
+    goes up; when every id is taken (or /proc is unreadable, which finds all free) the
+    first one tried is returned.
+    """
+    ids = list(DOMAIN_IDS)
+    first = ((os.getpid() if start is None else int(start)) - ids[0]) % len(ids)
+    order = ids[first:] + ids[:first]
+    ports = bound_udp_ports()
+    for domain in order:
+        if not domain_in_use(domain, ports):
+            return domain
+    return order[0]
+
+
+def pin_to_localhost(domain_id=None, *, start=None):
     """
     Set localhost-only discovery and a ROS domain in os.environ; return a copy of it.
 
-    The domain is ``domain_id`` if given, else the caller's ROS_DOMAIN_ID, else one
-    derived from the process id (1 to 101, clear of the ephemeral ports).
+    The domain is ``domain_id`` if given, else the caller's ROS_DOMAIN_ID, else a free
+    one (``free_domain_id(start)``: no participant of it on this host).
     """
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     if domain_id is not None:
         os.environ['ROS_DOMAIN_ID'] = str(domain_id)
-    elif not os.environ.get('ROS_DOMAIN_ID'):
-        os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 101)
+    elif not os.environ.get('ROS_DOMAIN_ID', '').strip():
+        os.environ['ROS_DOMAIN_ID'] = str(free_domain_id(start))
     return dict(os.environ)

@@ -19,7 +19,7 @@ Runs ``python -m crimp_twin sim`` from this source tree, or, with ``--install PR
 the colcon-installed executables resolved as ``ros2 run`` does (``PREFIX/lib/crimp_twin``)
 with the environment ``PREFIX/setup.bash`` would give.  Every process runs with
 localhost-only discovery on one ROS domain (``--domain-id``, else $ROS_DOMAIN_ID, else
-one from the pid).  The node's log goes to stderr; the operator's summary to stdout.
+a free one, crimp_twin.rosenv).  The node's log goes to stderr; the operator's summary to stdout.
 """
 
 import argparse

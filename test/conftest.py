@@ -17,22 +17,22 @@
 import os
 import sys
 
-# Assigned, not defaulted, before any test module can import rclpy: every node a test starts
-# talks only to this host, on a domain of its own (pytest-xdist workers share the
-# controller's pid as base and add their index). Ids stay in 1..101, the range that cannot
-# collide with the ephemeral ports on Linux.
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
-if _worker[2:].isdigit():
-    _base, _index = os.getppid(), int(_worker[2:])
-else:
-    _base, _index = os.getpid(), 0
-os.environ['ROS_DOMAIN_ID'] = str(1 + (_base + _index) % 101)
-
+# Before any test module can import rclpy: every node a test starts talks only to this
+# host (always), on the caller's ROS_DOMAIN_ID when one is set, else on a domain no
+# participant on this host uses (crimp_twin.rosenv.free_domain_id; pytest-xdist workers
+# start the search at the controller's pid plus their index, so they try different ids).
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if REPO_ROOT not in sys.path:
     sys.path.insert(0, REPO_ROOT)
 
+from crimp_twin.rosenv import pin_to_localhost  # noqa: E402  (numpy-free, ROS-free)
+
+_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _worker[2:].isdigit():
+    _start = os.getppid() + int(_worker[2:])
+else:
+    _start = os.getpid()
+pin_to_localhost(start=_start)
 
 import pytest  # noqa: E402  (after the environment is pinned)
 

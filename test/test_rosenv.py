@@ -1,0 +1,80 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The ROS domain of a session: the caller's when set, else one no participant here uses."""
+
+import os
+import socket
+import subprocess
+import sys
+
+from crimp_twin import rosenv
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CONFTEST = os.path.join(REPO, 'test', 'conftest.py')
+# import the test session's conftest in a fresh interpreter and print what it chose
+PROBE = ('import importlib.util, os, sys; sys.path.insert(0, %r); '
+         "spec = importlib.util.spec_from_file_location('conftest', %r); "
+         'spec.loader.exec_module(importlib.util.module_from_spec(spec)); '
+         "print(os.environ['ROS_DOMAIN_ID'], os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
+         % (REPO, CONFTEST))
+
+
+def _probe(**env):
+    base = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    done = subprocess.run([sys.executable, '-c', PROBE], env=dict(base, **env),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.split()
+
+
+@pytest.mark.parametrize('given', ['77', '0', '150'])
+def test_the_session_keeps_a_domain_the_caller_set(given):
+    assert _probe(ROS_DOMAIN_ID=given) == [given, 'LOCALHOST']
+
+
+@pytest.mark.parametrize('env', [{}, {'ROS_DOMAIN_ID': ''}])
+def test_without_one_the_session_picks_a_free_domain(env):
+    domain, rng = _probe(**env)
+    assert int(domain) in rosenv.DOMAIN_IDS and rng == 'LOCALHOST'
+
+
+def _bind(port):
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind(('127.0.0.1', port))
+    return sock
+
+
+def test_a_domain_with_a_bound_participant_port_is_skipped():
+    ports = rosenv.bound_udp_ports()
+    start = next(d for d in rosenv.DOMAIN_IDS[:-1]
+                 if not rosenv.domain_in_use(d, ports)
+                 and not rosenv.domain_in_use(d + 1, ports))
+    low = rosenv.PORT_BASE + rosenv.DOMAIN_GAIN * start
+    with _bind(low + 12) as sock:  # a unicast participant port of domain `start`
+        assert sock.getsockname()[1] in rosenv.bound_udp_ports()
+        assert rosenv.domain_in_use(start)
+        assert rosenv.free_domain_id(start) == start + 1
+    assert rosenv.free_domain_id(start) == start
+    assert rosenv.free_domain_id(start + len(rosenv.DOMAIN_IDS)) == start  # wraps around
+
+
+def test_pin_to_localhost_respects_an_explicit_or_given_id(monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', '33')
+    assert rosenv.pin_to_localhost()['ROS_DOMAIN_ID'] == '33'
+    assert rosenv.pin_to_localhost(12)['ROS_DOMAIN_ID'] == '12'
+    monkeypatch.delenv('ROS_DOMAIN_ID')
+    assert int(rosenv.pin_to_localhost(start=5)['ROS_DOMAIN_ID']) in rosenv.DOMAIN_IDS
