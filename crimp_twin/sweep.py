@@ -211,7 +211,9 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
         Stream for a progress bar (e.g. sys.stderr on a terminal).
     scheduler : str, optional
         Address of a running dask scheduler (``tcp://host:8786``): run on that
-        cluster instead of a local one; ``jobs`` is then ignored.
+        cluster instead of a local one; ``jobs`` is then ignored.  The connection
+        (``crimp_twin.cluster.connect_scheduler``) fails within 10 s, and trusts the
+        scheduler with pickles: it can run code on this machine.
     model : str
         'full' or 'reduced' (see ``run_design``).
 
@@ -264,11 +266,9 @@ def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model
         cluster = local_cluster(min(jobs, len(designs)))
         client = Client(cluster)
     else:
+        from .cluster import connect_scheduler
         cluster = None
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ParamError('dask scheduler %s: %s' % (scheduler, exc)) from None
+        client = connect_scheduler(scheduler)  # deadline, greeting and worker check
     try:
         shared = client.scatter(doc, broadcast=True)
         slots = max(1, sum(client.nthreads().values()))

@@ -48,7 +48,8 @@ def add_arguments(parser):
                              '(default: the number of cores; 1: in this process)')
     parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
                         help='run on an existing dask cluster, e.g. tcp://10.0.0.5:8786 '
-                             '(docs/sweeps.md); --jobs is then ignored')
+                             '(docs/sweeps.md); --jobs is then ignored. The scheduler is '
+                             'trusted with pickles: it can run code on this machine')
     parser.add_argument('--model', choices=('full', 'reduced'), default='full',
                         help='full model (Eq. 17) or the per-revolution reduced model '
                              '(default: %(default)s)')
@@ -75,7 +76,7 @@ def format_table(rows):
 
 
 def _body(args):
-    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
+    from ..config import apply_overrides, clip, default_params_file, parse_override, read_yaml
     from ..model.params import ToolParams
     from ..sweep import grid, monotonic_decrease, run_sweep, table2
     doc = read_yaml(args.params or default_params_file())
@@ -121,6 +122,11 @@ def _body(args):
         print('%d designs in %.1f s; energy falls monotonically: %s; time falls '
               'monotonically: %s' % (len(rows), wall, result['energy_decreasing'],
                                      result['time_decreasing']))
+    if result['failed']:  # whatever --quiet says: an exit status of 1 is never silent
+        first = next(r for r in rows if r.get('error'))
+        print('sweep: %d of %d designs failed (first: %s: %s)'
+              % (result['failed'], len(rows), first['name'], clip(first['error'], 300)),
+              file=sys.stderr)
     return EXIT_FAIL if result['failed'] else EXIT_OK
 
 
