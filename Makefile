@@ -49,11 +49,13 @@ $(VENV)/.ros-tools-stamp: $(STAMP) $(wildcard $(ROS_TOOLS)/*.whl)
 # colcon must see an ament_python package (valid package.xml): check for the ament index
 # marker and the console script that only the ament_python build puts in lib/crimp_twin,
 # and that the Python package itself was installed (find_packages needs __init__.py files).
+# The build compiled the model's kernels into the install tree (setup.py): say so.
 build: venv
 	$(VENV)/bin/colcon build --merge-install --base-paths . --build-base build --install-base install
 	test -f install/share/ament_index/resource_index/packages/crimp_twin
 	test -x install/lib/crimp_twin/crimp
 	ls install/lib/python3*/site-packages/crimp_twin/__init__.py
+	PYTHONPATH=$(wildcard $(CURDIR)/install/lib/python3*/site-packages) install/lib/crimp_twin/compile --check
 
 test: venv build
 	$(VPY) -m pytest -q test

@@ -14,10 +14,12 @@
 
 from glob import glob
 import os
+import subprocess
 import sys
 
 from setuptools import find_packages
 from setuptools import setup
+from setuptools.command.install import install
 
 package_name = 'crimp_twin'
 
@@ -51,9 +53,39 @@ ROS_EXECUTABLES = [
     'validate = crimp_twin.cli.validate:main',
     'recover = crimp_twin.cli.recover:main',
     'calibrate = crimp_twin.cli.calibrate:main',
+    'compile = crimp_twin.cli.compile:main',
 ]
 if {'install', 'develop'} & set(sys.argv[1:]):
     CONSOLE_SCRIPTS += ROS_EXECUTABLES
+
+
+class InstallAndCompile(install):
+    """
+    ``setup.py install`` (what colcon runs), then the numba warm-up in the install tree.
+
+    The kernels compile once here, into the installed package's __pycache__, so that no
+    user's first ``crimp`` or ``sim`` compiles (``crimp-twin compile``; about a minute on
+    two cores).  Skipped under a staging root (a wheel, a distribution package: their
+    paths are not the final ones, and numba keys its cache by path; the first run then
+    compiles) and with CRIMP_TWIN_COMPILE=0.  A failure is a warning, not a failed build.
+    """
+
+    def run(self):
+        super().run()
+        if self.root or os.environ.get('CRIMP_TWIN_COMPILE', '1') == '0':
+            return
+        env = dict(os.environ)
+        env.pop('NUMBA_CACHE_DIR', None)  # into the install tree, where every user finds it
+        env.pop('NUMBA_DISABLE_JIT', None)
+        env['PYTHONPATH'] = os.pathsep.join(
+            p for p in (self.install_lib, env.get('PYTHONPATH')) if p)
+        print('crimp_twin: compiling the model kernels into %s' % self.install_lib, flush=True)
+        done = subprocess.run([sys.executable, '-m', 'crimp_twin', 'compile'],
+                              cwd=self.install_lib, env=env, stderr=subprocess.STDOUT)
+        if done.returncode:
+            print('crimp_twin: warning: the build-time compile failed (exit status %d); the '
+                  'first run compiles instead' % done.returncode, file=sys.stderr)
+
 
 setup(
     name=package_name,
@@ -83,4 +115,5 @@ setup(
     entry_points={
         'console_scripts': CONSOLE_SCRIPTS,
     },
+    cmdclass={'install': InstallAndCompile},
 )

@@ -99,8 +99,13 @@ def positive_int(text):
     return value
 
 
-def run_main(prog, add_arguments, body, argv=None, description=None):
-    """Parse ``argv`` and run ``body(args)``; user errors become one line and exit 2."""
+def run_main(prog, add_arguments, body, argv=None, description=None, kernels=True):
+    """
+    Parse ``argv`` and run ``body(args)``; user errors become one line and exit 2.
+
+    With ``kernels``, a cache that holds no compiled kernels for this machine is filled
+    first, with progress lines (``crimp_twin.warmup.ensure_compiled``).
+    """
     parser = ArgumentParser(prog=prog, description=description)
     add_arguments(parser)
     try:
@@ -108,6 +113,9 @@ def run_main(prog, add_arguments, body, argv=None, description=None):
     except SystemExit as exc:  # --help (0) or a usage error (2): a status, not a raise
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     try:
+        if kernels:
+            from ..warmup import ensure_compiled
+            ensure_compiled(prog)
         return body(args)
     except (UsageError, ParamError) as exc:
         print('%s: error: %s' % (prog, clip(exc, 1000)), file=sys.stderr)

@@ -42,7 +42,7 @@ def body(args):
 
 def main(argv=None):
     return run_main('recover', add_arguments, body, sys.argv[1:] if argv is None else argv,
-                    DESCRIPTION)
+                    DESCRIPTION, kernels=False)
 
 
 if __name__ == '__main__':

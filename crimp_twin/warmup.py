@@ -1,0 +1,111 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fill numba's cache with every kernel the tools use, so that no user's start compiles.
+
+numba compiles a kernel for the argument types of its first call; the warm-up makes
+those calls on the paths the tools take (a few samples each), so the cache holds the
+very signatures a later run asks for.  A colcon build runs it (setup.py, after the
+install); ``crimp-twin compile`` runs it by hand; and a tool that finds no compiled
+kernels for this machine (a pip install, another CPU, another numba) runs it once,
+saying why, before its own work.
+"""
+
+import sys
+import time
+
+from .model import _jit
+
+CONNECTOR = '750mcm_cu_splice'
+# Model time of each warm-up run [s]: enough for every kernel to be called once.
+RUN_S = 0.02
+
+
+def _full_model(tool):
+    """Run the full model: crimp, rig, validate, calibrate, sweep and optimize."""
+    from .model.crimp import run_crimp
+    run_crimp(tool, CONNECTOR, time_limit_s=RUN_S)
+
+
+def _stepper(tool):
+    """Drive the stepper as the node does: sim and sim_managed."""
+    from .model.stepper import Stepper
+    stepper = Stepper(tool, CONNECTOR)
+    stepper.set_input(trigger=True)
+    stepper.step_until(RUN_S / 2)
+    stepper.set_input(trigger=False, retract=True)
+    stepper.step_until(RUN_S)
+    stepper.outputs()
+
+
+def _reduced_model(tool):
+    """Run the reduced model: crimp, sweep and optimize with --model reduced."""
+    from .model import reduced
+    from .model.params import pack
+    reduced._compile(pack(tool, CONNECTOR))
+
+
+# (name, what it covers) in the order they run; the full model is most of the cost.
+TARGETS = (('full model', _full_model), ('stepper', _stepper),
+           ('reduced model', _reduced_model))
+
+
+def compile_all(tool=None, progress=None):
+    """
+    Compile (or load) every target's kernels and stamp the cache for this machine.
+
+    ``progress(line)`` receives one line per target.  Returns the number of kernel
+    signatures compiled (0: everything came from the cache).
+    """
+    if tool is None:
+        from .config import load_tool
+        tool = load_tool()
+    _, before = _jit.compile_counts()
+    for k, (name, run) in enumerate(TARGETS, 1):
+        start = time.perf_counter()
+        run(tool)
+        if progress is not None:
+            progress('  [%d/%d] %-13s %6.1f s' % (k, len(TARGETS), name,
+                                                  time.perf_counter() - start))
+    _jit.mark_compiled()
+    return _jit.compile_counts()[1] - before
+
+
+def ensure_compiled(prog, tool=None, progress=None):
+    """
+    Compile every kernel now if the cache holds none for this machine; else nothing.
+
+    Says why in one line (``progress``, default standard error) before compiling; never
+    raises for a cache problem: without a writable cache folder the kernels compile in
+    memory when first called, as numba does.  Returns True if it compiled.
+    """
+    if progress is None:
+        def progress(line):
+            print(line, file=sys.stderr, flush=True)
+    fits, why = _jit.cache_status()
+    if fits:
+        return False
+    if _jit.cache_folder() is None:
+        progress('%s: %s' % (prog, why))
+        return False
+    progress('%s: %s: compiling the model once for this machine (about a minute; '
+             '`crimp-twin compile` does it ahead)' % (prog, why))
+    try:
+        compile_all(tool, progress)
+    except Exception as exc:  # noqa: B902  (a warm-up failure must not stop the tool)
+        progress('%s: the warm-up failed (%s: %s); the kernels compile when first called'
+                 % (prog, type(exc).__name__, str(exc).splitlines()[0] if str(exc) else ''))
+        return False
+    return True
