@@ -29,8 +29,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
+  <!-- dask and distributed (sweep and optimize on several cores or a cluster) have no rosdep
+       key: they are the optional pip extra crimp_twin[dask] (setup.py, README) -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

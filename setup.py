@@ -32,9 +32,10 @@ INSTALL_REQUIRES = [
     'matplotlib>=3.8',
     'rosbags>=0.10',
     'scipy>=1.11',
-    'dask>=2024.1',
-    'distributed>=2024.1',
 ]
+# sweep and optimize on several cores or a cluster (--jobs N, --scheduler); `--jobs 1`
+# needs neither.  No rosdep key exists for them: `pip install crimp_twin[dask]`.
+DASK_EXTRA = ['dask>=2024.1', 'distributed>=2024.1']
 
 # One command on a pip user's PATH; `python -m crimp_twin VERB` is the same.
 CONSOLE_SCRIPTS = ['crimp-twin = crimp_twin.__main__:main']
@@ -108,6 +109,7 @@ setup(
     license='Apache-2.0',
     tests_require=['pytest'],
     extras_require={
+        'dask': DASK_EXTRA,
         'test': [
             'pytest',
         ],

@@ -14,6 +14,7 @@
 
 """Design sweeps: the paper's Table 2 or a cartesian grid, run on a dask cluster."""
 
+import importlib.util
 import itertools
 import math
 import os
@@ -205,8 +206,9 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
     designs : list of dict
         Designs to run.
     jobs : int, optional
-        Worker processes of the local dask cluster (default: the number of cores);
-        1 runs the designs in this process.
+        Worker processes of the local dask cluster (default: the number of cores, or 1
+        without dask, the optional extra ``crimp_twin[dask]``); 1 runs the designs in
+        this process.
     progress : file, optional
         Stream for a progress bar (e.g. sys.stderr on a terminal).
     scheduler : str, optional
@@ -226,6 +228,8 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
     """
     if model not in MODELS:
         raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
+    if not jobs and scheduler is None and not have_dask():
+        jobs = 1  # the default without the optional dask extra: run here
     jobs = jobs or os.cpu_count() or 1
     rows = [None] * len(designs)
     if scheduler is None and (jobs == 1 or len(designs) <= 1):
@@ -259,9 +263,19 @@ def batch_size(model, n_designs, slots):
     return max(1, min(50, n_designs // (4 * slots)))
 
 
+def have_dask():
+    """Return True if dask's distributed scheduler (the extra crimp_twin[dask]) imports."""
+    return importlib.util.find_spec('distributed') is not None
+
+
 def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model):
     """Fill ``rows`` by running the designs as dask futures (local or remote cluster)."""
-    from distributed import as_completed, Client
+    try:
+        from distributed import as_completed, Client
+    except ImportError:
+        raise ParamError('%s needs dask, which is not installed: pip install crimp_twin[dask] '
+                         '(or run in this process with --jobs 1)'
+                         % ('--scheduler' if scheduler else '--jobs %d' % jobs)) from None
     if scheduler is None:
         cluster = local_cluster(min(jobs, len(designs)))
         client = Client(cluster)

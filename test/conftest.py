@@ -39,6 +39,24 @@ import pytest  # noqa: E402  (after the environment is pinned)
 SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 
 
+_WARM = []
+
+
+@pytest.fixture(autouse=True)
+def compiled_kernels(request):
+    """
+    Fill the sources' numba cache before the first test that runs the model.
+
+    What a build does for an install (crimp_twin.warmup): no test's output then holds the
+    one-off warm-up lines a tool prints when it finds no compiled kernels.  The linter
+    tests do not need it.
+    """
+    if not _WARM and request.node.get_closest_marker('linter') is None:
+        from crimp_twin import warmup
+        warmup.ensure_compiled('test session')
+        _WARM.append(True)
+
+
 @pytest.fixture(scope='session')
 def references(tmp_path_factory):
     """

@@ -17,8 +17,9 @@ Every third-party import is declared, for rosdep (package.xml) and for pip (setu
 
 ROS packages (rclpy, the message packages, launch) are exec_depends of package.xml only;
 Python libraries are exec_depends by their rosdep key and install_requires by their pip
-name.  A pip install of the package puts one command on PATH, ``crimp-twin``, and every
-verb works from it; ``ros2 run`` keeps the generic names in lib/crimp_twin.
+name, but for dask, which has no rosdep key: it is the optional pip extra crimp_twin[dask].
+A pip install of the package puts one command on PATH, ``crimp-twin``, and every verb
+works from it; ``ros2 run`` keeps the generic names in lib/crimp_twin.
 """
 
 import ast
@@ -42,15 +43,13 @@ PYTHON_LIBS = {
     'matplotlib': ('python3-matplotlib', 'matplotlib'),
     'rosbags': ('python3-rosbags-pip', 'rosbags'),
     'scipy': ('python3-scipy', 'scipy'),
-    'distributed': ('python3-distributed', 'distributed'),
-    'dask': ('python3-dask', 'dask'),
     'pytest': ('python3-pytest', 'pytest'),
     'setuptools': ('python3-setuptools', 'setuptools'),
 }
+# import name: (extra, pip name) of the optional libraries (imported where they are used)
+OPTIONAL_LIBS = {'distributed': ('dask', 'distributed'), 'dask': ('dask', 'dask')}
 # exec_depends that no module imports, and why they are there
-NOT_IMPORTED = {'ros2launch': 'provides the `ros2 launch` verb for launch/sim.launch.py',
-                'python3-dask': 'the dask core that distributed runs on, and the `dask '
-                                'scheduler` / `dask worker` commands of docs/sweeps.md'}
+NOT_IMPORTED = {'ros2launch': 'provides the `ros2 launch` verb for launch/sim.launch.py'}
 
 
 def imports_under(*folders):
@@ -107,10 +106,17 @@ def pip_name(requirement):
 
 def test_every_third_party_import_of_the_package_is_declared_for_rosdep_and_pip():
     exec_depends = set(package_xml('exec_depend'))
-    install_requires = {pip_name(r) for r in setup_kwargs('bdist_wheel')['install_requires']}
+    kwargs = setup_kwargs('bdist_wheel')
+    install_requires = {pip_name(r) for r in kwargs['install_requires']}
     problems = []
     for mod, files in sorted(imports_under('crimp_twin', 'launch').items()):
-        if mod in PYTHON_LIBS:
+        if mod in OPTIONAL_LIBS:
+            extra, pip = OPTIONAL_LIBS[mod]
+            if pip not in {pip_name(r) for r in kwargs['extras_require'][extra]}:
+                problems.append('%s (%s): %s not in the extra [%s]' % (mod, files[0], pip, extra))
+            if pip in install_requires:
+                problems.append('%s: optional, yet in install_requires' % mod)
+        elif mod in PYTHON_LIBS:
             key, pip = PYTHON_LIBS[mod]
             if key not in exec_depends:
                 problems.append('%s (%s): no <exec_depend>%s' % (mod, files[0], key))
@@ -126,11 +132,13 @@ def test_every_third_party_import_of_the_package_is_declared_for_rosdep_and_pip(
 def test_exec_depends_are_all_used_and_test_only_modules_are_test_depends():
     used = imports_under('crimp_twin', 'launch')
     keys = {PYTHON_LIBS[m][0] for m in used if m in PYTHON_LIBS} | set(used)
+    assert not set(OPTIONAL_LIBS) & set(package_xml('exec_depend'))
     unused = [d for d in package_xml('exec_depend') if d not in keys and d not in NOT_IMPORTED]
     assert not unused, 'exec_depends that nothing under crimp_twin/ imports: %s' % unused
     test_depends = set(package_xml('test_depend'))
     for mod in imports_under('test'):
-        if mod in used or mod.startswith(('test_', 'conftest', 'helpers')):
+        own = mod.startswith(('test_', 'conftest', 'helpers'))
+        if mod in used or mod in OPTIONAL_LIBS or own:
             continue
         key = PYTHON_LIBS[mod][0] if mod in PYTHON_LIBS else mod
         assert key in test_depends, 'test import %s: no <test_depend>%s' % (mod, key)
@@ -188,3 +196,45 @@ def test_pip_install_puts_crimp_twin_on_path_and_every_verb_works(tmp_path):
     assert out.returncode == 0, out.stderr
     module, config = out.stdout.split()
     assert module.startswith(str(site)) and config.startswith(str(prefix / 'share'))
+
+
+def _without_dask(monkeypatch):
+    for mod in [m for m in sys.modules if m.split('.')[0] in OPTIONAL_LIBS]:
+        monkeypatch.delitem(sys.modules, mod)
+    for mod in OPTIONAL_LIBS:
+        monkeypatch.setitem(sys.modules, mod, None)  # import fails, find_spec is None
+
+
+@pytest.mark.parametrize('argv', [['--jobs', '2'], ['--scheduler', 'tcp://127.0.0.1:9']])
+def test_without_dask_parallel_sweeps_name_the_extra_in_one_line(monkeypatch, capsys, argv):
+    from crimp_twin.cli import sweep
+    _without_dask(monkeypatch)
+    assert sweep.main(['--model', 'reduced', '--grid', 'gear.ratio=10,15', '--quiet']
+                      + argv) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'needs dask' in err
+    assert 'pip install crimp_twin[dask]' in err
+
+
+def test_without_dask_sweeps_run_in_this_process(monkeypatch, capsys):
+    from crimp_twin.cli import sweep
+    _without_dask(monkeypatch)
+    for jobs in (['--jobs', '1'], []):  # and the default, without the extra
+        assert sweep.main(['--model', 'reduced', '--grid', 'gear.ratio=10,15', '--json', '-']
+                          + jobs) == 0
+        out = capsys.readouterr().out
+        assert out.count('"gear.ratio"') >= 2
+
+
+@pytest.mark.parametrize('verb', ['sim', 'sim_managed', 'operator'])
+def test_without_rclpy_the_ros_verbs_print_their_help(monkeypatch, capsys, verb):
+    import importlib
+    monkeypatch.setitem(sys.modules, 'rclpy', None)
+    module = importlib.import_module('crimp_twin.cli.' + verb)
+    assert module.main(['--help']) == 0
+    out = capsys.readouterr().out
+    assert out.startswith('usage: %s' % verb)
+    if verb != 'operator':
+        assert 'example: %s --ros-args' % verb in out.replace('\n', ' ')
+    assert module.main([]) == 2
+    assert 'needs ROS 2 (rclpy)' in capsys.readouterr().err

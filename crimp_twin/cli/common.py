@@ -153,11 +153,15 @@ def parse_ros_cli(prog, argv, add_arguments, description=None):
     Returns the parsed arguments, or an int exit status (0 for --help, 2 for a usage or
     ROS-argument error, reported as one line; 2 also when rclpy is missing).
     """
+    parser = ArgumentParser(prog=prog, description=description)
+    add_arguments(parser)
+    if {'-h', '--help'} & set(argv[:argv.index('--ros-args')] if '--ros-args' in argv
+                              else argv):
+        parser.print_help()  # help needs no ROS
+        return EXIT_OK
     if not have_rclpy(prog):
         return EXIT_USAGE
     from rclpy.utilities import remove_ros_args
-    parser = ArgumentParser(prog=prog, description=description)
-    add_arguments(parser)
     try:
         own = remove_ros_args([prog] + argv)[1:]
     except Exception as exc:  # noqa: B902  (rcl's argument errors are RCLError)

@@ -24,7 +24,7 @@ from ..model.params import ParamError
 EXECUTORS = ('events', 'single')
 DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
                '--ros-args --params-file FILE (see config/sim.yaml) or -p NAME:=VALUE.')
-EPILOG = ('example: sim --ros-args --params-file config/sim.yaml '
+EPILOG = ('example: %(prog)s --ros-args --params-file config/sim.yaml '
           '-p cutoff_pressure_bar:=30.0 -r __ns:=/tool1')
 
 

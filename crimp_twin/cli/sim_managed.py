@@ -22,7 +22,13 @@ DESCRIPTION = ('Run the crimper twin as the lifecycle node crimp_twin: it starts
                'unconfigured; configure loads and compiles the model (and opens record_bag), '
                'activate starts stepping and publishing, deactivate holds the model, '
                'cleanup and shutdown close the bag. Parameters as for sim.')
-add_arguments = sim.add_arguments
+
+
+def add_arguments(parser):
+    """Add the options of ``sim``, with an example that drives the lifecycle."""
+    sim.add_arguments(parser)
+    parser.epilog = sim.EPILOG + ('; then: ros2 lifecycle set /tool1/crimp_twin configure, '
+                                  'and ros2 lifecycle set /tool1/crimp_twin activate')
 
 
 def main(argv=None):
