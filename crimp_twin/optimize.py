@@ -35,7 +35,7 @@ import numpy as np
 
 from .config import apply_overrides
 from .model.params import ParamError, ToolParams
-from .sweep import _value, design_overrides, run_sweep, table2
+from .sweep import _value, check_design_count, design_overrides, run_sweep, table2
 
 DEFAULT_VARY = (('gear.ratio', 7.5, 30.0), ('pump.piston_diameter_m', 5.6e-3, 11.3e-3))
 TORQUE_TOLERANCE = 0.005
@@ -69,6 +69,21 @@ def parse_vary(specs):
     if len({k for k, _, _ in out}) != len(out):
         raise ParamError('--vary: each key once')
     return out
+
+
+def check_vary(doc, vary):
+    """
+    Refuse, before any design runs, a range whose ends the tool cannot have.
+
+    Each end of each range is applied alone to the tool as is and validated (an unknown
+    key, a gear ratio of 0, a negative diameter ...): one line naming the range.
+    """
+    for key, lo, hi in vary:
+        for end in (lo, hi):
+            try:
+                ToolParams.from_mapping(apply_overrides(doc, [(key, end)]))
+            except ParamError as exc:
+                raise ParamError('--vary %s=%g:%g: %s' % (key, lo, hi, exc)) from None
 
 
 def efficiency_of_ratio(ratio, table=None):
@@ -217,10 +232,11 @@ def optimize(doc, connector, *, vary=None, points=21, scaling='physical', jobs=N
     vary = parse_vary(None) if vary is None else vary
     if points < 2:
         raise ParamError('points: need at least 2 per varied parameter, got %r' % points)
+    check_design_count(points ** len(vary), '--points %d on %d parameters (%d^%d)'
+                       % (points, len(vary), points, len(vary)))
     base = ToolParams.from_mapping(doc)
     base.connector(connector)
-    for key, lo, _ in vary:
-        apply_overrides(doc, [(key, lo)])  # an unknown key is a clear error, here
+    check_vary(doc, vary)
     budget = Budget(base.gear.ratio, base.pump.piston_diameter_m)
     limits = {'extra_length_mm': float(max_extra_length_mm),
               'extra_mass_kg': float(max_extra_mass_kg)}

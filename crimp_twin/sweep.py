@@ -25,6 +25,21 @@ from .model.crimp import run_crimp
 from .model.params import ParamError, ToolParams
 
 TABLE2_FILE = 'table2_sweep.yaml'
+# The most designs one sweep (and one optimisation's screening grid) runs.  10^4 reduced
+# designs take about a minute per core, full ones about an hour per core (docs/sweeps.md);
+# their rows, some 3 KB each in memory, stay below 50 MB.  More is refused before any
+# design is built, with the number asked for.
+MAX_DESIGNS = 10000
+
+
+def check_design_count(count, what):
+    """Refuse ``count`` designs (``what`` names where they come from) above MAX_DESIGNS."""
+    if count > MAX_DESIGNS:
+        raise ParamError('%s: %s designs, more than the %d a sweep allows '
+                         '(crimp_twin.sweep.MAX_DESIGNS); split the study'
+                         % (what, '%d' % count if count < 1e15 else '%.3g' % count,
+                            MAX_DESIGNS))
+    return count
 
 
 # How the losses follow the piston in a design study (docs/calibration.md, "design study"):
@@ -77,6 +92,7 @@ def table2(path=None, *, doc=None, scaling='physical'):
     path = path or os.path.join(config_dir(), TABLE2_FILE)
     table = read_yaml(path)
     try:
+        check_design_count(len(table['designs']), path)
         designs = []
         for row in table['designs']:
             design = {'gear.ratio': float(row['gear_ratio']),
@@ -87,6 +103,8 @@ def table2(path=None, *, doc=None, scaling='physical'):
             designs.append({'name': str(row['name']), 'overrides': over})
         points = [(k, dict(v)) for k, v in table.get('paper_points', {}).items()]
         return str(table['connector']), designs, points
+    except ParamError:
+        raise
     except (KeyError, TypeError, ValueError) as exc:
         raise ParamError('%s: malformed sweep file (%s)' % (path, exc)) from None
 
@@ -106,6 +124,8 @@ def grid(specs):
         if not key or not vals:
             raise ParamError('--grid %r: needs a key and at least one value' % spec)
         axes.append([(key, v) for v in vals])
+    check_design_count(math.prod(len(a) for a in axes),
+                       '--grid %s' % ' x '.join(str(len(a)) for a in axes))
     designs = []
     for combo in itertools.product(*axes):
         name = ', '.join('%s=%g' % kv for kv in combo)

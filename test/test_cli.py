@@ -66,7 +66,9 @@ def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
     (['--plot', '/tmp'], 'is a folder'),
     # the pack maximum is bounded by what the motor can be given (issue 19)
     (['--set', 'battery.max_voltage_v=1e308', '--voltage', '1e300'],
-     r'battery\.max_voltage_v: .* at most 785\.4 V, got 1e\+308'),
+     r'battery\.max_voltage_v: must be 0 or of magnitude 1e-30 to 1e\+30 .* got 1e\+308'),
+    (['--set', 'battery.max_voltage_v=1e4', '--voltage', '5000'],
+     r'battery\.max_voltage_v: the no-load motor speed .* at most 785\.4 V, got 10000'),
 ])
 def test_crimp_user_errors_are_one_line_exit_2(argv, match, capsys):
     assert crimp_cli.main(argv + ['--time-limit', '0.5']) == 2
@@ -138,6 +140,10 @@ def test_sweep_grid_with_one_failing_design(capsys):
     (['--grid', 'gear.nope=1,2'], "unknown parameter path 'gear.nope'"),
     (['--connector', 'nope'], "unknown connector 'nope'"),
     (['--jobs', '0'], 'expected an integer >= 1'),
+    # a ceiling on the work of one sweep, refused before any design is built (issue 19)
+    (['--grid', 'gear.ratio=' + ','.join(str(9 + i / 1e3) for i in range(1000)),
+      '--grid', 'gear.efficiency=' + ','.join(str(0.9 + i / 1e5) for i in range(1000))],
+     '--grid 1000 x 1000: 1000000 designs, more than the 10000 a sweep allows'),
 ])
 def test_sweep_user_errors(argv, match, capsys):
     assert sweep_cli.main(argv) == 2

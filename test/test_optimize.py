@@ -83,6 +83,15 @@ def test_optimize_front_is_confirmed_by_the_full_model_and_meets_the_constraints
     (['--vary', 'gear.nope=1:2'], "unknown parameter path 'gear.nope'"),
     (['--connector', 'nope'], "unknown connector 'nope'"),
     (['--points', '1'], 'at least 2'),
+    # refused at once, before any design runs (issue 19)
+    (['--points', '1000000'], '--points 1000000 on 2 parameters (1000000^2): 1000000000000 '
+     'designs, '
+     'more than the 10000 a sweep allows'),
+    (['--points', '101'], '10201 designs, more than the 10000'),
+    (['--vary', 'gear.ratio=0:1e308'], '--vary gear.ratio=0:1e+308: gear.ratio: must be > 0'),
+    (['--vary', 'pump.piston_diameter_m=0.005:1e308'],
+     '--vary pump.piston_diameter_m=0.005:1e+308: pump.piston_diameter_m: must be 0 or of '
+     'magnitude 1e-30 to 1e+30'),
 ])
 def test_optimize_user_errors(argv, match, capsys):
     assert optimize_cli.main(argv) == 2

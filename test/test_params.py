@@ -76,9 +76,12 @@ def test_packaged_file_loads_and_every_entry_has_provenance():
      r'electronics\.cutoff_pressure_pa: must be within the sensor range'),
     ('motor.current_slope_a_per_n_m.value', 10.0,
      r'motor\.current_slope_a_per_n_m: must be >= 1/back_emf'),
-    ('battery.max_voltage_v.value', 1e308,
+    ('battery.max_voltage_v.value', 1e4,
      r'battery\.max_voltage_v: the no-load motor speed .* at most 785\.4 V'),
     ('battery.nominal_voltage_v.value', 1e3, r'battery\.nominal_voltage_v: the no-load motor'),
+    ('pump.piston_diameter_m.value', 1e308, r'pump\.piston_diameter_m: must be 0 or of '
+     r'magnitude 1e-30 to 1e\+30 \(what the arithmetic of the model carries\), got 1e\+308'),
+    ('pump.dead_volume_m3.value', 5e-324, r'pump\.dead_volume_m3: must be 0 or of magnitude'),
     ('solver', _DELETE, r'solver: missing section'),
     ('extras', {}, r'extras: unknown section'),
     ('connectors.750mcm_cu_splice.model', 'spring', r"unknown load model 'spring'"),

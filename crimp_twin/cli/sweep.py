@@ -86,8 +86,9 @@ def _body(args):
     connector, designs, points = table2(args.table, doc=doc, scaling=args.scaling)
     if args.grid:
         designs, points = grid(args.grid), []
-        for d in designs:  # unknown paths are a usage error, not 20 failed designs
-            apply_overrides(doc, d['overrides'])
+        # unknown paths are a usage error, not 20 failed designs; every design of a grid
+        # has the same keys
+        apply_overrides(doc, designs[0]['overrides'])
     connector = args.connector or connector
     ToolParams.from_mapping(doc).connector(connector)
     for option, path in (('--json', args.json), ('--csv', args.csv), ('--plot', args.plot)):

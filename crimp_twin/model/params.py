@@ -53,6 +53,28 @@ _CHECKS = {
 }
 
 
+# What the arithmetic carries: a term of the model multiplies or divides up to about ten
+# parameters (Eq. 22 alone: pi d_pp^2 p_pmax e / (4 R_GT)), so a nonzero value within
+# 1e-30 to 1e30 in magnitude keeps every such term inside float64's 1e-308 to 1e308.
+# SI values of a hand tool span 1e-13 (leakage conductance) to 2e9 (end-stop stiffness).
+MAGNITUDE = (1e-30, 1e30)
+
+
+def check_number(where, value, check):
+    """Return ``value`` as a float if finite, of a carried magnitude and passing ``check``."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParamError('%s: must be finite, got %r' % (where, value))
+    ok, why = _CHECKS[check]
+    if not ok(value):
+        raise ParamError('%s: %s, got %r' % (where, why or 'finite', value))
+    if value != 0.0 and not MAGNITUDE[0] <= abs(value) <= MAGNITUDE[1]:
+        low, high = MAGNITUDE
+        raise ParamError('%s: must be 0 or of magnitude %g to %g (what the arithmetic of '
+                         'the model carries), got %r' % (where, low, high, value))
+    return value
+
+
 class _Validated:
     """Mixin: type, finiteness and range checks of every float field."""
 
@@ -65,13 +87,7 @@ class _Validated:
             where = '%s.%s' % (self.section, fld.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParamError('%s: expected a number, got %r' % (where, value))
-            value = float(value)
-            if not math.isfinite(value):
-                raise ParamError('%s: must be finite, got %r' % (where, value))
-            ok, why = _CHECKS[check]
-            if not ok(value):
-                raise ParamError('%s: %s, got %r' % (where, why, value))
-            object.__setattr__(self, fld.name, value)
+            object.__setattr__(self, fld.name, check_number(where, value, check))
         self._check_relations()
 
     def _check_relations(self):
@@ -403,10 +419,7 @@ class LoadParams:
         for key, (unit, check) in spec.items():
             value = parse_entry(mapping[key], '%s.%s' % (where, key), unit)
             if check is not None:
-                value = float(value)
-                ok, why = _CHECKS[check]
-                if not math.isfinite(value) or not ok(value):
-                    raise ParamError('%s.%s: %s, got %r' % (where, key, why or 'finite', value))
+                value = check_number('%s.%s' % (where, key), value, check)
             kwargs[key] = value
         obj = cls(name=name, model=model, **kwargs)
         obj.check()
