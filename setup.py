@@ -30,7 +30,12 @@ INSTALL_REQUIRES = [
     'numba>=0.60',
     'pyyaml>=6.0',
     'matplotlib>=3.8',
-    'rosbags>=0.10',
+    # the bag layer: rosbags (type stores, sqlite3 writer) and the official MCAP library,
+    # bounded to the versions it is tested with (see crimp_twin/bag/writer.py)
+    'rosbags>=0.10,<0.12',
+    'mcap>=1.6,<2',
+    'zstandard>=0.21',
+    'lz4>=4.0',
     'scipy>=1.11',
 ]
 # sweep and optimize on several cores or a cluster (--jobs N, --scheduler); `--jobs 1`
@@ -112,6 +117,7 @@ setup(
         'dask': DASK_EXTRA,
         'test': [
             'pytest',
+            'mcap-ros2-support>=0.5,<0.7',
         ],
     },
     entry_points={

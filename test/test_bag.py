@@ -88,7 +88,10 @@ def test_distro_bags_are_read(distro, version):
     assert info['version'] == version
     assert info['custom_data']['distro'] == distro
     rec = read_bag(path)
-    for key in ALL_OUTPUTS + ('trigger', 'battery_voltage', 'metadata'):
+    assert info['ros_distro'] == distro
+    assert '/metadata' not in [t['topic_metadata']['name']
+                               for t in info['topics_with_message_count']]
+    for key in ALL_OUTPUTS + ('trigger', 'battery_voltage'):
         assert key in rec.series, key
     ram = rec.series['ram'].columns['position']
     assert ram[-1] > ram[0] + 1e-3  # the ram advanced

@@ -42,6 +42,12 @@ PYTHON_LIBS = {
     'yaml': ('python3-yaml', 'pyyaml'),
     'matplotlib': ('python3-matplotlib', 'matplotlib'),
     'rosbags': ('python3-rosbags-pip', 'rosbags'),
+    # rosdistro has one key of the mcap library: mcap-ros2-support, which pip-installs mcap
+    # and with it zstandard and lz4
+    'mcap': ('mcap-ros2-support', 'mcap'),
+    'mcap_ros2': ('mcap-ros2-support', 'mcap-ros2-support'),
+    'zstandard': ('mcap-ros2-support', 'zstandard'),
+    'lz4': ('mcap-ros2-support', 'lz4'),
     'scipy': ('python3-scipy', 'scipy'),
     'pytest': ('python3-pytest', 'pytest'),
     'setuptools': ('python3-setuptools', 'setuptools'),
@@ -141,7 +147,37 @@ def test_exec_depends_are_all_used_and_test_only_modules_are_test_depends():
         if mod in used or mod in OPTIONAL_LIBS or own:
             continue
         key = PYTHON_LIBS[mod][0] if mod in PYTHON_LIBS else mod
-        assert key in test_depends, 'test import %s: no <test_depend>%s' % (mod, key)
+        assert key in test_depends or key in keys, \
+            'test import %s: no <test_depend>%s' % (mod, key)
+
+
+# the libraries the bag layer stands on: bounded alike in setup.py, requirements.txt and
+# package.xml (pip name: rosdep key)
+# (mcap itself has no rosdep key: its bounds are those of mcap-ros2-support there)
+PINNED = {'rosbags': 'python3-rosbags-pip', 'mcap': None,
+          'mcap-ros2-support': 'mcap-ros2-support'}
+
+
+def test_bag_libraries_have_the_same_lower_and_upper_bounds_everywhere():
+    kw = setup_kwargs('bdist_wheel')
+    setup_reqs = list(kw['install_requires']) + list(kw['extras_require']['test'])
+    with open(os.path.join(REPO, 'requirements.txt'), encoding='utf-8') as fh:
+        req_lines = [ln.split('#')[0].strip() for ln in fh]
+    root = ET.parse(os.path.join(REPO, 'package.xml')).getroot()
+    xml = {e.text.strip(): (e.get('version_gte'), e.get('version_lt'))
+           for e in root if e.tag in ('exec_depend', 'test_depend')}
+
+    def bounds(reqs, name):
+        (req,) = [r for r in reqs if r and pip_name(r) == name]
+        low = re.search(r'>=\s*([\w.]+)', req)
+        high = re.search(r'<\s*([\w.]+)', req)
+        return (low and low.group(1), high and high.group(1))
+    for name, key in PINNED.items():
+        got = bounds(setup_reqs, name)
+        assert None not in got, '%s: no lower or upper bound in setup.py' % name
+        assert bounds(req_lines, name) == got, name
+        if key is not None:
+            assert xml[key] == got, key
 
 
 def test_versions_agree():

@@ -50,6 +50,7 @@ def test_what_was_flushed_is_recovered_and_nothing_else(tmp_path, storage):
     for i in range(300):
         rec.write_outputs(0.01 * i, outputs(i))
     rec.flush()
+    flushed = rec.count
     for i in range(300, 400):  # written, never flushed: lost with the process
         rec.write_outputs(0.01 * i, outputs(i))
     # what a kill leaves on disk: the files as they are now (the writer never closes)
@@ -60,8 +61,10 @@ def test_what_was_flushed_is_recovered_and_nothing_else(tmp_path, storage):
         os.rename(str(killed / 'killed' / name),
                   str(killed / 'killed' / name.replace('run', 'killed')))
     rec.close()
-    out, count, last_ns = recover(str(tmp_path / 'killed.partial'))
+    report = recover(str(tmp_path / 'killed.partial'))
+    out, last_ns = report.out, report.last_ns
     assert out == str(tmp_path / 'killed')
+    assert report.count == flushed and not report.skipped
     got = reader.read_bag(out, required=['ram', 'energy'])
     assert list(got.series['energy'].columns['value']) == [float(i) for i in range(300)]
     assert got.series['ram'].t_ns.tolist() == [10**7 * i for i in range(300)]
@@ -76,7 +79,7 @@ def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
     assert 'expected an interrupted recording' in capsys.readouterr().err
     (tmp_path / 'x.partial').mkdir()
     assert recover_cli.main([str(tmp_path / 'x.partial')]) == 2
-    assert 'not a crimp_twin recording' in capsys.readouterr().err
+    assert 'no .mcap or .db3 storage file inside' in capsys.readouterr().err
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

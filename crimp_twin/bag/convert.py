@@ -19,6 +19,7 @@ import math
 import numpy as np
 from rosbags.typesys import get_typestore, Stores
 
+from . import rosbag2
 from .errors import BagError
 from .topics import ADVANCING, CUTOFF, IDLE, RETRACTING
 
@@ -27,15 +28,16 @@ DISTROS = {
     'jazzy': Stores.ROS2_JAZZY,
     'kilted': Stores.ROS2_KILTED,
 }
-DEFAULT_DISTRO = 'jazzy'
-# rosbag2 metadata version per distro: Humble's rosbag2 predates version 9
-BAG_VERSION = {'humble': 8, 'jazzy': 9, 'kilted': 9}
+# the type store for decoding when the writing distro does not matter (std and sensor msgs)
+DEFAULT_DISTRO = rosbag2.DEFAULT_DISTRO
+BAG_VERSION = rosbag2.BAG_VERSION
 
 _STORES = {}
 
 
 def typestore(distro=DEFAULT_DISTRO):
-    """Return the (cached) rosbags type store of a ROS 2 distro: humble, jazzy or kilted."""
+    """Return the (cached) rosbags type store of a ROS 2 distro (humble, jazzy, kilted, ...)."""
+    distro = rosbag2.NEAREST_STORE.get(distro, distro)
     if distro not in DISTROS:
         raise BagError('unknown ROS distro %r (expected one of %s)'
                        % (distro, ', '.join(sorted(DISTROS))))

@@ -51,7 +51,7 @@ ALTERNATIVES = {
     # BatteryState's current is negative while discharging; the motor draws it
     'motor_current': {BATTERY_STATE: lambda msg: -float(msg.current)},
 }
-TEXT_KEYS = ('tool_state', 'metadata')
+TEXT_KEYS = ('tool_state',)
 STAMPED = (FLUID_PRESSURE, JOINT_STATE, BATTERY_STATE)
 _READ_ERRORS = (Exception,)
 
@@ -83,8 +83,8 @@ class Recording:
     start_ns: int
 
     def metadata_text(self):
-        s = self.series.get('metadata')
-        return s.text[0] if s is not None and s.text else ''
+        """Return the bag's custom_data as 'key: value' lines."""
+        return '\n'.join('%s: %s' % kv for kv in sorted(self.custom_data.items()))
 
 
 def default_names():
@@ -108,7 +108,8 @@ def _one_line(exc):
     return (text[0] if text else type(exc).__name__).rstrip('.')
 
 
-def read_bag(path, names=None, *, required=(), optional=None, stamps='header', joints=None):
+def read_bag(path, names=None, *, required=(), optional=None, stamps='header', joints=None,
+             budget=None):
     """
     Read topics of a bag; return a Recording.
 
@@ -127,14 +128,14 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
     joints : dict, optional
         Topic key -> joint name read from a JointState (default: the key, or the only
         joint of a one-joint message); a missing joint is a BagError naming the joints.
+    budget : mcapio.Budget, optional
+        Decompression budget of an MCAP bag (default: ``mcapio.Budget()``).
 
     Returns
     -------
     Recording
 
     """
-    from rosbags.rosbag2 import Reader
-
     path = os.fspath(path)
     names = dict(default_names(), **(names or {}))
     required = list(required)
@@ -148,23 +149,148 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
             os.path.join(path, 'metadata.yaml')):
         raise BagError('%s: an interrupted recording (no metadata.yaml): make it a bag with '
                        '`python -m crimp_twin recover %s`' % (path, partial[0]))
-    reader = None
+    first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
     try:
-        reader = Reader(path)
-        reader.open()
+        source = open_source(path, budget)
+    except BagError as exc:
+        text = str(exc)
+        text = text[len(path) + 2:] if text.startswith(path + ': ') else text
+        raise BagError('%s: topic %s: %s' % (path, first, text)) from None
     except _READ_ERRORS as exc:
-        if reader is not None and reader.is_open:
-            reader.close()
-        first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
         raise BagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
                        % (path, first, _one_line(exc))) from None
     try:
-        return _read(reader, path, wanted, required, stamps, joints or {})
+        return _read(source, path, wanted, required, stamps, joints or {})
     finally:
-        try:
-            reader.close()
-        except _READ_ERRORS:
-            pass
+        source.close()
+
+
+class Connection:
+    """A topic of a bag: id, name, type and the message count its index lists (or 0)."""
+
+    def __init__(self, cid, topic, msgtype, msgcount=0):
+        self.id = cid
+        self.topic = topic
+        self.msgtype = msgtype
+        self.msgcount = msgcount
+
+
+class McapSource:
+    """The messages of an MCAP bag, read with ``mcapio.Scan`` under a decompression budget."""
+
+    storage = 'mcap'
+
+    def __init__(self, files, info, budget=None):
+        from . import mcapio
+        budget = budget or mcapio.Budget()
+        counts = {}
+        custom = {}
+        if info is not None:
+            for t in info.get('topics_with_message_count') or []:
+                meta = t.get('topic_metadata') or {}
+                counts[meta.get('name')] = int(t.get('message_count') or 0)
+            custom = dict(info.get('custom_data') or {})
+        self.connections, self.raw = [], {}
+        by_key = {}
+
+        def connection(ch):
+            key = (ch.topic, schemas.get(ch.schema_id, ''))
+            if key not in by_key:
+                by_key[key] = Connection(len(by_key) + 1, key[0], key[1],
+                                         counts.get(key[0], 0))
+                self.connections.append(by_key[key])
+                self.raw[by_key[key].id] = []
+            return by_key[key]
+        for path in files:
+            schemas, channels = {}, {}
+            for rec in mcapio.Scan(path, budget).records():
+                if isinstance(rec, mcapio.Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, mcapio.Channel):
+                    channels[rec.id] = rec
+                elif isinstance(rec, mcapio.Message):
+                    ch = channels.get(rec.channel_id)
+                    if ch is None:
+                        raise BagError('%s: a message on channel %d, which no channel record '
+                                       'declares' % (path, rec.channel_id))
+                    self.raw[connection(ch).id].append((rec.log_time, rec.data))
+                elif isinstance(rec, mcapio.Metadata) and rec.name == 'rosbag2' and not info:
+                    custom.update(_custom_of_record(rec))
+            for ch in channels.values():  # topics without messages are topics too
+                connection(ch)
+        self.message_count = sum(len(v) for v in self.raw.values())
+        self.custom_data = {str(k): str(v) for k, v in custom.items()}
+
+    def close(self):
+        self.raw = {}
+
+    def messages(self, connections):
+        for c in connections:
+            for t_ns, data in self.raw[c.id]:
+                yield c, t_ns, data
+
+
+def _custom_of_record(rec):
+    import yaml
+    try:
+        doc = yaml.safe_load(rec.metadata.get('serialized_metadata') or '') or {}
+    except yaml.YAMLError:
+        return {}
+    return dict(doc.get('custom_data') or {}) if isinstance(doc, dict) else {}
+
+
+class Sqlite3Source:
+    """The messages of an sqlite3 bag, through rosbags' Reader."""
+
+    storage = 'sqlite3'
+
+    def __init__(self, path, info):
+        from rosbags.rosbag2 import Reader
+        if info is not None and (info.get('compression_mode') or ''):
+            raise BagError('%s: a compressed sqlite3 bag (compression_mode %s) is not read: '
+                           'decompress it first (ros2 bag convert)'
+                           % (path, info.get('compression_mode')))
+        self.reader = Reader(path)
+        self.reader.open()
+        self.connections = [Connection(c.id, c.topic, c.msgtype, c.msgcount)
+                            for c in self.reader.connections]
+        self.message_count = self.reader.message_count
+        self.custom_data = dict((info or {}).get('custom_data') or {})
+        self._by_id = {c.id: c for c in self.reader.connections}
+
+    def messages(self, connections):
+        wanted = [self._by_id[c.id] for c in connections]
+        mine = {c.id: c for c in connections}
+        for conn, t_ns, data in self.reader.messages(connections=wanted):
+            yield mine[conn.id], t_ns, data
+
+    def close(self):
+        if self.reader.is_open:
+            self.reader.close()
+
+
+def open_source(path, budget=None):
+    """Open a bag folder or storage file for reading: an McapSource or Sqlite3Source."""
+    from . import rosbag2
+    storage = _storage_of(path)
+    folder = path if os.path.isdir(path) else None
+    try:
+        info = rosbag2.read_metadata_yaml(folder) if folder else None
+    except Exception as exc:  # noqa: B902  (yaml and file errors)
+        raise BagError('%s: unreadable metadata.yaml (%s)' % (path, _one_line(exc))) from None
+    if storage == 'mcap':
+        if folder is None:
+            return McapSource([path], None, budget)
+        listed = [os.path.join(folder, p) for p in (info or {}).get('relative_file_paths') or []]
+        files = [p for p in listed if p.endswith('.mcap')] or sorted(
+            os.path.join(folder, n) for n in os.listdir(folder) if n.endswith('.mcap'))
+        missing = [p for p in files if not os.path.isfile(p)]
+        if missing:
+            raise BagError('%s: storage file %s is missing' % (path, missing[0]))
+        return McapSource(files, info, budget)
+    if storage == 'sqlite3':
+        return Sqlite3Source(path, info)
+    raise BagError('%s: no .mcap or .db3 storage file (not a rosbag2 bag)' % path)
 
 
 def _read(reader, path, wanted, required, stamps, joints):
@@ -196,7 +322,7 @@ def _read(reader, path, wanted, required, stamps, joints):
     selected = list({c.id: c for cs in conns.values() for c in cs}.values())
     current = None
     try:
-        for conn, t_ns, data in reader.messages(connections=selected):
+        for conn, t_ns, data in reader.messages(selected):
             current = conn.topic
             for key in by_id[conn.id]:
                 raw[key].append((t_ns, data))
@@ -220,10 +346,8 @@ def _read(reader, path, wanted, required, stamps, joints):
         series[key] = _decode(path, name, key, cs[0].msgtype, msgs, store, stamps,
                               joints.get(key))
     start = min((int(s.t_ns[0]) for s in series.values() if s.size), default=0)
-    custom = dict(getattr(reader.storage, 'metadata', None) and
-                  (reader.storage.metadata.custom or {}) or {})
-    return Recording(path=path, storage=_storage_of(path), topics=topics, series=series,
-                     custom_data=custom, start_ns=start)
+    return Recording(path=path, storage=reader.storage, topics=topics, series=series,
+                     custom_data=dict(reader.custom_data), start_ns=start)
 
 
 def _joint_index(path, name, key, names, joint, chosen):

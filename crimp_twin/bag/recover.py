@@ -13,177 +13,231 @@
 # limitations under the License.
 
 """
-Recover an interrupted recording (``DIR.partial``) into a readable bag ``DIR``.
+Recover an interrupted or damaged recording (``DIR.partial``) into a readable bag ``DIR``.
 
 What rosbag2's ``ros2 bag reindex`` does for a bag without its metadata, for the files a
-killed ``BagRecorder`` leaves: an MCAP file without its summary and footer (possibly
-ending in a torn record), or an sqlite3 file whose last transaction was never committed.
-Every complete chunk (every committed message) is read and written again, with the same
-topics, types, QoS and bytes, into a new bag with its metadata; the ``custom_data`` are
-taken from the ``/metadata`` message the recorder wrote first.  The partial folder is
-left as it was.
+killed recorder leaves (an MCAP file without its summary and footer, possibly ending in a
+torn record; an sqlite3 file whose last transaction was never committed) and for damaged
+ones.  MCAP is read with ``mcapio.Scan`` (the ``mcap`` library's records, under the
+decompression budget): every chunk that reads whole is kept, before and after a damaged
+one (a bad CRC, a size it does not hold, a record length past the end), and every skipped
+chunk is reported.  sqlite3 is read with plain ``sqlite3`` (which rolls back what was never
+committed).  Topics, types, message definitions, type hashes, QoS, the ROS distribution
+and custom_data are those of the original (its MCAP ``rosbag2`` metadata record, or its
+sqlite3 schema and metadata tables), the message bytes unchanged.
+
+The bag is written into ``DIR.recovering/`` and renamed to ``DIR`` only once complete: a
+killed ``recover`` leaves no folder that looks like a bag, and the next run starts over.
+The partial folder is left as it was.  A bit flip inside a chunk written without a CRC
+(rosbag2's default) cannot be detected by any reader: such a chunk is recovered as read.
 """
 
-import io
+import contextlib
 import os
 import shutil
 import sqlite3
-import struct
 
-from . import convert
+import yaml
+
+from . import convert, rosbag2
 from .errors import BagError
-from .writer import PARTIAL_SUFFIX, STORAGES
+from .writer import BagWriter, PARTIAL_SUFFIX
 
-MCAP_MAGIC = b'\x89MCAP0\r\n'
-OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x03, 0x04, 0x05, 0x06
-METADATA_TOPIC = '/metadata'
+RECOVERING_SUFFIX = '.recovering'
+_MAX_LISTED = 5  # skipped chunks named one by one in the report
 
 
-class _Conn:
-    """A topic as found on disk: name, type, definition, hash and QoS text."""
+class Topic:
+    """A topic as found on disk: name, type, definition (and its encoding), hash, QoS."""
 
-    def __init__(self, topic, msgtype, msgdef, qos_text, digest=None):
-        self.topic = topic
+    def __init__(self, name, msgtype, msgdef='', encoding='ros2msg', digest='', qos=()):
+        self.name = name
         self.msgtype = msgtype
         self.msgdef = msgdef
-        self.qos_text = qos_text
-        self.digest = digest
+        self.encoding = encoding or 'ros2msg'
+        self.digest = digest or ''
+        self.qos = list(qos)
 
 
-def _string(bio):
-    (n,) = struct.unpack('<I', _exact(bio, 4))
-    return _exact(bio, n).decode('utf-8')
+class Report:
+    """What ``recover`` did: the bag, messages kept, what it skipped, how the file ended."""
+
+    def __init__(self, out, storage):
+        self.out = out
+        self.storage = storage
+        self.count = 0
+        self.last_ns = None
+        self.chunks = 0
+        self.skipped = []      # (file, byte offset, reason)
+        self.unrecoverable = []  # topics that could not be written, with the reason
+        self.end = None
+        self.crc_free = False  # a chunk without CRC was kept (a bit flip would pass)
+
+    def lines(self):
+        """Return the report for people, one line per fact."""
+        last = '' if self.last_ns is None else ' (last log time %.3f s)' % (self.last_ns * 1e-9)
+        out = ['recovered %d messages into %s%s' % (self.count, self.out, last)]
+        if self.storage == 'mcap':
+            out.append('%d chunk(s) read whole; %d skipped%s'
+                       % (self.chunks, len(self.skipped), ':' if self.skipped else ''))
+        for path, offset, reason in self.skipped[:_MAX_LISTED]:
+            name = os.path.basename(path)
+            out.append('  skipped at byte %d of %s: %s' % (offset, name, reason))
+        if len(self.skipped) > _MAX_LISTED:
+            out.append('  ... and %d more' % (len(self.skipped) - _MAX_LISTED))
+        for line in self.unrecoverable:
+            out.append('  not recovered: %s' % line)
+        if self.end == 'torn':
+            out.append('the file ends in a torn record (a killed recording): dropped')
+        if self.crc_free:
+            out.append('note: some chunks carry no CRC; a bit flip inside them cannot be '
+                       'detected and would be recovered as read')
+        return out
 
 
-def _exact(bio, n):
-    data = bio.read(n)
-    if len(data) != n:
-        raise EOFError
-    return data
+def _inner_files(partial):
+    """Return (storage, [files]) of the storage files inside ``partial``."""
+    name = os.path.basename(partial[:-len(PARTIAL_SUFFIX)])
+    folders = [os.path.join(partial, name)]
+    with contextlib.suppress(OSError):
+        folders += sorted(os.path.join(partial, n) for n in os.listdir(partial)
+                          if os.path.isdir(os.path.join(partial, n)))
+    folders.append(partial)
+    for folder in folders:
+        if not os.path.isdir(folder):
+            continue
+        names = sorted(os.listdir(folder))
+        for storage, ext in (('mcap', '.mcap'), ('sqlite3', '.db3')):
+            found = [os.path.join(folder, n) for n in names
+                     if n.endswith(ext) and os.path.isfile(os.path.join(folder, n))]
+            if found:
+                return storage, found
+    raise BagError('%s: no .mcap or .db3 storage file inside (not a recording)' % partial)
 
 
-def _records(bio):
-    """Yield (opcode, body) of the complete records of an MCAP stream; stop at a torn one."""
-    while True:
-        head = bio.read(9)
-        if len(head) < 9:
-            return
-        op, n = struct.unpack('<BQ', head)
-        body = bio.read(n)
-        if len(body) < n:
-            return
-        yield op, body
+# -- reading ---------------------------------------------------------------------------------
 
-
-def _chunk_records(body):
-    from rosbags.rosbag2.storage_mcap import decompress
-
-    bio = io.BytesIO(body)
-    bio.read(16)  # message start and end time
-    size, crc = struct.unpack('<QI', _exact(bio, 12))
-    compression = _string(bio)
-    (n,) = struct.unpack('<Q', _exact(bio, 8))
-    data = decompress(_exact(bio, n), compression, size, crc)
-    return _records(io.BytesIO(data))
-
-
-def read_mcap(path):
-    """Return ({channel id: _Conn}, [(channel id, log time ns, bytes), ...]) of an MCAP."""
-    schemas, conns, msgs = {}, {}, []
-    with open(path, 'rb') as bio:
-        if bio.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-            raise BagError('%s: not an MCAP file (no magic)' % path)
-        for op, body in _records(bio):
-            if op != OP_CHUNK:
-                continue  # header, message indexes: rebuilt by the writer
-            try:
-                for sub, rec in _chunk_records(body):
-                    b = io.BytesIO(rec)
-                    if sub == OP_SCHEMA:
-                        (sid,) = struct.unpack('<H', _exact(b, 2))
-                        name = _string(b)
-                        _string(b)  # schema encoding: ros2msg or ros2idl
-                        (n,) = struct.unpack('<I', _exact(b, 4))
-                        schemas[sid] = (name, _exact(b, n).decode('utf-8'))
-                    elif sub == OP_CHANNEL:
-                        cid, sid = struct.unpack('<HH', _exact(b, 4))
-                        topic = _string(b)
-                        _string(b)  # message encoding: cdr
-                        (n,) = struct.unpack('<I', _exact(b, 4))
-                        meta = io.BytesIO(_exact(b, n))
-                        qos = ''
-                        while meta.tell() < n:
-                            key, value = _string(meta), _string(meta)
-                            if key == 'offered_qos_profiles':
-                                qos = value
-                        name, msgdef = schemas.get(sid, ('', ''))
-                        conns[cid] = _Conn(topic, name, msgdef, qos)
-                    elif sub == OP_MESSAGE:
-                        cid, _seq, log_ns, _pub = struct.unpack('<HIQQ', _exact(b, 22))
-                        msgs.append((cid, log_ns, rec[22:]))
-            except (EOFError, ValueError, KeyError, struct.error, UnicodeDecodeError):
-                break  # a damaged chunk: what follows it is not trusted either
-    return conns, msgs
-
-
-def read_sqlite(path):
-    """Return ({topic id: _Conn}, [(topic id, timestamp ns, bytes), ...]) of the committed."""
+def _meta_of(serialized):
+    """(distro, custom_data) of a serialized rosbag2 metadata document ('' / {} if absent)."""
     try:
-        db = sqlite3.connect(path)  # rolls back a transaction the killed writer left open
+        doc = yaml.safe_load(serialized or '') or {}
+    except yaml.YAMLError:
+        return '', {}
+    if not isinstance(doc, dict):
+        return '', {}
+    doc = doc.get('rosbag2_bagfile_information', doc)
+    custom = doc.get('custom_data') if isinstance(doc.get('custom_data'), dict) else {}
+    return str(doc.get('ros_distro') or ''), {str(k): str(v) for k, v in custom.items()}
+
+
+class _Found:
+    """Distro and custom data found in a recording."""
+
+    def __init__(self):
+        self.distro = ''
+        self.custom = {}
+
+    def take(self, distro, custom):
+        self.distro = distro or self.distro
+        self.custom.update(custom)
+
+
+def _mcap_messages(files, report, found, topics):
+    """Yield (topic key, log ns, bytes) of every good chunk; fill ``topics`` as they come."""
+    from . import mcapio
+    budget = mcapio.Budget()
+    for path in files:
+        scan = mcapio.Scan(path, budget, salvage=True)
+        schemas, channels = {}, {}
+        for rec in scan.records():
+            if isinstance(rec, mcapio.Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, mcapio.Channel):
+                channels[rec.id] = rec
+            elif isinstance(rec, mcapio.Metadata):
+                if rec.name == 'rosbag2':
+                    found.take(*_meta_of(rec.metadata.get('serialized_metadata')))
+                    found.take(rec.metadata.get('ROS_DISTRO', ''), {})  # (Humble's record)
+            elif isinstance(rec, mcapio.Message):
+                ch = channels.get(rec.channel_id)
+                if ch is None:
+                    continue  # its channel was in a skipped chunk
+                key = ch.topic, ch.schema_id
+                if key not in topics:
+                    sch = schemas.get(ch.schema_id)
+                    topics[key] = Topic(
+                        ch.topic, sch.name if sch else '',
+                        sch.data.decode('utf-8', 'replace') if sch else '',
+                        sch.encoding if sch else '', ch.metadata.get('topic_type_hash', ''),
+                        rosbag2.parse_qos(ch.metadata.get('offered_qos_profiles', '')))
+                yield key, rec.log_time, rec.data
+        report.chunks += scan.chunks
+        report.skipped += [(path, off, why) for off, why in scan.skipped]
+        report.end = scan.end
+        report.crc_free = report.crc_free or scan.crc_free
+
+
+def _sqlite_messages(files, report, found, topics):
+    """Yield (topic key, timestamp ns, bytes) of every committed message."""
+    for path in files:
+        # read-only: rolls back (ignores) the transaction a killed writer left open
         try:
-            defs = {row[0]: row[1] for row in db.execute(
-                'SELECT topic_type, encoded_message_definition FROM message_definitions')}
-            conns = {row[0]: _Conn(row[1], row[2], defs.get(row[2], ''), row[3], row[4])
-                     for row in db.execute('SELECT id, name, type, offered_qos_profiles, '
-                                           'type_description_hash FROM topics')}
-            msgs = list(db.execute('SELECT topic_id, timestamp, data FROM messages '
-                                   'ORDER BY id'))
+            db = sqlite3.connect('file:%s?mode=ro' % path, uri=True)
+        except sqlite3.Error as exc:
+            raise BagError('%s: cannot open the sqlite3 file (%s)' % (path, exc)) from None
+        try:
+            defs = {}
+            with contextlib.suppress(sqlite3.OperationalError):  # before rosbag2 Iron
+                defs = {r[0]: (r[1], r[2]) for r in db.execute(
+                    'SELECT topic_type, encoding, encoded_message_definition '
+                    'FROM message_definitions')}
+            with contextlib.suppress(sqlite3.OperationalError):
+                for (distro,) in db.execute('SELECT ros_distro FROM schema'):
+                    found.take(str(distro or ''), {})
+            with contextlib.suppress(sqlite3.OperationalError):
+                for (text,) in db.execute('SELECT metadata FROM metadata'):
+                    found.take(*_meta_of(text))
+            cols = [r[1] for r in db.execute('PRAGMA table_info(topics)')]
+            digest = 'type_description_hash' if 'type_description_hash' in cols else "''"
+            qos = 'offered_qos_profiles' if 'offered_qos_profiles' in cols else "''"
+            by_id = {}
+            for tid, name, msgtype, qos_text, type_hash in db.execute(
+                    'SELECT id, name, type, %s, %s FROM topics' % (qos, digest)):
+                encoding, msgdef = defs.get(msgtype, ('ros2msg', ''))
+                by_id[tid] = (name, tid)
+                topics[(name, tid)] = Topic(name, msgtype, msgdef, encoding, type_hash,
+                                            rosbag2.parse_qos(qos_text or ''))
+            for tid, t_ns, data in db.execute(
+                    'SELECT topic_id, timestamp, data FROM messages ORDER BY id'):
+                if tid in by_id:
+                    yield by_id[tid], int(t_ns), bytes(data)
+        except sqlite3.Error as exc:
+            raise BagError('%s: cannot read the sqlite3 file (%s)' % (path, exc)) from None
         finally:
             db.close()
-    except sqlite3.Error as exc:
-        raise BagError('%s: cannot read the sqlite3 file (%s)' % (path, exc)) from None
-    return conns, msgs
 
 
-def _distro_of(conns):
-    """Return the distro whose message definitions are those on disk (or the default)."""
-    for distro in ('kilted', 'jazzy', 'humble'):
-        store = convert.typestore(distro)
-        try:
-            if all(store.generate_msgdef(c.msgtype, ros_version=2)[0] == c.msgdef
-                   for c in conns.values()):
-                return distro
-        except Exception:  # noqa: B902  (a type this store does not know)
-            continue
-    return convert.DEFAULT_DISTRO
+# -- writing ---------------------------------------------------------------------------------
 
-
-def _custom_data(conns, msgs):
-    meta = [cid for cid, c in conns.items() if c.topic == METADATA_TOPIC]
-    if not meta:
-        return {}
-    store = convert.typestore(_distro_of(conns))
-    for cid, _t, data in msgs:
-        if cid == meta[0]:
-            text = store.deserialize_cdr(bytes(data), 'std_msgs/msg/String').data
-            return dict(line.split(': ', 1) for line in text.splitlines() if ': ' in line)
-    return {}
-
-
-def storage_file(partial):
-    """Return (storage, file) of the bag inside ``partial``."""
-    inner = os.path.join(partial, os.path.basename(partial[:-len(PARTIAL_SUFFIX)]))
-    for storage, ext in (('mcap', '.mcap'), ('sqlite3', '.db3')):
-        path = os.path.join(inner, os.path.basename(inner) + ext)
-        if os.path.isfile(path):
-            return storage, path
-    raise BagError('%s: no %s.mcap or .db3 inside (not a crimp_twin recording)'
-                   % (partial, inner))
+def _complete(topic, store):
+    """Fill a topic's definition and hash from the type store when the file lacks them."""
+    if topic.msgdef and topic.digest:
+        return topic
+    try:
+        msgdef, _ = store.generate_msgdef(topic.msgtype, ros_version=2)
+        digest = store.hash_rihs01(topic.msgtype)
+    except Exception:  # noqa: B902  (a type the store does not know)
+        return topic
+    if not topic.msgdef:
+        topic.msgdef, topic.encoding = msgdef, 'ros2msg'
+    if not topic.digest and topic.msgdef == msgdef:
+        topic.digest = digest
+    return topic
 
 
 def recover(partial, out=None):
     """
-    Write the readable part of the recording ``partial`` as the bag ``out``.
+    Write the readable part of the recording ``partial`` as the bag ``out``; return a Report.
 
     Parameters
     ----------
@@ -194,13 +248,9 @@ def recover(partial, out=None):
 
     Returns
     -------
-    tuple
-        (bag path, messages recovered, last log time [ns] or None)
+    Report
 
     """
-    from rosbags.rosbag2 import Writer
-    from rosbags.rosbag2.metadata import parse_qos
-
     partial = os.fspath(partial).rstrip('/')
     if not partial.endswith(PARTIAL_SUFFIX):
         raise BagError('%s: expected an interrupted recording DIR%s' % (partial, PARTIAL_SUFFIX))
@@ -209,29 +259,98 @@ def recover(partial, out=None):
     out = os.fspath(out or partial[:-len(PARTIAL_SUFFIX)]).rstrip('/')
     if os.path.lexists(out):
         raise BagError('%s: exists already, not overwriting' % out)
-    storage, path = storage_file(partial)
-    conns, msgs = read_mcap(path) if storage == 'mcap' else read_sqlite(path)
-    if not msgs:
-        raise BagError('%s: no complete chunk or committed message on disk' % path)
-    distro = _distro_of(conns)
-    store = convert.typestore(distro)
-    writer = Writer(out, version=convert.BAG_VERSION[distro], storage_plugin=STORAGES[storage])
-    for key, value in _custom_data(conns, msgs).items():
-        writer.set_custom_data(key, value)
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise BagError('%s: folder %s does not exist' % (out, parent))
+    storage, files = _inner_files(partial)
+    work = out + RECOVERING_SUFFIX
     try:
-        writer.open()
-        made = {}
-        for cid, c in sorted(conns.items()):
-            kwargs = ({'msgdef': c.msgdef, 'rihs01': c.digest} if c.digest and c.msgdef
-                      else {'typestore': store})
-            made[cid] = writer.add_connection(
-                c.topic, c.msgtype, serialization_format='cdr',
-                offered_qos_profiles=parse_qos(c.qos_text) if c.qos_text else [], **kwargs)
-        for cid, t_ns, data in msgs:
-            if cid in made:
-                writer.write(made[cid], t_ns, data)
-        writer.close()
-    except Exception as exc:  # noqa: B902  (rosbags raises several kinds)
-        shutil.rmtree(out, ignore_errors=True)  # created above: no half bag under DIR
-        raise BagError('%s: cannot write the recovered bag (%s)' % (out, exc)) from None
-    return out, len(msgs), max(t for _, t, _ in msgs)
+        if os.path.lexists(work):  # left by a recover that was killed: start over
+            shutil.rmtree(work)
+        os.mkdir(work)
+        report = _recover_into(work, os.path.basename(out), storage, files)
+        os.rename(os.path.join(work, os.path.basename(out)), out)
+        os.rmdir(work)
+    except BaseException as exc:
+        shutil.rmtree(work, ignore_errors=True)
+        if isinstance(exc, BagError):
+            raise
+        if not isinstance(exc, Exception):
+            raise  # KeyboardInterrupt, SystemExit: after cleaning up
+        raise BagError('%s: cannot recover (%s: %s)' % (
+            partial, type(exc).__name__,
+            (str(exc).splitlines() or [''])[0][:200])) from None
+    report.out = out
+    return report
+
+
+def _recover_into(work, name, storage, files):
+    report = Report(os.path.join(work, name), storage)
+    found = _Found()
+    topics = {}
+    reader = _mcap_messages if storage == 'mcap' else _sqlite_messages
+    messages = reader(files, report, found, topics)
+    first = next(messages, None)  # the first message brings the distro and the topics
+    if first is None:
+        raise BagError('%s: no complete chunk or committed message on disk%s'
+                       % (files[0], _skipped_note(report)))
+    distro = found.distro or _distro_of(topics.values())
+    store = convert.typestore(rosbag2.store_distro(distro))
+    bag = BagWriter(os.path.join(work, name), storage, distro=distro,
+                    custom_data=found.custom)
+    handles = {}
+    try:
+        for key, t_ns, data in _chain(first, messages):
+            handle = handles.get(key)
+            if handle is None:
+                handle = handles[key] = _register(bag, topics[key], store, storage, report)
+            if handle is False:
+                continue
+            bag.write(handle, t_ns, data)
+            report.count += 1
+            report.last_ns = t_ns if report.last_ns is None else max(report.last_ns, t_ns)
+        bag.custom_data.update(found.custom)
+        bag.close()
+    except BaseException:
+        with contextlib.suppress(Exception):
+            bag.abort()
+        raise
+    if report.count == 0:
+        raise BagError('%s: no message could be recovered%s' % (files[0], _skipped_note(report)))
+    return report
+
+
+def _skipped_note(report):
+    if not report.skipped:
+        return ''
+    return ' (%d damaged chunk(s) skipped, the first at byte %d: %s)' % (
+        len(report.skipped), report.skipped[0][1], report.skipped[0][2])
+
+
+def _chain(first, rest):
+    yield first
+    yield from rest
+
+
+def _register(bag, topic, store, storage, report):
+    topic = _complete(topic, store)
+    if storage == 'sqlite3' and not (topic.msgdef and topic.digest):
+        report.unrecoverable.append('%s (%s): no message definition or type hash on disk or '
+                                    'in the type store' % (topic.name, topic.msgtype))
+        return False
+    return bag.add_topic(topic.name, topic.msgtype, topic.msgdef, topic.digest, topic.qos,
+                         topic.encoding)
+
+
+def _distro_of(topics):
+    """Return the distro whose message definitions are those on disk (or the one here)."""
+    topics = [t for t in topics if t.msgdef]
+    for distro in ('kilted', 'jazzy', 'humble'):
+        store = convert.typestore(distro)
+        try:
+            if topics and all(store.generate_msgdef(t.msgtype, ros_version=2)[0] == t.msgdef
+                              for t in topics):
+                return distro
+        except Exception:  # noqa: B902  (a type this store does not know)
+            continue
+    return rosbag2.ros_distro()

@@ -25,6 +25,7 @@ STRING = 'std_msgs/msg/String'
 FLUID_PRESSURE = 'sensor_msgs/msg/FluidPressure'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 BATTERY_STATE = 'sensor_msgs/msg/BatteryState'
+DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 
 _ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
 
@@ -41,7 +42,7 @@ SENSOR_QOS = _qos(QosReliability.BEST_EFFORT, QosDurability.VOLATILE, 5)
 STREAM_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
 COMMAND_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
 LATCHED_QOS = _qos(QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, 1)
-METADATA_QOS = LATCHED_QOS
+DIAGNOSTICS_QOS = _qos(QosReliability.RELIABLE, QosDurability.VOLATILE, 10)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,7 +53,7 @@ class Topic:
     name: str
     msgtype: str
     qos: Qos
-    role: str  # 'input', 'output' or 'meta'
+    role: str  # 'input', 'output' or 'optional' (recorded only when asked for)
 
 
 TOPICS = (
@@ -69,7 +70,7 @@ TOPICS = (
     Topic('battery', '/battery', BATTERY_STATE, STREAM_QOS, 'output'),
     Topic('joint_states', '/joint_states', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
-    Topic('metadata', '/metadata', STRING, METADATA_QOS, 'meta'),
+    Topic('diagnostics', '/diagnostics', DIAGNOSTIC_ARRAY, DIAGNOSTICS_QOS, 'optional'),
 )
 
 BY_KEY = {t.key: t for t in TOPICS}

@@ -20,11 +20,16 @@ and moved to ``DIR`` only once it was closed successfully.  An interrupted or fa
 recording is closed as far as possible and left in ``DIR.partial/`` beside an
 ``INCOMPLETE.txt`` note, so nothing half-written ever sits under the final name.
 
+MCAP is written with the ``mcap`` library (``mcapio.McapWriter``), sqlite3 with rosbags'
+``Writer``; metadata.yaml, the MCAP ``rosbag2`` metadata record and the sqlite3 schema and
+metadata tables are written as rosbag2 writes them (``rosbag2``), with the ROS distribution
+that runs here and the recording's own metadata as ``custom_data``.
+
 A streaming recording is made resilient the way rosbag2's ``resilient`` storage preset
 does it: at least every ``flush_period_s`` of wall time the open MCAP chunk is closed and
-flushed to the file (sqlite3: the open transaction is committed), so a killed process
-leaves everything written until about then on disk.  ``crimp_twin.bag.recover`` turns
-such a ``DIR.partial`` into a readable bag.
+handed to the file (``mcap.writer.Writer.flush``; sqlite3: the open transaction is
+committed), so a killed process leaves everything written until about then on disk.
+``crimp_twin.bag.recover`` turns such a ``DIR.partial`` into a readable bag.
 """
 
 import contextlib
@@ -34,8 +39,6 @@ import sys
 import time
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
 from . import convert, rosbag2
 from .errors import BagError
@@ -46,15 +49,180 @@ PARTIAL_SUFFIX = '.partial'
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
 # the frame of the offline bags: the node's default in the root namespace
 DEFAULT_FRAME_ID = 'crimp_twin'
-STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+STORAGES = ('mcap', 'sqlite3')
+EXTENSIONS = {'mcap': '.mcap', 'sqlite3': '.db3'}
 # Wall time between two flushes of a streaming recording [s]: a kill loses at most this
 # much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
 FLUSH_PERIOD_S = 0.5
+# MCAP chunk size threshold [bytes] (the mcap library's default): a streaming recording
+# closes its chunk on the flush period long before (1 kHz fills 1 MiB in about 4 s)
+CHUNK_BYTES = 1 << 20
+LIBRARY = 'crimp_twin'
 
 
 def partial_path(path):
     """Where a bag is written until it is complete."""
     return os.fspath(path).rstrip('/') + PARTIAL_SUFFIX
+
+
+class _McapStorage:
+    """MCAP through the mcap library; the rosbag2 metadata record at open and at close."""
+
+    def __init__(self, path, *, compress, chunk_bytes, custom_data, distro, version):
+        from .mcapio import McapWriter
+        self.file = McapWriter(path, chunk_bytes=chunk_bytes, compress=compress,
+                               library=_library_id())
+        self.version = version
+        # what a killed recording keeps: distro and custom data (rosbag2 writes an
+        # empty record at open as well)
+        self.file.add_metadata('rosbag2', {'serialized_metadata': rosbag2.serialized_metadata(
+            rosbag2.bagfile_information(
+                version=version, storage='mcap', files=[], topics=[], start_ns=0, end_ns=0,
+                count=0, custom_data=custom_data, distro=distro))})
+
+    def add_topic(self, topic, msgtype, msgdef, digest, qos, encoding):
+        return self.file.add_channel(topic, msgtype, msgdef, type_hash=digest,
+                                     qos_text=rosbag2.qos_text(qos, 9), encoding=encoding)
+
+    def write(self, handle, t_ns, data):
+        self.file.write(handle, t_ns, data)
+
+    def flush(self):
+        self.file.flush()
+
+    def close(self, info):
+        self.file.add_metadata('rosbag2',
+                               {'serialized_metadata': rosbag2.serialized_metadata(info)})
+        self.file.close()
+
+    def abort(self):
+        self.file.abort()
+
+
+class _Sqlite3Storage:
+    """sqlite3 through rosbags' Writer; rosbag2's distro and metadata set after closing."""
+
+    def __init__(self, folder, *, version):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        self.writer = Writer(folder, version=min(version, 9), storage_plugin=StoragePlugin.SQLITE3)
+        try:
+            self.writer.open()
+        except Exception as exc:  # noqa: B902  (rosbags raises several kinds)
+            raise BagError('%s: cannot create bag (%s)' % (folder, exc)) from None
+        self.db = os.path.join(folder, os.path.basename(folder) + '.db3')
+
+    def add_topic(self, topic, msgtype, msgdef, digest, qos, encoding):
+        return self.writer.add_connection(topic, msgtype, msgdef=msgdef, rihs01=digest,
+                                          serialization_format='cdr',
+                                          offered_qos_profiles=qos)
+
+    def write(self, handle, t_ns, data):
+        self.writer.write(handle, t_ns, data)
+
+    def flush(self):
+        # rosbags' Writer commits only on close; its sqlite3 storage keeps the connection
+        # as ``storage.conn`` (rosbags 0.10 to 0.11, the versions pinned)
+        self.writer.storage.conn.commit()
+
+    def close(self, info):
+        self.writer.close()
+
+    def abort(self):
+        self.writer.close()
+
+
+class BagWriter:
+    """
+    One bag folder: its storage file, then metadata.yaml as rosbag2 writes it, on close.
+
+    ``folder`` must not exist.  Topics are registered with their message definition, type
+    hash and QoS profiles; messages are CDR bytes with a log time [ns].
+    """
+
+    def __init__(self, folder, storage, *, distro, custom_data=None, compress=False,
+                 chunk_bytes=CHUNK_BYTES):
+        if storage not in STORAGES:
+            raise BagError('%s: unknown storage %r (expected mcap or sqlite3)'
+                           % (folder, storage))
+        self.folder = os.fspath(folder).rstrip('/')
+        self.storage = storage
+        self.distro = distro
+        self.version = rosbag2.bag_version(distro)
+        self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
+        self.file = os.path.join(self.folder, os.path.basename(self.folder)
+                                 + EXTENSIONS[storage])
+        self.topics = []
+        self.count = 0
+        self.first_ns = None
+        self.last_ns = None
+        if storage == 'mcap':
+            os.mkdir(self.folder)
+            self._storage = _McapStorage(self.file, compress=compress, chunk_bytes=chunk_bytes,
+                                         custom_data=self.custom_data, distro=distro,
+                                         version=self.version)
+        else:
+            self._storage = _Sqlite3Storage(self.folder, version=self.version)
+            # what a killed recording keeps: distro and custom data, as rosbag2 writes
+            # them at open (before the writer's first transaction)
+            rosbag2.set_sqlite3_metadata(self.file, self.information(), distro)
+
+    def add_topic(self, name, msgtype, msgdef, digest, qos, encoding='ros2msg'):
+        """Register a topic; return its handle for ``write``."""
+        info = rosbag2.TopicInfo(name, msgtype, qos, digest)
+        handle = (self._storage.add_topic(name, msgtype, msgdef, digest, list(qos), encoding),
+                  info)
+        self.topics.append(info)
+        return handle
+
+    def write(self, handle, t_ns, data):
+        """Write one serialized message at log time ``t_ns``."""
+        self._storage.write(handle[0], t_ns, data)
+        handle[1].count += 1
+        self.count += 1
+        if self.first_ns is None or t_ns < self.first_ns:
+            self.first_ns = t_ns
+        if self.last_ns is None or t_ns > self.last_ns:
+            self.last_ns = t_ns
+
+    def flush(self):
+        """Hand what was written to the file (MCAP: close the chunk; sqlite3: commit)."""
+        self._storage.flush()
+
+    def information(self):
+        """Return the bag's metadata (metadata.yaml's mapping) as written so far."""
+        first = self.first_ns or 0
+        last = self.last_ns or 0
+        return rosbag2.bagfile_information(
+            version=self.version, storage=self.storage,
+            files=[(os.path.basename(self.file), first, last, self.count)],
+            topics=self.topics, start_ns=first, end_ns=last, count=self.count,
+            custom_data=self.custom_data, distro=self.distro)
+
+    def close(self):
+        """Finish the storage file, then write the metadata as rosbag2 does."""
+        storage, self._storage = self._storage, None
+        if storage is None:
+            return
+        info = self.information()
+        storage.close(info)
+        if self.storage == 'sqlite3':
+            rosbag2.set_sqlite3_metadata(self.file, info, self.distro)
+        rosbag2.write_metadata_yaml(self.folder, info)
+
+    def abort(self):
+        """Close the storage file as it is, without metadata."""
+        storage, self._storage = self._storage, None
+        if storage is not None:
+            storage.abort()
+
+
+def _library_id():
+    import importlib.metadata
+    try:
+        mcap_version = importlib.metadata.version('mcap')
+    except importlib.metadata.PackageNotFoundError:  # pragma: no cover
+        mcap_version = '?'
+    return '%s; mcap python %s' % (LIBRARY, mcap_version)
 
 
 class BagRecorder:
@@ -65,10 +233,10 @@ class BagRecorder:
     header stamps and the bag's log times.
     """
 
-    def __init__(self, path, *, storage='mcap', distro=convert.DEFAULT_DISTRO,
+    def __init__(self, path, *, storage='mcap', distro=None,
                  atmospheric_pa=101325.0, epoch_offset_s=0.0, metadata=None, topics=None,
                  compress=False, names=None, frame_id=DEFAULT_FRAME_ID, battery=None,
-                 flush_period_s=None):
+                 flush_period_s=None, chunk_bytes=CHUNK_BYTES):
         """
         Prepare a recorder; nothing is written before ``open``.
 
@@ -78,16 +246,18 @@ class BagRecorder:
             Bag folder to create; it must not exist.
         storage : {'mcap', 'sqlite3'}
             Storage plugin.
-        distro : {'humble', 'jazzy', 'kilted'}
-            Type store (message definitions and hashes) and bag version.
+        distro : str, optional
+            ROS 2 distribution the bag says it was written by, and whose type store
+            (message definitions and hashes) and metadata version it uses (default: the
+            one that runs here, ``rosbag2.ros_distro``).
         atmospheric_pa : float
             Added to the model's gauge pressures: FluidPressure is absolute [Pa].
         epoch_offset_s : float
             Added to every time [s].
         metadata : dict of str, optional
-            Written to the bag's custom_data and, as YAML-ish text, on ``/metadata``.
+            The bag's custom_data (metadata.yaml and the MCAP rosbag2 metadata record).
         topics : iterable of str, optional
-            Topic keys to record (default: all of topics.TOPICS).
+            Topic keys to record (default: every topic of topics.TOPICS but diagnostics).
         compress : bool
             zstd chunk compression (MCAP only).
         names : dict, optional
@@ -99,6 +269,8 @@ class BagRecorder:
         flush_period_s : float, optional
             Flush what was written to the file at least this often [s of wall time]
             (None: only on close, for bags written at once).
+        chunk_bytes : int
+            MCAP chunk size threshold [bytes].
 
         """
         if storage not in STORAGES:
@@ -107,27 +279,27 @@ class BagRecorder:
         self.partial = partial_path(self.path)
         self.inner = os.path.join(self.partial, os.path.basename(self.path))
         self.storage = storage
-        self.distro = distro
-        self.factory = convert.MessageFactory(convert.typestore(distro), frame_id=frame_id)
+        self.distro = distro or rosbag2.ros_distro()
+        self.version = rosbag2.bag_version(self.distro)
+        self.factory = convert.MessageFactory(convert.typestore(self.distro), frame_id=frame_id)
         self.battery = battery
         self.atmospheric_pa = float(atmospheric_pa)
         self.epoch_ns = convert.to_ns(epoch_offset_s)
-        self.metadata = dict(metadata or {})
-        keys = [t.key for t in TOPICS] if topics is None else list(topics)
+        self.metadata = {str(k): str(v) for k, v in (metadata or {}).items()}
+        keys = [t.key for t in TOPICS if t.role != 'optional'] if topics is None \
+            else list(topics)
         unknown = [k for k in keys if k not in BY_KEY]
         if unknown:
             raise BagError('%s: unknown topic key(s) %s' % (self.path, ', '.join(unknown)))
-        if self.metadata and 'metadata' not in keys:
-            keys.append('metadata')
         self.keys = keys
         self.names = dict(names or {})
         self.compress = compress
+        self.chunk_bytes = chunk_bytes
         self.flush_period_s = flush_period_s
         self._flush_due = math.inf
-        self._writer = None
+        self._storage = None
         self._conns = {}
         self._last_state = None
-        self._meta_written = False
         self.closed = False
         self.incomplete = False
         self.count = 0
@@ -146,47 +318,37 @@ class BagRecorder:
             raise BagError('%s: folder %s does not exist' % (self.path, parent))
         try:
             os.mkdir(self.partial)
+            self._storage = BagWriter(self.inner, self.storage, distro=self.distro,
+                                      custom_data=self.metadata, compress=self.compress,
+                                      chunk_bytes=self.chunk_bytes)
         except OSError as exc:
             raise BagError('%s: cannot create (%s)' % (self.partial, exc.strerror)) from None
-        writer = Writer(self.inner, version=convert.BAG_VERSION[self.distro],
-                        storage_plugin=STORAGES[self.storage])
-        if self.compress and self.storage == 'mcap':
-            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        for key, value in self.metadata.items():
-            writer.set_custom_data(str(key), str(value))
-        try:
-            writer.open()
-        except Exception as exc:  # noqa: B902  (rosbags raises several kinds)
-            raise BagError('%s: cannot create bag (%s)' % (self.partial, exc)) from None
-        self._writer = writer
-        rosbag2.add_type_hashes(writer)
         store = self.factory.store
         for key in self.keys:
             top = BY_KEY[key]
-            self._conns[key] = writer.add_connection(
-                self.names.get(key, top.name), top.msgtype, typestore=store,
-                serialization_format='cdr', offered_qos_profiles=[top.qos])
+            msgdef, _ = store.generate_msgdef(top.msgtype, ros_version=2)
+            self._conns[key] = self._storage.add_topic(
+                self.names.get(key, top.name), top.msgtype, msgdef,
+                store.hash_rihs01(top.msgtype), [top.qos])
         if self.flush_period_s is not None:
             self._flush_due = time.monotonic()  # the first message goes to disk at once
         return self
+
+    def storage_file(self):
+        """Return the storage file inside the bag folder."""
+        return os.path.join(self.inner, os.path.basename(self.inner)
+                            + EXTENSIONS[self.storage])
 
     def flush(self):
         """
         Put everything written so far into the file, readable after a kill.
 
         MCAP: close the open chunk (schemas, channels and messages, with its message
-        index) and flush the file buffer; sqlite3: commit the open transaction.  This uses
-        the rosbags storage writers' own chunk and connection objects (rosbags 0.10-0.11).
+        index) and write it to the file; sqlite3: commit the open transaction.
         """
-        storage = self._writer.storage if self._writer is not None else None
-        if storage is None:
+        if self._storage is None:
             return
-        if self.storage == 'mcap':
-            if storage.chunk.msgs:  # (a chunk without messages has no time range)
-                storage.close_chunk()
-            storage.bio.flush()
-        else:
-            storage.conn.commit()
+        self._storage.flush()
         if self.flush_period_s is not None:
             self._flush_due = time.monotonic() + self.flush_period_s
 
@@ -194,9 +356,8 @@ class BagRecorder:
         """Finish the bag and move it to its final name; return that path."""
         if self.closed:
             return self.path
-        self._writer.close()
-        self._writer = None
-        rosbag2.set_ros_distro(self.inner, self.distro)
+        storage, self._storage = self._storage, None
+        storage.close()
         os.replace(self.inner, self.path)
         os.rmdir(self.partial)
         self.closed = True
@@ -204,14 +365,14 @@ class BagRecorder:
 
     def abort(self, reason='interrupted'):
         """Close what can be closed and leave the bag under ``DIR.partial``, marked."""
-        writer, self._writer = self._writer, None
         self.incomplete = True
-        if writer is not None:
+        storage, self._storage = self._storage, None
+        if storage is not None:
             try:
-                writer.close()  # readable up to the last message written
+                storage.close()  # readable up to the last message written
             except BaseException:  # noqa: B902  (best effort while failing)
                 with contextlib.suppress(BaseException):
-                    writer.abort()
+                    storage.abort()
         if os.path.isdir(self.partial):
             with contextlib.suppress(OSError):
                 with open(os.path.join(self.partial, INCOMPLETE_NOTE), 'w',
@@ -243,14 +404,15 @@ class BagRecorder:
 
     def write(self, key, t_s, msg):
         """Serialize and write one message of topic ``key`` at time ``t_s`` [s]."""
+        if key in self._conns:
+            self.write_serialized(key, t_s, self.factory.serialize(msg, BY_KEY[key].msgtype))
+
+    def write_serialized(self, key, t_s, data):
+        """Write one CDR-serialized message of topic ``key`` (e.g. from rclpy) at ``t_s``."""
         conn = self._conns.get(key)
         if conn is None:
             return
-        t_ns = convert.to_ns(t_s) + self.epoch_ns
-        if not self._meta_written and 'metadata' in self._conns and key != 'metadata':
-            self._meta_written = True
-            self.write('metadata', t_s, self.factory.string(self.metadata_text()))
-        self._writer.write(conn, t_ns, self.factory.serialize(msg, conn.msgtype))
+        self._storage.write(conn, convert.to_ns(t_s) + self.epoch_ns, data)
         self.count += 1
         if time.monotonic() >= self._flush_due:
             self.flush()
@@ -350,7 +512,7 @@ def result_outputs(result, i):
 
 
 def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
-                     distro=convert.DEFAULT_DISTRO, epoch_offset_s=0.0, metadata=None,
+                     distro=None, epoch_offset_s=0.0, metadata=None,
                      topics=None, compress=False):
     """
     Write a whole SimResult as a bag of the node's topics; return the bag path.
@@ -367,12 +529,12 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
         Storage plugin.
     rate_hz : float, optional
         Output rate (default: every row of the result, 1 kHz).
-    distro : {'humble', 'jazzy', 'kilted'}
-        Type store.
+    distro : str, optional
+        ROS 2 distribution (default: the one that runs here).
     epoch_offset_s : float
         Added to all stamps [s] (0: stamps are the run's time from 0).
     metadata : dict of str, optional
-        custom_data and ``/metadata`` text.
+        custom_data of the bag.
     topics : iterable of str, optional
         Topic keys (default: all).
     compress : bool

@@ -18,9 +18,10 @@ import sys
 
 from .common import EXIT_OK, run_main, UsageError
 
-DESCRIPTION = ('Recover a recording that was killed or failed (DIR.partial, left by sim '
-               '-p record_bag:=DIR): every complete MCAP chunk or committed sqlite3 '
-               'transaction is written into a new, readable bag DIR with its metadata.')
+DESCRIPTION = ('Recover a recording that was killed, failed or damaged (DIR.partial, left by '
+               'sim -p record_bag:=DIR): every MCAP chunk that reads whole (before and after '
+               'a damaged one) or committed sqlite3 transaction is written into a new, '
+               'readable bag DIR with its metadata; what was skipped is reported.')
 
 
 def add_arguments(parser):
@@ -33,10 +34,10 @@ def body(args):
     from ..bag.errors import BagError
     from ..bag.recover import recover
     try:
-        out, count, last_ns = recover(args.partial, args.output)
+        report = recover(args.partial, args.output)
     except BagError as exc:
         raise UsageError(str(exc)) from None
-    print('recovered %d messages into %s (last log time %.3f s)' % (count, out, last_ns * 1e-9))
+    print('\n'.join(report.lines()))
     return EXIT_OK
 
 

@@ -161,9 +161,9 @@ def topic_names(pairs):
     from ..bag.topics import BY_KEY
     names = {}
     for key, topic in pairs:
-        if key not in BY_KEY or BY_KEY[key].role == 'meta':
+        if key not in BY_KEY or BY_KEY[key].role == 'optional':
             raise UsageError('--map %s=%s: unknown topic key %r (keys: %s)' % (
-                key, topic, key, ', '.join(k for k, t in BY_KEY.items() if t.role != 'meta')))
+                key, topic, key, ', '.join(k for k, t in BY_KEY.items() if t.role != 'optional')))
         names[key] = topic if topic.startswith('/') else '/' + topic
     return names
 

@@ -12,6 +12,33 @@ platforms:
   ubuntu:
   - noble
 rules:
+  mcap-ros2-support:
+    file: rosdep/python.yaml
+    rule:
+      debian:
+        pip:
+          packages:
+          - mcap-ros2-support
+      fedora:
+        pip:
+          packages:
+          - mcap-ros2-support
+      gentoo:
+        pip:
+          packages:
+          - mcap-ros2-support
+      nixos:
+        pip:
+          packages:
+          - mcap-ros2-support
+      osx:
+        pip:
+          packages:
+          - mcap-ros2-support
+      ubuntu:
+        pip:
+          packages:
+          - mcap-ros2-support
   python3-matplotlib:
     file: rosdep/python.yaml
     rule:
