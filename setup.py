@@ -60,6 +60,7 @@ ROS_EXECUTABLES = [
     'recover = crimp_twin.cli.recover:main',
     'calibrate = crimp_twin.cli.calibrate:main',
     'compile = crimp_twin.cli.compile:main',
+    'monitor = crimp_twin.cli.monitor:main',
 ]
 if {'install', 'develop'} & set(sys.argv[1:]):
     CONSOLE_SCRIPTS += ROS_EXECUTABLES

@@ -30,7 +30,15 @@ Outputs are stored decimated to 200 Hz to keep the fixtures small; energy is not
 (validate derives it from voltage x current, as the paper's rig would).  Everything is
 seeded: running the script twice gives the same messages.
 
+A fleet (``--fleet DIR``): a sequence of such crimp bags, one every ``--interval`` seconds,
+from a tool whose parameters drift from crimp to crimp (``--drift KEY=linear:START:END`` or
+``KEY=step:CRIMP:BEFORE:AFTER``, multipliers of the packaged value), each crimp with its own
+instrument noise; DIR/fleet.json lists each crimp's true multipliers (for the monitor's
+tests and benchmark, docs/monitor.md).
+
 Usage: python scripts/make_reference_bag.py [--out test/data] [--force]
+       python scripts/make_reference_bag.py --fleet DIR --crimps 60 \
+           --drift pump.leakage_conductance_per_circumference_m2_per_pa_s=linear:1:3
 """
 
 import argparse
@@ -73,17 +81,26 @@ DESCRIPTION = ('SYNTHETIC recording, not measured data: a tight-tolerance (rtol 
                'started 0.5 s before the trigger press; scripts/make_reference_bag.py')
 
 
-def reference_solve(tool, *, connector=CONNECTOR, voltage_v=VOLTAGE_V, duration_s=None):
+def reference_solve(tool, *, connector=CONNECTOR, voltage_v=VOLTAGE_V, duration_s=None,
+                    release_s=None, rtol=1e-8):
     """
     Solve the 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff.
 
-    ``duration_s``: stop this long after the press instead (a short recording).
+    ``duration_s``: stop this long after the press instead (a short recording);
+    ``release_s``: the operator lets go this long after the press (and the recording
+    ends AFTER_CUTOFF_S later).
     """
+    if release_s is not None:
+        rel = PRESS_S + float(release_s)
+        sched = InputSchedule(np.array([0.0, PRESS_S, rel]), np.array([0.0, 1.0, 0.0]),
+                              np.full(3, voltage_v), np.zeros(3))
+        return simulate(tool, connector, sched, rel + AFTER_CUTOFF_S, rtol=rtol,
+                        atol_scale=rtol)
     sched = InputSchedule(np.array([0.0, PRESS_S]), np.array([0.0, 1.0]),
                           np.array([voltage_v, voltage_v]), np.array([0.0, 0.0]))
     end = PRESS_S + (tool.solver.time_limit_s if duration_s is None else duration_s)
     return simulate(tool, connector, sched, end, stop_after_cutoff=AFTER_CUTOFF_S,
-                    rtol=1e-8, atol_scale=1e-8)
+                    rtol=rtol, atol_scale=rtol)
 
 
 def instruments(res, tool, rng, noise=1.0):
@@ -108,32 +125,27 @@ def instruments(res, tool, rng, noise=1.0):
 
 
 def write_reference(res, tool, meas, path, storage, *, description=DESCRIPTION,
-                    connector=CONNECTOR, seed=SEED):
+                    connector=CONNECTOR, seed=SEED, epoch_s=EPOCH_S, extra=None):
     """Write the emulated recording as a bag."""
     meta = {'synthetic': 'true', 'description': description, 'connector': connector,
             'seed': str(seed), 'generator': 'scripts/make_reference_bag.py'}
+    meta.update(extra or {})
     topics = ('trigger', 'retract', 'battery_voltage', 'cylinder_pressure', 'ram',
               'motor_current')
     atm = tool.fluid.atmospheric_pressure_pa
-    dt = float(np.median(np.diff(res.t)))
-    every = int(round(1.0 / (STORE_HZ * dt)))
-    v_every = int(round(1.0 / (VOLTAGE_HZ * dt)))
-    t_every = int(round(1.0 / (TRIGGER_HZ * dt)))
-    rec = BagRecorder(path, storage=storage, epoch_offset_s=EPOCH_S, metadata=meta,
+    trig_on, volt_on, out_on = _stored(res)
+    rec = BagRecorder(path, storage=storage, epoch_offset_s=epoch_s, metadata=meta,
                       topics=topics, compress=storage == 'mcap')
     f = rec.factory
-    last_trigger = None
     with rec:
         for i in range(res.t.size):
             t = float(res.t[i])
             t_ns = convert.to_ns(t) + rec.epoch_ns
-            trig = bool(res.trigger[i] > 0.5)
-            if trig != last_trigger or i % t_every == 0:
-                rec.write_inputs(t, trigger=trig, retract=False)
-                last_trigger = trig
-            if i % v_every == 0:
+            if trig_on[i]:
+                rec.write_inputs(t, trigger=bool(res.trigger[i] > 0.5), retract=False)
+            if volt_on[i]:
                 rec.write_inputs(t, voltage_v=meas['voltage_v'][i])
-            if i % every:
+            if not out_on[i]:
                 continue
             rec.write('cylinder_pressure', t, f.fluid_pressure(
                 t_ns, meas['cylinder_pa'][i] + atm, meas['pressure_variance']))
@@ -143,6 +155,52 @@ def write_reference(res, tool, meas, path, storage, *, description=DESCRIPTION,
         # the operator lets go once the logger has seen the cutoff
         rec.write_inputs(float(res.t[-1]), trigger=False)
     return rec.path
+
+
+def _stored(res):
+    """Masks of the solve's samples that are stored: trigger, voltage, outputs."""
+    dt = float(np.median(np.diff(res.t)))
+    every = int(round(1.0 / (STORE_HZ * dt)))
+    v_every = int(round(1.0 / (VOLTAGE_HZ * dt)))
+    t_every = int(round(1.0 / (TRIGGER_HZ * dt)))
+    idx = np.arange(res.t.size)
+    trig = res.trigger > 0.5
+    changed = np.concatenate([[True], trig[1:] != trig[:-1]])
+    return changed | (idx % t_every == 0), idx % v_every == 0, idx % every == 0
+
+
+def recording(res, tool, meas, *, epoch_s=EPOCH_S, path='memory'):
+    """
+    Return the bag ``write_reference`` writes as the Recording its reader gives, in memory.
+
+    The same samples at the same stamps (nanoseconds, as the bag stores them), for tests
+    and benchmarks that would otherwise spend most of their time writing and reading
+    bags; test_monitor checks that both give the same crimp.
+    """
+    from crimp_twin.bag.reader import Recording, Series
+    epoch_ns = int(round(epoch_s * 1e9))
+    ns = np.array([convert.to_ns(float(t)) for t in res.t], dtype=np.int64) + epoch_ns
+    trig_on, volt_on, out_on = _stored(res)
+    trig = np.concatenate([(res.trigger[trig_on] > 0.5).astype(float), [0.0]])
+    t_trig = np.concatenate([ns[trig_on], [ns[-1]]])
+    atm = tool.fluid.atmospheric_pressure_pa
+    nan = np.full(int(out_on.sum()), np.nan)
+    series = {
+        'trigger': Series('/trigger', 'std_msgs/msg/Bool', t_trig, {'value': trig}),
+        'retract': Series('/retract', 'std_msgs/msg/Bool', ns[trig_on],
+                          {'value': np.zeros(int(trig_on.sum()))}),
+        'battery_voltage': Series('/battery_voltage', 'std_msgs/msg/Float64', ns[volt_on],
+                                  {'value': meas['voltage_v'][volt_on]}),
+        'cylinder_pressure': Series('/cylinder_pressure', 'sensor_msgs/msg/FluidPressure',
+                                    ns[out_on], {'value': meas['cylinder_pa'][out_on] + atm}),
+        'ram': Series('/ram', 'sensor_msgs/msg/JointState', ns[out_on],
+                      {'position': meas['position_m'][out_on], 'velocity': nan,
+                       'effort': nan}),
+        'motor_current': Series('/motor_current', 'std_msgs/msg/Float64', ns[out_on],
+                                {'value': meas['current_a'][out_on]}),
+    }
+    return Recording(path=path, storage='memory', topics={}, series=series, custom_data={},
+                     start_ns=int(ns[0]))
 
 
 def record(path, overrides=(), *, connector=CONNECTOR, voltage_v=VOLTAGE_V, seed=SEED,
@@ -163,6 +221,105 @@ def record(path, overrides=(), *, connector=CONNECTOR, voltage_v=VOLTAGE_V, seed
                 connector, voltage_v, noise))
     return write_reference(res, tool, meas, path, storage, description=note,
                            connector=connector, seed=seed)
+
+
+def drift_spec(text):
+    """``--drift`` validator: KEY=linear:START:END or KEY=step:CRIMP:BEFORE:AFTER."""
+    key, sep, law = text.partition('=')
+    parts = law.split(':')
+    try:
+        if not sep or not key.strip():
+            raise ValueError
+        if parts[0] == 'linear' and len(parts) == 3:
+            spec = ('linear', float(parts[1]), float(parts[2]))
+        elif parts[0] == 'step' and len(parts) == 4:
+            spec = ('step', int(parts[1]), float(parts[2]), float(parts[3]))
+        else:
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            'expected KEY=linear:START:END or KEY=step:CRIMP:BEFORE:AFTER (multipliers), '
+            'got %r' % text) from None
+    if any(not np.isfinite(v) or v <= 0.0 for v in spec[-2:]):
+        raise argparse.ArgumentTypeError('%s: multipliers must be finite and > 0' % text)
+    return key.strip(), spec
+
+
+def drift_multiplier(spec, k, n):
+    """Return the multiplier of crimp ``k`` (0-based) of ``n`` under a drift spec."""
+    if spec[0] == 'linear':
+        return spec[1] + (spec[2] - spec[1]) * (k / (n - 1) if n > 1 else 0.0)
+    return spec[2] if k < spec[1] else spec[3]
+
+
+def fleet_crimps(n, drifts=(), *, seed=SEED, connector=CONNECTOR, voltage_v=VOLTAGE_V,
+                 noise=1.0, rtol=1e-8, indices=None, released=None):
+    """
+    Yield crimps ``indices`` (default all) of an ``n``-crimp fleet, in order.
+
+    Crimp k is the reference recipe from the packaged tool with each ``drifts`` parameter
+    (KEY, spec) scaled by ``drift_multiplier(spec, k, n)``, with instrument noise seeded
+    ``seed + k``; ``released``: {k: seconds after the press at which that crimp's trigger
+    is let go}.  Identical tools are solved once.  Yields dicts with index, multipliers,
+    released_s, seed, tool, res and meas.
+    """
+    base = load_tool()
+    released = dict(released or {})
+    solves = {}
+    for k in (range(n) if indices is None else indices):
+        mult = {key: drift_multiplier(spec, k, n) for key, spec in drifts}
+        overrides = []
+        for key, m in mult.items():
+            section, field = key.split('.', 1)
+            overrides.append((key, getattr(getattr(base, section), field) * m))
+        rel = released.get(k)
+        cache_key = (tuple(overrides), rel)
+        if cache_key not in solves:
+            tool = load_tool(overrides=overrides)
+            solves[cache_key] = (tool, reference_solve(tool, connector=connector,
+                                                       voltage_v=voltage_v, release_s=rel,
+                                                       rtol=rtol))
+        tool, res = solves[cache_key]
+        meas = instruments(res, tool, np.random.default_rng(seed + k), noise=noise)
+        yield {'index': k, 'multipliers': mult, 'released_s': rel, 'seed': seed + k,
+               'tool': tool, 'res': res, 'meas': meas}
+
+
+def write_fleet(out, n, drifts=(), *, seed=SEED, interval_s=15.0, connector=CONNECTOR,
+                voltage_v=VOLTAGE_V, noise=1.0, rtol=1e-8, indices=None, released=None,
+                storage='mcap', force=False):
+    """
+    Write crimps of an ``n``-crimp fleet (``fleet_crimps``) as bags ``out/crimp_KKK``.
+
+    Crimp k is pressed ``k * interval_s`` after the first.  Writes ``out/fleet.json``
+    (atomically) with each crimp's true multipliers; returns the bag paths in order.
+    """
+    import json
+    from crimp_twin.cli.common import atomic_write
+    os.makedirs(out, exist_ok=True)
+    paths, crimps = [], []
+    for c in fleet_crimps(n, drifts, seed=seed, connector=connector, voltage_v=voltage_v,
+                          noise=noise, rtol=rtol, indices=indices, released=released):
+        k, mult = c['index'], c['multipliers']
+        path = os.path.join(out, 'crimp_%03d' % k)
+        _clear(path, force)
+        note = ('SYNTHETIC crimp %d of %d of a drifting tool (scripts/make_reference_bag.py '
+                '--fleet): %s, %s at %g V, noise x%g' % (
+                    k, n, ', '.join('%s x %.4g' % kv for kv in mult.items())
+                    or 'the packaged parameters', connector, voltage_v, noise))
+        paths.append(write_reference(c['res'], c['tool'], c['meas'], path, storage,
+                                     description=note, connector=connector, seed=c['seed'],
+                                     epoch_s=EPOCH_S + k * interval_s,
+                                     extra={'fleet_crimp': str(k)}))
+        crimps.append({'index': k, 'bag': os.path.basename(path), 'multipliers': mult,
+                       'released_s': c['released_s'], 'seed': c['seed']})
+    with atomic_write(os.path.join(out, 'fleet.json')) as fh:
+        json.dump({'crimps': crimps, 'n': n, 'interval_s': interval_s, 'noise': noise,
+                   'rtol': rtol, 'connector': connector, 'voltage_v': voltage_v,
+                   'drifts': [{'key': key, 'law': list(spec)} for key, spec in drifts]},
+                  fh, indent=1)
+        fh.write('\n')
+    return paths
 
 
 def write_distro_bags(tool, out, force):
@@ -207,7 +364,34 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--out', default=os.path.join(os.path.dirname(HERE), 'test', 'data'))
     parser.add_argument('--force', action='store_true', help='replace existing bags')
+    parser.add_argument('--fleet', metavar='DIR',
+                        help='write a fleet of crimp bags of a drifting tool into DIR instead')
+    parser.add_argument('--crimps', type=int, default=60, help='--fleet: crimps (default 60)')
+    parser.add_argument('--drift', action='append', type=drift_spec, default=[],
+                        metavar='KEY=LAW', help='--fleet: KEY=linear:START:END or '
+                        'KEY=step:CRIMP:BEFORE:AFTER, multipliers of the packaged value')
+    parser.add_argument('--interval', type=float, default=15.0, metavar='S',
+                        help='--fleet: seconds between presses (default 15)')
+    parser.add_argument('--seed', type=int, default=SEED, help='--fleet: first noise seed')
+    parser.add_argument('--noise', type=float, default=1.0,
+                        help='--fleet: instrument noise scale (default 1)')
+    parser.add_argument('--rtol', type=float, default=1e-8,
+                        help='--fleet: solver tolerance of the true tool (default 1e-8)')
+    parser.add_argument('--release', action='append', default=[], metavar='K=S',
+                        help='--fleet: crimp K has its trigger let go S s after the press')
     args = parser.parse_args(argv)
+    if args.fleet:
+        if args.crimps < 1:
+            parser.error('--crimps: expected at least 1')
+        try:
+            released = {int(k): float(v) for k, v in (r.split('=', 1) for r in args.release)}
+        except ValueError:
+            parser.error('--release: expected K=SECONDS')
+        paths = write_fleet(args.fleet, args.crimps, args.drift, seed=args.seed,
+                            interval_s=args.interval, noise=args.noise, rtol=args.rtol,
+                            released=released, force=args.force)
+        print('wrote %d crimp bags and fleet.json into %s' % (len(paths), args.fleet))
+        return 0
     res, written = write_references(args.out, args.force)
     written += write_distro_bags(load_tool(), args.out, args.force)
     print('reference solve: press at %.3f s, cutoff at %.3f s, %d samples'

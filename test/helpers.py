@@ -71,3 +71,15 @@ def run_python(code, *, pure):
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                          text=True, timeout=600, check=True)
     return json.loads(out.stdout)
+
+
+def script_module(name):
+    """Import ``scripts/NAME.py`` (not a package) as a module."""
+    import importlib.util
+    import os
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'scripts', name + '.py')
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -21,7 +21,6 @@ press to keep the fits small; the fit of four parameters together on whole crimp
 its timing, are in bench/calibrate_bench.py.
 """
 
-import importlib.util
 import json
 import os
 
@@ -29,6 +28,7 @@ from crimp_twin.calibration import autocorrelation_time
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.config import (bounded_parameters, default_params_file, load_tool,
                                read_yaml)
+from helpers import script_module
 import numpy as np
 import pytest
 
@@ -50,11 +50,7 @@ PERTURBED = {
 
 
 def _recipe():
-    path = os.path.join(os.path.dirname(HERE), 'scripts', 'make_reference_bag.py')
-    spec = importlib.util.spec_from_file_location('make_reference_bag', path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return script_module('make_reference_bag')
 
 
 @pytest.fixture(scope='module')

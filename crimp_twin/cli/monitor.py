@@ -1,0 +1,206 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``monitor BAGS... --out DIR``: follow a tool crimp after crimp (verdict, wear, alarms)."""
+
+import math
+import os
+import sys
+
+from .common import (check_output, check_voltage, EXIT_FAIL, EXIT_OK, positive_float,
+                     run_main, UsageError, voltage)
+from .validate import add_mapping_arguments, check_connector, key_value, mappings, open_recording
+
+DESCRIPTION = ('Follow one tool through its recorded crimps, in the order they were pressed: '
+               'a verdict per crimp (pass, or fail with the reason), the wear state (leakage '
+               'and motor resistance as multipliers of the baseline, with 95 %% intervals) '
+               'carried by a Kalman filter, and alarms when a parameter is credibly outside '
+               'its healthy band. Writes DIR/monitor.csv, monitor.json and trend.png. '
+               'Without bags it runs the live node (ros2 run crimp_twin monitor). '
+               'Exit 0: no alarm at the last crimp, 1: an alarm, 2: unusable input.')
+
+
+def add_arguments(parser):
+    parser.add_argument('bags', nargs='+', metavar='BAG',
+                        help='bag folders, .mcap / .db3 files, or folders of bags, of one tool')
+    parser.add_argument('--out', required=True, metavar='DIR',
+                        help='write DIR/monitor.csv, monitor.json and trend.png (created)')
+    add_monitor_arguments(parser)
+    add_mapping_arguments(parser)
+    parser.add_argument('--voltage', type=voltage, default=None,
+                        help='constant battery voltage in V when the bags have none')
+    parser.add_argument('--stamps', choices=('header', 'log'), default='header',
+                        help='time of stamped messages: header stamp or bag log time '
+                             '(default: %(default)s)')
+    parser.add_argument('--quiet', action='store_true', help='no table on stdout')
+
+
+def add_monitor_arguments(parser):
+    """Add the baseline and the estimator settings (offline and live share them)."""
+    parser.add_argument('--baseline', metavar='PARAMS',
+                        help='parameter file of the tool as calibrated or serviced (e.g. '
+                             "calibrate's params.yaml); the wear state starts cleared there "
+                             '(default: the packaged M18 file)')
+    parser.add_argument('--connector', default='750mcm_cu_splice',
+                        help='application load by name (default: %(default)s)')
+    parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
+                        help='override a baseline parameter by its dotted YAML path')
+    parser.add_argument('--reference-voltage', type=positive_float, default=None, metavar='V',
+                        help='battery voltage of the baseline full-model crimp (default: the '
+                             "pack's nominal voltage)")
+    parser.add_argument('--wear-sigma', action='append', type=key_value, default=[],
+                        metavar='PARAM=S',
+                        help='random-walk wear per crimp of a parameter (leakage, '
+                             'resistance), in ln(multiplier) (default: 0.01)')
+    parser.add_argument('--band', action='append', type=key_value, default=[],
+                        metavar='PARAM=HIGH',
+                        help='upper limit of the healthy band, multiplier of the baseline '
+                             '(default: leakage 1.5, resistance 1.3)')
+
+
+def wear_parameters(args):
+    """Return the tracked parameters with --wear-sigma and --band applied."""
+    import dataclasses
+    from ..monitor.estimator import WEAR
+    params = {p.label: p for p in WEAR}
+    for option, pairs in (('--wear-sigma', args.wear_sigma), ('--band', args.band)):
+        for label, text in pairs:
+            if label not in params:
+                raise UsageError('%s %s=%s: unknown parameter (parameters: %s)'
+                                 % (option, label, text, ', '.join(params)))
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value) or value <= 0.0:
+                raise UsageError('%s %s=%s: expected a number > 0' % (option, label, text))
+            p = params[label]
+            params[label] = (dataclasses.replace(p, level_sigma=value)
+                             if option == '--wear-sigma'
+                             else dataclasses.replace(p, band=(p.band[0], value)))
+    return tuple(params.values())
+
+
+def build_monitor(args):
+    """Load the baseline and run the reference crimp; UsageError on bad input."""
+    from ..config import load_tool
+    from ..monitor.core import Monitor
+    params = wear_parameters(args)
+    tool = load_tool(args.baseline, args.set)
+    check_connector(tool, args.connector)
+    check_voltage(tool, args.reference_voltage, '--reference-voltage')
+    try:
+        return Monitor(tool, args.connector, voltage_v=args.reference_voltage, params=params,
+                       baseline_label=args.baseline or 'packaged M18 parameters')
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def is_bag(path):
+    if os.path.isfile(path):
+        return path.endswith(('.mcap', '.db3'))
+    return os.path.isfile(os.path.join(path, 'metadata.yaml'))
+
+
+def expand_bags(paths):
+    """Bags named, and the bags inside named folders (sorted); UsageError for the rest."""
+    out = []
+    for path in paths:
+        if not os.path.exists(path):
+            raise UsageError('%s: no such bag or folder' % path)
+        if is_bag(path) or not os.path.isdir(path):
+            out.append(path)
+            continue
+        inner = sorted(os.path.join(path, n) for n in os.listdir(path)
+                       if is_bag(os.path.join(path, n)))
+        if not inner:
+            raise UsageError('%s: a folder with no bags in it (no metadata.yaml here or in '
+                             'its subfolders)' % path)
+        out += inner
+    return out
+
+
+def load_crimps(paths, args, atmospheric_pa):
+    """Every crimp of the bags, in the order they were pressed."""
+    from ..bag import BagError
+    from ..monitor import crimps as cr
+    maps = mappings(args)
+    crimps = []
+    try:
+        for path in paths:
+            rec = open_recording(path, args, maps, atmospheric_pa)
+            crimps += cr.crimps_of(rec, atmospheric_pa, voltage_v=args.voltage)
+    except BagError as exc:
+        raise UsageError(str(exc)) from None
+    return sorted(crimps, key=lambda c: c.press_ns)
+
+
+def line(rec):
+    wear = '  '.join('%s %.3fx [%.3f, %.3f]%s' % (
+        p.label, p.multiplier, p.ci95[0], p.ci95[1], ' ALARM' if p.status == 'alarm' else '')
+        for p in rec.parameters)
+    verdict = rec.verdict if not rec.reason else '%s: %s' % (rec.verdict, rec.reason)
+    return '%4d  %-34s %s' % (rec.crimp, verdict, wear)
+
+
+def body(args):
+    from ..monitor import report
+    if os.path.lexists(args.out) and not os.path.isdir(args.out):
+        raise UsageError('--out %s: exists and is not a folder' % args.out)
+    if not os.path.isdir(args.out):
+        check_output(args.out, '--out')
+    for name in report.OUTPUTS:
+        if os.path.isdir(args.out):
+            check_output(os.path.join(args.out, name), '--out')
+    paths = expand_bags(args.bags)
+    monitor = build_monitor(args)
+    crimps = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
+    if not crimps:
+        raise UsageError('%s: no crimp with pressure samples in the bags' % args.bags[0])
+    records = [monitor.process(c) for c in crimps]
+    try:
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
+        raise UsageError('--out %s: %s' % (args.out, exc.strerror)) from None
+    written = report.write_outputs(args.out, monitor, records,
+                                   title='%d crimps, baseline %s' % (len(records),
+                                                                     monitor.baseline_label))
+    last = records[-1]
+    if not args.quiet:
+        for rec in records:
+            print(line(rec))
+            for label in rec.new_alarms:
+                p = next(q for q in rec.parameters if q.label == label)
+                left = ('%.0f crimps left before the cutoff is unreachable at the present '
+                        'drift' % p.crimps_left if math.isfinite(p.crimps_left)
+                        else 'no credible drift toward an unreachable cutoff')
+                print('      ALARM %s: %.3fx baseline, 95 %% interval [%.3f, %.3f] above '
+                      'the %.2fx band; %s' % (label, p.multiplier, p.ci95[0], p.ci95[1],
+                                              p.band[1], left))
+        for path in written:
+            print('wrote %s' % path)
+    return EXIT_FAIL if last.alarms else EXIT_OK
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    bags = [a for a in argv if not a.startswith('-')]
+    if '--ros-args' in argv or not (bags or {'-h', '--help'} & set(argv)):
+        from ..node.monitor_node import main as live_main
+        return live_main(argv)
+    return run_main('monitor', add_arguments, body, argv, DESCRIPTION)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
