@@ -216,7 +216,8 @@ class Scan:
     """
     Read an MCAP file record by record under a Budget: ``for rec in Scan(path).records()``.
 
-    Yields Header, Schema, Channel, Message and Metadata records in file order.  Strict
+    Yields Header, Schema, Channel, Message and Metadata records in file order (the summary
+    section repeats schemas and channels: a topic without messages may be only there).  Strict
     (the default): the first damage is a BagError.  ``salvage=True``: damaged chunks are
     skipped (``skipped`` lists them, with offsets and reasons) and reading goes on at the
     next good chunk; ``end`` says how the file ended: 'footer', 'torn' (a record cut off,
@@ -262,9 +263,6 @@ class Scan:
                 self._torn(pos)
                 return
             op, length = _framing(head)
-            if op == Opcode.DATA_END:  # the summary after it repeats what was read
-                self.end = 'footer'
-                return
             try:
                 if pos + 9 + length > self._size:
                     if self._resync(pos + 1) is None:  # the torn end of a killed file

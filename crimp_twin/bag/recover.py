@@ -220,7 +220,11 @@ def _sqlite_messages(files, report, found, topics):
 # -- writing ---------------------------------------------------------------------------------
 
 def _complete(topic, store):
-    """Fill a topic's definition and hash from the type store when the file lacks them."""
+    """
+    Fill a topic's definition and hash from the type store when the file lacks them.
+
+    (An old bag without hashes gets the hash its distribution gives the type: the store's.)
+    """
     if topic.msgdef and topic.digest:
         return topic
     try:
@@ -230,7 +234,7 @@ def _complete(topic, store):
         return topic
     if not topic.msgdef:
         topic.msgdef, topic.encoding = msgdef, 'ros2msg'
-    if not topic.digest and topic.msgdef == msgdef:
+    if not topic.digest:
         topic.digest = digest
     return topic
 
@@ -334,9 +338,9 @@ def _chain(first, rest):
 
 def _register(bag, topic, store, storage, report):
     topic = _complete(topic, store)
-    if storage == 'sqlite3' and not (topic.msgdef and topic.digest):
-        report.unrecoverable.append('%s (%s): no message definition or type hash on disk or '
-                                    'in the type store' % (topic.name, topic.msgtype))
+    if storage == 'sqlite3' and not topic.digest:  # (rosbags' writer needs one)
+        report.unrecoverable.append('%s (%s): no type hash on disk or in the type store'
+                                    % (topic.name, topic.msgtype))
         return False
     return bag.add_topic(topic.name, topic.msgtype, topic.msgdef, topic.digest, topic.qos,
                          topic.encoding)
