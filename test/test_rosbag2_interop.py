@@ -153,7 +153,7 @@ def test_metadata_yaml_has_rosbag2s_keys_types_and_order_for_the_same_version(
     expected = keys_types(dict(theirs, version=9, custom_data={'a': 'b'}))
     topic = ours['topics_with_message_count'][0]['topic_metadata']
     assert list(topic) == ['name', 'type', 'serialization_format',
-                                  'offered_qos_profiles', 'type_description_hash']
+                           'offered_qos_profiles', 'type_description_hash']
     assert list(topic['offered_qos_profiles'][0]) == QOS_KEYS
     for t in ours['topics_with_message_count']:
         t['topic_metadata']['offered_qos_profiles'] = 'text'
