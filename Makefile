@@ -55,7 +55,8 @@ build: venv
 	test -f install/share/ament_index/resource_index/packages/crimp_twin
 	test -x install/lib/crimp_twin/crimp
 	ls install/lib/python3*/site-packages/crimp_twin/__init__.py
-	PYTHONPATH=$(wildcard $(CURDIR)/install/lib/python3*/site-packages) install/lib/crimp_twin/compile --check
+	# (a shell glob: make expands the whole recipe before colcon has made install/)
+	PYTHONPATH="$$(echo $(CURDIR)/install/lib/python3*/site-packages)" install/lib/crimp_twin/compile --check
 
 test: venv build
 	$(VPY) -m pytest -q test
