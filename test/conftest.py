@@ -90,6 +90,16 @@ def short_run(tool):
     return simulate(tool, '750mcm_cu_splice', sched, 1.0)
 
 
+@pytest.fixture(scope='module')
+def context():
+    """Return an rclpy context of the test module's own (shut down after it)."""
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
 @pytest.fixture(scope='session')
 def ros_workspace(tmp_path_factory):
     """Build this package with colcon into a temporary workspace (once per session)."""

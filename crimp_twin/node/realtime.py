@@ -54,6 +54,9 @@ def tool_state(outputs, fault=False):
     return IDLE
 
 
+STAMP_MAX_NS = 2**63 - 1  # builtin_interfaces/Time as int64 nanoseconds
+
+
 class ModelClock:
     """
     Map a clock (integer nanoseconds) to model time: t = t0 + rtf * (ns - ns0) * 1e-9.
@@ -81,8 +84,20 @@ class ModelClock:
         return self.anchor_s + self.rtf * (int(clock_ns) - self.anchor_ns) * 1e-9
 
     def clock_ns(self, model_s):
-        """Clock time [ns] of model time ``model_s`` (for message stamps)."""
-        return self.anchor_ns + int(round((float(model_s) - self.anchor_s) / self.rtf * 1e9))
+        """
+        Clock time [ns] of model time ``model_s`` (for message stamps).
+
+        Saturated to what a ROS stamp carries (0 to 2^63 - 1 ns): settings.RTF_MIN keeps
+        the node's stamps far inside, this keeps the arithmetic total for any factor.
+        """
+        offset = (float(model_s) - self.anchor_s) / self.rtf * 1e9
+        if math.isnan(offset):
+            return self.anchor_ns
+        if self.anchor_ns + offset >= STAMP_MAX_NS:
+            return STAMP_MAX_NS
+        if self.anchor_ns + offset <= 0:
+            return 0
+        return self.anchor_ns + int(round(offset))
 
 
 class InputQueue:

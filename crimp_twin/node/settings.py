@@ -37,6 +37,12 @@ RATE_RANGE_HZ = (1.0, 1000.0)
 # Above ~40 the model cannot keep up on one core (bench/node_bench.py).
 RTF_MAX = 100.0
 MAX_LAG_MAX_S = 10.0
+# What the stamp arithmetic carries: a published sample lies up to max_lag_s plus one
+# sample of model time from the clock's anchor, i.e. (max_lag_s + 1 ms) / rtf of clock
+# time, which must stay a ROS stamp (int64 nanoseconds: until the year 2262, some 7e9 s
+# from now).  At 1e-6 that is 1e7 s (four months): a margin of 700 on the int64 range.
+# Slower than a millionth of real time a crimp would take some 300 years of clock.
+RTF_MIN = 1e-6
 STORAGES = ('mcap', 'sqlite3')  # crimp_twin.bag.writer.STORAGES, without importing rosbags
 # REP 2003: a driver offers reliable streams (SystemDefaultsQoS) and the consumer chooses;
 # best_effort is the sensor-data profile, for consumers that want it on a lossy link.
@@ -81,21 +87,21 @@ def limits(tool):
     """
     Return {name: (low, high)} of the numeric parameters, for the descriptors' ranges.
 
-    The ranges are closed; the checks below also refuse an open end (a rate or real-time
-    factor of 0) and the relation between the pacing settings.
+    The ranges are closed; the checks below also refuse an open end (a cutoff or lag of
+    0) and the relation between the pacing settings.
     """
     return {
         'initial_voltage_v': (0.0, tool.battery.max_voltage_v),
         'cutoff_pressure_bar': (0.0, tool.electronics.sensor_range_pa / 1e5),
         'publish_rate_hz': RATE_RANGE_HZ,
-        'real_time_factor': (0.0, RTF_MAX),
+        'real_time_factor': (RTF_MIN, RTF_MAX),
         'max_lag_s': (0.0, MAX_LAG_MAX_S),
     }
 
 
 CONSTRAINTS = {
     'cutoff_pressure_bar': '> 0',
-    'real_time_factor': '> 0',
+    'real_time_factor': '>= %g (stamps stay int64 nanoseconds)' % RTF_MIN,
     'max_lag_s': '>= 2 * real_time_factor / publish_rate_hz',
     'connector': 'a key of connectors: in params_file',
     'record_storage': ' or '.join(STORAGES),
@@ -147,7 +153,7 @@ def check_pacing(publish_rate_hz, real_time_factor, max_lag_s):
     (one period behind) or a slightly late one would make the model jump ahead.
     """
     rate = number('publish_rate_hz', publish_rate_hz, *RATE_RANGE_HZ)
-    rtf = number('real_time_factor', real_time_factor, 0.0, RTF_MAX, low_open=True)
+    rtf = number('real_time_factor', real_time_factor, RTF_MIN, RTF_MAX)
     lag = number('max_lag_s', max_lag_s, 0.0, MAX_LAG_MAX_S, low_open=True)
     need = 2.0 * rtf / rate
     if lag < need:

@@ -1,0 +1,131 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node against a hostile peer or a careless user: every value it accepts, it runs with.
+
+Each test spins the node in its own thread with ``spin_once``, so an exception from a
+callback (a tick that cannot stamp its messages, a service that raises) fails the test
+where it happens instead of silently ending a background executor.
+"""
+
+import math
+import time
+
+from crimp_twin.model.params import ParamError
+from crimp_twin.node import realtime, settings
+from crimp_twin.node.sim_node import SimNode
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+TINY = 5e-324  # the smallest positive double
+WAIT_S = 60.0
+
+
+def spin_ticks(node, executor, n=3, timeout=WAIT_S):
+    """Spin until the node has ticked ``n`` more times; its callbacks raise into the test."""
+    start, deadline = node.stats.total.ticks, time.monotonic() + timeout
+    while node.stats.total.ticks < start + n:
+        assert time.monotonic() < deadline, 'the node stopped ticking'
+        executor.spin_once(timeout_sec=0.05)
+
+
+def numeric_extremes(node):
+    """Return {name: [declared low, declared high, TINY, ...]} of the node's number ranges."""
+    out = {}
+    for name in sorted(node._parameters):
+        described = node.describe_parameter(name)
+        if described.floating_point_range:
+            (span,) = described.floating_point_range
+            low, high = span.from_value, span.to_value
+            out[name] = [low, high, TINY, math.nextafter(low, math.inf), -TINY]
+    return out
+
+
+def test_every_runtime_value_the_node_accepts_it_runs_with(context):
+    node = SimNode(node_name='hostile_params', namespace='hostile', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        spin_ticks(node, executor)
+        extremes = numeric_extremes(node)
+        assert set(extremes) == {'cutoff_pressure_bar', 'initial_voltage_v', 'max_lag_s',
+                                 'publish_rate_hz', 'real_time_factor'}
+        tried = accepted = 0
+        # alone, and beside the other pacing settings at their ends (max_lag_s at its top
+        # lets the real-time factor reach its own)
+        backdrops = [{}, {'max_lag_s': settings.MAX_LAG_MAX_S, 'publish_rate_hz': 1000.0}]
+        for backdrop in backdrops:
+            for name, values in extremes.items():
+                if node.describe_parameter(name).read_only:
+                    continue
+                for value in values:
+                    changes = dict(backdrop, **{name: value})
+                    results = node.set_parameters_atomically(
+                        [Parameter(k, value=float(v)) for k, v in changes.items()])
+                    tried += 1
+                    if results.successful:
+                        accepted += 1
+                        spin_ticks(node, executor, 2)  # alive, ticking at these values
+                    else:
+                        assert results.reason
+                    # back to the defaults (always accepted together)
+                    assert node.set_parameters_atomically([
+                        Parameter('max_lag_s', value=settings.DEFAULT_MAX_LAG_S),
+                        Parameter('publish_rate_hz', value=settings.DEFAULT_PUBLISH_RATE_HZ),
+                        Parameter('real_time_factor', value=settings.DEFAULT_REAL_TIME_FACTOR),
+                        Parameter('cutoff_pressure_bar', value=690.0)]).successful
+        assert accepted > 10 and tried > accepted  # both kinds happened
+        assert node.fault is None
+        spin_ticks(node, executor)
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('name', ['initial_voltage_v', 'cutoff_pressure_bar',
+                                  'publish_rate_hz', 'real_time_factor', 'max_lag_s'])
+def test_every_start_value_the_node_accepts_it_runs_with(context, name):
+    probe = SimNode(node_name='hostile_probe_%s' % name, namespace='hostile', context=context)
+    values = numeric_extremes(probe)[name]
+    probe.destroy_node()
+    for value in values:
+        try:
+            node = SimNode(node_name='hostile_start', namespace='hostile', context=context,
+                           parameter_overrides=[
+                               Parameter('max_lag_s', value=settings.MAX_LAG_MAX_S),
+                               Parameter(name, value=float(value))])
+        except ParamError as exc:
+            assert name in str(exc)
+            continue
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            spin_ticks(node, executor)
+            assert node.fault is None
+        finally:
+            executor.shutdown(timeout_sec=5.0)
+            node.destroy_node()
+
+
+def test_model_clock_stamps_stay_within_what_a_ros_stamp_carries():
+    rtf = settings.RTF_MIN
+    clock = realtime.ModelClock(1_700_000_000 * 10**9, 0.0, rtf)
+    # a model time max_lag_s plus a sample ahead of the anchor, the farthest a stamp is
+    far = clock.clock_ns(settings.MAX_LAG_MAX_S + 1e-3)
+    assert 0 < far < 2**63
+    # and the arithmetic itself saturates rather than overflow, whatever it is given
+    assert realtime.ModelClock(0, 0.0, TINY).clock_ns(1.0) == 2**63 - 1
+    assert realtime.ModelClock(10**18, 0.0, TINY).clock_ns(-1.0) == 0
