@@ -24,7 +24,8 @@ unexport NUMBA_CACHE_DIR
 
 help:
 	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
-	@echo '                (and the ros2 CLI wheels of $(ROS_TOOLS), if that folder exists)'
+	@echo '                (and the ros2 CLI wheels of $(ROS_TOOLS), if that folder exists);'
+	@echo '                `source $(VENV)/setup.bash` then gives the environment of a ROS install'
 	@echo 'make build      colcon build of this package into build/ and install/'
 	@echo 'make test       venv + build + pytest (including the ament linters)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
@@ -34,12 +35,16 @@ help:
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
 
-venv: $(STAMP) $(ROS_TOOLS_STAMP)
+venv: $(STAMP) $(ROS_TOOLS_STAMP) $(VENV)/setup.bash
 
 $(STAMP): requirements.txt requirements-ros.txt
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -r requirements-ros.txt -r requirements.txt
 	touch $@
+
+# `source .venv/setup.bash`: the venv as a ROS install (AMENT_PREFIX_PATH, install/)
+$(VENV)/setup.bash: scripts/venv_setup.bash $(STAMP)
+	cp scripts/venv_setup.bash $@
 
 $(VENV)/.ros-tools-stamp: $(STAMP) $(wildcard $(ROS_TOOLS)/*.whl)
 	$(VPY) -m pip install -r $(ROS_TOOLS)/requirements.txt
@@ -62,10 +67,12 @@ test: venv build
 	$(VPY) -m pytest -q test
 
 # The main job: one as-is 750 MCM crimp offline (summary, JSON and plot in out/), then the
-# same crimp through the ROS node, driven by the scripted operator over DDS on localhost.
+# same crimp through the ROS node, driven by the scripted operator over DDS on localhost;
+# both run the installed package, whose kernels the build compiled.
 demo: venv build
 	mkdir -p out
-	$(VPY) -m crimp_twin crimp --json out/crimp_750mcm.json --plot out/crimp_750mcm.png
+	PYTHONPATH="$$(echo $(CURDIR)/install/lib/python3*/site-packages)" \
+		install/lib/crimp_twin/crimp --json out/crimp_750mcm.json --plot out/crimp_750mcm.png
 	@echo 'wrote out/crimp_750mcm.json and out/crimp_750mcm.png'
 	$(VPY) scripts/demo_node.py --install install
 

@@ -1,0 +1,57 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``source .venv/setup.bash`` makes the ``make venv`` environment behave as a ROS install.
+
+A checkout is laid out as ``make venv`` and ``make build`` leave it: this interpreter's
+environment as ``.venv`` (with scripts/venv_setup.bash as its setup.bash) and the
+session's colcon install as ``install``; ``ros2 interface``, ``ros2 pkg``, ``ros2 run``
+and ``ros2 launch`` then run from a shell that has nothing else set.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_path):
+    checkout = tmp_path / 'checkout'
+    venv = checkout / '.venv'
+    venv.mkdir(parents=True)
+    for name in os.listdir(sys.prefix):
+        (venv / name).symlink_to(os.path.join(sys.prefix, name))
+    shutil.copy(os.path.join(REPO, 'scripts', 'venv_setup.bash'), str(venv / 'setup.bash'))
+    (checkout / 'install').symlink_to(ros_workspace / 'install')
+    env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path), 'LANG': 'C.UTF-8',
+           'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+           'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID']}
+    script = ('source .venv/setup.bash && echo "APP=$AMENT_PREFIX_PATH" && '
+              'ros2 interface show std_msgs/msg/Bool && '
+              'ros2 pkg executables crimp_twin && '
+              'ros2 run crimp_twin compile --check && '
+              'ros2 launch crimp_twin sim.launch.py --show-args')
+    done = subprocess.run(['bash', '-c', script], cwd=str(checkout), env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    out = done.stdout
+    prefixes = out.split('APP=', 1)[1].splitlines()[0].split(':')
+    assert prefixes == [str(checkout / 'install'), str(venv)]
+    assert 'bool data' in out
+    assert 'crimp_twin sim\n' in out and 'crimp_twin compile\n' in out
+    assert 'compile: compiled kernels in' in out
+    assert "'namespace':" in out and "'params_file':" in out
