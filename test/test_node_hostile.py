@@ -129,3 +129,59 @@ def test_model_clock_stamps_stay_within_what_a_ros_stamp_carries():
     # and the arithmetic itself saturates rather than overflow, whatever it is given
     assert realtime.ModelClock(0, 0.0, TINY).clock_ns(1.0) == 2**63 - 1
     assert realtime.ModelClock(10**18, 0.0, TINY).clock_ns(-1.0) == 0
+
+
+def test_a_forward_clock_jump_is_a_jump_not_missed_periods(context):
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    node = SimNode(node_name='hostile_jump', namespace='jump', context=context,
+                   parameter_overrides=[Parameter('use_sim_time', value=True)])
+    driver = Node('jump_clock', namespace='jump', context=context)
+    clock_pub = driver.create_publisher(Clock, '/clock', 10)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(driver)
+    now = [500 * 10**9]
+
+    def step(by_ns):
+        now[0] += by_ns
+        ticks = node.stats.total.ticks
+        clock_pub.publish(Clock(clock=TimeMsg(sec=now[0] // 10**9, nanosec=now[0] % 10**9)))
+        deadline = time.monotonic() + WAIT_S
+        while node.stats.total.ticks <= ticks:
+            assert time.monotonic() < deadline, 'no tick at %d ns' % now[0]
+            executor.spin_once(timeout_sec=0.05)
+
+    try:
+        deadline = time.monotonic() + WAIT_S
+        while clock_pub.get_subscription_count() == 0:
+            assert time.monotonic() < deadline
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(5):
+            step(10**7)
+        t_before = node.stepper.t
+        step(10**9 * 10**9)  # the attack: /clock 1e9 s ahead
+        for _ in range(5):
+            step(10**7)
+        values = node.diagnostic_values()
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        driver.destroy_node()
+        node.destroy_node()
+    assert values['clock_jumps'] == 1
+    assert values['last_clock_jump_s'] == pytest.approx(1e9, rel=1e-6)
+    assert values['missed_periods'] == 0 and values['jump_aheads'] == 0
+    # the model carried on from its state: five more ticks of model time, not 1e9 s
+    assert node.stepper.t == pytest.approx(t_before + 0.05, abs=0.011)
+    assert node.fault is None
+
+
+def test_clock_jump_rule():
+    assert realtime.clock_jump_s(10**7, 10**7) == 0.0
+    assert realtime.clock_jump_s(5 * 10**9, 10**7) == 0.0  # a late tick, not a jump
+    assert realtime.clock_jump_s(-1, 10**7) == pytest.approx(-1e-9)
+    assert realtime.clock_jump_s(10**18, 10**7) == pytest.approx(1e9)
+    # a starved process: clock and steady clock advanced alike, however long
+    assert realtime.clock_jump_s(100 * 10**9, 99 * 10**9) == 0.0

@@ -51,6 +51,8 @@ class DiagnosticsMixin:
             'backlog_max_ms': 1e3 * total.backlog_max_s,
             'jump_aheads': total.skips,
             'jumped_s': total.skipped_s,
+            'clock_jumps': self.stats.clock_jumps,
+            'last_clock_jump_s': self.stats.last_clock_jump_s,
             'inputs_received': self.inputs_received,
             'inputs_lost': sum(g.lost for g in self.input_gaps.values()),
             'inputs_lost_by_topic': ' '.join('%s=%d' % (k, g.lost)

@@ -209,6 +209,13 @@ class TickStats:
     def __init__(self):
         self.total = TickCounters()
         self.window = TickCounters()
+        self.clock_jumps = 0
+        self.last_clock_jump_s = 0.0
+
+    def record_jump(self, jump_s):
+        """Count a clock jump of ``jump_s`` seconds (forward > 0)."""
+        self.clock_jumps += 1
+        self.last_clock_jump_s = float(jump_s)
 
     def record(self, *, lateness_s, period_s, reached, lag_s, backlog_s, skipped_s=0.0):
         """Count one tick; return True if it was late."""
@@ -223,6 +230,26 @@ class TickStats:
         """Return the counters since the previous call and start a new window."""
         window, self.window = self.window, TickCounters()
         return window
+
+
+# Between two ticks the clock may run ahead of the process's steady clock by a timer's
+# lateness at most; beyond this much it jumped (a /clock source skipping ahead, a wall
+# clock set forward), which is reported as a jump, never as missed timer periods.
+CLOCK_JUMP_S = 10.0
+
+
+def clock_jump_s(clock_delta_ns, steady_delta_ns):
+    """
+    Return how far the clock jumped between two ticks [s] (< 0: back), else 0.0.
+
+    ``clock_delta_ns`` is the node clock's advance since the previous tick, and
+    ``steady_delta_ns`` the steady clock's over the same ticks.  Any step back is a jump;
+    forward, the advance beyond the steady clock's by more than CLOCK_JUMP_S.
+    """
+    if clock_delta_ns < 0:
+        return clock_delta_ns * 1e-9
+    excess_s = (clock_delta_ns - max(steady_delta_ns, 0)) * 1e-9
+    return excess_s if excess_s > CLOCK_JUMP_S else 0.0
 
 
 def missed_periods(lateness_s, period_s):

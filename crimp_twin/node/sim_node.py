@@ -135,6 +135,7 @@ class SimNode(ParametersMixin, RecordingMixin, PublishingMixin, InputsMixin, Tic
         self._log_reset = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
         self._diag_steady_ns = self._steady_now_ns()
         self._last_clock_ns = 0
+        self._last_steady_ns = self._diag_steady_ns
         self._anchor_stale = True
         self.model_clock = realtime.ModelClock(self.get_clock().now().nanoseconds,
                                                self.stepper.t, self._effective_rtf())

@@ -36,8 +36,19 @@ class TickMixin:
         clock_ns = self.get_clock().now().nanoseconds
         if clock_ns <= 0:
             return  # use_sim_time and no /clock yet
-        if self._anchor_stale or clock_ns < self._last_clock_ns:
-            # first tick, clock source switched or the clock jumped back: carry on from here
+        steady_ns = self._steady_now_ns()
+        jump_s = 0.0 if self._anchor_stale else realtime.clock_jump_s(
+            clock_ns - self._last_clock_ns, steady_ns - self._last_steady_ns)
+        self._last_steady_ns = steady_ns
+        if jump_s:
+            self.stats.record_jump(jump_s)
+            self.get_logger().warning(
+                'the clock jumped %s by %.6g s between two ticks: the model carries on from '
+                'its state (a jump, not missed periods)' % ('back' if jump_s < 0 else
+                                                            'forward', abs(jump_s)),
+                throttle_duration_sec=WARN_THROTTLE_S)
+        if self._anchor_stale or jump_s:
+            # first tick, clock source switched or the clock jumped: carry on from here
             self.model_clock.restart(clock_ns, self.stepper.t, self._effective_rtf())
             self._anchor_stale = False
             lateness_s = 0.0
