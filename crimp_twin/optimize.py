@@ -119,7 +119,7 @@ class Budget:
                 self.mass_per_ln * ln + self.mass_per_area * (diameter ** 2 - self.d0 ** 2))
 
 
-def screening_designs(doc, vary, points, scaling, torque_cap_nm):
+def screening_designs(doc, vary, points, reading, torque_cap_nm):
     """
     Grid of ``points`` per varied key; returns designs with their ``parameters``.
 
@@ -144,14 +144,14 @@ def screening_designs(doc, vary, points, scaling, torque_cap_nm):
         key = tuple(round(v, 12) for v in params.values())
         if key not in seen:
             seen.add(key)
-            designs.append(_design(doc, params, scaling))
+            designs.append(_design(doc, params, reading))
     return designs
 
 
-def _design(doc, params, scaling, name=None):
+def _design(doc, params, reading, name=None):
     name = name or ', '.join('%s=%.5g' % kv for kv in params.items())
-    return {'name': name, 'parameters': dict(params),
-            'overrides': design_overrides(doc, params, scaling)}
+    return {'name': name, 'parameters': dict(params), 'reading': reading,
+            'overrides': design_overrides(doc, params, reading)}
 
 
 def pareto(rows):
@@ -190,7 +190,7 @@ def _assess(doc, design, row, ref, budget, limits, time_slack=0.0):
     return not row['violates']
 
 
-def optimize(doc, connector, *, vary=None, points=21, scaling='physical', jobs=None,
+def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=None,
              max_extra_length_mm=PAPER_EXTRA_LENGTH_MM, max_extra_mass_kg=PAPER_EXTRA_MASS_KG,
              margin=0.01, progress=None):
     """
@@ -206,8 +206,10 @@ def optimize(doc, connector, *, vary=None, points=21, scaling='physical', jobs=N
         Parameters and ranges (default: gear ratio and piston diameter, DEFAULT_VARY).
     points : int
         Grid points per varied parameter.
-    scaling : str
-        How the pump losses follow the piston diameter (crimp_twin.sweep.SCALINGS).
+    reading : str
+        The reading of the design study (crimp_twin.sweep.READINGS): how the pump
+        losses follow the piston diameter, and for 'as-computed' the paper's slip (the
+        Eq. 22 torque constraint stays the analytic one of the design's piston).
     jobs : int, optional
         Local dask workers for the full-model confirmations.
     max_extra_length_mm, max_extra_mass_kg : float
@@ -240,10 +242,10 @@ def optimize(doc, connector, *, vary=None, points=21, scaling='physical', jobs=N
     budget = Budget(base.gear.ratio, base.pump.piston_diameter_m)
     limits = {'extra_length_mm': float(max_extra_length_mm),
               'extra_mass_kg': float(max_extra_mass_kg)}
-    as_is = _design(doc, {k: _value(doc, k) for k, _, _ in vary}, scaling, 'tool as is')
+    as_is = _design(doc, {k: _value(doc, k) for k, _, _ in vary}, reading, 'tool as is')
     as_is['overrides'] = []
-    paper = _design(doc, dict(PAPER_DESIGN), scaling, "paper's recommended design")
-    screen = screening_designs(doc, vary, points, scaling, motor_torque_nm(base))
+    paper = _design(doc, dict(PAPER_DESIGN), reading, "paper's recommended design")
+    screen = screening_designs(doc, vary, points, reading, motor_torque_nm(base))
     # reduced model: screening, as is and the paper's design (one process: ~10 ms each)
     red = run_sweep(doc, connector, [as_is, paper] + screen, jobs=1, model='reduced')
     ref_red = dict(red[0], motor_torque_nm=motor_torque_nm(base))
@@ -277,7 +279,7 @@ def optimize(doc, connector, *, vary=None, points=21, scaling='physical', jobs=N
     best = min(confirmed, key=lambda r: r['energy_j']) if confirmed else None
     full[1]['reduced'] = {'energy_j': red[1]['energy_j'], 'crimp_time_s': red[1]['crimp_time_s']}
     return {
-        'connector': connector, 'scaling': scaling,
+        'connector': connector, 'reading': reading,
         'vary': [{'key': k, 'lo': lo, 'hi': hi} for k, lo, hi in vary],
         'constraints': dict(limits, crimp_time_s=ref_full['crimp_time_s'],
                             motor_torque_nm=ref_full['motor_torque_nm'] * (1 + TORQUE_TOLERANCE)),

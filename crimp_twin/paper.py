@@ -125,12 +125,13 @@ def measure_as_is(doc):
     }
 
 
-def measure(doc, *, scaling='paper', jobs=1):
-    """Return the twin's value of every published quantity; predictions by ``scaling``."""
-    from .sweep import design_overrides, monotonic_decrease, run_sweep, table2
+def measure(doc, *, reading='paper', jobs=1):
+    """Return the twin's value of every published quantity; predictions by ``reading``."""
+    from .sweep import design_overrides, monotonic_decrease, reading_slip, run_sweep, table2
     out = measure_as_is(doc)
-    rec, _ = run_crimp(_tool(doc, design_overrides(doc, RECOMMENDED, scaling)), CONNECTOR)
-    connector, designs, _ = table2(doc=doc, scaling=scaling)
+    rec, _ = run_crimp(_tool(doc, design_overrides(doc, RECOMMENDED, reading)), CONNECTOR,
+                       slip=reading_slip(doc, reading))
+    connector, designs, _ = table2(doc=doc, reading=reading)
     rows = run_sweep(doc, connector, designs, jobs=jobs)
     # the paper's trend: simulation 2 onwards (simulation 1, ratio 0.5, is outside it)
     trend = [r for r in rows if r['name'] != 'simulation 1']

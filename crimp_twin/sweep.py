@@ -42,17 +42,38 @@ def check_design_count(count, what):
     return count
 
 
-# How the losses follow the piston in a design study (docs/calibration.md, "design study"):
+# How the losses follow the piston in a design study: the three readings of the paper's
+# Table 2 (docs/calibration.md, "design study"; docs/validation.md, "Where the paper's 30 %
+# comes from"):
+# 'physical': seal friction, leakage and viscous damping scale with the seal circumference
+# (per-circumference parameters kept), piston mass and pump dead volume with its area;
 # 'paper': the paper's procedure, only gear ratio, efficiency and piston diameter change
 # (every loss, the piston mass and the dead volume keep their as-is absolute values);
-# 'physical': seal friction, leakage and viscous damping scale with the seal circumference
-# (per-circumference parameters kept), piston mass and pump dead volume with its area.
+# 'as-computed': 'paper' plus the slip that reproduces the paper's numbers: the cam
+# torque keeps the as-is piston area (crimp_twin.model.reading, no parameter moved).
+READINGS = ('physical', 'paper', 'as-computed')
+# the two readings the reduced model's accuracy check covers (accuracy_designs)
 SCALINGS = ('paper', 'physical')
 PER_CIRCUMFERENCE = ('pump.piston_damping_per_circumference_n_s_per_m2',
                      'pump.seal_coulomb_friction_per_circumference_n_per_m',
                      'pump.seal_pressure_friction_per_circumference_m',
                      'pump.leakage_conductance_per_circumference_m2_per_pa_s')
 PER_AREA = ('pump.piston_mass_kg', 'pump.dead_volume_m3')
+
+
+def check_reading(reading):
+    """Return ``reading`` if it is one of READINGS, else a ParamError naming them."""
+    if reading not in READINGS:
+        raise ParamError('reading must be one of %s, got %r' % ('/'.join(READINGS), reading))
+    return reading
+
+
+def reading_slip(doc, reading):
+    """Return the model flag of ``reading`` for designs of the tool ``doc`` (Slip or None)."""
+    if reading != 'as-computed':
+        return None
+    from .model.reading import Slip
+    return Slip.as_computed(_value(doc, 'pump.piston_diameter_m'))
 
 
 def _value(doc, key):
@@ -62,33 +83,35 @@ def _value(doc, key):
     return float(node['value'])
 
 
-def design_overrides(doc, design, scaling):
+def design_overrides(doc, design, reading):
     """
     Return the overrides that turn the tool of ``doc`` into ``design`` ({key: value}).
 
-    With a new ``pump.piston_diameter_m`` the losses follow ``scaling`` (see SCALINGS).
+    With a new ``pump.piston_diameter_m`` the losses follow ``reading`` (see READINGS;
+    'as-computed' changes the parameters as 'paper' does, its slip is ``reading_slip``).
     """
-    if scaling not in SCALINGS:
-        raise ParamError('scaling must be one of %s, got %r' % ('/'.join(SCALINGS), scaling))
+    check_reading(reading)
     over = [(k, float(v)) for k, v in design.items()]
     if 'pump.piston_diameter_m' not in design:
         return over
     ratio = float(design['pump.piston_diameter_m']) / _value(doc, 'pump.piston_diameter_m')
-    if scaling == 'paper':
+    if reading in ('paper', 'as-computed'):
         over += [(k, _value(doc, k) / ratio) for k in PER_CIRCUMFERENCE]
     else:
         over += [(k, _value(doc, k) * ratio * ratio) for k in PER_AREA]
     return over
 
 
-def table2(path=None, *, doc=None, scaling='physical'):
+def table2(path=None, *, doc=None, reading='physical'):
     """
     Return (connector, designs, paper_points) of the Table 2 sweep file.
 
     Without ``doc`` the designs change only gear ratio, efficiency and piston diameter
     (the per-circumference losses scale with the piston, as 'physical' but for mass and
-    dead volume); with ``doc`` the losses follow ``scaling``.
+    dead volume); with ``doc`` the losses follow ``reading``.  Each design carries its
+    ``reading`` (``run_design`` adds the as-computed slip from it).
     """
+    check_reading(reading)
     path = path or os.path.join(config_dir(), TABLE2_FILE)
     table = read_yaml(path)
     try:
@@ -99,8 +122,9 @@ def table2(path=None, *, doc=None, scaling='physical'):
                       'gear.efficiency': float(row['efficiency']),
                       'pump.piston_diameter_m': float(row['piston_diameter_mm']) * 1e-3}
             over = (list(design.items()) if doc is None
-                    else design_overrides(doc, design, scaling))
-            designs.append({'name': str(row['name']), 'overrides': over})
+                    else design_overrides(doc, design, reading))
+            designs.append({'name': str(row['name']), 'overrides': over,
+                            'reading': reading})
         points = [(k, dict(v)) for k, v in table.get('paper_points', {}).items()]
         return str(table['connector']), designs, points
     except ParamError:
@@ -109,8 +133,14 @@ def table2(path=None, *, doc=None, scaling='physical'):
         raise ParamError('%s: malformed sweep file (%s)' % (path, exc)) from None
 
 
-def grid(specs):
-    """Designs of the cartesian product of ``['KEY=V1,V2,...', ...]``."""
+def grid(specs, reading='physical'):
+    """
+    Designs of the cartesian product of ``['KEY=V1,V2,...', ...]``.
+
+    The overrides are the given values alone under every reading; 'as-computed' adds
+    its slip (the cam torque keeps the piston area of the base file).
+    """
+    check_reading(reading)
     axes = []
     for spec in specs:
         if '=' not in spec:
@@ -129,7 +159,7 @@ def grid(specs):
     designs = []
     for combo in itertools.product(*axes):
         name = ', '.join('%s=%g' % kv for kv in combo)
-        designs.append({'name': name, 'overrides': list(combo)})
+        designs.append({'name': name, 'overrides': list(combo), 'reading': reading})
     return designs
 
 
@@ -146,10 +176,12 @@ def run_design(doc, connector, design, model='full'):
     crimp_twin.model.reduced); the row has the same keys either way.
     """
     start = time.perf_counter()
-    row = {'name': design['name'], 'overrides': dict(design['overrides'])}
+    reading = design.get('reading', 'physical')
+    row = {'name': design['name'], 'overrides': dict(design['overrides']), 'reading': reading}
     try:
         tool = ToolParams.from_mapping(apply_overrides(doc, design['overrides']))
-        summary = crimp_summary(tool, connector, model)
+        summary = crimp_summary(tool, connector, model, reading_slip(doc, reading))
+        budget = summary.energy_budget or None
         row.update({
             'gear_ratio': tool.gear.ratio, 'efficiency': tool.gear.efficiency,
             'piston_diameter_m': tool.pump.piston_diameter_m,
@@ -164,6 +196,8 @@ def run_design(doc, connector, design, model='full'):
             'gear_loss_j': summary.losses_j['gear_j'],
             'application_work_j': summary.losses_j['application_work_j'],
             'mean_motor_speed_rad_s': summary.mean_motor_speed_rad_s,
+            'energy_budget': budget,
+            'lower_bound_j': budget['lower_bound_j'] if budget else None,
             'error': None,
         })
     except Exception as exc:  # noqa: B902  (one failing design must not stop the rest)
@@ -172,14 +206,19 @@ def run_design(doc, connector, design, model='full'):
     return row
 
 
-def crimp_summary(tool, connector, model='full'):
-    """Return the CrimpSummary of one crimp of ``tool`` with the chosen model."""
+def crimp_summary(tool, connector, model='full', slip=None):
+    """
+    Return the CrimpSummary of one crimp of ``tool`` with the chosen model.
+
+    ``slip`` (crimp_twin.model.reading.Slip) runs the as-computed reading.  The energy
+    budget is the full model's (the reduced model's summary has none).
+    """
     if model == 'reduced':
         from .model.reduced import run_crimp_reduced
-        return run_crimp_reduced(tool, connector)
+        return run_crimp_reduced(tool, connector, slip=slip)
     if model != 'full':
         raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
-    return run_crimp(tool, connector)[0]
+    return run_crimp(tool, connector, slip=slip)[0]
 
 
 def _failed_row(design, error):
@@ -381,7 +420,7 @@ def accuracy_designs(doc):
     """
     designs = []
     for scaling in SCALINGS:
-        for d in table2(doc=doc, scaling=scaling)[1]:
+        for d in table2(doc=doc, reading=scaling)[1]:
             designs.append(dict(d, name='%s (%s)' % (d['name'], scaling),
                                 group='table2-%s' % scaling))
     for keys, steps in PERTURBED:

@@ -77,7 +77,7 @@ def paper_table(table):
 
 def _design_rows(doc, scaling, jobs=2):
     from crimp_twin.sweep import table2
-    connector, designs, _ = table2(doc=doc, scaling=scaling)
+    connector, designs, _ = table2(doc=doc, reading=scaling)
     return {r['name']: r for r in run_sweep(doc, connector, designs, jobs=jobs)}
 
 
@@ -94,7 +94,7 @@ def validation():
     """docs/validation.md from the ``paper`` table and the design study run twice."""
     from crimp_twin.paper import AS_IS, measure, RECOMMENDED as REC, rows, SIMULATION_8
     doc = read_yaml(default_params_file())
-    measured = measure(doc, scaling='paper', jobs=2)
+    measured = measure(doc, reading='paper', jobs=2)
     table = rows(measured)
     studies = {'paper': {r['name']: r for r in measured['table2_rows']},
                'physical': _design_rows(doc, 'physical')}

@@ -14,8 +14,9 @@
 
 """Conservation: oil volume (pump outflow = swept volume + compression) and energy."""
 
+from crimp_twin.config import default_params_file, read_yaml
 from crimp_twin.model import fluid
-from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.crimp import BUDGET_CLOSURE_PCT, BUDGET_ITEMS, run_crimp
 from crimp_twin.model.states import P, S, Y
 from helpers import CONNECTOR, packed, tool
 import numpy as np
@@ -78,3 +79,42 @@ def test_energy_balance(crimp):
     assert loss['application_work_j'] > 0.2 * summary.energy_j
     # the shaft work is accounted for, up to valve throttling and compression losses
     assert accounted > 0.85 * loss['shaft_work_j']
+
+
+def _assert_closes(budget, energy_j):
+    assert budget['electrical_j'] == pytest.approx(energy_j, rel=1e-12)
+    assert sum(budget[k] for k, _ in BUDGET_ITEMS) == pytest.approx(budget['sum_j'])
+    assert abs(budget['closure_pct']) < BUDGET_CLOSURE_PCT
+
+
+def test_energy_budget_of_the_tool_as_is_closes(crimp):
+    """Each item from its own power; the items sum to the integrator's electrical energy."""
+    summary, _ = crimp
+    b = summary.energy_budget
+    _assert_closes(b, summary.energy_j)
+    for key, _ in BUDGET_ITEMS:
+        if key not in ('other_j', 'as_computed_slip_j'):
+            assert b[key] > 0.0, key
+    assert b['as_computed_slip_j'] == 0.0
+    assert abs(b['other_j']) < 1e-3 * summary.energy_j
+    assert b['connector_work_j'] == pytest.approx(summary.losses_j['application_work_j'])
+    # the lower bound: what reaches the cylinder, through the gear efficiency alone
+    assert b['delivered_at_cylinder_j'] > b['connector_work_j']
+    assert b['lower_bound_j'] == pytest.approx(b['delivered_at_cylinder_j'] / 0.96, rel=1e-9)
+    assert b['connector_work_j'] < b['lower_bound_j'] < summary.energy_j
+
+
+@pytest.mark.parametrize('reading', ['physical', 'paper', 'as-computed'])
+def test_energy_budget_closes_for_every_table2_design(reading):
+    """Table 2 (simulation 1 runs to the time limit without a cutoff) under each reading."""
+    from crimp_twin.sweep import run_sweep, table2
+    doc = read_yaml(default_params_file())
+    connector, designs, _ = table2(doc=doc, reading=reading)
+    if reading != 'physical':  # the other readings at the recommended design
+        designs = [d for d in designs if d['name'] == 'simulation 9']
+    rows = run_sweep(doc, connector, designs, jobs=1)
+    for row in rows:
+        assert not row['error'], row['error']
+        _assert_closes(row['energy_budget'], row['energy_j'])
+        slip = row['energy_budget']['as_computed_slip_j']
+        assert (slip < -0.1 * row['energy_j']) if reading == 'as-computed' else slip == 0.0

@@ -112,7 +112,7 @@ def test_physical_scaling_follows_circumference_and_area():
 
 
 def test_table2_designs_and_bad_scaling():
-    _, designs, _ = table2(doc=DOC, scaling='paper')
+    _, designs, _ = table2(doc=DOC, reading='paper')
     assert len(designs) == 11
-    with pytest.raises(ParamError, match='scaling must be one of'):
+    with pytest.raises(ParamError, match='reading must be one of'):
         design_overrides(DOC, BIG, 'other')

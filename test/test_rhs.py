@@ -15,8 +15,9 @@
 """Assembled right-hand side (Eq. 17): exact Jacobian, no NaN or inf from valid states."""
 
 from crimp_twin.model import rhs
+from crimp_twin.model.reading import NONE, Slip
 from crimp_twin.model.simulate import InputSchedule, simulate
-from crimp_twin.model.states import S
+from crimp_twin.model.states import P, S
 from helpers import assert_jacobian_matches, packed, tool
 import numpy as np
 import pytest
@@ -38,6 +39,31 @@ STATES = _states()
 @pytest.mark.parametrize('u', [(1.0, 18.0, 0.0), (0.0, 0.0, 1.0)])
 def test_analytic_jacobian_matches_finite_differences(k, u):
     assert_jacobian_matches(packed(), STATES[k], np.array(u))
+
+
+@pytest.mark.parametrize('k', [2, 3, 4])
+def test_as_computed_slip_jacobian_matches_finite_differences(k):
+    """The as-computed flag (reading.py): its rows of the Jacobian, as the bench flags'."""
+    prm = Slip.as_computed(0.6 * tool().pump.piston_diameter_m).apply(packed())
+    assert_jacobian_matches(prm, STATES[k], np.array([1.0, 18.0, 0.0]))
+    # the flag reaches the cam torque: the speed row's pressure term shrinks with the area
+    plain = rhs.jacobian(0.0, STATES[k], np.array([1.0, 18.0, 0.0]), packed())
+    slipped = rhs.jacobian(0.0, STATES[k], np.array([1.0, 18.0, 0.0]), prm)
+    assert abs(slipped[S.OMEGA_M, S.P_PUMP]) < 0.5 * abs(plain[S.OMEGA_M, S.P_PUMP])
+
+
+def test_the_slip_is_zero_for_the_tool_and_its_own_area_changes_nothing():
+    prm = packed()
+    assert prm[P.SLIP_CAM_AREA] == 0.0
+    assert np.array_equal(NONE.apply(prm.copy()), prm)
+    own = Slip.as_computed(tool().pump.piston_diameter_m).apply(prm.copy())
+    u = np.array([1.0, 18.0, 0.0])
+    for x in STATES:
+        assert np.array_equal(rhs.rhs(0.0, x, u, own), rhs.rhs(0.0, x, u, prm))
+    with pytest.raises(ValueError, match='piston area'):
+        Slip(-1.0)
+    with pytest.raises(ValueError, match='piston diameter'):
+        Slip.as_computed(0.0)
 
 
 def test_rhs_checks_its_arguments():

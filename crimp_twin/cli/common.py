@@ -247,3 +247,18 @@ def add_params_arguments(parser):
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a parameter by its dotted YAML path, repeatable, '
                              'e.g. --set gear.ratio=25')
+
+
+READINGS = ('physical', 'paper', 'as-computed')  # crimp_twin.sweep.READINGS (no import)
+
+
+def add_reading_argument(parser, default):
+    """Add ``--reading`` (the reading of the design study) and its former name ``--scaling``."""
+    parser.add_argument('--reading', choices=READINGS, default=default,
+                        help='reading of the design study: physical (pump losses, piston mass '
+                             "and dead volume scale with the piston), paper (the paper's "
+                             'procedure: only ratio, efficiency and piston change) or '
+                             "as-computed (paper plus the paper's slip: the cam torque keeps "
+                             'the as-is piston area; docs/validation.md) (default: %(default)s)')
+    parser.add_argument('--scaling', dest='reading', choices=READINGS[:2],
+                        help='former name of --reading (physical or paper)')

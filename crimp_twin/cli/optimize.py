@@ -19,8 +19,8 @@ import json
 import os
 import sys
 
-from .common import (add_params_arguments, atomic_write, EXIT_FAIL, EXIT_OK, positive_float,
-                     positive_int, run_main, UsageError)
+from .common import (add_params_arguments, add_reading_argument, atomic_write, EXIT_FAIL,
+                     EXIT_OK, positive_float, positive_int, run_main, UsageError)
 
 DESCRIPTION = ('Optimise the design: screen a grid of --vary parameters with the reduced '
                'model, confirm the Pareto front of energy against crimp time with the full '
@@ -38,9 +38,7 @@ def add_arguments(parser):
                              '7.5:30 and pump.piston_diameter_m=0.0056:0.0113)')
     parser.add_argument('--points', type=positive_int, default=21,
                         help='grid points per varied parameter (default: %(default)s)')
-    parser.add_argument('--scaling', choices=('paper', 'physical'), default='physical',
-                        help='how the pump losses follow the piston diameter '
-                             '(default: %(default)s)')
+    add_reading_argument(parser, 'physical')
     parser.add_argument('--max-extra-length-mm', type=float, default=10.0,
                         help='length budget against as is (default: %(default)s, the '
                              "paper's cost of its recommended design)")
@@ -106,7 +104,7 @@ def _body(args):
     for path in (args.json, args.csv, args.plot):
         if path and path != '-' and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
             raise UsageError('%s: folder does not exist' % path)
-    res = optimize(doc, args.connector, vary=vary, points=args.points, scaling=args.scaling,
+    res = optimize(doc, args.connector, vary=vary, points=args.points, reading=args.reading,
                    jobs=args.jobs, max_extra_length_mm=args.max_extra_length_mm,
                    max_extra_mass_kg=args.max_extra_mass_kg, margin=args.margin,
                    progress=sys.stderr if sys.stderr.isatty() else None)

@@ -19,7 +19,8 @@ import json
 import math
 import sys
 
-from .common import (atomic_write, EXIT_OK, load_tool_args, positive_int, run_main)
+from .common import (add_reading_argument, atomic_write, EXIT_OK, load_tool_args,
+                     positive_int, run_main)
 
 DESCRIPTION = ('Reproduce every published number of the paper (as-is crimp, rigs, '
                'recommended design, Table 2 trend): paper, twin, difference, role '
@@ -31,9 +32,7 @@ def add_arguments(parser):
                         help='tool parameter file (default: the packaged M18 file)')
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a parameter by its dotted YAML path, repeatable')
-    parser.add_argument('--scaling', choices=('paper', 'physical'), default='paper',
-                        help='how pump losses follow the piston in the predicted designs: '
-                             "the paper's procedure (default) or physically scaled")
+    add_reading_argument(parser, 'paper')
     parser.add_argument('--jobs', type=positive_int, default=None,
                         help='worker processes for the Table 2 sweep (default: all cores)')
     parser.add_argument('--json', metavar='PATH', help="write the rows as JSON ('-': stdout)")
@@ -65,10 +64,10 @@ def _body(args):
     doc = read_yaml(args.params or default_params_file())
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
-    table = rows(measure(doc, scaling=args.scaling, jobs=args.jobs or 0))
+    table = rows(measure(doc, reading=args.reading, jobs=args.jobs or 0))
     if args.json:
         with atomic_write(args.json) as fh:
-            json.dump({'scaling': args.scaling, 'params_file': args.params or 'packaged',
+            json.dump({'reading': args.reading, 'params_file': args.params or 'packaged',
                        'overrides': list(args.set), 'rows': table}, fh, indent=2)
             fh.write('\n')
     if not args.quiet and args.json != '-':

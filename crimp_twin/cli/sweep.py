@@ -19,7 +19,8 @@ import json
 import sys
 import time
 
-from .common import (atomic_write, check_output, EXIT_FAIL, EXIT_OK, positive_int, run_main)
+from .common import (add_reading_argument, atomic_write, check_output, EXIT_FAIL, EXIT_OK,
+                     positive_int, run_main)
 
 DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
                'connector, in parallel on dask; report energy, crimp time, mean torque and crimps '
@@ -27,7 +28,8 @@ DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters
 CSV_FIELDS = ['name', 'gear_ratio', 'efficiency', 'piston_diameter_m', 'completed',
               'energy_j', 'crimp_time_s', 'mean_motor_torque_nm', 'crimps_per_charge',
               'ram_force_at_cutoff_n', 'piston_damping_loss_j', 'seal_friction_loss_j',
-              'leakage_loss_j', 'gear_loss_j', 'error', 'wall_time_s']
+              'leakage_loss_j', 'gear_loss_j', 'lower_bound_j', 'reading', 'error',
+              'wall_time_s']
 
 
 def add_arguments(parser):
@@ -38,9 +40,7 @@ def add_arguments(parser):
     parser.add_argument('--connector', default=None,
                         help='application load (default: the one of the sweep file)')
     parser.add_argument('--table', metavar='FILE', help='sweep file (default: Table 2)')
-    parser.add_argument('--scaling', choices=('paper', 'physical'), default='physical',
-                        help='how the pump losses, piston mass and dead volume follow the '
-                             'piston diameter of a sweep-file design (default: %(default)s)')
+    add_reading_argument(parser, 'physical')
     parser.add_argument('--grid', action='append', metavar='KEY=V1,V2,...', default=[],
                         help='sweep these values instead of Table 2 (repeatable: cartesian)')
     parser.add_argument('--jobs', type=positive_int, default=None,
@@ -83,9 +83,9 @@ def _body(args):
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
     ToolParams.from_mapping(doc)  # the base file must be valid before any worker starts
-    connector, designs, points = table2(args.table, doc=doc, scaling=args.scaling)
+    connector, designs, points = table2(args.table, doc=doc, reading=args.reading)
     if args.grid:
-        designs, points = grid(args.grid), []
+        designs, points = grid(args.grid, args.reading), []
         # unknown paths are a usage error, not 20 failed designs; every design of a grid
         # has the same keys
         apply_overrides(doc, designs[0]['overrides'])
@@ -97,7 +97,8 @@ def _body(args):
     rows = run_sweep(doc, connector, designs, jobs=args.jobs, scheduler=args.scheduler,
                      model=args.model, progress=sys.stderr if sys.stderr.isatty() else None)
     wall = time.perf_counter() - start
-    result = {'connector': connector, 'model': args.model, 'wall_time_s': wall,
+    result = {'connector': connector, 'model': args.model, 'reading': args.reading,
+              'wall_time_s': wall,
               'designs': rows,
               'energy_decreasing': monotonic_decrease(rows, 'energy_j'),
               'time_decreasing': monotonic_decrease(rows, 'crimp_time_s'),
@@ -110,10 +111,15 @@ def _body(args):
             fh.write('\n')
     if args.csv:
         with atomic_write(args.csv) as fh:
-            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction='ignore')
+            from ..model.crimp import BUDGET_ITEMS  # the budget: 'budget_' + item
+            budget = ['budget_' + k for k, _ in BUDGET_ITEMS] + [
+                'budget_electrical_j', 'budget_closure_pct', 'budget_delivered_at_cylinder_j']
+            w = csv.DictWriter(fh, fieldnames=CSV_FIELDS + budget, extrasaction='ignore')
             w.writeheader()
             for r in rows:
-                w.writerow(r)
+                w.writerow(dict(r, **{'budget_' + k: v for k, v in
+                                      (r.get('energy_budget') or {}).items()
+                                      if not isinstance(v, dict)}))
     if args.plot:
         from ..plotting import plot_sweep
         with atomic_write(args.plot, 'wb') as fh:

@@ -53,6 +53,7 @@ class CrimpSummary:
     wall_time_s: float
     real_time_factor: float
     steps: int
+    energy_budget: dict = dataclasses.field(default_factory=dict)
 
     def as_dict(self):
         return dataclasses.asdict(self)
@@ -60,6 +61,98 @@ class CrimpSummary:
 
 def _integral(power_w, t):
     return float(np.trapezoid(power_w, t)) if t.size > 1 else 0.0
+
+
+# The energy budget of a crimp (``energy_budget``): where the electrical energy goes, in
+# the order of the power flow from the battery to the connector.
+BUDGET_ITEMS = (
+    ('no_load_j', 'no-load draw of motor and drive (V i_o, Eq. 5)'),
+    ('motor_drive_loss_j', 'motor and drive loss (V c_is T_L - T_L omega; includes the '
+                           "rotor's run-down, which the static Eq. 5 does not charge)"),
+    ('gear_loss_j', 'gear-train loss (1/eta - 1) |T_s| omega_s'),
+    ('seal_friction_j', 'piston seal friction'),
+    ('viscous_damping_j', 'viscous damping of piston (c_p) and ram (c_r)'),
+    ('leakage_j', 'leakage past the piston'),
+    ('valve_throttling_j', 'throttling in the check valves (and the return valve)'),
+    ('oil_compression_j', 'oil compression in the pump chamber and the cylinder'),
+    ('spring_j', 'return spring (stored)'),
+    ('connector_work_j', 'work on the connector'),
+    ('other_j', 'piston inertia, ram kinetic energy, end stops, reservoir pressure'),
+    ('as_computed_slip_j', 'energy the as-computed slip creates (negative; 0 for the '
+                           'physics)'),
+)
+# The closure the budget must meet: the items sum to the electrical energy within this.
+BUDGET_CLOSURE_PCT = 0.5
+
+
+def energy_budget(tool: ToolParams, res):
+    """
+    Where the electrical energy of a run goes, and the physical lower bound of it.
+
+    Every item but the spring (a state function) is the time integral of its power in
+    ``res.y`` (states.Y); the powers sum to V i at every instant (the continuity of the
+    pump chamber times p_p, of the cylinder times p_c, Eq. 16 times v_r), so the items
+    sum to the electrical energy (the integrator's own quadrature) up to the sampling of
+    the powers.  ``lower_bound_j`` is the energy delivered at the cylinder (connector
+    work, oil compression in the cylinder, spring) over the gear efficiency: the energy
+    of the same crimp with a lossless motor, drive and pump.
+
+    Returns
+    -------
+    dict
+        The BUDGET_ITEMS [J], ``details`` (the parts of the lumped items [J]),
+        ``electrical_j``, ``sum_j``, ``closure_pct`` (sum over electrical, minus 1, in
+        %), ``delivered_at_cylinder_j`` and ``lower_bound_j``.
+
+    """
+    t, y, x = res.t, res.y, res.x
+
+    def integral(*cols):
+        return sum(_integral(y[:, c], t) for c in cols)
+
+    cy = tool.cylinder
+    x_r, v_r = x[:, S.X_RAM], x[:, S.V_RAM]
+    spring = 0.5 * cy.spring_rate_n_per_m * ((x_r[-1] + cy.spring_preload_m) ** 2
+                                             - (x_r[0] + cy.spring_preload_m) ** 2)
+    ram_ke = 0.5 * cy.ram_mass_kg * (v_r[-1] ** 2 - v_r[0] ** 2)
+    details = {
+        'piston_damping_j': integral(Y.P_PISTON_LOSS),
+        'ram_damping_j': integral(Y.P_RAM_LOSS),
+        'oil_compression_pump_j': integral(Y.P_COMP_PUMP),
+        'oil_compression_cylinder_j': integral(Y.P_COMP_CYL),
+        'piston_inertia_j': integral(Y.P_PISTON_INERTIA),
+        'ram_kinetic_j': float(ram_ke),
+        'end_stops_j': -integral(Y.P_STOP),
+        'reservoir_j': integral(Y.P_RESERVOIR),
+    }
+    items = {
+        'no_load_j': integral(Y.P_NO_LOAD),
+        'motor_drive_loss_j': integral(Y.POWER) - integral(Y.P_NO_LOAD, Y.P_SHAFT),
+        'gear_loss_j': integral(Y.P_GEAR_LOSS),
+        'seal_friction_j': integral(Y.P_SEAL_LOSS),
+        'viscous_damping_j': details['piston_damping_j'] + details['ram_damping_j'],
+        'leakage_j': integral(Y.P_LEAK_LOSS),
+        'valve_throttling_j': integral(Y.P_THROTTLE),
+        'oil_compression_j': (details['oil_compression_pump_j']
+                              + details['oil_compression_cylinder_j']),
+        'spring_j': float(spring),
+        'connector_work_j': integral(Y.P_LOAD),
+        'other_j': (details['piston_inertia_j'] + details['ram_kinetic_j']
+                    + details['end_stops_j'] + details['reservoir_j']),
+        'as_computed_slip_j': -integral(Y.P_SLIP),
+    }
+    electrical = float(x[-1, S.ENERGY] - x[0, S.ENERGY])
+    total = sum(items.values())
+    delivered = (items['connector_work_j'] + details['oil_compression_cylinder_j']
+                 + items['spring_j'])
+    out = dict(items)
+    out.update({
+        'details': details, 'electrical_j': electrical, 'sum_j': total,
+        'closure_pct': (total / electrical - 1.0) * 100.0 if electrical > 0 else math.nan,
+        'delivered_at_cylinder_j': delivered,
+        'lower_bound_j': delivered / tool.gear.efficiency,
+    })
+    return out
 
 
 def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s):
@@ -106,13 +199,15 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
-        steps=int(res.stats['steps']))
+        steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res))
 
 
 def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-              cutoff_pressure_pa=None, rtol=None, atol_scale=None):
+              cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None):
     """
     Press the trigger at t = 0 until the cutoff (or the time limit); summarise.
+
+    ``slip`` (reading.Slip) runs the as-computed reading of the design study.
 
     Returns
     -------
@@ -123,5 +218,5 @@ def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
                    limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff_pressure_pa,
-                   rtol=rtol, atol_scale=atol_scale)
+                   rtol=rtol, atol_scale=atol_scale, slip=slip)
     return summarise(tool, connector, voltage_v, res, limit), res

@@ -46,3 +46,14 @@ def ram_acceleration(x_r, v_r, p_c, f_app, df_app, prm):
     dforce_dx = -kr - df_app - dfr_dpen - dff_dpen
     dforce_dv = -prm[P.C_R] - dfr_dvin - dff_dvin
     return force * inv_m, dforce_dx * inv_m, dforce_dv * inv_m, ar * inv_m
+
+
+@kernel
+def stop_force(x_r, v_r, prm):
+    """Net force of the rear and front end stops on the ram, F_rear - F_front [N]."""
+    ks = prm[P.K_STOP]
+    cs = prm[P.C_STOP]
+    ds = prm[P.D_STOP]
+    f_rear = contact(-x_r, -v_r, ks, cs, ds)[0]
+    f_front = contact(x_r - prm[P.STROKE], v_r, ks, cs, ds)[0]
+    return f_rear - f_front

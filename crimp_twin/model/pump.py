@@ -59,6 +59,21 @@ def seal_friction(xdot_p, p_pump, prm):
 
 
 @kernel
+def torque_area(prm):
+    """
+    Piston area of the cam torque's pressure term [m^2]: A_P, or the as-computed slip's.
+
+    The tool (flag zero) uses the piston's own area.  The as-computed reading of the
+    design study (reading.py, docs/validation.md) keeps the as-is piston area here while
+    the flow of Eq. 8 uses the design's piston: the slip that reproduces the paper's
+    design study.  Under Eq. 22 (d_pp^2 / R_GT constant) it equals a motor load torque of
+    T_s R_as / (eta R_GT^2) on the pressure term.
+    """
+    a = prm[P.SLIP_CAM_AREA]
+    return a if a > 0.0 else prm[P.A_P]
+
+
+@kernel
 def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     """
     Cam shaft torque T_s, Eq. 10/18 with the lever arm corrected (erratum 6).
@@ -66,7 +81,8 @@ def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     The piston force F = m_p e omega_s^2 cos + c_p xdot_p + p_p A_p + F_seal acts on the
     cam with lever arm dx_p/dtheta_s = e sin(theta_s); the printed pressure term lacks
     the sine and the printed damping term lacks one sine (its mean would be zero).  The
-    seal friction F_seal (``seal_friction``) is an addition to the paper.  The small
+    seal friction F_seal (``seal_friction``) is an addition to the paper.  The pressure
+    acts on ``torque_area`` (A_p, but for the as-computed reading).  The small
     term m_p e sin(theta_s) omega_s' (variable inertia m_p e^2 sin^2, under 1e-4 of
     I_m R_GT^2 here) is neglected, as in the paper.  Takes sin and cos of the cam angle
     and the cam speed from ``piston`` (computed once per right-hand side).
@@ -76,7 +92,7 @@ def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     e = prm[P.ECC]
     mp = prm[P.M_P]
     cp = prm[P.C_P]
-    ap = prm[P.A_P]
+    ap = torque_area(prm)
     s = sin_s
     c = cos_s
     om = omega_s

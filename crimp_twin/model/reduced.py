@@ -499,9 +499,12 @@ def tables(tool: ToolParams, prm):
 
 
 def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-                      cutoff_pressure_pa=None):
+                      cutoff_pressure_pa=None, slip=None):
     """
     One crimp with the reduced model; returns a CrimpSummary with the full model's keys.
+
+    ``slip`` (reading.Slip) runs the as-computed reading: the cam torque of the
+    averages is the full model's kernel, which reads the flag.
 
     The wall time (and so the real-time factor) includes building the per-revolution
     table of the design, not the one-off compilation.
@@ -510,6 +513,8 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     check_horizon(limit)
     prm = pack(tool, connector, cutoff_pressure_pa)
+    if slip is not None:
+        slip.apply(prm)
     _compile(prm)
     start = time.perf_counter()
     p_hi, w_hi, _, _, table = tables(tool, prm)

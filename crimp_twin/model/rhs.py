@@ -256,6 +256,18 @@ def outputs_into(x, u, prm, y):
     q_leak, _ = pump.leakage(p_p, prm)
     y[Y.P_LEAK_LOSS] = q_leak * (p_p - p_or)
     y[Y.Q_LEAK] = q_leak
+    # Energy budget: the pump continuity (row 4) times p_p, the cylinder's (row 9) times
+    # p_c and the ram's Eq. 16 times v_r split the piston's hydraulic power into these.
+    ap = prm[P.A_P]
+    y[Y.P_THROTTLE] = q_in * (p_or - p_p) + q_out * (p_p - p_c) + q_ret * (p_c - p_or)
+    y[Y.P_COMP_PUMP] = p_p * (q_in - q_out - q_leak + ap * xpd)
+    y[Y.P_COMP_CYL] = p_c * (q_out - prm[P.A_R] * v_r - q_ret)
+    om_s2 = om_s * om_s
+    y[Y.P_PISTON_INERTIA] = prm[P.M_P] * prm[P.ECC] * om_s2 * c * xpd
+    y[Y.P_SLIP] = p_p * (ap - pump.torque_area(prm)) * xpd
+    y[Y.P_STOP] = cylinder.stop_force(x[S.X_RAM], v_r, prm) * v_r
+    y[Y.P_RESERVOIR] = p_or * (q_leak + q_ret - q_in)
+    y[Y.P_NO_LOAD] = u[U.VOLTAGE] * prm[P.I_O] if on > 0.5 else 0.0
 
 
 def rhs(t, x, u, p):

@@ -168,7 +168,7 @@ def check_horizon(t_end):
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
-             bench=None) -> SimResult:
+             bench=None, slip=None) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -194,6 +194,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         Initial state.
     bench : bench.Bench, optional
         Test-bench configuration (the paper's subsystem experiments); None: the tool.
+    slip : reading.Slip, optional
+        The as-computed reading of the design study (reading.py); None: the physics.
 
     Returns
     -------
@@ -204,6 +206,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     prm = pack(tool, connector, cutoff_pressure_pa)
     if bench is not None:
         bench.apply(prm)
+    if slip is not None:
+        slip.apply(prm)
     ts = prm[P.T_SAMPLE]
     period = tool.solver.output_period_s if output_period_s is None else output_period_s
     out_every = max(1, int(round(period / ts)))

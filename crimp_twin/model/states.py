@@ -79,9 +79,19 @@ class Y(IntEnum):
     P_SEAL_LOSS = 18    # power lost in piston seal friction [W]
     P_LEAK_LOSS = 19    # power lost in leakage past the piston, Q_leak (p_p - p_OR) [W]
     Q_LEAK = 20         # leakage past the piston, chamber to reservoir [m^3/s]
+    # the rest of the energy budget (crimp.energy_budget): with the powers above they sum
+    # to the electrical power V i at every instant
+    P_THROTTLE = 21     # valve throttling: inlet, outlet and return valve, Q dp [W]
+    P_COMP_PUMP = 22    # oil compression in the pump chamber, p_p V_p / beta dp_p/dt [W]
+    P_COMP_CYL = 23     # oil compression in the cylinder, p_c V_c / beta dp_c/dt [W]
+    P_PISTON_INERTIA = 24  # piston inertia term of Eq. 10, m_p e omega_s^2 cos xdot_p [W]
+    P_SLIP = 25         # hydraulic power the as-computed slip leaves off the cam torque [W]
+    P_STOP = 26         # power the ram end stops deliver, (F_rear - F_front) v_r [W]
+    P_RESERVOIR = 27    # reservoir pressure's share, p_OR (Q_leak + Q_ret - Q_in) [W]
+    P_NO_LOAD = 28      # no-load draw of motor and drive, V i_o while on (Eq. 5) [W]
 
 
-N_OUTPUTS = 21
+N_OUTPUTS = 29
 
 
 class E(IntEnum):
@@ -179,6 +189,9 @@ class P(IntEnum):
     V_SEAL = 51 + 26 + 73       # friction smoothing velocity [m/s]
     G_LEAK = 51 + 26 + 74       # leakage conductance past the piston g pi d_pp [m^3/(Pa s)]
     I_EPS = 51 + 26 + 75        # smoothing of the drive's positive part of T_L [N m]
+    # reading of the design study (reading.py); zero for the tool itself
+    SLIP_CAM_AREA = 51 + 26 + 76  # as-computed: piston area of the cam torque's pressure
+    #                               term [m^2]; 0 = the piston's own area A_P (the tool)
 
 
 class V(IntEnum):
@@ -201,7 +214,7 @@ class V(IntEnum):
 
 VALVE_SIZE = 13
 MAX_TABLE = 32
-N_PARAMS = int(P.I_EPS) + 1
+N_PARAMS = int(P.SLIP_CAM_AREA) + 1
 assert int(P.LD_TAB_F) + MAX_TABLE <= int(P.B_BRAKE)
 
 LOAD_NONE = 0
