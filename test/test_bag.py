@@ -213,3 +213,41 @@ def test_crimp_bag_epoch_is_a_real_date_by_default_and_settable(tmp_path):
     start = read_bag(str(tmp_path / 'fixed'), required=['ram']).series['ram'].t_ns[0]
     assert start == 1767225600 * 10**9
     assert crimp_cli.main(base + ['--bag', str(tmp_path / 'bad'), '--epoch', 'soon']) == 2
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """Mount a 256 KiB tmpfs (a disk that fills up), or skip where mounting is not allowed."""
+    mnt = tmp_path / 'small_disk'
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(
+            ['mount', '-t', 'tmpfs', '-o', 'size=256k', 'tmpfs', str(mnt)],
+            capture_output=True).returncode != 0:
+        pytest.skip('a full disk needs a small tmpfs (root and mount)')
+    try:
+        yield mnt
+    finally:
+        subprocess.run(['umount', '-l', str(mnt)], capture_output=True)
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_a_full_disk_still_leaves_a_filled_incomplete_note(small_disk, storage, capsys):
+    path = str(small_disk / 'full')
+    rec = BagRecorder(path, storage=storage, atmospheric_pa=101325.0).open()
+    note = os.path.join(partial_path(path), 'INCOMPLETE.txt')
+    assert 'not (yet) closed' in open(note, encoding='utf-8').read()  # a kill says so too
+    with open(str(small_disk / 'filler'), 'wb', buffering=0) as fh:  # to the last block
+        with pytest.raises(OSError):
+            while True:
+                fh.write(b'\0' * 4096)
+    import sqlite3
+    with pytest.raises((OSError, sqlite3.Error)):  # sqlite3: 'database or disk is full'
+        for i in range(10**6):
+            rec.write_inputs(i * 1e-3, trigger=bool(i % 2), voltage_v=18.0)
+            if i % 50 == 0:
+                rec.flush()
+    rec.abort('failed: [Errno 28] No space left on device')
+    text = open(note, encoding='utf-8').read()
+    assert text.startswith('incomplete recording (failed: [Errno 28] No space left on device)')
+    assert 'was not moved to %s' % path in text and text.endswith('\n')
+    assert 'incomplete bag left at' in capsys.readouterr().err

@@ -58,6 +58,11 @@ FLUSH_PERIOD_S = 0.5
 # closes its chunk on the flush period long before (1 kHz fills 1 MiB in about 4 s)
 CHUNK_BYTES = 1 << 20
 LIBRARY = 'crimp_twin'
+# The note is written when the recording starts (while the disk has room) and rewritten
+# in place when it ends badly: rewriting at most one block of an existing file allocates
+# nothing, so a full disk still gets a filled note (issue 19), and so does a killed
+# recording (the first text says how it began).
+NOTE_MAX_BYTES = 4000
 
 
 def partial_path(path):
@@ -318,6 +323,10 @@ class BagRecorder:
             raise BagError('%s: folder %s does not exist' % (self.path, parent))
         try:
             os.mkdir(self.partial)
+            self._write_note('recording started at %s and not (yet) closed: if no process '
+                             'is writing it, it was killed; the bag %s was not moved to %s'
+                             % (time.strftime('%Y-%m-%d %H:%M:%S %z'), self.inner,
+                                self.path), create=True)
             self._storage = BagWriter(self.inner, self.storage, distro=self.distro,
                                       custom_data=self.metadata, compress=self.compress,
                                       chunk_bytes=self.chunk_bytes)
@@ -359,6 +368,8 @@ class BagRecorder:
         storage, self._storage = self._storage, None
         storage.close()
         os.replace(self.inner, self.path)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(os.path.join(self.partial, INCOMPLETE_NOTE))
         os.rmdir(self.partial)
         self.closed = True
         return self.path
@@ -375,14 +386,30 @@ class BagRecorder:
                     storage.abort()
         if os.path.isdir(self.partial):
             with contextlib.suppress(OSError):
-                with open(os.path.join(self.partial, INCOMPLETE_NOTE), 'w',
-                          encoding='utf-8') as fh:
-                    fh.write('incomplete recording (%s): %d messages were written; '
-                             'the bag %s was not moved to %s\n'
-                             % (reason, self.count, self.inner, self.path))
+                self._write_note('incomplete recording (%s): %d messages were written; '
+                                 'the bag %s was not moved to %s'
+                                 % (reason, self.count, self.inner, self.path))
         print('bag: recording %s; incomplete bag left at %s' % (reason, self.inner),
               file=sys.stderr)
         self.closed = True
+
+    def _write_note(self, text, create=False):
+        """Write ``text`` as DIR.partial/INCOMPLETE.txt, rewriting the existing note in place."""
+        data = (' '.join(text.split()) + '\n').encode('utf-8', 'replace')
+        if len(data) > NOTE_MAX_BYTES:
+            data = data[:NOTE_MAX_BYTES - 5] + b' ...\n'
+        flags = os.O_WRONLY | (os.O_CREAT | os.O_EXCL if create else 0)
+        fd = os.open(os.path.join(self.partial, INCOMPLETE_NOTE), flags, 0o644)
+        try:
+            # in place: no O_TRUNC, which would free the block a full disk cannot give back
+            written = os.pwrite(fd, data, 0)
+            if written != len(data):
+                raise OSError('short write of %s' % INCOMPLETE_NOTE)
+            os.ftruncate(fd, len(data))
+            if create:
+                os.fsync(fd)  # the block is the disk's before any message is written
+        finally:
+            os.close(fd)
 
     def __enter__(self):
         return self.open()
