@@ -31,7 +31,7 @@ help:
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
-	@echo 'make bench      venv + bench/run.py + bench/calibrate_bench.py (calibrate recovery and fit time)'
+	@echo 'make bench      venv + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
 
@@ -86,6 +86,7 @@ docs: venv
 bench: venv
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
+	$(VPY) bench/monitor_bench.py
 
 clean:
 	rm -rf build install log out .pytest_cache *.egg-info

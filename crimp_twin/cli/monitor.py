@@ -197,6 +197,9 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     bags = [a for a in argv if not a.startswith('-')]
     if '--ros-args' in argv or not (bags or {'-h', '--help'} & set(argv)):
+        from .common import EXIT_USAGE, have_rclpy
+        if not have_rclpy('monitor'):
+            return EXIT_USAGE   # the live node needs ROS; said in one line
         from ..node.monitor_node import main as live_main
         return live_main(argv)
     return run_main('monitor', add_arguments, body, argv, DESCRIPTION)

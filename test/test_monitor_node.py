@@ -1,0 +1,133 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The live monitor node (node/monitor_node.py) against the offline monitor, over DDS.
+
+The same three bags of a synthetic fleet (two crimps of a tool whose leakage drifts, one
+with its trigger released early) go through ``monitor BAGS`` and, replayed with a stepped
+``/clock`` (node/monitor_replay.py), through the node: the same verdicts and the same wear
+estimates.
+"""
+
+import json
+import threading
+import time
+
+from crimp_twin.bag.reader import read_bag
+from crimp_twin.cli import monitor as cli
+from crimp_twin.config import load_tool
+from crimp_twin.monitor.core import Monitor
+from crimp_twin.node.monitor_node import MonitorNode
+from crimp_twin.node.monitor_replay import replay_stepped
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from helpers import script_module
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+LEAK = 'pump.leakage_conductance_per_circumference_m2_per_pa_s'
+INDICES = (3, 6, 7)
+
+
+@pytest.fixture(scope='module')
+def bags(tmp_path_factory):
+    fleet = script_module('make_reference_bag')
+    out = str(tmp_path_factory.mktemp('fleet'))
+    fleet.write_fleet(out, 60, ((LEAK, ('linear', 1.0, 3.0)),), rtol=3e-3, indices=INDICES,
+                      released={7: 4.0})
+    return out
+
+
+@pytest.fixture(scope='module')
+def offline(bags, tmp_path_factory):
+    out = tmp_path_factory.mktemp('offline')
+    assert cli.main([bags, '--out', str(out), '--quiet']) == 0
+    with open(out / 'monitor.json') as fh:
+        return json.load(fh)['records']
+
+
+@pytest.fixture(scope='module')
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context):
+    import os
+    recordings = [read_bag(os.path.join(bags, 'crimp_%03d' % k), required=['trigger'])
+                  for k in INDICES]
+    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_test',
+                       context=context,
+                       parameter_overrides=[Parameter('use_sim_time', value=True)])
+    driver = Node('mon_driver', namespace='mon_test', context=context)
+    got = {'verdict': [], 'wear': [], 'record': [], 'diagnostics': []}
+    qos = node.pub_record.qos_profile
+    driver.create_subscription(DiagnosticArray, 'crimp_twin_monitor/verdict',
+                               got['verdict'].append, qos)
+    driver.create_subscription(DiagnosticArray, 'crimp_twin_monitor/wear',
+                               got['wear'].append, qos)
+    driver.create_subscription(String, 'crimp_twin_monitor/record',
+                               lambda m: got['record'].append(json.loads(m.data)), qos)
+    driver.create_subscription(DiagnosticArray, '/diagnostics', got['diagnostics'].append, 10)
+    reset = driver.create_client(Trigger, 'crimp_twin_monitor/reset_baseline')
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(driver)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    try:
+        records = replay_stepped(recordings, node, driver, timeout_s=20.0)
+        deadline = time.monotonic() + 10.0
+        while len(got['record']) < len(INDICES) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert reset.wait_for_service(timeout_sec=10.0)
+        answer = reset.call_async(Trigger.Request())
+        while not answer.done() and time.monotonic() < deadline + 10.0:
+            time.sleep(0.05)
+        assert answer.result().success and 'cleared' in answer.result().message
+        cleared = node.monitor._parameter_states()
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        driver.destroy_node()
+        node.destroy_node()
+    assert [r.verdict for r in records] == [r['verdict'] for r in offline]
+    assert [r.reason for r in records] == [r['reason'] for r in offline]
+    assert [r['reason'] for r in offline] == ['', '', 'trigger released early']
+    for live, off in zip(records, offline):
+        assert live.used == off['used']
+        assert live.features.get('strokes') == off['features'].get('strokes')
+        for p, q in zip(live.parameters, off['parameters']):
+            assert p.multiplier == pytest.approx(q['multiplier'], rel=1e-9)
+            assert list(p.ci95) == pytest.approx(q['ci95'], rel=1e-9)
+    assert offline[1]['parameters'][0]['multiplier'] > 1.05   # the leakage did move
+    # what the node published: stamped, ERROR for the failed crimp, per parameter wear
+    assert len(got['verdict']) == len(INDICES)
+    levels = [m.status[0].level for m in got['verdict']]
+    assert levels == [DiagnosticStatus.OK, DiagnosticStatus.OK, DiagnosticStatus.ERROR]
+    assert 'trigger released early' in got['verdict'][2].status[0].message
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got['verdict']]
+    assert stamps == sorted(stamps) and stamps[0] > 1.7e9   # the recording's clock
+    assert [s.name.split(': ')[-1] for s in got['wear'][0].status] == \
+        ['wear leakage', 'wear resistance']
+    assert [r['crimp'] for r in got['record']] == [1, 2, 3]
+    assert any(m.status and 'wear leakage' in m.status[0].name for m in got['diagnostics'])
+    assert [p.status for p in cleared] == ['cleared', 'cleared']
