@@ -185,3 +185,54 @@ def test_clock_jump_rule():
     assert realtime.clock_jump_s(10**18, 10**7) == pytest.approx(1e9)
     # a starved process: clock and steady clock advanced alike, however long
     assert realtime.clock_jump_s(100 * 10**9, 99 * 10**9) == 0.0
+
+
+def _spin_until(executor, predicate, what, timeout=WAIT_S):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, 'timed out waiting for %s' % what
+        executor.spin_once(timeout_sec=0.05)
+
+
+def test_200_concurrent_resets_are_all_answered(context):
+    from rclpy.node import Node
+    from std_srvs.srv import Trigger
+
+    node = SimNode(node_name='hostile_reset', namespace='burst', context=context)
+    caller = Node('burst_caller', namespace='burst', context=context)
+    client = caller.create_client(Trigger, 'hostile_reset/reset')  # rmw's default QoS
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(caller)
+    try:
+        _spin_until(executor, client.service_is_ready, 'the reset service')
+        futures = [client.call_async(Trigger.Request()) for _ in range(200)]
+        deadline = time.monotonic() + WAIT_S
+        while not all(f.done() for f in futures) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        answered = sum(f.done() for f in futures)
+        assert answered == 200, 'only %d of 200 concurrent resets answered' % answered
+        assert all(f.result().success for f in futures)
+        spin_ticks(node, executor)
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        caller.destroy_node()
+        node.destroy_node()
+
+
+def test_two_sims_of_one_name_in_one_namespace_are_warned_about(context):
+    first = SimNode(namespace='twins', context=context)
+    second = SimNode(namespace='twins', context=context)
+    other = SimNode(namespace='twins_other', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    for node in (first, second, other):
+        executor.add_node(node)
+    try:
+        _spin_until(executor, lambda: first.duplicate_name and second.duplicate_name,
+                    'both twins to see each other in the graph')
+        assert not other.duplicate_name
+        assert first.diagnostic_values()['duplicate_node_name'] is True
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        for node in (first, second, other):
+            node.destroy_node()

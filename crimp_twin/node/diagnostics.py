@@ -25,6 +25,10 @@ from . import convert, realtime
 DIAGNOSTICS_PERIOD_S = 1.0
 # Late ticks in one diagnostics window above this share make the status WARN [%].
 LATE_WARN_PERCENT = 1.0
+# For this long after start [s, steady] each diagnostics period looks in the ROS graph for
+# another node of this node's name and namespace (discovery takes a moment; a node that
+# starts later finds this one itself).
+DUPLICATE_CHECK_S = 10.0
 
 
 class DiagnosticsMixin:
@@ -65,9 +69,23 @@ class DiagnosticsMixin:
             'last_crimp_energy_j': last.energy_j if last else None,
             'last_press_stamp_ns': self._press_stamp_ns,
             'fault': self.fault or '',
+            'duplicate_node_name': self.duplicate_name,
         }
 
+    def _check_duplicate_name(self):
+        """Warn once if the graph holds another node of this name and namespace."""
+        if self.duplicate_name or time.monotonic() > self._started_s + DUPLICATE_CHECK_S:
+            return
+        me = (self.get_name(), self.get_namespace())
+        if sum(1 for found in self.get_node_names_and_namespaces() if found == me) > 1:
+            self.duplicate_name = True
+            self.get_logger().warning(
+                'another node is named %s on this ROS graph: both take the same inputs '
+                'and publish the same streams; give each its own namespace (-r __ns:=/tool2)'
+                % self.get_fully_qualified_name())
+
     def _on_diagnostics(self):
+        self._check_duplicate_name()
         if self.recorder is not None:  # also while no message is written (FAULT, no /clock)
             self._record_call(self.recorder.flush)
         window = self.stats.roll_window()
@@ -88,6 +106,9 @@ class DiagnosticsMixin:
             level, message = convert.WARN, (
                 'use_sim_time: no /clock received, the model waits' if clock_ns <= 0 else
                 'use_sim_time: /clock stands at %.3f s, the model waits' % (clock_ns * 1e-9))
+        elif self.duplicate_name:
+            level, message = convert.WARN, ('another node is named %s: give each its own '
+                                            'namespace' % self.get_fully_qualified_name())
         elif time.monotonic() < self._warn_until and self.last_rejection:
             level, message = convert.WARN, 'rejected %s' % self.last_rejection
         elif (time.monotonic() < self._warn_until or window.late_percent > LATE_WARN_PERCENT

@@ -52,3 +52,9 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 # qos_profile_sensor_data instead)
 STREAM_QOS = _reliable_volatile()
 DIAGNOSTICS_QOS = _reliable_volatile()
+# Services (~/reset): the request queue holds a burst of callers, not rmw's default 10, so
+# every request of a burst is answered (a request costs a few hundred bytes while queued).
+SERVICE_QUEUE_DEPTH = 1000
+SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SERVICE_QUEUE_DEPTH,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)

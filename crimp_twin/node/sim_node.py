@@ -28,6 +28,7 @@ once, whatever executor spins the node.
 import contextlib
 import math
 import threading
+import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -39,7 +40,7 @@ from . import realtime
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
-                        STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
+                        SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
                         WITH_MESSAGE_INFO)
 from .parameters import ParametersMixin
 from .publishing import PublishingMixin
@@ -134,6 +135,7 @@ class SimNode(ParametersMixin, RecordingMixin, PublishingMixin, InputsMixin, Tic
         self._log_state = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
         self._log_reset = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
         self._diag_steady_ns = self._steady_now_ns()
+        self.duplicate_name = False
         self._last_clock_ns = 0
         self._last_steady_ns = self._diag_steady_ns
         self._anchor_stale = True
@@ -144,13 +146,15 @@ class SimNode(ParametersMixin, RecordingMixin, PublishingMixin, InputsMixin, Tic
 
         self._make_publishers()
         self._make_subscriptions()
-        self._entities.append(self.create_service(Trigger, '~/reset', self._on_reset))
+        self._entities.append(self.create_service(Trigger, '~/reset', self._on_reset,
+                                                  qos_profile=SERVICE_QOS))
 
     def _activate(self):
         """Start stepping and publishing; the model carries on from the state it holds."""
         self._active = True
         self._anchor_stale = True  # the model clock restarts at the held model time
         self._diag_steady_ns = self._steady_now_ns()
+        self._started_s = time.monotonic()  # the duplicate-name look-out starts
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
         # diagnostics on the steady clock: reported even while a simulated clock stands
