@@ -106,6 +106,9 @@ setup(
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.py')),
         (os.path.join('share', package_name, 'urdf'), glob('urdf/*.urdf')),
         (os.path.join('share', package_name, 'layouts'), glob('layouts/*')),
+        # the synthetic reference recording: an example for `validate` (README)
+        (os.path.join('share', package_name, 'bags', 'reference_750mcm'),
+            glob('test/data/reference_750mcm/*')),
     ],
     install_requires=INSTALL_REQUIRES,
     zip_safe=True,

@@ -53,6 +53,27 @@ def config_dir():
                      % ', '.join(candidates))
 
 
+REFERENCE_BAG = 'reference_750mcm'
+
+
+def reference_bag():
+    """
+    Return the synthetic reference recording installed with the package, or None.
+
+    share/crimp_twin/bags/ of an install (colcon or pip), else the source tree's
+    test/data/: an example for ``validate`` after any install route.
+    """
+    try:
+        share = os.path.dirname(config_dir())
+    except ParamError:
+        return None
+    for cand in (os.path.join(share, 'bags', REFERENCE_BAG),
+                 os.path.join(share, 'test', 'data', REFERENCE_BAG)):
+        if os.path.isfile(os.path.join(cand, 'metadata.yaml')):
+            return cand
+    return None
+
+
 def default_params_file():
     return os.path.join(config_dir(), DEFAULT_TOOL_FILE)
 

@@ -274,3 +274,19 @@ def test_without_rclpy_the_ros_verbs_print_their_help(monkeypatch, capsys, verb)
         assert 'example: %s --ros-args' % verb in out.replace('\n', ' ')
     assert module.main([]) == 2
     assert 'needs ROS 2 (rclpy)' in capsys.readouterr().err
+
+
+def test_readme_lists_the_executables_of_ros2_run():
+    colcon = setup_kwargs('egg_info', 'build', 'install')['entry_points']['console_scripts']
+    installed = {s.split('=')[0].strip() for s in colcon}
+    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+        text = fh.read()
+    start = text.index('The executables installed in `lib/crimp_twin`')
+    listed = re.findall(r'`([a-z_-]+)`', text[start:text.index('\n* ', start)])
+    assert sorted(listed) == sorted(installed)
+
+
+def test_the_reference_bag_is_installed_for_validate(ros_workspace):
+    share = ros_workspace / 'install' / 'share' / 'crimp_twin' / 'bags' / 'reference_750mcm'
+    source = os.path.join(REPO, 'test', 'data', 'reference_750mcm')
+    assert sorted(os.listdir(str(share))) == sorted(os.listdir(source))

@@ -40,14 +40,19 @@ class Terminated(Exception):
 
 
 DIAGNOSTICS_SUFFIX = ': real-time model'  # the sim's status name: '<node fqn>: real-time model'
+# tool_state while the sim loads its model, and of a configured sim_managed not active
+NOT_READY = ('LOADING', 'INACTIVE')
+# Seconds between two progress lines while the sim loads.
+PROGRESS_PERIOD_S = 10.0
 
 
 def add_arguments(parser):
     parser.add_argument('--crimps', type=positive_int, default=1,
                         help='number of crimps (default: %(default)s)')
     parser.add_argument('--timeout', type=positive_float, default=60.0, metavar='S',
-                        help='longest wait for the sim to appear and for each cutoff, in '
-                             'seconds (default: %(default)s)')
+                        help='longest wait for the sim to appear, for news of it while it '
+                             'loads (LOADING), and for each cutoff, in seconds (default: '
+                             '%(default)s)')
     parser.add_argument('--retract-s', type=positive_float, default=2.0, metavar='S',
                         help='how long to hold the release trigger after each crimp '
                              '(default: %(default)s)')
@@ -144,18 +149,49 @@ class Script:
             self.executor.spin_once(timeout_sec=0.01)
 
     def connect(self):
-        """Wait for the sim: its tool_state, and our publishers matched to its subscriptions."""
+        """
+        Wait for the sim: its tool_state, and our publishers matched to its subscriptions.
+
+        The timeout counts first to the sim's first tool_state, then, while it says
+        LOADING or INACTIVE, from its latest sign of life (state or loading diagnostics),
+        with a progress line on stderr now and then: a first start that compiles is slow,
+        not dead.
+        """
         node = self.node
         pubs = [node.trigger, node.retract] + ([node.voltage] if self.voltage_v is not None
                                                else [])
-        self.wait('the sim (tool_state and input subscriptions)',
-                  lambda: node.state is not None and node.energy is not None
-                  and all(p.get_subscription_count() > 0 for p in pubs))
+        self.wait('the sim (its tool_state)', lambda: node.state is not None)
+        self.wait_ready('the sim (tool_state and input subscriptions)',
+                        lambda: node.state not in NOT_READY and node.energy is not None
+                        and all(p.get_subscription_count() > 0 for p in pubs))
         if node.state == 'FAULT':
             raise OperatorTimeout('the sim is in FAULT; call its ~/reset service')
         node.press(node.trigger, False)
         node.press(node.retract, False)
         self.wait('IDLE', lambda: node.state == 'IDLE')
+
+    def wait_ready(self, what, predicate):
+        """``wait``, with the deadline moved on by each sign of life of a loading sim."""
+        node = self.node
+        start = time.monotonic()
+        seen = (node.state, node.diag_count)
+        deadline = start + self.timeout_s
+        next_line = start
+        while not predicate():
+            now = time.monotonic()
+            if (node.state, node.diag_count) != seen:
+                seen = (node.state, node.diag_count)
+                deadline = now + self.timeout_s
+            if node.state in NOT_READY and now >= next_line:
+                loading = (node.diag or {}).get('loading', '')
+                print('operator: waiting for the sim: %s%s (%.0f s)'
+                      % (node.state, ', ' + loading if loading and node.state == 'LOADING'
+                         else '', now - start), file=sys.stderr, flush=True)
+                next_line = now + PROGRESS_PERIOD_S
+            if now > deadline:
+                raise OperatorTimeout('timed out after %g s without news waiting for %s '
+                                      '(tool_state %s)' % (self.timeout_s, what, node.state))
+            self.executor.spin_once(timeout_sec=0.01)
 
     def set_voltage(self):
         """

@@ -44,6 +44,10 @@ def key_value(text):
 
 
 def add_arguments(parser):
+    from ..config import reference_bag
+    example = reference_bag()
+    if example:
+        parser.epilog = 'example: %%(prog)s %s (the synthetic reference recording)' % example
     parser.add_argument('bag', metavar='BAG', help='rosbag2 bag folder (or .mcap / .db3 file)')
     add_params_arguments(parser)
     add_mapping_arguments(parser)

@@ -18,8 +18,9 @@
 The same parameters, topics and service as ``sim``, taken through the lifecycle states:
 
 * create: the parameters are declared and checked, the tool file is read;
-* configure: the bag (``record_bag``) is opened, the model loaded and compiled, the topics,
-  subscriptions and ``~/reset`` created;
+* configure: ``tool_state`` LOADING (and diagnostics saying so); the bag (``record_bag``)
+  is opened, the model loaded (compiled if the cache holds none for this machine), the
+  topics, subscriptions and ``~/reset`` created; ``tool_state`` INACTIVE;
 * activate: the model steps and the streams are published;
 * deactivate: the timers stop, the model holds its state (inputs wait for the next
   activation, which carries on from the held model time);
@@ -28,6 +29,7 @@ The same parameters, topics and service as ``sim``, taken through the lifecycle 
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from . import convert, realtime
 from .sim_node import NODE_NAME, SimNode
 from ..model.params import ParamError
 
@@ -53,6 +55,9 @@ class ManagedSimNode(SimNode, LifecycleNode):
             self.get_logger().error('configure failed: %s' % exc)
             self._cleanup()
             return FAILURE
+        # loaded, not stepping: INACTIVE replaces the latched LOADING until activate
+        self.state = realtime.INACTIVE
+        self._pub_state.publish(convert.string(realtime.INACTIVE))
         return SUCCESS
 
     def on_activate(self, state):

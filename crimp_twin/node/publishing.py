@@ -24,7 +24,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64
 
 from . import convert
-from .interface import DIAGNOSTICS_QOS, STATE_QOS, STREAM_QOS
+from .interface import STREAM_QOS
 from .. import streams
 
 
@@ -32,7 +32,7 @@ class PublishingMixin:
     """Publish the model's outputs as the node's streams."""
 
     def _make_publishers(self):
-        """Create the stream, state and diagnostics publishers (messages made once)."""
+        """Create the stream publishers (messages made once)."""
         self._make_stream_messages()
         stream = STREAM_QOS if self.reliability == 'reliable' else qos_profile_sensor_data
         pub = self._publisher
@@ -45,8 +45,7 @@ class PublishingMixin:
         self._pub_energy = pub(Float64, 'energy', stream)
         self._pub_battery = pub(convert.BatteryState, 'battery', stream)
         self._pub_joints = pub(convert.JointState, 'joint_states', stream)
-        self._pub_state = pub(convert.String, 'tool_state', STATE_QOS)
-        self._pub_diag = pub(convert.DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
+        # tool_state and /diagnostics exist from the start of loading (loading.py)
 
     def _publisher(self, msg_type, topic, qos):
         publisher = self.create_publisher(msg_type, topic, qos)

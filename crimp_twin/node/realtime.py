@@ -29,6 +29,11 @@ CUTOFF = 'CUTOFF'
 RETRACTING = 'RETRACTING'
 FAULT = 'FAULT'
 STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT)
+# the node's own states while no model steps: loading (and compiling) the model, and
+# configured but not active (sim_managed); never in a bag
+LOADING = 'LOADING'
+INACTIVE = 'INACTIVE'
+NODE_STATES = (LOADING, INACTIVE)
 
 TRIGGER = 'trigger'
 RETRACT = 'retract'

@@ -17,7 +17,8 @@ The ``crimp_twin`` node: the crimper model as a live ROS component.
 
 The class only composes its parts and takes the three wiring steps; each part is a mixin
 in a module of its own: ``parameters`` (declaration and checked changes), ``recording``
-(the optional bag), ``publishing`` (the output streams and the tool state), ``inputs``
+(the optional bag), ``loading`` (LOADING and diagnostics while the model loads),
+``publishing`` (the output streams and the tool state), ``inputs``
 (trigger, retract, voltage), ``tick`` (the real-time loop, faults and ``~/reset``) and
 ``diagnostics``.  The pacing arithmetic lives in ``realtime``, the checks in ``settings``
 and the message conversions in ``convert``.  All callbacks share the node's default
@@ -42,6 +43,7 @@ from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
                         WITH_MESSAGE_INFO)
+from .loading import LoadingMixin
 from .parameters import ParametersMixin
 from .publishing import PublishingMixin
 from .recording import RecordingMixin
@@ -67,8 +69,8 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
     stepper.outputs()
 
 
-class SimNode(ParametersMixin, RecordingMixin, PublishingMixin, InputsMixin, TickMixin,
-              DiagnosticsMixin, Node):
+class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, InputsMixin,
+              TickMixin, DiagnosticsMixin, Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
 
     # Count lost input messages (two-argument callbacks with the rmw message info).  The
@@ -99,16 +101,19 @@ class SimNode(ParametersMixin, RecordingMixin, PublishingMixin, InputsMixin, Tic
         if self.bag_path:
             self.recorder = self._open_bag(self.bag_path, self.storage, voltage)
 
+        self._make_status_publishers()  # LOADING and diagnostics at once, while it loads
         self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
                                % (tool.name, self.connector, voltage,
                                   self.cutoff_pressure_pa / 1e5))
-        try:
-            warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
-        except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
-            raise ParamError("parameter 'params_file': %s: the model fails in its first "
-                             '20 ms (%s: %s)'
-                             % (self.get_parameter('params_file').value or default_params_file(),
-                                type(exc).__name__, clip(exc))) from None
+        with self._loading():
+            try:
+                warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
+            except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
+                raise ParamError("parameter 'params_file': %s: the model fails in its first "
+                                 '20 ms (%s: %s)'
+                                 % (self.get_parameter('params_file').value
+                                    or default_params_file(), type(exc).__name__,
+                                    clip(exc))) from None
         self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
                                cutoff_pressure_pa=self.cutoff_pressure_pa)
         self.sample_period_s = self.stepper.sample_period_s
