@@ -175,8 +175,8 @@ def _inflate(chunk):
     else:
         raise Damage('unknown compression %r' % chunk.compression[:20])
     if len(data) != declared:
-        raise Damage('declares %d bytes uncompressed, holds %s%d'
-                     % (declared, 'more than ' if len(data) > declared else '', len(data)))
+        raise Damage('declares %d bytes uncompressed, holds %s'
+                     % (declared, 'more' if len(data) > declared else len(data)))
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
         raise Damage('CRC mismatch (stored %08x, computed %08x)'
                      % (chunk.uncompressed_crc, zlib.crc32(data)))
@@ -245,6 +245,8 @@ class Scan:
             self._size = os.fstat(fh.fileno()).st_size
             if self._read_at(0, 8) != MCAP0_MAGIC:
                 raise BagError('%s: not an MCAP file (no MCAP magic at its start)' % self.path)
+            # a closed file ends in the magic: a record running past its end is damage
+            self._closed = self._size >= 16 and self._read_at(self._size - 8, 8) == MCAP0_MAGIC
             yield from self._walk(8)
 
     def _read_at(self, pos, n):
@@ -265,8 +267,8 @@ class Scan:
             op, length = _framing(head)
             try:
                 if pos + 9 + length > self._size:
-                    if self._resync(pos + 1) is None:  # the torn end of a killed file
-                        self.end = 'torn'
+                    if self._resync(pos + 1) is None and not self._closed:
+                        self.end = 'torn'  # the torn end of a killed recording
                         self._torn(pos)
                         return
                     raise Damage('record length %d runs past the end of the file' % length)

@@ -1,0 +1,210 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Hostile and damaged MCAP files: the decompression budget and a salvaging, atomic recover.
+
+Each attack of issue 19 (items 2 and 3) is built here from a good bag: a chunk that
+declares and inflates to 2 GiB (zstd, lz4), one that inflates to more than it declares, a
+flipped byte (bad CRC), a wrong declared size, a record length of 2**62.  The readers refuse
+in one line before inflating (validate, calibrate); recover keeps every good chunk before
+and after the damage and says what it skipped.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+
+import bag_attacks as attacks
+from crimp_twin.bag import mcapio, reader
+from crimp_twin.bag.errors import BagError
+from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
+from crimp_twin.cli import calibrate, validate
+from crimp_twin.cli import recover as recover_cli
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RSS_LIMIT_MB = 300  # issue 19: every reproduction answered under 300 MB
+CHUNKS, PER_CHUNK = 5, 50
+
+
+@pytest.fixture(scope='module')
+def bombs(tmp_path_factory):
+    root = tmp_path_factory.mktemp('bombs')
+    return {c: attacks.bomb_bag(root, 'bomb_' + c, c) for c in ('zstd', 'lz4')}
+
+
+@pytest.fixture(scope='module')
+def good(tmp_path_factory):
+    root = tmp_path_factory.mktemp('good')
+    bag = attacks.good_bag(root / 'good', chunks=CHUNKS, per_chunk=PER_CHUNK)
+    rec = reader.read_bag(bag, required=['energy'])
+    return bag, rec.series['energy'].columns['value'].tolist()
+
+
+def one_line(err):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and 'Traceback' not in err, err
+    return lines[0]
+
+
+# runs a crimp_twin command and reports its own peak RSS (not that of earlier children)
+_MEASURED = (
+    'import resource, runpy, sys\n'
+    'sys.argv = ["crimp_twin"] + sys.argv[1:]\n'
+    'code = 0\n'
+    'try:\n'
+    '    runpy.run_module("crimp_twin", run_name="__main__")\n'
+    'except SystemExit as exc:\n'
+    '    code = exc.code\n'
+    'sys.stderr.write("MAXRSS_KB %d\\n" % resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n'
+    'sys.exit(code)\n')
+
+
+def child_rss_mb(argv):
+    """Run a crimp_twin command in a child; return (exit code, stderr, its peak RSS [MB])."""
+    env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    done = subprocess.run([sys.executable, '-c', _MEASURED] + argv, env=env,
+                          capture_output=True, text=True, timeout=600)
+    lines = done.stderr.splitlines()
+    assert lines and lines[-1].startswith('MAXRSS_KB '), done.stderr
+    return done.returncode, '\n'.join(lines[:-1]), int(lines[-1].split()[1]) / 1024.0
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4'])
+def test_a_2_gib_chunk_is_refused_before_inflating_in_one_line(bombs, compression, tmp_path):
+    bag, _ = bombs[compression]
+    rc, err, rss = child_rss_mb(['validate', bag, '--quiet', '--out', str(tmp_path / 'v')])
+    assert rc == 2
+    line = one_line(err)
+    assert 'declares 2 GiB uncompressed, over the budget of 64 MiB per chunk' in line
+    assert 'refused before inflating' in line and '/trigger' in line
+    assert rss < RSS_LIMIT_MB
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4'])
+def test_calibrate_shares_the_budget(bombs, compression, tmp_path, capsys):
+    bag, _ = bombs[compression]
+    assert calibrate.main([bag, '--out', str(tmp_path / 'c')]) == 2
+    assert 'refused before inflating' in one_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4'])
+def test_recover_keeps_the_good_chunks_around_a_bomb(bombs, compression, tmp_path):
+    bag, file = bombs[compression]
+    partial, _ = attacks.as_partial(bag, tmp_path, 'b')
+    rc, err, rss = child_rss_mb(['recover', partial])
+    assert rc == 0, err
+    assert rss < RSS_LIMIT_MB
+    got = reader.read_bag(str(tmp_path / 'b'), required=['energy'])
+    assert got.series['energy'].columns['value'].tolist() == [float(i) for i in range(60)]
+
+
+def test_a_chunk_inflating_past_what_it_declares_is_stopped_at_the_declared_size(tmp_path):
+    bag, _ = attacks.bomb_bag(tmp_path, 'liar', 'zstd', size=64 << 20, declared=1 << 10)
+    with pytest.raises(BagError, match='declares 1024 bytes uncompressed, holds more'):
+        reader.read_bag(bag)
+    partial, _ = attacks.as_partial(bag, tmp_path, 'l')
+    report = recover(partial)
+    assert [r for _, _, r in report.skipped] == [
+        'chunk: declares 1024 bytes uncompressed, holds more']
+
+
+def test_the_file_budget_counts_every_chunk(good, monkeypatch):
+    bag, _ = good
+    size = os.path.getsize(attacks.mcap_file(bag))
+    monkeypatch.setenv(mcapio.ENV_FILE, '%.6f' % (size / 4.0 / mcapio.MIB))
+    with pytest.raises(BagError, match='would take the file past the budget of .* per file '
+                                       r'\(CRIMP_TWIN_MAX_BAG_MIB\); refused before'):
+        reader.read_bag(bag)
+    monkeypatch.setenv(mcapio.ENV_FILE, 'lots')
+    with pytest.raises(BagError, match='CRIMP_TWIN_MAX_BAG_MIB=.lots.: expected a size in '
+                                       'MiB'):
+        reader.read_bag(bag)
+
+
+DAMAGE = {
+    'bad crc': attacks.flip_a_byte,
+    'bad declared size': attacks.bad_declared_size,
+    'record length 2**62': attacks.huge_record_length,
+}
+
+
+@pytest.mark.parametrize('damage', sorted(DAMAGE))
+@pytest.mark.parametrize('chunk', [0, 2, CHUNKS - 1])
+def test_recover_salvages_every_good_chunk_before_and_after_the_damage(
+        good, tmp_path, capsys, damage, chunk):
+    bag, values = good
+    partial, file = attacks.as_partial(bag, tmp_path, 'd')
+    # (the recorder's first flush puts the first message, the trigger, in a chunk alone)
+    DAMAGE[damage](file, chunk + 1)
+    assert recover_cli.main([partial]) == 0, capsys.readouterr().err
+    out = capsys.readouterr().out
+    assert '1 skipped' in out and 'skipped at byte' in out, out
+    got = reader.read_bag(str(tmp_path / 'd'), required=['energy'])
+    # exactly the damaged chunk's samples are gone, the rest is there in order
+    lost = set(range(chunk * PER_CHUNK, (chunk + 1) * PER_CHUNK))
+    assert got.series['energy'].columns['value'].tolist() == [v for v in values
+                                                              if v not in lost]
+
+
+@pytest.mark.parametrize('damage', sorted(DAMAGE))
+def test_validate_refuses_a_damaged_bag_in_one_line(good, tmp_path, capsys, damage):
+    bag, _ = good
+    copy = str(tmp_path / 'c')
+    shutil.copytree(bag, copy)
+    DAMAGE[damage](os.path.join(copy, 'good.mcap'), 2)
+    assert validate.main([copy, '--quiet', '--out', str(tmp_path / 'v')]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert 'truncated or corrupt' in line and '/trigger' in line
+
+
+def test_a_flipped_bit_in_a_chunk_without_crc_passes_and_the_report_says_so(good, tmp_path):
+    bag, values = good
+    partial, file = attacks.as_partial(bag, tmp_path, 'n')
+    attacks.drop_crc(file, 2)
+    attacks.flip_a_byte(file, 2)
+    report = recover(partial)
+    assert report.skipped == []
+    assert any('no CRC' in line and 'cannot be detected' in line for line in report.lines())
+
+
+def test_recover_writes_into_a_temporary_folder_and_renames_it_at_the_end(
+        good, tmp_path, monkeypatch):
+    from crimp_twin.bag import writer
+    bag, _ = good
+    partial, _ = attacks.as_partial(bag, tmp_path, 'a')
+    out = str(tmp_path / 'a')
+    # what a recover killed half-way leaves: the temporary folder, never DIR
+    os.makedirs(out + RECOVERING_SUFFIX + '/a')
+    with open(out + RECOVERING_SUFFIX + '/a/a.mcap', 'wb') as fh:
+        fh.write(b'\x89MCAP0\r\n')
+    calls = {'n': 0}
+    real = writer.BagWriter.write
+
+    def failing(self, handle, t_ns, data):
+        calls['n'] += 1
+        if calls['n'] > 100:
+            raise OSError(28, 'No space left on device')
+        real(self, handle, t_ns, data)
+    monkeypatch.setattr(writer.BagWriter, 'write', failing)
+    with pytest.raises(BagError, match='cannot recover .*No space left on device'):
+        recover(partial)
+    assert not os.path.exists(out) and not os.path.exists(out + RECOVERING_SUFFIX)
+    monkeypatch.undo()
+    # and a second run starts over
+    report = recover(partial)
+    assert report.out == out and os.path.isfile(os.path.join(out, 'metadata.yaml'))
+    assert not os.path.exists(out + RECOVERING_SUFFIX)
