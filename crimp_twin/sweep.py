@@ -26,9 +26,9 @@ from .model.params import ParamError, ToolParams
 
 TABLE2_FILE = 'table2_sweep.yaml'
 # The most designs one sweep (and one optimisation's screening grid) runs.  10^4 reduced
-# designs take about a minute per core, full ones about an hour per core (docs/sweeps.md);
-# their rows, some 3 KB each in memory, stay below 50 MB.  More is refused before any
-# design is built, with the number asked for.
+# designs take about a minute per core, full ones some hours (docs/sweeps.md: a 10^4 grid
+# peaked at 181 MB of RSS in one process).  More is refused before any design is built,
+# with the number asked for.
 MAX_DESIGNS = 10000
 
 

@@ -23,16 +23,23 @@ takes as long as the recording, about 13 s.  Nothing here asserts a timing figur
 
 This is the one test of the node against the wall clock, so its assertions hold on a
 loaded machine: a starved process misses ticks (gaps in the node's streams, which
-``validate`` leaves uncompared) and lags by up to ``max_lag_s``, and the pump-ripple of
-the motor current is then compared at shifted samples.  Exact agreement of node and
-offline model is asserted where the test owns the clock
-(test_node.py::test_stepped_by_clock_the_node_crimps_exactly_as_offline).
+``validate`` leaves uncompared), lags, runs its callbacks late and jumps ahead, and the
+pump-ripple of the motor current is then compared at shifted samples.  The limits on
+the slow signals are therefore the validate limits widened by what the node reports of
+its own real-time behaviour: the model time it jumped over, its largest lag and its
+largest callback lateness (an input is applied when its callback runs), each times the
+fastest the signal moves in the recording.  On an idle machine those are a few ms and
+the limits are validate's.  Exact agreement of node and offline model is asserted where
+the test owns the clock (test_node.py::test_stepped_by_clock_the_node_crimps_exactly_as_offline).
 """
 
 import json
+import math
 
+from crimp_twin.bag.reader import read_bag
 from crimp_twin.cli import validate
 from crimp_twin.node.sim_node import running
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
@@ -62,9 +69,22 @@ def test_live_node_fed_the_reference_stays_within_thresholds(sim, reference, tmp
     assert doc['synthetic']
     signals = {s['name']: s for s in doc['signals']}
     assert set(signals) == {'ram_position', 'cylinder_pressure', 'motor_current', 'energy'}
-    # slow signals: within the validate limits (5 %, 8 %) whatever the load
-    assert signals['ram_position']['max_pct'] < 5.0
-    assert signals['energy']['max_pct'] < 8.0
+    # slow signals: within the validate limits (5 %, 8 %), widened by the time shift the
+    # node reports (none on an idle machine) times the recording's fastest rate of change
+    total = sim.stats.total
+    shift_s = total.skipped_s + total.lag_max_s + total.lateness_max_s
+    rec = read_bag(reference, required=['ram', 'motor_current', 'battery_voltage'])
+    ram = rec.series['ram']
+    ram_speed = float(np.nanmax(np.abs(np.diff(ram.columns['position']))
+                                / np.maximum(np.diff(ram.t_ns) * 1e-9, 1e-6)))
+    # the energy is the integral of voltage x current (the recording has no energy topic)
+    power = float(np.max(np.abs(rec.series['motor_current'].columns['value']))
+                  * np.max(rec.series['battery_voltage'].columns['value']))
+    for name, limit_pct, rate in (('ram_position', 5.0, ram_speed), ('energy', 8.0, power)):
+        sig = signals[name]
+        allowed = limit_pct / 100.0 * sig['full_scale'] + rate * shift_s
+        assert math.isfinite(allowed) and sig['max_error'] <= allowed, (
+            name, sig['max_error'], allowed, shift_s)
     # the node crimped once, from rest, as the recording did, and was left released; its
     # crimp time is the model's, a lagging node latches it late by at most its backlog
     assert len(sim.crimps) == 1

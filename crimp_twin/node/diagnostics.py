@@ -74,8 +74,10 @@ class DiagnosticsMixin:
 
     def _check_duplicate_name(self):
         """Warn once if the graph holds another node of this name and namespace."""
-        if self.duplicate_name or time.monotonic() > self._started_s + DUPLICATE_CHECK_S:
+        if self.duplicate_name or (self._duplicate_checks >= 3  # a starved start looks too
+                                   and time.monotonic() > self._started_s + DUPLICATE_CHECK_S):
             return
+        self._duplicate_checks += 1
         me = (self.get_name(), self.get_namespace())
         if sum(1 for found in self.get_node_names_and_namespaces() if found == me) > 1:
             self.duplicate_name = True

@@ -160,6 +160,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._anchor_stale = True  # the model clock restarts at the held model time
         self._diag_steady_ns = self._steady_now_ns()
         self._started_s = time.monotonic()  # the duplicate-name look-out starts
+        self._duplicate_checks = 0
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
         # diagnostics on the steady clock: reported even while a simulated clock stands
