@@ -25,7 +25,9 @@ Measures, on one core unless stated:
   plain-Python right-hand side (NUMBA_DISABLE_JIT=1), over a segment of the crimp,
   and the speed-up of the compiled path as a ratio of real-time factors;
 * the design-exploration figures of bench/design_bench.py (reduced model, 1000-design
-  grids, dask overhead), unless ``--no-design``.
+  grids, dask overhead), unless ``--no-design``;
+* the first starts by install route of bench/install_bench.py (cold after a colcon build,
+  cold after pip install, warm; sim ready time), unless ``--no-first-start``.
 
 Each measurement runs in a fresh subprocess so caches and memory are honest.
 """
@@ -148,6 +150,8 @@ def main(argv=None):
     ap.add_argument('--repeat', type=int, default=3, help='warm crimp repetitions')
     ap.add_argument('--no-design', action='store_true',
                     help='skip the design-exploration benchmarks (bench/design_bench.py)')
+    ap.add_argument('--no-first-start', action='store_true',
+                    help='skip the first starts by install route (bench/install_bench.py)')
     args = ap.parse_args(argv)
     res = {'machine': machine(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
     print('machine: %s' % json.dumps(res['machine']))
@@ -211,12 +215,11 @@ def main(argv=None):
         text = out.stdout
         print(text[:text.index('{')].rstrip())
         res['design_exploration'] = json.loads(text[text.index('{'):])
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    tmp = args.out + '.part'
-    with open(tmp, 'w') as fh:
-        json.dump(res, fh, indent=2)
-        fh.write('\n')
-    os.replace(tmp, args.out)
+    import install_bench  # bench/, beside this script
+    if not args.no_first_start:
+        res['first_start'] = install_bench.measure()
+        install_bench.report(res['first_start'])
+    install_bench.write_json(args.out, res)
     print('written %s' % args.out)
     return 0
 

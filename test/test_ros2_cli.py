@@ -18,8 +18,9 @@ The package through the real ``ros2`` client: launch, param, topic, lifecycle.
 The client is the one of this environment (the ros-tools wheels) or of a ROS 2 install;
 without either the tests skip (conftest.ros2).  Each command runs with ``--no-daemon``, so
 no ros2 daemon outlives the test, on this session's domain and on localhost only.  The
-first start of the installed node compiles the model's kernels: generous timeouts, and
-every wait is a poll for an outcome, not a timing assertion.
+colcon build compiled the model's kernels into the install tree; the timeouts stay
+generous for a loaded machine, and every wait is a poll for an outcome, not a timing
+assertion.
 """
 
 import importlib.util
