@@ -282,3 +282,37 @@ def test_parameters_are_tracked_as_multipliers(tool):
         2.0 * tool.pump.leakage_conductance_per_circumference_m2_per_pa_s
     assert changed.motor.resistance_ohm == 0.5 * tool.motor.resistance_ohm
     assert dataclasses.replace(changed.pump) == changed.pump
+
+
+PROBE = """
+import sys
+
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('rclpy', 'std_msgs', 'sensor_msgs', 'diagnostic_msgs'):
+            raise ImportError('blocked: ' + name)
+        return None
+
+sys.meta_path.insert(0, Block())
+import numpy as np
+from crimp_twin.monitor import core, crimps, estimator, report
+t = np.arange(0.0, 5.0, 0.01)
+exp = crimps.Expectation(cutoff_pa=690e5, ram_at_cutoff_m=0.036, curve_x_m=np.array([0.0, 0.04]),
+                         curve_p_pa=np.array([0.0, 700e5]))
+j = crimps.judge(crimps.Crimp(1, 'x', (t, (t >= 0) & (t < 2)), (t, t * 10e5),
+                              constant_voltage_v=18.0), exp)
+assert j.reason == crimps.RELEASED, j
+f = estimator.TrendFilter(estimator.WEAR)
+f.predict()
+print('ok', sorted(m for m in sys.modules if m.split('.')[0] == 'rclpy'))
+"""
+
+
+def test_the_monitor_core_runs_without_ros():
+    import subprocess
+    import sys
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(HERE))
+    out = subprocess.run([sys.executable, '-c', PROBE], env=env, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == 'ok []'
