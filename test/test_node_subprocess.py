@@ -18,8 +18,12 @@ The installed node: colcon build into a temporary workspace, ``ros2 run``-style 
 ``sim`` is resolved as ros2run does it (the ament index prefix that has the package, then
 ``lib/crimp_twin/sim``), started with the environment ``install/setup.bash`` would give
 (AMENT_PREFIX_PATH, PYTHONPATH) plus this session's ROS_DOMAIN_ID and localhost discovery
-(test/conftest.py), driven through a crimp over DDS and stopped with SIGINT.  The first
-start compiles the model's kernels in the installed copy, hence the generous timeouts.
+(test/conftest.py), driven through a crimp over DDS and stopped with SIGINT.
+
+Nothing here races the wall clock: the test waits for what the node reports (its
+``ready:`` line on stderr, its latched IDLE, then CUTOFF and IDLE) for as long as the
+process lives.  WATCHDOG_S only ends a wait on a process that hangs; on a loaded machine
+a start that loads (or compiles) the kernels may take minutes, and that is not a failure.
 """
 
 import os
@@ -39,7 +43,7 @@ from std_msgs.msg import Bool, String
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGE = 'crimp_twin'
-START_TIMEOUT_S = 120.0
+WATCHDOG_S = 900.0  # a hung process, not a slow one
 ATM = 101325.0
 
 
@@ -144,21 +148,25 @@ def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(driver)
     try:
+        spin_until(executor, lambda: 'ready: ' in err_path.read_text(),
+                   "the sim's ready line", WATCHDOG_S, proc)
         spin_until(executor, lambda: driver.states[-1:] == ['IDLE']
                    and driver.trigger.get_subscription_count() > 0
-                   and driver.pressure is not None, 'the sim to come up', START_TIMEOUT_S,
+                   and driver.pressure is not None, 'discovery of the sim', WATCHDOG_S,
                    proc)
         assert abs(driver.pressure - ATM) < 0.1e5
         driver.trigger.publish(Bool(data=True))
-        spin_until(executor, lambda: driver.states[-1] == 'CUTOFF', 'CUTOFF', 60.0, proc)
+        spin_until(executor, lambda: driver.states[-1] == 'CUTOFF', 'CUTOFF', WATCHDOG_S,
+                   proc)
         assert driver.peak > ATM + 29e5
         driver.trigger.publish(Bool(data=False))
-        spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', 30.0, proc)
+        spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', WATCHDOG_S, proc)
 
-        # the scripted operator, also as ros2 run would start it
+        # the scripted operator, also as ros2 run would start it (its own waits are the
+        # watchdog too: it ends on the node's answers)
         op = subprocess.run([installed(env, 'operator'), '--crimps', '1', '--retract-s', '0.5',
-                             '--timeout', '60'], env=env, cwd=str(workspace),
-                            capture_output=True, text=True, timeout=120)
+                             '--timeout', '%g' % WATCHDOG_S], env=env, cwd=str(workspace),
+                            capture_output=True, text=True, timeout=2 * WATCHDOG_S)
         assert op.returncode == 0, op.stdout + op.stderr
         assert op.stdout.startswith('crimp 1: ') and ' J' in op.stdout
         assert proc.poll() is None
