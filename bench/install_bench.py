@@ -153,6 +153,7 @@ def measure():
         res['after_pip'] = after_pip(tmp)
     res['note'] = ('process times from outside, one run each; cold = the first process of '
                    'an install (empty HOME), warm = the second')
+    res['load_average_at_end'] = os.getloadavg()[0]
     return res
 
 
