@@ -613,7 +613,7 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
         node.destroy_node()  # closes the bag: complete, under its name
     assert os.path.isdir(bag) and not os.path.exists(bag + '.partial')
 
-    names = {key: '/rec/' + key for key in BY_KEY if key != 'metadata'}
+    names = {key: '/rec/' + key for key, t in BY_KEY.items() if t.role != 'optional'}
     rec = reader.read_bag(bag, names, required=list(names))
     assert rec.storage == storage
     assert {name: rec.topics[name] for name in names.values()} == {

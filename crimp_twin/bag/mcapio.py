@@ -361,14 +361,16 @@ class McapWriter:
     """
     An MCAP file as rosbag2's MCAP plugin writes it, through ``mcap.writer.Writer``.
 
-    ``chunk_bytes``: chunk size threshold; ``compress``: zstd chunks.  Chunks carry CRCs
+    ``chunk_bytes``: chunk size threshold (0: no chunks, every record written as it comes;
+    only for measurements: rosbag2 always chunks); ``compress``: zstd chunks.  Chunks carry CRCs
     (rosbag2 leaves them out; with them a reader can detect a damaged chunk).
     """
 
     def __init__(self, path, *, chunk_bytes=1 << 20, compress=False, library='crimp_twin'):
         self.path = os.fspath(path)
         self._fh = open(self.path, 'xb')
-        self._writer = Writer(self._fh, chunk_size=int(chunk_bytes),
+        self._writer = Writer(self._fh, chunk_size=int(chunk_bytes or 0),
+                              use_chunking=bool(chunk_bytes),
                               compression=CompressionType.ZSTD if compress
                               else CompressionType.NONE,
                               index_types=IndexType.ALL, enable_crcs=True)

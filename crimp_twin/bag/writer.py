@@ -55,7 +55,11 @@ EXTENSIONS = {'mcap': '.mcap', 'sqlite3': '.db3'}
 # much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
 FLUSH_PERIOD_S = 0.5
 # MCAP chunk size threshold [bytes] (the mcap library's default): a streaming recording
-# closes its chunk on the flush period long before (1 kHz fills 1 MiB in about 4 s)
+# closes its chunk on the flush period long before (1 kHz fills 1 MiB in about 4 s).
+# Chosen over the two other ways the mcap library offers (bench/bag_kill_bench.py measures
+# all three): a chunk size tied to the data rate bounds the loss only while the rate holds
+# (a chunk is written when full) and lost the most; unchunked writing with the same
+# flushes lost the least, but has no chunk index, no message index and no compression.
 CHUNK_BYTES = 1 << 20
 LIBRARY = 'crimp_twin'
 # The note is written when the recording starts (while the disk has room) and rewritten

@@ -123,7 +123,9 @@ class DiagnosticsMixin:
                     values['inputs_lost']))
         else:
             level, message = convert.OK, 'running, %s' % self.state
-        self._pub_diag.publish(convert.diagnostics(
+        msg = convert.diagnostics(
             self.get_clock().now().to_msg(), name='%s: real-time model'
             % self.get_fully_qualified_name(), hardware_id=self.tool.name, level=level,
-            message=message, values=values))
+            message=message, values=values)
+        self._pub_diag.publish(msg)
+        self._record_message('diagnostics', msg)  # with record_diagnostics

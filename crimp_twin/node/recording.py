@@ -40,7 +40,11 @@ class RecordingMixin:
         # from nanoseconds exactly: the header stamps in the bag are the published ones
         epoch_s = self.get_clock().now().nanoseconds // 10**9
         self._bag_epoch_ns = epoch_s * 10**9
-        names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS if t.role != 'meta'}
+        names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS}
+        names['diagnostics'] = '/diagnostics'  # (absolute, as the node publishes it)
+        topics = [t.key for t in TOPICS if t.role != 'optional']
+        if getattr(self, 'record_diagnostics', False):
+            topics.append('diagnostics')
         metadata = {
             'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
             'tool': tool.name, 'connector': self.connector,
@@ -55,7 +59,8 @@ class RecordingMixin:
             recorder = BagRecorder(path, storage=storage,
                                    atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
                                    epoch_offset_s=float(epoch_s), metadata=metadata,
-                                   names=names, flush_period_s=FLUSH_PERIOD_S,
+                                   names=names, topics=topics,
+                                   flush_period_s=FLUSH_PERIOD_S,
                                    frame_id=self.frame_id, battery=tool.battery)
             recorder.open()
         except BagError as exc:
@@ -69,6 +74,14 @@ class RecordingMixin:
             return
         t_s = (self.model_clock.clock_ns(model_s) - self._bag_epoch_ns) * 1e-9
         self._record_call(getattr(self.recorder, method), t_s, *args, **kwargs)
+
+    def _record_message(self, key, msg):
+        """Write an rclpy message (e.g. the diagnostics just published) at the clock's now."""
+        if self.recorder is None or key not in self.recorder.keys:
+            return
+        from rclpy.serialization import serialize_message
+        t_s = (self.get_clock().now().nanoseconds - self._bag_epoch_ns) * 1e-9
+        self._record_call(self.recorder.write_serialized, key, t_s, serialize_message(msg))
 
     def _record_call(self, func, *args, **kwargs):
         try:

@@ -75,6 +75,8 @@ SPECS = (
     Spec('record_bag', 'record inputs and outputs into this new rosbag2 folder; empty: off',
          True),
     Spec('record_storage', 'storage of record_bag: mcap or sqlite3', True),
+    Spec('record_diagnostics', 'also record /diagnostics into record_bag (as ros2 bag record '
+         '-a would)', True),
     Spec('frame_id', 'header frame of the stamped outputs, live and in record_bag; default: '
          'the namespace (without slashes), or the node name in the root namespace', True),
     Spec('qos_reliability', 'reliability of the output streams: reliable (REP 2003 '
