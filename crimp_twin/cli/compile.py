@@ -47,7 +47,8 @@ def body(args):
         _say('compile: error: %s' % why)
         return EXIT_FAIL
     if not args.quiet:
-        _say('compile: %s; compiling into %s' % (why, _jit.cache_folder()))
+        _say('compile: %s; %s' % (why, 'loading every kernel' if fits else
+                                  'compiling into %s' % _jit.cache_folder()))
     start = time.perf_counter()
     compiled = warmup.compile_all(progress=None if args.quiet else _say)
     loaded, _ = _jit.compile_counts()
