@@ -236,3 +236,41 @@ def test_two_sims_of_one_name_in_one_namespace_are_warned_about(context):
         executor.shutdown(timeout_sec=5.0)
         for node in (first, second, other):
             node.destroy_node()
+
+
+def test_a_burst_of_lifecycle_requests_is_answered_in_full(context):
+    from crimp_twin.node.managed import ManagedSimNode
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    from rclpy.node import Node
+
+    node = ManagedSimNode(node_name='hostile_managed', namespace='burst', context=context)
+    caller = Node('lifecycle_caller', namespace='burst', context=context)
+    change = caller.create_client(ChangeState, 'hostile_managed/change_state')
+    get = caller.create_client(GetState, 'hostile_managed/get_state')
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(caller)
+    try:
+        _spin_until(executor, lambda: change.service_is_ready() and get.service_is_ready(),
+                    'the lifecycle services')
+        # 40 activations of an unconfigured node: each one refused, none left unanswered
+        futures = [change.call_async(ChangeState.Request(
+            transition=Transition(id=Transition.TRANSITION_ACTIVATE))) for _ in range(40)]
+        futures += [get.call_async(GetState.Request()) for _ in range(40)]
+        deadline = time.monotonic() + WAIT_S
+        while not all(f.done() for f in futures) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        answered = sum(f.done() for f in futures)
+        assert answered == 80, 'only %d of 80 lifecycle requests answered' % answered
+        assert not any(f.result().success for f in futures[:40])
+        assert {f.result().current_state.label for f in futures[40:]} == {'unconfigured'}
+        # and the lifecycle still works through the same services
+        done = change.call_async(ChangeState.Request(transition=Transition(
+            id=Transition.TRANSITION_CONFIGURE)))
+        _spin_until(executor, done.done, 'configure')
+        assert done.result().success
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        caller.destroy_node()
+        node.destroy_node()

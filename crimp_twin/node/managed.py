@@ -27,21 +27,38 @@ The same parameters, topics and service as ``sim``, taken through the lifecycle 
 * cleanup, shutdown, error: the bag is closed under its name, the model and interfaces go.
 """
 
+from lifecycle_msgs.srv import ChangeState, GetAvailableStates, GetAvailableTransitions, GetState
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from . import convert, realtime
+from .interface import SERVICE_QOS
 from .sim_node import NODE_NAME, SimNode
 from ..model.params import ParamError
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
 FAILURE = TransitionCallbackReturn.FAILURE
+# rcl_lifecycle creates its five services with rmw's default request queue of 10, so a
+# burst of 40 transition requests had 30 go unanswered.  The node creates them itself,
+# with the deep queue of ~/reset, around rclpy's own handlers (LifecycleNodeMixin's, by
+# their mangled names); where those are missing (another rclpy), rcl's services stay.
+_MIXIN = '_LifecycleNodeMixin__on_'
+LIFECYCLE_SERVICES = (('change_state', ChangeState), ('get_state', GetState),
+                      ('get_available_states', GetAvailableStates),
+                      ('get_available_transitions', GetAvailableTransitions),
+                      ('get_transition_graph', GetAvailableTransitions))
 
 
 class ManagedSimNode(SimNode, LifecycleNode):
     """The twin with lifecycle transitions: configure, activate, deactivate, cleanup."""
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
-        LifecycleNode.__init__(self, node_name, **kwargs)
+        own = all(hasattr(LifecycleNode, _MIXIN + name) for name, _ in LIFECYCLE_SERVICES)
+        LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
+                               **kwargs)
+        if own:
+            for name, srv_type in LIFECYCLE_SERVICES:
+                self.create_service(srv_type, '~/' + name, getattr(self, _MIXIN + name),
+                                    qos_profile=SERVICE_QOS)
         try:
             self._declare_parameters()
         except BaseException:
