@@ -20,7 +20,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 # Numba keeps its default cache location (next to the sources, else the user cache).
 unexport NUMBA_CACHE_DIR
 
-.PHONY: help venv build test demo bench reference docs clean distclean
+.PHONY: help venv build test demo bench reference docs exponent-study clean distclean
 
 help:
 	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
@@ -31,6 +31,7 @@ help:
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
+	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the parameter file is unchanged); then make docs'
 	@echo 'make bench      venv + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -82,6 +83,9 @@ reference: venv
 
 docs: venv
 	$(VPY) scripts/make_docs.py
+
+exponent-study: venv
+	$(VPY) scripts/exponent_study.py
 
 bench: venv
 	$(VPY) bench/run.py

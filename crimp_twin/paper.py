@@ -122,29 +122,122 @@ def measure_as_is(doc):
         'cylinder_transition_s': cyl['transition_time_s'],
         'cylinder_no_load_pressure_bar': cyl['free_travel_pressure_bar'],
         'as_is_completed': float(a.completed), 'cylinder_completed': float(cyl['completed']),
+        # what the verdicts of the misses compute with (``verdicts``)
+        'context': {
+            'as_is_mean_motor_speed_rad_s': a.mean_motor_speed_rad_s,
+            'as_is_energy_budget': a.energy_budget,
+            'closed_140_mean_pressure_bar': c140['mean_pressure_bar'],
+            'closed_420_mean_pressure_bar': c420['mean_pressure_bar'],
+            'closed_140_ripple_bar': c140['pressure_ripple_bar'],
+            'closed_420_ripple_bar': c420['pressure_ripple_bar'],
+            'cylinder_flow_m3_s': cyl['free_speed_flow_m_s'] * tool.cylinder.ram_area_m2,
+            'cylinder_travel_m': cyl['ram_travel_m'],
+            'ram_area_m2': tool.cylinder.ram_area_m2,
+            'eccentric_m': tool.pump.eccentric_m,
+            'piston_area_m2': tool.pump.piston_area_m2,
+            'gear_ratio': tool.gear.ratio,
+            'no_load_motor_speed_rad_s': tool.battery.nominal_voltage_v
+            / tool.motor.back_emf_v_s_per_rad,
+            'pack_energy_j': tool.battery.pack_energy_j,
+            'air_fraction': tool.fluid.air_fraction,
+            'air_fraction_bounds': _bounds(doc, 'fluid.air_fraction'),
+            'beta_ratio': _beta_ratio(tool, c140['mean_pressure_bar'] * 1e5,
+                                      c420['mean_pressure_bar'] * 1e5),
+            'air_fraction_for_ripple_ratio': _air_for_beta_ratio(
+                tool, c140['mean_pressure_bar'] * 1e5, c420['mean_pressure_bar'] * 1e5,
+                _published('closed_ripple_ratio').paper),
+        },
     }
 
 
-def measure(doc, *, reading='paper', jobs=1):
-    """Return the twin's value of every published quantity; predictions by ``reading``."""
+def _published(key):
+    return [p for p in PUBLISHED if p.key == key][0]
+
+
+def _bounds(doc, key):
+    from .config import bounded_parameters
+    found = bounded_parameters(doc).get(key)
+    return [found[1], found[2]] if found else None
+
+
+def _beta_ratio(tool, p_lo, p_hi, air_fraction=None):
+    """beta(p_hi) / beta(p_lo) of the oil (Eq. 11), optionally at another air fraction."""
+    from .model import fluid
+    from .model.params import pack
+    from .model.states import P
+    prm = pack(tool, CONNECTOR)
+    if air_fraction is not None:
+        prm[P.ALPHA] = air_fraction
+    return fluid.bulk_modulus(p_hi, prm)[0] / fluid.bulk_modulus(p_lo, prm)[0]
+
+
+def _air_for_beta_ratio(tool, p_lo, p_hi, ratio, top=0.5):
+    """Return the air fraction whose beta(p_hi) / beta(p_lo) is ``ratio`` (nan above ``top``)."""
+    if _beta_ratio(tool, p_lo, p_hi, top) < ratio or _beta_ratio(tool, p_lo, p_hi, 0.0) > ratio:
+        return math.nan
+    lo, hi = 0.0, top
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _beta_ratio(tool, p_lo, p_hi, mid) < ratio else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def measure_design_study(doc, reading, *, jobs=1, as_is_energy_j=None):
+    """
+    Return the design-study figures of one ``reading`` (crimp_twin.sweep.READINGS).
+
+    The recommended design (its summary figures and energy budget) and the Table 2
+    sweep; ``as_is_energy_j`` (default: a crimp of ``doc``) is the base of the saving.
+    No parameter of ``doc`` moves with the reading: 'as-computed' adds only its slip.
+    """
     from .sweep import design_overrides, monotonic_decrease, reading_slip, run_sweep, table2
-    out = measure_as_is(doc)
     rec, _ = run_crimp(_tool(doc, design_overrides(doc, RECOMMENDED, reading)), CONNECTOR,
                        slip=reading_slip(doc, reading))
+    if as_is_energy_j is None:
+        as_is_energy_j = run_crimp(_tool(doc), CONNECTOR)[0].energy_j
     connector, designs, _ = table2(doc=doc, reading=reading)
-    rows = run_sweep(doc, connector, designs, jobs=jobs)
+    table = run_sweep(doc, connector, designs, jobs=jobs)
     # the paper's trend: simulation 2 onwards (simulation 1, ratio 0.5, is outside it)
-    trend = [r for r in rows if r['name'] != 'simulation 1']
-    sim8 = [r for r in rows if r['name'] == 'simulation 8'][0]
-    out.update({
+    trend = [r for r in table if r['name'] != 'simulation 1']
+    sim8 = [r for r in table if r['name'] == 'simulation 8'][0]
+    return {
         'recommended_energy_j': rec.energy_j, 'recommended_crimp_time_s': rec.crimp_time_s,
         'recommended_crimps_per_charge': rec.crimps_per_charge,
-        'recommended_energy_saving_pct': (1.0 - rec.energy_j / out['as_is_energy_j']) * 100,
+        'recommended_energy_saving_pct': (1.0 - rec.energy_j / as_is_energy_j) * 100,
         'sim8_mean_motor_torque_nm': sim8.get('mean_motor_torque_nm', math.nan),
         'table2_energy_falls': float(monotonic_decrease(trend, 'energy_j')),
         'table2_time_falls': float(monotonic_decrease(trend, 'crimp_time_s')),
-        'table2_rows': rows,
-    })
+        'recommended_mean_motor_speed_rad_s': rec.mean_motor_speed_rad_s,
+        'recommended_mean_motor_torque_nm': rec.mean_motor_torque_nm,
+        'recommended_energy_budget': rec.energy_budget,
+        'table2_rows': table,
+    }
+
+
+DESIGN_KEYS = tuple(p.key for p in PUBLISHED if p.role == 'predicted')
+
+
+def measure(doc, *, reading='paper', jobs=1, readings=None):
+    """
+    Return the twin's value of every published quantity, the design study by reading.
+
+    ``readings`` (default: all of crimp_twin.sweep.READINGS) are run and kept under
+    ``'readings'``; ``reading`` (one of them) gives the top-level predicted values.
+    """
+    from .sweep import check_reading, READINGS
+    readings = tuple(readings or READINGS)
+    for r in readings + (reading,):
+        check_reading(r)
+    if reading not in readings:
+        readings += (reading,)
+    out = measure_as_is(doc)
+    out['readings'] = {r: measure_design_study(doc, r, jobs=jobs,
+                                               as_is_energy_j=out['as_is_energy_j'])
+                       for r in readings}
+    out['reading'] = reading
+    primary = out['readings'][reading]
+    out.update({k: primary[k] for k in DESIGN_KEYS})
+    out['table2_rows'] = primary['table2_rows']
     return out
 
 
@@ -163,18 +256,170 @@ def within(pub, twin):
     return abs(twin - pub.paper) <= pub.tolerance_pct / 100.0 * abs(pub.paper) + 1e-12
 
 
+def _compare(pub, twin):
+    twin = float(twin)
+    diff = (twin - pub.paper) / pub.paper * 100.0 if pub.paper else math.nan
+    return {'twin': twin, 'difference_pct': diff, 'within': within(pub, twin)}
+
+
 def rows(measured):
-    """One dict per published quantity: the paper, the twin and whether it is within."""
+    """
+    One dict per published quantity: the paper, the twin and whether it is within.
+
+    A design-study row also has ``readings``: the twin under each reading that was
+    measured (crimp_twin.sweep.READINGS), each with its difference and ``within``.  A row
+    that misses its tolerance (under any reading) has a ``verdict``: the conflict and its
+    arithmetic in one sentence (``verdicts``); else ``verdict`` is None.
+    """
+    said = verdicts(measured)
     out = []
     for pub in PUBLISHED:
         if pub.key not in measured:
             continue
-        twin = float(measured[pub.key])
-        diff = (twin - pub.paper) / pub.paper * 100.0 if pub.paper else math.nan
-        out.append({'key': pub.key, 'quantity': pub.quantity, 'unit': pub.unit,
-                    'paper': pub.paper, 'twin': twin, 'difference_pct': diff,
-                    'role': pub.role, 'tolerance_pct': pub.tolerance_pct,
-                    'kind': pub.kind, 'within': within(pub, twin), 'source': pub.source})
+        row = {'key': pub.key, 'quantity': pub.quantity, 'unit': pub.unit,
+               'paper': pub.paper}
+        row.update(_compare(pub, measured[pub.key]))
+        row.update({'role': pub.role, 'tolerance_pct': pub.tolerance_pct, 'kind': pub.kind,
+                    'source': pub.source})
+        missed = not row['within']
+        if pub.role == 'predicted' and measured.get('readings'):
+            row['readings'] = {r: _compare(pub, m[pub.key])
+                               for r, m in measured['readings'].items()}
+            missed = missed or not all(v['within'] for v in row['readings'].values())
+        row['verdict'] = (said.get(pub.key) or _generic_verdict(pub, row)) if missed else None
+        out.append(row)
+    return out
+
+
+def _generic_verdict(pub, row):
+    return ("the twin gives %.4g %s against the paper's %.4g (%+.1f %%, tolerance +-%g %%)"
+            % (row['twin'], pub.unit, pub.paper, row['difference_pct'], pub.tolerance_pct))
+
+
+def _by_reading(measured, key, fmt):
+    """Return 'physical X, paper Y, as-computed Z' of one figure of the design study."""
+    return ', '.join('%s %s' % (r, fmt % m[key]) for r, m in measured['readings'].items())
+
+
+def _first_rise(table, key):
+    """Return 'simulation k (a to b)' where ``key`` first stops falling (Table 2), or None."""
+    trend = [r for r in table if r['name'] != 'simulation 1']
+    for prev, row in zip(trend, trend[1:]):
+        a, b = prev.get(key, math.nan), row.get(key, math.nan)
+        if not (b < a):
+            return '%s (%.4g to %.4g)' % (row['name'], a, b)
+    return None
+
+
+def verdicts(measured):
+    """
+    Return the reason of each miss, one sentence with its arithmetic, by published key.
+
+    Computed from the measured figures (``measure``) and the tool's parameters in
+    ``measured['context']``; a key missing here gets the generic sentence of ``rows``.
+    """
+    ctx = measured.get('context') or {}
+    out = {}
+    if ctx:
+        e, ap = ctx['eccentric_m'], ctx['piston_area_m2']
+        p140 = ctx['closed_140_mean_pressure_bar'] * 1e5
+        p420 = ctx['closed_420_mean_pressure_bar'] * 1e5
+        t140 = _published('closed_140_cam_torque_pp_nm').paper
+        t420 = _published('closed_420_cam_torque_pp_nm').paper
+        torque = (
+            'a closed volume swings the cam torque by about 2 e A_p p (%.2f and %.2f N m at '
+            "%.0f and %.0f bar with the fitted e = %.3f mm), so the paper's %.1f and %.1f N m "
+            'need e = %.3f and %.3f mm: their ratio %.2f is not the pressure ratio %.2f, and '
+            'no single eccentric meets both' % (
+                2 * e * ap * p140, 2 * e * ap * p420, p140 / 1e5, p420 / 1e5, e * 1e3, t140,
+                t420, t140 / (2 * ap * p140) * 1e3, t420 / (2 * ap * p420) * 1e3,
+                t420 / t140, p420 / p140))
+        out['closed_140_cam_torque_pp_nm'] = torque
+        out['closed_420_cam_torque_pp_nm'] = torque
+        need = ctx['air_fraction_for_ripple_ratio']
+        lo_hi = ctx['air_fraction_bounds'] or [math.nan, math.nan]
+        out['closed_ripple_ratio'] = (
+            'the ripple of a closed volume follows the bulk modulus, beta(%.0f bar) / '
+            'beta(%.0f bar) = %.3f at the fitted air fraction %.4f (twin ripples %.2f and '
+            '%.2f bar); the ratio %.1f needs %s (bounds %.2f-%.2f), which the other fitted '
+            'numbers do not allow' % (
+                p420 / 1e5, p140 / 1e5, ctx['beta_ratio'], ctx['air_fraction'],
+                ctx['closed_140_ripple_bar'], ctx['closed_420_ripple_bar'],
+                _published('closed_ripple_ratio').paper,
+                'an air fraction of %.3f' % need if math.isfinite(need)
+                else 'more air than any fraction up to 0.5 gives', lo_hi[0], lo_hi[1]))
+        q = ctx['cylinder_flow_m3_s']
+        vol = ctx['cylinder_travel_m'] * ctx['ram_area_m2']
+        t_pub = _published('cylinder_transition_s').paper
+        disp = 2.0 * e * ap  # per cam revolution
+        cam = (vol / t_pub) / disp * 2.0 * math.pi
+        out['cylinder_transition_s'] = (
+            'the free travel of %.1f mm (A_r x = %.1f cm^3) fills at the no-load flow of '
+            '%.2f cm^3/s in %.1f s; %g s needs %.2f cm^3/s, %.1f times that flow, or %.0f '
+            'motor rad/s with the fitted pump (2 e A_p = %.1f mm^3 per cam revolution, '
+            'ratio %.3f) against a no-load speed of %.0f rad/s' % (
+                ctx['cylinder_travel_m'] * 1e3, vol * 1e6, q * 1e6,
+                measured['cylinder_transition_s'], t_pub, vol / t_pub * 1e6,
+                vol / t_pub / q, cam * ctx['gear_ratio'], disp * 1e9, ctx['gear_ratio'],
+                ctx['no_load_motor_speed_rad_s']))
+    if not measured.get('readings'):
+        return out
+    rd = measured['readings']
+    phys = rd.get('physical') or next(iter(rd.values()))
+    budget = phys['recommended_energy_budget']
+    bound = budget['lower_bound_j']
+    e_pub = _published('recommended_energy_j').paper
+    slip = {r: -m['recommended_energy_budget']['as_computed_slip_j'] for r, m in rd.items()}
+    slipped = [r for r, v in slip.items() if v > 0.0]
+    out['recommended_energy_j'] = (
+        '%s J; a lossless motor, drive and pump needs %.0f J for this crimp (%.0f J '
+        "delivered at the cylinder / eta %.2f), so the paper's %.0f J is %.1f %% from that "
+        'bound%s' % (
+            _by_reading(measured, 'recommended_energy_j', '%.0f'), bound,
+            budget['delivered_at_cylinder_j'], RECOMMENDED['gear.efficiency'], e_pub,
+            (e_pub / bound - 1.0) * 100.0,
+            ''.join(', and %s lies below it because its slip creates %.0f J (hydraulic work '
+                    'the cam torque does not carry)' % (r, slip[r]) for r in slipped)))
+    pack = ctx.get('pack_energy_j', math.nan)
+    n_pub = _published('recommended_crimps_per_charge').paper
+    out['recommended_crimps_per_charge'] = (
+        "crimps per charge are the pack's %.1f kJ over the energy per crimp: %s; %g needs "
+        '%.0f J per crimp' % (pack / 1e3, _by_reading(
+            measured, 'recommended_crimps_per_charge', '%.1f'), n_pub, pack / n_pub))
+    s_pub = _published('recommended_energy_saving_pct').paper
+    e_as = measured['as_is_energy_j']
+    out['recommended_energy_saving_pct'] = (
+        'saving = 1 - E / %.0f J: %s %%; %g %% needs %.0f J, %.0f J below the lossless bound '
+        'of %.0f J' % (e_as, _by_reading(measured, 'recommended_energy_saving_pct', '%+.1f'),
+                       s_pub, e_as * (1 - s_pub / 100), bound - e_as * (1 - s_pub / 100),
+                       bound))
+    w0 = ctx.get('as_is_mean_motor_speed_rad_s', math.nan)
+    t0 = measured['as_is_crimp_time_s']
+    t_pub = _published('recommended_crimp_time_s').paper
+    out['recommended_crimp_time_s'] = (
+        'Eq. 22 keeps the flow per motor revolution of the tool as is, so the time follows '
+        "the mean motor speed: %s rad/s against %.0f as is give %s s; the paper's %g s "
+        'needs about %.0f rad/s' % (
+            _by_reading(measured, 'recommended_mean_motor_speed_rad_s', '%.0f'), w0,
+            _by_reading(measured, 'recommended_crimp_time_s', '%.2f'), t_pub, w0 * t0 / t_pub))
+    ratio = ctx.get('gear_ratio', math.nan) / SIMULATION_8['gear.ratio']
+    out['sim8_mean_motor_torque_nm'] = (
+        'with d_pp^2 / R_GT held by Eq. 22 the pressure torque at the motor stays that of '
+        "the tool as is (%.3f N m); %s N m; the paper's 0.05 N m is %.2f of its 0.09, close "
+        'to the gear-ratio ratio %.3f / 20 = %.2f that a load torque T_s R_as / '
+        '(eta R_GT^2) gives' % (
+            measured['as_is_mean_motor_torque_nm'],
+            _by_reading(measured, 'sim8_mean_motor_torque_nm', '%.3f'),
+            0.05 / 0.09, ctx.get('gear_ratio', math.nan), ratio))
+    for key, col, what in (('table2_energy_falls', 'energy_j', 'energy [J]'),
+                           ('table2_time_falls', 'crimp_time_s', 'crimp time [s]')):
+        rises = ['%s first rises at %s' % (r, _first_rise(m['table2_rows'], col))
+                 for r, m in rd.items() if _first_rise(m['table2_rows'], col)]
+        falls = [r for r, m in rd.items() if not _first_rise(m['table2_rows'], col)]
+        out[key] = ('from simulation 2 to 10 the %s %s%s' % (
+            what, '; '.join(rises) or 'falls under every reading',
+            ('; it falls throughout under %s' % ' and '.join(falls)) if falls and rises
+            else ''))
     return out
 
 

@@ -66,10 +66,18 @@ def plot_crimp(result, summary, path_or_file, title=None):
 
 
 def plot_sweep(rows, path_or_file, paper_points=()):
-    """Energy and crimp time against gear ratio (the paper's Figs. 16-17)."""
+    """
+    Energy and crimp time against gear ratio (the paper's Figs. 16-17), and the budgets.
+
+    With energy budgets in the rows (full model) a third panel stacks each design's
+    budget (crimp_twin.model.crimp.BUDGET_ITEMS), marks its physical lower bound and the
+    paper's energy points (the recommended design's 1850 J against its bound).
+    """
     plt = _pyplot()
     ok = [r for r in rows if r.get('completed')]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    budgets = [r for r in ok if r.get('energy_budget')]
+    fig, axes = plt.subplots(1, 3 if budgets else 2, figsize=(19 if budgets else 11, 5.2),
+                             gridspec_kw={'width_ratios': [1, 1, 1.3]} if budgets else None)
     ratio = [r['gear_ratio'] for r in ok]
     for ax, key, label in ((axes[0], 'energy_j', 'energy per crimp [J]'),
                            (axes[1], 'crimp_time_s', 'crimp time [s]')):
@@ -86,9 +94,48 @@ def plot_sweep(rows, path_or_file, paper_points=()):
         ax.set_yscale('log')
         ax.grid(True, alpha=0.3)
         ax.legend()
+    if budgets:
+        plot_budgets(axes[2], budgets, paper_points)
     fig.tight_layout()
     fig.savefig(path_or_file, dpi=110, format='png')
     plt.close(fig)
+
+
+def plot_budgets(ax, rows, paper_points=()):
+    """Stacked energy budget per design, its lower bound and the paper's energy points."""
+    from .model.crimp import BUDGET_ITEMS
+    x = np.arange(len(rows))
+    cmap = _pyplot().get_cmap('tab20')
+    bottom = np.zeros(len(rows))
+    for i, (key, label) in enumerate(BUDGET_ITEMS):
+        vals = np.array([r['energy_budget'][key] for r in rows])
+        if key == 'as_computed_slip_j':
+            if np.any(vals < 0.0):
+                ax.bar(x, vals, 0.7, color='none', edgecolor='k', hatch='//',
+                       label='created by the as-computed slip')
+            continue
+        if np.all(np.abs(vals) < 1e-9):
+            continue
+        ax.bar(x, vals, 0.7, bottom=bottom, color=cmap(i), label=label.split(' (')[0])
+        bottom += vals
+    ax.plot(x, [r['energy_j'] for r in rows], 'k.', ms=8, label='electrical energy')
+    ax.plot(x, [r['energy_budget']['lower_bound_j'] for r in rows], '_', color='k', ms=26,
+            mew=3, label='lower bound (at the cylinder / eta)')
+    for name, point in paper_points:
+        at = [i for i, r in enumerate(rows)
+              if abs(r['gear_ratio'] - point['gear_ratio']) < 1e-6]
+        if at:
+            ax.plot(at, [point['energy_j']] * len(at), '*', color='tab:red', ms=14, zorder=5,
+                    label='paper: %s, %.0f J' % (name, point['energy_j']))
+    ax.axhline(0.0, color='k', lw=0.5)
+    ax.set_xticks(x)
+    ax.set_xticklabels([r['name'].replace('simulation ', 'sim ') for r in rows],
+                       rotation=60, ha='right', fontsize=8)
+    ax.set_ylabel('energy per crimp [J]')
+    ax.set_title('where the energy goes (%s reading)' % rows[0].get('reading', 'physical'),
+                 fontsize=10)
+    ax.grid(True, axis='y', alpha=0.3)
+    ax.legend(fontsize=6, loc='upper left', bbox_to_anchor=(1.01, 1.0))
 
 
 def _twin_axes(ax, x, left, right, llabel, rlabel, xlabel, styles=('-', '-'), rlegend=None):

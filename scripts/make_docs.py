@@ -19,7 +19,9 @@ Every number in those pages comes from here: the as-is and recommended crimps on
 750 MCM splice, the Table 2 sweep, docs/calibration.json (written by
 scripts/calibrate.py --write), and the validation reports of the reference recording,
 offline and against a live sim node (started here, DDS pinned to this host; about 30 s
-of real time, ``--no-live`` skips it).  Run:  python scripts/make_docs.py [--no-live]
+of real time, ``--no-live`` skips it), and the connector-exponent study of
+scripts/exponent_study.py (docs/exponent_study*.json; ``--exponents-only`` rewrites just
+that section).  Run:  python scripts/make_docs.py [--no-live | --exponents-only]
 """
 
 import json
@@ -33,7 +35,6 @@ sys.path.insert(0, ROOT)
 from crimp_twin.config import default_params_file, read_yaml  # noqa: E402, I100
 from crimp_twin.config import load_tool  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
-from crimp_twin.sweep import run_sweep  # noqa: E402
 
 CONNECTOR = '750mcm_cu_splice'
 RECOMMENDED = ['gear.ratio=25', 'gear.efficiency=0.90', 'pump.piston_diameter_m=10.287e-3']
@@ -48,59 +49,71 @@ def _write(path, text):
     os.replace(tmp, path)
 
 
-LOSS_ROWS = (('application_work_j', 'work on the connector'),
-             ('seal_friction_j', 'piston seal friction'),
-             ('piston_damping_j', 'viscous piston damping (c_p)'),
-             ('leakage_j', 'leakage past the piston'),
-             ('gear_j', 'gear-train loss'),
-             ('motor_damping_j', 'motor bearing and windage'),
-             ('shaft_work_j', 'mechanical work of the motor'))
-
-
 def _cell(value):
     return 'n/a' if not math.isfinite(value) else '%.4g' % value
 
 
+READINGS = ('physical', 'paper', 'as-computed')
+
+
 def paper_table(table):
-    """Markdown rows of the ``paper`` command's table."""
-    lines = ['| quantity | paper | twin | difference | role | within |',
-             '|---|---|---|---|---|---|']
+    """Markdown rows of the ``paper`` command's table: the twin under each reading."""
+    lines = ['| quantity | paper | twin: %s | role | within | verdict |' % ' | '.join(READINGS),
+             '|---|---|---|---|---|---|---|---|']
     for r in table:
         tol = '<= paper' if r['kind'] == 'max' else '+-%g %%' % r['tolerance_pct']
-        diff = ('' if not math.isfinite(r['difference_pct'])
-                else '%+.1f %%' % r['difference_pct'])
-        lines.append('| %s [%s] (%s) | %s | %s | %s | %s | %s (%s) |' % (
-            r['quantity'], r['unit'], r['source'], _cell(r['paper']), _cell(r['twin']), diff,
-            r['role'], 'yes' if r['within'] else '**no**', tol))
+        got = r.get('readings') or {k: r for k in READINGS}
+        cells = []
+        for k in READINGS:
+            c = got[k]
+            diff = ('' if not math.isfinite(c['difference_pct'])
+                    else ' (%+.1f %%)' % c['difference_pct'])
+            cells.append('%s%s' % (_cell(c['twin']), diff))
+        within = '/'.join('yes' if got[k]['within'] else '**no**' for k in READINGS)
+        if not r.get('readings'):
+            within = 'yes' if r['within'] else '**no**'
+        lines.append('| %s [%s] (%s) | %s | %s | %s | %s (%s) | %s |' % (
+            r['quantity'], r['unit'], r['source'], _cell(r['paper']), ' | '.join(cells),
+            r['role'], within, tol, r['verdict'] or ''))
     return lines
 
 
-def _design_rows(doc, scaling, jobs=2):
-    from crimp_twin.sweep import table2
-    connector, designs, _ = table2(doc=doc, reading=scaling)
-    return {r['name']: r for r in run_sweep(doc, connector, designs, jobs=jobs)}
+def _budget_table(columns):
+    """Markdown rows of energy budgets: ``columns`` is [(heading, budget dict), ...]."""
+    from crimp_twin.model.crimp import BUDGET_ITEMS
+    lines = ['| per crimp [J] | %s |' % ' | '.join(h for h, _ in columns),
+             '|---|%s' % ('---|' * len(columns))]
+    for key, label in BUDGET_ITEMS:
+        lines.append('| %s | %s |' % (label, ' | '.join('%.0f' % b[key] for _, b in columns)))
+    for key, label in (('sum_j', 'sum of the items'), ('electrical_j', 'electrical energy'),
+                       ('delivered_at_cylinder_j', 'delivered at the cylinder (connector, '
+                                                   'oil compression there, spring)'),
+                       ('lower_bound_j', 'lower bound: delivered / gear efficiency')):
+        lines.append('| %s | %s |' % (label, ' | '.join('%.0f' % b[key] for _, b in columns)))
+    lines.append('| closure (sum / electrical - 1) | %s |' % ' | '.join(
+        '%+.2f %%' % b['closure_pct'] for _, b in columns))
+    return lines
 
 
-def _crimp_of(doc, design, scaling):
+def _as_is_with_literal_slip(doc):
+    """Return the as-is crimp with the printed row 3's extra 1/R_GT on the pressure term."""
     from crimp_twin.model.params import ToolParams
-    from crimp_twin.sweep import design_overrides
-    from crimp_twin.config import apply_overrides
-    tool = ToolParams.from_mapping(apply_overrides(doc, design_overrides(doc, design,
-                                                                         scaling)))
-    return run_crimp(tool, CONNECTOR)[0]
+    from crimp_twin.model.reading import Slip
+    tool = ToolParams.from_mapping(doc)
+    slip = Slip(tool.pump.piston_area_m2 / tool.gear.ratio)
+    return run_crimp(tool, CONNECTOR, slip=slip)[0]
 
 
 def validation():
-    """docs/validation.md from the ``paper`` table and the design study run twice."""
-    from crimp_twin.paper import AS_IS, measure, RECOMMENDED as REC, rows, SIMULATION_8
+    """docs/validation.md from the ``paper`` table: three readings, budgets, exponents."""
+    from crimp_twin.paper import measure, rows
     doc = read_yaml(default_params_file())
     measured = measure(doc, reading='paper', jobs=2)
     table = rows(measured)
-    studies = {'paper': {r['name']: r for r in measured['table2_rows']},
-               'physical': _design_rows(doc, 'physical')}
-    crimps = {sc: (_crimp_of(doc, AS_IS, sc), _crimp_of(doc, REC, sc))
-              for sc in ('paper', 'physical')}
-    n_fit = sum(1 for r in table if r['role'] == 'fitted')
+    rd = measured['readings']
+    by_key = {r['key']: r for r in table}
+    fitted = [r for r in table if r['role'] == 'fitted']
+    predicted = [r for r in table if r['role'] == 'predicted']
     lines = [
         '# Validation against the paper',
         '',
@@ -108,11 +121,12 @@ def validation():
         "(crimp_twin/paper.py): every number the paper publishes, its source, the twin's",
         'value at the packaged parameters, and its role. **fitted**: the tool as it is,',
         'used by `scripts/calibrate.py`; **predicted**: the other Table 2 designs, never a',
-        "calibration input (run here with the paper's procedure: only gear ratio,",
-        'efficiency and piston diameter change). Within tolerance: %d of %d fitted, %d of %d '
-        'predicted.' % (sum(1 for r in table if r['role'] == 'fitted' and r['within']), n_fit,
-                        sum(1 for r in table if r['role'] == 'predicted' and r['within']),
-                        len(table) - n_fit),
+        'calibration input, under the three readings of the design study (below). Every',
+        'row that misses its tolerance carries its verdict: the conflict and its arithmetic.',
+        'Within tolerance: %d of %d fitted; predicted: %s.' % (
+            sum(1 for r in fitted if r['within']), len(fitted), ', '.join(
+                '%s %d of %d' % (k, sum(1 for r in predicted if r['readings'][k]['within']),
+                                 len(predicted)) for k in READINGS)),
         '',
     ] + paper_table(table) + [
         '',
@@ -120,81 +134,212 @@ def validation():
         'the paper computes it (49 x 2625 J = 128.6 kJ). Why the misses are gaps and not',
         'fits: docs/calibration.md ("Identifiability").',
         '',
-        '## The design study, run twice',
+        '## The design study, three readings',
         '',
-        "* **paper**: the paper's procedure. Only gear ratio, gear efficiency and piston",
-        '  diameter change; every pump loss, the piston mass and the dead volume keep their',
-        '  as-is absolute values.',
-        '* **physical**: seal friction, leakage and viscous damping scale with the seal',
-        '  circumference (pi d_pp), piston mass and pump dead volume with the piston area.',
+        '* **physical** (the default of `sweep` and `optimize`): seal friction, leakage and',
+        '  viscous damping scale with the seal circumference (pi d_pp), piston mass and pump',
+        '  dead volume with the piston area.',
+        "* **paper** (the default of `paper`): the paper's procedure. Only gear ratio, gear",
+        '  efficiency and piston diameter change; every pump loss, the piston mass and the',
+        '  dead volume keep their as-is absolute values.',
+        "* **as-computed**: paper, plus the slip that reproduces the paper's pattern: the",
+        "  cam torque keeps the as-is piston area while the flow uses the design's piston",
+        '  (crimp_twin/model/reading.py; a motor load torque of T_s R_as / (eta R_GT^2)).',
+        '  No parameter is moved from the as-is calibration.',
         '',
-        '| design | ratio | eta | d_pp mm | paper: energy J | time s | torque N m '
-        '| physical: energy J | time s | torque N m |',
-        '|---|---|---|---|---|---|---|---|---|---|',
+        '| design | ratio | eta | d_pp mm | %s |' % ' | '.join(
+            '%s: energy J | time s | torque N m' % k for k in READINGS),
+        '|---|---|---|---|%s' % ('---|' * 3 * len(READINGS)),
     ]
-    for name, p in studies['paper'].items():
-        q = studies['physical'][name]
-        if p.get('error') or q.get('error'):
-            lines.append('| %s | failed: %s |||||||||' % (name, p.get('error') or q['error']))
-            continue
+    studies = {k: {r['name']: r for r in m['table2_rows']} for k, m in rd.items()}
 
-        def cells(r):
-            m = '' if r['completed'] else '>'
-            return '%s%.0f | %s%.2f | %.4f' % (m, r['energy_j'], m, r['crimp_time_s'],
-                                               r['mean_motor_torque_nm'])
-        lines.append('| %s | %.3f | %.2f | %.3f | %s | %s |' % (
-            name, p['gear_ratio'], p['efficiency'], p['piston_diameter_m'] * 1e3, cells(p),
-            cells(q)))
+    def cells(r):
+        if r.get('error'):
+            return 'failed | | '
+        m = '' if r['completed'] else '>'
+        return '%s%.0f | %s%.2f | %.4f' % (m, r['energy_j'], m, r['crimp_time_s'],
+                                           r['mean_motor_torque_nm'])
+    for name, p in studies['paper'].items():
+        lines.append('| %s | %.3f | %.2f | %.3f | %s |' % (
+            name, p['gear_ratio'], p['efficiency'], p['piston_diameter_m'] * 1e3,
+            ' | '.join(cells(studies[k][name]) for k in READINGS)))
+    as_is_budget = measured['context']['as_is_energy_budget']
+    rec_budgets = [('recommended, %s' % k, rd[k]['recommended_energy_budget'])
+                   for k in READINGS]
     lines += ['', '`>`: no cutoff within the time limit (lower bounds).', '',
-              '### Where the energy of the recommended design goes', '',
-              '| per crimp | as is | recommended, paper | recommended, physical |',
-              '|---|---|---|---|']
-    a0 = crimps['paper'][0]
-    for key, label in LOSS_ROWS:
-        lines.append('| %s | %.0f J | %.0f J | %.0f J |' % (
-            label, a0.losses_j[key], crimps['paper'][1].losses_j[key],
-            crimps['physical'][1].losses_j[key]))
-    lines.append('| electrical energy | %.0f J | %.0f J | %.0f J |' % (
-        a0.energy_j, crimps['paper'][1].energy_j, crimps['physical'][1].energy_j))
-    lines.append('| crimp time | %.2f s | %.2f s | %.2f s |' % (
-        a0.crimp_time_s, crimps['paper'][1].crimp_time_s, crimps['physical'][1].crimp_time_s))
-    lines.append('| mean motor torque / speed | %.4f N m / %.0f rad/s | %.4f / %.0f | '
-                 '%.4f / %.0f |' % (
-                     a0.mean_motor_torque_nm, a0.mean_motor_speed_rad_s,
-                     crimps['paper'][1].mean_motor_torque_nm,
-                     crimps['paper'][1].mean_motor_speed_rad_s,
-                     crimps['physical'][1].mean_motor_torque_nm,
-                     crimps['physical'][1].mean_motor_speed_rad_s))
-    save = {sc: (1.0 - c[1].energy_j / c[0].energy_j) * 100 for sc, c in crimps.items()}
-    r_ratio = SIMULATION_8['gear.ratio']
-    lines += [
-        '',
-        'Energy saving of the recommended design: paper 29.5 %%; twin %+.1f %% with the '
-        "paper's procedure, %+.1f %% with physically scaled losses (positive = saving)."
-        % (save['paper'], save['physical']),
+              '### Where the energy goes', '',
+              'The energy budget of `crimp --json` and of every sweep row',
+              '(crimp_twin/model/crimp.py, `energy_budget`; docs/model.md): each item from',
+              'its own power, summed against the electrical energy of the integrator.', '']
+    lines += _budget_table([('as is', as_is_budget)] + rec_budgets)
+    lines += [''] + _thirty_percent(measured, by_key, doc)
+    lines += _exponent_section()
+    _write(os.path.join(ROOT, 'docs', 'validation.md'), '\n'.join(lines) + '\n')
+    return table
+
+
+def _thirty_percent(measured, by_key, doc):
+    """Return the section "Where the paper's 30 % comes from", from the readings."""
+    from crimp_twin.paper import AS_IS, RECOMMENDED as REC, SIMULATION_8
+    rd = measured['readings']
+    ac, ph = rd['as-computed'], rd['physical']
+    b_ph = ph['recommended_energy_budget']
+    b_ac = ac['recommended_energy_budget']
+    e_ac = ac['recommended_energy_j']
+    keys = ('recommended_energy_j', 'recommended_crimp_time_s',
+            'recommended_crimps_per_charge', 'recommended_energy_saving_pct',
+            'sim8_mean_motor_torque_nm', 'table2_energy_falls', 'table2_time_falls')
+    hit = [by_key[k]['quantity'] for k in keys
+           if by_key[k]['readings']['as-computed']['within']]
+    miss = ['%s (%s against %s)' % (
+        by_key[k]['quantity'], _cell(by_key[k]['readings']['as-computed']['twin']),
+        _cell(by_key[k]['paper']))
+        for k in keys if not by_key[k]['readings']['as-computed']['within']]
+    lit = _as_is_with_literal_slip(doc)
+    ratio = AS_IS['gear.ratio']
+    as_is_b = measured['context']['as_is_energy_budget']
+    return [
+        "## Where the paper's 30 % comes from",
         '',
         'Every Table 2 row keeps d_pp^2 / R_GT (Eq. 22), so the pressure torque at the motor',
-        'and the flow per motor revolution are the same for all designs, and with them the',
-        "motor's operating point on its speed-torque line. What differs is second order:",
-        'the gear efficiency falls from 0.96 to 0.90 (more loss), seal friction relative to',
-        'the pressure force falls as 1 / d_pp (less loss), leakage per delivered volume',
-        'grows with d_pp at the slower cam, and a fixed dead volume is a smaller fraction of',
-        'a larger sweep (less compression loss). The tables above give the sum.',
+        'and the flow per motor revolution are those of the tool as is, and with them the',
+        "motor's operating point. What differs between the designs is second order: the",
+        'gear efficiency falls from 0.96 to 0.90, seal friction relative to the pressure',
+        'force falls as 1 / d_pp, leakage per delivered volume grows at the slower cam. In',
+        'the physics (physical and paper readings) the recommended design therefore needs',
+        'more energy than the tool as is: %+.1f %% and %+.1f %% (the paper: %+.1f %%).' % (
+            -rd['physical']['recommended_energy_saving_pct'],
+            -rd['paper']['recommended_energy_saving_pct'], -29.5),
         '',
-        'Fig. 18 of the paper: the mean motor torque falls from 0.09 to 0.05 N m (ratio %.2f) '
-        'between the tool as is and simulation 8, close to the gear-ratio ratio %.3f / %.0f '
-        '= %.2f. With d_pp^2 / R_GT constant, that is what a load torque of T_s / R_GT^2 at '
-        'the motor gives: the printed row 3 of Eq. 17 divides T_s by R_GT inside a bracket '
-        'already divided by R_GT (erratum 3). The twin uses Eq. 7 (T_s / (eta R_GT)) and '
-        'keeps the torque: %.4f against %.4f N m. This suggests, but does not prove, that the '
-        "paper's saving comes from that slip."
-        % (0.05 / 0.09, AS_IS['gear.ratio'], r_ratio, AS_IS['gear.ratio'] / r_ratio,
-           studies['paper']['simulation 8']['mean_motor_torque_nm'],
-           studies['paper']['tool as is']['mean_motor_torque_nm']),
+        'The lower bound. Of the %.0f J the tool as is draws, %.0f J is work on the'
+        % (measured['as_is_energy_j'], as_is_b['connector_work_j']),
+        'connector and %.0f J reaches the cylinder (connector, oil compression there,'
+        % as_is_b['delivered_at_cylinder_j'],
+        'spring). The recommended design delivers %.0f J at the cylinder; through its gear'
+        % b_ph['delivered_at_cylinder_j'],
+        'efficiency of %.2f alone, with a lossless motor, drive and pump, that needs %.0f J.'
+        % (REC['gear.efficiency'], b_ph['lower_bound_j']),
+        "The paper's 1850 J is %+.1f %% from that bound: it leaves no room for the motor's"
+        % ((1850.0 / b_ph['lower_bound_j'] - 1) * 100),
+        'no-load draw (%.0f J), the motor and drive loss (%.0f J), seal friction, leakage,'
+        % (b_ph['no_load_j'], b_ph['motor_drive_loss_j']),
+        'throttling or the compression of the pump chamber. It is not a physical figure',
+        'for this crimp.',
+        '',
+        'The as-computed reading. A slip whose extra factor is 1 for the tool as it is',
+        "reproduces the direction of the paper's claims: the Table 2 piston diameter entered",
+        'the flow (Eq. 8, row 4 of Eq. 17) while the cam torque (Eqs. 10, 18) kept the as-is',
+        'piston area. It is one flag of the packed parameters (docs/model.md); nothing is',
+        'refitted. Within tolerance of the paper under that reading: %s.' % (
+            '; '.join(hit) if hit else 'none'),
+        'Not within: %s.' % ('; '.join(miss) if miss else 'none'),
+        '',
+        'The energy still differs: the as-computed reading gives %.0f J for the recommended'
+        % e_ac,
+        "design, %+.1f %% from the paper's 1850 J, because the slip creates %.0f J (the"
+        % ((e_ac / 1850.0 - 1) * 100, -b_ac['as_computed_slip_j']),
+        'hydraulic work of the larger piston that the cam torque of the smaller one does',
+        "not carry), %.0f J below the lower bound of %.0f J. The paper's figure lies between"
+        % (b_ac['lower_bound_j'] - e_ac, b_ac['lower_bound_j']),
+        "the physics (%.0f J) and this reading; its exact value would need the paper's own"
+        % ph['recommended_energy_j'],
+        'loss parameters, which it does not publish.',
+        '',
+        'The other slip tried here: the literal extra 1/R_GT of the printed row 3 (a load',
+        'torque T_s / (eta R_GT^2) on the pressure term, in the speed equation and the',
+        'current) applied to the tool as is gives %.0f J, %.2f s and a mean motor torque of'
+        % (lit.energy_j, lit.crimp_time_s),
+        '%.4f N m against the fitted 2625 J, 11.4 s and 0.09 N m: it cannot be the'
+        % lit.mean_motor_torque_nm,
+        "paper's model, whose as-is figures match the measurements. The as-computed slip",
+        'differs from it by the factor R_as / R_GT = %.3f / R_GT, 1 for the tool as it is.'
+        % ratio,
+        'Fig. 18 of the paper (0.09 to 0.05 N m between the tool as is and simulation 8,',
+        'ratio %.2f) is close to %.3f / %.0f = %.2f, what that factor gives.' % (
+            0.05 / 0.09, ratio, SIMULATION_8['gear.ratio'], ratio / SIMULATION_8['gear.ratio']),
         '',
     ]
-    _write(os.path.join(ROOT, 'docs', 'validation.md'), '\n'.join(lines))
-    return table
+
+
+def _exponent_section():
+    """Return the connector-exponent study from docs/exponent_study*.json."""
+    path = os.path.join(ROOT, 'docs', 'exponent_study.json')
+    spath = os.path.join(ROOT, 'docs', 'exponent_study_designs.json')
+    head = [EXPONENT_HEADING, '']
+    if not (os.path.exists(path) and os.path.exists(spath)):
+        return head + ['Not generated: run `python scripts/exponent_study.py` first.', '']
+    with open(path, encoding='utf-8') as fh:
+        record = json.load(fh)
+    fits = record['fits']
+    with open(spath, encoding='utf-8') as fh:
+        study = json.load(fh)['study']
+    with open(os.path.join(ROOT, 'docs', 'calibration.json'), encoding='utf-8') as fh:
+        packaged = json.load(fh)
+    exp_key = 'connectors.750mcm_cu_splice.exponent'
+    n0 = packaged['parameters'][exp_key]['value']
+    ns = sorted((k for k in fits if k in study), key=float)
+    out = head + [
+        "The packaged calibration puts the exponent n of the splice's force law",
+        'F = F_rated ((x - x_c) / travel)^n at %.2f (bounds 1-4): a nearly linear rise. Crimp'
+        % n0,
+        'loads are generally progressive. `scripts/exponent_study.py` refits the tool as',
+        'it is with n held at each value (every other free parameter, bound, prior and',
+        'target as in `scripts/calibrate.py`, at most %d least-squares iterations) and'
+        % record.get('max_evals', 25),
+        'reruns the design study for each fit (docs/exponent_study.json and',
+        'docs/exponent_study_designs.json).',
+        '',
+        '| fitted number (residual in tolerances) | packaged (n = %.2f) | %s |' % (
+            n0, ' | '.join('n = %s' % n for n in ns)),
+        '|---|---|%s' % ('---|' * len(ns)),
+    ]
+    names = list(packaged['residuals'])
+    for k in names:
+        out.append('| %s | %+.2f | %s |' % (k, packaged['residuals'][k], ' | '.join(
+            '%+.2f' % fits[n]['residuals'][k] for n in ns)))
+    out.append('| cost (half the sum of squares) | %.1f | %s |' % (
+        packaged['cost'], ' | '.join('%.1f' % fits[n]['cost'] for n in ns)))
+    for key, label in (('connectors.750mcm_cu_splice.contact_position_m', 'die contact x_c [mm]'),
+                       ('connectors.750mcm_cu_splice.travel_to_rated_m', 'travel to rated [mm]')):
+        out.append('| %s | %.2f | %s |' % (
+            label, packaged['parameters'][key]['value'] * 1e3,
+            ' | '.join('%.2f' % (fits[n]['overrides'][key] * 1e3) for n in ns)))
+    rows = [('as-is energy [J]', lambda s: s['as_is']['as_is_energy_j']),
+            ('as-is work on the connector [J]',
+             lambda s: s['as_is_energy_budget']['connector_work_j']),
+            ('as-is losses (electrical - connector) [J]',
+             lambda s: s['as_is_energy_budget']['electrical_j']
+             - s['as_is_energy_budget']['connector_work_j'])]
+    for r in READINGS:
+        rows += [('recommended, %s: energy [J]' % r,
+                  lambda s, r=r: s['readings'][r]['recommended_energy_j']),
+                 ('recommended, %s: saving [%%]' % r,
+                  lambda s, r=r: s['readings'][r]['recommended_energy_saving_pct'])]
+    rows.append(('recommended: lower bound [J]', lambda s: s['readings']['physical'][
+        'recommended_energy_budget']['lower_bound_j']))
+    out += ['', '| design study of each fit | %s |' % ' | '.join('n = %s' % n for n in ns),
+            '|---|%s' % ('---|' * len(ns))]
+    for label, fn in rows:
+        out.append('| %s | %s |' % (label, ' | '.join('%.1f' % fn(study[n]) for n in ns)))
+    saves = {n: [r for r in READINGS[:2]
+                 if study[n]['readings'][r]['recommended_energy_saving_pct'] > 0.0] for n in ns}
+    holds = [n for n in ns if not saves[n]]
+    better = [n for n in ns if float(n) > 1.0 and all(
+        abs(fits[n]['residuals'][k]) <= abs(packaged['residuals'][k]) + 0.05 for k in names)]
+    out += [
+        '',
+        '"The recommended design saves no energy" (physical and paper readings) holds for '
+        '%s%s.' % (', '.join('n = %s' % n for n in holds) or 'no exponent',
+                   ''.join('; it fails for n = %s (%s)' % (n, ', '.join(saves[n]))
+                           for n in ns if saves[n])),
+        '',
+        ('A progressive fit (%s) is as good as the packaged one on every fitted number '
+         '(within 0.05 tolerances).' % ', '.join('n = %s' % n for n in better)) if better else
+        ('No progressive fit is as good as the packaged calibration on every fitted number '
+         '(within 0.05 tolerances), so the packaged calibration stays.'),
+        '',
+    ]
+    return out
 
 
 def calibration_tables():
@@ -471,10 +616,28 @@ def rigs_doc():
     _write(os.path.join(ROOT, 'docs', 'rigs.md'), '\n'.join(lines))
 
 
+EXPONENT_HEADING = '## How much the verdict depends on the connector law'
+
+
+def exponents_only():
+    """Regenerate only the exponent section of docs/validation.md (after exponent_study)."""
+    path = os.path.join(ROOT, 'docs', 'validation.md')
+    with open(path, encoding='utf-8') as fh:
+        text = fh.read()
+    if EXPONENT_HEADING not in text:
+        raise SystemExit('docs/validation.md has no exponent section: run make_docs.py')
+    text = text[:text.index(EXPONENT_HEADING)] + '\n'.join(_exponent_section())
+    _write(path, text + '\n')
+
+
 def main(argv=None):
     args = sys.argv[1:] if argv is None else argv
+    if args == ['--exponents-only']:
+        exponents_only()
+        print('written the exponent section of docs/validation.md')
+        return 0
     if args not in ([], ['--no-live']):
-        print('usage: make_docs.py [--no-live]', file=sys.stderr)
+        print('usage: make_docs.py [--no-live | --exponents-only]', file=sys.stderr)
         return 2
     validation()
     rigs_doc()

@@ -41,6 +41,10 @@ def test_crimp_writes_json_and_plot(tmp_path, capsys):
         assert key in data
     assert data['completed'] is True
     assert data['crimps_per_charge'] == pytest.approx(129600.0 / data['energy_j'])
+    budget = data['energy_budget']  # where the energy goes (docs/model.md)
+    assert budget['electrical_j'] == pytest.approx(data['energy_j'])
+    assert abs(budget['closure_pct']) < 0.5
+    assert budget['connector_work_j'] < budget['lower_bound_j'] < data['energy_j']
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert 'crimp time' in capsys.readouterr().out
     assert not [p for p in os.listdir(tmp_path) if p.endswith('.part')]
@@ -121,6 +125,11 @@ def test_sweep_table2_monotonic_and_outputs(tmp_path):
     assert asis['energy_j'] == pytest.approx(summary.energy_j, rel=1e-9)
     assert asis['crimp_time_s'] == pytest.approx(summary.crimp_time_s, rel=1e-9)
     assert csv_path.read_text().count('\n') == 12
+    assert 'budget_connector_work_j' in csv_path.read_text().splitlines()[0]
+    assert data['reading'] == 'physical'
+    for row in data['designs']:
+        assert row['reading'] == 'physical'
+        assert row['lower_bound_j'] == pytest.approx(row['energy_budget']['lower_bound_j'])
     assert png.stat().st_size > 1000
 
 

@@ -61,21 +61,45 @@ def test_as_is_figures_of_the_packaged_tool():
 
 
 def test_paper_command_json_rows(tmp_path):
+    """Every design-study row under the three readings; every miss with its verdict."""
     out = tmp_path / 'paper.json'
     assert paper_cli.main(['--json', str(out), '--quiet', '--jobs', '2']) == 0
     data = json.loads(out.read_text())
     assert len(data['rows']) == len(PUBLISHED)
+    assert data['readings'] == ['physical', 'paper', 'as-computed']
     for row in data['rows']:
         assert {'quantity', 'unit', 'paper', 'twin', 'role', 'tolerance_pct',
-                'within'} <= set(row)
+                'within', 'verdict'} <= set(row)
         assert row['role'] in ('fitted', 'predicted')
         assert isinstance(row['within'], bool)
+        within = [row['within']]
+        if row['role'] == 'predicted':
+            assert set(row['readings']) == set(data['readings'])
+            within = [v['within'] for v in row['readings'].values()]
+        if all(within):
+            assert row['verdict'] is None
+        else:  # one sentence with its arithmetic
+            assert isinstance(row['verdict'], str) and any(c.isdigit() for c in row['verdict'])
+            assert '\n' not in row['verdict']
+    by_key = {r['key']: r for r in data['rows']}
+    # the as-computed reading is a prediction from the as-is calibration: the tool as is
+    # is the same under every reading, the recommended design is not
+    rec = by_key['recommended_energy_j']['readings']
+    assert rec['as-computed']['twin'] < rec['paper']['twin'] < rec['physical']['twin']
+    assert by_key['table2_energy_falls']['readings']['as-computed']['twin'] == 1.0
+    study = data['design_study']
+    for reading in data['readings']:
+        budget = study[reading]['recommended_energy_budget']
+        assert abs(budget['closure_pct']) < 0.5
+        assert (budget['as_computed_slip_j'] < 0.0) == (reading == 'as-computed')
+    assert data['as_is_energy_budget']['as_computed_slip_j'] == 0.0
 
 
 def test_paper_command_user_errors(capsys):
     assert paper_cli.main(['--set', 'gear.nonsense=1']) == 2
     assert 'unknown parameter path' in capsys.readouterr().err
     assert paper_cli.main(['--scaling', 'magic']) == 2
+    assert paper_cli.main(['--reading', 'magic']) == 2
 
 
 def _value(doc, key):

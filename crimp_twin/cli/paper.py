@@ -20,11 +20,12 @@ import math
 import sys
 
 from .common import (add_reading_argument, atomic_write, EXIT_OK, load_tool_args,
-                     positive_int, run_main)
+                     positive_int, READINGS, run_main)
 
 DESCRIPTION = ('Reproduce every published number of the paper (as-is crimp, rigs, '
-               'recommended design, Table 2 trend): paper, twin, difference, role '
-               '(fitted or predicted) and whether it is within tolerance.')
+               'recommended design, Table 2 trend): paper, twin under each reading of the '
+               'design study (physical, paper, as-computed), role (fitted or predicted), '
+               'whether it is within tolerance and, for each miss, the verdict.')
 
 
 def add_arguments(parser):
@@ -45,15 +46,25 @@ def _num(value):
     return '%.4g' % value
 
 
-def format_rows(rows):
-    head = ('quantity', 'paper', 'twin', 'diff', 'role', 'within')
-    out = ['%-64s %10s %10s %8s %-9s %s' % head]
+def _cells(r, readings):
+    """Twin values of one row under each reading (a fitted row: the same, as is)."""
+    got = r.get('readings') or {}
+    return [got[k] if k in got else r for k in readings]
+
+
+def format_rows(rows, readings=READINGS):
+    head = ('quantity', 'paper') + tuple(readings) + ('role', 'within')
+    fmt = '%-56s %9s' + ' %11s' * len(readings) + ' %-9s %s'
+    out = [fmt % head]
     for r in rows:
         tol = ('<= paper' if r['kind'] == 'max' else '+-%g %%' % r['tolerance_pct'])
-        diff = '' if not math.isfinite(r['difference_pct']) else '%+.1f %%' % r['difference_pct']
-        out.append('%-64s %10s %10s %8s %-9s %s (%s)' % (
-            ('%s [%s]' % (r['quantity'], r['unit']))[:64], _num(r['paper']), _num(r['twin']),
-            diff, r['role'], 'yes' if r['within'] else 'NO', tol))
+        cells = _cells(r, readings)
+        out.append(fmt % ((('%s [%s]' % (r['quantity'], r['unit']))[:56], _num(r['paper']))
+                          + tuple(_num(c['twin']) for c in cells)
+                          + (r['role'], '%s (%s)' % ('/'.join(
+                              'yes' if c['within'] else 'NO' for c in cells), tol))))
+        if r.get('verdict'):
+            out.append('    verdict: %s' % r['verdict'])
     return '\n'.join(out)
 
 
@@ -64,19 +75,25 @@ def _body(args):
     doc = read_yaml(args.params or default_params_file())
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
-    table = rows(measure(doc, reading=args.reading, jobs=args.jobs or 0))
+    measured = measure(doc, reading=args.reading, jobs=args.jobs or 0)
+    table = rows(measured)
     if args.json:
         with atomic_write(args.json) as fh:
-            json.dump({'reading': args.reading, 'params_file': args.params or 'packaged',
-                       'overrides': list(args.set), 'rows': table}, fh, indent=2)
+            json.dump({'reading': args.reading, 'readings': list(READINGS),
+                       'params_file': args.params or 'packaged',
+                       'overrides': list(args.set), 'rows': table,
+                       'design_study': measured['readings'],
+                       'as_is_energy_budget': measured['context']['as_is_energy_budget']},
+                      fh, indent=2, allow_nan=True)
             fh.write('\n')
     if not args.quiet and args.json != '-':
         print(format_rows(table))
-        n_fit = sum(1 for r in table if r['role'] == 'fitted')
-        print('within tolerance: %d of %d fitted, %d of %d predicted' % (
-            sum(1 for r in table if r['role'] == 'fitted' and r['within']), n_fit,
-            sum(1 for r in table if r['role'] == 'predicted' and r['within']),
-            len(table) - n_fit))
+        fitted = [r for r in table if r['role'] == 'fitted']
+        predicted = [r for r in table if r['role'] == 'predicted']
+        print('within tolerance: %d of %d fitted; predicted: %s' % (
+            sum(1 for r in fitted if r['within']), len(fitted), ', '.join(
+                '%s %d of %d' % (k, sum(1 for r in predicted if r['readings'][k]['within']),
+                                 len(predicted)) for k in READINGS)))
     return EXIT_OK
 
 
