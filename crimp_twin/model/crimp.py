@@ -69,7 +69,7 @@ BUDGET_ITEMS = (
     ('no_load_j', 'no-load draw of motor and drive (V i_o, Eq. 5)'),
     ('motor_drive_loss_j', 'motor and drive loss (V c_is T_L - T_L omega; includes the '
                            "rotor's run-down, which the static Eq. 5 does not charge)"),
-    ('gear_loss_j', 'gear-train loss (1/eta - 1) |T_s| omega_s'),
+    ('gear_loss_j', 'gear-train loss (1/eta - 1) abs(T_s) omega_s'),
     ('seal_friction_j', 'piston seal friction'),
     ('viscous_damping_j', 'viscous damping of piston (c_p) and ram (c_r)'),
     ('leakage_j', 'leakage past the piston'),
