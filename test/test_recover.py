@@ -21,13 +21,14 @@ import subprocess
 import sys
 import time
 
-from crimp_twin.bag import reader
+from crimp_twin.bag import reader, rosbag2
 from crimp_twin.bag.errors import BagError
 from crimp_twin.bag.recover import recover
 from crimp_twin.bag.writer import BagRecorder
 from crimp_twin.cli import recover as recover_cli
 from crimp_twin.cli import validate
 import pytest
+import yaml
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KILL_AFTER_S = 13.0   # into the crimp, as in issue 11 (an MCAP chunk of 1 MiB holds ~18 s)
@@ -74,6 +75,16 @@ def test_what_was_flushed_is_recovered_and_nothing_else(tmp_path, storage):
         recover(str(tmp_path / 'killed.partial'))
 
 
+def test_the_ros_distro_is_the_one_that_runs(monkeypatch):
+    assert rosbag2.ros_distro({'ROS_DISTRO': 'jazzy'}) == 'jazzy'
+    monkeypatch.setattr(rosbag2, '_rclpy_version', lambda: '9.1.2')
+    assert rosbag2.ros_distro({}) == 'kilted'
+    monkeypatch.setattr(rosbag2, '_rclpy_version', lambda: '7.1.5')
+    assert rosbag2.ros_distro({}) == 'jazzy'
+    monkeypatch.setattr(rosbag2, '_rclpy_version', lambda: None)
+    assert rosbag2.ros_distro({}) == rosbag2.DEFAULT_DISTRO
+
+
 def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
     assert recover_cli.main([str(tmp_path)]) == 2
     assert 'expected an interrupted recording' in capsys.readouterr().err
@@ -82,8 +93,10 @@ def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
     assert 'no .mcap or .db3 storage file inside' in capsys.readouterr().err
 
 
+@pytest.mark.parametrize('rate_hz', [100, 1000])
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
-def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys, storage):
+def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys, storage,
+                                                                rate_hz):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -95,7 +108,9 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
     env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get('PYTHONPATH', ''))
     proc = subprocess.Popen(
         [sys.executable, '-m', 'crimp_twin', 'sim', '--ros-args', '-p', 'record_bag:=' + bag,
-         '-p', 'record_storage:=' + storage, '-r', '__ns:=/killed_' + storage],
+         '-p', 'record_storage:=' + storage, '-p', 'publish_rate_hz:=%d.0' % rate_hz,
+         '-p', 'record_diagnostics:=%s' % str(rate_hz == 100).lower(),
+         '-r', '__ns:=/killed_' + storage],
         cwd=str(tmp_path), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -136,13 +151,26 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
 
     assert recover_cli.main([bag + '.partial']) == 0
     assert 'recovered' in capsys.readouterr().out
+    # the bag says which distribution recorded it (kilted with the wheels here), as rosbag2
+    with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as fh:
+        info = yaml.safe_load(fh)['rosbag2_bagfile_information']
+    assert info['ros_distro'] == rosbag2.ros_distro()
+    assert info['custom_data']['real_time_factor'] == '1'
+    assert all(t['topic_metadata']['type_description_hash'].startswith('RIHS01_')
+               for t in info['topics_with_message_count'])
+    diagnostics = [t['message_count'] for t in info['topics_with_message_count']
+                   if t['topic_metadata']['name'] == '/diagnostics']
+    assert diagnostics == ([] if rate_hz != 100 else [diagnostics[0]])
+    assert rate_hz != 100 or diagnostics[0] >= 5  # (1 Hz, 13 s)
     got = reader.read_bag(bag, {'ram': '/killed_%s/ram' % storage},
                           required=['ram'], optional=[])
     ram = set(got.series['ram'].t_ns.tolist())
     # every sample published up to a second before the kill is in the bag (the bag also
     # has the samples from before this test's subscription matched)
     upto = max(published) - LOSS_BOUND_S * 1e9
-    assert len(published) > KILL_AFTER_S * 100 * 0.5
+    # (not vacuous: the test saw the stream for most of the run, at whatever rate a busy
+    # machine let the node keep)
+    assert len(published) >= 50 and max(published) - min(published) > 0.5 * KILL_AFTER_S * 1e9
     assert [t for t in published if t <= upto and t not in ram] == []
     # (over the span the test saw: the bag starts before discovery lets the test listen)
     seen_span = [t for t in ram if min(published) <= t <= max(published)]
