@@ -54,6 +54,7 @@ def _cell(value):
 
 
 READINGS = ('physical', 'paper', 'as-computed')
+EXPONENTS = (1.0, 2.0, 3.0)  # scripts/exponent_study.py
 
 
 def paper_table(table):
@@ -266,18 +267,22 @@ def _exponent_section():
     path = os.path.join(ROOT, 'docs', 'exponent_study.json')
     spath = os.path.join(ROOT, 'docs', 'exponent_study_designs.json')
     head = [EXPONENT_HEADING, '']
-    if not (os.path.exists(path) and os.path.exists(spath)):
+    if not os.path.exists(path):
         return head + ['Not generated: run `python scripts/exponent_study.py` first.', '']
     with open(path, encoding='utf-8') as fh:
         record = json.load(fh)
     fits = record['fits']
-    with open(spath, encoding='utf-8') as fh:
-        study = json.load(fh)['study']
+    study = {}
+    if os.path.exists(spath):
+        with open(spath, encoding='utf-8') as fh:
+            study = json.load(fh)['study']
     with open(os.path.join(ROOT, 'docs', 'calibration.json'), encoding='utf-8') as fh:
         packaged = json.load(fh)
     exp_key = 'connectors.750mcm_cu_splice.exponent'
     n0 = packaged['parameters'][exp_key]['value']
-    ns = sorted((k for k in fits if k in study), key=float)
+    fitted = sorted(fits, key=float)
+    ns = [n for n in fitted if n in study]
+    missing = [('%g' % n) for n in EXPONENTS if '%g' % n not in fits]
     out = head + [
         "The packaged calibration puts the exponent n of the splice's force law",
         'F = F_rated ((x - x_c) / travel)^n at %.2f (bounds 1-4): a nearly linear rise. Crimp'
@@ -287,23 +292,45 @@ def _exponent_section():
         'target as in `scripts/calibrate.py`, at most %d least-squares iterations) and'
         % record.get('max_evals', 25),
         'reruns the design study for each fit (docs/exponent_study.json and',
-        'docs/exponent_study_designs.json).',
+        'docs/exponent_study_designs.json).%s' % (
+            (' Not yet run: the fit of n = %s and the design study of %s (this session ran '
+             'out of machine time; `make exponent-study` completes them, then '
+             '`scripts/make_docs.py --exponents-only`).' % (
+                 ', '.join(missing) or '-',
+                 ', '.join('n = %s' % n for n in fitted if n not in study) or '-'))
+            if missing or len(ns) < len(fitted) else ''),
         '',
         '| fitted number (residual in tolerances) | packaged (n = %.2f) | %s |' % (
-            n0, ' | '.join('n = %s' % n for n in ns)),
-        '|---|---|%s' % ('---|' * len(ns)),
+            n0, ' | '.join('n = %s' % n for n in fitted)),
+        '|---|---|%s' % ('---|' * len(fitted)),
     ]
     names = list(packaged['residuals'])
     for k in names:
         out.append('| %s | %+.2f | %s |' % (k, packaged['residuals'][k], ' | '.join(
-            '%+.2f' % fits[n]['residuals'][k] for n in ns)))
+            '%+.2f' % fits[n]['residuals'][k] for n in fitted)))
     out.append('| cost (half the sum of squares) | %.1f | %s |' % (
-        packaged['cost'], ' | '.join('%.1f' % fits[n]['cost'] for n in ns)))
+        packaged['cost'], ' | '.join('%.1f' % fits[n]['cost'] for n in fitted)))
     for key, label in (('connectors.750mcm_cu_splice.contact_position_m', 'die contact x_c [mm]'),
                        ('connectors.750mcm_cu_splice.travel_to_rated_m', 'travel to rated [mm]')):
         out.append('| %s | %.2f | %s |' % (
             label, packaged['parameters'][key]['value'] * 1e3,
-            ' | '.join('%.2f' % (fits[n]['overrides'][key] * 1e3) for n in ns)))
+            ' | '.join('%.2f' % (fits[n]['overrides'][key] * 1e3) for n in fitted)))
+    better = [n for n in fitted if float(n) > 1.0 and all(
+        abs(fits[n]['residuals'][k]) <= abs(packaged['residuals'][k]) + 0.05 for k in names)]
+    worse = {n: [k for k in names
+                 if abs(fits[n]['residuals'][k]) > abs(packaged['residuals'][k]) + 0.05]
+             for n in fitted if float(n) > 1.0}
+    out += [
+        '',
+        ('A progressive fit (%s) is as good as the packaged one on every fitted number '
+         '(within 0.05 tolerances).' % ', '.join('n = %s' % n for n in better)) if better else
+        ('No progressive fit is as good as the packaged calibration on every fitted number '
+         '(within 0.05 tolerances: %s), so the packaged calibration stays.' % '; '.join(
+             'n = %s is worse on %s' % (n, ', '.join(w)) for n, w in worse.items() if w)),
+        '',
+    ]
+    if not ns:
+        return out
     rows = [('as-is energy [J]', lambda s: s['as_is']['as_is_energy_j']),
             ('as-is work on the connector [J]',
              lambda s: s['as_is_energy_budget']['connector_work_j']),
@@ -317,26 +344,19 @@ def _exponent_section():
                   lambda s, r=r: s['readings'][r]['recommended_energy_saving_pct'])]
     rows.append(('recommended: lower bound [J]', lambda s: s['readings']['physical'][
         'recommended_energy_budget']['lower_bound_j']))
-    out += ['', '| design study of each fit | %s |' % ' | '.join('n = %s' % n for n in ns),
+    out += ['| design study of each fit | %s |' % ' | '.join('n = %s' % n for n in ns),
             '|---|%s' % ('---|' * len(ns))]
     for label, fn in rows:
         out.append('| %s | %s |' % (label, ' | '.join('%.1f' % fn(study[n]) for n in ns)))
     saves = {n: [r for r in READINGS[:2]
                  if study[n]['readings'][r]['recommended_energy_saving_pct'] > 0.0] for n in ns}
     holds = [n for n in ns if not saves[n]]
-    better = [n for n in ns if float(n) > 1.0 and all(
-        abs(fits[n]['residuals'][k]) <= abs(packaged['residuals'][k]) + 0.05 for k in names)]
     out += [
         '',
         '"The recommended design saves no energy" (physical and paper readings) holds for '
         '%s%s.' % (', '.join('n = %s' % n for n in holds) or 'no exponent',
                    ''.join('; it fails for n = %s (%s)' % (n, ', '.join(saves[n]))
                            for n in ns if saves[n])),
-        '',
-        ('A progressive fit (%s) is as good as the packaged one on every fitted number '
-         '(within 0.05 tolerances).' % ', '.join('n = %s' % n for n in better)) if better else
-        ('No progressive fit is as good as the packaged calibration on every fitted number '
-         '(within 0.05 tolerances), so the packaged calibration stays.'),
         '',
     ]
     return out
