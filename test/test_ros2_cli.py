@@ -152,7 +152,8 @@ def test_ros2_topic_echo_with_reliable_qos_gets_the_streams(ros2, env, sim):
 def test_ros2_param_describe_shows_type_and_range(ros2, env, sim):
     out = ros2_until(ros2, env, ['param', 'describe', *NO_DAEMON, '/cli/crimp_twin',
                                  'real_time_factor'], 'Type: double')
-    assert 'Min value: 0.0' in out and 'Max value: 100.0' in out
+    from crimp_twin.node.settings import RTF_MAX, RTF_MIN
+    assert 'Min value: %r' % RTF_MIN in out and 'Max value: %r' % RTF_MAX in out
     out = ros2_until(ros2, env, ['param', 'describe', *NO_DAEMON, '/cli/crimp_twin',
                                  'connector'], 'Type: string')
     assert 'Read only: true' in out.replace('True', 'true')
