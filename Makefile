@@ -88,6 +88,7 @@ exponent-study: venv
 	$(VPY) scripts/exponent_study.py
 
 bench: venv
+	$(VPY) -m pip install -r requirements-bench.txt || echo 'scikit-sundae not installed: the bench skips CVODE'
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
 	$(VPY) bench/monitor_bench.py

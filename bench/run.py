@@ -27,7 +27,12 @@ Measures, on one core unless stated:
 * the design-exploration figures of bench/design_bench.py (reduced model, 1000-design
   grids, dask overhead), unless ``--no-design``;
 * the first starts by install route of bench/install_bench.py (cold after a colcon build,
-  cold after pip install, warm; sim ready time), unless ``--no-first-start``.
+  cold after pip install, warm; sim ready time), unless ``--no-first-start``;
+* bench/solver_bench.py: the integrator's profile (steps per pump revolution, rejected
+  steps, cost of the right-hand side, the Jacobian and the LU, output sampling), the
+  crimp's accuracy against the tight-tolerance reference, and the twin beside LSODA and
+  SUNDIALS CVODE on the compiled kernels (1 s and full-crimp segments), unless
+  ``--no-solvers``.
 
 Each measurement runs in a fresh subprocess so caches and memory are honest.
 """
@@ -142,6 +147,49 @@ def machine():
     return info
 
 
+def _bench_script(name):
+    """Run bench/NAME in a subprocess; return its standard output."""
+    out = subprocess.run([sys.executable, os.path.join(ROOT, 'bench', name)],
+                         env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
+                         text=True, timeout=7200)
+    if out.returncode != 0:
+        raise SystemExit('%s failed:\n%s' % (name, out.stderr[-2000:]))
+    return out.stdout
+
+
+def solver_lines(res):
+    """Summary lines of bench/solver_bench.py's figures."""
+    lines = []
+    p = res.get('integrator_profile')
+    if p:
+        lines.append('integrator: %d steps, %d rejected (%.0f %% of attempts), %.0f steps and '
+                     '%.0f attempts per pump revolution; per attempt %.0f %% right-hand sides, '
+                     '%.0f %% LU and solves; output at 1 kHz %.0f %% of the run'
+                     % (p['steps'], p['rejected'], 100 * p['rejected_share'],
+                        p['steps_per_revolution'], p['attempts_per_revolution'],
+                        100 * p['share_of_attempt']['rhs_and_jacobian'],
+                        100 * p['share_of_attempt']['factor_and_solves'],
+                        100 * p['output_sampling_share']))
+    a = res.get('crimp_accuracy')
+    if a:
+        lines.append('accuracy against rtol %g: crimp time %.1e, energy %.1e (target 1e-3)'
+                     % (a['reference_rtol'], a['crimp_time_rel_error'], a['energy_rel_error']))
+    s = res.get('solvers')
+    if s:
+        if 'cvode_skipped' in s:
+            lines.append(s['cvode_skipped'])
+        for seg in ('segment_1s', 'full_crimp'):
+            row = s[seg]
+            for label in ('twin_rodas4', 'lsoda_compiled_rhs', 'cvode_bdf_compiled_rhs'):
+                if label in row:
+                    r = row[label]
+                    lines.append('%-10s %-24s real-time factor (CPU) %7.1f, %7d steps, %8d rhs, '
+                                 'energy error %.1e' % (seg, label, r['real_time_factor_cpu'],
+                                                        r['steps'], r['rhs_evaluations'],
+                                                        r['energy_rel_error']))
+    return '\n'.join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description='crimp_twin benchmark')
     ap.add_argument('--out', default=os.path.join(ROOT, 'bench', 'results.json'))
@@ -152,6 +200,9 @@ def main(argv=None):
                     help='skip the design-exploration benchmarks (bench/design_bench.py)')
     ap.add_argument('--no-first-start', action='store_true',
                     help='skip the first starts by install route (bench/install_bench.py)')
+    ap.add_argument('--no-solvers', action='store_true',
+                    help='skip the integrator profile and the LSODA/CVODE comparison '
+                    '(bench/solver_bench.py)')
     args = ap.parse_args(argv)
     res = {'machine': machine(), 'date': time.strftime('%Y-%m-%d %H:%M:%S')}
     print('machine: %s' % json.dumps(res['machine']))
@@ -207,14 +258,13 @@ def main(argv=None):
              res['compiled_segment']['real_time_factor'], res['speedup_vs_lsoda']))
     if not args.no_design:
         # reduced model, 1000-design grids, dask overhead: in a subprocess, as the rest
-        out = subprocess.run([sys.executable, os.path.join(ROOT, 'bench', 'design_bench.py')],
-                             env=dict(os.environ, PYTHONPATH=ROOT), capture_output=True,
-                             text=True, timeout=7200)
-        if out.returncode != 0:
-            raise SystemExit('design benchmark failed:\n' + out.stderr[-2000:])
-        text = out.stdout
+        text = _bench_script('design_bench.py')
         print(text[:text.index('{')].rstrip())
         res['design_exploration'] = json.loads(text[text.index('{'):])
+    if not args.no_solvers:
+        solver = json.loads(_bench_script('solver_bench.py'))
+        res.update(solver)
+        print(solver_lines(solver))
     import install_bench  # bench/, beside this script
     if not args.no_first_start:
         res['first_start'] = install_bench.measure()

@@ -19,10 +19,12 @@ Integrator: the compiled fast path against references.
   time and energy (issue: model core, item 7);
 * an independent integrator (scipy Radau at rtol 1e-10) on the same right-hand side;
 * the plain-Python reference path (the same kernels interpreted, NUMBA_DISABLE_JIT=1,
-  in a subprocess) across a cutoff, a trigger release and a retraction.
+  in a subprocess) across a cutoff, a trigger release and a retraction;
+* the sparse, unpivoted LU of the steps against the dense LU with partial pivoting, on
+  the Jacobians of a crimp.
 """
 
-from crimp_twin.model import rhs
+from crimp_twin.model import integrator, rhs
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import InputSchedule, simulate, tolerances
 from crimp_twin.model.states import S
@@ -102,3 +104,67 @@ def test_independent_integrator_agrees_on_free_running_segment():
     for s, tol in ((S.OMEGA_M, 1e-3), (S.THETA_M, 1e-4), (S.P_CYL, 1e-3), (S.X_RAM, 1e-3),
                    (S.ENERGY, 1e-3)):
         assert xf[s] == pytest.approx(xr[s], rel=tol), S(s).name
+
+
+def _sparse_solve(work, jac, shift, b):
+    """Factor shift I - jac as ``advance`` does and solve; None unless the sparse LU did."""
+    work[1][:, :] = jac
+    if integrator.factor_g(work, shift) != integrator.SPARSE:
+        return None
+    x = b.copy()
+    integrator.solve_g(work, integrator.SPARSE, x)
+    return x
+
+
+def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians():
+    """The steps' sparse LU solves G x = b as the dense LU does, on a crimp's Jacobians."""
+    t = tool()
+    prm = packed()
+    res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.1, output_period_s=0.005)
+    work = integrator.make_work(S.ENERGY + 1)
+    rng = np.random.default_rng(1)
+    u = np.array([1.0, 18.0, 0.0])
+    solved = 0
+    for x in res.x:
+        jac = rhs.jacobian(0.0, x, u, prm)
+        for h in (1e-7, 1e-5, 1e-3):
+            shift = 1.0 / (h * integrator.GAMMA)
+            b = rng.standard_normal(x.size)
+            g = shift * np.eye(x.size) - jac
+            lu = g.copy()
+            piv = np.empty(x.size, np.int64)
+            assert integrator.lu_factor(lu, piv)
+            ref = b.copy()
+            integrator.lu_solve(lu, piv, ref)
+            got = _sparse_solve(work, jac, shift, b)
+            assert got is not None
+            assert np.allclose(got, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
+            # backward stable: a residual of round-off size against |G| |x|
+            assert np.all(np.abs(g @ got - b) <= 1e-12 * (np.abs(g) @ np.abs(got) + np.abs(b)))
+            solved += 1
+    assert solved > 50
+    pat = work[7][0]
+    assert np.all(pat[np.abs(rhs.jacobian(0.0, res.x[-1], u, prm)) > 0] == 1)
+    assert pat.sum() < pat.size // 2        # the Jacobian is sparse: the pattern stays so
+
+
+def test_sparse_lu_grows_its_pattern_and_refuses_a_zero_pivot():
+    work = integrator.make_work(3)
+    jac = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    b = np.array([1.0, 2.0, 3.0])
+    x = _sparse_solve(work, jac, 2.0, b)
+    assert np.allclose((2.0 * np.eye(3) - jac) @ x, b)
+    jac[2, 0] = 5.0                          # a new entry: the pattern grows, none dropped
+    x = _sparse_solve(work, jac, 2.0, b)
+    assert work[7][0][2, 0] == 1
+    assert np.allclose((2.0 * np.eye(3) - jac) @ x, b)
+    jac[0, 0] = 2.0                          # G[0, 0] = 0: the dense, pivoting LU's turn
+    assert _sparse_solve(work, jac, 2.0, b) is None
+    jac[0, 0] = np.nan
+    assert _sparse_solve(work, jac, 2.0, b) is None
+
+
+def test_a_crimp_needs_the_dense_lu_on_few_steps():
+    """The fallback is rare: the sparse path is the one the crimp takes."""
+    res = simulate(tool(), CONNECTOR, InputSchedule.constant(), 0.2)
+    assert res.stats['dense_lu'] <= 0.01 * res.stats['steps']

@@ -23,6 +23,17 @@ coefficients below are those of the book, in the formulation
 G = I / (h gamma) - J,  G k_i = f(x + sum_j a_ij k_j) + sum_j (c_ij / h) k_j,
 x_new = x + sum_j m_j k_j,  err = k_6.
 Being a one-step method it restarts for free at every input change and sample time.
+
+The linear algebra exploits the Jacobian's sparsity (issue 22: a dense 12 x 12 LU and six
+dense solves were half the cost of a step).  The matrix G is factored without pivoting
+over the fill pattern of the nonzeros seen so far (``symbolic``), in the natural state
+order; a pivot that is tiny against its row, or not finite, falls back to the dense LU
+with partial pivoting for that step.  A Jacobian entry outside the known pattern grows
+the pattern before the step is factored, so nothing is ever dropped, and the result does
+not depend on when the pattern grew: the sparse elimination performs the operations of a
+dense unpivoted one on the entries that can be nonzero.  The step-size controller is the
+predictive (Gustafsson) one of Hairer and Wanner's RODAS, with no growth right after a
+rejection (docs/model.md, numerics).
 """
 
 import math
@@ -59,11 +70,24 @@ C63 = -31.52159432874371
 C64 = 16.31930543123136
 C65 = -6.058818238834054
 
-# Step-size controller h_new = 0.9 h err^-ALPHA err_prev^BETA.  A PI controller
-# (ALPHA = 0.7/4, BETA = 0.4/4) was measured here: fewer rejections but more steps and
-# more time in all; the plain I controller (BETA = 0) is kept.
-PI_ALPHA = 0.25
-PI_BETA = 0.0
+# Step-size controller: h_new = SAFETY h err^-1/4, limited to [FAC_MIN, FAC_MAX] h, and
+# after an accepted step at most the predictive (Gustafsson) proposal
+# SAFETY h (h / h_prev) (err_prev / err^2)^1/4, as in RODAS.  Measured on the as-is crimp
+# (bench/integrator_profile.py): the plain I controller rejected 22 % of its attempts at
+# the valve events; the predictive one takes a few more accepted steps but 7 % fewer
+# attempts.  (A PI controller, ALPHA = 0.7/4, BETA = 0.4/4, was slower than either.)
+SAFETY = 0.9
+FAC_MIN = 0.2
+FAC_MAX = 6.0
+# A pivot of the unpivoted sparse LU smaller than this fraction of its row's largest
+# entry in G sends the step to the dense LU with partial pivoting.
+PIVOT_TOL = 1e-10
+ABS_BITS = np.int64(0x7FFFFFFFFFFFFFFF)   # all bits of a double but the sign
+
+# How ``factor_g`` factored G.
+SPARSE = 0
+DENSE = 1
+SINGULAR = 2
 
 # Integer status codes returned by ``advance``.
 OK = 0
@@ -75,7 +99,14 @@ ST_STEPS = 0
 ST_REJECTS = 1
 ST_RHS = 2
 ST_JAC = 3
-N_STATS = 4
+ST_DENSE = 4    # steps factored by the dense, pivoting LU (a tiny sparse pivot)
+N_STATS = 5
+
+# Fields of the controller memory (the last item of the work tuple), kept across calls.
+M_ERR = 0       # error norm of the last accepted step (floored)
+M_H = 1         # size of the last accepted step [s], 0 before the first
+M_REJECTED = 2  # 1 if the last attempt was rejected
+N_MEMORY = 3
 
 
 @kernel
@@ -131,16 +162,156 @@ def lu_solve(a, piv, b):
 
 
 @kernel
+def symbolic(pat, lptr, lrows, uptr, ucols, rptr, rcols):
+    """
+    Fill pattern of the unpivoted LU of a matrix whose nonzeros are ``pat`` (int8, n x n).
+
+    Fills the index lists ``sparse_factor`` and ``sparse_solve`` walk: for each pivot k
+    the rows below it in L's column k (lrows[lptr[k]:lptr[k + 1]]) and the columns right
+    of it in U's row k (ucols[uptr[k]:uptr[k + 1]]); for each row i the columns left of
+    it in L's row i (rcols[rptr[i]:rptr[i + 1]]).
+    """
+    n = pat.shape[0]
+    fill = pat.copy()
+    for k in range(n):
+        fill[k, k] = 1
+        for i in range(k + 1, n):
+            if fill[i, k] != 0:
+                for j in range(k + 1, n):
+                    if fill[k, j] != 0:
+                        fill[i, j] = 1
+    a = 0
+    b = 0
+    c = 0
+    for k in range(n):
+        lptr[k] = a
+        uptr[k] = b
+        rptr[k] = c
+        for i in range(k + 1, n):
+            if fill[i, k] != 0:
+                lrows[a] = i
+                a += 1
+        for j in range(k + 1, n):
+            if fill[k, j] != 0:
+                ucols[b] = j
+                b += 1
+        for j in range(k):
+            if fill[k, j] != 0:
+                rcols[c] = j
+                c += 1
+    lptr[n] = a
+    uptr[n] = b
+    rptr[n] = c
+
+
+@kernel
+def sparse_factor(lu, rowmax, shift, dinv, lptr, lrows, uptr, ucols):
+    """
+    In-place unpivoted LU over the fill pattern; False on a tiny or non-finite pivot.
+
+    The matrix is shift I - J; ``rowmax`` holds each row's largest |J|, so the scale of
+    row k is max(rowmax[k], shift) (within a factor 2 of the row's largest entry).
+    ``dinv`` receives the reciprocals of the pivots.
+    """
+    n = lu.shape[0]
+    for k in range(n):
+        d = lu[k, k]
+        if not (abs(d) > PIVOT_TOL * max(rowmax[k], shift)) or not math.isfinite(d):
+            return False
+        inv = 1.0 / d
+        dinv[k] = inv
+        for q in range(lptr[k], lptr[k + 1]):
+            i = lrows[q]
+            lik = lu[i, k] * inv
+            lu[i, k] = lik
+            if lik != 0.0:
+                for r in range(uptr[k], uptr[k + 1]):
+                    j = ucols[r]
+                    lu[i, j] -= lik * lu[k, j]
+    return True
+
+
+@kernel
+def sparse_solve(lu, dinv, rptr, rcols, uptr, ucols, b):
+    """Solve with the factors of ``sparse_factor``, overwriting b."""
+    n = lu.shape[0]
+    for i in range(n):
+        s = b[i]
+        for q in range(rptr[i], rptr[i + 1]):
+            s -= lu[i, rcols[q]] * b[rcols[q]]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for q in range(uptr[i], uptr[i + 1]):
+            s -= lu[i, ucols[q]] * b[ucols[q]]
+        b[i] = s * dinv[i]
+
+
+@kernel
 def make_work(n):
     """
-    Scratch arrays for ``advance``: (f, jac, lu, piv, k[6], y, xnew, memory).
+    Scratch arrays for ``advance``.
 
-    ``memory[0]`` keeps the error norm of the last accepted step for the PI controller.
+    (f, jac, lu, piv, k[6], y, xnew, sparse, memory): ``sparse`` holds the nonzero
+    pattern seen so far and its complement mask, the row scales (as the bits of
+    doubles), the pivot reciprocals and the pointers and index lists of ``symbolic``
+    (rows: L by columns, U by rows, L by rows; the first n + 1 columns the pointers);
+    ``memory`` the controller's state across calls (M_ERR, M_H, M_REJECTED), reset with
+    ``reset_memory``.
     """
-    memory = np.empty(1)
-    memory[0] = 1.0
-    return (np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n, np.int64),
-            np.empty((6, n)), np.empty(n), np.empty(n), memory)
+    memory = np.empty(N_MEMORY)
+    reset_memory(memory)
+    pat = np.zeros((n, n), np.int8)
+    outmask = np.empty((n, n), np.int64)
+    outmask[:, :] = ABS_BITS
+    index = np.zeros((3, n + 1 + n * n), np.int64)   # pointers, then lists
+    ptr, lists = index[:, :n + 1], index[:, n + 1:]
+    symbolic(pat, ptr[0], lists[0], ptr[1], lists[1], ptr[2], lists[2])
+    sparse = (pat, outmask, np.zeros(n, np.int64), np.zeros(n), index)
+    return (np.empty(n), np.zeros((n, n)), np.empty((n, n)), np.empty(n, np.int64),
+            np.empty((6, n)), np.empty(n), np.empty(n), sparse, memory)
+
+
+@kernel
+def reset_memory(memory):
+    """Forget the step-size history (a restart from rest)."""
+    memory[M_ERR] = 1.0
+    memory[M_H] = 0.0
+    memory[M_REJECTED] = 0.0
+
+
+@kernel
+def _build_g(jac, jbits, inv, lu, pat, outmask, rowbits):
+    """
+    G = I / (h gamma) - J into ``lu``; returns True if J has a nonzero outside ``pat``.
+
+    Works on the bit patterns of J (``jbits``, an int64 view of ``jac``) so that the
+    loops have no branches: ``outmask`` is all ones but the sign bit outside the
+    pattern, a nonzero (or NaN) entry there leaves bits in the OR; ``rowbits`` receives
+    each row's largest |J| as the bits of a double (for non-negative doubles the integer
+    order is the numeric order, and a NaN compares above infinity).  A growth adds the
+    new entries to ``pat`` and clears their mask.
+    """
+    n = jac.shape[0]
+    acc = np.int64(0)
+    for i in range(n):
+        m = np.int64(0)
+        for j in range(n):
+            b = jbits[i, j]
+            acc |= b & outmask[i, j]
+            a = b & ABS_BITS
+            m = a if a > m else m
+            lu[i, j] = -jac[i, j]
+        lu[i, i] += inv
+        rowbits[i] = m
+    if acc == 0:
+        return False
+    for i in range(n):
+        for j in range(n):
+            if jbits[i, j] & outmask[i, j] != 0:
+                pat[i, j] = 1
+                outmask[i, j] = 0
+    return True
 
 
 @kernel
@@ -179,7 +350,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         Step proposal for the next call [s].
 
     """
-    f, jac, lu, piv, k, y, xnew, memory = work
+    f, jac, _, _, k, y, xnew, _, memory = work
     n = x.shape[0]
     h = min(h, hmax)
     need_jac = True
@@ -198,47 +369,47 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             stats[ST_JAC] += 1
             need_jac = False
         inv = 1.0 / (hs * GAMMA)
-        for i in range(n):
-            for j in range(n):
-                lu[i, j] = -jac[i, j]
-            lu[i, i] += inv
-        if not lu_factor(lu, piv):
-            h = 0.25 * hs
-            stats[ST_REJECTS] += 1
-            continue
+        how = factor_g(work, inv)
+        if how != SPARSE:
+            stats[ST_DENSE] += 1
+            if how == SINGULAR:
+                h = 0.25 * hs
+                stats[ST_REJECTS] += 1
+                memory[M_REJECTED] = 1.0
+                continue
         ih = 1.0 / hs
         # stage 1
         for i in range(n):
             k[0, i] = f[i]
-        lu_solve(lu, piv, k[0])
+        solve_g(work, how, k[0])
         # stage 2
         for i in range(n):
             y[i] = x[i] + A21 * k[0, i]
         rhs_jac(y, u, prm, k[1], jac, False)
         for i in range(n):
             k[1, i] += C21 * ih * k[0, i]
-        lu_solve(lu, piv, k[1])
+        solve_g(work, how, k[1])
         # stage 3
         for i in range(n):
             y[i] = x[i] + A31 * k[0, i] + A32 * k[1, i]
         rhs_jac(y, u, prm, k[2], jac, False)
         for i in range(n):
             k[2, i] += ih * (C31 * k[0, i] + C32 * k[1, i])
-        lu_solve(lu, piv, k[2])
+        solve_g(work, how, k[2])
         # stage 4
         for i in range(n):
             y[i] = x[i] + A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i]
         rhs_jac(y, u, prm, k[3], jac, False)
         for i in range(n):
             k[3, i] += ih * (C41 * k[0, i] + C42 * k[1, i] + C43 * k[2, i])
-        lu_solve(lu, piv, k[3])
+        solve_g(work, how, k[3])
         # stage 5
         for i in range(n):
             y[i] = x[i] + A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i]
         rhs_jac(y, u, prm, k[4], jac, False)
         for i in range(n):
             k[4, i] += ih * (C51 * k[0, i] + C52 * k[1, i] + C53 * k[2, i] + C54 * k[3, i])
-        lu_solve(lu, piv, k[4])
+        solve_g(work, how, k[4])
         # stage 6 (stiffly accurate: y6 = y5 + k5)
         for i in range(n):
             y[i] = y[i] + k[4, i]
@@ -246,7 +417,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         for i in range(n):
             k[5, i] += ih * (C61 * k[0, i] + C62 * k[1, i] + C63 * k[2, i] + C64 * k[3, i]
                              + C65 * k[4, i])
-        lu_solve(lu, piv, k[5])
+        solve_g(work, how, k[5])
         stats[ST_RHS] += 5
         err = 0.0
         finite = True
@@ -261,17 +432,25 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         if not finite or not math.isfinite(err):
             h = 0.1 * hs
             stats[ST_REJECTS] += 1
+            memory[M_REJECTED] = 1.0
             continue
         if err <= 1.0:
             for i in range(n):
                 x[i] = xnew[i]
             t = t + hs if not last else t_end
             stats[ST_STEPS] += 1
-            # PI step-size control (Gustafsson): fewer rejections than the I controller
             err = max(err, 1e-10)
-            fac = 0.9 * err ** -PI_ALPHA * memory[0] ** PI_BETA
-            memory[0] = max(err, 1e-4)
-            hnew = hs * min(6.0, max(0.2, fac))
+            fac = min(FAC_MAX, max(FAC_MIN, SAFETY * err ** -0.25))
+            if memory[M_H] > 0.0:
+                # predictive controller (Gustafsson), as RODAS: h / h_prev (e_prev / e^2)^1/4
+                gus = SAFETY * (hs / memory[M_H]) * (memory[M_ERR] / (err * err)) ** 0.25
+                fac = min(fac, max(FAC_MIN, gus))
+            if memory[M_REJECTED] > 0.0:
+                fac = min(fac, 1.0)
+            memory[M_H] = hs
+            memory[M_ERR] = max(err, 1e-2)
+            memory[M_REJECTED] = 0.0
+            hnew = hs * fac
             if last:
                 # keep the natural step for the next span, not the clipped one
                 h = min(max(hnew, h), hmax)
@@ -280,6 +459,41 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             need_jac = True
         else:
             # x is unchanged: f and the Jacobian at x stay valid for the retry
-            h = hs * max(0.2, 0.9 * err ** -0.25)
+            h = hs * max(FAC_MIN, SAFETY * err ** -0.25)
             stats[ST_REJECTS] += 1
+            memory[M_REJECTED] = 1.0
     return OK, h
+
+
+@kernel
+def factor_g(work, shift):
+    """
+    Factor G = shift I - J, J in ``work``'s jac: SPARSE, DENSE (the fallback) or SINGULAR.
+
+    The sparse LU first (growing the pattern if J has new nonzeros); on a tiny pivot the
+    dense LU with partial pivoting.  ``solve_g`` then solves with the factors.
+    """
+    jac, lu, piv, sparse = work[1], work[2], work[3], work[7]
+    pat, outmask, rowbits, dinv, index = sparse
+    m = jac.shape[0] + 1
+    jbits = jac.view(np.int64)
+    if _build_g(jac, jbits, shift, lu, pat, outmask, rowbits):
+        symbolic(pat, index[0, :m], index[0, m:], index[1, :m], index[1, m:], index[2, :m],
+                 index[2, m:])
+    if sparse_factor(lu, rowbits.view(np.float64), shift, dinv, index[0, :m], index[0, m:],
+                     index[1, :m], index[1, m:]):
+        return SPARSE
+    _build_g(jac, jbits, shift, lu, pat, outmask, rowbits)
+    return DENSE if lu_factor(lu, piv) else SINGULAR
+
+
+@kernel
+def solve_g(work, how, b):
+    """Solve G x = b in place with the factors ``factor_g`` left (``how``: its result)."""
+    lu, piv, sparse = work[2], work[3], work[7]
+    if how == DENSE:
+        lu_solve(lu, piv, b)
+        return
+    dinv, index = sparse[3], sparse[4]
+    m = lu.shape[0] + 1
+    sparse_solve(lu, dinv, index[2, :m], index[2, m:], index[1, :m], index[1, m:], b)

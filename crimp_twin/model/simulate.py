@@ -262,7 +262,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         cutoff_time_s=est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0 else float('nan'),
         trigger_time_s=est[E.TRIGGER_T] if est[E.TRIGGER_T] >= 0 else float('nan'),
         stats={'steps': int(stats[0]), 'rejected': int(stats[1]), 'rhs': int(stats[2]),
-               'jacobians': int(stats[3]), 'status': int(status)},
+               'jacobians': int(stats[3]), 'dense_lu': int(stats[4]), 'status': int(status)},
         wall_time_s=wall)
 
 

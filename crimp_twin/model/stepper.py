@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from . import driver, electronics
-from .integrator import make_work, N_STATS
+from .integrator import make_work, N_STATS, reset_memory
 from .params import pack, ToolParams
 from .rhs import outputs_into
 from .simulate import check_status, initial_electronics, initial_state, tolerances
@@ -86,7 +86,7 @@ class Stepper:
             self.est[E.SAMPLE] = self._k
         self._k = int(self.est[E.SAMPLE])
         self.h = 1e-6
-        self._work[-1][0] = 1.0
+        reset_memory(self._work[-1])
         self._u[:] = 0.0
         self._u[U.VOLTAGE] = self._voltage
 

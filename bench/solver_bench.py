@@ -1,0 +1,333 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
+
+* ``profile``: the as-is crimp's step statistics (steps and attempts per pump
+  revolution, rejected share, dense-LU fallbacks), the cost of one right-hand side, one
+  right-hand side with the Jacobian, one factorisation and one solve (sparse as the steps
+  use them, dense for comparison), the share of a step each takes, and the cost of
+  recording outputs at 1 kHz;
+* ``accuracy``: crimp time and energy of the default tolerances against the
+  tight-tolerance reference (rtol = atol scale = 1e-9);
+* ``solvers``: the twin (compiled Rodas4), scipy's LSODA and CVODE (BDF, dense linear
+  solver, the Jacobian from the twin's compiled ``rhs_jac``; scikit-sundae) on the same
+  segments, the first second and the whole crimp with the motor on (to the cutoff
+  sample), with the twin's tolerances and largest step.  The peers call the compiled
+  kernels through Python callbacks, which they cannot avoid; the counts of right-hand
+  sides, Jacobians and steps are reported beside the times for that reason.
+
+Times are CPU seconds of the measuring thread (``time.thread_time``: on a shared machine
+wall time also counts the other processes) and wall seconds.  Prints JSON.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from crimp_twin.config import load_tool  # noqa: E402
+from crimp_twin.model import integrator  # noqa: E402
+from crimp_twin.model.crimp import run_crimp  # noqa: E402
+from crimp_twin.model.params import pack  # noqa: E402
+from crimp_twin.model.rhs import rhs_jac  # noqa: E402
+from crimp_twin.model.simulate import (  # noqa: E402
+    initial_state, InputSchedule, simulate, tolerances)
+from crimp_twin.model.states import N_STATES, P, S  # noqa: E402
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+CONNECTOR = '750mcm_cu_splice'
+TIGHT = 1e-9
+
+
+@numba.njit(cache=True)
+def _loop_rhs(x, u, prm, f, jac, n, want_jac):
+    acc = 0.0
+    for i in range(n):
+        x[S.THETA_M] += 1e-7
+        rhs_jac(x, u, prm, f, jac, want_jac)
+        acc += f[S.P_PUMP]
+    return acc
+
+
+@numba.njit(cache=True)
+def _loop_sparse(work, n, solves):
+    b = np.empty(work[1].shape[0])
+    acc = 0.0
+    how = integrator.factor_g(work, 1e4)
+    for i in range(n):
+        if solves == 0:
+            how = integrator.factor_g(work, 1e4 * (1.0 + 1e-6 * i))
+            acc += work[2][3, 3]
+        else:
+            b[:] = 1.0 + 1e-6 * i
+            integrator.solve_g(work, how, b)
+            acc += b[3]
+    return acc
+
+
+@numba.njit(cache=True)
+def _loop_dense(jac, n, solves):
+    m = jac.shape[0]
+    lu = np.empty((m, m))
+    piv = np.empty(m, np.int64)
+    b = np.empty(m)
+    acc = 0.0
+    for i in range(n):
+        if solves == 0 or i == 0:
+            shift = 1e4 * (1.0 + 1e-6 * i)
+            for r in range(m):
+                for c in range(m):
+                    lu[r, c] = -jac[r, c]
+                lu[r, r] += shift
+            integrator.lu_factor(lu, piv)
+            acc += lu[3, 3]
+        if solves != 0:
+            b[:] = 1.0 + 1e-6 * i
+            integrator.lu_solve(lu, piv, b)
+            acc += b[3]
+    return acc
+
+
+def _best_us(fn, n, repeat=5):
+    """Smallest CPU time of ``fn(n)`` over ``repeat`` runs, per iteration [us]."""
+    fn(10)
+    best = math.inf
+    for _ in range(repeat):
+        start = time.thread_time()
+        fn(n)
+        best = min(best, time.thread_time() - start)
+    return best / n * 1e6
+
+
+def _timed(fn):
+    w0 = time.perf_counter()
+    c0 = time.thread_time()
+    out = fn()
+    return out, time.thread_time() - c0, time.perf_counter() - w0
+
+
+def profile(tool):
+    """Step statistics of the as-is crimp and the cost of each part of a step."""
+    prm = pack(tool, CONNECTOR)
+    summary, res = run_crimp(tool, CONNECTOR)
+    st = res.stats
+    revs = res.final_state[S.THETA_M] / prm[P.R_GT] / (2.0 * math.pi)
+    attempts = st['steps'] + st['rejected']
+    # a state in the high-pressure phase, pump and cylinder loaded
+    k = int(np.searchsorted(res.t, 0.8 * summary.crimp_time_s))
+    x = res.x[k].copy()
+    u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0])
+    f = np.empty(N_STATES)
+    jac = np.empty((N_STATES, N_STATES))
+    rhs_jac(x, u, prm, f, jac, True)
+    work = integrator.make_work(N_STATES)
+    work[1][:, :] = jac
+    n = 100000
+    cost = {
+        'rhs_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, False), n),
+        'rhs_and_jacobian_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, True), n),
+        'sparse_factor_us': _best_us(lambda m: _loop_sparse(work, m, 0), n),
+        'sparse_solve_us': _best_us(lambda m: _loop_sparse(work, m, 1), n),
+        'dense_factor_us': _best_us(lambda m: _loop_dense(jac, m, 0), n),
+        'dense_solve_us': _best_us(lambda m: _loop_dense(jac, m, 1), n),
+    }
+    # one attempt: a Jacobian with its rhs, five more rhs, one factorisation, six solves
+    rhs_part = cost['rhs_and_jacobian_us'] + 5 * cost['rhs_us']
+    lin_part = cost['sparse_factor_us'] + 6 * cost['sparse_solve_us']
+    dense_lin = cost['dense_factor_us'] + 6 * cost['dense_solve_us']
+    sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
+    t_end = res.t_end
+    simulate(tool, CONNECTOR, sched, 0.01)
+    _, cpu_1khz, _ = _timed(lambda: simulate(tool, CONNECTOR, sched, t_end))
+    _, cpu_sparse, _ = _timed(lambda: simulate(tool, CONNECTOR, sched, t_end,
+                                               output_period_s=0.1))
+    return {
+        'sim_s': float(t_end), 'steps': st['steps'], 'rejected': st['rejected'],
+        'attempts': attempts, 'rejected_share': st['rejected'] / attempts,
+        'rhs_evaluations': st['rhs'], 'jacobians': st['jacobians'],
+        'dense_lu_fallbacks': st['dense_lu'], 'pump_revolutions': float(revs),
+        'steps_per_revolution': st['steps'] / revs,
+        'attempts_per_revolution': attempts / revs,
+        'samples': int(round(t_end / prm[P.T_SAMPLE])),
+        'cost_us': cost,
+        'attempt_us_estimate': rhs_part + lin_part,
+        'share_of_attempt': {'rhs_and_jacobian': rhs_part / (rhs_part + lin_part),
+                             'factor_and_solves': lin_part / (rhs_part + lin_part)},
+        'dense_factor_and_solves_us': dense_lin,
+        'sparse_factor_and_solves_us': lin_part,
+        'output_1khz_cpu_s': cpu_1khz, 'output_10hz_cpu_s': cpu_sparse,
+        'output_sampling_share': max(0.0, 1.0 - cpu_sparse / cpu_1khz),
+    }
+
+
+def accuracy(tool):
+    """Crimp time and energy at the default tolerances against rtol = atol = 1e-9."""
+    default, res = run_crimp(tool, CONNECTOR)
+    tight, tres = run_crimp(tool, CONNECTOR, rtol=TIGHT, atol_scale=TIGHT)
+    return {
+        'reference_rtol': TIGHT, 'reference_steps': tres.stats['steps'],
+        'crimp_time_s': default.crimp_time_s, 'reference_crimp_time_s': tight.crimp_time_s,
+        'energy_j': default.energy_j, 'reference_energy_j': tight.energy_j,
+        'crimp_time_rel_error': abs(default.crimp_time_s / tight.crimp_time_s - 1.0),
+        'energy_rel_error': abs(default.energy_j / tight.energy_j - 1.0),
+        'steps': res.stats['steps'],
+    }
+
+
+def _twin(tool, seg, rtol=None):
+    sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
+    simulate(tool, CONNECTOR, sched, 0.01)
+    res, cpu, wall = _timed(lambda: simulate(tool, CONNECTOR, sched, seg, rtol=rtol,
+                                             atol_scale=rtol))
+    st = res.stats
+    return {'cpu_s': cpu, 'wall_s': wall, 'steps': st['steps'],
+            'rhs_evaluations': st['rhs'], 'jacobians': st['jacobians'],
+            'energy_j': float(res.final_state[S.ENERGY]), 'success': True}
+
+
+def _callbacks(tool):
+    prm = pack(tool, CONNECTOR)
+    u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0])
+    scratch_j = np.empty((N_STATES, N_STATES))
+    scratch_f = np.empty(N_STATES)
+    count = {'rhs': 0, 'jac': 0}
+
+    def fun(x, out):
+        count['rhs'] += 1
+        rhs_jac(np.ascontiguousarray(x), u, prm, out, scratch_j, False)
+
+    def jacobian(x, out):
+        count['jac'] += 1
+        rhs_jac(np.ascontiguousarray(x), u, prm, scratch_f, out, True)
+
+    return fun, jacobian, count
+
+
+def _lsoda(tool, seg):
+    from scipy.integrate import solve_ivp
+    rtol, atol = tolerances(tool)
+    fun, jacobian, count = _callbacks(tool)
+    f = np.empty(N_STATES)
+    jac = np.empty((N_STATES, N_STATES))
+
+    def rhs(_t, x):
+        fun(x, f)
+        return f.copy()
+
+    def jfun(_t, x):
+        jacobian(x, jac)
+        return jac.copy()
+
+    sol, cpu, wall = _timed(lambda: solve_ivp(
+        rhs, (0.0, seg), initial_state(tool), method='LSODA', jac=jfun, rtol=rtol,
+        atol=atol, max_step=tool.solver.max_step_s))
+    return {'cpu_s': cpu, 'wall_s': wall, 'steps': int(sol.t.size - 1),
+            'rhs_evaluations': count['rhs'], 'jacobians': count['jac'],
+            'energy_j': float(sol.y[S.ENERGY, -1]), 'success': bool(sol.success)}
+
+
+def _cvode(tool, seg):
+    import sksundae
+    rtol, atol = tolerances(tool)
+    fun, jacobian, count = _callbacks(tool)
+    solver = sksundae.cvode.CVODE(
+        lambda _t, x, xdot: fun(x, xdot), method='BDF', rtol=rtol, atol=atol,
+        jacfn=lambda _t, x, _xdot, jj: jacobian(x, jj), linsolver='dense',
+        max_step=tool.solver.max_step_s, max_num_steps=100000)
+
+    def run():
+        solver.init_step(0.0, initial_state(tool))
+        steps = 0
+        while True:
+            r = solver.step(seg, method='onestep', tstop=seg)
+            steps += 1
+            if not r.success:
+                return r, steps
+            if float(np.ravel(r.t)[-1]) >= seg:
+                return r, steps
+
+    (r, steps), cpu, wall = _timed(run)
+    return {'cpu_s': cpu, 'wall_s': wall, 'steps': steps, 'rhs_evaluations': count['rhs'],
+            'jacobians': count['jac'], 'energy_j': float(np.ravel(r.y)[S.ENERGY]),
+            'success': bool(r.success), 'library': 'scikit-sundae %s (SUNDIALS CVODE)'
+            % getattr(sksundae, '__version__', '?')}
+
+
+def solvers(tool):
+    """Run the twin, LSODA and CVODE on the first second and the whole motor-on crimp."""
+    summary, _ = run_crimp(tool, CONNECTOR)
+    # the motor runs until the cutoff sample: integrate to the sample before it
+    t_cut = math.floor(summary.crimp_time_s * 1000.0 + 1e-6) / 1000.0 - 1e-3
+    try:
+        import sksundae  # noqa: F401
+        cvode_missing = None
+    except ImportError as exc:
+        cvode_missing = ('CVODE skipped: scikit-sundae is not installed (%s); '
+                         'pip install -r requirements-bench.txt' % exc)
+    out = {'tolerances': "the twin's: rtol %g, atol scale %g, largest step %g s"
+           % (tool.solver.rtol, tool.solver.atol_scale, tool.solver.max_step_s)}
+    if cvode_missing:
+        out['cvode_skipped'] = cvode_missing
+    for name, seg in (('segment_1s', 1.0), ('full_crimp', t_cut)):
+        row = {'segment_s': seg}
+        row['reference_energy_j'] = _twin(tool, seg, rtol=TIGHT)['energy_j']
+        peers = [('twin_rodas4', _twin), ('lsoda_compiled_rhs', _lsoda)]
+        if not cvode_missing:
+            peers.append(('cvode_bdf_compiled_rhs', _cvode))
+        for label, fn in peers:
+            r = fn(tool, seg)
+            r['real_time_factor_cpu'] = seg / r['cpu_s']
+            r['energy_rel_error'] = abs(r['energy_j'] / row['reference_energy_j'] - 1.0)
+            row[label] = r
+            print('  %-10s %-24s cpu %7.2f s  steps %7d  rhs %8d  jac %6d  E %.4f J '
+                  '(%.1e)' % (name, label, r['cpu_s'], r['steps'], r['rhs_evaluations'],
+                              r['jacobians'], r['energy_j'], r['energy_rel_error']),
+                  file=sys.stderr, flush=True)
+        twin = row['twin_rodas4']
+        for label in ('lsoda_compiled_rhs', 'cvode_bdf_compiled_rhs'):
+            if label in row:
+                row[label + '_cpu_over_twin'] = row[label]['cpu_s'] / twin['cpu_s']
+                row[label + '_rhs_over_twin'] = (row[label]['rhs_evaluations']
+                                                 / twin['rhs_evaluations'])
+        out[name] = row
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    ap.add_argument('--only', choices=('profile', 'accuracy', 'solvers'), action='append',
+                    help='run only these parts (default: all)')
+    args = ap.parse_args(argv)
+    tool = load_tool()
+    parts = args.only or ['profile', 'accuracy', 'solvers']
+    res = {}
+    for name in parts:
+        res[{'profile': 'integrator_profile', 'accuracy': 'crimp_accuracy',
+             'solvers': 'solvers'}[name]] = globals()[name](tool)
+    res['basis'] = ('bench/solver_bench.py; CPU s of the measuring thread (time.thread_time) '
+                    'and wall s')
+    print(json.dumps(res, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
