@@ -46,8 +46,43 @@ sys.path.insert(0, ROOT)
 from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
 
 
+MATRIX = [(rate, executor, load) for rate in (100.0, 1000.0) for executor in ('single', 'events')
+          for load in (0, 1)]
+MATRIX_KEYS = ('cpu_per_tick_us', 'cpu_percent_of_a_core', 'ticks_per_s',
+               'late_tick_percent_max', 'missed_periods', 'lag_max_ms', 'energy_error_percent',
+               'crimp_time_error_percent')
+
+
+def run_matrix(out=None):
+    """
+    Run this bench at 100 Hz and 1 kHz, both executors, with and without a busy process.
+
+    Each case in a fresh subprocess; returns {case: figures} with the keys of MATRIX_KEYS.
+    """
+    res = {}
+    for rate, executor, load in MATRIX:
+        case = '%d_hz_%s_load%d' % (rate, executor, load)
+        proc = subprocess.run([sys.executable, os.path.abspath(__file__), '--rate', repr(rate),
+                               '--executor', executor, '--load', str(load)],
+                              capture_output=True, text=True, timeout=600)
+        if proc.returncode != 0:
+            res[case] = {'error': proc.stderr.strip().splitlines()[-1:]}
+        else:
+            report = json.loads(proc.stdout)
+            res[case] = {k: report[k] for k in MATRIX_KEYS}
+        print('%-24s %s' % (case, json.dumps(res[case])), file=sys.stderr, flush=True)
+    if out:
+        with open(out, 'w', encoding='utf-8') as fh:
+            json.dump(res, fh, indent=2)
+            fh.write('\n')
+    return res
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--matrix', action='store_true',
+                        help='run 100 Hz and 1 kHz, both executors, with and without one busy '
+                        'process (one subprocess each) and print their figures as JSON')
     parser.add_argument('--crimps', type=int, default=1)
     parser.add_argument('--load', type=int, nargs='?', const=-1, default=0, metavar='N',
                         help='busy-loop processes alongside (no N: cores - 1)')
@@ -86,6 +121,10 @@ def cpu_seconds(pid):
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     env = ros_env(args)
+    if args.matrix:
+        os.environ.update(env)  # the cases inherit localhost discovery and the domain
+        print(json.dumps(run_matrix(args.out), indent=2))
+        return 0
     sys.path.insert(0, ROOT)
 
     import rclpy  # after ros_env: never without localhost discovery and a domain
@@ -182,6 +221,7 @@ def main(argv=None):
                                    - int(before.get('missed_periods', 0))),
                 'ticks_per_s': ticks / (wall1 - wall0),
                 'cpu_percent_of_a_core': 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+                'cpu_per_tick_us': 1e6 * (cpu1 - cpu0) / ticks if ticks else None,
                 'crimp_time_s': float(after['last_crimp_time_s']),
                 'energy_j': float(after['last_crimp_energy_j']),
                 'operator_time_s': wall, 'operator_energy_j': e1 - e0})
@@ -217,6 +257,8 @@ def main(argv=None):
         'lag_max_ms': max(r['lag_max_ms'] for r in results),
         'cpu_percent_of_a_core': (sum(r['cpu_percent_of_a_core'] for r in results)
                                   / len(results)),
+        'cpu_per_tick_us': sum(r['cpu_per_tick_us'] for r in results) / len(results),
+        'ticks_per_s': sum(r['ticks_per_s'] for r in results) / len(results),
         'missed_periods': sum(r['missed_periods'] for r in results),
         'lag_mean_ms': sum(r['lag_mean_ms'] for r in results) / len(results),
         'offline': {'crimp_time_s': summary.crimp_time_s, 'energy_j': summary.energy_j},

@@ -18,6 +18,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import BatteryState, FluidPressure, JointState
 from std_msgs.msg import Float64, String
 
+from .. import streams
+
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
@@ -70,44 +72,27 @@ def float64(value):
     return Float64(data=float(value))
 
 
-class Reused:
+def stream_messages(out, stamp, frame_id, *, atmospheric_pa, sensor_variance, battery):
     """
-    The stream messages of a tick, made once and refilled: the node's 1 kHz path.
+    Return the nine stream messages of stepper outputs ``out`` as message objects.
 
-    Building seven messages per tick (with their headers and stamps) cost about as much
-    as publishing them; here every stamped message shares one ``builtin_interfaces/Time``
-    (set once per tick with ``stamp``), and a fill sets only the numbers.  rclpy
-    serialises a message when it is published, so refilling it afterwards is safe.
+    In ``serialized.SerializedStreams.TOPICS`` order; the object form of what the node
+    publishes each tick (it publishes the same content pre-serialised).
     """
-
-    def __init__(self, frame_id, variance=0.0):
-        self.time = FluidPressure().header.stamp  # the shared stamp
-        self._variance = float(variance)
-        self.frame_id = frame_id
-
-    def stamp(self, ns):
-        """Set the shared stamp to the clock time ``ns`` [ns]."""
-        self.time.sec, self.time.nanosec = divmod(int(ns), 10**9)
-
-    def fluid_pressure(self, variance=0.0):
-        """Return a FluidPressure on the shared stamp, to refill with ``fill_pressure``."""
-        msg = FluidPressure()
-        msg.header.stamp = self.time
-        msg.header.frame_id = self.frame_id
-        msg.variance = float(variance)
-        return msg
-
-    def joint_state(self, name):
-        """Return a one-joint JointState on the shared stamp, to refill with ``fill_joint``."""
-        return joint_state(self.time, self.frame_id, name, 0.0, 0.0, 0.0)
-
-
-def fill_joint(msg, position, velocity, effort):
-    """Set the one joint of a ``Reused.joint_state`` message in place."""
-    msg.position[0] = position
-    msg.velocity[0] = velocity
-    msg.effort[0] = effort
-    return msg
+    atm = atmospheric_pa
+    return [
+        fluid_pressure(stamp, frame_id, out['pump_pressure_pa'], atm),
+        fluid_pressure(stamp, frame_id, out['cylinder_pressure_pa'], atm),
+        fluid_pressure(stamp, frame_id, out['sensor_pa'], atm, sensor_variance),
+        joint_state(stamp, frame_id, 'ram', out['ram_position_m'], out['ram_velocity_m_s'],
+                    out['ram_force_n']),
+        joint_state(stamp, frame_id, 'motor', out['motor_angle_rad'],
+                    out['motor_speed_rad_s'], out['motor_torque_nm']),
+        float64(out['motor_current_a']),
+        float64(out['energy_j']),
+        battery_state(stamp, frame_id, streams.battery_fields(out, battery)),
+        joint_states(stamp, frame_id, streams.joint_fields(out)),
+    ]
 
 
 def string(value):

@@ -13,9 +13,10 @@
 # limitations under the License.
 
 """
-The node's output streams and tool state: publishers, reused messages, publishing.
+The node's output streams and tool state: publishers, pre-serialized messages, publishing.
 
-A mixin of ``SimNode``: the message conversions live in ``convert``.
+A mixin of ``SimNode``: the message conversions live in ``convert``, the streams' CDR
+buffers in ``serialized``.
 """
 
 import time
@@ -25,7 +26,7 @@ from std_msgs.msg import Float64
 
 from . import convert
 from .interface import STREAM_QOS
-from .. import streams
+from .serialized import SerializedStreams
 
 
 class PublishingMixin:
@@ -45,6 +46,10 @@ class PublishingMixin:
         self._pub_energy = pub(Float64, 'energy', stream)
         self._pub_battery = pub(convert.BatteryState, 'battery', stream)
         self._pub_joints = pub(convert.JointState, 'joint_states', stream)
+        # in SerializedStreams.TOPICS order
+        self._stream_publish = [p.publish for p in (
+            self._pub_pump, self._pub_cyl, self._pub_sensor, self._pub_ram, self._pub_motor,
+            self._pub_current, self._pub_energy, self._pub_battery, self._pub_joints)]
         # tool_state and /diagnostics exist from the start of loading (loading.py)
 
     def _publisher(self, msg_type, topic, qos):
@@ -53,43 +58,15 @@ class PublishingMixin:
         return publisher
 
     def _make_stream_messages(self):
-        reuse = self._reuse = convert.Reused(self.frame_id)
-        self._msg_pump = reuse.fluid_pressure()
-        self._msg_cyl = reuse.fluid_pressure()
-        self._msg_sensor = reuse.fluid_pressure(self._sensor_variance)
-        self._msg_ram = reuse.joint_state('ram')
-        self._msg_motor = reuse.joint_state('motor')
-        self._msg_current = convert.Float64()
-        self._msg_energy = convert.Float64()
+        self._serialized = SerializedStreams(
+            self.frame_id, atmospheric_pa=self._atm_pa, sensor_variance=self._sensor_variance,
+            battery=self.tool.battery)
 
     def _publish_streams(self, out):
-        # the 1 kHz path: messages made once (convert.Reused), one stamp for all
-        self._reuse.stamp(self.model_clock.clock_ns(out['t']))
-        atm = self._atm_pa
-        m = self._msg_pump
-        m.fluid_pressure = out['pump_pressure_pa'] + atm
-        self._pub_pump.publish(m)
-        m = self._msg_cyl
-        m.fluid_pressure = out['cylinder_pressure_pa'] + atm
-        self._pub_cyl.publish(m)
-        m = self._msg_sensor
-        m.fluid_pressure = out['sensor_pa'] + atm
-        self._pub_sensor.publish(m)
-        self._pub_ram.publish(convert.fill_joint(
-            self._msg_ram, out['ram_position_m'], out['ram_velocity_m_s'], out['ram_force_n']))
-        self._pub_motor.publish(convert.fill_joint(
-            self._msg_motor, out['motor_angle_rad'], out['motor_speed_rad_s'],
-            out['motor_torque_nm']))
-        m = self._msg_current
-        m.data = out['motor_current_a']
-        self._pub_current.publish(m)
-        m = self._msg_energy
-        m.data = out['energy_j']
-        self._pub_energy.publish(m)
-        stamp, frame = self._reuse.time, self.frame_id
-        self._pub_battery.publish(convert.battery_state(
-            stamp, frame, streams.battery_fields(out, self.tool.battery)))
-        self._pub_joints.publish(convert.joint_states(stamp, frame, streams.joint_fields(out)))
+        # the 1 kHz path: CDR buffers made once and patched (serialized.py), one stamp
+        stamp_ns = self.model_clock.clock_ns(out['t'])
+        for publish, data in zip(self._stream_publish, self._serialized.fill(out, stamp_ns)):
+            publish(data)
 
     def _log_limited(self, throttle, text):
         held = throttle.allow(time.monotonic())

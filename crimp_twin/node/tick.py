@@ -33,7 +33,10 @@ class TickMixin:
     """Step the model on the timer; note crimps and faults; reset on request."""
 
     def _on_tick(self, info: TimerInfo = None):
+        # one read of the node's clock per tick (issue 22: two were a good part of a
+        # tick); the lag below adds the steady time the tick took, under the system clock
         clock_ns = self.get_clock().now().nanoseconds
+        steady0_ns = time.monotonic_ns()
         if clock_ns <= 0:
             return  # use_sim_time and no /clock yet
         steady_ns = self._steady_now_ns()
@@ -51,6 +54,8 @@ class TickMixin:
             # first tick, clock source switched or the clock jumped: carry on from here
             self.model_clock.restart(clock_ns, self.stepper.t, self._effective_rtf())
             self._anchor_stale = False
+            # /clock does not move within a callback of this executor: no steady time then
+            self._tick_on_sim_time = self._sim_time()
             lateness_s = 0.0
         elif info is not None:
             lateness_s = max(0.0, (clock_ns - info.expected_call_time.nanoseconds) * 1e-9)
@@ -88,7 +93,10 @@ class TickMixin:
             self.stepper.skip_to(target)
         reached = self.stepper.t > target - ts - 1e-9
         # the lag: how far the model's time trails the clock once the tick has stepped
-        lag = self.model_clock.model_time(self.get_clock().now().nanoseconds) - self.stepper.t
+        now_ns = clock_ns
+        if not self._tick_on_sim_time:
+            now_ns += time.monotonic_ns() - steady0_ns
+        lag = self.model_clock.model_time(now_ns) - self.stepper.t
         self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
                           reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
                           skipped_s=skipped)

@@ -1,0 +1,181 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The stream messages of a tick as pre-serialized CDR buffers, patched in place.
+
+Publishing a message object makes rclpy read every field through Python and convert it
+to C before the middleware serialises it; at 1 kHz that (and building the BatteryState
+and the two-joint JointState) was most of a tick (issue 22).  Here each stream's message
+is built once with today's converters (``convert``), serialised by rclpy, and the byte
+offsets of the numbers that change (stamp, pressures, joints, current, energy, battery
+figures) are found by serialising marker values; a tick packs the new numbers into
+those offsets and publishes the bytes (rclpy's ``Publisher.publish`` takes serialised
+messages as well as objects).  Topics, types and QoS are the publishers' own, unchanged;
+the bytes deserialise to the messages the object path published (test_serialized).
+"""
+
+import math
+import struct
+
+from rclpy.serialization import serialize_message
+
+from . import convert
+from .. import streams
+
+# Marker values whose encodings occur once in a serialised template; the stamp markers
+# fit int32 seconds and uint32 nanoseconds below 1e9.
+_SEC_MARK = 0x1D2C3B4A
+_NSEC_MARK = 0x0ABCDEF1
+
+
+def _double_marks(n):
+    """Return n distinct doubles of unusual bit patterns (no accidental match)."""
+    return [struct.unpack('<d', struct.pack('<Q', 0x3FF1D2C3B4A59687 + 7919 * k))[0]
+            for k in range(n)]
+
+
+def _float_marks(n):
+    """Return n distinct float32 values of unusual bit patterns, as Python floats."""
+    return [struct.unpack('<f', struct.pack('<I', 0x3F9D2C3B + 7919 * k))[0]
+            for k in range(n)]
+
+
+def _offset(buf, packed, what):
+    at = buf.find(packed)
+    if at < 0 or buf.find(packed, at + 1) >= 0:
+        raise RuntimeError('serialized streams: cannot place %s in its CDR template' % what)
+    return at
+
+
+class _Template:
+    """One stream's serialised message and the offsets of its changing numbers."""
+
+    def __init__(self, msg, fields, stamped=True):
+        """
+        Serialise ``msg`` (holding markers) and locate them.
+
+        ``fields`` is a list of (name, struct format, marker) in the order ``fill`` takes
+        the values.
+        """
+        self.buf = bytearray(serialize_message(msg))
+        self.stamp_at = -1
+        if stamped:
+            self.stamp_at = _offset(self.buf, struct.pack('<iI', _SEC_MARK, _NSEC_MARK),
+                                    'the stamp')
+        self.packers = []
+        for name, fmt, mark in fields:
+            at = _offset(self.buf, struct.pack('<' + fmt, mark), name)
+            self.packers.append((struct.Struct('<' + fmt).pack_into, at))
+
+
+class SerializedStreams:
+    """
+    The nine stream messages of a tick as CDR bytes, in ``TOPICS`` order.
+
+    ``fill(out, stamp_ns)`` returns the serialised messages for stepper outputs ``out``
+    stamped ``stamp_ns`` (clock ns): the same content as the object path of ``convert``
+    (gauge pressures as absolute Pa, BatteryState from ``streams.battery_fields``, the
+    two-joint JointState from ``streams.joint_fields``).
+    """
+
+    TOPICS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor', 'ram', 'motor',
+              'motor_current', 'energy', 'battery', 'joint_states')
+
+    def __init__(self, frame_id, *, atmospheric_pa, sensor_variance, battery):
+        """Build the templates for ``frame_id`` and the pack ``battery`` (parameters)."""
+        self._atm = float(atmospheric_pa)
+        self._battery = battery
+        stamp = convert.FluidPressure().header.stamp
+        stamp.sec, stamp.nanosec = _SEC_MARK, _NSEC_MARK
+        d = _double_marks(8)
+        pressure = [_Template(convert.fluid_pressure(stamp, frame_id, d[0], 0.0, v),
+                              [('fluid_pressure', 'd', d[0])])
+                    for v in (0.0, 0.0, sensor_variance)]
+        joints = [_Template(convert.joint_state(stamp, frame_id, name, d[0], d[1], d[2]),
+                            [('position', 'd', d[0]), ('velocity', 'd', d[1]),
+                             ('effort', 'd', d[2])])
+                  for name in ('ram', 'motor')]
+        scalars = [_Template(convert.float64(d[0]), [('data', 'd', d[0])], stamped=False)
+                   for _ in range(2)]
+        f = _float_marks(4)
+        fields = streams.battery_fields(
+            {'voltage_v': 0.0, 'motor_current_a': 1.0, 'energy_j': 0.0}, battery)
+        fields.update(voltage=f[0], current=f[1], charge=f[2], percentage=f[3],
+                      power_supply_status=0xA5)
+        batt = _Template(convert.battery_state(stamp, frame_id, fields),
+                         [('voltage', 'f', f[0]), ('current', 'f', f[1]),
+                          ('charge', 'f', f[2]), ('percentage', 'f', f[3])])
+        # the status byte follows the float32 fields; find it after the last of them
+        status_from = batt.packers[-1][1] + 4
+        at = batt.buf.find(b'\xa5', status_from)
+        if at < 0 or batt.buf.find(b'\xa5', at + 1) >= 0:
+            raise RuntimeError('serialized streams: cannot place power_supply_status')
+        self._status_at = at
+        names = list(streams.JOINTS)
+        both = _Template(convert.joint_states(stamp, frame_id, (names, d[0:2], d[2:4], d[4:6])),
+                         [('position[0]', 'd', d[0]), ('position[1]', 'd', d[1]),
+                          ('velocity[0]', 'd', d[2]), ('velocity[1]', 'd', d[3]),
+                          ('effort[0]', 'd', d[4]), ('effort[1]', 'd', d[5])])
+        self._templates = pressure + joints + scalars + [batt, both]
+        self._stamped = [t for t in self._templates if t.stamp_at >= 0]
+        self._pack_stamp = struct.Struct('<iI').pack_into
+        self._volts = battery.nominal_voltage_v
+        self._capacity_ah = battery.pack_energy_j / battery.nominal_voltage_v / 3600.0
+
+    def fill(self, out, stamp_ns):
+        """Return the nine serialised messages (bytes) for outputs ``out`` at ``stamp_ns``."""
+        sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+        pack_stamp = self._pack_stamp
+        for t in self._stamped:
+            pack_stamp(t.buf, t.stamp_at, sec, nsec)
+        atm = self._atm
+        tp = self._templates
+        values = (
+            (out['pump_pressure_pa'] + atm,),
+            (out['cylinder_pressure_pa'] + atm,),
+            (out['sensor_pa'] + atm,),
+            (out['ram_position_m'], out['ram_velocity_m_s'], out['ram_force_n']),
+            (out['motor_angle_rad'], out['motor_speed_rad_s'], out['motor_torque_nm']),
+            (out['motor_current_a'],),
+            (out['energy_j'],),
+            self._battery_values(out),
+            (out['ram_position_m'], out['motor_angle_rad'], out['ram_velocity_m_s'],
+             out['motor_speed_rad_s'], out['ram_force_n'], out['motor_torque_nm']),
+        )
+        result = []
+        for t, vals in zip(tp, values):
+            buf = t.buf
+            for (pack, at), v in zip(t.packers, vals):
+                pack(buf, at, v)
+            result.append(bytes(buf))
+        return result
+
+    def _battery_values(self, out):
+        # streams.battery_fields, the numbers that change (as float32, as rclpy stores them)
+        current = out['motor_current_a']
+        charge = max(self._capacity_ah - out['energy_j'] / self._volts / 3600.0, 0.0)
+        buf = self._templates[7].buf
+        buf[self._status_at] = (streams.POWER_SUPPLY_STATUS_DISCHARGING if current > 0.0
+                                else streams.POWER_SUPPLY_STATUS_NOT_CHARGING)
+        return (_f32(out['voltage_v']), _f32(-current), _f32(charge),
+                _f32(charge / self._capacity_ah))
+
+
+def _f32(value):
+    """Return a double for a float32 field, inf beyond its range (as a C cast gives)."""
+    v = float(value)
+    if math.isfinite(v) and abs(v) > 3.4028234663852886e38:
+        return math.copysign(math.inf, v)
+    return v
