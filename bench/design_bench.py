@@ -60,14 +60,17 @@ def _doc():
     return doc
 
 
-def grid_run(model, jobs):
+def grid_run(model, jobs, path='dask'):
     from crimp_twin.sweep import grid, run_sweep
     doc, designs = _doc(), grid(GRID)
+    notes = []
     start = time.perf_counter()
-    rows = run_sweep(doc, CONNECTOR, designs, jobs=jobs, model=model)
+    rows = run_sweep(doc, CONNECTOR, designs, jobs=jobs, model=model, path=path,
+                     note=notes.append)
     wall = time.perf_counter() - start
     compute = sum(r['wall_time_s'] for r in rows if r['wall_time_s'] == r['wall_time_s'])
-    return {'model': model, 'jobs': jobs, 'designs': len(rows), 'wall_s': wall,
+    return {'model': model, 'jobs': jobs, 'path': path, 'execution': ' '.join(notes),
+            'designs': len(rows), 'wall_s': wall,
             'designs_per_s': len(rows) / wall, 'compute_s': compute,
             'completed': sum(1 for r in rows if r.get('completed')),
             'failed': sum(1 for r in rows if r.get('error'))}, rows
@@ -81,10 +84,13 @@ def cluster_startup_s(jobs=2):
     return up, time.perf_counter() - start
 
 
-def run():
+def run_reduced():
+    """The reduced-model figures: one design, the grid in one process, on dask, and auto."""
     res = {'reduced_model': reduced_real_time_factor()}
     red, _ = grid_run('reduced', 1)
     red_dask, _ = grid_run('reduced', 2)
+    # what `sweep --model reduced --jobs 2` does: it chooses the faster path itself
+    res['grid_reduced_auto'], _ = grid_run('reduced', 2, path='auto')
     up, up_down = cluster_startup_s(2)
     overhead = (red_dask['wall_s'] - up_down) * 2 - red_dask['compute_s']
     res['grid_reduced'] = red
@@ -94,6 +100,11 @@ def run():
                    'basis': 'reduced 1000-design grid on 2 local workers: (wall - cluster '
                             'start/stop) x 2 workers - sum of the computing times of the designs, '
                             'per design'}
+    return res
+
+
+def run():
+    res = run_reduced()
     full, _ = grid_run('full', 2)
     res['grid_full'] = full
     res['grid'] = GRID
@@ -110,7 +121,10 @@ def report(res):
            r['real_time_factor_best'], r['real_time_factor_median'])]
     for key, label in (('grid_reduced', 'reduced, 1 process'),
                        ('grid_reduced_dask', 'reduced, 2 dask workers'),
+                       ('grid_reduced_auto', 'reduced, --jobs 2 (the sweep chooses)'),
                        ('grid_full', 'full, 2 dask workers')):
+        if key not in res:
+            continue
         g = res[key]
         lines.append('1000-design grid, %s: %.1f s wall (%.1f designs/s), %d completed, '
                      '%d failed' % (label, g['wall_s'], g['designs_per_s'], g['completed'],
@@ -122,8 +136,13 @@ def report(res):
     return '\n'.join(lines)
 
 
-def main():
-    res = run()
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(description='design-exploration benchmark')
+    ap.add_argument('--reduced-only', action='store_true',
+                    help='only the reduced-model figures (skip the 1000-design full grid)')
+    args = ap.parse_args(argv)
+    res = run_reduced() if args.reduced_only else run()
     print(report(res))
     print(json.dumps(res, indent=2))
     return 0

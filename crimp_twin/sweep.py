@@ -251,8 +251,29 @@ def local_cluster(jobs):
                         worker_dashboard_address=None, silence_logs=logging.ERROR)
 
 
+# What a local dask cluster costs before it returns its first result [s]: starting the
+# scheduler and workers (about 2.6 s on the 2-core bench machine, bench/design_bench.py)
+# and each worker loading the compiled kernels.  A sweep whose remaining designs would
+# take less than this (and their share on the workers) stays in this process.
+LOCAL_CLUSTER_COST_S = 5.0
+# Designs run in this process to time one before choosing.
+PROBE_DESIGNS = 5
+PATHS = ('auto', 'dask', 'process')
+
+
+def choose_path(per_design_s, remaining, jobs):
+    """
+    Return 'process' or 'dask' for ``remaining`` designs of ``per_design_s`` each.
+
+    The designs take remaining x per_design_s in this process, and about
+    LOCAL_CLUSTER_COST_S + that / jobs on a local cluster of ``jobs`` workers.
+    """
+    serial = per_design_s * remaining
+    return 'dask' if LOCAL_CLUSTER_COST_S + serial / jobs < serial else 'process'
+
+
 def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=None,
-              model='full'):
+              model='full', path='auto', note=None):
     """
     Run every design (a list of {'name', 'overrides'}) on ``connector``.
 
@@ -277,6 +298,13 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
         scheduler with pickles: it can run code on this machine.
     model : str
         'full' or 'reduced' (see ``run_design``).
+    path : str
+        Where the designs of a local sweep (``jobs`` > 1, no ``scheduler``) run:
+        'auto' times the first designs here and starts a local cluster only when the
+        rest would finish sooner on it (``choose_path``: a 1000-design reduced-model
+        grid, ~5 ms a design, stays in this process); 'dask' or 'process' force one.
+    note : callable, optional
+        Receives one line saying where the designs ran and why.
 
     Returns
     -------
@@ -289,16 +317,50 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
         raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
     if not jobs and scheduler is None and not have_dask():
         jobs = 1  # the default without the optional dask extra: run here
+    if path not in PATHS:
+        raise ParamError('path must be one of %s, got %r' % ('/'.join(PATHS), path))
     jobs = jobs or os.cpu_count() or 1
     rows = [None] * len(designs)
-    if scheduler is None and (jobs == 1 or len(designs) <= 1):
-        for i, design in enumerate(designs):
-            rows[i] = run_design(doc, connector, design, model)
+    note = note or (lambda line: None)
+    first = 0
+    if scheduler is None and (jobs == 1 or len(designs) <= 1 or path == 'process'):
+        where = 'process'
+        note('%d designs in this process (%s)' % (
+            len(designs), 'path process' if path == 'process' else 'one job'))
+    elif scheduler is None and path == 'auto':
+        if not have_dask():  # asked for workers: say at once that there are none
+            raise _no_dask(scheduler, jobs)
+        first = min(PROBE_DESIGNS, len(designs))
+        times = []
+        for i in range(first):
+            start = time.perf_counter()
+            rows[i] = run_design(doc, connector, designs[i], model)
+            times.append(time.perf_counter() - start)
             if progress:
                 _progress(i + 1, len(designs), progress)
+        per = sorted(times)[len(times) // 2]  # the median: the first also loads kernels
+        where = choose_path(per, len(designs) - first, jobs)
+        note('%d designs %s: %.1f ms a design, %d left: %.1f s in this process against '
+             'about %.0f s + %.1f s on %d local dask workers'
+             % (len(designs), 'in this process' if where == 'process' else 'on dask',
+                1e3 * per, len(designs) - first, per * (len(designs) - first),
+                LOCAL_CLUSTER_COST_S, per * (len(designs) - first) / jobs, jobs))
     else:
-        _run_dask(doc, connector, designs, rows, jobs=jobs, progress=progress,
-                  scheduler=scheduler, model=model)
+        where = 'dask'
+        note('%d designs on dask (%s)' % (len(designs), 'scheduler %s' % scheduler
+                                          if scheduler else 'path dask'))
+    if where == 'process':
+        for i in range(first, len(designs)):
+            rows[i] = run_design(doc, connector, designs[i], model)
+            if progress:
+                _progress(i + 1, len(designs), progress)
+    elif first < len(designs):
+        rest = designs[first:]
+        rest_rows = [None] * len(rest)
+        _run_dask(doc, connector, rest, rest_rows, jobs=jobs, progress=progress,
+                  scheduler=scheduler, model=model, done_before=first,
+                  total=len(designs))
+        rows[first:] = rest_rows
     if progress:
         progress.write('\n')
     return rows
@@ -322,19 +384,24 @@ def batch_size(model, n_designs, slots):
     return max(1, min(50, n_designs // (4 * slots)))
 
 
+def _no_dask(scheduler, jobs):
+    return ParamError('%s needs dask, which is not installed: pip install crimp_twin[dask] '
+                      '(or run in this process with --jobs 1)'
+                      % ('--scheduler' if scheduler else '--jobs %d' % jobs))
+
+
 def have_dask():
     """Return True if dask's distributed scheduler (the extra crimp_twin[dask]) imports."""
     return importlib.util.find_spec('distributed') is not None
 
 
-def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model):
+def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model,
+              done_before=0, total=None):
     """Fill ``rows`` by running the designs as dask futures (local or remote cluster)."""
     try:
         from distributed import as_completed, Client
     except ImportError:
-        raise ParamError('%s needs dask, which is not installed: pip install crimp_twin[dask] '
-                         '(or run in this process with --jobs 1)'
-                         % ('--scheduler' if scheduler else '--jobs %d' % jobs)) from None
+        raise _no_dask(scheduler, jobs) from None
     if scheduler is None:
         cluster = local_cluster(min(jobs, len(designs)))
         client = Client(cluster)
@@ -352,7 +419,8 @@ def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model
             fut = client.submit(run_designs, shared, connector, [designs[i] for i in idx],
                                 model, pure=False)
             futures[fut] = idx
-        done = 0
+        done = done_before
+        total = len(designs) + done_before if total is None else total
         for fut in as_completed(futures):
             idx = futures[fut]
             try:
@@ -363,7 +431,7 @@ def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model
                     rows[i] = _failed_row(designs[i], '%s: %s' % (type(exc).__name__, exc))
             done += len(idx)
             if progress:
-                _progress(done, len(designs), progress)
+                _progress(done, total, progress)
     finally:
         client.close()
         if cluster is not None:

@@ -19,7 +19,8 @@ import math
 
 from crimp_twin.cli import sweep as sweep_cli
 from crimp_twin.config import default_params_file, read_yaml
-from crimp_twin.sweep import grid, local_cluster, run_sweep
+from crimp_twin.model.params import ParamError
+from crimp_twin.sweep import choose_path, grid, local_cluster, run_sweep
 import pytest
 
 CONNECTOR = '750mcm_cu_splice'
@@ -40,7 +41,7 @@ def _strip(rows):
 def test_local_cluster_matches_the_serial_run_bit_for_bit_and_isolates_failures():
     doc, designs = _doc(), grid(GRID)
     serial = run_sweep(doc, CONNECTOR, designs, jobs=1)
-    dask = run_sweep(doc, CONNECTOR, designs, jobs=2)
+    dask = run_sweep(doc, CONNECTOR, designs, jobs=2, path='dask')
     assert _strip(dask) == _strip(serial)  # == on floats: bit for bit
     failed = [r for r in dask if r['error']]
     assert len(failed) == 3 and all('gear.efficiency' in r['error'] for r in failed)
@@ -91,6 +92,26 @@ def test_reduced_model_batches_on_the_cluster_give_the_serial_rows():
     doc = _doc()
     designs = grid(['gear.ratio=9,10,11,12,13,14,15,16,17,18', 'pump.eccentric_m=0.0025,0.0027'])
     serial = run_sweep(doc, CONNECTOR, designs, jobs=1, model='reduced')
-    dask = run_sweep(doc, CONNECTOR, designs, jobs=2, model='reduced')
+    dask = run_sweep(doc, CONNECTOR, designs, jobs=2, model='reduced', path='dask')
     assert _strip(dask) == _strip(serial)
     assert [r['name'] for r in dask] == [d['name'] for d in designs]
+
+
+def test_a_short_local_sweep_stays_in_this_process_and_says_why():
+    """path='auto': a few ms of designs do not pay for a cluster; the rows are the same."""
+    doc = _doc()
+    designs = grid(['gear.ratio=9,10,11,12,13,14,15,16'])
+    notes = []
+    auto = run_sweep(doc, CONNECTOR, designs, jobs=2, model='reduced', note=notes.append)
+    serial = run_sweep(doc, CONNECTOR, designs, jobs=1, model='reduced')
+    assert _strip(auto) == _strip(serial)
+    assert len(notes) == 1 and 'in this process' in notes[0] and 'dask workers' in notes[0]
+
+
+def test_the_path_choice_weighs_the_cluster_start_against_the_work():
+    assert choose_path(0.005, 1000, 2) == 'process'          # 5 s of reduced designs
+    assert choose_path(0.3, 1000, 2) == 'dask'               # 300 s of full crimps
+    assert choose_path(0.3, 10, 2) == 'process'
+    assert choose_path(0.3, 1000, 1) == 'process'            # one worker never pays off
+    with pytest.raises(ParamError, match='path must be one of'):
+        run_sweep(_doc(), CONNECTOR, grid(['gear.ratio=9']), path='cloud')

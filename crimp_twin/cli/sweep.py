@@ -94,11 +94,16 @@ def _body(args):
     for option, path in (('--json', args.json), ('--csv', args.csv), ('--plot', args.plot)):
         check_output(path, option)
     start = time.perf_counter()
+    execution = []
     rows = run_sweep(doc, connector, designs, jobs=args.jobs, scheduler=args.scheduler,
-                     model=args.model, progress=sys.stderr if sys.stderr.isatty() else None)
+                     model=args.model, progress=sys.stderr if sys.stderr.isatty() else None,
+                     note=execution.append)
     wall = time.perf_counter() - start
+    if not args.quiet:
+        for line in execution:
+            print('sweep: ' + line, file=sys.stderr)
     result = {'connector': connector, 'model': args.model, 'reading': args.reading,
-              'wall_time_s': wall,
+              'wall_time_s': wall, 'execution': ' '.join(execution),
               'designs': rows,
               'energy_decreasing': monotonic_decrease(rows, 'energy_j'),
               'time_decreasing': monotonic_decrease(rows, 'crimp_time_s'),
