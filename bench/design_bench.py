@@ -85,7 +85,7 @@ def cluster_startup_s(jobs=2):
 
 
 def run_reduced():
-    """The reduced-model figures: one design, the grid in one process, on dask, and auto."""
+    """Return the reduced-model figures: one design, the grid here, on dask and auto."""
     res = {'reduced_model': reduced_real_time_factor()}
     red, _ = grid_run('reduced', 1)
     red_dask, _ = grid_run('reduced', 2)

@@ -200,7 +200,9 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         return super().destroy_node()
 
     def _steady_now_ns(self):
-        return self._steady.now().nanoseconds
+        # the steady clock's reading without an rclpy Time per call (a tick reads it at
+        # 1 kHz): rcl's steady time and time.monotonic_ns are both CLOCK_MONOTONIC
+        return time.monotonic_ns()
 
 
 @contextlib.contextmanager

@@ -36,7 +36,6 @@ class TickMixin:
         # one read of the node's clock per tick (issue 22: two were a good part of a
         # tick); the lag below adds the steady time the tick took, under the system clock
         clock_ns = self.get_clock().now().nanoseconds
-        steady0_ns = time.monotonic_ns()
         if clock_ns <= 0:
             return  # use_sim_time and no /clock yet
         steady_ns = self._steady_now_ns()
@@ -95,7 +94,7 @@ class TickMixin:
         # the lag: how far the model's time trails the clock once the tick has stepped
         now_ns = clock_ns
         if not self._tick_on_sim_time:
-            now_ns += time.monotonic_ns() - steady0_ns
+            now_ns += self._steady_now_ns() - steady_ns
         lag = self.model_clock.model_time(now_ns) - self.stepper.t
         self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
                           reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
