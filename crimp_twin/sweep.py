@@ -261,15 +261,28 @@ PROBE_DESIGNS = 5
 PATHS = ('auto', 'dask', 'process')
 
 
-def choose_path(per_design_s, remaining, jobs):
+def idle_cores():
+    """Return the cores not busy with other work: cores - (1-minute load - this process)."""
+    cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return float(cores)
+    return min(float(cores), max(1.0, cores - max(load - 1.0, 0.0)))
+
+
+def choose_path(per_design_s, remaining, jobs, idle=None):
     """
     Return 'process' or 'dask' for ``remaining`` designs of ``per_design_s`` each.
 
     The designs take remaining x per_design_s in this process, and about
-    LOCAL_CLUSTER_COST_S + that / jobs on a local cluster of ``jobs`` workers.
+    LOCAL_CLUSTER_COST_S + that / w on a local cluster, where w is ``jobs`` workers but
+    at most the ``idle`` cores (default ``idle_cores()``): on a busy machine extra worker
+    processes only share the same cores.
     """
     serial = per_design_s * remaining
-    return 'dask' if LOCAL_CLUSTER_COST_S + serial / jobs < serial else 'process'
+    workers = min(float(jobs), idle_cores() if idle is None else float(idle))
+    return 'dask' if LOCAL_CLUSTER_COST_S + serial / workers < serial else 'process'
 
 
 def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=None,
@@ -339,12 +352,14 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
             if progress:
                 _progress(i + 1, len(designs), progress)
         per = sorted(times)[len(times) // 2]  # the median: the first also loads kernels
-        where = choose_path(per, len(designs) - first, jobs)
+        idle = idle_cores()
+        workers = min(float(jobs), idle)
+        where = choose_path(per, len(designs) - first, jobs, idle)
         note('%d designs %s: %.1f ms a design, %d left: %.1f s in this process against '
-             'about %.0f s + %.1f s on %d local dask workers'
+             'about %.0f s + %.1f s on %d local dask workers (%.1f idle cores)'
              % (len(designs), 'in this process' if where == 'process' else 'on dask',
                 1e3 * per, len(designs) - first, per * (len(designs) - first),
-                LOCAL_CLUSTER_COST_S, per * (len(designs) - first) / jobs, jobs))
+                LOCAL_CLUSTER_COST_S, per * (len(designs) - first) / workers, jobs, idle))
     else:
         where = 'dask'
         note('%d designs on dask (%s)' % (len(designs), 'scheduler %s' % scheduler

@@ -109,9 +109,10 @@ def test_a_short_local_sweep_stays_in_this_process_and_says_why():
 
 
 def test_the_path_choice_weighs_the_cluster_start_against_the_work():
-    assert choose_path(0.005, 1000, 2) == 'process'          # 5 s of reduced designs
-    assert choose_path(0.3, 1000, 2) == 'dask'               # 300 s of full crimps
-    assert choose_path(0.3, 10, 2) == 'process'
-    assert choose_path(0.3, 1000, 1) == 'process'            # one worker never pays off
+    assert choose_path(0.005, 1000, 2, idle=2) == 'process'  # 5 s of reduced designs
+    assert choose_path(0.3, 1000, 2, idle=2) == 'dask'       # 300 s of full crimps
+    assert choose_path(0.3, 10, 2, idle=2) == 'process'
+    assert choose_path(0.3, 1000, 1, idle=2) == 'process'    # one worker never pays off
+    assert choose_path(0.3, 1000, 2, idle=1) == 'process'    # the other core is busy
     with pytest.raises(ParamError, match='path must be one of'):
         run_sweep(_doc(), CONNECTOR, grid(['gear.ratio=9']), path='cloud')
