@@ -60,7 +60,8 @@ def one_line(err):
     return lines[0]
 
 
-# runs a crimp_twin command and reports its own peak RSS (not that of earlier children)
+# runs a crimp_twin command and reports its own peak RSS: VmHWM of its memory map (Linux),
+# not ru_maxrss, which keeps the high-water mark of the forked test process across exec
 _MEASURED = (
     'import resource, runpy, sys\n'
     'sys.argv = ["crimp_twin"] + sys.argv[1:]\n'
@@ -69,7 +70,12 @@ _MEASURED = (
     '    runpy.run_module("crimp_twin", run_name="__main__")\n'
     'except SystemExit as exc:\n'
     '    code = exc.code\n'
-    'sys.stderr.write("MAXRSS_KB %d\\n" % resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n'
+    'try:\n'
+    '    with open("/proc/self/status") as fh:\n'
+    '        kb = [int(l.split()[1]) for l in fh if l.startswith("VmHWM:")][0]\n'
+    'except (OSError, IndexError):\n'
+    '    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n'
+    'sys.stderr.write("MAXRSS_KB %d\\n" % kb)\n'
     'sys.exit(code)\n')
 
 
