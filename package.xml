@@ -21,6 +21,8 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- the ~/crimp action and the stamped streams (crimp_twin_interfaces/, in this repo) -->
+  <exec_depend>crimp_twin_interfaces</exec_depend>
   <!-- launch/sim.launch.py -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -61,6 +61,7 @@ ROS_EXECUTABLES = [
     'calibrate = crimp_twin.cli.calibrate:main',
     'compile = crimp_twin.cli.compile:main',
     'monitor = crimp_twin.cli.monitor:main',
+    'layout = crimp_twin.cli.layout:main',
 ]
 if {'install', 'develop'} & set(sys.argv[1:]):
     CONSOLE_SCRIPTS += ROS_EXECUTABLES

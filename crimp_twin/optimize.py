@@ -192,7 +192,7 @@ def _assess(doc, design, row, ref, budget, limits, time_slack=0.0):
 
 def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=None,
              max_extra_length_mm=PAPER_EXTRA_LENGTH_MM, max_extra_mass_kg=PAPER_EXTRA_MASS_KG,
-             margin=0.01, progress=None):
+             margin=0.01, progress=None, scheduler=None):
     """
     Screen a grid with the reduced model, confirm its front with the full model.
 
@@ -221,6 +221,10 @@ def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=N
         does not drop a design of the true front.
     progress : file, optional
         Progress bar stream for the confirmations.
+    scheduler : str, optional
+        Address of a running dask scheduler (``tcp://host:8786``): the full-model
+        confirmations run on that cluster (``run_sweep``: its connection and refusals),
+        ``jobs`` is then ignored; the reduced-model screening stays in this process.
 
     Returns
     -------
@@ -265,7 +269,8 @@ def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=N
             candidates.append(row)
     by_name = {d['name']: d for d in screen}
     confirm = [as_is, paper] + [by_name[r['name']] for r in candidates]
-    full = run_sweep(doc, connector, confirm, jobs=jobs, model='full', progress=progress)
+    full = run_sweep(doc, connector, confirm, jobs=jobs, model='full', progress=progress,
+                     scheduler=scheduler)
     ref_full = dict(full[0], motor_torque_nm=motor_torque_nm(base))
     _assess(doc, as_is, full[0], ref_full, budget, limits)
     _assess(doc, paper, full[1], ref_full, budget, limits)

@@ -16,6 +16,13 @@
 Start the crimper twin, and optionally the scripted operator, under one namespace.
 
     ros2 launch crimp_twin sim.launch.py namespace:=tool1 publish_rate_hz:=200 operator:=true
+    ros2 launch crimp_twin sim.launch.py namespace:=t1 robot_state_publisher:=true
+
+With ``robot_state_publisher:=true`` the URDF of the tool, its frames under the node's
+frame_id (``crimp_twin.layouts.urdf``: tool body FRAME, links FRAME/ram_link and
+FRAME/motor_link), goes to robot_state_publisher in the same namespace, which publishes
+NAMESPACE/robot_description and /tf from the node's joint_states; where robot_state_publisher
+is not installed the launch says so and starts the twin alone.
 
 An argument left empty leaves the value of the ROS parameter file (``params_file``,
 default: the installed config/sim.yaml) in force.
@@ -23,9 +30,9 @@ default: the installed config/sim.yaml) in force.
 
 import os
 
-from ament_index_python.packages import get_package_share_directory
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, LogInfo, OpaqueFunction
 from launch_ros.actions import Node
 
 PACKAGE = 'crimp_twin'
@@ -39,6 +46,8 @@ ARGUMENTS = (
     ('managed', 'false', 'start the lifecycle node sim_managed (unconfigured) instead of sim'),
     ('operator', 'false', 'also start the scripted operator'),
     ('crimps', '1', 'crimps the operator makes'),
+    ('robot_state_publisher', 'false',
+     'also start robot_state_publisher with the URDF of this namespace (where installed)'),
 )
 
 
@@ -60,11 +69,31 @@ def _nodes(context):
     nodes = [Node(package=PACKAGE, executable='sim_managed' if _true(arg['managed']) else 'sim',
                   name='crimp_twin', namespace=arg['namespace'], output='screen',
                   parameters=[arg['params_file'], overrides])]
+    if _true(arg['robot_state_publisher']):
+        nodes.append(_robot_state_publisher(arg))
     if _true(arg['operator']):
         nodes.append(Node(package=PACKAGE, executable='operator', namespace=arg['namespace'],
                           output='screen', arguments=['--crimps', arg['crimps']],
                           parameters=[{'use_sim_time': overrides['use_sim_time']}]))
     return nodes
+
+
+def _robot_state_publisher(arg):
+    """Return robot_state_publisher with the tool's URDF for this namespace, or a message."""
+    try:
+        get_package_share_directory('robot_state_publisher')
+    except PackageNotFoundError:
+        return LogInfo(msg='robot_state_publisher:=true, but robot_state_publisher is not '
+                           'installed (apt install ros-$ROS_DISTRO-robot-state-publisher): '
+                           'not started; the twin runs without /tf')
+    from crimp_twin import layouts
+    from crimp_twin.config import load_tool
+    tool = load_tool(arg['tool_params_file'] or None)
+    frame = layouts.frame_for(arg['namespace'])
+    return Node(package='robot_state_publisher', executable='robot_state_publisher',
+                namespace=arg['namespace'], output='screen',
+                parameters=[{'robot_description': layouts.urdf(tool, frame),
+                             'use_sim_time': _true(arg['use_sim_time'])}])
 
 
 def generate_launch_description():

@@ -54,7 +54,6 @@ def parse_args(argv):
                         help='colcon install prefix to run the installed executables from')
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--crimps', type=int, default=1)
-    parser.add_argument('--retract-s', type=float, default=2.5)
     parser.add_argument('--timeout', type=float, default=90.0,
                         help='operator timeout, s (the first start may compile the model)')
     parser.add_argument('--ros-args', dest='ros_args', nargs=argparse.REMAINDER, default=[],
@@ -102,8 +101,7 @@ def main(argv=None):
     sim = subprocess.Popen(command(args, env, 'sim') + ros_args, env=env, cwd=ROOT)
     try:
         op = subprocess.run(command(args, env, 'operator')
-                            + ['--crimps', str(args.crimps), '--retract-s', str(args.retract_s),
-                               '--timeout', str(args.timeout)],
+                            + ['--crimps', str(args.crimps), '--timeout', str(args.timeout)],
                             env=env, cwd=ROOT, stdout=subprocess.PIPE, text=True)
     finally:
         if sim.poll() is None:

@@ -100,32 +100,80 @@ def context():
     rclpy.try_shutdown(context=ctx)
 
 
+INTERFACES = os.path.join(REPO_ROOT, 'crimp_twin_interfaces')
+
+
+def _site(prefix):
+    return os.path.join(prefix, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
+
+
+def _interfaces_install():
+    """
+    Return the checkout's install/ if it holds crimp_twin_interfaces as in the sources.
+
+    That is, as ``make build`` left it (the same .action and .msg files); else None: the
+    session then builds the interfaces too.
+    """
+    import filecmp
+    install = os.path.join(REPO_ROOT, 'install')
+    share = os.path.join(install, 'share', 'crimp_twin_interfaces')
+    for kind in ('action', 'msg'):
+        names = sorted(os.listdir(os.path.join(INTERFACES, kind)))
+        if not all(os.path.isfile(os.path.join(share, kind, n))
+                   and filecmp.cmp(os.path.join(INTERFACES, kind, n),
+                                   os.path.join(share, kind, n), shallow=False)
+                   for n in names):
+            return None
+    return install if os.path.isdir(os.path.join(_site(install), 'crimp_twin_interfaces')) \
+        else None
+
+
+def _prepend(env, name, *paths):
+    env[name] = os.pathsep.join(p for p in (*paths, env.get(name)) if p)
+
+
 @pytest.fixture(scope='session')
 def ros_workspace(tmp_path_factory):
-    """Build this package with colcon into a temporary workspace (once per session)."""
+    """
+    Build this package with colcon into a temporary workspace (once per session).
+
+    crimp_twin_interfaces (an ament_cmake package, a minute or two to build) comes from the
+    checkout's install/ when ``make build`` left it there up to date (the workspace's
+    ``underlay``), else it is built here too, against the ROS 2 wheels of this venv.
+    """
     import shutil
     import subprocess
     exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
     if not os.access(exe, os.X_OK):
         pytest.skip('colcon is not installed')
     ws = tmp_path_factory.mktemp('ws')
+    underlay = _interfaces_install()
+    paths = [REPO_ROOT] if underlay else [REPO_ROOT, INTERFACES]
+    env = dict(os.environ)
+    _prepend(env, 'PATH', os.path.dirname(sys.executable))
+    venv = sys.prefix if os.path.isdir(os.path.join(sys.prefix, 'share', 'ament_index')) \
+        else None
+    for name in ('AMENT_PREFIX_PATH', 'CMAKE_PREFIX_PATH'):
+        _prepend(env, name, underlay, venv)
     done = subprocess.run(
         [exe, '--log-base', str(ws / 'log'), 'build', '--merge-install',
-         '--base-paths', REPO_ROOT, '--build-base', str(ws / 'build'),
-         '--install-base', str(ws / 'install')],
-        cwd=str(ws), capture_output=True, text=True, timeout=600)
+         '--base-paths', *paths, '--build-base', str(ws / 'build'),
+         '--install-base', str(ws / 'install'),
+         '--cmake-args', '-DBUILD_TESTING=OFF', '-DPython3_EXECUTABLE=%s' % sys.executable],
+        cwd=str(ws), env=env, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout + done.stderr
+    (ws / 'underlay').write_text(underlay or '')
     return ws
 
 
 @pytest.fixture(scope='session')
 def ros_env(ros_workspace):
     """Return the environment ``source install/setup.bash`` would give, on top of this one."""
-    install = str(ros_workspace / 'install')
-    site = os.path.join(install, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
+    prefixes = [str(ros_workspace / 'install'), (ros_workspace / 'underlay').read_text()]
     env = dict(os.environ)
-    for name, value in (('AMENT_PREFIX_PATH', install), ('PYTHONPATH', site)):
-        env[name] = os.pathsep.join(p for p in (value, env.get(name)) if p)
+    _prepend(env, 'AMENT_PREFIX_PATH', *prefixes)
+    _prepend(env, 'PYTHONPATH', *(_site(p) for p in prefixes if p))
+    _prepend(env, 'LD_LIBRARY_PATH', *(os.path.join(p, 'lib') for p in prefixes if p))
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST' and env['ROS_DOMAIN_ID']
     return env
 

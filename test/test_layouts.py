@@ -18,12 +18,13 @@ import json
 import os
 import xml.etree.ElementTree as ET
 
-from crimp_twin import streams
+from crimp_twin import layouts, streams
 from crimp_twin.bag.topics import TOPICS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # every topic the node publishes (relative names, here in the root namespace)
-PUBLISHED = {t.name for t in TOPICS if t.role == 'output'} | {'/diagnostics'}
+PUBLISHED = ({t.name for t in TOPICS if t.role == 'output'}
+             | {'/diagnostics', '/motor_current_stamped', '/energy_stamped'})
 
 
 def foxglove_topics(node):
@@ -42,10 +43,10 @@ def foxglove_topics(node):
 def test_foxglove_layout_names_published_topics_and_shows_the_essentials():
     with open(os.path.join(REPO, 'layouts', 'foxglove.json'), encoding='utf-8') as fh:
         layout = json.load(fh)
-    topics = set(foxglove_topics(layout['configById']))
+    topics = {t for t in foxglove_topics(layout['configById'])
+              if not t.startswith(layouts.FOXGLOVE_SCRIPT_PREFIX)}
     assert topics <= PUBLISHED, topics - PUBLISHED
-    assert {'/pump_pressure', '/cylinder_pressure', '/ram', '/motor_current', '/energy',
-            '/tool_state'} <= topics
+    assert {'/ram', '/motor_current_stamped', '/energy_stamped', '/tool_state'} <= topics
     # every panel placed in the layout is configured, and the other way round
     placed = set()
 
@@ -63,12 +64,16 @@ def test_plotjuggler_layout_names_published_topics():
     root = ET.parse(os.path.join(REPO, 'layouts', 'plotjuggler.xml')).getroot()
     curves = [c.get('name') for c in root.iter('curve')]
     assert curves
+    maths = {s.get('name'): s.find('linked_source').text
+             for s in root.iter('snippet')}
     for curve in curves:
-        assert any(curve.startswith(topic + '/') for topic in PUBLISHED), curve
+        source = maths.get(curve, curve)  # a custom series plots its linked source
+        assert any(source.startswith(topic + '/') for topic in PUBLISHED), curve
     selected = root.find(".//plugin[@ID='ROS2 Topic Subscriber']/selected_topics")
     chosen = set(selected.get('value').split(';'))
     assert chosen <= PUBLISHED, chosen - PUBLISHED
-    assert {c for c in chosen if any(curve.startswith(c + '/') for curve in curves)}
+    # every plugin named is the ROS 2 streamer (there is no 'DataStreamer 1')
+    assert [p.get('ID') for p in root.iter('plugin')] == ['ROS2 Topic Subscriber']
     # JointState arrays are named TOPIC/JOINT/FIELD: the joint is the node's
     assert '/ram/ram/position' in curves and 'ram' in streams.JOINTS
 
@@ -83,3 +88,77 @@ def test_urdf_has_the_frame_and_the_joints_of_joint_states():
     assert streams.default_frame_id('/', 'crimp_twin') in links
     assert joints['ram'].find('parent').get('link') == 'crimp_twin'
     assert float(joints['ram'].find('limit').get('upper')) > 0.0
+
+
+def test_the_packaged_views_are_the_generated_ones_for_the_root_namespace(tool):
+    files = layouts.render(tool, '')
+    for name, folder in ((layouts.URDF, 'urdf'), (layouts.FOXGLOVE, 'layouts'),
+                         (layouts.PLOTJUGGLER, 'layouts')):
+        with open(os.path.join(REPO, folder, name), encoding='utf-8') as fh:
+            assert fh.read() == files[name], '%s/%s: run crimp-twin layout' % (folder, name)
+
+
+def test_layouts_for_a_namespace_name_its_topics_frames_and_urdf(tool, tmp_path):
+    from crimp_twin.cli import layout
+    assert layout.main(['--namespace', 't1', '--out', str(tmp_path)]) == 0
+    published = {'/t1' + name for name in PUBLISHED if name != '/diagnostics'}
+    published |= {'/diagnostics', '/t1/robot_description'}  # (robot_state_publisher's)
+    fox = json.loads((tmp_path / layouts.FOXGLOVE).read_text())
+    topics = set(foxglove_topics(fox['configById']))
+    scripts = {t for t in topics if t.startswith(layouts.FOXGLOVE_SCRIPT_PREFIX)}
+    assert topics - scripts <= published, topics - scripts - published
+    # the gauge-bar script reads the namespaced pressures and writes what the plot shows
+    source = fox['userNodes']['crimp-twin-gauge-bar']['sourceCode']
+    assert all('"/t1/%s"' % p in source for p in layouts.PRESSURES)
+    assert scripts == {'/studio_script/t1/gauge_bar'} and '/studio_script/t1/gauge_bar' in source
+    urdf_layer = fox['configById']['3D!tool']['layers']['crimp-twin-urdf']
+    assert urdf_layer['layerId'] == 'foxglove.Urdf'
+    assert urdf_layer['topic'] == '/t1/robot_description'
+    assert fox['configById']['3D!tool']['followTf'] == 't1'
+    pj = ET.parse(tmp_path / layouts.PLOTJUGGLER).getroot()
+    chosen = set(pj.find('.//selected_topics').get('value').split(';'))
+    assert chosen <= published and '/t1/ram' in chosen
+    for snippet in pj.iter('snippet'):
+        assert snippet.find('linked_source').text.split('/fluid_pressure')[0] in published
+        assert '101325' in snippet.find('function').text
+    # the frames: the node's frame_id under /t1 is the URDF's root, the links below it
+    frame = streams.default_frame_id('/t1', 'crimp_twin')
+    root = ET.parse(tmp_path / layouts.URDF).getroot()
+    links = [link.get('name') for link in root.iter('link')]
+    assert links == [frame, frame + '/ram_link', frame + '/motor_link']
+    assert layout.main(['--namespace', '9bad', '--out', str(tmp_path)]) == 2
+
+
+def test_urdf_limits_cover_what_the_node_publishes_and_every_link_has_an_inertial(tool):
+    from crimp_twin.model.stepper import Stepper
+    root = ET.parse(os.path.join(REPO, 'urdf', 'crimp_twin.urdf')).getroot()
+    for link in root.iter('link'):
+        inertial = link.find('inertial')
+        assert inertial is not None and float(inertial.find('mass').get('value')) > 0
+    limit = {j.get('name'): {k: float(v) for k, v in j.find('limit').attrib.items()}
+             for j in root.iter('joint')}
+    seen = {'ram_position_m': [], 'ram_velocity_m_s': [], 'ram_force_n': [],
+            'motor_speed_rad_s': [], 'motor_torque_nm': []}
+    # the fastest ram (no load: a free advance to the stroke end) and the hardest crimp
+    # (the sensor's full scale as the cutoff), each pressed, released and retracted
+    for connector, cutoff in (('no_load', None), ('750mcm_cu_splice',
+                                                  tool.electronics.sensor_range_pa)):
+        stepper = Stepper(tool, connector, voltage_v=tool.battery.max_voltage_v,
+                          cutoff_pressure_pa=cutoff)
+        for trigger, retract, seconds in ((True, False, 14.0), (False, True, 3.0)):
+            stepper.set_input(trigger=trigger, retract=retract)
+            end = stepper.t + seconds
+            while stepper.t < end:
+                stepper.step_until(stepper.t + 0.002)
+                out = stepper.outputs()
+                for key, values in seen.items():
+                    values.append(out[key])
+    ram, motor = limit['ram'], limit['motor']
+    assert ram['lower'] <= min(seen['ram_position_m'])
+    assert max(seen['ram_position_m']) <= ram['upper']
+    assert max(map(abs, seen['ram_velocity_m_s'])) <= ram['velocity']
+    assert max(map(abs, seen['ram_force_n'])) <= ram['effort']
+    assert max(map(abs, seen['motor_speed_rad_s'])) <= motor['velocity']
+    assert max(map(abs, seen['motor_torque_nm'])) <= motor['effort']
+    # the free advance is the one that reaches the 0.42 m/s region
+    assert max(map(abs, seen['ram_velocity_m_s'])) > 0.05

@@ -403,38 +403,6 @@ def test_integration_failure_is_a_fault_until_reset(rig):
     wait_for(lambda: probe.counts['energy'] > ticks + 3, 'streams to resume')
 
 
-def test_operator_reports_the_nodes_crimp_energy_and_refuses_a_rejected_voltage(rig, context):
-    from crimp_twin.cli import operator
-    rig.rest()
-    node = rig.node
-    op = operator.make_operator_node(context=context)
-    ex = SingleThreadedExecutor(context=context)
-    ex.add_node(op)
-    out = __import__('io').StringIO()
-    try:
-        script = operator.Script(op, ex, timeout_s=WAIT_S, retract_s=1.2, out=out)
-        results = script.run(2)
-        # each crimp's energy is the node's own figure, not a stream reading that raced
-        # the state message (issue 11: 7 of 359 crimps were under-reported by up to 54 J)
-        for (_, energy), record in zip(results, node.crimps[-2:]):
-            assert energy == pytest.approx(record.energy_j, rel=1e-5)
-        assert out.getvalue().count('crimp ') == 2
-        rejected = node.rejected_inputs
-        script = operator.Script(op, ex, timeout_s=WAIT_S, retract_s=0.1, voltage_v=25.0)
-        with pytest.raises(operator.Rejected, match='above the pack maximum 21 V'):
-            script.crimp()
-        assert node.rejected_inputs == rejected + 1
-        assert node.state == 'IDLE'  # and the trigger was never pressed
-        # leaving, the operator releases what it holds
-        op.press(op.trigger, True)
-        rig.wait_state('ADVANCING')
-        operator.release(op, ex)
-        rig.wait_state('IDLE')
-    finally:
-        ex.shutdown(timeout_sec=5.0)
-        op.destroy_node()
-
-
 def test_parameters_are_checked_when_set(rig):
     node, params = rig.node, rig.probe.params
     assert params.wait_for_services(timeout_sec=WAIT_S)

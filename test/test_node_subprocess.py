@@ -109,6 +109,7 @@ class Driver(Node):
     def __init__(self, context):
         super().__init__('crimp_driver', context=context)
         self.trigger = self.create_publisher(Bool, 'trigger', 10)
+        self.retract = self.create_publisher(Bool, 'retract', 10)
         self.states = []
         self.pressure = None
         state_qos = rclpy.qos.QoSProfile(
@@ -161,10 +162,19 @@ def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
         assert driver.peak > ATM + 29e5
         driver.trigger.publish(Bool(data=False))
         spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', WATCHDOG_S, proc)
+        # open the die (the operator's goals start from the ram at home)
+        driver.retract.publish(Bool(data=True))
+        spin_until(executor, lambda: driver.states[-1] == 'RETRACTING', 'RETRACTING',
+                   WATCHDOG_S, proc)
+        spin_until(executor, lambda: driver.pressure < ATM + 0.1e5, 'the pressure to fall',
+                   WATCHDOG_S, proc)
+        time.sleep(1.0)  # (the ram returns in well under a second of model time)
+        driver.retract.publish(Bool(data=False))
+        spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', WATCHDOG_S, proc)
 
         # the scripted operator, also as ros2 run would start it (its own waits are the
         # watchdog too: it ends on the node's answers)
-        op = subprocess.run([installed(env, 'operator'), '--crimps', '1', '--retract-s', '0.5',
+        op = subprocess.run([installed(env, 'operator'), '--crimps', '1',
                              '--timeout', '%g' % WATCHDOG_S], env=env, cwd=str(workspace),
                             capture_output=True, text=True, timeout=2 * WATCHDOG_S)
         assert op.returncode == 0, op.stdout + op.stderr

@@ -207,3 +207,51 @@ def test_ros2_lifecycle_set_drives_sim_managed_and_shutdown_closes_the_bag(
         rc = node.stop()
     assert rc == 0, node.output()
     assert 'Traceback' not in node.output()
+
+
+def _ram_position(ros2, env):
+    out = ros2_until(ros2, env, ['topic', 'echo', *NO_DAEMON, '--once', '--qos-reliability',
+                                 'reliable', '/t1/ram'], 'position:')
+    return float(out.split('position:')[1].split('\n- ')[1].split()[0])
+
+
+def test_ros2_action_send_goal_crimps_under_a_namespace_and_a_cancel_retracts(
+        ros2, env, tmp_path):
+    from crimp_twin.config import load_tool
+    from crimp_twin.model.crimp import run_crimp
+    if importlib.util.find_spec('ros2action') is None:
+        pytest.skip('the ros2 command here lacks the action verb (ros2action)')
+    launch = Started([ros2, 'launch', 'crimp_twin', 'sim.launch.py', 'namespace:=t1',
+                      'robot_state_publisher:=true'], env, str(tmp_path / 'launch.out'))
+    goal = [ros2, 'action', 'send_goal', '--feedback', '/t1/crimp_twin/crimp',
+            'crimp_twin_interfaces/action/Crimp', '{connector: 750mcm_cu_splice}']
+    try:
+        launch.wait_for('ready: ')
+        if 'robot_state_publisher is not installed' not in launch.output():
+            launch.wait_for('[robot_state_publisher')
+        done = subprocess.run(goal, env=env, capture_output=True, text=True, timeout=300)
+        out = done.stdout + done.stderr
+        assert done.returncode == 0 and 'SUCCEEDED' in out, out + launch.output()
+        assert 'state: ADVANCING' in out and 'outcome: cutoff' in out, out
+        result = out[out.index('Result:'):]
+        energy = float(result.split('energy_j:')[1].split()[0])
+        ref, _ = run_crimp(load_tool(), '750mcm_cu_splice')
+        assert energy == pytest.approx(ref.energy_j, rel=0.01)
+        # a cancelled goal (Ctrl-C of send_goal) leaves the tool retracted and IDLE
+        cancel = Started(goal, env, str(tmp_path / 'cancel.out'))
+        cancel.wait_for('state: ADVANCING')
+        cancel.wait_for('ram_position_m: 0.00')  # (pressing: feedback flows)
+        time.sleep(2.0)
+        assert cancel.stop() in (0, 1, -signal.SIGINT, 130), cancel.output()
+        assert 'cancel' in cancel.output().lower(), cancel.output()
+        ros2_until(ros2, env, ['topic', 'echo', *NO_DAEMON, '--once', '/t1/tool_state'],
+                   'IDLE', log=launch)
+        end = time.monotonic() + 60.0
+        while _ram_position(ros2, env) > 2e-4:
+            assert time.monotonic() < end, 'the ram is not home:\n' + launch.output()
+        assert 'cancelled before the cutoff' in launch.output()
+    finally:
+        rc = launch.stop()
+    out = launch.output()
+    assert rc == 0, out
+    assert 'Traceback' not in out, out

@@ -15,4 +15,4 @@
 """Command-line shells: each module has add_arguments(parser) and main(argv) -> int."""
 
 COMMANDS = ('crimp', 'sweep', 'optimize', 'rig', 'paper', 'sim', 'sim_managed', 'operator',
-            'validate', 'recover', 'calibrate', 'compile', 'monitor')
+            'validate', 'recover', 'calibrate', 'compile', 'monitor', 'layout')

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``operator``: a scripted tool operator: press, wait for the cutoff, release, retract."""
+"""``operator``: a scripted cell: one ``~/crimp`` action goal per crimp, as a robot would."""
 
 import signal
 import sys
@@ -21,22 +21,22 @@ import time
 from .common import (EXIT_FAIL, EXIT_OK, EXIT_USAGE, parse_ros_cli, positive_float,
                      positive_int, voltage)
 
-DESCRIPTION = ('Drive the crimp_twin node like an operator: press the trigger, wait for '
-               'CUTOFF, release, hold the release trigger, repeat. Prints the time of each '
-               'crimp (press to CUTOFF, on the clock of this node) and its energy (the '
-               'energy topic at CUTOFF minus at the press).')
+DESCRIPTION = ('Drive the crimp_twin node as a robot cell does: send its ~/crimp action '
+               'a goal per crimp (press, cutoff, release, retract to home) and print each '
+               "crimp's time (press to cutoff, model time) and energy, from the result.")
+SIM_NODE = 'crimp_twin'  # the sim's node name: its action is <namespace>/crimp_twin/crimp
 
 
 class OperatorTimeout(Exception):
-    """The tool did not reach the awaited state in time."""
+    """The tool did not reach the awaited state in time, or the crimp failed."""
 
 
 class Rejected(Exception):
-    """The sim refused an input the operator sent (a user error: exit status 2)."""
+    """The sim refused what the operator asked (a user error: exit status 2)."""
 
 
 class Terminated(Exception):
-    """SIGTERM: end like SIGINT, releasing the triggers first."""
+    """SIGTERM: end like SIGINT, cancelling the goal first."""
 
 
 DIAGNOSTICS_SUFFIX = ': real-time model'  # the sim's status name: '<node fqn>: real-time model'
@@ -51,56 +51,48 @@ def add_arguments(parser):
                         help='number of crimps (default: %(default)s)')
     parser.add_argument('--timeout', type=positive_float, default=60.0, metavar='S',
                         help='longest wait for the sim to appear, for news of it while it '
-                             'loads (LOADING), and for each cutoff, in seconds (default: '
+                             'loads (LOADING), and for each crimp, in seconds (default: '
                              '%(default)s)')
-    parser.add_argument('--retract-s', type=positive_float, default=2.0, metavar='S',
-                        help='how long to hold the release trigger after each crimp '
-                             '(default: %(default)s)')
     parser.add_argument('--voltage', type=voltage, default=None, metavar='V',
-                        help='publish this battery voltage before each crimp (the sim '
-                             'refuses one above its pack maximum: exit status 2)')
+                        help="the goals' battery voltage (the sim refuses one above its "
+                             'pack maximum: exit status 2)')
 
 
-def make_operator_node(context=None):
-    """Return the operator node: command publishers and state/energy subscriptions."""
+def make_operator_node(context=None, namespace=None):
+    """Return the operator node: the Crimp action client, state and diagnostics readers."""
     from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.action import ActionClient
     from rclpy.node import Node
-    from rclpy.qos import qos_profile_sensor_data
-    from std_msgs.msg import Bool, Float64, String
+    from std_msgs.msg import String
 
-    from ..node.sim_node import COMMAND_QOS, DIAGNOSTICS_QOS, STATE_QOS
+    from ..node.action import load_interfaces
+    from ..node.sim_node import DIAGNOSTICS_QOS, STATE_QOS
+
+    types = load_interfaces()
+    if types is None:
+        raise OperatorTimeout('crimp_twin_interfaces is not installed (build the workspace '
+                              'and source install/setup.bash): no Crimp action type')
 
     class OperatorNode(Node):
-        """Publishes the operator's inputs; remembers the latest state and energy."""
+        """The action client; remembers the sim's latest state and diagnostics."""
+
+        Crimp = types[0]
 
         def __init__(self):
-            super().__init__('crimp_operator', context=context)
-            self.trigger = self.create_publisher(Bool, 'trigger', COMMAND_QOS)
-            self.retract = self.create_publisher(Bool, 'retract', COMMAND_QOS)
-            self.voltage = self.create_publisher(Float64, 'battery_voltage', COMMAND_QOS)
+            super().__init__('crimp_operator', context=context, namespace=namespace)
+            self.client = ActionClient(self, self.Crimp, '%s/crimp' % SIM_NODE)
+            self.goal = None  # the handle of the goal running, if any
             self.state = None
-            self.state_ns = 0
-            self.energy = None
-            self.energy_count = 0
             self.diag = None  # the sim's latest diagnostics values, {key: text}
             self.diag_count = 0
             ns = self.get_namespace().rstrip('/')
             self._diag_prefix = ns + '/'
             self.create_subscription(String, 'tool_state', self._on_state, STATE_QOS)
-            self.create_subscription(Float64, 'energy', self._on_energy, qos_profile_sensor_data)
             self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                      DIAGNOSTICS_QOS)
 
-        def now_ns(self):
-            return self.get_clock().now().nanoseconds
-
         def _on_state(self, msg):
             self.state = msg.data
-            self.state_ns = self.now_ns()
-
-        def _on_energy(self, msg):
-            self.energy = msg.data
-            self.energy_count += 1
 
         def _on_diagnostics(self, msg):
             for status in msg.status:
@@ -112,12 +104,11 @@ def make_operator_node(context=None):
                     self.diag_count += 1
 
         def release(self):
-            """Release both triggers (best effort: before leaving, whatever the reason)."""
-            self.press(self.trigger, False)
-            self.press(self.retract, False)
-
-        def press(self, publisher, value):
-            publisher.publish(Bool(data=bool(value)))
+            """Cancel the goal running, if any: the sim releases the trigger and retracts."""
+            goal, self.goal = self.goal, None
+            if goal is not None:
+                return goal.cancel_goal_async()
+            return None
 
     return OperatorNode()
 
@@ -125,18 +116,12 @@ def make_operator_node(context=None):
 class Script:
     """The operator's script on one node, spun in the calling thread."""
 
-    def __init__(self, node, executor, *, timeout_s, retract_s, voltage_v=None, out=None):
+    def __init__(self, node, executor, *, timeout_s, voltage_v=None, out=None):
         self.node = node
         self.executor = executor
         self.timeout_s = timeout_s
-        self.retract_s = retract_s
         self.voltage_v = voltage_v
         self.out = out or sys.stdout
-
-    def spin_for(self, seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=min(0.01, max(end - time.monotonic(), 0.0)))
 
     def wait(self, what, predicate, timeout_s=None):
         """Spin until ``predicate()`` holds; OperatorTimeout after the timeout."""
@@ -150,7 +135,7 @@ class Script:
 
     def connect(self):
         """
-        Wait for the sim: its tool_state, and our publishers matched to its subscriptions.
+        Wait for the sim: its tool_state, a diagnostics report and its action server.
 
         The timeout counts first to the sim's first tool_state, then, while it says
         LOADING or INACTIVE, from its latest sign of life (state or loading diagnostics),
@@ -158,17 +143,12 @@ class Script:
         not dead.
         """
         node = self.node
-        pubs = [node.trigger, node.retract] + ([node.voltage] if self.voltage_v is not None
-                                               else [])
         self.wait('the sim (its tool_state)', lambda: node.state is not None)
-        self.wait_ready('the sim (tool_state and input subscriptions)',
-                        lambda: node.state not in NOT_READY and node.energy is not None
-                        and all(p.get_subscription_count() > 0 for p in pubs))
+        self.wait_ready('the sim (tool_state, diagnostics and the %s/crimp action)'
+                        % SIM_NODE, lambda: node.state not in NOT_READY
+                        and node.diag is not None and node.client.server_is_ready())
         if node.state == 'FAULT':
             raise OperatorTimeout('the sim is in FAULT; call its ~/reset service')
-        node.press(node.trigger, False)
-        node.press(node.retract, False)
-        self.wait('IDLE', lambda: node.state == 'IDLE')
 
     def wait_ready(self, what, predicate):
         """``wait``, with the deadline moved on by each sign of life of a loading sim."""
@@ -193,84 +173,37 @@ class Script:
                                       '(tool_state %s)' % (self.timeout_s, what, node.state))
             self.executor.spin_once(timeout_sec=0.01)
 
-    def set_voltage(self):
-        """
-        Publish ``--voltage`` and wait for the sim to report it in force.
-
-        Rejected on a rejection the sim counts (e.g. above its pack maximum): the sim's
-        tool file, not this process, holds the limit.
-        """
-        node = self.node
-        self.wait('a diagnostics report of the sim', lambda: node.diag is not None)
-        rejected = int(node.diag.get('rejected_inputs', '0'))
-        node.voltage.publish(convert_float(self.voltage_v))
-
-        def settled():
-            diag = node.diag
-            if int(diag.get('rejected_inputs', '0')) > rejected:
-                raise Rejected('the sim rejected --voltage %g: %s'
-                               % (self.voltage_v, diag.get('last_rejection', '')))
-            # (diagnostics print 6 significant digits)
-            return abs(float(diag.get('voltage_v', 'nan')) - self.voltage_v) <= (
-                1e-5 * max(abs(self.voltage_v), 1.0))
-
-        self.wait('the sim to report %g V in force' % self.voltage_v, settled)
-
     def crimp(self):
         """
-        Run one crimp; return (time_s, energy_j).
+        Run one crimp, a goal to the cutoff and back to home; return its time and energy.
 
-        The energy is the sim's own figure for the crimp (diagnostics
-        ``last_crimp_energy_j``: energy at the end of the cutoff tick minus at the press)
-        when its report arrives before the crimp's end, else the ``energy`` stream's rise:
-        the largest reading by the end of the crimp (energy never falls, and best-effort
-        readings can arrive after the reliable CUTOFF state) minus the one before the
-        press.
+        Both figures are the sim's, from the result: the time from the press to the cutoff
+        in model time, and the electrical energy over it.  A rejected goal raises Rejected
+        for a voltage the sim refuses (the reason from its diagnostics), else
+        OperatorTimeout, as does a goal that ends without the cutoff.
         """
         node = self.node
-        if self.voltage_v is not None:
-            self.set_voltage()
-        count = node.energy_count
-        self.wait('an energy reading', lambda: node.energy_count > count)
-        e_press = node.energy
-        crimps_before = self._diag_crimps()
-        t_press = node.now_ns()
-        node.press(node.trigger, True)
-        self.wait('CUTOFF', lambda: node.state in ('CUTOFF', 'FAULT'))
-        if node.state == 'FAULT':
-            raise OperatorTimeout('the sim went to FAULT during the crimp')
-        t_cut = node.state_ns
-        count = node.energy_count
-        self.wait('an energy reading after CUTOFF', lambda: node.energy_count > count)
-        e_cut = node.energy
-        node.press(node.trigger, False)
-        e_cut = self._wait_max_energy(e_cut, 'IDLE after releasing the trigger',
-                                      lambda: node.state == 'IDLE')
-        node.press(node.retract, True)
-        e_cut = self._wait_max_energy(e_cut, 'RETRACTING', lambda: node.state == 'RETRACTING')
-        self.spin_for(self.retract_s)
-        node.press(node.retract, False)
-        self.wait('IDLE after the retract', lambda: node.state == 'IDLE')
-        energy = e_cut - e_press
-        if crimps_before is not None and self._diag_crimps() == crimps_before + 1:
-            energy = float(node.diag['last_crimp_energy_j'])
-        return (t_cut - t_press) * 1e-9, energy
-
-    def _diag_crimps(self):
-        diag = self.node.diag
-        return int(diag['crimps']) if diag and 'crimps' in diag else None
-
-    def _wait_max_energy(self, e_max, what, predicate):
-        node = self.node
-        seen = [e_max]
-
-        def done():
-            if node.energy is not None:
-                seen.append(node.energy)
-            return predicate()
-
-        self.wait(what, done)
-        return max(seen)
+        rejected = int(node.diag.get('rejected_inputs', '0'))
+        goal = node.Crimp.Goal(voltage_v=float(self.voltage_v or 0.0))
+        future = node.client.send_goal_async(goal)
+        self.wait('the goal response', future.done)
+        handle = future.result()
+        if not handle.accepted:
+            self.wait('the reason in the diagnostics',
+                      lambda: int(node.diag.get('rejected_inputs', '0')) > rejected)
+            reason = node.diag.get('last_rejection', '')
+            if 'voltage_v' in reason:
+                raise Rejected('the sim rejected --voltage %g: %s' % (self.voltage_v, reason))
+            raise OperatorTimeout('the sim rejected the goal: %s' % reason)
+        node.goal = handle
+        future = handle.get_result_async()
+        self.wait('the crimp', future.done)
+        node.goal = None
+        result = future.result().result
+        if not result.success:
+            raise OperatorTimeout('the crimp ended at %s, not at the cutoff: %s'
+                                  % (result.outcome, result.reason))
+        return result.crimp_time_s, result.energy_j
 
     def run(self, crimps):
         """Connect and run ``crimps`` crimps, printing each; return [(time_s, energy_j)]."""
@@ -281,11 +214,6 @@ class Script:
             results.append((t, e))
             print('crimp %d: %.3f s, %.1f J' % (i + 1, t, e), file=self.out, flush=True)
         return results
-
-
-def convert_float(value):
-    from std_msgs.msg import Float64
-    return Float64(data=float(value))
 
 
 def main(argv=None):
@@ -299,7 +227,7 @@ def main(argv=None):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     from rclpy.signals import SignalHandlerOptions
-    # own signal handling: the context must outlive SIGINT / SIGTERM to release the triggers
+    # own signal handling: the context must outlive SIGINT / SIGTERM to cancel the goal
     rclpy.init(args=[prog] + argv, signal_handler_options=SignalHandlerOptions.NO)
     previous = signal.signal(signal.SIGTERM, _terminate)
     node = None
@@ -308,8 +236,7 @@ def main(argv=None):
         node = make_operator_node()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        script = Script(node, executor, timeout_s=args.timeout, retract_s=args.retract_s,
-                        voltage_v=args.voltage)
+        script = Script(node, executor, timeout_s=args.timeout, voltage_v=args.voltage)
         results = script.run(args.crimps)
         if len(results) > 1:
             print('mean: %.3f s, %.1f J over %d crimps'
@@ -338,12 +265,12 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
-def release(node, executor, linger_s=0.2):
-    """Release both triggers, and spin a moment so the reliable messages go out."""
+def release(node, executor, linger_s=2.0):
+    """Cancel the goal running (best effort), and spin until the sim accepts the cancel."""
     try:
-        node.release()
+        future = node.release()
         end = time.monotonic() + linger_s
-        while time.monotonic() < end:
+        while future is not None and not future.done() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.02)
     except (KeyboardInterrupt, Terminated):
         pass  # a second signal: leave now

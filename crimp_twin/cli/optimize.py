@@ -49,6 +49,9 @@ def add_arguments(parser):
                              '(default: %(default)s)')
     parser.add_argument('--jobs', type=positive_int, default=None,
                         help='local dask workers for the full-model confirmations')
+    parser.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                        help='confirm the front on an existing dask cluster, e.g. '
+                             'tcp://127.0.0.1:8786 (docs/sweeps.md); --jobs is then ignored')
     parser.add_argument('--json', metavar='PATH', help="write the result as JSON ('-': stdout)")
     parser.add_argument('--csv', metavar='PATH', help='write the front as CSV')
     parser.add_argument('--plot', metavar='PNG', help='energy against crimp time, front marked')
@@ -107,7 +110,8 @@ def _body(args):
     res = optimize(doc, args.connector, vary=vary, points=args.points, reading=args.reading,
                    jobs=args.jobs, max_extra_length_mm=args.max_extra_length_mm,
                    max_extra_mass_kg=args.max_extra_mass_kg, margin=args.margin,
-                   progress=sys.stderr if sys.stderr.isatty() else None)
+                   progress=sys.stderr if sys.stderr.isatty() else None,
+                   scheduler=args.scheduler)
     if args.json:
         with atomic_write(args.json) as fh:
             json.dump(res, fh, indent=2)

@@ -70,6 +70,7 @@ class DiagnosticsMixin:
             'last_press_stamp_ns': self._press_stamp_ns,
             'fault': self.fault or '',
             'duplicate_node_name': self.duplicate_name,
+            'crimp_goal': self._goal.phase if self.goal_running() else '',
         }
 
     def _check_duplicate_name(self):

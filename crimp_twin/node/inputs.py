@@ -68,11 +68,21 @@ class InputsMixin:
 
     def _on_trigger(self, msg):
         self.inputs_received += 1
-        self.inputs.put(realtime.TRIGGER, msg.data, self._model_now())
+        if not self._refused_in_goal('trigger', msg.data):
+            self.inputs.put(realtime.TRIGGER, msg.data, self._model_now())
 
     def _on_retract(self, msg):
         self.inputs_received += 1
-        self.inputs.put(realtime.RETRACT, msg.data, self._model_now())
+        if not self._refused_in_goal('retract', msg.data):
+            self.inputs.put(realtime.RETRACT, msg.data, self._model_now())
+
+    def _refused_in_goal(self, topic, value):
+        """Refuse a trigger message while a ~/crimp goal holds the triggers (node/action.py)."""
+        if not self.goal_running():
+            return False
+        self._reject('%s %s: a ~/crimp goal holds the triggers (cancel it first)'
+                     % (topic, str(bool(value)).lower()))
+        return True
 
     def _on_voltage(self, msg):
         self.inputs_received += 1

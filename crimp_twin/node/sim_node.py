@@ -18,12 +18,13 @@ The ``crimp_twin`` node: the crimper model as a live ROS component.
 The class only composes its parts and takes the three wiring steps; each part is a mixin
 in a module of its own: ``parameters`` (declaration and checked changes), ``recording``
 (the optional bag), ``loading`` (LOADING and diagnostics while the model loads),
-``publishing`` (the output streams and the tool state), ``inputs``
-(trigger, retract, voltage), ``tick`` (the real-time loop, faults and ``~/reset``) and
-``diagnostics``.  The pacing arithmetic lives in ``realtime``, the checks in ``settings``
-and the message conversions in ``convert``.  All callbacks share the node's default
-(mutually exclusive) callback group, so the model is never stepped from two threads at
-once, whatever executor spins the node.
+``publishing`` (the output streams and the tool state), ``inputs`` (trigger, retract,
+voltage), ``tick`` (the real-time loop, faults and ``~/reset``), ``diagnostics`` and
+``action`` (the ``~/crimp`` action, driven from the tick).  The pacing arithmetic lives in
+``realtime``, the checks in ``settings`` and the message conversions in ``convert``.  All
+callbacks but the action server's share the node's default (mutually exclusive) callback
+group, so the model is never stepped from two threads at once, whatever executor spins the
+node.
 """
 
 import contextlib
@@ -38,6 +39,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from . import realtime
+from .action import CrimpActionMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
@@ -70,7 +72,7 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
 
 
 class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, InputsMixin,
-              TickMixin, DiagnosticsMixin, Node):
+              TickMixin, DiagnosticsMixin, CrimpActionMixin, Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
 
     # Count lost input messages (two-argument callbacks with the rmw message info).  The
@@ -149,6 +151,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
                      voltage_v=voltage)
 
+        self._make_action()  # first: the stamped streams need its interface package
         self._make_publishers()
         self._make_subscriptions()
         self._entities.append(self.create_service(Trigger, '~/reset', self._on_reset,
@@ -173,6 +176,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
 
     def _deactivate(self):
         """Stop the timers: the model holds its state, inputs wait for the next activation."""
+        self._crimp_abort('the node was deactivated')
         for timer in (self._timer, self._diag_timer):
             self.destroy_timer(timer)
         self._timer = self._diag_timer = None
@@ -183,6 +187,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         if self._active:
             self._deactivate()
         self.stop_recording()
+        self._destroy_action()
         for entity in self._entities:
             if hasattr(entity, 'srv_type'):
                 self.destroy_service(entity)
@@ -195,8 +200,9 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self.state = None
 
     def destroy_node(self):
-        """Close the recording (if any), then destroy the node."""
+        """Close the recording (if any) and the action server, then destroy the node."""
         self.stop_recording()
+        self._destroy_action()
         return super().destroy_node()
 
     def _steady_now_ns(self):

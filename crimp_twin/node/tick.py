@@ -109,6 +109,7 @@ class TickMixin:
             self._publish_streams(out)
             self._record('write_outputs', out['t'], dict(out, tool_state=state))
         self._publish_state(state)
+        self._crimp_progress(out, state)  # the ~/crimp goal, if one runs (node/action.py)
 
     def _enter_fault(self, exc):
         self.fault = str(exc)
@@ -137,6 +138,7 @@ class TickMixin:
         self._press_energy_j = 0.0
         self._last_cutoff_s = None
         self._publish_state(realtime.tool_state(self.stepper.outputs()))
+        self._crimp_abort('~/reset during the goal')
         response.success = True
         response.message = 'model reset at model time %.3f s' % self.stepper.t
         self._log_limited(self._log_reset, response.message)

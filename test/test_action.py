@@ -1,0 +1,305 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``~/crimp`` action of the node, in process.
+
+A goal to the cutoff, a cancel, a stall, a fault, the refusals, and the stamped streams.
+
+The action type comes from crimp_twin_interfaces: importable already (a sourced workspace)
+or from the session's colcon workspace (conftest.ros_workspace); without colcon the tests
+skip.
+"""
+
+import gc
+import importlib.util
+import os
+import sys
+import threading
+import time
+
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.simulate import IntegrationError
+from crimp_twin.node import action
+import pytest
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Bool
+
+CUTOFF_BAR = 30.0
+NS = '/act'
+WAIT_S = 60.0
+
+
+def wait_for(predicate, what, timeout=WAIT_S):
+    end = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
+        time.sleep(0.005)
+
+
+@pytest.fixture(scope='module')
+def interfaces(request):
+    spec = importlib.util.find_spec('crimp_twin_interfaces')
+    if spec is None or spec.origin is None:  # (the source folder: a namespace package)
+        ws = request.getfixturevalue('ros_workspace')
+        underlay = (ws / 'underlay').read_text()
+        for prefix in (str(ws / 'install'), underlay):
+            site = os.path.join(prefix, 'lib', 'python%d.%d' % sys.version_info[:2],
+                                'site-packages')
+            if prefix and os.path.isdir(os.path.join(site, 'crimp_twin_interfaces')):
+                sys.path.append(site)
+                break
+    types = action.load_interfaces()
+    assert types is not None, 'crimp_twin_interfaces built but not importable'
+    return types
+
+
+class Cell:
+    """The twin in /act and a client node: the action client, a trigger publisher."""
+
+    def __init__(self, context, types):
+        from crimp_twin.node.sim_node import SimNode
+        self.Crimp, self.Stamped = types
+        self.node = SimNode(context=context, namespace=NS, parameter_overrides=[
+            Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+            Parameter('real_time_factor', value=4.0),
+            Parameter('max_lag_s', value=5.0)])  # a loaded machine: lag, never jump
+        self.client_node = Node('cell', namespace=NS, context=context)
+        self.client = ActionClient(self.client_node, self.Crimp, 'crimp_twin/crimp')
+        self.trigger = self.client_node.create_publisher(Bool, 'trigger', 10)
+        self.stamped = []
+        self.client_node.create_subscription(self.Stamped, 'energy_stamped',
+                                             self.stamped.append, 10)
+        self.executors, self.threads = [], []
+        for n in (self.node, self.client_node):
+            ex = SingleThreadedExecutor(context=context)
+            ex.add_node(n)
+            thread = threading.Thread(target=ex.spin, daemon=True)
+            thread.start()
+            self.executors.append(ex)
+            self.threads.append(thread)
+
+    def result_of(self, future, what):
+        wait_for(future.done, what)
+        return future.result()
+
+    def send(self, **goal):
+        feedback = []
+        handle = self.result_of(self.client.send_goal_async(
+            self.Crimp.Goal(**goal), feedback_callback=lambda m: feedback.append(m.feedback)),
+            'the goal response')
+        return handle, feedback
+
+    def close(self):
+        for ex in self.executors:
+            ex.shutdown(timeout_sec=5.0)
+        for thread in self.threads:
+            thread.join(timeout=5.0)
+        self.client.destroy()
+        self.client_node.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope='module')
+def cell(interfaces):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    cell = Cell(context, interfaces)
+    try:
+        assert cell.client.wait_for_server(timeout_sec=WAIT_S)
+        wait_for(lambda: cell.trigger.get_subscription_count() > 0, 'the trigger subscription')
+        yield cell
+    finally:
+        cell.close()
+        rclpy.try_shutdown(context=context)
+        # collect the rclpy objects here: not in a process forked later (flake8's workers)
+        del cell
+        gc.collect()
+
+
+def idle_and_home(cell):
+    wait_for(lambda: cell.node.state == 'IDLE' and not cell.node.goal_running()
+             and cell.node.outputs['ram_position_m'] <= action.HOME_TOLERANCE_M,
+             'IDLE with the ram home')
+
+
+def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(cell):
+    idle_and_home(cell)
+    handle, feedback = cell.send(connector='750mcm_cu_splice', cutoff_pressure_pa=40e5)
+    assert handle.accepted
+    result = cell.result_of(handle.get_result_async(), 'the result').result
+    ref, _ = run_crimp(cell.node.tool, '750mcm_cu_splice', voltage_v=18.0,
+                       cutoff_pressure_pa=40e5)
+    assert result.success and result.outcome == 'cutoff' and result.reason == ''
+    assert result.energy_j == pytest.approx(ref.energy_j, rel=0.01)
+    assert result.crimp_time_s == pytest.approx(ref.crimp_time_s, rel=0.01)
+    assert result.peak_pressure_pa >= 40e5 - 0.2e5
+    assert result.cutoff_ram_position_m > 1e-3  # the die closed on the connector
+    # retracted: home and IDLE; the node's own set point back in force
+    assert result.final_state == 'IDLE'
+    assert result.final_ram_position_m <= action.HOME_TOLERANCE_M
+    assert cell.node.stepper.cutoff_pressure_pa == pytest.approx(CUTOFF_BAR * 1e5)
+    states = {f.state for f in feedback}
+    assert 'ADVANCING' in states and 'RETRACTING' in states
+    assert all(b.elapsed_s >= a.elapsed_s for a, b in zip(feedback, feedback[1:]))
+    # the stamped energy: the node's frame, and the energy of the crimp reached
+    assert cell.stamped and cell.stamped[-1].header.frame_id == 'act'
+    assert max(m.data for m in cell.stamped) >= result.energy_j - 1e-9
+
+
+def test_a_second_goal_and_trigger_messages_are_refused_while_a_goal_runs(cell):
+    idle_and_home(cell)
+    handle, _ = cell.send(hold_closed=True)
+    assert handle.accepted
+    second, _ = cell.send()
+    assert not second.accepted
+    assert 'a goal is running' in cell.node.last_rejection
+    rejected = cell.node.rejected_inputs
+    cell.trigger.publish(Bool(data=False))
+    wait_for(lambda: cell.node.rejected_inputs > rejected, 'the refused trigger message')
+    assert 'a ~/crimp goal holds the triggers' in cell.node.last_rejection
+    result = cell.result_of(handle.get_result_async(), 'the result').result
+    assert result.success
+    # hold_closed: IDLE with the die closed, and the next goal waits for a retract
+    assert result.final_state == 'IDLE' and result.final_ram_position_m > 1e-3
+    refused, _ = cell.send()
+    assert not refused.accepted and 'the ram is not home' in cell.node.last_rejection
+    cell.node.get_logger().info('retracting by topic')
+    retract = cell.client_node.create_publisher(Bool, 'retract', 10)
+    wait_for(lambda: retract.get_subscription_count() > 0, 'the retract subscription')
+    retract.publish(Bool(data=True))
+    wait_for(lambda: cell.node.outputs['ram_position_m'] <= action.HOME_TOLERANCE_M, 'home')
+    retract.publish(Bool(data=False))
+    idle_and_home(cell)
+
+
+def test_cancel_releases_the_trigger_retracts_and_says_so(cell):
+    idle_and_home(cell)
+    handle, feedback = cell.send(cutoff_pressure_pa=600e5)
+    assert handle.accepted
+    wait_for(lambda: feedback and feedback[-1].pressure_pa > 5e5, 'the pressure to rise')
+    cancel = cell.result_of(handle.cancel_goal_async(), 'the cancel response')
+    assert len(cancel.goals_canceling) == 1
+    done = cell.result_of(handle.get_result_async(), 'the result')
+    result = done.result
+    assert done.status == 5  # GoalStatus.STATUS_CANCELED
+    assert not result.success and result.outcome == 'cancelled'
+    assert result.final_state == 'IDLE'
+    assert result.final_ram_position_m <= action.HOME_TOLERANCE_M
+    assert 5e5 < result.peak_pressure_pa < 600e5
+    idle_and_home(cell)
+
+
+def test_a_stall_ends_the_goal_without_success_and_retracts(cell):
+    idle_and_home(cell)
+    node = cell.node
+    # a rule no crimp meets: progress only at 1000 bar per 0.5 s
+    node.stall_window_s, node.stall_pressure_pa, node.stall_travel_m = 0.5, 1000e5, 1.0
+    try:
+        handle, _ = cell.send(cutoff_pressure_pa=300e5)
+        result = cell.result_of(handle.get_result_async(), 'the result').result
+    finally:
+        del node.stall_window_s, node.stall_pressure_pa, node.stall_travel_m
+    assert not result.success and result.outcome == 'stall'
+    assert result.reason.startswith('stall: no pressure rise')
+    assert result.final_ram_position_m <= action.HOME_TOLERANCE_M
+    idle_and_home(cell)
+
+
+def test_a_fault_ends_the_goal_and_reset_frees_the_tool(cell, monkeypatch):
+    idle_and_home(cell)
+    node = cell.node
+
+    def fail(*args, **kwargs):
+        raise IntegrationError('injected failure')
+
+    handle, feedback = cell.send()
+    wait_for(lambda: feedback and feedback[-1].state == 'ADVANCING', 'ADVANCING')
+    monkeypatch.setattr(node.stepper, 'step_until', fail)
+    result = cell.result_of(handle.get_result_async(), 'the result').result
+    monkeypatch.undo()
+    assert not result.success and result.outcome == 'fault'
+    assert 'injected failure' in result.reason and result.final_state == 'FAULT'
+    refused, _ = cell.send()
+    assert not refused.accepted and 'FAULT' in node.last_rejection
+    from std_srvs.srv import Trigger
+    reset = cell.client_node.create_client(Trigger, 'crimp_twin/reset')
+    assert reset.wait_for_service(timeout_sec=WAIT_S)
+    assert cell.result_of(reset.call_async(Trigger.Request()), 'the reset').success
+    idle_and_home(cell)
+
+
+@pytest.mark.parametrize('goal, reason', [
+    ({'connector': 'no_such_splice'}, "unknown connector 'no_such_splice'"),
+    ({'voltage_v': 25.0}, 'voltage_v above the pack maximum'),
+    ({'voltage_v': float('nan')}, 'voltage_v not finite'),
+    ({'cutoff_pressure_pa': 5000e5}, 'cutoff_pressure_pa: must be a number in'),
+])
+def test_goals_the_tool_cannot_run_are_rejected_with_the_reason(cell, goal, reason):
+    idle_and_home(cell)
+    handle, _ = cell.send(**goal)
+    assert not handle.accepted
+    assert reason in cell.node.last_rejection
+    assert cell.node.diagnostic_values()['last_rejection'] == cell.node.last_rejection
+
+
+def test_a_goal_for_another_connector_names_the_die_set(cell):
+    other = sorted(set(cell.node.tool.connectors) - {cell.node.connector})
+    if not other:
+        pytest.skip('the tool file has one connector')
+    handle, _ = cell.send(connector=other[0])
+    assert not handle.accepted
+    assert 'needs a twin started with connector:=%s' % other[0] in cell.node.last_rejection
+
+
+def test_the_operator_crimps_through_the_action_and_refuses_a_rejected_voltage(cell):
+    import io
+    from crimp_twin.cli import operator
+    idle_and_home(cell)
+    node = cell.node
+    op = operator.make_operator_node(context=node.context, namespace=NS)
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(op)
+    out = io.StringIO()
+    try:
+        script = operator.Script(op, ex, timeout_s=WAIT_S, out=out)
+        results = script.run(2)
+        # each crimp's figures are the node's own (its crimp records)
+        for (crimp_time, energy), record in zip(results, node.crimps[-2:]):
+            assert energy == pytest.approx(record.energy_j, rel=1e-9)
+            assert crimp_time == pytest.approx(record.crimp_time_s, rel=1e-9)
+        assert out.getvalue().count('crimp ') == 2
+        rejected = node.rejected_inputs
+        script = operator.Script(op, ex, timeout_s=WAIT_S, voltage_v=25.0)
+        with pytest.raises(operator.Rejected, match='above the pack maximum 21 V'):
+            script.crimp()
+        assert node.rejected_inputs == rejected + 1
+        assert node.state == 'IDLE'  # and the trigger was never pressed
+        # leaving mid-crimp, the operator cancels its goal: the sim retracts the ram
+        future = op.client.send_goal_async(op.Crimp.Goal())
+        script.wait('the goal response', future.done)
+        op.goal = future.result()
+        assert op.goal.accepted
+        script.wait('ADVANCING', lambda: node.state == 'ADVANCING')
+        operator.release(op, ex)
+        assert op.goal is None
+        idle_and_home(cell)
+        assert node.crimps[-1].crimp_time_s == results[-1][0]  # no cutoff: no new record
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        op.destroy_node()
