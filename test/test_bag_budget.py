@@ -27,12 +27,12 @@ import shutil
 import subprocess
 import sys
 
-import bag_attacks as attacks
 from crimp_twin.bag import mcapio, reader
 from crimp_twin.bag.errors import BagError
 from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
+import helpers_bag_attacks as attacks
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Hostile and damaged MCAP bags, built from a good one (test_bag_budget, bench/bag_attacks.py).
+Hostile and damaged MCAP bags, built from a good one, for test_bag_budget.
 
 ``good_bag`` writes a recording of several chunks; the damage functions rewrite one chunk
 of a copy in place: a flipped byte (bad CRC), a wrong declared size, a record length of
