@@ -78,8 +78,48 @@ def run_matrix(out=None):
     return res
 
 
+def executor_floor(rate=1000.0, ticks=3000):
+    """
+    CPU per wake-up of rclpy's SingleThreadedExecutor with an empty timer callback [us].
+
+    A bare node (its parameter services on, as the sim's) spun at ``rate``: what the
+    default executor costs a node per tick before the tick does anything.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    rclpy.init()
+    node = Node('crimp_bench_executor_floor')
+    seen = {'n': 0}
+
+    def tick():
+        seen['n'] += 1
+        if seen['n'] == 100:
+            seen['t0'] = (time.thread_time(), time.monotonic())
+        elif seen['n'] == 100 + ticks:
+            seen['t1'] = (time.thread_time(), time.monotonic())
+            raise SystemExit
+    node.create_timer(1.0 / rate, tick)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except SystemExit:
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    cpu = seen['t1'][0] - seen['t0'][0]
+    wall = seen['t1'][1] - seen['t0'][1]
+    return {'rate_hz': rate, 'ticks': ticks, 'cpu_per_tick_us': 1e6 * cpu / ticks,
+            'ticks_per_s': ticks / wall, 'cpu_percent_of_a_core': 100.0 * cpu / wall}
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--executor-floor', action='store_true',
+                        help='measure only the default executor with an empty 1 kHz timer')
     parser.add_argument('--matrix', action='store_true',
                         help='run 100 Hz and 1 kHz, both executors, with and without one busy '
                         'process (one subprocess each) and print their figures as JSON')
@@ -121,6 +161,9 @@ def cpu_seconds(pid):
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     env = ros_env(args)
+    if args.executor_floor:
+        print(json.dumps(executor_floor(), indent=2))
+        return 0
     if args.matrix:
         os.environ.update(env)  # the cases inherit localhost discovery and the domain
         print(json.dumps(run_matrix(args.out), indent=2))

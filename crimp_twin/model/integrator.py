@@ -350,7 +350,15 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         Step proposal for the next call [s].
 
     """
-    f, jac, _, _, k, y, xnew, _, memory = work
+    f, jac, lu, piv, k, y, xnew, sparse, memory = work
+    # the arrays and views of the LU once per call, not per step (a tuple or a view made
+    # per call of a kernel costs as much as the sparse solve itself)
+    pat, outmask, rowbits, dinv, index = sparse
+    jbits = jac.view(np.int64)
+    rowmax = rowbits.view(np.float64)
+    m = jac.shape[0] + 1
+    lptr, uptr, rptr = index[0, :m], index[1, :m], index[2, :m]
+    lrows, ucols, rcols = index[0, m:], index[1, m:], index[2, m:]
     n = x.shape[0]
     h = min(h, hmax)
     need_jac = True
@@ -369,10 +377,14 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             stats[ST_JAC] += 1
             need_jac = False
         inv = 1.0 / (hs * GAMMA)
-        how = factor_g(work, inv)
-        if how != SPARSE:
+        if _build_g(jac, jbits, inv, lu, pat, outmask, rowbits):
+            symbolic(pat, lptr, lrows, uptr, ucols, rptr, rcols)
+        how = SPARSE
+        if not sparse_factor(lu, rowmax, inv, dinv, lptr, lrows, uptr, ucols):
+            how = DENSE
             stats[ST_DENSE] += 1
-            if how == SINGULAR:
+            _build_g(jac, jbits, inv, lu, pat, outmask, rowbits)
+            if not lu_factor(lu, piv):
                 h = 0.25 * hs
                 stats[ST_REJECTS] += 1
                 memory[M_REJECTED] = 1.0
@@ -381,35 +393,35 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         # stage 1
         for i in range(n):
             k[0, i] = f[i]
-        solve_g(work, how, k[0])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[0])
         # stage 2
         for i in range(n):
             y[i] = x[i] + A21 * k[0, i]
         rhs_jac(y, u, prm, k[1], jac, False)
         for i in range(n):
             k[1, i] += C21 * ih * k[0, i]
-        solve_g(work, how, k[1])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[1])
         # stage 3
         for i in range(n):
             y[i] = x[i] + A31 * k[0, i] + A32 * k[1, i]
         rhs_jac(y, u, prm, k[2], jac, False)
         for i in range(n):
             k[2, i] += ih * (C31 * k[0, i] + C32 * k[1, i])
-        solve_g(work, how, k[2])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[2])
         # stage 4
         for i in range(n):
             y[i] = x[i] + A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i]
         rhs_jac(y, u, prm, k[3], jac, False)
         for i in range(n):
             k[3, i] += ih * (C41 * k[0, i] + C42 * k[1, i] + C43 * k[2, i])
-        solve_g(work, how, k[3])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[3])
         # stage 5
         for i in range(n):
             y[i] = x[i] + A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i]
         rhs_jac(y, u, prm, k[4], jac, False)
         for i in range(n):
             k[4, i] += ih * (C51 * k[0, i] + C52 * k[1, i] + C53 * k[2, i] + C54 * k[3, i])
-        solve_g(work, how, k[4])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[4])
         # stage 6 (stiffly accurate: y6 = y5 + k5)
         for i in range(n):
             y[i] = y[i] + k[4, i]
@@ -417,7 +429,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         for i in range(n):
             k[5, i] += ih * (C61 * k[0, i] + C62 * k[1, i] + C63 * k[2, i] + C64 * k[3, i]
                              + C65 * k[4, i])
-        solve_g(work, how, k[5])
+        _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[5])
         stats[ST_RHS] += 5
         err = 0.0
         finite = True
@@ -466,12 +478,22 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
 
 
 @kernel
+def _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, b):
+    """Solve G x = b with this step's factors (sparse, or dense after a fallback)."""
+    if how == DENSE:
+        lu_solve(lu, piv, b)
+    else:
+        sparse_solve(lu, dinv, rptr, rcols, uptr, ucols, b)
+
+
+@kernel
 def factor_g(work, shift):
     """
     Factor G = shift I - J, J in ``work``'s jac: SPARSE, DENSE (the fallback) or SINGULAR.
 
     The sparse LU first (growing the pattern if J has new nonzeros); on a tiny pivot the
-    dense LU with partial pivoting.  ``solve_g`` then solves with the factors.
+    dense LU with partial pivoting.  ``solve_g`` then solves with the factors.  (``advance``
+    does the same inline, on arrays it unpacks once per call.)
     """
     jac, lu, piv, sparse = work[1], work[2], work[3], work[7]
     pat, outmask, rowbits, dinv, index = sparse
