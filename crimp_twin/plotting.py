@@ -97,7 +97,8 @@ def plot_sweep(rows, path_or_file, paper_points=()):
     if budgets:
         plot_budgets(axes[2], budgets, paper_points)
     fig.tight_layout()
-    fig.savefig(path_or_file, dpi=110, format='png')
+    # the budget legend sits right of its panel: keep it inside the image
+    fig.savefig(path_or_file, dpi=110, format='png', bbox_inches='tight' if budgets else None)
     plt.close(fig)
 
 
