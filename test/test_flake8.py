@@ -12,17 +12,27 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-from ament_flake8.main import main_with_errors
+import os
+import subprocess
+import sys
+
 import pytest
 
 # The package is its own workspace: keep colcon's output and run artefacts out of the check.
-EXCLUDES = ['build', 'install', 'log', 'out']
+EXCLUDES = ['build', 'install', 'log', 'out', '.venv']
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 @pytest.mark.flake8
 @pytest.mark.linter
 def test_flake8():
-    rc, errors = main_with_errors(argv=['--exclude', *EXCLUDES])
-    assert rc == 0, \
-        'Found %d code style errors / warnings:\n' % len(errors) + \
-        '\n'.join(errors)
+    # ament_flake8 forks its checkers (multiprocessing). Forked from this test process, which
+    # by now holds rclpy's DDS threads, a child can deadlock or crash (seen once: a hung run);
+    # a fresh interpreter forks from a single-threaded parent.
+    code = ('import sys; from ament_flake8.main import main_with_errors; '
+            'rc, errors = main_with_errors(argv=sys.argv[1:]); '
+            'print("\\n".join(errors)); sys.exit(rc)')
+    run = subprocess.run([sys.executable, '-c', code, '--exclude', *EXCLUDES], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, \
+        'flake8 found code style errors / warnings:\n' + run.stdout + run.stderr
