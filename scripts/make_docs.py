@@ -293,11 +293,10 @@ def _exponent_section():
         % record.get('max_evals', 25),
         'reruns the design study for each fit (docs/exponent_study.json and',
         'docs/exponent_study_designs.json).%s' % (
-            (' Not yet run: the fit of n = %s and the design study of %s (this session ran '
-             'out of machine time; `make exponent-study` completes them, then '
-             '`scripts/make_docs.py --exponents-only`).' % (
-                 ', '.join(missing) or '-',
-                 ', '.join('n = %s' % n for n in fitted if n not in study) or '-'))
+            (' Not yet run: %s (this session ran out of machine time; `make exponent-study` '
+             'completes it, then `scripts/make_docs.py --exponents-only`).' % '; '.join(
+                 (['the fit of n = %s' % ', '.join(missing)] if missing else [])
+                 + ['the design study of n = %s' % n for n in fitted if n not in study]))
             if missing or len(ns) < len(fitted) else ''),
         '',
         '| fitted number (residual in tolerances) | packaged (n = %.2f) | %s |' % (
