@@ -163,8 +163,12 @@ class StandIn:
         self.diag = None
         self.diag_count = 0
         self.energy = None
-        self.trigger = self.retract = self.voltage = self
+        self.trigger = self.retract = self.voltage = self.client = self
         self.presses = []
+
+    def server_is_ready(self):
+        # the sim's ~/crimp action server: up once the model has loaded
+        return self.state == 'IDLE'
 
     def get_subscription_count(self):
         return 1 if self.energy is not None else 0
@@ -184,7 +188,7 @@ class StandIn:
 
 def _script(timeline, timeout_s):
     node = StandIn(timeline)
-    return Script(node, node, timeout_s=timeout_s, retract_s=0.1), node
+    return Script(node, node, timeout_s=timeout_s), node
 
 
 def test_the_operator_waits_for_a_loading_sim_while_it_gives_news(capsys):

@@ -50,7 +50,13 @@ def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_pa
     assert done.returncode == 0, done.stdout + done.stderr
     out = done.stdout
     prefixes = out.split('APP=', 1)[1].splitlines()[0].split(':')
-    assert prefixes == [str(checkout / 'install'), str(venv)]
+    # install/setup.bash (colcon's) may add the workspace by its real path as well, when
+    # the session's install is a link to another tree: one prefix, named twice
+    real = []
+    for prefix in prefixes:
+        if os.path.realpath(prefix) not in real:
+            real.append(os.path.realpath(prefix))
+    assert real == [os.path.realpath(checkout / 'install'), os.path.realpath(venv)]
     assert 'bool data' in out
     assert 'crimp_twin sim\n' in out and 'crimp_twin compile\n' in out
     assert 'compile: compiled kernels in' in out
