@@ -56,7 +56,12 @@ def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_pa
     for prefix in prefixes:
         if os.path.realpath(prefix) not in real:
             real.append(os.path.realpath(prefix))
-    assert real == [os.path.realpath(checkout / 'install'), os.path.realpath(venv)]
+    # the session's workspace may chain an underlay (the checkout's install/ holding
+    # crimp_twin_interfaces, see conftest.ros_workspace): it comes between the two
+    underlay = (ros_workspace / 'underlay').read_text().strip()
+    assert real == ([os.path.realpath(checkout / 'install')]
+                    + ([os.path.realpath(underlay)] if underlay else [])
+                    + [os.path.realpath(venv)])
     assert 'bool data' in out
     assert 'crimp_twin sim\n' in out and 'crimp_twin compile\n' in out
     assert 'compile: compiled kernels in' in out
