@@ -34,7 +34,6 @@ from crimp_twin.node.monitor_replay import replay_stepped
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from helpers import script_module
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -60,14 +59,6 @@ def offline(bags, tmp_path_factory):
     assert cli.main([bags, '--out', str(out), '--quiet']) == 0
     with open(out / 'monitor.json') as fh:
         return json.load(fh)['records']
-
-
-@pytest.fixture(scope='module')
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context):
