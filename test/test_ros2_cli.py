@@ -237,13 +237,19 @@ def test_ros2_action_send_goal_crimps_under_a_namespace_and_a_cancel_retracts(
         energy = float(result.split('energy_j:')[1].split()[0])
         ref, _ = run_crimp(load_tool(), '750mcm_cu_splice')
         assert energy == pytest.approx(ref.energy_j, rel=0.01)
-        # a cancelled goal (Ctrl-C of send_goal) leaves the tool retracted and IDLE
+        # a cancelled goal leaves the tool retracted and IDLE. The cancel goes through the
+        # action's own cancel service (as a cell's client sends it); Ctrl-C of send_goal is
+        # not used: ros2action cancels on Ctrl-C only if the goal's status message reached
+        # it, and under load it may not have (CI saw send_goal exit 2 with no cancel sent).
         cancel = Started(goal, env, str(tmp_path / 'cancel.out'))
         cancel.wait_for('state: ADVANCING')
         cancel.wait_for('ram_position_m: 0.00')  # (pressing: feedback flows)
-        time.sleep(2.0)
-        assert cancel.stop() in (0, 1, -signal.SIGINT, 130), cancel.output()
-        assert 'cancel' in cancel.output().lower(), cancel.output()
+        # an empty request (zero goal id and stamp) cancels every goal of the server
+        ros2_until(ros2, env, ['service', 'call', '/t1/crimp_twin/crimp/_action/cancel_goal',
+                               'action_msgs/srv/CancelGoal', '{}'], 'GoalInfo(',
+                   log=launch)
+        cancel.wait_for('Goal finished with status: CANCELED')
+        assert cancel.proc.wait(timeout=60) == 0, cancel.output()
         ros2_until(ros2, env, ['topic', 'echo', *NO_DAEMON, '--once', '/t1/tool_state'],
                    'IDLE', log=launch)
         end = time.monotonic() + 60.0
