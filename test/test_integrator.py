@@ -20,15 +20,19 @@ Integrator: the compiled fast path against references.
 * an independent integrator (scipy Radau at rtol 1e-10) on the same right-hand side;
 * the plain-Python reference path (the same kernels interpreted, NUMBA_DISABLE_JIT=1,
   in a subprocess) across a cutoff, a trigger release and a retraction;
-* the sparse, unpivoted LU of the steps against the dense LU with partial pivoting, on
-  the Jacobians of a crimp.
+* the sparse, unpivoted LU of the steps (unrolled on rhs.JAC_PATTERN, and the general
+  one) against the dense LU with partial pivoting, on the Jacobians of a crimp; the
+  unrolled LU current with its pattern, the pattern holding every entry rhs_jac writes.
 """
 
-from crimp_twin.model import integrator, rhs
+import ast
+import inspect
+
+from crimp_twin.model import integrator, rhs, static_lu
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import InputSchedule, simulate, tolerances
 from crimp_twin.model.states import S
-from helpers import CONNECTOR, packed, run_python, tool
+from helpers import CONNECTOR, packed, run_python, script_module, tool
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -106,22 +110,32 @@ def test_independent_integrator_agrees_on_free_running_segment():
         assert xf[s] == pytest.approx(xr[s], rel=tol), S(s).name
 
 
-def _sparse_solve(work, jac, shift, b):
-    """Factor shift I - jac as ``advance`` does and solve; None unless the sparse LU did."""
+def _sparse_solve(work, jac, shift, b, how=None):
+    """Factor shift I - jac as ``advance`` does and solve; None unless a sparse LU did."""
     work[1][:, :] = jac
-    if integrator.factor_g(work, shift) != integrator.SPARSE:
+    got = integrator.factor_g(work, shift)
+    if got not in (integrator.SPARSE, integrator.STATIC) or how not in (None, got):
         return None
     x = b.copy()
-    integrator.solve_g(work, integrator.SPARSE, x)
+    integrator.solve_g(work, got, x)
     return x
 
 
-def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians():
+def _generic_work():
+    """Work arrays of the model whose steps take the general sparse LU."""
+    work = integrator.make_work(S.ENERGY + 1)
+    work[8][integrator.M_GENERIC] = 1.0
+    return work
+
+
+@pytest.mark.parametrize('generic', [False, True], ids=['unrolled', 'general'])
+def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians(generic):
     """The steps' sparse LU solves G x = b as the dense LU does, on a crimp's Jacobians."""
     t = tool()
     prm = packed()
     res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.1, output_period_s=0.005)
-    work = integrator.make_work(S.ENERGY + 1)
+    work = _generic_work() if generic else integrator.make_work(S.ENERGY + 1)
+    how = integrator.SPARSE if generic else integrator.STATIC
     rng = np.random.default_rng(1)
     u = np.array([1.0, 18.0, 0.0])
     solved = 0
@@ -136,7 +150,7 @@ def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians():
             assert integrator.lu_factor(lu, piv)
             ref = b.copy()
             integrator.lu_solve(lu, piv, ref)
-            got = _sparse_solve(work, jac, shift, b)
+            got = _sparse_solve(work, jac, shift, b, how)
             assert got is not None
             assert np.allclose(got, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
             # backward stable: a residual of round-off size against |G| |x|
@@ -168,3 +182,59 @@ def test_a_crimp_needs_the_dense_lu_on_few_steps():
     """The fallback is rare: the sparse path is the one the crimp takes."""
     res = simulate(tool(), CONNECTOR, InputSchedule.constant(), 0.2)
     assert res.stats['dense_lu'] <= 0.01 * res.stats['steps']
+
+
+def test_unrolled_lu_is_the_general_sparse_lu_on_crimp_jacobians():
+    """Same elimination, same order: the unrolled and general solves agree to round-off."""
+    t = tool()
+    prm = packed()
+    res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.3, output_period_s=0.01)
+    static, generic = integrator.make_work(S.ENERGY + 1), _generic_work()
+    rng = np.random.default_rng(2)
+    u = np.array([1.0, 18.0, 0.0])
+    for x in res.x:
+        jac = rhs.jacobian(0.0, x, u, prm)
+        for h in (1e-7, 1e-4):
+            shift = 1.0 / (h * integrator.GAMMA)
+            b = rng.standard_normal(x.size)
+            a = _sparse_solve(static, jac, shift, b, integrator.STATIC)
+            g = _sparse_solve(generic, jac, shift, b, integrator.SPARSE)
+            assert a is not None and g is not None
+            assert np.allclose(a, g, rtol=1e-13, atol=1e-15 * np.abs(g).max())
+    assert static[8][integrator.M_GENERIC] == 0.0       # the crimp stays in the pattern
+
+
+def test_unrolled_lu_is_current_with_the_jacobian_pattern():
+    assert script_module('make_static_lu').main(['--check']) == 0
+
+
+def test_jacobian_pattern_holds_every_entry_rhs_jac_writes():
+    """Every jac[S.A, S.B] = ... in rhs_jac is in rhs.JAC_PATTERN, and each entry is written."""
+    tree = ast.parse(inspect.getsource(rhs.rhs_jac.py_func))
+    written = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assign):
+            for target in node.targets:
+                if (isinstance(target, ast.Subscript) and isinstance(target.value, ast.Name)
+                        and target.value.id == 'jac' and isinstance(target.slice, ast.Tuple)):
+                    idx = target.slice.elts
+                    if all(isinstance(e, ast.Attribute) for e in idx):
+                        written.add(tuple(int(S[e.attr]) for e in idx))
+    pattern = {(row, int(col)) for row, cols in enumerate(rhs.JAC_PATTERN) for col in cols}
+    assert written == pattern
+
+
+def test_a_jacobian_entry_outside_the_pattern_leaves_the_unrolled_lu():
+    """A nonzero rhs.JAC_PATTERN lacks is not dropped: the general sparse LU takes over."""
+    work = integrator.make_work(S.ENERGY + 1)
+    rng = np.random.default_rng(3)
+    jac = rng.standard_normal((S.ENERGY + 1, S.ENERGY + 1)) * rhs.JAC_MASK
+    b = rng.standard_normal(S.ENERGY + 1)
+    assert _sparse_solve(work, jac, 10.0, b, integrator.STATIC) is not None
+    assert not static_lu.outside(jac.view(np.int64))
+    jac[S.I_F, S.ENERGY] = 0.5                       # not in row 1 of the pattern
+    assert static_lu.outside(jac.view(np.int64))
+    x = _sparse_solve(work, jac, 10.0, b, integrator.SPARSE)
+    assert work[8][integrator.M_GENERIC] == 1.0
+    assert work[7][0][S.I_F, S.ENERGY] == 1
+    assert np.allclose((10.0 * np.eye(S.ENERGY + 1) - jac) @ x, b)

@@ -27,6 +27,31 @@ from . import check_valve, cylinder, fluid, gear, load, motor, pump
 from ._jit import kernel
 from .states import N_STATES, P, S, U, Y
 
+# The nonzeros ``rhs_jac`` can write, row by row (the columns of each row of df/dx):
+# the static pattern of the unrolled LU (static_lu.py, scripts/make_static_lu.py).  A
+# term added to the Jacobian outside it is not lost: the integrator then grows its
+# pattern and leaves the unrolled LU for its general sparse one (test_integrator keeps
+# the two in step).
+JAC_PATTERN = (
+    (S.I_F, S.OMEGA_M),                                          # row 1
+    (S.OMEGA_M,),                                                # row 2
+    (S.I_F, S.THETA_M, S.OMEGA_M, S.P_PUMP),                     # row 3
+    (S.THETA_M, S.OMEGA_M, S.P_PUMP, S.XB_IN, S.XB_OUT, S.P_CYL),  # row 4
+    (S.VB_IN,),                                                  # row 5
+    (S.P_PUMP, S.XB_IN, S.VB_IN),                                # row 6
+    (S.VB_OUT,),                                                 # row 7
+    (S.P_PUMP, S.XB_OUT, S.VB_OUT, S.P_CYL),                     # row 8
+    (S.P_PUMP, S.XB_OUT, S.P_CYL, S.X_RAM, S.V_RAM),             # row 9
+    (S.V_RAM,),                                                  # row 10
+    (S.P_CYL, S.X_RAM, S.V_RAM),                                 # row 11
+    (S.THETA_M, S.OMEGA_M, S.P_PUMP),                            # energy
+)
+JAC_MASK = np.zeros((N_STATES, N_STATES), np.int8)
+for _row, _cols in enumerate(JAC_PATTERN):
+    JAC_MASK[_row, list(_cols)] = 1
+JAC_MASK[np.arange(N_STATES), np.arange(N_STATES)] = 1   # G has the diagonal
+JAC_MASK.setflags(write=False)
+
 
 @kernel
 def rhs_jac(x, u, prm, f, jac, want_jac):
