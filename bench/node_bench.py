@@ -53,29 +53,48 @@ MATRIX_KEYS = ('cpu_per_tick_us', 'cpu_percent_of_a_core', 'ticks_per_s',
                'crimp_time_error_percent')
 
 
-def run_matrix(out=None):
+def run_matrix(out=None, root=ROOT):
     """
     Run this bench at 100 Hz and 1 kHz, both executors, with and without a busy process.
 
-    Each case in a fresh subprocess; returns {case: figures} with the keys of MATRIX_KEYS.
+    Each case in a fresh subprocess (the sim of the checkout ``root``); returns {case:
+    figures} with the keys of MATRIX_KEYS and the 1-minute load average of the machine
+    before the case (the other processes' share of its cores).
     """
     res = {}
     for rate, executor, load in MATRIX:
         case = '%d_hz_%s_load%d' % (rate, executor, load)
+        load_before = os.getloadavg()[0]
         proc = subprocess.run([sys.executable, os.path.abspath(__file__), '--rate', repr(rate),
-                               '--executor', executor, '--load', str(load)],
+                               '--executor', executor, '--load', str(load), '--root', root],
                               capture_output=True, text=True, timeout=600)
         if proc.returncode != 0:
             res[case] = {'error': proc.stderr.strip().splitlines()[-1:]}
         else:
             report = json.loads(proc.stdout)
             res[case] = {k: report[k] for k in MATRIX_KEYS}
+        res[case]['load_average_before'] = load_before
         print('%-24s %s' % (case, json.dumps(res[case])), file=sys.stderr, flush=True)
     if out:
-        with open(out, 'w', encoding='utf-8') as fh:
-            json.dump(res, fh, indent=2)
-            fh.write('\n')
+        write_json(out, res)
     return res
+
+
+def write_json(path, data):
+    """Write ``data`` as JSON to ``path`` atomically (a temporary file renamed over it)."""
+    tmp = '%s.tmp%d' % (path, os.getpid())
+    with open(tmp, 'w', encoding='utf-8') as fh:
+        json.dump(data, fh, indent=2)
+        fh.write('\n')
+    os.replace(tmp, path)
+
+
+def store_results(key, matrix, basis, path=os.path.join(ROOT, 'bench', 'results.json')):
+    """Put a matrix under results.json's node_tick[key] (the other keys untouched)."""
+    with open(path, encoding='utf-8') as fh:
+        results = json.load(fh)
+    results.setdefault('node_tick', {})[key] = dict(matrix, basis=basis)
+    write_json(path, results)
 
 
 def executor_floor(rate=1000.0, ticks=3000):
@@ -137,13 +156,21 @@ def parse_args(argv):
     parser.add_argument('--executor', choices=('events', 'single'), default=None,
                         help="the sim's rclpy executor (sim --executor; default: the sim's)")
     parser.add_argument('--out', default=None, help='also write the JSON here')
+    parser.add_argument('--root', default=ROOT,
+                        help='the checkout whose sim runs (default: this one; another one '
+                        'gives a before and after on one machine)')
+    parser.add_argument('--results-key', default=None, metavar='KEY',
+                        help='with --matrix: store the figures in bench/results.json under '
+                        'node_tick.KEY, with --basis')
+    parser.add_argument('--basis', default='',
+                        help='with --results-key: what was measured, and the load')
     return parser.parse_args(argv)
 
 
 def ros_env(args):
     """Pin this process and its children to localhost and a domain of their own."""
     env = pin_to_localhost(args.domain_id)
-    env['PYTHONPATH'] = os.pathsep.join(p for p in (ROOT, env.get('PYTHONPATH')) if p)
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (args.root, env.get('PYTHONPATH')) if p)
     return env
 
 
@@ -166,7 +193,10 @@ def main(argv=None):
         return 0
     if args.matrix:
         os.environ.update(env)  # the cases inherit localhost discovery and the domain
-        print(json.dumps(run_matrix(args.out), indent=2))
+        matrix = run_matrix(args.out, args.root)
+        print(json.dumps(matrix, indent=2))
+        if args.results_key:
+            store_results(args.results_key, matrix, args.basis)
         return 0
     sys.path.insert(0, ROOT)
 
@@ -195,7 +225,7 @@ def main(argv=None):
              for _ in range(n_load)]
     own = ['--executor', args.executor] if args.executor else []
     sim = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'sim'] + own + ros_args, env=env,
-                           cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           cwd=args.root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                            text=True)
 
     rclpy.init()

@@ -28,6 +28,7 @@ import math
 import os
 import threading
 import time
+import types
 
 from crimp_twin.bag import reader
 from crimp_twin.bag.topics import BY_KEY
@@ -742,6 +743,7 @@ def test_reset_applies_the_inputs_queued_before_it(context):
     # act before the reset: the next tick must not replay them on the reset model
     node = SimNode(node_name='crimp_twin_queued', context=context)  # not spun: driven here
     try:
+        node._stop_ticking()  # no tick thread either: this test calls the tick itself
         node._on_tick()
         t0 = node.stepper.t
         assert node.inputs.put(realtime.TRIGGER, True, t0 + 0.002)
@@ -932,3 +934,180 @@ def test_stepped_by_clock_the_node_crimps_exactly_as_offline(context):
     assert record.crimp_time_s == pytest.approx(ref.crimp_time_s, abs=1e-9)
     assert record.energy_j == pytest.approx(ref.energy_j, rel=1e-6)
     assert stats.late == 0 and stats.skips == 0 and stats.missed == 0
+
+
+class SteppedClocks:
+    """The tick thread's clocks, stepped by the test: ``step()`` lets it run one tick."""
+
+    def __init__(self, start_ns):
+        self.ns = start_ns
+        self.waits = 0  # calls of wait: the thread stands between two ticks
+        self._go = threading.Semaphore(0)
+        self._cv = threading.Condition()
+
+    def steady_ns(self):
+        return self.ns
+
+    system_ns = steady_ns
+
+    def wait(self, stop, timeout_s):
+        with self._cv:
+            self.waits += 1
+            self._cv.notify_all()
+        while not self._go.acquire(timeout=0.01):
+            if stop.acquire(blocking=False):
+                return True
+        if stop.acquire(blocking=False):
+            return True
+        self.ns += max(int(round(timeout_s * 1e9)), 0)  # to the deadline, exactly
+        return False
+
+    def step(self):
+        with self._cv:
+            assert self._cv.wait_for(lambda: self.waits > 0, WAIT_S), 'no tick thread'
+            n = self.waits
+            self._go.release()
+            assert self._cv.wait_for(lambda: self.waits > n, WAIT_S), 'no tick'
+
+
+def test_the_tick_thread_publishes_what_the_executor_timer_publishes(context):
+    # the same inputs at the same clock times: one node ticks from its thread (on clocks
+    # this test steps), the other from the executor's timer (on a /clock the test steps);
+    # every message of every tick and the tool states must be the same, stamps included
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    from crimp_twin.node.serialized import SerializedStreams
+    from test_serialized import assert_same, TYPES
+
+    start_ns, period_ns = 500 * 10**9, 10**7  # the nodes' 100 Hz
+    clocks = SteppedClocks(start_ns)
+
+    class SteppedThreadSim(SimNode):
+        tick_clocks = clocks
+
+    overrides = [Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+                 Parameter('frame_id', value='crimp_twin')]
+    threaded = SteppedThreadSim(node_name='crimp_twin', namespace='by_thread', context=context,
+                                parameter_overrides=overrides)
+    timed = SimNode(node_name='crimp_twin', namespace='by_timer', context=context,
+                    parameter_overrides=overrides + [Parameter('use_sim_time', value=True)])
+    assert threaded._ticker is not None and threaded._timer is None
+    assert timed._ticker is None and timed._timer is not None
+    sent = {}
+    for node in (threaded, timed):
+        sent[node] = []
+        topics = node._serialized.topics
+
+        def keeper(publish, topic, log):
+            def keep(data):
+                log.append((topic, data))
+                publish(data)
+            return keep
+        node._stream_publish = [keeper(p, topic, sent[node])
+                                for p, topic in zip(node._stream_publish, topics)]
+        node._pub_state = types.SimpleNamespace(publish=keeper(node._pub_state.publish,
+                                                               'tool_state', sent[node]))
+    driver = Node('tick_paths_driver', context=context)
+    clock_pub = driver.create_publisher(Clock, '/clock', 10)
+    inputs = {ns: {topic: driver.create_publisher(kind, '/%s/%s' % (ns, topic), COMMAND_QOS)
+                   for topic, kind in (('trigger', Bool), ('retract', Bool),
+                                       ('battery_voltage', Float64))}
+              for ns in ('by_thread', 'by_timer')}
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(threaded)
+    ex.add_node(timed)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    now = [start_ns]
+
+    def step():
+        now[0] += period_ns
+        ticks = timed.stats.total.ticks
+        clock_pub.publish(Clock(clock=TimeMsg(sec=now[0] // 10**9, nanosec=now[0] % 10**9)))
+        wait_for(lambda: timed.stats.total.ticks > ticks, 'the timer tick at %d ns' % now[0])
+        clocks.step()
+        assert clocks.ns == now[0]
+
+    def send(topic, value):
+        received = (threaded.inputs_received, timed.inputs_received)
+        for ns in inputs:
+            kind = Float64 if topic == 'battery_voltage' else Bool
+            inputs[ns][topic].publish(kind(data=value))
+        wait_for(lambda: threaded.inputs_received > received[0]
+                 and timed.inputs_received > received[1], 'the %s message' % topic)
+
+    script = {3: ('trigger', True), 20: ('battery_voltage', 16.5), 40: ('trigger', False),
+              45: ('retract', True), 55: ('retract', False)}
+    try:
+        wait_for(lambda: clock_pub.get_subscription_count() > 0
+                 and all(p.get_subscription_count() > 0 for pubs in inputs.values()
+                         for p in pubs.values()), 'the two twins')
+        for k in range(65):
+            if k in script:
+                send(*script[k])  # while both clocks stand
+            step()
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        driver.destroy_node()
+        threaded.destroy_node()
+        timed.destroy_node()
+    assert threaded._ticker is None  # destroy_node stopped the thread
+    a, b = sent[threaded], sent[timed]
+    assert [topic for topic, _ in a] == [topic for topic, _ in b]
+    topic_types = dict(TYPES)
+    if threaded.interfaces is not None:
+        topic_types.update(motor_current_stamped=threaded.interfaces[1],
+                           energy_stamped=threaded.interfaces[1])
+    assert set(threaded._serialized.topics) <= set(topic_types)
+    states = []
+    for (topic, got), (_, want) in zip(a, b):
+        if topic == 'tool_state':
+            assert got.data == want.data
+            states.append(got.data)
+        else:
+            assert_same(deserialize_message(got, topic_types[topic]),
+                        deserialize_message(want, topic_types[topic]), topic)
+    assert len(a) > 65 * len(SerializedStreams.TOPICS)
+    assert states == ['ADVANCING', 'IDLE', 'RETRACTING', 'IDLE']  # (IDLE at activation)
+    assert threaded.outputs == timed.outputs
+    assert threaded.outputs['voltage_v'] == 16.5
+    assert threaded.stats.total.ticks == timed.stats.total.ticks == 65
+
+
+def test_a_crash_in_the_tick_thread_is_a_fault_and_the_ticking_goes_on(context):
+    clocks = SteppedClocks(700 * 10**9)
+
+    class SteppedThreadSim(SimNode):
+        tick_clocks = clocks
+
+    node = SteppedThreadSim(node_name='crimp_twin_crash', context=context)
+    real = node._publish_streams
+    calls = []
+
+    def broken(out):
+        calls.append(out['t'])
+        if len(calls) == 3:
+            raise KeyError('a bug in publishing')
+        real(out)
+    node._publish_streams = broken
+    try:
+        for _ in range(6):
+            clocks.step()
+        assert node._ticker.alive
+        assert node.fault.startswith('the tick failed (KeyError')
+        assert node.tick_errors == 1
+        assert node.state == realtime.FAULT
+        assert node.diagnostic_values()['tick_errors'] == 1
+        ticks = node.stats.total.ticks
+        clocks.step()
+        assert node.stats.total.ticks == ticks + 1  # in FAULT: ticking, not publishing
+        assert len(calls) == 3
+        response = node._locked(node._on_reset)(Trigger.Request(), Trigger.Response())
+        assert response.success and node.fault is None
+        clocks.step()
+        assert node.state == realtime.IDLE and len(calls) == 4
+    finally:
+        node.destroy_node()
+    assert node._ticker is None

@@ -107,3 +107,33 @@ def test_a_fill_does_not_touch_the_bytes_of_an_earlier_fill():
     copy = [bytes(b) for b in first]
     streams.fill(outs[2], 2 * 10**9)
     assert first == copy
+
+
+def test_the_stamped_current_and_energy_deserialise_to_their_messages():
+    from crimp_twin.node.action import load_interfaces
+    interfaces = load_interfaces()
+    if interfaces is None:
+        pytest.skip('crimp_twin_interfaces is not built (make build)')
+    stamped_type = interfaces[1]
+    t, outs = outputs_along_a_crimp()
+    kwargs = {'atmospheric_pa': t.fluid.atmospheric_pressure_pa, 'sensor_variance': 0.0,
+              'battery': t.battery}
+    both = SerializedStreams('tool1_a', stamped_type=stamped_type, **kwargs)
+    plain = SerializedStreams('tool1_a', **kwargs)
+    assert both.topics == SerializedStreams.TOPICS + SerializedStreams.STAMPED
+    assert plain.topics == SerializedStreams.TOPICS
+    for out, stamp_ns in zip(outs, (0, 7, 999_999_999, 1_700_000_000_123_456_789, 10**9)):
+        data = both.fill(out, stamp_ns)
+        for topic, raw, alone in zip(TYPES, data, plain.fill(out, stamp_ns)):
+            # (CDR padding bytes are whatever rclpy's buffer held: compare the messages)
+            assert_same(deserialize_message(raw, TYPES[topic]),
+                        deserialize_message(alone, TYPES[topic]), topic)
+        for raw, key in zip(data[len(plain.topics):], ('motor_current_a', 'energy_j')):
+            want = stamped_type()
+            want.header.stamp.sec, want.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+            want.header.frame_id = 'tool1_a'
+            want.data = out[key]
+            wire = serialize_message(want)
+            assert_same(deserialize_message(raw, stamped_type),
+                        deserialize_message(wire, stamped_type), key)
+            assert len(raw) == len(wire), key

@@ -26,9 +26,10 @@ goes to the log and to the diagnostics (``last_rejection``): the action protocol
 field for it.
 
 A mixin of ``SimNode``.  The goal, cancel and execute callbacks run in a callback group of
-their own and only hand the goal over; the model is driven from the tick
-(``_crimp_progress``, called at the end of every tick), in the node's default group, so the
-action never steps the model from another thread.
+their own and only hand the goal over (the goal callback under the node's model lock, as it
+reads the tool's state); the model is driven from the tick (``_crimp_progress``, called at
+the end of every tick, in the tick thread or the executor's timer), so the action never
+steps the model itself.
 """
 
 import ctypes
@@ -131,9 +132,13 @@ class CrimpActionMixin:
                 'current and energy (build it: make build, or colcon build --base-paths '
                 '. crimp_twin_interfaces, and source install/setup.bash)')
             return
+        # the tick (in its own thread) ends a goal: this wakes the executor to send the
+        # result (the execute callback resumes when the executor wakes)
+        self._goal_done = self.create_guard_condition(lambda: None)
         self._action_server = ActionServer(
             self, self.interfaces[0], '~/crimp', execute_callback=self._execute_crimp,
-            goal_callback=self._on_crimp_goal, cancel_callback=self._on_crimp_cancel,
+            goal_callback=self._locked(self._on_crimp_goal),
+            cancel_callback=self._on_crimp_cancel,
             callback_group=MutuallyExclusiveCallbackGroup())
 
     def _destroy_action(self):
@@ -141,6 +146,7 @@ class CrimpActionMixin:
         server, self._action_server = getattr(self, '_action_server', None), None
         if server is not None:
             server.destroy()
+            self.destroy_guard_condition(self._goal_done)
 
     def goal_running(self):
         """Return True while a ``~/crimp`` goal holds the tool."""
@@ -234,7 +240,7 @@ class CrimpActionMixin:
             goal_handle.abort()
         return result
 
-    # -- driven by the tick (the node's default group) ---------------------------------
+    # -- driven by the tick (under the model lock) ------------------------------------
 
     def _press(self, kind, value):
         """Queue an input of the goal to apply from the next sample on."""
@@ -366,6 +372,7 @@ class CrimpActionMixin:
             result.outcome, ' (%s)' % result.reason if result.reason else '',
             result.crimp_time_s, result.energy_j))
         goal.future.set_result((result.outcome, result))
+        self._goal_done.trigger()
 
     def _crimp_abort(self, why):
         """End a goal the tick can no longer drive (reset, deactivate, shutdown)."""

@@ -69,6 +69,8 @@ class DiagnosticsMixin:
             'last_crimp_energy_j': last.energy_j if last else None,
             'last_press_stamp_ns': self._press_stamp_ns,
             'fault': self.fault or '',
+            'tick_errors': self.tick_errors,
+            'tick_thread': self._ticker is not None,
             'duplicate_node_name': self.duplicate_name,
             'crimp_goal': self._goal.phase if self.goal_running() else '',
         }
@@ -89,13 +91,16 @@ class DiagnosticsMixin:
 
     def _on_diagnostics(self):
         self._check_duplicate_name()
-        if self.recorder is not None:  # also while no message is written (FAULT, no /clock)
-            self._record_call(self.recorder.flush)
-        window = self.stats.roll_window()
-        steady_ns = self._steady_now_ns()
+        # the figures under the model lock, the message built and sent without it (a
+        # tick waiting for the lock that long would be late)
+        with self._model_lock:
+            if self.recorder is not None:  # also while no message is written (FAULT, ...)
+                self._record_call(self.recorder.flush)
+            window = self.stats.roll_window()
+            steady_ns = self._steady_now_ns()
+            values = self.diagnostic_values()
         elapsed_s = max((steady_ns - self._diag_steady_ns) * 1e-9, 1e-9)
         self._diag_steady_ns = steady_ns
-        values = self.diagnostic_values()
         # what the timer achieved, per second of steady time, next to its set point
         values['achieved_rate_hz'] = window.ticks / elapsed_s
         values['window_missed_periods'] = window.missed
@@ -103,8 +108,8 @@ class DiagnosticsMixin:
         values['window_lag_max_ms'] = 1e3 * window.lag_max_s
         missed_share = 100.0 * window.missed / max(window.ticks + window.missed, 1)
         clock_ns = self.get_clock().now().nanoseconds
-        if self.fault is not None:
-            level, message = convert.ERROR, 'FAULT: %s' % self.fault
+        if values['fault']:
+            level, message = convert.ERROR, 'FAULT: %s' % values['fault']
         elif self._sim_time() and (clock_ns <= 0 or window.ticks == 0):
             level, message = convert.WARN, (
                 'use_sim_time: no /clock received, the model waits' if clock_ns <= 0 else
@@ -123,10 +128,12 @@ class DiagnosticsMixin:
                     self.pacing.publish_rate_hz, window.skips, window.skipped_s,
                     values['inputs_lost']))
         else:
-            level, message = convert.OK, 'running, %s' % self.state
+            level, message = convert.OK, 'running, %s' % values['state']
         msg = convert.diagnostics(
             self.get_clock().now().to_msg(), name='%s: real-time model'
             % self.get_fully_qualified_name(), hardware_id=self.tool.name, level=level,
             message=message, values=values)
         self._pub_diag.publish(msg)
-        self._record_message('diagnostics', msg)  # with record_diagnostics
+        if self.recorder is not None:
+            with self._model_lock:
+                self._record_message('diagnostics', msg)  # with record_diagnostics

@@ -36,13 +36,13 @@ class InputsMixin:
                                           (Float64, 'battery_voltage', self._on_voltage)):
             if self.count_lost_inputs:
                 callback = self._counting(callback)
-            self._entities.append(self.create_subscription(msg_type, topic, callback,
-                                                           COMMAND_QOS))
+            self._entities.append(self.create_subscription(
+                msg_type, topic, self._locked(callback), COMMAND_QOS))
 
     def _model_now(self):
         if not self._active:
             return self.stepper.t  # held: applies from the first sample after activation
-        return self.model_clock.model_time(self.get_clock().now().nanoseconds)
+        return self.model_clock.model_time(self._clock_now_ns())
 
     def _counting(self, callback):
         """Wrap an input callback to count the messages lost before each one."""

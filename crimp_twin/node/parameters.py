@@ -41,6 +41,7 @@ class ParametersMixin:
         self.recorder = None
         self.stepper = None
         self._timer = self._diag_timer = None
+        self._make_model_lock()
         self._entities = []
         self._active = False
         self.add_pre_set_parameters_callback(self._coerce_parameters)
@@ -77,7 +78,7 @@ class ParametersMixin:
                              % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),
                                 ', '.join(sorted(self._parameters))))
         self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters_locked)
 
     def _declare(self, name, default, limits=None):
         """Declare a parameter of a fixed type (the default's), with its range if it has one."""
@@ -132,8 +133,16 @@ class ParametersMixin:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    def _apply_parameters_locked(self, params):
+        with self._model_lock:
+            restart = self._apply_parameters(params)
+        if restart:  # (the tick thread stops and starts without the model lock)
+            self._retime_ticking()
+
     def _apply_parameters(self, params):
+        """Apply the changes; return True if the ticking is to restart (rate, clock)."""
         names = {p.name for p in params}
+        restart = False
         if 'cutoff_pressure_bar' in names:
             self.cutoff_pressure_pa = settings.check_cutoff_bar(
                 self.tool, self.get_parameter('cutoff_pressure_bar').value)
@@ -145,14 +154,13 @@ class ParametersMixin:
             old = self.pacing
             self.pacing = settings.check_pacing(
                 **{n: self.get_parameter(n).value for n in settings.PACING})
-            if self.pacing.publish_rate_hz != old.publish_rate_hz and self._timer is not None:
-                self.destroy_timer(self._timer)
-                self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
+            restart = self.pacing.publish_rate_hz != old.publish_rate_hz
             if self.pacing.real_time_factor != old.real_time_factor and self.stepper is not None:
-                self.model_clock.rebase(self.get_clock().now().nanoseconds,
-                                        self._effective_rtf())
+                self.model_clock.rebase(self._clock_now_ns(), self._effective_rtf())
         if 'use_sim_time' in names:
             self._anchor_stale = True
+            restart = True  # the executor's timer under use_sim_time, else the tick thread
+        return restart
 
     def _sim_time(self):
         return bool(self.get_parameter('use_sim_time').value)

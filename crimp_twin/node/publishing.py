@@ -44,20 +44,17 @@ class PublishingMixin:
         self._pub_motor = pub(convert.JointState, 'motor', stream)
         self._pub_current = pub(Float64, 'motor_current', stream)
         self._pub_energy = pub(Float64, 'energy', stream)
-        # the same two with a header (crimp_twin_interfaces/msg/Float64Stamped), if installed
-        self._pub_stamped = []
-        if self.interfaces is not None:
-            self._pub_stamped = [
-                (pub(self.interfaces[1], 'motor_current_stamped', stream),
-                 self._stamped_msg(), 'motor_current_a'),
-                (pub(self.interfaces[1], 'energy_stamped', stream), self._stamped_msg(),
-                 'energy_j')]
         self._pub_battery = pub(convert.BatteryState, 'battery', stream)
         self._pub_joints = pub(convert.JointState, 'joint_states', stream)
-        # in SerializedStreams.TOPICS order
-        self._stream_publish = [p.publish for p in (
-            self._pub_pump, self._pub_cyl, self._pub_sensor, self._pub_ram, self._pub_motor,
-            self._pub_current, self._pub_energy, self._pub_battery, self._pub_joints)]
+        publishers = [self._pub_pump, self._pub_cyl, self._pub_sensor, self._pub_ram,
+                      self._pub_motor, self._pub_current, self._pub_energy, self._pub_battery,
+                      self._pub_joints]
+        # the same two with a header (crimp_twin_interfaces/msg/Float64Stamped), if installed
+        if self.interfaces is not None:
+            publishers += [pub(self.interfaces[1], topic, stream)
+                           for topic in SerializedStreams.STAMPED]
+        # in the order of SerializedStreams.fill
+        self._stream_publish = [p.publish for p in publishers]
         # tool_state and /diagnostics exist from the start of loading (loading.py)
 
     def _publisher(self, msg_type, topic, qos):
@@ -65,27 +62,17 @@ class PublishingMixin:
         self._entities.append(publisher)
         return publisher
 
-    def _stamped_msg(self):
-        msg = self.interfaces[1]()
-        msg.header.frame_id = self.frame_id
-        return msg
-
     def _make_stream_messages(self):
         self._serialized = SerializedStreams(
             self.frame_id, atmospheric_pa=self._atm_pa, sensor_variance=self._sensor_variance,
-            battery=self.tool.battery)
+            battery=self.tool.battery,
+            stamped_type=None if self.interfaces is None else self.interfaces[1])
 
     def _publish_streams(self, out):
         # the 1 kHz path: CDR buffers made once and patched (serialized.py), one stamp
         stamp_ns = self.model_clock.clock_ns(out['t'])
         for publish, data in zip(self._stream_publish, self._serialized.fill(out, stamp_ns)):
             publish(data)
-        if self._pub_stamped:  # (two message objects, refilled; on the same stamp)
-            sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-            for publisher, m, key in self._pub_stamped:
-                m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
-                m.data = out[key]
-                publisher.publish(m)
 
     def _log_limited(self, throttle, text):
         held = throttle.allow(time.monotonic())

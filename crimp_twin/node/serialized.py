@@ -21,9 +21,10 @@ and the two-joint JointState) was most of a tick (issue 22).  Here each stream's
 is built once with today's converters (``convert``), serialised by rclpy, and the byte
 offsets of the numbers that change (stamp, pressures, joints, current, energy, battery
 figures) are found by serialising marker values; a tick packs the new numbers into
-those offsets and publishes the bytes (rclpy's ``Publisher.publish`` takes serialised
-messages as well as objects).  Topics, types and QoS are the publishers' own, unchanged;
-the bytes deserialise to the messages the object path published (test_serialized).
+those offsets (one flat plan of offsets and output keys) and publishes the bytes
+(rclpy's ``Publisher.publish`` takes serialised messages as well as objects).  Topics,
+types and QoS are the publishers' own, unchanged; the bytes deserialise to the messages
+the object path published (test_serialized).
 """
 
 import math
@@ -82,18 +83,30 @@ class _Template:
 
 class SerializedStreams:
     """
-    The nine stream messages of a tick as CDR bytes, in ``TOPICS`` order.
+    The stream messages of a tick as CDR bytes: the nine of ``TOPICS``, then ``STAMPED``.
 
     ``fill(out, stamp_ns)`` returns the serialised messages for stepper outputs ``out``
     stamped ``stamp_ns`` (clock ns): the same content as the object path of ``convert``
     (gauge pressures as absolute Pa, BatteryState from ``streams.battery_fields``, the
-    two-joint JointState from ``streams.joint_fields``).
+    two-joint JointState from ``streams.joint_fields``).  With ``stamped_type`` (the
+    interface package's Float64Stamped) two more follow: current and energy with a
+    header on the same stamp.
     """
 
     TOPICS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor', 'ram', 'motor',
               'motor_current', 'energy', 'battery', 'joint_states')
+    STAMPED = ('motor_current_stamped', 'energy_stamped')
+    # the outputs key of each double field, in the order of the templates' fields
+    _GAUGE = ('pump_pressure_pa', 'cylinder_pressure_pa', 'sensor_pa')
+    _PLAIN = (('ram_position_m', 'ram_velocity_m_s', 'ram_force_n'),
+              ('motor_angle_rad', 'motor_speed_rad_s', 'motor_torque_nm'),
+              ('motor_current_a',), ('energy_j',))
+    _JOINTS = ('ram_position_m', 'motor_angle_rad', 'ram_velocity_m_s', 'motor_speed_rad_s',
+               'ram_force_n', 'motor_torque_nm')
+    _STAMPED_KEYS = ('motor_current_a', 'energy_j')
 
-    def __init__(self, frame_id, *, atmospheric_pa, sensor_variance, battery):
+    def __init__(self, frame_id, *, atmospheric_pa, sensor_variance, battery,
+                 stamped_type=None):
         """Build the templates for ``frame_id`` and the pack ``battery`` (parameters)."""
         self._atm = float(atmospheric_pa)
         self._battery = battery
@@ -128,47 +141,50 @@ class SerializedStreams:
                          [('position[0]', 'd', d[0]), ('position[1]', 'd', d[1]),
                           ('velocity[0]', 'd', d[2]), ('velocity[1]', 'd', d[3]),
                           ('effort[0]', 'd', d[4]), ('effort[1]', 'd', d[5])])
-        self._templates = pressure + joints + scalars + [batt, both]
-        self._stamped = [t for t in self._templates if t.stamp_at >= 0]
+        stamped = []
+        if stamped_type is not None:
+            for _ in self.STAMPED:
+                msg = stamped_type()
+                msg.header.stamp, msg.header.frame_id, msg.data = stamp, frame_id, d[0]
+                stamped.append(_Template(msg, [('data', 'd', d[0])]))
+        self._templates = pressure + joints + scalars + [batt, both] + stamped
+        self.topics = self.TOPICS + (self.STAMPED if stamped else ())
+        self._battery_buf = batt.buf
+        self._stamps = [(t.buf, t.stamp_at) for t in self._templates if t.stamp_at >= 0]
         self._pack_stamp = struct.Struct('<iI').pack_into
+        # one flat plan of the doubles that follow the outputs: (pack, buffer, offset, key)
+        keys = ([(k,) for k in self._GAUGE] + list(self._PLAIN) + [None, self._JOINTS]
+                + [(k,) for k in self._STAMPED_KEYS[:len(stamped)]])
+        plan = [(pack, t.buf, at, key) for t, ks in zip(self._templates, keys) if ks
+                for (pack, at), key in zip(t.packers, ks)]
+        self._gauge_plan, self._plan = plan[:len(self._GAUGE)], plan[len(self._GAUGE):]
+        self._battery_plan = [(pack, batt.buf, at) for pack, at in batt.packers]
+        self._bufs = [t.buf for t in self._templates]
         self._volts = battery.nominal_voltage_v
         self._capacity_ah = battery.pack_energy_j / battery.nominal_voltage_v / 3600.0
 
     def fill(self, out, stamp_ns):
-        """Return the nine serialised messages (bytes) for outputs ``out`` at ``stamp_ns``."""
+        """Return the serialised messages (bytes) for outputs ``out`` at ``stamp_ns``."""
         sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
         pack_stamp = self._pack_stamp
-        for t in self._stamped:
-            pack_stamp(t.buf, t.stamp_at, sec, nsec)
+        for buf, at in self._stamps:
+            pack_stamp(buf, at, sec, nsec)
         atm = self._atm
-        tp = self._templates
-        values = (
-            (out['pump_pressure_pa'] + atm,),
-            (out['cylinder_pressure_pa'] + atm,),
-            (out['sensor_pa'] + atm,),
-            (out['ram_position_m'], out['ram_velocity_m_s'], out['ram_force_n']),
-            (out['motor_angle_rad'], out['motor_speed_rad_s'], out['motor_torque_nm']),
-            (out['motor_current_a'],),
-            (out['energy_j'],),
-            self._battery_values(out),
-            (out['ram_position_m'], out['motor_angle_rad'], out['ram_velocity_m_s'],
-             out['motor_speed_rad_s'], out['ram_force_n'], out['motor_torque_nm']),
-        )
-        result = []
-        for t, vals in zip(tp, values):
-            buf = t.buf
-            for (pack, at), v in zip(t.packers, vals):
-                pack(buf, at, v)
-            result.append(bytes(buf))
-        return result
+        for pack, buf, at, key in self._gauge_plan:
+            pack(buf, at, out[key] + atm)
+        for pack, buf, at, key in self._plan:
+            pack(buf, at, out[key])
+        for (pack, buf, at), v in zip(self._battery_plan, self._battery_values(out)):
+            pack(buf, at, v)
+        return [bytes(buf) for buf in self._bufs]
 
     def _battery_values(self, out):
         # streams.battery_fields, the numbers that change (as float32, as rclpy stores them)
         current = out['motor_current_a']
         charge = max(self._capacity_ah - out['energy_j'] / self._volts / 3600.0, 0.0)
-        buf = self._templates[7].buf
-        buf[self._status_at] = (streams.POWER_SUPPLY_STATUS_DISCHARGING if current > 0.0
-                                else streams.POWER_SUPPLY_STATUS_NOT_CHARGING)
+        self._battery_buf[self._status_at] = (
+            streams.POWER_SUPPLY_STATUS_DISCHARGING if current > 0.0
+            else streams.POWER_SUPPLY_STATUS_NOT_CHARGING)
         return (_f32(out['voltage_v']), _f32(-current), _f32(charge),
                 _f32(charge / self._capacity_ah))
 

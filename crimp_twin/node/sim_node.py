@@ -21,10 +21,11 @@ in a module of its own: ``parameters`` (declaration and checked changes), ``reco
 ``publishing`` (the output streams and the tool state), ``inputs`` (trigger, retract,
 voltage), ``tick`` (the real-time loop, faults and ``~/reset``), ``diagnostics`` and
 ``action`` (the ``~/crimp`` action, driven from the tick).  The pacing arithmetic lives in
-``realtime``, the checks in ``settings`` and the message conversions in ``convert``.  All
-callbacks but the action server's share the node's default (mutually exclusive) callback
-group, so the model is never stepped from two threads at once, whatever executor spins the
-node.
+``realtime``, the tick thread in ``ticker``, the checks in ``settings`` and the message
+conversions in ``convert``.  On the system clock the tick runs in a thread of its own,
+under ``use_sim_time`` on the executor's timer; either way the tick and every callback
+that touches the model hold the node's model lock, so the model is never stepped from two
+threads at once, whatever executor spins the node.
 """
 
 import contextlib
@@ -126,6 +127,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self.stats = realtime.TickStats()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.fault = None
+        self.tick_errors = 0  # ticks that raised (the tick thread carries on, in FAULT)
         self.state = None
         self.inputs_received = 0
         self.input_gaps = {kind: realtime.SequenceGaps() for kind in realtime.INPUTS}
@@ -154,7 +156,8 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._make_action()  # first: the stamped streams need its interface package
         self._make_publishers()
         self._make_subscriptions()
-        self._entities.append(self.create_service(Trigger, '~/reset', self._on_reset,
+        self._entities.append(self.create_service(Trigger, '~/reset',
+                                                  self._locked(self._on_reset),
                                                   qos_profile=SERVICE_QOS))
 
     def _activate(self):
@@ -165,22 +168,24 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._started_s = time.monotonic()  # the duplicate-name look-out starts
         self._duplicate_checks = 0
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
-        self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
         # diagnostics on the steady clock: reported even while a simulated clock stands
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
                                              clock=self._steady)
-        self.get_logger().info('ready: %g Hz, real-time factor %g%s, %s streams'
+        self._start_ticking()
+        self.get_logger().info('ready: %g Hz, real-time factor %g%s, %s streams, %s'
                                % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
                                   ' (ignored: use_sim_time)' if self._sim_time() else '',
-                                  self.reliability))
+                                  self.reliability, 'ticking on the node clock (executor '
+                                  'timer)' if self._sim_time() else 'tick thread'))
 
     def _deactivate(self):
-        """Stop the timers: the model holds its state, inputs wait for the next activation."""
-        self._crimp_abort('the node was deactivated')
-        for timer in (self._timer, self._diag_timer):
-            self.destroy_timer(timer)
-        self._timer = self._diag_timer = None
-        self._active = False
+        """Stop ticking: the model holds its state, inputs wait for the next activation."""
+        self._stop_ticking()  # (first, and without the model lock: the tick takes it)
+        with self._model_lock:
+            self._crimp_abort('the node was deactivated')
+            self.destroy_timer(self._diag_timer)
+            self._diag_timer = None
+            self._active = False
 
     def _cleanup(self):
         """Deactivate, close the bag and drop the model, the topics and the service."""
@@ -200,7 +205,9 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self.state = None
 
     def destroy_node(self):
-        """Close the recording (if any) and the action server, then destroy the node."""
+        """Stop ticking, close the recording (if any) and the action server, destroy the node."""
+        if getattr(self, '_ticker', None) is not None:
+            self._stop_ticking()
         self.stop_recording()
         self._destroy_action()
         return super().destroy_node()
@@ -208,7 +215,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
     def _steady_now_ns(self):
         # the steady clock's reading without an rclpy Time per call (a tick reads it at
         # 1 kHz): rcl's steady time and time.monotonic_ns are both CLOCK_MONOTONIC
-        return time.monotonic_ns()
+        return self.tick_clocks.steady_ns()
 
 
 @contextlib.contextmanager

@@ -15,29 +15,124 @@
 """
 The node's real-time loop: each tick steps the model to the clock and publishes.
 
-A mixin of ``SimNode``: the pacing arithmetic lives in ``realtime``; a failed integration
-is a FAULT until ``~/reset``, which is here too.
+A mixin of ``SimNode``: the pacing arithmetic lives in ``realtime``, the tick thread in
+``ticker``; a failed integration (or a crash of the tick) is a FAULT until ``~/reset``,
+which is here too.
+
+Two paths call the same tick.  On the system clock a tick thread (``ticker.TickThread``)
+paces it by the steady clock, off the executor (a wake-up of rclpy's default executor
+costs most of a 1 kHz period, issue 22).  Under ``use_sim_time`` the executor's timer on
+the node clock calls it, so a stepped ``/clock`` steps the model deterministically.  The
+model is stepped by one thread at a time: the tick, and every executor callback that
+touches the model (inputs, ``~/reset``, parameters, diagnostics, the action's goals,
+lifecycle transitions), hold the node's model lock.
 """
 
+import functools
 import math
+import threading
 import time
+import traceback
 
 from rclpy.timer import TimerInfo
 
-from . import realtime
+from . import realtime, ticker
 from .interface import WARN_HOLD_S, WARN_THROTTLE_S
+from ..config import clip
 from ..model.simulate import IntegrationError
 
 
 class TickMixin:
-    """Step the model on the timer; note crimps and faults; reset on request."""
+    """Step the model on the tick; note crimps and faults; reset on request."""
+
+    # the tick thread's clocks (a test steps its own)
+    tick_clocks = ticker.SYSTEM_CLOCKS
+
+    def _make_model_lock(self):
+        self._model_lock = threading.RLock()
+        self._ticker = None
+
+    def _locked(self, callback):
+        """Wrap an executor callback to run under the model lock."""
+        lock = self._model_lock
+
+        @functools.wraps(callback)
+        def locked(*args):
+            with lock:
+                return callback(*args)
+        return locked
+
+    # -- starting and stopping --------------------------------------------------------
+
+    def _start_ticking(self):
+        """Tick on the executor's timer under use_sim_time, else on a tick thread."""
+        if self._sim_time():
+            self._timer = self.create_timer(self.pacing.period_s, self._on_tick)
+        else:
+            self._ticker = ticker.TickThread(
+                self._on_thread_tick, self.pacing.period_s, lock=self._model_lock,
+                on_error=self._on_tick_error, clocks=self.tick_clocks,
+                name='%s-tick' % self.get_name())
+            self._ticker.start()
+
+    def _stop_ticking(self):
+        """Stop the timer or the tick thread (after the tick in progress)."""
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        tick_thread, self._ticker = self._ticker, None
+        if tick_thread is not None and not tick_thread.stop():
+            self.get_logger().error('the tick thread did not stop within 5 s')
+
+    def _retime_ticking(self):
+        """Tick at the new ``publish_rate_hz`` (or on the clock ``use_sim_time`` names)."""
+        if self._ticker is not None and not self._sim_time():
+            self._ticker.set_period(self.pacing.period_s)
+        elif self._timer is not None or self._ticker is not None:
+            self._stop_ticking()
+            self._start_ticking()
+
+    def _clock_now_ns(self):
+        """Return the node clock [ns]: the tick thread's system clock, else rclpy's."""
+        if self._ticker is not None:
+            return self.tick_clocks.system_ns()
+        return self.get_clock().now().nanoseconds
+
+    # -- the tick ---------------------------------------------------------------------
 
     def _on_tick(self, info: TimerInfo = None):
-        # one read of the node's clock per tick (issue 22: two were a good part of a
-        # tick); the lag below adds the steady time the tick took, under the system clock
+        """Tick from the executor's timer (use_sim_time)."""
         clock_ns = self.get_clock().now().nanoseconds
         if clock_ns <= 0:
             return  # use_sim_time and no /clock yet
+        lateness_s = 0.0
+        if info is not None:
+            lateness_s = max(0.0, (clock_ns - info.expected_call_time.nanoseconds) * 1e-9)
+        with self._model_lock:
+            self._tick(clock_ns, lateness_s)
+
+    def _on_thread_tick(self, lateness_s):
+        """Tick from the tick thread, which holds the model lock."""
+        self._tick(self.tick_clocks.system_ns(), max(lateness_s, 0.0))
+
+    def _on_tick_error(self, exc):
+        """Enter FAULT after a tick raised; tick on (True) unless the context went."""
+        if not self.context.ok():
+            return False  # the context went (SIGINT): the node is being destroyed
+        self.tick_errors += 1
+        if self.fault is None:  # (one log per fault: the same error may repeat every tick)
+            self.fault = 'the tick failed (%s: %s)' % (type(exc).__name__, clip(exc))
+            self.get_logger().error('the tick failed, FAULT until ~/reset:\n%s' % ''.join(
+                traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip())
+        try:
+            self._publish_state(realtime.FAULT)
+        except Exception:  # noqa: B902  (the state is best effort here)
+            pass
+        return True
+
+    def _tick(self, clock_ns, lateness_s):
+        # one read of the node's clock per tick (issue 22: two were a good part of a
+        # tick); the lag below adds the steady time the tick took, under the system clock
         steady_ns = self._steady_now_ns()
         jump_s = 0.0 if self._anchor_stale else realtime.clock_jump_s(
             clock_ns - self._last_clock_ns, steady_ns - self._last_steady_ns)
@@ -55,10 +150,6 @@ class TickMixin:
             self._anchor_stale = False
             # /clock does not move within a callback of this executor: no steady time then
             self._tick_on_sim_time = self._sim_time()
-            lateness_s = 0.0
-        elif info is not None:
-            lateness_s = max(0.0, (clock_ns - info.expected_call_time.nanoseconds) * 1e-9)
-        else:
             lateness_s = 0.0
         self._last_clock_ns = clock_ns
         ts = self.sample_period_s

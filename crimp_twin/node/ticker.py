@@ -1,0 +1,139 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's tick thread: the tick paced by the steady clock, off the executor's path.
+
+A wake-up of rclpy's SingleThreadedExecutor rebuilds its wait set in Python (every
+subscription, service, timer, guard condition and QoS event handler of the node): about
+0.7 ms of CPU for a bare node, more for the twin's, which at 1 kHz is most of a core
+(issue 22).  On the system clock the node therefore ticks from a thread of its own: it
+sleeps to absolute deadlines on CLOCK_MONOTONIC, takes the node's model lock and calls the
+tick, which steps the model and publishes (rcl's publish is thread-safe).  The executor
+keeps the subscriptions, services, parameters, diagnostics and the action server, and
+wakes only when one of them has work.
+
+The deadlines follow rcl's timer rule: a tick that wakes more than a period late skips the
+periods it missed and runs once, so the tick statistics (late ticks, missed periods) mean
+what they mean on the executor's timer, with the lateness measured on the steady clock.
+No ROS here: the thread is tested with a stepped clock of the test's own.
+"""
+
+import sys
+import threading
+import time
+
+
+class SystemClocks:
+    """The tick thread's clocks: steady (CLOCK_MONOTONIC) and system (CLOCK_REALTIME) [ns]."""
+
+    steady_ns = staticmethod(time.monotonic_ns)
+    # the node clock without use_sim_time: rcl's ROS time is the system clock then
+    system_ns = staticmethod(time.time_ns)
+
+    @staticmethod
+    def wait(stop, timeout_s):
+        """Sleep up to ``timeout_s`` or until ``stop`` (a held lock) is released; True if so."""
+        if timeout_s > 0.0:
+            return stop.acquire(timeout=timeout_s)
+        return stop.acquire(blocking=False)
+
+
+SYSTEM_CLOCKS = SystemClocks()
+# A thread waiting for the GIL gets it after at most this share of a tick period (the
+# interpreter's switch interval, 5 ms by default, is five 1 kHz periods); only lowered.
+SWITCH_SHARE = 0.25
+
+
+class TickThread:
+    """
+    Call ``tick(lateness_s)`` once per period, holding ``lock``, until ``stop``.
+
+    ``lateness_s`` is how long after its deadline the call began [s, steady clock].
+    An exception of ``tick`` goes to ``on_error(exc)``: the thread carries on if it
+    returns True, else it ends.  ``clocks`` supplies ``steady_ns()`` and
+    ``wait(stop_lock, timeout_s)`` (``SYSTEM_CLOCKS`` unless a test steps its own).
+    """
+
+    def __init__(self, tick, period_s, *, lock, on_error, clocks=SYSTEM_CLOCKS,
+                 name='crimp_twin-tick'):
+        self._tick = tick
+        self._lock = lock
+        self._on_error = on_error
+        self._clocks = clocks
+        self.period_ns = self._period_ns(period_s)
+        self._new_period_ns = None
+        self._stop = threading.Lock()
+        self._stop.acquire()  # released by stop()
+        self._stopped = False
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    @staticmethod
+    def _period_ns(period_s):
+        period_ns = int(round(float(period_s) * 1e9))
+        if period_ns <= 0:
+            raise ValueError('tick period must be > 0 s, got %r' % (period_s,))
+        return period_ns
+
+    def start(self):
+        """Start ticking: the first tick is one period from now."""
+        switch_s = SWITCH_SHARE * self.period_ns * 1e-9
+        if switch_s < sys.getswitchinterval():
+            sys.setswitchinterval(switch_s)
+        self._thread.start()
+
+    def set_period(self, period_s):
+        """Tick every ``period_s`` from the next tick on (deadlines re-anchored there)."""
+        self._new_period_ns = self._period_ns(period_s)
+
+    @property
+    def alive(self):
+        """Return True while the thread runs."""
+        return self._thread.is_alive()
+
+    def stop(self, timeout_s=5.0):
+        """Stop after the tick in progress (if any); return True once the thread has ended."""
+        if not self._stopped:
+            self._stopped = True
+            self._stop.release()
+        if self._thread is threading.current_thread() or self._thread.ident is None:
+            return True
+        self._thread.join(timeout_s)
+        return not self._thread.is_alive()
+
+    def _run(self):
+        clocks, stop = self._clocks, self._stop
+        period = self.period_ns
+        deadline = clocks.steady_ns() + period
+        while True:
+            if clocks.wait(stop, (deadline - clocks.steady_ns()) * 1e-9):
+                return
+            now = clocks.steady_ns()
+            late = now - deadline
+            with self._lock:
+                if self._stopped:
+                    return
+                try:
+                    self._tick(late * 1e-9)
+                except Exception as exc:  # noqa: B902  (a crash must not end the ticking)
+                    if not self._on_error(exc):
+                        return
+            new, self._new_period_ns = self._new_period_ns, None
+            if new is not None:
+                period = self.period_ns = new
+                deadline = now + new
+            else:
+                # rcl's rule: the periods missed are skipped, the next deadline is the
+                # first one after the wake-up
+                deadline += period * (max(late, 0) // period + 1)
