@@ -35,12 +35,13 @@ help:
 	@echo '                (and the ros2 CLI wheels of $(ROS_TOOLS), if that folder exists);'
 	@echo '                `source $(VENV)/setup.bash` then gives the environment of a ROS install'
 	@echo 'make build      colcon build of this package into build/ and install/'
-	@echo 'make test       venv + build + pytest (including the ament linters)'
+	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the parameter file is unchanged); then make docs'
-	@echo 'make bench      venv + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
+	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
+	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
 
@@ -84,8 +85,9 @@ build: venv
 	# (a shell glob: make expands the whole recipe before colcon has made install/)
 	PYTHONPATH="$$(echo $(CURDIR)/install/lib/python3*/site-packages)" install/lib/crimp_twin/compile --check
 
+# The suite; the long runs marked `slow` (pytest.ini) are left to `make bench`.
 test: venv build
-	$(VPY) -m pytest -q test
+	$(VPY) -m pytest -q -m 'not slow' test
 
 # The main job: one as-is 750 MCM crimp offline (summary, JSON and plot in out/), then the
 # same crimp through the ROS node, driven by the scripted operator over DDS on localhost;
@@ -107,11 +109,12 @@ docs: venv
 exponent-study: venv
 	$(VPY) scripts/exponent_study.py
 
-bench: venv
+bench: venv build
 	$(VPY) -m pip install -r requirements-bench.txt || echo 'scikit-sundae not installed: the bench skips CVODE'
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
 	$(VPY) bench/monitor_bench.py
+	$(VPY) -m pytest -q -m slow test
 
 clean:
 	rm -rf build install log out .pytest_cache *.egg-info

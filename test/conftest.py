@@ -128,6 +128,61 @@ def _interfaces_install():
         else None
 
 
+# what setup.py installs into share/crimp_twin (its data_files): source folder, folder
+# under share/crimp_twin, the names' endings
+SHARED = (('', '', ('package.xml',)), ('config', 'config', ('.yaml',)),
+          ('launch', 'launch', ('.launch.py',)), ('urdf', 'urdf', ('.urdf',)),
+          ('layouts', 'layouts', ('',)),
+          (os.path.join('test', 'data', 'reference_750mcm'),
+           os.path.join('bags', 'reference_750mcm'), ('',)))
+
+
+def _same_tree(source, target, suffixes):
+    import filecmp
+    names = sorted(n for n in os.listdir(source) if n.endswith(suffixes)
+                   and os.path.isfile(os.path.join(source, n)))
+    return os.path.isdir(target) and all(
+        os.path.isfile(os.path.join(target, n))
+        and filecmp.cmp(os.path.join(source, n), os.path.join(target, n), shallow=False)
+        for n in names)
+
+
+def _checkout_install():
+    """
+    Return the checkout's install/ if ``make build`` left crimp_twin there as in the sources.
+
+    That is, every module of the package and every shared file (package.xml, config,
+    launch, urdf, layouts) the same, no module the sources lack, and the kernels the build
+    compiled in place; else None: the session then builds its own workspace.
+    """
+    install = os.path.join(REPO_ROOT, 'install')
+    site = os.path.join(_site(install), 'crimp_twin')
+    if _interfaces_install() != install or not os.path.isdir(site):
+        return None
+    source = os.path.join(REPO_ROOT, 'crimp_twin')
+    for folder, _, _ in os.walk(source):
+        if '__pycache__' in folder:
+            continue
+        rel = os.path.relpath(folder, source)
+        if not _same_tree(folder, os.path.normpath(os.path.join(site, rel)), ('.py',)):
+            return None
+    for folder, _, files in os.walk(site):  # no module the sources lack
+        rel = os.path.relpath(folder, site)
+        if '__pycache__' not in folder and any(
+                n.endswith('.py') and not os.path.isfile(os.path.join(source, rel, n))
+                for n in files):
+            return None
+    share = os.path.join(install, 'share', 'crimp_twin')
+    for folder, target, suffixes in SHARED:
+        if not _same_tree(os.path.join(REPO_ROOT, folder), os.path.join(share, target),
+                          suffixes):
+            return None
+    model = os.path.join(site, 'model', '__pycache__')
+    compiled = os.path.isdir(model) and any(
+        os.path.isfile(os.path.join(model, n, 'compiled.json')) for n in os.listdir(model))
+    return install if compiled else None
+
+
 def _prepend(env, name, *paths):
     env[name] = os.pathsep.join(p for p in (*paths, env.get(name)) if p)
 
@@ -137,16 +192,24 @@ def ros_workspace(tmp_path_factory):
     """
     Build this package with colcon into a temporary workspace (once per session).
 
+    When the checkout's install/ holds this package as in the sources (``make test`` has
+    just built it), the workspace is that install, linked: the build, with its compile of
+    the kernels, is not done twice.
     crimp_twin_interfaces (an ament_cmake package, a minute or two to build) comes from the
     checkout's install/ when ``make build`` left it there up to date (the workspace's
     ``underlay``), else it is built here too, against the ROS 2 wheels of this venv.
     """
     import shutil
     import subprocess
+    ws = tmp_path_factory.mktemp('ws')
+    checkout = _checkout_install()
+    if checkout:  # what `make test` just built: used as it is (the tests only read it)
+        (ws / 'install').symlink_to(checkout)
+        (ws / 'underlay').write_text('')
+        return ws
     exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
     if not os.access(exe, os.X_OK):
         pytest.skip('colcon is not installed')
-    ws = tmp_path_factory.mktemp('ws')
     underlay = _interfaces_install()
     paths = [REPO_ROOT] if underlay else [REPO_ROOT, INTERFACES]
     env = dict(os.environ)
@@ -169,7 +232,10 @@ def ros_workspace(tmp_path_factory):
 @pytest.fixture(scope='session')
 def ros_env(ros_workspace):
     """Return the environment ``source install/setup.bash`` would give, on top of this one."""
-    prefixes = [str(ros_workspace / 'install'), (ros_workspace / 'underlay').read_text()]
+    # by its real path (a linked checkout install/): numba finds its kernels by the path
+    # of the module it compiled them for
+    prefixes = [os.path.realpath(ros_workspace / 'install'),
+                (ros_workspace / 'underlay').read_text()]
     env = dict(os.environ)
     _prepend(env, 'AMENT_PREFIX_PATH', *prefixes)
     _prepend(env, 'PYTHONPATH', *(_site(p) for p in prefixes if p))

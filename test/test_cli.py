@@ -112,8 +112,10 @@ def test_outputs_keep_their_mode_and_fifos_are_refused(tmp_path, capsys, monkeyp
 
 def test_sweep_table2_monotonic_and_outputs(tmp_path):
     js, csv_path, png = tmp_path / 's.json', tmp_path / 's.csv', tmp_path / 's.png'
+    # simulation 1 (ratio 0.5) never cuts off: a 15 s limit instead of 60 s ends it four
+    # times sooner and leaves every other row as it is (the slowest cuts off at 12.5 s)
     rc = sweep_cli.main(['--jobs', '2', '--json', str(js), '--csv', str(csv_path),
-                         '--plot', str(png), '--quiet'])
+                         '--plot', str(png), '--quiet', '--set', 'solver.time_limit_s=15'])
     assert rc == 0
     data = json.loads(js.read_text())
     assert len(data['designs']) == 11

@@ -107,8 +107,11 @@ def test_energy_budget_of_the_tool_as_is_closes(crimp):
 @pytest.mark.parametrize('reading', ['physical', 'paper', 'as-computed'])
 def test_energy_budget_closes_for_every_table2_design(reading):
     """Table 2 (simulation 1 runs to the time limit without a cutoff) under each reading."""
+    from crimp_twin.config import apply_overrides
     from crimp_twin.sweep import run_sweep, table2
-    doc = read_yaml(default_params_file())
+    # simulation 1 (ratio 0.5) never cuts off: a 15 s limit instead of 60 s ends it four
+    # times sooner and leaves every other design as it is (the slowest cuts off at 12.5 s)
+    doc = apply_overrides(read_yaml(default_params_file()), [('solver.time_limit_s', 15.0)])
     connector, designs, _ = table2(doc=doc, reading=reading)
     if reading != 'physical':  # the other readings at the recommended design
         designs = [d for d in designs if d['name'] == 'simulation 9']

@@ -18,6 +18,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 PROBE = """
@@ -48,16 +50,26 @@ def test_model_runs_with_rclpy_and_rosbags_unimportable():
     assert out.stdout.strip() == 'ok []'
 
 
-def test_unwritable_cache_is_not_an_error(tmp_path):
+# the whole model compiled in memory is long (make bench); the suite compiles one kernel
+IN_MEMORY = {
+    'crimp': ('from crimp_twin.model.crimp import run_crimp\n'
+              's, _ = run_crimp(load_tool(), "no_load", cutoff_pressure_pa=5e5)\n'
+              'print(s.completed)\n'),
+    'kernel': ('from crimp_twin.model.fluid import bulk_modulus\n'
+               'from crimp_twin.model.params import pack\n'
+               'beta, _ = bulk_modulus(1e5, pack(load_tool(), "no_load"))\n'
+               'assert j.compile_counts()[0] == 0 and j.compile_counts()[1] > 0\n'
+               'print(beta > 0)\n')}
+
+
+@pytest.mark.parametrize('what', [pytest.param('crimp', marks=pytest.mark.slow), 'kernel'])
+def test_unwritable_cache_is_not_an_error(tmp_path, what):
     """With no writable cache folder the kernels compile in memory and the model runs."""
     blocked = tmp_path / 'ro'
     blocked.write_text('a file, so no cache folder can be made below it')
     env = dict(os.environ, PYTHONPATH=REPO, NUMBA_CACHE_DIR=str(blocked / 'cache'))
     code = ('import crimp_twin.model._jit as j; assert not j._CACHE, j._FOLDER\n'
-            'from crimp_twin.model.crimp import run_crimp\n'
-            'from crimp_twin.config import load_tool\n'
-            's, _ = run_crimp(load_tool(), "no_load", cutoff_pressure_pa=5e5)\n'
-            'print(s.completed)\n')
+            'from crimp_twin.config import load_tool\n' + IN_MEMORY[what])
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                          text=True, timeout=600)
     assert out.returncode == 0, out.stderr

@@ -84,7 +84,8 @@ def test_the_installed_package_is_the_one_imported(env, workspace):
     out = subprocess.run([sys.executable, '-c', 'import crimp_twin; print(crimp_twin.__file__)'],
                          env=env, cwd=str(workspace), capture_output=True, text=True,
                          timeout=60)
-    assert out.stdout.strip().startswith(str(workspace / 'install')), out.stdout + out.stderr
+    assert out.stdout.strip().startswith(os.path.realpath(workspace / 'install')), \
+        out.stdout + out.stderr
 
 
 @pytest.mark.parametrize('executable, args, words', [

@@ -60,8 +60,24 @@ def test_as_is_figures_of_the_packaged_tool():
         129600.0 / table['as_is_energy_j']['twin'])
 
 
-def test_paper_command_json_rows(tmp_path):
+# the suite's short version runs Table 2 on three of its simulations: 8 (its mean motor
+# torque is a published figure), 9 (the recommended design) and 2 (the trend's start).
+# Simulation 1 (ratio 0.5, outside the trend) runs to the 60 s time limit: three quarters
+# of the whole command's time.
+SHORT_TABLE2 = ('simulation 2', 'simulation 8', 'simulation 9')
+
+
+@pytest.mark.parametrize('full', [pytest.param(True, marks=pytest.mark.slow), False],
+                         ids=['whole_table2', 'short_table2'])
+def test_paper_command_json_rows(tmp_path, monkeypatch, full):
     """Every design-study row under the three readings; every miss with its verdict."""
+    if not full:
+        import crimp_twin.sweep
+
+        def short(*args, **kwargs):
+            connector, designs, rest = table2(*args, **kwargs)
+            return connector, [d for d in designs if d['name'] in SHORT_TABLE2], rest
+        monkeypatch.setattr(crimp_twin.sweep, 'table2', short)
     out = tmp_path / 'paper.json'
     assert paper_cli.main(['--json', str(out), '--quiet', '--jobs', '2']) == 0
     data = json.loads(out.read_text())
@@ -87,6 +103,8 @@ def test_paper_command_json_rows(tmp_path):
     rec = by_key['recommended_energy_j']['readings']
     assert rec['as-computed']['twin'] < rec['paper']['twin'] < rec['physical']['twin']
     assert by_key['table2_energy_falls']['readings']['as-computed']['twin'] == 1.0
+    whole = len(table2(doc=DOC)[1])
+    assert len(data['design_study']['paper']['table2_rows']) == (whole if full else 3)
     study = data['design_study']
     for reading in data['readings']:
         budget = study[reading]['recommended_energy_budget']

@@ -93,8 +93,11 @@ def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
     assert 'no .mcap or .db3 storage file inside' in capsys.readouterr().err
 
 
-@pytest.mark.parametrize('rate_hz', [100, 1000])
-@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+# each storage at one rate in the suite; the other two cases are long (make bench runs them)
+@pytest.mark.parametrize('storage,rate_hz', [
+    ('mcap', 1000), ('sqlite3', 100),
+    pytest.param('mcap', 100, marks=pytest.mark.slow),
+    pytest.param('sqlite3', 1000, marks=pytest.mark.slow)])
 def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys, storage,
                                                                 rate_hz):
     import rclpy

@@ -32,8 +32,10 @@ import time
 import pytest
 
 START_TIMEOUT_S = 240.0
-# no daemon to outlive the test; and discovery gets longer than the default half second
-NO_DAEMON = ('--no-daemon', '--spin-time', '5')
+# no daemon to outlive the test; and discovery gets longer than the default half second.
+# A command waits its spin time more than once (`ros2 param get` took 14.8 s with 5 s, 6.5 s
+# with 2 s, on a loaded machine); a discovery that needs longer is retried (ros2_until).
+NO_DAEMON = ('--no-daemon', '--spin-time', '2')
 
 
 @pytest.fixture(scope='module')

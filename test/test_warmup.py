@@ -55,7 +55,7 @@ print(json.dumps({'counts': counts, 'folder': _jit.cache_folder(),
 
 
 def _site(ros_workspace):
-    return os.path.join(str(ros_workspace / 'install'), 'lib',
+    return os.path.join(os.path.realpath(ros_workspace / 'install'), 'lib',
                         'python%d.%d' % sys.version_info[:2], 'site-packages')
 
 
