@@ -53,17 +53,19 @@ MATRIX_KEYS = ('cpu_per_tick_us', 'cpu_percent_of_a_core', 'ticks_per_s',
                'crimp_time_error_percent')
 
 
-def run_matrix(out=None, root=ROOT):
+def run_matrix(out=None, root=ROOT, only=None):
     """
     Run this bench at 100 Hz and 1 kHz, both executors, with and without a busy process.
 
     Each case in a fresh subprocess (the sim of the checkout ``root``); returns {case:
     figures} with the keys of MATRIX_KEYS and the 1-minute load average of the machine
-    before the case (the other processes' share of its cores).
+    before the case (the other processes' share of its cores).  ``only``: these cases.
     """
     res = {}
     for rate, executor, load in MATRIX:
         case = '%d_hz_%s_load%d' % (rate, executor, load)
+        if only and case not in only:
+            continue
         load_before = os.getloadavg()[0]
         proc = subprocess.run([sys.executable, os.path.abspath(__file__), '--rate', repr(rate),
                                '--executor', executor, '--load', str(load), '--root', root],
@@ -89,11 +91,17 @@ def write_json(path, data):
     os.replace(tmp, path)
 
 
-def store_results(key, matrix, basis, path=os.path.join(ROOT, 'bench', 'results.json')):
-    """Put a matrix under results.json's node_tick[key] (the other keys untouched)."""
+def store_results(key, matrix, basis, path=os.path.join(ROOT, 'bench', 'results.json'),
+                  merge=False):
+    """Put a matrix under results.json's node_tick[key] (with ``merge``, its cases only)."""
     with open(path, encoding='utf-8') as fh:
         results = json.load(fh)
-    results.setdefault('node_tick', {})[key] = dict(matrix, basis=basis)
+    node_tick = results.setdefault('node_tick', {})
+    entry = node_tick.get(key, {}) if merge else {}
+    entry.update(matrix)
+    if basis or not merge:
+        entry['basis'] = basis
+    node_tick[key] = entry
     write_json(path, results)
 
 
@@ -135,10 +143,93 @@ def executor_floor(rate=1000.0, ticks=3000):
             'ticks_per_s': ticks / wall, 'cpu_percent_of_a_core': 100.0 * cpu / wall}
 
 
+def tick_sections(rate=1000.0, ticks=2000):
+    """
+    CPU of one tick of the thread path and of its parts, in-process, during a crimp [us].
+
+    A SimNode at ``rate`` whose tick thread is stopped; this loop calls its tick (under
+    the model lock, as the thread does) after sleeping 0.8 of a period, with the trigger
+    held, and times the tick and, through timing wrappers, the model's stepping
+    (``Stepper.step_until``), its outputs (``Stepper.outputs``), the CDR fill and the
+    publishes.  ``rest`` is the node's own logic (clock, pacing, statistics, state).
+    """
+    import rclpy
+    from rclpy.parameter import Parameter
+    from crimp_twin.node import realtime
+    from crimp_twin.node.sim_node import SimNode
+    load_before = os.getloadavg()[0]
+    rclpy.init()
+    node = SimNode(node_name='crimp_bench_tick_sections', parameter_overrides=[
+        Parameter('publish_rate_hz', value=float(rate)),
+        Parameter('max_lag_s', value=max(0.1, 2.0 / rate))])
+    keys = ('step', 'outputs', 'fill', 'publish')
+    spent, calls = dict.fromkeys(keys, 0), dict.fromkeys(keys, 0)
+    clock = time.thread_time_ns
+
+    def timed(key, func):
+        def call(*args, **kwargs):
+            calls[key] += 1
+            t0 = clock()
+            try:
+                return func(*args, **kwargs)
+            finally:
+                spent[key] += clock() - t0
+        return call
+    # the wrappers' own cost, taken out below: a wrapped call beyond the call itself, and
+    # the clock read that a timed section holds
+    noop, n = (lambda: None), 20000
+    probe = timed('step', noop)
+    t0 = clock()
+    for _ in range(n):
+        noop()
+    t1 = clock()
+    for _ in range(n):
+        probe()
+    t2 = clock()
+    for _ in range(n):
+        clock()
+    wrapper_ns = max((t2 - t1 - (t1 - t0)) / n, 0.0)
+    read_ns = (clock() - t2) / n
+    try:
+        node._stop_ticking()
+        node._ticker = True  # (the thread path's clock: the system clock)
+        stepper = node.stepper
+        stepper.step_until = timed('step', stepper.step_until)
+        stepper.outputs = timed('outputs', stepper.outputs)
+        node._serialized.fill = timed('fill', node._serialized.fill)
+        node._stream_publish = [timed('publish', p) for p in node._stream_publish]
+        with node._model_lock:
+            node._apply(realtime.TRIGGER, True)
+        total, period = 0, 1.0 / rate
+        for k in range(ticks + 200):
+            if k == 200:  # (the first ticks warm the caches up)
+                for key in keys:
+                    spent[key] = calls[key] = 0
+                total = 0
+            time.sleep(0.8 * period)
+            t0 = clock()
+            with node._model_lock:
+                node._on_thread_tick(0.0)
+            total += clock() - t0
+    finally:
+        node._ticker = None
+        node.destroy_node()
+        rclpy.try_shutdown()
+    res = {key: (spent[key] - calls[key] * read_ns) / ticks / 1e3 for key in keys}
+    res['tick'] = (total - sum(calls.values()) * wrapper_ns) / ticks / 1e3
+    res['rest'] = res['tick'] - sum(res[key] for key in keys)
+    res.update(rate_hz=rate, ticks=ticks, publishes_per_tick=len(node._stream_publish),
+               timing_wrapper_us=wrapper_ns / 1e3, load_average_before=load_before)
+    return res
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--executor-floor', action='store_true',
                         help='measure only the default executor with an empty 1 kHz timer')
+    parser.add_argument('--tick-sections', action='store_true',
+                        help='measure only the CPU of a tick and its parts in-process at '
+                        '100 Hz and 1 kHz (with --results-key: node_tick.KEY)')
     parser.add_argument('--matrix', action='store_true',
                         help='run 100 Hz and 1 kHz, both executors, with and without one busy '
                         'process (one subprocess each) and print their figures as JSON')
@@ -162,6 +253,9 @@ def parse_args(argv):
     parser.add_argument('--results-key', default=None, metavar='KEY',
                         help='with --matrix: store the figures in bench/results.json under '
                         'node_tick.KEY, with --basis')
+    parser.add_argument('--only', default=None, metavar='CASE,...',
+                        help='with --matrix: only these cases (e.g. 1000_hz_events_load0); '
+                        'with --results-key they replace those cases of the key')
     parser.add_argument('--basis', default='',
                         help='with --results-key: what was measured, and the load')
     return parser.parse_args(argv)
@@ -191,12 +285,20 @@ def main(argv=None):
     if args.executor_floor:
         print(json.dumps(executor_floor(), indent=2))
         return 0
+    if args.tick_sections:
+        res = {'%d_hz' % rate: tick_sections(rate, ticks) for rate, ticks in ((100.0, 300),
+                                                                              (1000.0, 2000))}
+        print(json.dumps(res, indent=2))
+        if args.results_key:
+            store_results(args.results_key, res, args.basis)
+        return 0
     if args.matrix:
         os.environ.update(env)  # the cases inherit localhost discovery and the domain
-        matrix = run_matrix(args.out, args.root)
+        only = set(args.only.split(',')) if args.only else None
+        matrix = run_matrix(args.out, args.root, only)
         print(json.dumps(matrix, indent=2))
         if args.results_key:
-            store_results(args.results_key, matrix, args.basis)
+            store_results(args.results_key, matrix, args.basis, merge=bool(only))
         return 0
     sys.path.insert(0, ROOT)
 
@@ -235,8 +337,12 @@ def main(argv=None):
     seen = {'state': None, 'diag': [], 'energy': None, 'energy_n': 0}
     node.create_subscription(String, 'tool_state', lambda m: seen.__setitem__('state', m.data),
                              STATE_QOS)
-    node.create_subscription(DiagnosticArray, '/diagnostics',
-                             lambda m: seen['diag'].append(values_of(m)), 10)
+
+    def on_diagnostics(msg):
+        values = values_of(msg)
+        if 'ticks' in values:  # (not the LOADING status of a slow start, late in a queue)
+            seen['diag'].append(values)
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
 
     def on_energy(msg):
         seen['energy'] = msg.data

@@ -34,8 +34,9 @@ def add_arguments(parser):
     parser.add_argument('--executor', choices=EXECUTORS, default='single',
                         help="rclpy executor: 'single' (SingleThreadedExecutor) or 'events' "
                              "(rclpy's experimental EventsExecutor where rclpy has it: less "
-                             'CPU per tick, but no count of lost input messages) '
-                             '(default: %(default)s)')
+                             'CPU per callback, and per tick under use_sim_time, but no count '
+                             'of lost input messages; on the system clock the tick has a '
+                             'thread of its own) (default: %(default)s)')
 
 
 def make_executor(kind):

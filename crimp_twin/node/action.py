@@ -132,9 +132,6 @@ class CrimpActionMixin:
                 'current and energy (build it: make build, or colcon build --base-paths '
                 '. crimp_twin_interfaces, and source install/setup.bash)')
             return
-        # the tick (in its own thread) ends a goal: this wakes the executor to send the
-        # result (the execute callback resumes when the executor wakes)
-        self._goal_done = self.create_guard_condition(lambda: None)
         self._action_server = ActionServer(
             self, self.interfaces[0], '~/crimp', execute_callback=self._execute_crimp,
             goal_callback=self._locked(self._on_crimp_goal),
@@ -146,7 +143,6 @@ class CrimpActionMixin:
         server, self._action_server = getattr(self, '_action_server', None), None
         if server is not None:
             server.destroy()
-            self.destroy_guard_condition(self._goal_done)
 
     def goal_running(self):
         """Return True while a ``~/crimp`` goal holds the tool."""
@@ -372,7 +368,11 @@ class CrimpActionMixin:
             result.outcome, ' (%s)' % result.reason if result.reason else '',
             result.crimp_time_s, result.energy_j))
         goal.future.set_result((result.outcome, result))
-        self._goal_done.trigger()
+        # the execute callback resumes when the executor next wakes: from the tick thread
+        # wake it now, so the result goes out at once (not at the next diagnostics)
+        executor = self.executor
+        if executor is not None:
+            executor.wake()
 
     def _crimp_abort(self, why):
         """End a goal the tick can no longer drive (reset, deactivate, shutdown)."""

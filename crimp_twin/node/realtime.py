@@ -185,10 +185,10 @@ class TickCounters:
     def lag_mean_s(self):
         return self.lag_sum_s / self.ticks if self.ticks else 0.0
 
-    def add(self, *, late, lateness_s, lag_s, backlog_s, skipped_s, missed=0):
+    def add(self, late, lateness_s, lag_s, backlog_s, skipped_s, missed=0):
         self.ticks += 1
-        self.missed += int(missed)
-        self.late += int(late)
+        self.missed += missed
+        self.late += late
         self.lag_sum_s += lag_s
         self.lag_max_s = max(self.lag_max_s, lag_s)
         self.backlog_max_s = max(self.backlog_max_s, backlog_s)
@@ -226,9 +226,8 @@ class TickStats:
         """Count one tick; return True if it was late."""
         late = lateness_s > period_s or not reached or skipped_s > 0.0
         missed = missed_periods(lateness_s, period_s)
-        for acc in (self.total, self.window):
-            acc.add(late=late, lateness_s=lateness_s, lag_s=lag_s, backlog_s=backlog_s,
-                    skipped_s=skipped_s, missed=missed)
+        self.total.add(late, lateness_s, lag_s, backlog_s, skipped_s, missed)
+        self.window.add(late, lateness_s, lag_s, backlog_s, skipped_s, missed)
         return late
 
     def roll_window(self):

@@ -144,53 +144,55 @@ class TickMixin:
                 'its state (a jump, not missed periods)' % ('back' if jump_s < 0 else
                                                             'forward', abs(jump_s)),
                 throttle_duration_sec=WARN_THROTTLE_S)
+        stepper, pacing, model_clock = self.stepper, self.pacing, self.model_clock
         if self._anchor_stale or jump_s:
             # first tick, clock source switched or the clock jumped: carry on from here
-            self.model_clock.restart(clock_ns, self.stepper.t, self._effective_rtf())
+            model_clock.restart(clock_ns, stepper.t, self._effective_rtf())
             self._anchor_stale = False
             # /clock does not move within a callback of this executor: no steady time then
             self._tick_on_sim_time = self._sim_time()
             lateness_s = 0.0
         self._last_clock_ns = clock_ns
         ts = self.sample_period_s
-        target = self.model_clock.model_time(clock_ns)
-        backlog = target - self.stepper.t
+        target = model_clock.model_time(clock_ns)
+        backlog = target - stepper.t
         skipped = 0.0
-        if backlog > self.pacing.max_lag_s:
+        max_lag_s = pacing.max_lag_s
+        if backlog > max_lag_s:
             skipped = backlog
-            self.stepper.skip_to(target)
+            stepper.skip_to(target)
             self._warn_until = time.monotonic() + WARN_HOLD_S
             self.get_logger().warning(
                 'model %.0f ms behind the clock (max_lag_s %g): jumped ahead, state held'
-                % (1e3 * backlog, self.pacing.max_lag_s), throttle_duration_sec=WARN_THROTTLE_S)
+                % (1e3 * backlog, max_lag_s), throttle_duration_sec=WARN_THROTTLE_S)
         events = self.inputs.pop_all()
         if self.fault is None:
             try:
-                budget = int(math.ceil(self.pacing.max_lag_s / ts)) + 1
+                budget = int(math.ceil(max_lag_s / ts)) + 1
                 # a change never acts on a sample already published: one that arrived
                 # within the sample the last tick published applies from the next one
                 earliest = self._published_t + ts
                 for t_event, kind, value in events:
-                    budget -= self.stepper.step_until(max(t_event, earliest) - ts,
-                                                      max_samples=max(budget, 0))
+                    budget -= stepper.step_until(max(t_event, earliest) - ts,
+                                                 max_samples=max(budget, 0))
                     self._apply(kind, value)
-                self.stepper.step_until(target - ts, max_samples=max(budget, 0))
+                stepper.step_until(target - ts, max_samples=max(budget, 0))
             except IntegrationError as exc:
                 self._enter_fault(exc)
         if self.fault is not None:
             for _, kind, value in events:
                 self._apply(kind, value)
-            self.stepper.skip_to(target)
-        reached = self.stepper.t > target - ts - 1e-9
+            stepper.skip_to(target)
+        t_model = stepper.t
+        reached = t_model > target - ts - 1e-9
         # the lag: how far the model's time trails the clock once the tick has stepped
         now_ns = clock_ns
         if not self._tick_on_sim_time:
             now_ns += self._steady_now_ns() - steady_ns
-        lag = self.model_clock.model_time(now_ns) - self.stepper.t
-        self.stats.record(lateness_s=lateness_s, period_s=self.pacing.period_s,
-                          reached=reached, lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0),
-                          skipped_s=skipped)
-        out = self.stepper.outputs()
+        lag = model_clock.model_time(now_ns) - t_model
+        self.stats.record(lateness_s=lateness_s, period_s=pacing.period_s, reached=reached,
+                          lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0), skipped_s=skipped)
+        out = stepper.outputs()
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._published_t = out['t']
         if self.fault is None:  # the state of a failed integration is no crimp
@@ -198,7 +200,8 @@ class TickMixin:
         state = realtime.tool_state(out, self.fault is not None)
         if self.fault is None:
             self._publish_streams(out)
-            self._record('write_outputs', out['t'], dict(out, tool_state=state))
+            if self.recorder is not None:
+                self._record('write_outputs', out['t'], dict(out, tool_state=state))
         self._publish_state(state)
         self._crimp_progress(out, state)  # the ~/crimp goal, if one runs (node/action.py)
 
