@@ -22,6 +22,13 @@ The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
   recording outputs at 1 kHz;
 * ``accuracy``: crimp time and energy of the default tolerances against the
   tight-tolerance reference (rtol = atol scale = 1e-9);
+* ``tolerance``: that error against the tolerance (rtol = atol scale from 1e-4 to 2e-2):
+  crimp time, energy, the energy at fixed times before the cutoff (the integration error
+  without the cutoff's 1 ms sample), steps and attempts, on the as-is crimp and, with
+  ``--designs``, on each Table 2 design and each connector;
+* ``speed``: the as-is crimp in fresh processes, the source trees of ``--trees``
+  (default: this one) taken in turn, so that a before and an after share the machine's
+  load; the smallest wall and CPU time of the integration and the real-time factor;
 * ``solvers``: the twin (compiled Rodas4), scipy's LSODA and CVODE (BDF, dense linear
   solver, the Jacobian from the twin's compiled ``rhs_jac``; scikit-sundae) on the same
   segments, the first second and the whole crimp with the motor on (to the cutoff
@@ -56,6 +63,8 @@ import numpy as np  # noqa: E402
 
 CONNECTOR = '750mcm_cu_splice'
 TIGHT = 1e-9
+TOLERANCES = (1e-4, 3e-4, 1e-3, 2e-3, 3e-3, 5e-3, 1e-2, 2e-2)
+FIXED_TIMES_S = (2.0, 6.0, 11.0)
 
 
 @numba.njit(cache=True)
@@ -193,6 +202,86 @@ def accuracy(tool):
     }
 
 
+def _at(res, t):
+    return res.x[min(int(np.searchsorted(res.t, t - 1e-9)), res.t.size - 1)]
+
+
+def _errors(tool, connector, tols):
+    """Errors of crimps at ``tols`` (rtol = atol scale) against the rtol 1e-9 reference."""
+    ref, rres = run_crimp(tool, connector, rtol=TIGHT, atol_scale=TIGHT)
+    rows = []
+    for r in tols:
+        s, res = run_crimp(tool, connector, rtol=r, atol_scale=r)
+        fixed = [abs(_at(res, t)[S.ENERGY] / _at(rres, t)[S.ENERGY] - 1.0)
+                 for t in FIXED_TIMES_S if t < ref.crimp_time_s]
+        rows.append({'rtol': r, 'completed': s.completed,
+                     'energy_rel_error': abs(s.energy_j / ref.energy_j - 1.0),
+                     'crimp_time_rel_error': abs(s.crimp_time_s / ref.crimp_time_s - 1.0),
+                     'energy_at_fixed_times_max_rel_error': max(fixed) if fixed else None,
+                     'steps': res.stats['steps'],
+                     'attempts': res.stats['steps'] + res.stats['rejected']})
+    return {'reference_energy_j': ref.energy_j, 'reference_crimp_time_s': ref.crimp_time_s,
+            'reference_completed': ref.completed, 'rows': rows}
+
+
+def tolerance(tool, designs=False):
+    """Measure the crimp's error against the tolerance, as is (and on the designs)."""
+    out = {'reference_rtol': TIGHT, 'fixed_times_s': list(FIXED_TIMES_S),
+           'as_is': _errors(tool, CONNECTOR, TOLERANCES)}
+    if designs:
+        from crimp_twin.sweep import table2
+        connector, table, _ = table2()
+        cases = [(d['name'], connector, ['%s=%r' % kv for kv in d['overrides']])
+                 for d in table]
+        cases += [('as is', c, []) for c in sorted(tool.connectors) if c != CONNECTOR]
+        out['designs'] = []
+        for name, conn, over in cases:
+            row = _errors(load_tool(overrides=over), conn, (1e-4, 1e-3, 2e-3, 3e-3))
+            row.update(name=name, connector=conn)
+            out['designs'].append(row)
+            cells = ['%g: E %.1e t %.1e' % (r['rtol'], r['energy_rel_error'],
+                                            r['crimp_time_rel_error']) for r in row['rows']]
+            print('  tolerance %-14s %-22s %s' % (name, conn, ' '.join(cells)),
+                  file=sys.stderr, flush=True)
+    return out
+
+
+SPEED = """
+import json, sys, time
+from crimp_twin.config import load_tool
+from crimp_twin.model.crimp import run_crimp
+tool = load_tool()
+run_crimp(tool, '750mcm_cu_splice', time_limit_s=0.01)
+c0 = time.thread_time()
+s, r = run_crimp(tool, '750mcm_cu_splice')
+cpu = time.thread_time() - c0
+json.dump({'wall_s': r.wall_time_s, 'cpu_s': cpu, 'sim_s': r.t_end,
+           'steps': r.stats['steps'], 'attempts': r.stats['steps'] + r.stats['rejected'],
+           'energy_j': s.energy_j, 'crimp_time_s': s.crimp_time_s}, sys.stdout)
+"""
+
+
+def speed(tool, trees=None, rounds=5):
+    """Time the as-is crimp in a fresh process per run, the trees in turn (same load)."""
+    import subprocess
+    trees = trees or [ROOT]
+    runs = {t: [] for t in trees}
+    for _ in range(rounds):
+        for t in trees:
+            env = dict(os.environ, PYTHONPATH=t)
+            out = subprocess.run([sys.executable, '-c', SPEED], env=env, cwd=t, check=True,
+                                 capture_output=True, text=True, timeout=3600)
+            runs[t].append(json.loads(out.stdout))
+    res = {'rounds': rounds, 'load_average_1min_after': os.getloadavg()[0], 'trees': {}}
+    for t, rs in runs.items():
+        best = min(rs, key=lambda r: r['wall_s'])
+        res['trees'][t] = dict(best, real_time_factor=best['sim_s'] / best['wall_s'],
+                               min_cpu_s=min(r['cpu_s'] for r in rs),
+                               all_wall_s=[r['wall_s'] for r in rs],
+                               us_per_attempt=best['wall_s'] / best['attempts'] * 1e6)
+    return res
+
+
 def _twin(tool, seg, rtol=None):
     sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
     simulate(tool, CONNECTOR, sched, 0.01)
@@ -314,15 +403,28 @@ def solvers(tool):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    ap.add_argument('--only', choices=('profile', 'accuracy', 'solvers'), action='append',
-                    help='run only these parts (default: all)')
+    ap.add_argument('--only', action='append',
+                    choices=('profile', 'accuracy', 'tolerance', 'speed', 'solvers'),
+                    help='run only these parts (default: profile, accuracy, tolerance, '
+                    'solvers)')
+    ap.add_argument('--designs', action='store_true',
+                    help='tolerance: also each Table 2 design and connector')
+    ap.add_argument('--trees', nargs='+', metavar='DIR',
+                    help='speed: source trees to time in turn (default: this one)')
     args = ap.parse_args(argv)
     tool = load_tool()
-    parts = args.only or ['profile', 'accuracy', 'solvers']
+    parts = args.only or ['profile', 'accuracy', 'tolerance', 'solvers']
     res = {}
+    keys = {'profile': 'integrator_profile', 'accuracy': 'crimp_accuracy',
+            'tolerance': 'crimp_tolerance', 'speed': 'crimp_speed_trees',
+            'solvers': 'solvers'}
     for name in parts:
-        res[{'profile': 'integrator_profile', 'accuracy': 'crimp_accuracy',
-             'solvers': 'solvers'}[name]] = globals()[name](tool)
+        if name == 'tolerance':
+            res[keys[name]] = tolerance(tool, args.designs)
+        elif name == 'speed':
+            res[keys[name]] = speed(tool, args.trees)
+        else:
+            res[keys[name]] = globals()[name](tool)
     res['basis'] = ('bench/solver_bench.py; CPU s of the measuring thread (time.thread_time) '
                     'and wall s')
     print(json.dumps(res, indent=2))

@@ -36,8 +36,11 @@ def application_force(x_r, prm):
         travel = prm[P.LD_TRAVEL]
         n = prm[P.LD_EXP]
         ratio = y / travel
-        f = prm[P.LD_F] * ratio ** n
-        df = prm[P.LD_F] * n * ratio ** (n - 1.0) * dy / travel
+        rn = ratio ** n
+        f = prm[P.LD_F] * rn
+        # ratio^(n - 1) as rn / ratio: one power per call (a tenth of a right-hand side)
+        rn1 = rn / ratio if ratio > 0.0 else ratio ** (n - 1.0)
+        df = prm[P.LD_F] * n * rn1 * dy / travel
         return f, df
     if kind == LOAD_TABLE:
         m = int(prm[P.LD_NTAB])
