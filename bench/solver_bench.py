@@ -17,9 +17,9 @@ The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
 
 * ``profile``: the as-is crimp's step statistics (steps and attempts per pump
   revolution, rejected share, dense-LU fallbacks), the cost of one right-hand side, one
-  right-hand side with the Jacobian, one factorisation and one solve (sparse as the steps
-  use them, dense for comparison), the share of a step each takes, and the cost of
-  recording outputs at 1 kHz;
+  right-hand side with the Jacobian, one factorisation and one solve (the unrolled sparse
+  LU the steps use; the general sparse and the dense LU for comparison), the share of a
+  step each takes, and the cost of recording outputs at 1 kHz;
 * ``accuracy``: crimp time and energy of the default tolerances against the
   tight-tolerance reference (rtol = atol scale = 1e-9);
 * ``tolerance``: that error against the tolerance (rtol = atol scale from 1e-4 to 2e-2):
@@ -63,8 +63,9 @@ import numpy as np  # noqa: E402
 
 CONNECTOR = '750mcm_cu_splice'
 TIGHT = 1e-9
-TOLERANCES = (1e-4, 3e-4, 1e-3, 2e-3, 3e-3, 5e-3, 1e-2, 2e-2)
+TOLERANCES = (1e-4, 2e-4, 3e-4, 5e-4, 7e-4, 1e-3, 2e-3, 3e-3, 5e-3, 1e-2, 2e-2)
 FIXED_TIMES_S = (2.0, 6.0, 11.0)
+DESIGN_TOLERANCES = (1e-4, 2e-4, 3e-4, 5e-4, 7e-4, 1e-3)
 
 
 @numba.njit(cache=True)
@@ -150,12 +151,17 @@ def profile(tool):
     rhs_jac(x, u, prm, f, jac, True)
     work = integrator.make_work(N_STATES)
     work[1][:, :] = jac
+    general = integrator.make_work(N_STATES)    # the general sparse LU, for comparison
+    general[1][:, :] = jac
+    general[8][integrator.M_GENERIC] = 1.0
     n = 100000
     cost = {
         'rhs_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, False), n),
         'rhs_and_jacobian_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, True), n),
         'sparse_factor_us': _best_us(lambda m: _loop_sparse(work, m, 0), n),
         'sparse_solve_us': _best_us(lambda m: _loop_sparse(work, m, 1), n),
+        'general_sparse_factor_us': _best_us(lambda m: _loop_sparse(general, m, 0), n),
+        'general_sparse_solve_us': _best_us(lambda m: _loop_sparse(general, m, 1), n),
         'dense_factor_us': _best_us(lambda m: _loop_dense(jac, m, 0), n),
         'dense_solve_us': _best_us(lambda m: _loop_dense(jac, m, 1), n),
     }
@@ -236,7 +242,7 @@ def tolerance(tool, designs=False):
         cases += [('as is', c, []) for c in sorted(tool.connectors) if c != CONNECTOR]
         out['designs'] = []
         for name, conn, over in cases:
-            row = _errors(load_tool(overrides=over), conn, (1e-4, 1e-3, 2e-3, 3e-3))
+            row = _errors(load_tool(overrides=over), conn, DESIGN_TOLERANCES)
             row.update(name=name, connector=conn)
             out['designs'].append(row)
             cells = ['%g: E %.1e t %.1e' % (r['rtol'], r['energy_rel_error'],
