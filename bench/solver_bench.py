@@ -19,7 +19,8 @@ The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
   revolution, rejected share, dense-LU fallbacks), the cost of one right-hand side, one
   right-hand side with the Jacobian, one factorisation and one solve (the unrolled sparse
   LU the steps use; the general sparse and the dense LU for comparison), the share of a
-  step each takes, and the cost of recording outputs at 1 kHz;
+  step each takes, the cost of recording outputs at 1 kHz, and the attempts of the same
+  crimp sampled at 2 ms (what the step ends at the samples cost);
 * ``accuracy``: crimp time and energy of the default tolerances against the
   tight-tolerance reference (rtol = atol scale = 1e-9);
 * ``tolerance``: that error against the tolerance (rtol = atol scale from 1e-4 to 2e-2):
@@ -175,6 +176,10 @@ def profile(tool):
     _, cpu_1khz, _ = _timed(lambda: simulate(tool, CONNECTOR, sched, t_end))
     _, cpu_sparse, _ = _timed(lambda: simulate(tool, CONNECTOR, sched, t_end,
                                                output_period_s=0.1))
+    # what the step ends at the 1 ms samples cost: the same crimp sampled at 2 ms
+    slow = load_tool(overrides=['electronics.sample_period_s=2e-3', 'solver.max_step_s=2e-3',
+                                'solver.output_period_s=2e-3'])
+    st2 = run_crimp(slow, CONNECTOR)[1].stats
     return {
         'sim_s': float(t_end), 'steps': st['steps'], 'rejected': st['rejected'],
         'attempts': attempts, 'rejected_share': st['rejected'] / attempts,
@@ -191,6 +196,7 @@ def profile(tool):
         'sparse_factor_and_solves_us': lin_part,
         'output_1khz_cpu_s': cpu_1khz, 'output_10hz_cpu_s': cpu_sparse,
         'output_sampling_share': max(0.0, 1.0 - cpu_sparse / cpu_1khz),
+        'attempts_with_2ms_samples': st2['steps'] + st2['rejected'],
     }
 
 
