@@ -47,6 +47,9 @@ class SystemClocks:
         """Sleep up to ``timeout_s`` or until ``stop`` (a held lock) is released; True if so."""
         if timeout_s > 0.0:
             return stop.acquire(timeout=timeout_s)
+        # behind: the next tick is due now, but the GIL goes to a waiting thread first (the
+        # executor's callbacks would otherwise get it only at forced switches)
+        time.sleep(0)
         return stop.acquire(blocking=False)
 
 
