@@ -85,9 +85,10 @@ build: venv
 	# (a shell glob: make expands the whole recipe before colcon has made install/)
 	PYTHONPATH="$$(echo $(CURDIR)/install/lib/python3*/site-packages)" install/lib/crimp_twin/compile --check
 
-# The suite; the long runs marked `slow` (pytest.ini) are left to `make bench`.
+# The suite, in two processes (the DDS tests all in one: test/conftest.py), with its 20
+# longest tests listed; the long runs marked `slow` (pytest.ini) are left to `make bench`.
 test: venv build
-	$(VPY) -m pytest -q -m 'not slow' test
+	$(VPY) -m pytest -q -m 'not slow' -n 2 --dist loadgroup --durations 20 test
 
 # The main job: one as-is 750 MCM crimp offline (summary, JSON and plot in out/), then the
 # same crimp through the ROS node, driven by the scripted operator over DDS on localhost;

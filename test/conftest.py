@@ -39,6 +39,24 @@ import pytest  # noqa: E402  (after the environment is pinned)
 SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 
 
+# The modules whose tests start DDS participants (rclpy in this process, or a node or the
+# ros2 client in a subprocess). `make test` runs the suite in two pytest-xdist workers
+# (--dist loadgroup): these modules all go to one of them, one test at a time, on the one
+# ROS_DOMAIN_ID of the session, so no two of their nodes, topics or services meet; every
+# other module is a group of its own (its module fixtures run once), on either worker.
+DDS_MODULES = frozenset((
+    'test_action', 'test_calibrate', 'test_dependencies', 'test_live', 'test_monitor_node',
+    'test_node', 'test_node_hostile', 'test_node_loading', 'test_node_subprocess',
+    'test_recover', 'test_ros2_cli', 'test_venv_setup', 'test_warmup'))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Group the tests for pytest-xdist's loadgroup: the DDS modules together (above)."""
+    for item in items:
+        module = item.module.__name__.rpartition('.')[2]
+        item.add_marker(pytest.mark.xdist_group('dds' if module in DDS_MODULES else module))
+
+
 _WARM = []
 
 

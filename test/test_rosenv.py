@@ -15,6 +15,7 @@
 """The ROS domain of a session: the caller's when set, else one no participant here uses."""
 
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -78,3 +79,25 @@ def test_pin_to_localhost_respects_an_explicit_or_given_id(monkeypatch):
     assert rosenv.pin_to_localhost(12)['ROS_DOMAIN_ID'] == '12'
     monkeypatch.delenv('ROS_DOMAIN_ID')
     assert int(rosenv.pin_to_localhost(start=5)['ROS_DOMAIN_ID']) in rosenv.DOMAIN_IDS
+
+
+# what starts a DDS participant in a test module: rclpy initialised or a node made here, a
+# fixture that gives a context or the ros2 client's environment, a node process started
+DDS_SIGNS = re.compile(r'rclpy\.(init|create_node)\(|SimNode\(|MonitorNode\(|\bros_env\b'
+                       r'|\brunning\(|--live\b'
+                       r'|\bStarted\(|def test_\w+\([^)]*\b(context|ros2|cell)\b'
+                       r"|'(sim|sim_managed|operator|monitor)', '--ros-args'")
+
+
+def test_every_module_that_starts_dds_is_in_the_dds_group():
+    """make test runs two workers; a DDS module outside conftest.DDS_MODULES could meet another."""
+    import conftest
+    folder = os.path.dirname(os.path.abspath(__file__))
+    found = set()
+    for name in sorted(os.listdir(folder)):
+        if name.startswith('test_') and name.endswith('.py') and name != 'test_rosenv.py':
+            with open(os.path.join(folder, name), encoding='utf-8') as fh:
+                if DDS_SIGNS.search(fh.read()):
+                    found.add(name[:-3])
+    assert found - conftest.DDS_MODULES == set()
+    assert 'test_node' in found and 'test_ros2_cli' in found  # the scan sees them
