@@ -45,7 +45,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
@@ -544,7 +543,7 @@ def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context
                 parameter_overrides=[Parameter('params_file', value=str(path))])
 
 
-@pytest.mark.parametrize('storage', ['mcap'])
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys, storage):
     # real time: the stamps are node clock, so only a factor-1 bag is on the model's time
     bag = str(tmp_path / 'run')
@@ -556,8 +555,10 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
                        Parameter('record_storage', value=storage)])
     probe = Probe(context, namespace='rec')
     published = []
+    # reliable (as the node offers its streams) and deep: a loaded machine's bursts between
+    # two executor wake-ups lose nothing (best effort lost 17 % beside a busy suite)
     probe.create_subscription(JointState, 'ram', lambda m: published.append(
-        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), qos_profile_sensor_data)
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 1000)
     ex = SingleThreadedExecutor(context=context)
     for n in (node, probe):
         ex.add_node(n)
@@ -593,7 +594,7 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     assert 'crimp_twin sim node /rec/crimp_twin_rec' in rec.metadata_text()
     ram = rec.series['ram'].t_ns
     assert set(published) <= set(ram.tolist())  # the stamps the node published
-    assert len(published) > 0.9 * ram.size       # (best effort: a few may be lost)
+    assert len(published) > 0.9 * ram.size       # (those before the match are not seen)
     by_log = reader.read_bag(bag, names, required=['ram'], stamps='log')
     assert (by_log.series['ram'].t_ns == ram).all()  # log time = header stamp
     press = rec.series['trigger'].t_ns[1]

@@ -90,7 +90,7 @@ DDS_SIGNS = re.compile(r'rclpy\.(init|create_node)\(|SimNode\(|MonitorNode\(|\br
 
 
 def test_every_module_that_starts_dds_is_in_the_dds_group():
-    """make test runs two workers; a DDS module outside conftest.DDS_MODULES could meet another."""
+    """Two workers run make test: a DDS module outside conftest.DDS_MODULES could meet another."""
     import conftest
     folder = os.path.dirname(os.path.abspath(__file__))
     found = set()

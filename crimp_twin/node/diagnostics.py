@@ -94,8 +94,9 @@ class DiagnosticsMixin:
         # the figures under the model lock, the message built and sent without it (a
         # tick waiting for the lock that long would be late)
         with self._model_lock:
-            if self.recorder is not None:  # also while no message is written (FAULT, ...)
-                self._record_call(self.recorder.flush)
+            recorder = self.recorder
+            if recorder is not None:  # also while no message is written (FAULT, ...)
+                self._record_call(recorder.flush)
             window = self.stats.roll_window()
             steady_ns = self._steady_now_ns()
             values = self.diagnostic_values()
