@@ -67,8 +67,10 @@ class Started:
 
     def __init__(self, argv, env, path):
         self.path = path
+        # PYTHONFAULTHANDLER: a process that does not stop dumps its threads' stacks
         with open(path, 'w') as out:
-            self.proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
+            self.proc = subprocess.Popen(argv, env=dict(env, PYTHONFAULTHANDLER='1'),
+                                         stdout=out, stderr=subprocess.STDOUT,
                                          start_new_session=True)
 
     def output(self):
@@ -91,9 +93,15 @@ class Started:
         try:
             return self.proc.wait(timeout=60)
         except subprocess.TimeoutExpired:
-            os.killpg(self.proc.pid, signal.SIGKILL)  # the group of this process only
-            self.proc.wait()
-            raise
+            # where it hangs, for the report: faulthandler dumps every thread on SIGABRT
+            os.killpg(self.proc.pid, signal.SIGABRT)  # the group of this process only
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+            raise AssertionError('no exit 60 s after SIGINT; the stacks at SIGABRT:\n'
+                                 + self.output()) from None
 
 
 def test_sim_yaml_applies_under_any_namespace():

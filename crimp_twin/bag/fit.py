@@ -62,6 +62,13 @@ CONNECTOR_LAW = ('contact_position_m', 'travel_to_rated_m', 'exponent')
 # pump chamber pressure (a node's bag has it) pulses from the reservoir to the cylinder
 # pressure every stroke: the same.
 DEFAULT_WEIGHTS = (('motor_current', 0.0), ('pump_pressure', 0.0))
+# The fit's replays integrate at this relative (and absolute-scale) tolerance at most.  Its
+# Jacobian is a finite difference of 1 % of each range: the integration error must stay
+# well below what such a step moves.  The default crimp tolerance (2e-4, issue 22) is
+# chosen for energy and crimp time; at it the residuals' numerical noise widened the seal
+# friction's interval past "pinned" on a whole-crimp recording that pins it at 1e-4, the
+# tolerance the packaged calibration was fitted at.
+FIT_TOLERANCE = 1e-4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,8 +143,13 @@ class BagObjective:
 
     def comparisons(self, doc):
         """Run ``validate``'s comparison of every case with the parameters ``doc``."""
+        from ..config import apply_overrides
         from ..model.params import ToolParams
-        tool = ToolParams.from_mapping(doc)
+        solver = doc.get('solver', {})
+        tighter = [('solver.' + k, FIT_TOLERANCE) for k in ('rtol', 'atol_scale')
+                   if isinstance(solver.get(k), dict)
+                   and float(solver[k].get('value', 0.0)) > FIT_TOLERANCE]
+        tool = ToolParams.from_mapping(apply_overrides(doc, tighter) if tighter else doc)
         return [compare.compare(c.rec, tool, c.connector, thresholds=c.thresholds,
                                 voltage_v=c.voltage_v, lead_s=c.lead_s) for c in self.cases]
 
