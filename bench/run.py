@@ -269,7 +269,17 @@ def main(argv=None):
     if not args.no_first_start:
         res['first_start'] = install_bench.measure()
         install_bench.report(res['first_start'])
-    install_bench.write_json(args.out, res)
+    # the keys this run measured replace theirs; the other benches' keys (node_bench's
+    # node_tick, a section skipped here) stay as they were
+    merged = {}
+    if os.path.isfile(args.out):
+        try:
+            with open(args.out, encoding='utf-8') as fh:
+                merged = json.load(fh)
+        except ValueError:
+            merged = {}
+    merged.update(res)
+    install_bench.write_json(args.out, merged)
     print('written %s' % args.out)
     return 0
 
