@@ -41,6 +41,7 @@ help:
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the parameter file is unchanged); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
+	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -115,6 +116,9 @@ bench: venv build
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
 	$(VPY) bench/monitor_bench.py
+	$(VPY) bench/node_bench.py --matrix --results-key make_bench \
+	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
+	$(VPY) bench/bag_kill_bench.py --results-key make_bench
 	$(VPY) -m pytest -q -m slow test
 
 clean:

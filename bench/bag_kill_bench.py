@@ -140,6 +140,9 @@ def main(argv=None):
     parser.add_argument('--tree', default=ROOT, help='checkout whose crimp_twin is measured')
     parser.add_argument('--modes', default='flush,chunk,unchunked')
     parser.add_argument('--json', action='store_true')
+    parser.add_argument('--results-key', default=None, metavar='KEY',
+                        help='also store the rows in bench/results.json under bag_kill.KEY '
+                        '(the other keys of the file kept)')
     args = parser.parse_args(argv)
     rows = []
     for rate in (100.0, 1000.0):
@@ -156,7 +159,26 @@ def main(argv=None):
                       % (rate, storage, mode, lost, max(lost) / rate), flush=True)
     if args.json:
         print(json.dumps(rows))
+    if args.results_key:
+        store_rows(args.results_key, rows, args)
     return 0
+
+
+def store_rows(key, rows, args, path=os.path.join(HERE, 'results.json')):
+    """Put the rows under results.json's bag_kill[key], written atomically."""
+    with open(path, encoding='utf-8') as fh:
+        results = json.load(fh)
+    results.setdefault('bag_kill', {})[key] = {
+        'rows': rows, 'tree': os.path.relpath(os.path.abspath(args.tree), ROOT),
+        'kills_per_case': args.kills, 'killed_after_s': args.after,
+        'load_average_after': os.getloadavg()[0],
+        'basis': 'bench/bag_kill_bench.py: samples written and not in the recovered bag '
+                 'after SIGKILL (max over the kills), per rate, storage and mode'}
+    tmp = '%s.tmp%d' % (path, os.getpid())
+    with open(tmp, 'w', encoding='utf-8') as fh:
+        json.dump(results, fh, indent=2)
+        fh.write('\n')
+    os.replace(tmp, path)
 
 
 if __name__ == '__main__':
