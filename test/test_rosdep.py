@@ -22,8 +22,12 @@ rosdep/base.yaml or python.yaml that installs something on every Ubuntu release 
 """
 
 import importlib.util
+import itertools
 import os
 import re
+import shutil
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -95,3 +99,51 @@ def test_resolution_reads_the_rule_shapes_of_rosdistro():
     assert resolution({'ubuntu': {'noble': ['a'], '*': None}}, 'ubuntu', 'noble') == ['a']
     assert resolution({'ubuntu': {'jammy': ['a'], '*': None}}, 'ubuntu', 'noble') is None
     assert resolution({'debian': ['a']}, 'ubuntu', 'noble') is None
+
+
+def _readme_command(prefix):
+    """Return the words of the README's command lines that start with ``prefix`` (all alike)."""
+    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+        lines = {tuple(line.split('#')[0].split()) for line in fh
+                 if line.strip().startswith(prefix)}
+    assert len(lines) == 1, 'README: one form of %r expected, found %s' % (prefix, lines)
+    return list(lines.pop())
+
+
+def _paths_after(words, option):
+    """Return the words after ``option`` up to the next option."""
+    rest = words[words.index(option) + 1:]
+    return list(itertools.takewhile(lambda w: not w.startswith('-'), rest))
+
+
+@pytest.fixture
+def workspace(tmp_path):
+    """Make a ROS workspace as the README's rosdep route has it (this repository in src/)."""
+    (tmp_path / 'src').mkdir()
+    os.symlink(REPO, tmp_path / 'src' / 'crimp_twin')
+    return tmp_path
+
+
+def test_readme_rosdep_paths_find_every_package_of_the_repository(workspace):
+    # rosdep finds the --ignore-src packages with catkin_pkg, which stops descending at a
+    # folder's first package.xml: `--from-paths src` alone would leave crimp_twin_interfaces
+    # a key with no rule ("Cannot locate rosdep definition")
+    packages = pytest.importorskip('catkin_pkg.packages', reason='catkin_pkg (rosdep) absent')
+    words = _readme_command('rosdep install')
+    assert '--ignore-src' in words
+    found = set()
+    for path in _paths_after(words, '--from-paths'):
+        found |= {pkg.name for pkg in packages.find_packages(str(workspace / path)).values()}
+    assert found == OWN, 'the README rosdep line finds %s of %s' % (sorted(found), sorted(OWN))
+
+
+def test_readme_colcon_line_builds_every_package_of_the_repository(workspace):
+    colcon = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
+    if not os.access(colcon, os.X_OK):
+        pytest.skip('colcon is not installed')
+    words = _readme_command('colcon build --base-paths src')
+    cmd = [colcon, 'list', '--names-only', '--base-paths'] + _paths_after(words, '--base-paths')
+    cmd += ['--packages-up-to'] + _paths_after(words, '--packages-up-to')
+    proc = subprocess.run(cmd, cwd=workspace, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert set(proc.stdout.split()) == OWN, proc.stdout + proc.stderr
