@@ -20,7 +20,8 @@ First starts by install route (``make bench``; also alone): what a new user wait
   ``crimp`` process (empty HOME), and the installed ``sim`` from its start to its
   "ready" log line;
 * after ``pip install`` of the wheel into a fresh prefix: the first ``crimp-twin crimp``
-  (which compiles, saying so) and the second.
+  (which compiles, saying so) and the second; and in another fresh prefix the README's
+  route, ``crimp-twin compile`` and then the first ``crimp-twin crimp``.
 
 Each figure is one fresh process, timed from outside.  Writes the key ``first_start`` of
 bench/results.json (the other keys are left as they are) unless ``--no-write``.
@@ -142,8 +143,18 @@ def after_pip(tmp):
     crimp = [os.path.join(prefix, 'bin', 'crimp-twin')] + CRIMP_ARGS
     first = _timed(crimp, run_env, tmp)
     second = _timed(crimp, run_env, tmp)
+    # the README's pip route: `crimp-twin compile` once, then the tools (a fresh prefix)
+    prefix = os.path.join(tmp, 'prefix_compiled')
+    _timed(pip + ['install', '--no-deps', '--no-index', '-q', '--prefix', prefix, wheel],
+           env, tmp)
+    site = os.path.join(prefix, 'lib', 'python%d.%d' % sys.version_info[:2], 'site-packages')
+    run_env = dict(env, PYTHONPATH=site)
+    exe = os.path.join(prefix, 'bin', 'crimp-twin')
+    compile_s = _timed([exe, 'compile'], run_env, tmp)
+    after_compile = _timed([exe] + CRIMP_ARGS, run_env, tmp)
     return {'pip_install_s': install, 'first_crimp_s': first, 'second_crimp_s': second,
-            'first_over_second': first / second}
+            'first_over_second': first / second, 'compile_s': compile_s,
+            'first_crimp_after_compile_s': after_compile}
 
 
 def measure():
@@ -165,6 +176,9 @@ def report(res):
              b['sim_ready_s'], b['colcon_build_s'], b['compile_in_build_s']))
     print('first start after pip install: crimp-twin crimp %.2f s (compiling), then %.2f s'
           % (p['first_crimp_s'], p['second_crimp_s']))
+    if 'compile_s' in p:
+        print('pip install, then crimp-twin compile: %.1f s, then the first crimp %.2f s'
+              % (p['compile_s'], p['first_crimp_after_compile_s']))
 
 
 def write_json(path, doc):

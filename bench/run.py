@@ -41,6 +41,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -115,15 +116,31 @@ print(json.dumps({'segment_s': seg, 'wall_s': r.wall_time_s, 'energy_j': float(r
 """
 
 
-def _py(code, *args, env_extra=None, timeout=3600):
+def _py(code, *args, env_extra=None, timeout=3600, root=ROOT):
     env = dict(os.environ)
-    env['PYTHONPATH'] = ROOT + os.pathsep + env.get('PYTHONPATH', '')
+    env['PYTHONPATH'] = root + os.pathsep + env.get('PYTHONPATH', '')
     env.update(env_extra or {})
     out = subprocess.run([sys.executable, '-c', code, *args], env=env, capture_output=True,
                          text=True, timeout=timeout)
     if out.returncode != 0:
         raise SystemExit('benchmark step failed:\n' + out.stderr[-2000:])
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _cold_crimp():
+    """
+    Run the crimp in a process that compiles every kernel (sources copied, no cache).
+
+    An empty NUMBA_CACHE_DIR is not enough: crimp_twin seeds it from the sources' own
+    cache when that holds kernels for this machine (a read-only install's route), and a
+    checkout that ran the tests has one.
+    """
+    with tempfile.TemporaryDirectory() as tree:
+        skip = shutil.ignore_patterns('__pycache__', '*.pyc')
+        for name in ('crimp_twin', 'config'):
+            shutil.copytree(os.path.join(ROOT, name), os.path.join(tree, name), ignore=skip)
+        env_extra = {'NUMBA_CACHE_DIR': '', 'HOME': tree}
+        return _py(CRIMP, env_extra=env_extra, root=tree)
 
 
 def machine():
@@ -208,7 +225,7 @@ def main(argv=None):
     print('machine: %s' % json.dumps(res['machine']))
 
     with tempfile.TemporaryDirectory() as cache:
-        cold = _py(CRIMP, env_extra={'NUMBA_CACHE_DIR': cache})
+        cold = _cold_crimp()
         warm = [_py(CRIMP, env_extra={'NUMBA_CACHE_DIR': cache}) for _ in range(args.repeat)]
         startup = [_py(STARTUP, repr(time.time()), env_extra={'NUMBA_CACHE_DIR': cache})
                    for _ in range(3)]
