@@ -67,6 +67,13 @@ def _installed_env(ros_env, home, **extra):
     return env
 
 
+def _cache_entries(folder):
+    """Return {path: mtime in ns} of numba's index and data files under ``folder``."""
+    return {os.path.join(root, name): os.stat(os.path.join(root, name)).st_mtime_ns
+            for root, _, names in os.walk(folder) for name in names
+            if name.endswith(('.nbi', '.nbc'))}
+
+
 def test_first_run_after_a_build_compiles_nothing(ros_workspace, ros_env, tmp_path):
     home = tmp_path / 'home'
     home.mkdir()
@@ -82,6 +89,16 @@ def test_first_run_after_a_build_compiles_nothing(ros_workspace, ros_env, tmp_pa
         assert compiled == 0, (tool, report, done.stderr)
     assert report['counts']['sweep --model reduced'][0] > report['counts']['crimp'][0] > 0
     assert os.listdir(str(home)) == []  # nothing written to the user's cache
+    # `make test` links the checkout's install/ (conftest.ros_workspace), where other tests'
+    # runs may have compiled first: every kernel in the cache must be the build's, written
+    # before its compile stamped the folder (_jit.mark_compiled, the last step)
+    stamp = os.stat(os.path.join(report['folder'], 'compiled.json')).st_mtime_ns
+    entries = _cache_entries(report['folder'])
+    assert entries, 'no numba cache files in %s' % report['folder']
+    newer = sorted(os.path.relpath(path, report['folder'])
+                   for path, mtime in entries.items() if mtime > stamp)
+    assert newer == [], ('written after the build stamped %s/compiled.json: %s'
+                         % (report['folder'], ', '.join(newer)))
 
 
 def test_compile_check_of_the_installed_package(ros_workspace, ros_env, tmp_path):
