@@ -35,6 +35,8 @@ from crimp_twin.cli import COMMANDS
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# the synthetic reference recording, which setup.py installs into share/crimp_twin/bags
+REFERENCE = os.path.join('test', 'data', 'reference_750mcm')
 # import name: (rosdep key, pip name)
 PYTHON_LIBS = {
     'numpy': ('python3-numpy', 'numpy'),
@@ -199,6 +201,8 @@ def test_pip_install_puts_crimp_twin_on_path_and_every_verb_works(tmp_path):
     shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(
         '.venv', '.git', 'build', 'install', 'log', 'out', '__pycache__', 'test', 'bench',
         'docs', '*.egg-info', '.pytest_cache'))
+    # but the reference bag: setup.py's data_files take it from test/data (share/crimp_twin)
+    shutil.copytree(os.path.join(REPO, REFERENCE), src / REFERENCE)
     pip = [sys.executable, '-m', 'pip']
     # as `pip install .` does: in an isolated build environment (setuptools from the index)
     done = subprocess.run(pip + ['wheel', '--no-deps', '-q', '-w', str(tmp_path / 'dist'),
@@ -225,13 +229,16 @@ def test_pip_install_puts_crimp_twin_on_path_and_every_verb_works(tmp_path):
                              cwd=str(tmp_path), capture_output=True, text=True, timeout=300)
         assert out.returncode == 0, (verb, out.stderr)
         assert 'usage' in out.stdout
-    # the packaged parameter files are found beside the installed package
-    code = 'import crimp_twin, crimp_twin.config as c; print(crimp_twin.__file__, c.config_dir())'
+    # the packaged parameter files and the reference bag are found beside the package
+    code = ('import crimp_twin, crimp_twin.config as c; '
+            'print(crimp_twin.__file__, c.config_dir(), c.reference_bag())')
     out = subprocess.run([sys.executable, '-c', code], env=env, cwd=str(tmp_path),
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    module, config = out.stdout.split()
+    module, config, bag = out.stdout.split()
     assert module.startswith(str(site)) and config.startswith(str(prefix / 'share'))
+    assert bag == str(prefix / 'share' / 'crimp_twin' / 'bags' / 'reference_750mcm')
+    assert sorted(os.listdir(bag)) == sorted(os.listdir(os.path.join(REPO, REFERENCE)))
 
 
 def _without_dask(monkeypatch):
@@ -288,5 +295,5 @@ def test_readme_lists_the_executables_of_ros2_run():
 
 def test_the_reference_bag_is_installed_for_validate(ros_workspace):
     share = ros_workspace / 'install' / 'share' / 'crimp_twin' / 'bags' / 'reference_750mcm'
-    source = os.path.join(REPO, 'test', 'data', 'reference_750mcm')
+    source = os.path.join(REPO, REFERENCE)
     assert sorted(os.listdir(str(share))) == sorted(os.listdir(source))
