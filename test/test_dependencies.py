@@ -293,6 +293,15 @@ def test_readme_lists_the_executables_of_ros2_run():
     assert sorted(listed) == sorted(installed)
 
 
+def test_readme_names_what_pip_install_installs():
+    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+        text = ' '.join(fh.read().split())
+    start = text.index('`pip install .` installs ') + len('`pip install .` installs ')
+    named = re.split(r', | and ', text[start:text.index(' (`install_requires`)', start)])
+    required = setup_kwargs('bdist_wheel')['install_requires']
+    assert [n.lower() for n in named] == [pip_name(r) for r in required]
+
+
 def test_the_reference_bag_is_installed_for_validate(ros_workspace):
     share = ros_workspace / 'install' / 'share' / 'crimp_twin' / 'bags' / 'reference_750mcm'
     source = os.path.join(REPO, REFERENCE)

@@ -25,6 +25,13 @@ PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 # entry to go): rclpy's Node keeps the --ros-args overrides in a private dict, read by the
 # node to take ``-p real_time_factor:=1`` as the double 1.0.
 KNOWN = {('node/', 'self._parameter_overrides')}
+# Known uses of a public but undocumented attribute of another library: (file, the code,
+# the library object that lacks a public way, the names such a way would have).  rosbags'
+# Writer commits a sqlite3 recording only on close; the recorder's periodic flush commits
+# through the writer's storage connection (rosbags 0.10 to 0.11, as pinned; test_recover
+# proves a flushed sqlite3 recording survives a kill).  docs/bags.md says so.
+UNDOCUMENTED = {('bag/writer.py', 'self.writer.storage.conn.commit()',
+                 'rosbags.rosbag2:Writer', ('flush', 'commit', 'sync'))}
 
 
 def sources():
@@ -138,3 +145,14 @@ def test_the_rosbags_internals_of_issue_18_are_gone(needle):
                     if needle in fh.read():
                         hits.append(name)
     assert hits == []
+
+
+@pytest.mark.parametrize('rel, code, owner, names', sorted(UNDOCUMENTED))
+def test_undocumented_uses_are_still_needed(rel, code, owner, names):
+    """Each use is still in its file, and the library still offers no public way."""
+    import importlib
+    with open(os.path.join(PACKAGE, rel), encoding='utf-8') as fh:
+        assert code in fh.read(), 'gone from %s: drop it from UNDOCUMENTED' % rel
+    module, _, name = owner.partition(':')
+    offered = [n for n in names if hasattr(getattr(importlib.import_module(module), name), n)]
+    assert offered == [], '%s now has %s: use it instead of %s' % (owner, offered, code)
