@@ -33,7 +33,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend version_gte="0.10" version_lt="0.12">python3-rosbags-pip</exec_depend>
-  <!-- the mcap library (with zstandard and lz4) comes with the one rosdep key of it -->
+  <!-- the mcap library comes with the one rosdep key of it (a pip rule), and zstandard and
+       lz4 (MCAP chunk compression) with mcap, unbounded: rosdistro has no key of either
+       (test/data/rosdep/kilted.yaml), so their bounds are setup.py's and
+       requirements.txt's only -->
   <exec_depend version_gte="0.5" version_lt="0.7">mcap-ros2-support</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <!-- dask and distributed (sweep and optimize on several cores or a cluster) have no rosdep

@@ -31,11 +31,13 @@ INSTALL_REQUIRES = [
     'pyyaml>=6.0',
     'matplotlib>=3.8',
     # the bag layer: rosbags (type stores, sqlite3 writer) and the official MCAP library,
-    # bounded to the versions it is tested with (see crimp_twin/bag/writer.py)
+    # bounded to the versions it is tested with (see crimp_twin/bag/writer.py), and the
+    # MCAP chunk compressions (bag/mcapio.py; mcap requires both, unbounded): below the
+    # next release that may break the API (a 0.x minor, a major)
     'rosbags>=0.10,<0.12',
     'mcap>=1.6,<2',
-    'zstandard>=0.21',
-    'lz4>=4.0',
+    'zstandard>=0.21,<0.27',
+    'lz4>=4.0,<5',
     'scipy>=1.11',
 ]
 # sweep and optimize on several cores or a cluster (--jobs N, --scheduler); `--jobs 1`

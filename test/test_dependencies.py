@@ -155,9 +155,10 @@ def test_exec_depends_are_all_used_and_test_only_modules_are_test_depends():
 
 # the libraries the bag layer stands on: bounded alike in setup.py, requirements.txt and
 # package.xml (pip name: rosdep key)
-# (mcap itself has no rosdep key: its bounds are those of mcap-ros2-support there)
+# (mcap itself has no rosdep key: its bounds are those of mcap-ros2-support there; nor have
+# zstandard and lz4, the MCAP chunk compressions, which come with mcap)
 PINNED = {'rosbags': 'python3-rosbags-pip', 'mcap': None,
-          'mcap-ros2-support': 'mcap-ros2-support'}
+          'mcap-ros2-support': 'mcap-ros2-support', 'zstandard': None, 'lz4': None}
 
 
 def test_bag_libraries_have_the_same_lower_and_upper_bounds_everywhere():
