@@ -229,4 +229,22 @@ def test_a_recovered_twin_bag_decodes_everywhere_and_keeps_distro_and_custom_dat
             for t in info['topics_with_message_count']] == \
         [t['topic_metadata']['type_description_hash']
          for t in info_of(path)['topics_with_message_count']]
+    # the recovered MCAP's channels carry rosbag2's metadata, as the original's did
+    (recovered,) = mcap_channels(report.out).values()
+    assert recovered, 'no channel in the recovered MCAP'
+    for topic, meta in recovered.items():
+        assert meta['topic_type_hash'].startswith('RIHS01_'), (topic, meta)
+        assert yaml.safe_load(meta['offered_qos_profiles']), (topic, meta)
+    assert recovered == list(mcap_channels(path).values())[0]
     decode_everything(report.out)
+
+
+def mcap_channels(path):
+    """Return {MCAP file: {topic: channel metadata}} of a bag's storage files."""
+    from mcap.reader import make_reader
+    found = {}
+    for name in info_of(path)['relative_file_paths']:
+        with open(os.path.join(path, name), 'rb') as fh:
+            channels = make_reader(fh).get_summary().channels.values()
+        found[name] = {ch.topic: dict(ch.metadata) for ch in channels}
+    return found
