@@ -22,7 +22,9 @@ With ``robot_state_publisher:=true`` the URDF of the tool, its frames under the 
 frame_id (``crimp_twin.layouts.urdf``: tool body FRAME, links FRAME/ram_link and
 FRAME/motor_link), goes to robot_state_publisher in the same namespace, which publishes
 NAMESPACE/robot_description and /tf from the node's joint_states; where robot_state_publisher
-is not installed the launch says so and starts the twin alone.
+is not installed the launch says so and starts the twin alone.  The node's frame_id is
+``frame_id:=`` when given (passed to the node), else the parameter file's (its ``/**`` or
+``/NAMESPACE/crimp_twin`` section), else the node's default (the namespace).
 
 An argument left empty leaves the value of the ROS parameter file (``params_file``,
 default: the installed config/sim.yaml) in force.
@@ -48,7 +50,10 @@ ARGUMENTS = (
     ('crimps', '1', 'crimps the operator makes'),
     ('robot_state_publisher', 'false',
      'also start robot_state_publisher with the URDF of this namespace (where installed)'),
+    ('frame_id', '', "header frame of the node's streams and root link of the URDF; empty: "
+                     'the parameter file, else the namespace (crimp_twin in the root)'),
 )
+NODE_NAME = 'crimp_twin'
 
 
 def _true(text):
@@ -66,8 +71,10 @@ def _nodes(context):
         overrides['record_bag'] = arg['record_bag']
     if arg['publish_rate_hz']:
         overrides['publish_rate_hz'] = float(arg['publish_rate_hz'])
+    if arg['frame_id']:
+        overrides['frame_id'] = arg['frame_id']
     nodes = [Node(package=PACKAGE, executable='sim_managed' if _true(arg['managed']) else 'sim',
-                  name='crimp_twin', namespace=arg['namespace'], output='screen',
+                  name=NODE_NAME, namespace=arg['namespace'], output='screen',
                   parameters=[arg['params_file'], overrides])]
     if _true(arg['robot_state_publisher']):
         nodes.append(_robot_state_publisher(arg))
@@ -89,11 +96,28 @@ def _robot_state_publisher(arg):
     from crimp_twin import layouts
     from crimp_twin.config import load_tool
     tool = load_tool(arg['tool_params_file'] or None)
-    frame = layouts.frame_for(arg['namespace'])
+    frame = layouts.frame_for(arg['namespace'], arg['frame_id'] or _file_frame_id(arg))
     return Node(package='robot_state_publisher', executable='robot_state_publisher',
                 namespace=arg['namespace'], output='screen',
                 parameters=[{'robot_description': layouts.urdf(tool, frame),
                              'use_sim_time': _true(arg['use_sim_time'])}])
+
+
+def _file_frame_id(arg):
+    """Return the frame_id the parameter file gives the node, or None."""
+    from crimp_twin.config import ParamError, read_yaml
+    try:
+        doc = read_yaml(arg['params_file'])
+    except ParamError:
+        return None  # the node reports the file's problem itself
+    full = '/' + '/'.join(n for n in (arg['namespace'].strip('/'), NODE_NAME) if n)
+    found = None
+    for key in ('/**', full.lstrip('/'), full):  # the node's own section wins, as in rclpy
+        section = doc.get(key) if isinstance(doc, dict) else None
+        params = section.get('ros__parameters') if isinstance(section, dict) else None
+        if isinstance(params, dict) and params.get('frame_id'):
+            found = str(params['frame_id'])
+    return found
 
 
 def generate_launch_description():

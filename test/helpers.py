@@ -15,6 +15,7 @@
 """Shared fixtures of the model tests: the packaged tool and small scenario builders."""
 
 import functools
+import os
 
 from crimp_twin.config import load_tool
 from crimp_twin.model.params import pack
@@ -75,10 +76,13 @@ def run_python(code, *, pure):
 
 def script_module(name):
     """Import ``scripts/NAME.py`` (not a package) as a module."""
+    return module_at(os.path.join('scripts', name + '.py'), name)
+
+
+def module_at(rel, name):
+    """Import the file ``rel`` of the repository (not in a package) as module ``name``."""
     import importlib.util
-    import os
-    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                        'scripts', name + '.py')
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), rel)
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
