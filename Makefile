@@ -39,7 +39,7 @@ help:
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
-	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the parameter file is unchanged); then make docs'
+	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
 	@echo '                + the tests marked slow (pytest -m slow)'

@@ -25,9 +25,15 @@ and target as in scripts/calibrate.py, and then reruns the design study (the rec
 design and Table 2, under each reading of crimp_twin.sweep.READINGS) for each fit, with
 the energy budget of the as-is and the recommended crimp.  The fits take long (about
 three minutes each on an idle machine, two processes): they are kept in the output and
-reused while the parameter file is unchanged.  Run:
+reused while what they depend on is unchanged: every value of the parameter file, the
+solver's tolerances as the fit replays them (at most crimp_twin.bag.fit.FIT_TOLERANCE, as
+a bag fit does: a finite-difference Jacobian needs the integration error well below a
+1 % step).  The design studies run at the file's own solver tolerances and are redone
+when any value of the file changes.  Run:
 
-    python scripts/exponent_study.py [--stage fit|study|all] [--jobs 2] [--refit]
+    python scripts/exponent_study.py [--stage fit|study|all|check] [--jobs 2] [--refit]
+
+``--stage check`` only says whether each output is current (exit 1 if one is stale).
 
 Writes docs/exponent_study.json (the fits, atomically after each) and
 docs/exponent_study_designs.json (their design studies); scripts/make_docs.py turns them
@@ -43,7 +49,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.calibration import cost, fit  # noqa: E402, I100
+from crimp_twin.bag.fit import at_fit_tolerance  # noqa: E402, I100
+from crimp_twin.calibration import cost, fit  # noqa: E402
 from crimp_twin.config import apply_overrides, read_yaml  # noqa: E402
 
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
@@ -55,8 +62,8 @@ OUT = os.path.join(ROOT, 'docs', 'exponent_study.json')            # the fits
 STUDY_OUT = os.path.join(ROOT, 'docs', 'exponent_study_designs.json')  # their design studies
 
 
-def params_digest(path=calibrate.PARAMS_FILE):
-    """SHA-256 of the parameter values the fits start from (a fit is stale without them)."""
+def params_digest(doc):
+    """SHA-256 of every parameter value of ``doc`` (the design studies depend on them all)."""
     values = []
 
     def walk(node, where):
@@ -66,8 +73,13 @@ def params_digest(path=calibrate.PARAMS_FILE):
             for key in sorted(node):
                 walk(node[key], '%s.%s' % (where, key))
 
-    walk(read_yaml(path), '')
+    walk(doc, '')
     return hashlib.sha256(json.dumps(values).encode('utf-8')).hexdigest()
+
+
+def fit_digest(doc):
+    """SHA-256 of the values a fit runs with: ``doc`` at the fit's solver tolerance."""
+    return params_digest(at_fit_tolerance(doc))
 
 
 def _load(path=OUT):
@@ -87,7 +99,7 @@ def _save(record, path=OUT):
 
 def fit_exponent(doc, exponent, *, jobs, max_evals):
     """Refit ``doc`` as scripts/calibrate.py does, with the exponent held at ``exponent``."""
-    held = apply_overrides(doc, [(EXPONENT_KEY, float(exponent))])
+    held = at_fit_tolerance(apply_overrides(doc, [(EXPONENT_KEY, float(exponent))]))
     keys = tuple(k for k in calibrate.FIT if k != EXPONENT_KEY)
     prob = calibrate.problem(held, keys)
     res = fit(prob, jobs=jobs, max_nfev=max_evals, progress=sys.stderr)
@@ -108,7 +120,7 @@ def fit_exponent(doc, exponent, *, jobs, max_evals):
 
 def run_fits(record, doc, *, jobs, max_evals, refit, exponents=EXPONENTS):
     """Fit each exponent not yet fitted; after each, merge it into OUT (atomically)."""
-    digest = params_digest()
+    digest = fit_digest(doc)
     for n in exponents:
         key = '%g' % n
         done = _load()
@@ -147,26 +159,47 @@ def design_study(doc, *, jobs):
 
 def run_study(record, doc, *, jobs, redo=False):
     """Run the design study of every fit not yet studied; write STUDY_OUT after each."""
-    if record.get('params_sha256') != params_digest():
+    if record.get('params_sha256') != fit_digest(doc):
         raise SystemExit('docs/exponent_study.json: the fits are of another parameter file; '
                          'run --stage fit (or all) first')
+    digest = params_digest(doc)
     for key, entry in sorted(record.get('fits', {}).items(), key=lambda kv: float(kv[0])):
-        done = _load(STUDY_OUT).get('study', {})
+        done = _load(STUDY_OUT)
+        done = done.get('study', {}) if done.get('params_sha256') == digest else {}
         if key in done and done[key].get('overrides') == entry['overrides'] and not redo:
             continue
         sys.stderr.write('exponent %s: design study\n' % key)
         fitted = apply_overrides(doc, sorted(entry['overrides'].items()))
         result = dict(design_study(fitted, jobs=jobs), overrides=entry['overrides'])
         out = _load(STUDY_OUT)  # another run may have added exponents meanwhile
-        out['params_sha256'] = record['params_sha256']
+        if out.get('params_sha256') != digest:
+            out = {'params_sha256': digest}
+        out['fits_sha256'] = record['params_sha256']
         out.setdefault('study', {})[key] = result
         _save(out, STUDY_OUT)
     return record
 
 
+def stale(record, doc):
+    """Return what is out of date: [(output, reason)], empty when both are current."""
+    fits, study = record, _load(STUDY_OUT)
+    out = []
+    if fits.get('params_sha256') != fit_digest(doc):
+        out.append((OUT, 'the fits are of another parameter file (--stage fit)'))
+    missing = [k for k in fits.get('fits', {}) if k not in study.get('study', {})
+               or study['study'][k].get('overrides') != fits['fits'][k]['overrides']]
+    if study.get('params_sha256') != params_digest(doc):
+        out.append((STUDY_OUT, 'the design studies are of another parameter file '
+                    '(--stage study)'))
+    elif missing:
+        out.append((STUDY_OUT, 'exponents %s not studied with their fits (--stage study)'
+                    % ', '.join(sorted(missing, key=float))))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    ap.add_argument('--stage', choices=('fit', 'study', 'all'), default='all')
+    ap.add_argument('--stage', choices=('fit', 'study', 'all', 'check'), default='all')
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--max-evals', type=int, default=25,
                     help='least-squares iterations per fit (as scripts/calibrate.py)')
@@ -176,6 +209,13 @@ def main(argv=None):
     args = ap.parse_args(argv)
     doc = read_yaml(calibrate.PARAMS_FILE)
     record = _load()
+    if args.stage == 'check':
+        problems = stale(record, doc)
+        for path, why in problems:
+            print('%s: %s' % (os.path.relpath(path, ROOT), why))
+        if not problems:
+            print('docs/exponent_study*.json are current')
+        return 1 if problems else 0
     if args.stage in ('fit', 'all'):
         run_fits(record, doc, jobs=args.jobs, max_evals=args.max_evals, refit=args.refit,
                  exponents=args.exponents)

@@ -32,7 +32,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.config import default_params_file, read_yaml  # noqa: E402, I100
+from crimp_twin.bag.fit import FIT_TOLERANCE  # noqa: E402, I100
+from crimp_twin.config import default_params_file, read_yaml  # noqa: E402
 from crimp_twin.config import load_tool  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 
@@ -289,10 +290,12 @@ def _exponent_section():
         % n0,
         'loads are generally progressive. `scripts/exponent_study.py` refits the tool as',
         'it is with n held at each value (every other free parameter, bound, prior and',
-        'target as in `scripts/calibrate.py`, at most %d least-squares iterations) and'
+        'target as in `scripts/calibrate.py`, at most %d least-squares iterations, the'
         % record.get('max_evals', 25),
-        'reruns the design study for each fit (docs/exponent_study.json and',
-        'docs/exponent_study_designs.json).%s' % (
+        'replays at a solver tolerance of at most %g as for the packaged calibration) and'
+        % FIT_TOLERANCE,
+        "reruns the design study for each fit at the parameter file's own tolerances",
+        '(docs/exponent_study.json and docs/exponent_study_designs.json).%s' % (
             (' Not yet run: %s (this session ran out of machine time; `make exponent-study` '
              'completes it, then `scripts/make_docs.py --exponents-only`).' % '; '.join(
                  (['the fit of n = %s' % ', '.join(missing)] if missing else [])

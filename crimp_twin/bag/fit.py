@@ -71,6 +71,16 @@ DEFAULT_WEIGHTS = (('motor_current', 0.0), ('pump_pressure', 0.0))
 FIT_TOLERANCE = 1e-4
 
 
+def at_fit_tolerance(doc):
+    """``doc`` with the solver's rtol and atol scale at most FIT_TOLERANCE (see there)."""
+    from ..config import apply_overrides
+    solver = doc.get('solver', {})
+    tighter = [('solver.' + k, FIT_TOLERANCE) for k in ('rtol', 'atol_scale')
+               if isinstance(solver.get(k), dict)
+               and float(solver[k].get('value', 0.0)) > FIT_TOLERANCE]
+    return apply_overrides(doc, tighter) if tighter else doc
+
+
 @dataclasses.dataclass(frozen=True)
 class Case:
     """One recording and how ``validate`` replays it."""
@@ -143,13 +153,8 @@ class BagObjective:
 
     def comparisons(self, doc):
         """Run ``validate``'s comparison of every case with the parameters ``doc``."""
-        from ..config import apply_overrides
         from ..model.params import ToolParams
-        solver = doc.get('solver', {})
-        tighter = [('solver.' + k, FIT_TOLERANCE) for k in ('rtol', 'atol_scale')
-                   if isinstance(solver.get(k), dict)
-                   and float(solver[k].get('value', 0.0)) > FIT_TOLERANCE]
-        tool = ToolParams.from_mapping(apply_overrides(doc, tighter) if tighter else doc)
+        tool = ToolParams.from_mapping(at_fit_tolerance(doc))
         return [compare.compare(c.rec, tool, c.connector, thresholds=c.thresholds,
                                 voltage_v=c.voltage_v, lead_s=c.lead_s) for c in self.cases]
 
