@@ -18,9 +18,13 @@ import json
 
 from crimp_twin.cli import paper as paper_cli
 from crimp_twin.config import apply_overrides, default_params_file, read_yaml
-from crimp_twin.model.params import ParamError, ToolParams
-from crimp_twin.paper import measure_as_is, PUBLISHED, Published, residual, rows, within
-from crimp_twin.sweep import design_overrides, PER_AREA, PER_CIRCUMFERENCE, table2
+from crimp_twin.model.params import pack, ParamError, ToolParams
+from crimp_twin.model.states import P
+from crimp_twin.paper import (CONNECTOR, measure_as_is, PUBLISHED, Published, RECOMMENDED,
+                              residual, rows, within)
+from crimp_twin.sweep import (design_overrides, PER_AREA, PER_CIRCUMFERENCE, reading_slip,
+                              READINGS, table2)
+import numpy as np
 import pytest
 
 DOC = read_yaml(default_params_file())
@@ -151,6 +155,35 @@ def test_physical_scaling_follows_circumference_and_area():
     assert big.pump.dead_volume_m3 == pytest.approx(k * k * base.pump.dead_volume_m3)
     for key in PER_CIRCUMFERENCE + PER_AREA:
         assert _value(DOC, key) > 0.0, key
+
+
+def _reading_designs(name):
+    """Return {reading: overrides} of the recommended design or a Table 2 row, as swept."""
+    if name == 'recommended':
+        return {r: design_overrides(DOC, RECOMMENDED, r) for r in READINGS}
+    return {r: [d for d in table2(doc=DOC, reading=r)[1] if d['name'] == name][0]['overrides']
+            for r in READINGS}
+
+
+@pytest.mark.parametrize('name', ['recommended', 'simulation 8'])
+def test_the_as_computed_reading_moves_no_parameter_only_its_slip(name):
+    """The as-computed design is the paper reading's, its packed vector only the slip apart."""
+    over = _reading_designs(name)
+    assert over['as-computed'] == over['paper']
+    packed = {}
+    for reading, overrides in over.items():
+        prm = pack(ToolParams.from_mapping(apply_overrides(DOC, overrides)), CONNECTOR)
+        slip = reading_slip(DOC, reading)
+        packed[reading] = slip.apply(prm) if slip is not None else prm
+    differ = np.flatnonzero(packed['as-computed'] != packed['paper'])
+    assert differ.tolist() == [P.SLIP_CAM_AREA]
+    assert packed['paper'][P.SLIP_CAM_AREA] == 0.0
+    # the cam torque keeps the piston of the tool as it is (area 1.89 and 2.36 times smaller)
+    assert packed['as-computed'][P.SLIP_CAM_AREA] == pytest.approx(
+        ToolParams.from_mapping(DOC).pump.piston_area_m2, rel=1e-12)
+    assert packed['as-computed'][P.A_P] > 1.8 * packed['as-computed'][P.SLIP_CAM_AREA]
+    # the physical reading moves the losses: more than the flag apart
+    assert np.count_nonzero(packed['physical'] != packed['paper']) > 1
 
 
 def test_table2_designs_and_bad_scaling():
