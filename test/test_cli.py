@@ -21,8 +21,9 @@ import sys
 
 from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.cli import sweep as sweep_cli
-from crimp_twin.config import load_tool
+from crimp_twin.config import apply_overrides, default_params_file, load_tool
 from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.params import ToolParams
 from crimp_twin.sweep import monotonic_decrease
 import pytest
 
@@ -133,6 +134,41 @@ def test_sweep_table2_monotonic_and_outputs(tmp_path):
         assert row['reading'] == 'physical'
         assert row['lower_bound_j'] == pytest.approx(row['energy_budget']['lower_bound_j'])
     assert png.stat().st_size > 1000
+
+
+def test_sweep_as_computed_rows_say_the_reading_and_carry_the_budget(tmp_path):
+    """Simulation 9 (the recommended design) alone, as ``paper`` computes it."""
+    import yaml
+    from crimp_twin.config import config_dir, read_yaml
+    from crimp_twin.paper import CONNECTOR, RECOMMENDED
+    from crimp_twin.sweep import design_overrides, reading_slip, TABLE2_FILE
+    table = read_yaml(os.path.join(config_dir(), TABLE2_FILE))
+    table['designs'] = [d for d in table['designs'] if d['name'] == 'simulation 9']
+    sim9 = table['designs'][0]
+    assert (sim9['gear_ratio'], sim9['efficiency'], sim9['piston_diameter_mm'] * 1e-3) == (
+        pytest.approx((RECOMMENDED['gear.ratio'], RECOMMENDED['gear.efficiency'],
+                       RECOMMENDED['pump.piston_diameter_m']), rel=1e-12))
+    path, js = tmp_path / 'sim9.yaml', tmp_path / 's.json'
+    path.write_text(yaml.safe_dump(table))
+    assert sweep_cli.main(['--table', str(path), '--reading', 'as-computed', '--jobs', '1',
+                           '--json', str(js), '--quiet']) == 0
+    data = json.loads(js.read_text())
+    assert data['reading'] == 'as-computed' and data['model'] == 'full'
+    [row] = data['designs']
+    assert row['name'] == 'simulation 9' and row['reading'] == 'as-computed'
+    budget = row['energy_budget']
+    assert abs(budget['closure_pct']) < 0.5 and budget['as_computed_slip_j'] < 0.0
+    assert row['lower_bound_j'] == budget['lower_bound_j']
+    # the same crimp as paper's recommended as-computed figure (crimp_twin.paper), its
+    # piston diameter one rounding apart (10.287 mm * 1e-3 against 10.287e-3 m: 8e-10 of
+    # the energy)
+    doc = read_yaml(default_params_file())
+    tool = ToolParams.from_mapping(apply_overrides(
+        doc, design_overrides(doc, RECOMMENDED, 'as-computed')))
+    summary, _ = run_crimp(tool, CONNECTOR, slip=reading_slip(doc, 'as-computed'))
+    assert row['energy_j'] == pytest.approx(summary.energy_j, rel=1e-8)
+    assert row['crimp_time_s'] == pytest.approx(summary.crimp_time_s, rel=1e-9)
+    assert budget['lower_bound_j'] == pytest.approx(summary.energy_budget['lower_bound_j'])
 
 
 def test_sweep_grid_with_one_failing_design(capsys):
