@@ -22,7 +22,7 @@ clock), fed LIVE_CRIMPS crimps of the leakage fleet in real time, one every 15 s
 node/monitor_replay.py: the delay from each cutoff to its published record, the node's
 own time per crimp, and its CPU share over the run.  Writes bench/monitor_results.json.
 
-Usage: python bench/monitor_bench.py [--cache DIR] [--live-crimps 4]
+Usage: python bench/monitor_bench.py [--cache DIR] [--rtol 3e-3] [--live-crimps 4]
 """
 
 import argparse
@@ -39,6 +39,8 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
 from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
+import monitor_scenarios  # noqa: E402, I100
+from node_bench import write_json  # noqa: E402
 
 CADENCE_S = 15.0
 
@@ -105,13 +107,15 @@ def live(paths, env):
 
 
 def main(argv=None):
-    import monitor_scenarios
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--cache', default=os.path.join(tempfile.gettempdir(),
                                                         'crimp_twin_fleets'))
-    parser.add_argument('--rtol', type=float, default=1e-6)
+    # the fleets' tolerance of docs/monitor.md and the tests (monitor_scenarios.FLEET_RTOL),
+    # so that make bench's figures are the docs' setting
+    parser.add_argument('--rtol', type=float, default=monitor_scenarios.FLEET_RTOL)
     parser.add_argument('--live-crimps', type=int, default=4)
     args = parser.parse_args(argv)
+    load_before = os.getloadavg()  # (1, 5, 15 min): how loaded the machine was
     offline_json = os.path.join(tempfile.gettempdir(), 'monitor_scenarios.json')
     monitor_scenarios.main(['--cache', args.cache, '--rtol', str(args.rtol),
                             '--json', offline_json])
@@ -120,16 +124,15 @@ def main(argv=None):
     env = pin_to_localhost()
     paths, _ = monitor_scenarios.ensure_fleet(args.cache, 'leakage_1x_to_3x', args.rtol)
     result = {
-        'machine': '%s, %d cores (shared with other work: figures from a loaded machine)'
-                   % (platform.machine(), os.cpu_count()),
+        'machine': '%s, %d cores' % (platform.machine(), os.cpu_count()),
         'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
         'offline': offline,
         'live': live(paths[:args.live_crimps], env),
+        'load_average_before': list(load_before),
     }
+    result['load_average_after'] = list(os.getloadavg())
     print(json.dumps(result['live'], indent=1))
-    with open(os.path.join(ROOT, 'bench', 'monitor_results.json'), 'w') as fh:
-        json.dump(result, fh, indent=1)
-        fh.write('\n')
+    write_json(os.path.join(ROOT, 'bench', 'monitor_results.json'), result)
     return 0
 
 
