@@ -243,6 +243,41 @@ def test_a_baseline_file_moves_the_reference(tool, tmp_path, drifting, fleet):
     assert mon.baseline_label == str(path)
 
 
+def test_the_service_reset_reads_the_baseline_again(tool, tmp_path, fleet):
+    """~/reset_baseline (cli.monitor.service_reset): a serviced file, a bad one, no reload."""
+    from crimp_twin.config import read_yaml
+    import yaml
+    doc = read_yaml(os.path.join(os.path.dirname(HERE), 'config', 'm18_force_logic_12t.yaml'))
+    doc['pump'][LEAK.split('.')[1]]['value'] *= 1.6
+    serviced = tmp_path / 'serviced.yaml'
+    serviced.write_text(yaml.safe_dump(doc))
+    (crimp,) = [c for _, c in _crimps(fleet, tool, N, indices=[0])]
+    mon = cli.build_monitor(_args())
+    mon.process(crimp)
+    assert [p.status for p in mon.records[-1].parameters] == ['ok', 'ok']
+
+    def reload(path):
+        return cli.build_monitor(_args(), baseline=path)
+
+    kept, ok, message = cli.service_reset(mon, reload, str(tmp_path / 'missing.yaml'))
+    assert kept is mon and not ok and len(mon.records) == 1
+    assert 'missing.yaml' in message and 'kept' in message and '\n' not in message
+    new, ok, message = cli.service_reset(mon, reload, str(serviced))
+    assert ok and new is not mon and new.baseline_label == str(serviced) in message
+    assert new.records == [] and [p.status for p in new._parameter_states()] == \
+        ['cleared', 'cleared']
+    assert new.baselines[0] == pytest.approx(1.6 * mon.baselines[0], rel=1e-12)
+    assert new.reference.cutoff_s > mon.reference.cutoff_s   # more leakage: a slower press
+    after = new.process(crimp)   # the packaged tool's crimp against the serviced baseline
+    assert after.crimp == 1 and after.verdict == 'pass'
+    assert after.features['press_s'] < new.reference.features['press_s']
+    back, ok, message = cli.service_reset(new, reload, '')   # '': the packaged file
+    assert ok and back.baseline_label == 'packaged M18 parameters'
+    assert back.baselines == mon.baselines
+    same, ok, message = cli.service_reset(new)   # no reload: its own baseline, cleared
+    assert same is new and ok and new.records == [] and str(serviced) in message
+
+
 def _args(**kw):
     import argparse
     parser = argparse.ArgumentParser()

@@ -61,13 +61,22 @@ def offline(bags, tmp_path_factory):
         return json.load(fh)['records']
 
 
-def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context):
+def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context, tmp_path):
     import os
+    import yaml
+    from crimp_twin.config import default_params_file, read_yaml
     recordings = [read_bag(os.path.join(bags, 'crimp_%03d' % k), required=['trigger'])
                   for k in INDICES]
+    doc = read_yaml(default_params_file())   # the serviced tool the reset reads
+    doc['pump'][LEAK.split('.')[1]]['value'] *= 1.6
+    serviced = str(tmp_path / 'serviced.yaml')
+    with open(serviced, 'w') as fh:
+        yaml.safe_dump(doc, fh)
     node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_test',
                        context=context,
-                       parameter_overrides=[Parameter('use_sim_time', value=True)])
+                       parameter_overrides=[Parameter('use_sim_time', value=True)],
+                       reload=lambda path: Monitor(load_tool(path or None), '750mcm_cu_splice',
+                                                   baseline_label=path))
     driver = Node('mon_driver', namespace='mon_test', context=context)
     got = {'verdict': [], 'wear': [], 'record': [], 'diagnostics': []}
     qos = node.pub_record.qos_profile
@@ -90,10 +99,15 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
         while len(got['record']) < len(INDICES) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert reset.wait_for_service(timeout_sec=10.0)
+        first = node.monitor
+        node.set_parameters([Parameter('baseline', value=serviced)])
         answer = reset.call_async(Trigger.Request())
-        while not answer.done() and time.monotonic() < deadline + 10.0:
+        # the reset runs the serviced baseline's reference crimp before it answers
+        while not answer.done() and time.monotonic() < deadline + 40.0:
             time.sleep(0.05)
         assert answer.result().success and 'cleared' in answer.result().message
+        assert serviced in answer.result().message and node.monitor is not first
+        assert node.monitor.baselines[0] == pytest.approx(1.6 * first.baselines[0])
         cleared = node.monitor._parameter_states()
     finally:
         ex.shutdown(timeout_sec=5.0)

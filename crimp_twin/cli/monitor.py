@@ -92,19 +92,49 @@ def wear_parameters(args):
     return tuple(params.values())
 
 
-def build_monitor(args):
-    """Load the baseline and run the reference crimp; UsageError on bad input."""
+def build_monitor(args, baseline=None):
+    """
+    Load the baseline and run the reference crimp; UsageError on bad input.
+
+    ``baseline`` (a parameter file) replaces ``--baseline``: the live service reset.
+    """
     from ..config import load_tool
     from ..monitor.core import Monitor
+    baseline = args.baseline if baseline is None else (baseline or None)
     params = wear_parameters(args)
-    tool = load_tool(args.baseline, args.set)
+    tool = load_tool(baseline, args.set)
     check_connector(tool, args.connector)
     check_voltage(tool, args.reference_voltage, '--reference-voltage')
     try:
         return Monitor(tool, args.connector, voltage_v=args.reference_voltage, params=params,
-                       baseline_label=args.baseline or 'packaged M18 parameters')
+                       baseline_label=baseline or 'packaged M18 parameters')
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+
+
+def service_reset(monitor, reload=None, baseline=None):
+    """
+    Return (the monitor to follow the tool with, success, message): the service reset.
+
+    With ``reload`` (``baseline`` -> a new Monitor, e.g. ``build_monitor``'s) the baseline
+    is read again from the parameter file ``baseline`` ('' or None: the packaged file) and
+    the wear state starts cleared against it; a file that does not load keeps ``monitor``,
+    its baseline and its wear state.  Without ``reload`` the wear state of ``monitor`` is
+    cleared at its own baseline.
+    """
+    from ..config import clip
+    from ..model.params import ParamError
+    if reload is not None:
+        try:
+            monitor = reload(baseline)
+        except (UsageError, ParamError, OSError) as exc:
+            return monitor, False, ('baseline %s not loaded, the baseline and the wear state '
+                                    'kept: %s' % (baseline or 'packaged M18 parameters',
+                                                  clip(exc, 300)))
+    else:
+        monitor.reset_baseline()
+    return monitor, True, 'wear state reset to the baseline (%s): cleared' % (
+        monitor.baseline_label)
 
 
 def is_bag(path):

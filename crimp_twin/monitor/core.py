@@ -117,7 +117,7 @@ class Record:
     outlier: bool
     restarted: bool
     mahalanobis2: float
-    state: str              # the tool's: CLEARED (no crimp yet), OK or ALARM
+    state: str              # the tool's after this crimp: OK or ALARM (CLEARED is before one)
     parameters: list
     alarms: list            # labels of the parameters in alarm
     new_alarms: list        # those that became credible at this crimp

@@ -31,9 +31,10 @@ the press (node clock) when neither comes.  Per crimp it publishes
 ``~/verdict`` and ``~/wear`` (diagnostic_msgs/DiagnosticArray, stamped with the crimp's
 cutoff or release), ``~/record`` (std_msgs/String, the monitor.json record) and the
 parameters' states on ``/diagnostics`` (ERROR while in alarm; also once a second).
-``~/reset_baseline`` (std_srvs/Trigger) is the service reset: the wear state goes back
-to the baseline, cleared.  ``--out DIR`` rewrites monitor.csv, .json and trend.png after
-each crimp, atomically.
+``~/reset_baseline`` (std_srvs/Trigger) is the service reset: the baseline is read again
+from the ``baseline`` parameter (default ``--baseline``; '' is the packaged file) and the
+wear state starts cleared against it.  ``--out DIR`` rewrites monitor.csv, .json and
+trend.png after each crimp, atomically.
 """
 
 import math
@@ -95,9 +96,13 @@ class MonitorNode(Node):
     """Subscriptions, buffers and publishers around a ``Monitor`` (see the module doc)."""
 
     def __init__(self, monitor, *, names=None, joints=None, units=None, voltage_v=None,
-                 out_dir=None, node_name='crimp_twin_monitor', **kwargs):
+                 out_dir=None, reload=None, baseline='', node_name='crimp_twin_monitor',
+                 **kwargs):
         super().__init__(node_name, **kwargs)
         self.monitor = monitor
+        self.reload = reload    # baseline file -> Monitor (cli.monitor.service_reset)
+        if reload is not None:
+            self.declare_parameter('baseline', baseline or '')
         self.names = {k: (names or {}).get(k, BY_KEY[k].name.lstrip('/')) for k in KEYS}
         self.joints = dict(joints or {})
         self.units = dict(units or {})
@@ -368,10 +373,10 @@ class MonitorNode(Node):
                                           self._wear_statuses(params)))
 
     def _on_reset(self, request, response):
-        self.monitor.reset_baseline()
-        response.success = True
-        response.message = 'wear state reset to the baseline (%s): cleared' % (
-            self.monitor.baseline_label)
+        from ..cli.monitor import service_reset
+        baseline = self.get_parameter('baseline').value if self.reload is not None else None
+        self.monitor, response.success, response.message = service_reset(
+            self.monitor, self.reload, baseline)
         self._publish_diagnostics()
         return response
 
@@ -423,8 +428,9 @@ def main(argv=None):
     node = None
     try:
         node = MonitorNode(monitor, names=names, joints=joints, units=units,
-                           voltage_v=args.voltage,
-                           out_dir=args.out)
+                           voltage_v=args.voltage, out_dir=args.out,
+                           reload=lambda path: build_monitor(args, baseline=path),
+                           baseline=args.baseline)
         rclpy.spin(node)
     except Exception:  # noqa: B902  (SIGINT/SIGTERM shut the context down)
         if rclpy.ok():
