@@ -143,6 +143,23 @@ def _cold_crimp():
         return _py(CRIMP, env_extra=env_extra, root=tree)
 
 
+def merge_results(old, new):
+    """
+    Return the results file ``old`` with this run's ``new`` figures in it.
+
+    A key this run measured replaces its figures one level down: the subkeys it wrote
+    replace theirs, and the others (a before figure kept for comparison, a case another
+    bench adds, such as node_bench's node_tick) stay as they were.
+    """
+    merged = dict(old)
+    for key, value in new.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = dict(merged[key], **value)
+        else:
+            merged[key] = value
+    return merged
+
+
 def machine():
     info = {'python': platform.python_version(), 'platform': platform.platform(),
             'processor': platform.processor() or platform.machine(), 'cores': os.cpu_count()}
@@ -280,14 +297,16 @@ def main(argv=None):
         res['design_exploration'] = json.loads(text[text.index('{'):])
     if not args.no_solvers:
         solver = json.loads(_bench_script('solver_bench.py'))
+        basis = solver.pop('basis', None)  # what its figures are: said in each of them
+        for value in solver.values():
+            if basis and isinstance(value, dict):
+                value.setdefault('basis', basis)
         res.update(solver)
         print(solver_lines(solver))
     import install_bench  # bench/, beside this script
     if not args.no_first_start:
         res['first_start'] = install_bench.measure()
         install_bench.report(res['first_start'])
-    # the keys this run measured replace theirs; the other benches' keys (node_bench's
-    # node_tick, a section skipped here) stay as they were
     merged = {}
     if os.path.isfile(args.out):
         try:
@@ -295,8 +314,7 @@ def main(argv=None):
                 merged = json.load(fh)
         except ValueError:
             merged = {}
-    merged.update(res)
-    install_bench.write_json(args.out, merged)
+    install_bench.write_json(args.out, merge_results(merged, res))
     print('written %s' % args.out)
     return 0
 
