@@ -14,9 +14,10 @@
 
 """The node's tick thread (node/ticker.py) on clocks of the test's own: no ROS, no timing."""
 
+import gc
 import threading
 
-from crimp_twin.node import realtime
+from crimp_twin.node import realtime, ticker
 from crimp_twin.node.ticker import SYSTEM_CLOCKS, TickThread
 import pytest
 
@@ -117,3 +118,20 @@ def test_stop_wakes_a_thread_waiting_for_a_distant_deadline():
     assert ticker.stop(timeout_s=30.0)  # woken: an hour's wait would time out
     assert not ticker.alive
     assert ticker.stop()  # stopping twice is harmless
+
+
+def test_the_heap_is_frozen_while_any_node_of_the_process_ticks():
+    # (a full collection of the loaded heap took 30 ms: thirty 1 kHz periods)
+    gc.unfreeze()
+    try:
+        ticker.freeze_heap()  # a first node activates
+        assert gc.get_freeze_count() > 0
+        ticker.freeze_heap()  # a second one
+        ticker.thaw_heap()  # the first deactivates: the second still ticks
+        assert gc.get_freeze_count() > 0
+        ticker.thaw_heap()
+        assert gc.get_freeze_count() == 0
+        ticker.thaw_heap()  # one call too many thaws nothing it did not freeze
+        assert gc.get_freeze_count() == 0
+    finally:
+        gc.unfreeze()

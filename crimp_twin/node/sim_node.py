@@ -39,7 +39,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from . import realtime
+from . import realtime, ticker
 from .action import CrimpActionMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .inputs import InputsMixin
@@ -171,6 +171,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         # diagnostics on the steady clock: reported even while a simulated clock stands
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
                                              clock=self._steady)
+        ticker.freeze_heap()  # no 30 ms full collection while it ticks
         self._start_ticking()
         self.get_logger().info('ready: %g Hz, real-time factor %g%s, %s streams, %s'
                                % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
@@ -186,6 +187,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
             self.destroy_timer(self._diag_timer)
             self._diag_timer = None
             self._active = False
+        ticker.thaw_heap()
 
     def _cleanup(self):
         """Deactivate, close the bag and drop the model, the topics and the service."""

@@ -30,6 +30,7 @@ what they mean on the executor's timer, with the lateness measured on the steady
 No ROS here: the thread is tested with a stepped clock of the test's own.
 """
 
+import gc
 import sys
 import threading
 import time
@@ -54,6 +55,37 @@ class SystemClocks:
 
 
 SYSTEM_CLOCKS = SystemClocks()
+
+
+# Nodes of this process that are ticking with the heap frozen (a process may hold several)
+_FROZEN = {'count': 0, 'lock': threading.Lock()}
+
+
+def freeze_heap():
+    """
+    Take every object alive now out of the garbage collector's reach (``gc.freeze``).
+
+    A full collection walks every tracked object: with the model, numba and rclpy loaded
+    that is about 120,000 objects and 30 ms, thirty 1 kHz periods in which no tick runs,
+    whenever the ticks' own garbage triggers one (issue 22).  What the node holds while it
+    ticks lives as long as it does, so the collector need only walk what is made after.
+    Counted: the heap thaws when the last ticking node of the process calls ``thaw_heap``.
+    """
+    with _FROZEN['lock']:
+        _FROZEN['count'] += 1
+        gc.collect()
+        gc.freeze()
+
+
+def thaw_heap():
+    """Give the frozen objects back to the collector once no node of the process ticks."""
+    with _FROZEN['lock']:
+        if _FROZEN['count'] > 0:
+            _FROZEN['count'] -= 1
+            if _FROZEN['count'] == 0:
+                gc.unfreeze()
+
+
 # A thread waiting for the GIL gets it after at most this share of a tick period (the
 # interpreter's switch interval, 5 ms by default, is five 1 kHz periods); only lowered.
 SWITCH_SHARE = 0.25
