@@ -82,6 +82,17 @@ while True:
 TICK_BYTES = 9 * 110.0
 
 
+def kill_time_s(after_s, k, kills):
+    """
+    When kill ``k`` of ``kills`` comes after the first tick [s]: phases across a flush period.
+
+    The recorder flushes every FLUSH_S from its first message on, so a kill a whole number
+    of periods after it lands just after a flush and loses almost nothing; the kills are
+    spread over one period instead, the last just before a flush (the worst case).
+    """
+    return after_s + FLUSH_S * (k + 0.95) / kills
+
+
 def kill_once(tree, storage, mode, rate, after_s):
     work = tempfile.mkdtemp(prefix='killbench-')
     bag = os.path.join(work, 'run')
@@ -136,7 +147,8 @@ def recovered_samples(tree, partial, out):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--kills', type=int, default=3)
-    parser.add_argument('--after', type=float, default=3.0, help='kill after this long [s]')
+    parser.add_argument('--after', type=float, default=3.0,
+                        help='kill after this long [s], plus a phase across one flush period')
     parser.add_argument('--tree', default=ROOT, help='checkout whose crimp_twin is measured')
     parser.add_argument('--modes', default='flush,chunk,unchunked')
     parser.add_argument('--json', action='store_true')
@@ -149,8 +161,9 @@ def main(argv=None):
         for storage, modes in (('mcap', args.modes.split(',')), ('sqlite3', ['flush'])):
             for mode in modes:
                 lost = []
-                for _ in range(args.kills):
-                    written, recovered = kill_once(args.tree, storage, mode, rate, args.after)
+                for k in range(args.kills):
+                    written, recovered = kill_once(args.tree, storage, mode, rate,
+                                                   kill_time_s(args.after, k, args.kills))
                     lost.append(written - recovered)
                 rows.append({'rate_hz': rate, 'storage': storage, 'mode': mode,
                              'lost_max': max(lost), 'lost_s_max': max(lost) / rate,
@@ -170,7 +183,8 @@ def store_rows(key, rows, args, path=os.path.join(HERE, 'results.json')):
         results = json.load(fh)
     results.setdefault('bag_kill', {})[key] = {
         'rows': rows, 'tree': os.path.relpath(os.path.abspath(args.tree), ROOT),
-        'kills_per_case': args.kills, 'killed_after_s': args.after,
+        'kills_per_case': args.kills,
+        'killed_after_s': [kill_time_s(args.after, k, args.kills) for k in range(args.kills)],
         'load_average_after': os.getloadavg()[0],
         'basis': 'bench/bag_kill_bench.py: samples written and not in the recovered bag '
                  'after SIGKILL (max over the kills), per rate, storage and mode'}
