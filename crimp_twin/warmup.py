@@ -24,6 +24,7 @@ saying why, before its own work.
 """
 
 import sys
+import threading
 import time
 
 from .model import _jit
@@ -109,3 +110,27 @@ def ensure_compiled(prog, tool=None, progress=None):
                  % (prog, type(exc).__name__, str(exc).splitlines()[0] if str(exc) else ''))
         return False
     return True
+
+
+def _preload():
+    try:
+        fits, _ = _jit.cache_status()
+        if fits:  # else the node compiles, saying so, while it shows LOADING
+            from .config import load_tool
+            _stepper(load_tool())
+    except Exception:  # noqa: B902  (the node's own warm-up reports what fails)
+        pass
+
+
+def preload_stepper():
+    """
+    Load the stepper's compiled kernels in a daemon thread; return the thread.
+
+    ``sim`` starts it before it imports rclpy: numba links the cached machine code
+    (mostly in LLVM, outside the GIL) while rclpy loads and the node is made, so the
+    node's own warm-up finds the kernels loaded (numba's compiler lock orders the two).
+    Only a cache that fits this machine is loaded; nothing is compiled here.
+    """
+    thread = threading.Thread(target=_preload, name='crimp_twin-preload', daemon=True)
+    thread.start()
+    return thread

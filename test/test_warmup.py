@@ -28,6 +28,8 @@ import sys
 
 import pytest
 
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
 # crimp, sim (the stepper), rig and sweep/optimize --model reduced, each a few samples
 FIRST_RUN = r"""
 import json, sys
@@ -168,3 +170,38 @@ def test_cache_status_names_what_differs(monkeypatch, tmp_path, field, word):
     assert _jit.mark_compiled()  # both machines kept
     assert len(json.loads((tmp_path / _jit.STAMP).read_text())['machines']) == 2
     assert _jit.cache_status()[0]
+
+
+PRELOAD = r"""
+import json
+from crimp_twin import warmup
+from crimp_twin.model import _jit
+fits, why = _jit.cache_status()
+warmup.preload_stepper().join(300)
+print(json.dumps({'fits': fits, 'why': why, 'counts': _jit.compile_counts()}))
+"""
+
+
+def test_the_preload_loads_the_stepper_kernels_and_compiles_none(tmp_path):
+    # sim starts it before rclpy: the sources' cache (filled by the session, conftest)
+    env = {k: v for k, v in os.environ.items() if k not in ('NUMBA_CACHE_DIR',
+                                                            'NUMBA_DISABLE_JIT')}
+    env['PYTHONPATH'] = REPO
+    done = subprocess.run([sys.executable, '-c', PRELOAD], cwd=str(tmp_path), env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert report['fits'], report['why']
+    loaded, compiled = report['counts']
+    assert loaded > 0 and compiled == 0, report
+
+
+@pytest.mark.parametrize('fits', [True, False])
+def test_the_preload_runs_the_stepper_only_on_a_cache_that_fits(monkeypatch, fits):
+    from crimp_twin import warmup
+    from crimp_twin.model import _jit
+    calls = []
+    monkeypatch.setattr(_jit, 'cache_status', lambda: (fits, 'test'))
+    monkeypatch.setattr(warmup, '_stepper', calls.append)
+    warmup.preload_stepper().join(60)
+    assert len(calls) == (1 if fits else 0)  # never a compile out of sight of LOADING

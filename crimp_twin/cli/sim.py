@@ -83,6 +83,8 @@ def run(prog, argv, description, managed=False):
     args = parse_ros_cli(prog, argv, add_arguments, description)
     if isinstance(args, int):
         return args  # --help, a usage error, or no rclpy
+    from ..warmup import preload_stepper
+    preload_stepper()  # the kernels load while rclpy does
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
