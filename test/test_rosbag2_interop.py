@@ -16,14 +16,16 @@
 The twin's bags against rosbag2's own (test/data/rosbag2) and the official readers.
 
 validate, calibrate and recover read bags rosbag2 wrote; metadata.yaml has rosbag2's keys,
-types, nesting and order for the same format version; the mcap library's reader (with
-mcap-ros2-support) and rosbags' AnyReader decode every message of every bag the twin writes
-or recovers.
+types, nesting and order for the same format version (8: a bag of rosbag2 at 25304dd; 9: the
+metadata.yaml of two bags of rosbag2 at 92b5beb, whose storage files are not here, see
+test/data/rosbag2/README.md); the mcap library's reader (with mcap-ros2-support) and rosbags'
+AnyReader decode every message of every bag the twin writes or recovers.
 """
 
 import os
 import shutil
 
+from crimp_twin.bag import rosbag2
 from crimp_twin.bag.recover import recover
 from crimp_twin.bag.writer import write_result_bag
 from crimp_twin.cli import calibrate, validate
@@ -34,6 +36,9 @@ import yaml
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data')
 ROSBAG2 = os.path.join(DATA, 'rosbag2')
 THEIRS = ['talker_mcap', 'talker_sqlite3', 'services_mcap', 'services_sqlite3']
+# format version 9, metadata.yaml only (ros2/rosbag2 92b5beb, rosbag2_tests/resources/
+# {mcap,sqlite3}/bag_with_topics_and_service_events_and_action)
+THEIRS_V9 = {'mcap': 'services_actions_mcap', 'sqlite3': 'services_actions_sqlite3'}
 OURS = ['reference_750mcm', 'reference_750mcm_sqlite3', 'twin_humble', 'twin_jazzy',
         'twin_kilted']
 # rosbag2's QoS mapping (rosbag2_storage/src/rosbag2_storage/qos.cpp, encode)
@@ -128,12 +133,14 @@ def keys_types(node):
     if isinstance(node, dict):
         return [(k, keys_types(v)) for k, v in node.items()]
     if isinstance(node, list):
-        return ['list', keys_types(node[0]) if node else None]
+        shapes = [keys_types(item) for item in node]
+        assert all(s == shapes[0] for s in shapes), 'items of different shapes: %r' % node
+        return ['list', shapes[0] if shapes else None]
     return type(node).__name__
 
 
-def test_metadata_yaml_has_rosbag2s_keys_types_and_order_for_the_same_version(
-        tool, short_run, tmp_path):
+def test_metadata_yaml_has_rosbag2s_keys_types_and_order_for_version_8(tool, short_run,
+                                                                       tmp_path):
     theirs = info_of(os.path.join(ROSBAG2, 'services_mcap'))
     assert theirs['version'] == 8
     # version 8 (what the twin writes for Humble), without custom data: rosbag2 writes ~
@@ -144,20 +151,84 @@ def test_metadata_yaml_has_rosbag2s_keys_types_and_order_for_the_same_version(
         'source': 'crimp_twin offline simulation'} else ours['custom_data']
     assert keys_types(ours) == keys_types(theirs)
     assert ours['ros_distro'] == 'humble'
-    # version 9 (Jazzy, Kilted): the same but offered_qos_profiles, now a list of mappings
-    # (rosbag2_storage/yaml.hpp, version >= 9)
-    path = write_result_bag(short_run, tool, str(tmp_path / 'v9'), distro='kilted',
-                            rate_hz=100.0)
-    ours = info_of(path)
-    assert ours['version'] == 9 and ours['ros_distro'] == 'kilted'
-    expected = keys_types(dict(theirs, version=9, custom_data={'a': 'b'}))
-    topic = ours['topics_with_message_count'][0]['topic_metadata']
-    assert list(topic) == ['name', 'type', 'serialization_format',
-                           'offered_qos_profiles', 'type_description_hash']
-    assert list(topic['offered_qos_profiles'][0]) == QOS_KEYS
-    for t in ours['topics_with_message_count']:
-        t['topic_metadata']['offered_qos_profiles'] = 'text'
-    assert keys_types(dict(ours, custom_data={'a': 'b'})) == expected
+
+
+def load_doc(path):
+    with open(os.path.join(path, 'metadata.yaml'), encoding='utf-8') as fh:
+        return yaml.safe_load(fh)
+
+
+@pytest.mark.parametrize('storage', sorted(THEIRS_V9))
+def test_metadata_yaml_has_the_keys_types_nesting_and_order_of_rosbag2s_version_9(
+        storage, tool, short_run, tmp_path):
+    theirs_doc = load_doc(os.path.join(ROSBAG2, THEIRS_V9[storage]))
+    theirs = theirs_doc['rosbag2_bagfile_information']
+    assert theirs['version'] == 9 and theirs['storage_identifier'] == storage
+    assert rosbag2.bag_version('kilted') == rosbag2.bag_version('jazzy') == 9
+    for distro in ('jazzy', 'kilted'):
+        path = write_result_bag(short_run, tool, str(tmp_path / distro), storage=storage,
+                                distro=distro, rate_hz=100.0, metadata={'k': 'v'})
+        ours_doc = load_doc(path)
+        assert list(ours_doc) == list(theirs_doc) == ['rosbag2_bagfile_information']
+        ours = ours_doc['rosbag2_bagfile_information']
+        assert ours['version'] == 9 and ours['storage_identifier'] == storage
+        assert ours['ros_distro'] == distro
+        # custom_data: a map of strings (rosbag2 writes ~ for none, as these bags have)
+        assert ours['custom_data']['k'] == 'v'
+        assert all(isinstance(k, str) and isinstance(v, str)
+                   for k, v in ours['custom_data'].items())
+        ours['custom_data'] = None
+        assert keys_types(ours) == keys_types(theirs)
+        # every QoS policy in rosbag2's words (rmw_qos_*_policy_to_str or 'unknown')
+        for t in ours['topics_with_message_count']:
+            for q in t['topic_metadata']['offered_qos_profiles']:
+                assert q['history'] in ('system_default', 'keep_last', 'keep_all', 'unknown')
+                assert q['reliability'] in ('system_default', 'reliable', 'best_effort',
+                                            'unknown', 'best_available')
+                assert q['durability'] in ('system_default', 'transient_local', 'volatile',
+                                           'unknown', 'best_available')
+                assert q['liveliness'] in ('system_default', 'automatic', 'manual_by_topic',
+                                           'unknown', 'best_available')
+    assert list(theirs['topics_with_message_count'][0]['topic_metadata'][
+        'offered_qos_profiles'][0]) == QOS_KEYS
+
+
+@pytest.mark.parametrize('storage', sorted(THEIRS_V9))
+def test_rosbag2s_version_9_qos_profiles_read_and_encode_back_unchanged(storage):
+    theirs = info_of(os.path.join(ROSBAG2, THEIRS_V9[storage]))
+    seen = 0
+    for t in theirs['topics_with_message_count']:
+        profiles = t['topic_metadata']['offered_qos_profiles']
+        parsed = rosbag2.parse_qos(profiles)
+        assert len(parsed) == len(profiles)
+        assert [rosbag2.qos_mapping(q, 9) for q in parsed] == profiles
+        # and as the text of an MCAP channel's offered_qos_profiles
+        assert rosbag2.parse_qos(rosbag2.qos_text(parsed, 9)) == parsed
+        seen += len(profiles)
+    assert seen > len(theirs['topics_with_message_count'])  # /parameter_events has several
+    rosout = rosbag2.parse_qos([t['topic_metadata']['offered_qos_profiles']
+                                for t in theirs['topics_with_message_count']
+                                if t['topic_metadata']['name'] == '/rosout'][0])[0]
+    assert (rosout.lifespan.sec, rosout.lifespan.nsec) == (10, 0)
+    assert (rosout.deadline.sec, rosout.deadline.nsec) == (9223372036, 854775807)
+
+
+@pytest.mark.parametrize('storage', sorted(THEIRS_V9))
+def test_a_version_9_bag_without_its_storage_file_gets_one_line(storage, tmp_path, capsys):
+    path = os.path.join(ROSBAG2, THEIRS_V9[storage])
+    assert validate.main([path, '--quiet', '--out', str(tmp_path / 'v')]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert path in line and 'storage file' in line, line
+    assert calibrate.main([path, '--out', str(tmp_path / 'c')]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert path in line and 'storage file' in line, line
+    partial = tmp_path / 'x.partial'
+    shutil.copytree(path, str(partial / 'x'))
+    assert recover_cli.main([str(partial)]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert 'no .mcap or .db3 storage file inside' in line, line
+    assert not os.path.exists(str(tmp_path / 'x'))
+    assert os.listdir(path) == ['metadata.yaml']  # nothing was created beside it
 
 
 def test_the_mcap_metadata_record_and_channels_are_rosbag2s(tool, short_run, tmp_path):
