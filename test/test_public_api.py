@@ -22,9 +22,8 @@ import pytest
 PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                        'crimp_twin')
 # Known uses outside the bag layer, for their owners to remove (then this test asks for the
-# entry to go): rclpy's Node keeps the --ros-args overrides in a private dict, read by the
-# node to take ``-p real_time_factor:=1`` as the double 1.0.
-KNOWN = {('node/', 'self._parameter_overrides')}
+# entry to go).
+KNOWN = set()
 # Known uses of a public but undocumented attribute of another library: (file, the code,
 # the library object that lacks a public way, the names such a way would have).  rosbags'
 # Writer commits a sqlite3 recording only on close; the recorder's periodic flush commits

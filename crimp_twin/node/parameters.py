@@ -18,9 +18,11 @@ The node's parameters: declaration with types and ranges, and checked changes at
 A mixin of ``SimNode``: the ranges and checks themselves live in ``settings``.
 """
 
+import copy
+
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 from . import settings
@@ -31,6 +33,20 @@ from ..model.params import ParamError
 DOUBLE = ParameterType.PARAMETER_DOUBLE
 TYPE_WORDS = {Parameter.Type.DOUBLE: 'number', Parameter.Type.STRING: 'string',
               Parameter.Type.BOOL: 'boolean', Parameter.Type.INTEGER: 'integer'}
+# The node's constructor options (SimNode, ManagedSimNode): every override (-p, a params
+# file) becomes a declared parameter, so that _declare reads it (and coerces it) and the
+# ones left over are the misspelt names, through rclpy's public parameter API alone.
+NODE_OPTIONS = {'automatically_declare_parameters_from_overrides': True}
+# What rclpy declares on every node itself (TimeSource, TypeDescriptionService), with its
+# descriptors: an override of one is declared with a plain descriptor first, so it is
+# declared again with rclpy's (test_node checks these against a plain rclpy Node).
+RCLPY_PARAMETERS = {
+    'start_type_description_service': ParameterDescriptor(
+        name='start_type_description_service', type=ParameterType.PARAMETER_BOOL,
+        description='If enabled, start the ~/get_type_description service.', read_only=True),
+    'use_sim_time': ParameterDescriptor(name='use_sim_time',
+                                        type=ParameterType.PARAMETER_BOOL),
+}
 
 
 class ParametersMixin:
@@ -45,6 +61,7 @@ class ParametersMixin:
         self._entities = []
         self._active = False
         self.add_pre_set_parameters_callback(self._coerce_parameters)
+        self._declare_rclpy_parameters()
         path = settings.text('params_file', self._declare('params_file', default_params_file()))
         try:
             self.tool = load_tool(path or None)
@@ -71,12 +88,14 @@ class ParametersMixin:
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
         self.frame_id = settings.text('frame_id', self._declare(
             'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
-        # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored
-        unknown = sorted(set(self._parameter_overrides) - set(self._parameters))
+        # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored: the
+        # overrides rclpy declared (NODE_OPTIONS) that are neither ours nor rclpy's own
+        declared = set(self.list_parameters([], 0).names)
+        unknown = sorted(declared - {s.name for s in settings.SPECS} - set(RCLPY_PARAMETERS))
         if unknown:
             raise ParamError('unknown parameter%s %s (declared: %s)'
                              % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),
-                                ', '.join(sorted(self._parameters))))
+                                ', '.join(sorted(declared - set(unknown)))))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters_locked)
 
@@ -92,20 +111,38 @@ class ParametersMixin:
             low, high = limits[name]
             descriptor.floating_point_range = [FloatingPointRange(from_value=float(low),
                                                                   to_value=float(high))]
-        override = self._parameter_overrides.get(name)
-        if (kind == Parameter.Type.DOUBLE and override is not None
-                and override.type_ == Parameter.Type.INTEGER):
-            # -p real_time_factor:=1 means the double 1.0 (rclpy would refuse the type)
-            self._parameter_overrides[name] = Parameter(name, kind, float(override.value))
-        try:
-            return self.declare_parameter(name, default, descriptor).value
-        except InvalidParameterTypeException:
+        value = given = self._take_override(name, default)
+        if (kind == Parameter.Type.DOUBLE
+                and Parameter.Type.from_parameter_value(given) == Parameter.Type.INTEGER):
+            value = float(given)  # -p real_time_factor:=1 means the double 1.0
+        if Parameter.Type.from_parameter_value(value) != kind:
             raise ParamError('parameter %r: expected a %s, got %r'
-                             % (name, TYPE_WORDS[kind], override.value)) from None
+                             % (name, TYPE_WORDS[kind], given))
+        try:  # declared with the override's value: rclpy checks the range
+            return self.declare_parameter(name, value, descriptor, ignore_override=True).value
         except InvalidParameterValueException:
             low, high = limits[name]
             raise ParamError('parameter %r: must be a number in [%g, %g], got %r'
-                             % (name, low, high, override.value)) from None
+                             % (name, low, high, given)) from None
+
+    def _take_override(self, name, default):
+        """Return the override of ``name`` (declared by NODE_OPTIONS), undeclared; or default."""
+        if not self.has_parameter(name):
+            return default
+        value = self.get_parameter(name).value
+        self.undeclare_parameter(name)
+        return value
+
+    def _declare_rclpy_parameters(self):
+        """Give an override of rclpy's own parameters rclpy's descriptor and type check."""
+        for name, descriptor in RCLPY_PARAMETERS.items():
+            if not self.has_parameter(name) or self.describe_parameter(name) == descriptor:
+                continue
+            value = self._take_override(name, None)
+            if Parameter.Type.from_parameter_value(value).value != descriptor.type:
+                raise ParamError('parameter %r: expected a %s, got %r'
+                                 % (name, TYPE_WORDS[Parameter.Type(descriptor.type)], value))
+            self.declare_parameter(name, value, copy.deepcopy(descriptor), ignore_override=True)
 
     def _coerce_parameters(self, params):
         """``ros2 param set NODE real_time_factor 2`` sets the double 2.0, not an integer."""
