@@ -527,6 +527,60 @@ def test_undeclared_and_bad_names_are_refused_at_start(context, overrides, words
                 parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
 
 
+def test_rclpy_declares_on_a_node_the_parameters_and_descriptors_the_twin_knows(context):
+    # the twin's RCLPY_PARAMETERS: neither misspelt nor its own; a new rclpy that declares
+    # another one on every node needs it added there
+    from crimp_twin.node.parameters import RCLPY_PARAMETERS
+    plain = Node('crimp_plain', namespace='plain', context=context)
+    try:
+        assert sorted(plain.list_parameters([], 0).names) == sorted(RCLPY_PARAMETERS)
+        for name, descriptor in RCLPY_PARAMETERS.items():
+            assert plain.describe_parameter(name) == descriptor, name
+    finally:
+        plain.destroy_node()
+
+
+def test_overridden_parameters_keep_their_descriptors_and_read_only(context):
+    """Every parameter is described alike with and without an override (rclpy's own too)."""
+    from crimp_twin.node.managed import ManagedSimNode
+    from crimp_twin.node.parameters import RCLPY_PARAMETERS
+    overrides = [Parameter('real_time_factor', value=2), Parameter('publish_rate_hz', value=50),
+                 Parameter('connector', value=settings.DEFAULT_CONNECTOR),
+                 Parameter('use_sim_time', value=True),
+                 Parameter('start_type_description_service', value=True)]
+    nodes = [ManagedSimNode(node_name='crimp_twin_described', namespace=ns, context=context,
+                            parameter_overrides=given)
+             for ns, given in (('plain', []), ('given', overrides))]
+    try:
+        plain, given = nodes
+        names = sorted(plain.list_parameters([], 0).names)
+        assert sorted(given.list_parameters([], 0).names) == names
+        assert set(names) == {s.name for s in settings.SPECS} | set(RCLPY_PARAMETERS)
+        for name in names:
+            assert given.describe_parameter(name) == plain.describe_parameter(name), name
+        assert given.get_parameter('real_time_factor').value == 2.0
+        assert given.get_parameter('publish_rate_hz').type_ == Parameter.Type.DOUBLE
+        assert given.get_parameter('use_sim_time').value is True
+        for name in ('connector', 'start_type_description_service'):
+            (result,) = given.set_parameters([Parameter(name, value=given.get_parameter(
+                name).value)])
+            assert not result.successful and 'read-only' in result.reason, name
+    finally:
+        for node in nodes:
+            node.destroy_node()
+
+
+@pytest.mark.parametrize('name, value, words', [
+    ('use_sim_time', 1, "parameter 'use_sim_time': expected a boolean, got 1"),
+    ('start_type_description_service', 'no',
+     "parameter 'start_type_description_service': expected a boolean, got 'no'"),
+])
+def test_a_mistyped_rclpy_parameter_is_refused_at_start(context, name, value, words):
+    with pytest.raises(ParamError, match=words):
+        SimNode(node_name='crimp_twin_rclpy_typed', context=context,
+                parameter_overrides=[Parameter(name, value=value)])
+
+
 def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context, tmp_path):
     # valid, but a ram end stop of 1e30 N/m makes the step size underflow at 1 ms
     import re

@@ -45,7 +45,7 @@ def spin_ticks(node, executor, n=3, timeout=WAIT_S):
 def numeric_extremes(node):
     """Return {name: [declared low, declared high, TINY, ...]} of the node's number ranges."""
     out = {}
-    for name in sorted(node._parameters):
+    for name in sorted(node.list_parameters([], 0).names):
         described = node.describe_parameter(name)
         if described.floating_point_range:
             (span,) = described.floating_point_range
