@@ -16,14 +16,17 @@
 
 import ast
 import os
+import re
 
 import pytest
 
 PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                        'crimp_twin')
-# Known uses outside the bag layer, for their owners to remove (then this test asks for the
-# entry to go).
-KNOWN = set()
+# Known uses outside the bag layer (the test asks for an entry to go when its use does), each
+# with its reason.  node/managed.py: rclpy's LifecycleNode offers no request queue deeper
+# than rcl_lifecycle's 10 for its services, so the node creates them itself around rclpy's
+# own handlers, reachable only by their name-mangled names (docs/node.md says so).
+KNOWN = {('node/', "'_LifecycleNodeMixin__on_'")}
 # Known uses of a public but undocumented attribute of another library: (file, the code,
 # the library object that lacks a public way, the names such a way would have).  rosbags'
 # Writer commits a sqlite3 recording only on close; the recorder's periodic flush commits
@@ -64,19 +67,39 @@ def foreign_names(tree):
 
 
 def own_private_names():
-    """Every _name crimp_twin defines itself (functions, classes, attributes, variables)."""
-    names = set()
+    """Every _name crimp_twin defines itself: (all of them, those on its own objects).
+
+    All: functions, classes, attributes, variables, arguments.  On its own objects (what
+    ``self._name`` and ``cls._name`` may mean): methods and class-body names of its
+    classes and the attributes it assigns; a module's function ``_parameters`` does not
+    make ``self._parameters`` (rclpy's) its own.
+    """
+    names, on_objects = set(), set()
     for _, tree in sources():
         for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
                 names.add(node.name)
             elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
                 names.add(node.attr)
+                on_objects.add(node.attr)
             elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
                 names.add(node.id)
             elif isinstance(node, ast.arg):
                 names.add(node.arg)
-    return {n for n in names if private(n)}
+            if isinstance(node, ast.ClassDef):
+                for item in node.body:
+                    if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                        on_objects.add(item.name)
+                    elif isinstance(item, (ast.Assign, ast.AnnAssign)):
+                        targets = item.targets if isinstance(item, ast.Assign) else [item.target]
+                        on_objects.update(n.id for target in targets for n in ast.walk(target)
+                                          if isinstance(n, ast.Name))
+    return ({n for n in names if private(n)}, {n for n in on_objects if private(n)})
+
+
+def mangled(text):
+    """Return True for a name-mangled private name, ``_Class__attr`` (or its prefix)."""
+    return re.match(r'_[A-Za-z]\w*?__\w*$', text) is not None
 
 
 def root(node):
@@ -85,22 +108,52 @@ def root(node):
     return node.id if isinstance(node, ast.Name) else None
 
 
+def private_uses(tree, own, on_objects):
+    """Yield the code (node) in ``tree`` that names another library's private attribute."""
+    foreign = foreign_names(tree)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and private(node.attr):
+            mine = on_objects if root(node) in ('self', 'cls') else own
+            if root(node) in foreign or node.attr not in mine:
+                yield node
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+              and node.func.id in ('getattr', 'hasattr', 'setattr', 'delattr')
+              and len(node.args) > 1 and isinstance(node.args[1], ast.Constant)
+              and isinstance(node.args[1].value, str) and private(node.args[1].value)):
+            mine = on_objects if root(node.args[0]) in ('self', 'cls') else own
+            if root(node.args[0]) in foreign or node.args[1].value not in mine:
+                yield node
+        elif (isinstance(node, ast.Constant) and isinstance(node.value, str)
+              and mangled(node.value)):
+            yield node  # a class's private by its mangled name, however it is looked up
+
+
 def test_no_private_attribute_of_another_library():
-    own = own_private_names()
+    own, on_objects = own_private_names()
     found, known = [], set()
     for rel, tree in sources():
         foreign = foreign_names(tree)
         found += ['%s: imports %s' % (rel, n[1:-1]) for n in foreign if n.startswith('<')]
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Attribute) and private(node.attr):
-                if root(node) in foreign or node.attr not in own:
-                    entry = (rel.split('/')[0] + '/', ast.unparse(node))
-                    if entry in KNOWN:
-                        known.add(entry)
-                        continue
-                    found.append('%s:%d: %s' % (rel, node.lineno, ast.unparse(node)))
+        for node in private_uses(tree, own, on_objects):
+            entry = (rel.split('/')[0] + '/', ast.unparse(node))
+            if entry in KNOWN:
+                known.add(entry)
+                continue
+            found.append('%s:%d: %s' % (rel, node.lineno, ast.unparse(node)))
     assert found == []
     assert known == KNOWN  # a use that went away: drop it from KNOWN
+
+
+@pytest.mark.parametrize('code', [
+    'self._parameter_overrides.get(name)', 'sorted(self._parameters)',
+    'self._descriptors[name]', "getattr(self, '_parameters', {})",
+    "getattr(self, '_LifecycleNodeMixin__on_change_state')"])
+def test_the_scan_catches_rclpy_privates_on_a_node(code):
+    """A private of rclpy's Node reached through ``self`` of a crimp_twin node is found."""
+    tree = ast.parse('from rclpy.node import Node\n\n\nclass Twin(Node):\n'
+                     '    def f(self, name):\n        return %s\n' % code)
+    own, on_objects = own_private_names()
+    assert [ast.unparse(n) for n in private_uses(tree, own, on_objects)] != []
 
 
 def test_no_method_of_another_library_is_replaced():
