@@ -527,6 +527,16 @@ def test_undeclared_and_bad_names_are_refused_at_start(context, overrides, words
                 parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
 
 
+@pytest.mark.parametrize('managed', [False, True])
+def test_an_override_without_a_value_is_refused_in_one_line(context, managed):
+    # -p frame_id:=[] (rcl: a parameter of no type), which rclpy cannot declare
+    from crimp_twin.node.managed import ManagedSimNode
+    with pytest.raises(ParamError, match='override has no value'):
+        (ManagedSimNode if managed else SimNode)(
+            node_name='crimp_twin_unset', context=context,
+            parameter_overrides=[Parameter('frame_id')])
+
+
 def test_rclpy_declares_on_a_node_the_parameters_and_descriptors_the_twin_knows(context):
     # the twin's RCLPY_PARAMETERS: neither misspelt nor its own; a new rclpy that declares
     # another one on every node needs it added there

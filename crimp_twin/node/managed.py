@@ -32,7 +32,7 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from . import convert, realtime
 from .interface import SERVICE_QOS
-from .parameters import NODE_OPTIONS
+from .parameters import NODE_OPTIONS, override_errors
 from .sim_node import NODE_NAME, SimNode
 from ..model.params import ParamError
 
@@ -54,8 +54,9 @@ class ManagedSimNode(SimNode, LifecycleNode):
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         own = all(hasattr(LifecycleNode, _MIXIN + name) for name, _ in LIFECYCLE_SERVICES)
-        LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
-                               **NODE_OPTIONS, **kwargs)
+        with override_errors():
+            LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
+                                   **NODE_OPTIONS, **kwargs)
         if own:
             for name, srv_type in LIFECYCLE_SERVICES:
                 self.create_service(srv_type, '~/' + name, getattr(self, _MIXIN + name),

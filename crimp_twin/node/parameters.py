@@ -18,6 +18,7 @@ The node's parameters: declaration with types and ranges, and checked changes at
 A mixin of ``SimNode``: the ranges and checks themselves live in ``settings``.
 """
 
+import contextlib
 import copy
 
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
@@ -37,6 +38,28 @@ TYPE_WORDS = {Parameter.Type.DOUBLE: 'number', Parameter.Type.STRING: 'string',
 # file) becomes a declared parameter, so that _declare reads it (and coerces it) and the
 # ones left over are the misspelt names, through rclpy's public parameter API alone.
 NODE_OPTIONS = {'automatically_declare_parameters_from_overrides': True}
+
+
+@contextlib.contextmanager
+def override_errors():
+    """
+    Turn rclpy's refusal of an override without a value into one line (ParamError).
+
+    rcl reads ``-p NAME:=[]`` (or an empty list in a params file) as a parameter of no
+    type, which rclpy cannot declare from the overrides (NODE_OPTIONS): it raises inside
+    the node's constructor, before the twin's own checks, and names no parameter; no
+    public rclpy call lists the overrides that would name it.
+    """
+    try:
+        yield
+    except ValueError as exc:
+        if 'PARAMETER_NOT_SET' not in str(exc):
+            raise
+        raise ParamError('a parameter override has no value (NAME:=[] on the command line, '
+                         'or an empty list in the params file), which rclpy cannot declare '
+                         'and does not name: give every override a value') from None
+
+
 # What rclpy declares on every node itself (TimeSource, TypeDescriptionService), with its
 # descriptors: an override of one is declared with a plain descriptor first, so it is
 # declared again with rclpy's (test_node checks these against a plain rclpy Node).
