@@ -74,10 +74,11 @@ class InstallAndCompile(install):
     ``setup.py install`` (what colcon runs), then the numba warm-up in the install tree.
 
     The kernels compile once here, into the installed package's __pycache__, so that no
-    user's first ``crimp`` or ``sim`` compiles (``crimp-twin compile``; about a minute on
-    two cores).  Skipped under a staging root (a wheel, a distribution package: their
-    paths are not the final ones, and numba keys its cache by path; the first run then
-    compiles) and with CRIMP_TWIN_COMPILE=0.  A failure is a warning, not a failed build.
+    user's first ``crimp`` or ``sim`` compiles (``crimp-twin compile``; ``make bench``
+    measures its cost, first_start in bench/results.json).  Skipped under a staging root
+    (a wheel, a distribution package: their paths are not the final ones, and numba keys
+    its cache by path; the first run then compiles) and with CRIMP_TWIN_COMPILE=0.  A
+    failure is a warning, not a failed build.
     """
 
     def run(self):

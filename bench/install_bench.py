@@ -60,11 +60,18 @@ def _timed(argv, env, cwd, timeout=3600):
 
 
 def colcon_build(ws, env, compile_kernels=True):
+    """Build both packages as `make build` does (the venv's ROS wheels the underlay)."""
     exe = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
-    env = dict(env, CRIMP_TWIN_COMPILE='1' if compile_kernels else '0')
+    venv = sys.prefix
+    env = dict(env, CRIMP_TWIN_COMPILE='1' if compile_kernels else '0',
+               PATH=os.path.join(venv, 'bin') + os.pathsep + env.get('PATH', ''),
+               AMENT_PREFIX_PATH=venv, CMAKE_PREFIX_PATH=venv)
     return _timed([exe, '--log-base', os.path.join(ws, 'log'), 'build', '--merge-install',
-                   '--base-paths', ROOT, '--build-base', os.path.join(ws, 'build'),
-                   '--install-base', os.path.join(ws, 'install')], env, ws)
+                   '--base-paths', ROOT, os.path.join(ROOT, 'crimp_twin_interfaces'),
+                   '--build-base', os.path.join(ws, 'build'),
+                   '--install-base', os.path.join(ws, 'install'),
+                   '--cmake-args', '-DBUILD_TESTING=OFF',
+                   '-DPython3_EXECUTABLE=%s' % sys.executable], env, ws)
 
 
 def sim_ready_s(install, env, cwd, timeout=600):
@@ -114,10 +121,13 @@ def after_build(tmp):
     first = _timed(crimp, run_env, tmp)
     second = _timed(crimp, run_env, tmp)
     ready = sim_ready_s(install, run_env, tmp)
+    with open(os.path.join(tmp, 'sim.log'), 'r', errors='replace') as fh:
+        action = 'crimp_twin_interfaces is not installed' not in fh.read()
     return {'colcon_build_s': build, 'colcon_build_without_compile_s': build_plain,
             'compile_in_build_s': build - build_plain,
             'first_crimp_s': first, 'second_crimp_s': second,
             'first_over_second': first / second, 'sim_ready_s': ready,
+            'sim_with_crimp_action': action,
             # the kernels came from the install tree (HOME gets ROS logs, no numba cache)
             'user_numba_cache_made': os.path.exists(os.path.join(home, '.cache', 'crimp_twin'))}
 

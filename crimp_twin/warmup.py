@@ -101,7 +101,7 @@ def ensure_compiled(prog, tool=None, progress=None):
     if _jit.cache_folder() is None:
         progress('%s: %s' % (prog, why))
         return False
-    progress('%s: %s: compiling the model once for this machine (about a minute; '
+    progress('%s: %s: compiling the model once for this machine (tens of seconds; '
              '`crimp-twin compile` does it ahead)' % (prog, why))
     try:
         compile_all(tool, progress)
