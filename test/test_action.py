@@ -15,7 +15,9 @@
 """
 The ``~/crimp`` action of the node, in process.
 
-A goal to the cutoff, a cancel, a stall, a fault, the refusals, and the stamped streams.
+A goal to the cutoff, a cancel, a stall, a fault, the refusals, and the stamped streams;
+and on the managed node, the same server through its lifecycle (a goal rejected while
+inactive, a running goal ended by deactivate).
 
 The action type comes from crimp_twin_interfaces: importable already (a sourced workspace)
 or from the session's colcon workspace (conftest.ros_workspace); without colcon the tests
@@ -36,13 +38,16 @@ import pytest
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Bool
 
 CUTOFF_BAR = 30.0
 NS = '/act'
+MANAGED_NS = '/act_managed'  # its own: a client in /act would find both servers
 WAIT_S = 60.0
+SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
@@ -70,16 +75,18 @@ def interfaces(request):
 
 
 class Cell:
-    """The twin in /act and a client node: the action client, a trigger publisher."""
+    """The twin (a SimNode in /act unless told) and a client node: action client, trigger."""
 
-    def __init__(self, context, types):
+    def __init__(self, context, types, node_class=None, namespace=NS):
         from crimp_twin.node.sim_node import SimNode
         self.Crimp, self.Stamped = types
-        self.node = SimNode(context=context, namespace=NS, parameter_overrides=[
-            Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
-            Parameter('real_time_factor', value=4.0),
-            Parameter('max_lag_s', value=5.0)])  # a loaded machine: lag, never jump
-        self.client_node = Node('cell', namespace=NS, context=context)
+        self.namespace = namespace
+        params = [Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+                  Parameter('real_time_factor', value=4.0),
+                  Parameter('max_lag_s', value=5.0)]  # a loaded machine: lag, never jump
+        self.node = (node_class or SimNode)(context=context, namespace=namespace,
+                                            parameter_overrides=params)
+        self.client_node = Node('cell', namespace=namespace, context=context)
         self.client = ActionClient(self.client_node, self.Crimp, 'crimp_twin/crimp')
         self.trigger = self.client_node.create_publisher(Bool, 'trigger', 10)
         self.stamped = []
@@ -115,14 +122,19 @@ class Cell:
         self.node.destroy_node()
 
 
-@pytest.fixture(scope='module')
-def cell(interfaces):
+def ready(cell):
+    """Wait for the action server and the trigger subscription of the twin."""
+    assert cell.client.wait_for_server(timeout_sec=WAIT_S)
+    wait_for(lambda: cell.trigger.get_subscription_count() > 0, 'the trigger subscription')
+
+
+def opened(types, setup, **cell_kwargs):
+    """Yield a Cell in a context of its own once ``setup(cell)`` is done; close both."""
     context = rclpy.Context()
     rclpy.init(context=context)
-    cell = Cell(context, interfaces)
+    cell = Cell(context, types, **cell_kwargs)
     try:
-        assert cell.client.wait_for_server(timeout_sec=WAIT_S)
-        wait_for(lambda: cell.trigger.get_subscription_count() > 0, 'the trigger subscription')
+        setup(cell)
         yield cell
     finally:
         cell.close()
@@ -132,14 +144,31 @@ def cell(interfaces):
         gc.collect()
 
 
+@pytest.fixture(scope='module')
+def cell(interfaces):
+    yield from opened(interfaces, ready)
+
+
+def configured(cell):
+    assert cell.node.trigger_configure() == SUCCESS
+    ready(cell)
+
+
+@pytest.fixture
+def managed(interfaces):
+    """Yield a ManagedSimNode's cell, configured (its action server exists), not active."""
+    from crimp_twin.node.managed import ManagedSimNode
+    yield from opened(interfaces, configured, node_class=ManagedSimNode, namespace=MANAGED_NS)
+
+
 def idle_and_home(cell):
     wait_for(lambda: cell.node.state == 'IDLE' and not cell.node.goal_running()
              and cell.node.outputs['ram_position_m'] <= action.HOME_TOLERANCE_M,
              'IDLE with the ram home')
 
 
-def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(cell):
-    idle_and_home(cell)
+def crimps_as_offline(cell):
+    """Send a goal with its own set point (40 bar); check it against the offline crimp."""
     handle, feedback = cell.send(connector='750mcm_cu_splice', cutoff_pressure_pa=40e5)
     assert handle.accepted
     result = cell.result_of(handle.get_result_async(), 'the result').result
@@ -158,8 +187,13 @@ def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(cell):
     assert 'ADVANCING' in states and 'RETRACTING' in states
     assert all(b.elapsed_s >= a.elapsed_s for a, b in zip(feedback, feedback[1:]))
     # the stamped energy: the node's frame, and the energy of the crimp reached
-    assert cell.stamped and cell.stamped[-1].header.frame_id == 'act'
+    assert cell.stamped and cell.stamped[-1].header.frame_id == cell.namespace.strip('/')
     assert max(m.data for m in cell.stamped) >= result.energy_j - 1e-9
+
+
+def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(cell):
+    idle_and_home(cell)
+    crimps_as_offline(cell)
 
 
 def test_a_second_goal_and_trigger_messages_are_refused_while_a_goal_runs(cell):
@@ -303,3 +337,36 @@ def test_the_operator_crimps_through_the_action_and_refuses_a_rejected_voltage(c
     finally:
         ex.shutdown(timeout_sec=5.0)
         op.destroy_node()
+
+
+def test_the_managed_node_rejects_a_goal_until_active_then_crimps_as_offline(managed):
+    node = managed.node
+    assert node.state == 'INACTIVE'
+    rejected = node.rejected_inputs
+    handle, _ = managed.send()
+    assert not handle.accepted
+    assert node.rejected_inputs == rejected + 1
+    assert node.last_rejection == '~/crimp goal: the node is not active'
+    assert node.stepper.t == 0.0  # the trigger was never pressed, the model never stepped
+    assert node.trigger_activate() == SUCCESS
+    idle_and_home(managed)
+    crimps_as_offline(managed)
+
+
+def test_deactivating_the_managed_node_ends_its_running_goal(managed):
+    node = managed.node
+    assert node.trigger_activate() == SUCCESS
+    idle_and_home(managed)
+    handle, feedback = managed.send(cutoff_pressure_pa=600e5)  # no cutoff before deactivate
+    assert handle.accepted
+    wait_for(lambda: feedback and feedback[-1].pressure_pa > 5e5, 'the pressure to rise')
+    assert node.trigger_deactivate() == SUCCESS
+    done = managed.result_of(handle.get_result_async(), 'the result')
+    result = done.result
+    assert done.status == 6  # GoalStatus.STATUS_ABORTED
+    assert not result.success and result.outcome == 'aborted'
+    assert result.reason == 'the node was deactivated'
+    assert 5e5 < result.peak_pressure_pa < 600e5
+    assert not node.goal_running()
+    # the node's own set point back in force, for the next activation
+    assert node.stepper.cutoff_pressure_pa == pytest.approx(CUTOFF_BAR * 1e5)
