@@ -216,19 +216,38 @@ def test_rosbag2s_version_9_qos_profiles_read_and_encode_back_unchanged(storage)
 @pytest.mark.parametrize('storage', sorted(THEIRS_V9))
 def test_a_version_9_bag_without_its_storage_file_gets_one_line(storage, tmp_path, capsys):
     path = os.path.join(ROSBAG2, THEIRS_V9[storage])
+    # the file its metadata.yaml names (relative_file_paths), said by name
+    named = 'bag_with_topics_and_service_events_and_action.%s' % (
+        'mcap' if storage == 'mcap' else 'db3')
+    said = 'metadata.yaml names %s, which is not in %s' % (named, path)
     assert validate.main([path, '--quiet', '--out', str(tmp_path / 'v')]) == 2
     line = one_line(capsys.readouterr().err)
-    assert path in line and 'storage file' in line, line
+    assert line.startswith('validate: error: %s: ' % path) and line.endswith(said), line
     assert calibrate.main([path, '--out', str(tmp_path / 'c')]) == 2
     line = one_line(capsys.readouterr().err)
-    assert path in line and 'storage file' in line, line
+    assert line.startswith('calibrate: error: %s: ' % path) and line.endswith(said), line
     partial = tmp_path / 'x.partial'
     shutil.copytree(path, str(partial / 'x'))
     assert recover_cli.main([str(partial)]) == 2
     line = one_line(capsys.readouterr().err)
-    assert 'no .mcap or .db3 storage file inside' in line, line
+    assert line == 'recover: error: %s: metadata.yaml names %s, which is not in %s' % (
+        partial, named, partial / 'x'), line
     assert not os.path.exists(str(tmp_path / 'x'))
     assert os.listdir(path) == ['metadata.yaml']  # nothing was created beside it
+
+
+@pytest.mark.parametrize('listed, said', [
+    (['a.mcap', 'b.mcap'], 'metadata.yaml names b.mcap, which is not in DIR'),
+    (['b.db3', 'c.db3'], 'metadata.yaml names b.db3, c.db3, which are not in DIR'),
+    (['old/a.mcap'], None),  # a folder prefix (rosbag2 before version 4): the file name
+    (['a.mcap'], None),
+    ([], None),
+    ('b.mcap', None),  # not a list: nothing named
+])
+def test_missing_storage_names_the_listed_files_a_folder_lacks(tmp_path, listed, said):
+    (tmp_path / 'a.mcap').write_bytes(b'')
+    got = rosbag2.missing_storage(str(tmp_path), {'relative_file_paths': listed})
+    assert got == (said and said.replace('DIR', str(tmp_path)))
 
 
 def test_the_mcap_metadata_record_and_channels_are_rosbag2s(tool, short_run, tmp_path):

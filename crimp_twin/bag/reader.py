@@ -290,7 +290,8 @@ def open_source(path, budget=None):
         return McapSource(files, info, budget)
     if storage == 'sqlite3':
         return Sqlite3Source(path, info)
-    raise BagError('%s: no .mcap or .db3 storage file (not a rosbag2 bag)' % path)
+    raise BagError('%s: %s' % (path, folder and rosbag2.missing_storage(folder, info)
+                               or 'no .mcap or .db3 storage file (not a rosbag2 bag)'))
 
 
 def _read(reader, path, wanted, required, stamps, joints):

@@ -103,15 +103,21 @@ def _inner_files(partial):
         folders += sorted(os.path.join(partial, n) for n in os.listdir(partial)
                           if os.path.isdir(os.path.join(partial, n)))
     folders.append(partial)
+    folders = [f for f in folders if os.path.isdir(f)]
     for folder in folders:
-        if not os.path.isdir(folder):
-            continue
         names = sorted(os.listdir(folder))
         for storage, ext in (('mcap', '.mcap'), ('sqlite3', '.db3')):
             found = [os.path.join(folder, n) for n in names
                      if n.endswith(ext) and os.path.isfile(os.path.join(folder, n))]
             if found:
                 return storage, found
+    for folder in folders:  # a bag's metadata.yaml without its files: name them
+        try:
+            problem = rosbag2.missing_storage(folder, rosbag2.read_metadata_yaml(folder))
+        except Exception:  # noqa: B902  (unreadable yaml: no more to say than below)
+            problem = None
+        if problem:
+            raise BagError('%s: %s' % (partial, problem))
     raise BagError('%s: no .mcap or .db3 storage file inside (not a recording)' % partial)
 
 

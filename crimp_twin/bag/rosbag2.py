@@ -269,6 +269,25 @@ def read_metadata_yaml(folder):
     return info
 
 
+def missing_storage(folder, info):
+    """
+    Say which storage files ``info`` (``folder``'s metadata.yaml) names that ``folder`` lacks.
+
+    Return 'metadata.yaml names F, which is not in FOLDER', or None when it names none
+    missing (or none at all).  A listed path is taken by its file name, as rosbags' Reader
+    does (rosbag2 before metadata version 4 prefixed the bag folder's name).
+    """
+    listed = (info or {}).get('relative_file_paths')
+    if not isinstance(listed, list):
+        return None
+    missing = [name for name in (os.path.basename(str(p).strip()) for p in listed)
+               if name and not os.path.isfile(os.path.join(folder, name))]
+    if not missing:
+        return None
+    return 'metadata.yaml names %s, which %s not in %s' % (
+        ', '.join(missing), 'is' if len(missing) == 1 else 'are', folder)
+
+
 def set_sqlite3_metadata(db_path, info, distro):
     """Put ``ros_distro`` in an sqlite3 bag's schema table and ``info`` in its metadata table."""
     with contextlib.closing(sqlite3.connect(db_path)) as db:
