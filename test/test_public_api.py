@@ -67,7 +67,8 @@ def foreign_names(tree):
 
 
 def own_private_names():
-    """Every _name crimp_twin defines itself: (all of them, those on its own objects).
+    """
+    Return every _name crimp_twin defines itself: (all of them, those on its own objects).
 
     All: functions, classes, attributes, variables, arguments.  On its own objects (what
     ``self._name`` and ``cls._name`` may mean): methods and class-body names of its
