@@ -19,6 +19,8 @@ Checked against a copy of the ros/rosdistro entries (test/data/rosdep/kilted.yam
 the commit it came from; scripts/rosdep_snapshot.py refreshes it): a key is a package of
 this repository (--ignore-src), a ROS package released in Kilted, or a rule of
 rosdep/base.yaml or python.yaml that installs something on every Ubuntu release of Kilted.
+The real rosdep then runs the README's command against the same snapshot (its rules as
+rosdep sources, its packages as a rosdistro index), since no ROS archive is reachable here.
 """
 
 import importlib.util
@@ -147,3 +149,131 @@ def test_readme_colcon_line_builds_every_package_of_the_repository(workspace):
     proc = subprocess.run(cmd, cwd=workspace, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert set(proc.stdout.split()) == OWN, proc.stdout + proc.stderr
+
+
+# any http(s) request of rosdep or rosdistro fails at once: every source is a file:// URL
+DEAD_PROXY = 'http://127.0.0.1:9'
+
+
+def _write_yaml(path, doc):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, 'w', encoding='utf-8') as fh:
+        yaml.safe_dump(doc, fh, default_flow_style=False)
+
+
+def _release_repositories(snapshot, url_root):
+    """Return the snapshot's packages as the repositories of a distribution file (v2)."""
+    repos = {}
+    for pkg, entry in sorted(snapshot['packages'].items()):
+        release = repos.setdefault(entry['repository'], {'release': {
+            'packages': [],
+            'tags': {'release': 'release/%s/{package}/{version}' % snapshot['distribution']},
+            # never fetched: rosdep reads the package names and the release platforms only
+            'url': (url_root / (entry['repository'] + '-release.git')).as_uri(),
+            'version': entry['version']}})['release']
+        assert release['version'] == entry['version'], entry['repository']
+        release['packages'].append(pkg)
+    return repos
+
+
+@pytest.fixture(scope='module')
+def rosdep(snapshot, tmp_path_factory):
+    """
+    Return (command, environment) of a real rosdep that knows the snapshot, nothing else.
+
+    The snapshot's rules become rosdep sources (a sources.list.d naming rosdep/base.yaml and
+    python.yaml, as the default list does), its packages the released packages of a
+    distribution file in a rosdistro index; `rosdep update` caches both in ROS_HOME.
+    """
+    pytest.importorskip('rosdep2', reason='rosdep is not installed (requirements.txt)')
+    tmp = tmp_path_factory.mktemp('rosdep')
+    root = tmp / 'rosdistro'
+    files = {}
+    for key, entry in snapshot['rules'].items():
+        files.setdefault(entry['file'], {})[key] = entry['rule']
+    for name, rules in files.items():
+        _write_yaml(root / name, rules)
+    sources = tmp / 'sources.list.d'
+    sources.mkdir()
+    (sources / '20-default.list').write_text(
+        ''.join('yaml %s\n' % (root / name).as_uri() for name in sorted(files)))
+    distro = snapshot['distribution']
+    _write_yaml(root / distro / 'distribution.yaml', {
+        'type': 'distribution', 'version': 2, 'release_platforms': snapshot['platforms'],
+        'repositories': _release_repositories(snapshot, tmp / 'release')})
+    _write_yaml(root / 'index-v4.yaml', {'type': 'index', 'version': 4, 'distributions': {
+        distro: {'distribution': ['%s/distribution.yaml' % distro],
+                 'distribution_status': 'active', 'distribution_type': 'ros2',
+                 'python_version': 3}}})
+    env = {k: v for k, v in os.environ.items()
+           # a sourced ROS would count its packages as installed, as --ignore-src does ours
+           if k not in ('AMENT_PREFIX_PATH', 'ROS_PACKAGE_PATH', 'ROS_PYTHON_VERSION')}
+    env.update(ROSDEP_SOURCE_PATH=str(sources),
+               ROSDISTRO_INDEX_URL=(root / 'index-v4.yaml').as_uri(),
+               ROS_HOME=str(tmp / 'ros_home'), ROS_DISTRO=distro,
+               http_proxy=DEAD_PROXY, https_proxy=DEAD_PROXY,
+               HTTP_PROXY=DEAD_PROXY, HTTPS_PROXY=DEAD_PROXY, no_proxy='', NO_PROXY='')
+    cmd = [sys.executable, '-m', 'rosdep2']
+    proc = subprocess.run(cmd + ['update', '--rosdistro', distro], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'Add distro "%s"' % distro in proc.stdout, proc.stdout
+    return cmd, env
+
+
+def _simulate(snapshot, rosdep, words, workspace):
+    """Run a README ``rosdep install`` line as a dry run for the snapshot's Ubuntu release."""
+    cmd, env = rosdep
+    assert words[:2] == ['rosdep', 'install'], words
+    # --os: this machine need not be Ubuntu; --reinstall: name every package, not only
+    # those this machine lacks
+    cmd = cmd + words[1:] + ['--simulate', '--reinstall',
+                             '--os=ubuntu:%s' % snapshot['platforms']['ubuntu'][0],
+                             '--rosdistro', snapshot['distribution']]
+    return subprocess.run(cmd, cwd=workspace, env=env, capture_output=True, text=True,
+                          timeout=120)
+
+
+def _installs(stdout):
+    """Return {installer: {package}} of the commands in rosdep's --simulate output."""
+    found, installer = {}, None
+    for line in stdout.splitlines():
+        header = re.fullmatch(r'#\[(\w+)\] Installation commands:', line.strip())
+        if header:
+            installer = header.group(1)
+        elif line.strip() and installer:
+            found.setdefault(installer, set()).add(line.split()[-1])
+    return found
+
+
+def test_readme_rosdep_line_resolves_every_key_with_the_real_rosdep(
+        snapshot, rosdep, workspace):
+    proc = _simulate(snapshot, rosdep, _readme_command('rosdep install'), workspace)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out
+    assert 'Cannot locate rosdep definition' not in out, out
+    installs = _installs(proc.stdout)
+    release = snapshot['platforms']['ubuntu'][0]
+    want = set()
+    for key in {k for _, keys in PACKAGES.values() for k in keys} - OWN:
+        if key in snapshot['packages']:  # rosdep names a released package's Debian package so
+            want.add(('ros-%s-%s' % (snapshot['distribution'], key)).replace('_', '-'))
+        else:
+            want.update(resolution(snapshot['rules'][key]['rule'], 'ubuntu', release))
+    assert set().union(*installs.values()) == want, out
+    assert 'python3-numba' in installs['apt'] and 'ros-kilted-rclpy' in installs['apt'], out
+    assert installs['pip'] == {'rosbags', 'mcap-ros2-support'}, out
+
+
+def test_readme_rosdep_line_without_the_interfaces_path_fails_with_the_real_rosdep(
+        snapshot, rosdep, workspace):
+    # the form the README had before: crimp_twin_interfaces is then a key with no rule
+    words = _readme_command('rosdep install')
+    paths = _paths_after(words, '--from-paths')
+    start = words.index('--from-paths') + 1
+    old = words[:start] + ['src'] + words[start + len(paths):]
+    assert old != words
+    proc = _simulate(snapshot, rosdep, old, workspace)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0, out
+    assert 'Cannot locate rosdep definition for [crimp_twin_interfaces]' in out, out
