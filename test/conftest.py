@@ -248,6 +248,30 @@ def ros_workspace(tmp_path_factory):
 
 
 @pytest.fixture(scope='session')
+def interfaces(request):
+    """
+    Return (Crimp action, Float64Stamped) of the built crimp_twin_interfaces.
+
+    The checkout's own folder of it is only a namespace package: the built one comes from
+    the session's workspace (the checkout's install/ after ``make build``, else built).
+    """
+    import importlib.util
+    from crimp_twin.node import action
+    spec = importlib.util.find_spec('crimp_twin_interfaces')
+    if spec is None or spec.origin is None:  # (the source folder: a namespace package)
+        ws = request.getfixturevalue('ros_workspace')
+        underlay = (ws / 'underlay').read_text()
+        for prefix in (str(ws / 'install'), underlay):
+            site = _site(prefix) if prefix else ''
+            if prefix and os.path.isdir(os.path.join(site, 'crimp_twin_interfaces')):
+                sys.path.append(site)  # (a regular package wins over a namespace one)
+                break
+    types = action.load_interfaces()
+    assert types is not None, 'crimp_twin_interfaces built but not importable'
+    return types
+
+
+@pytest.fixture(scope='session')
 def ros_env(ros_workspace):
     """Return the environment ``source install/setup.bash`` would give, on top of this one."""
     # by its real path (a linked checkout install/): numba finds its kernels by the path

@@ -25,9 +25,6 @@ skip.
 """
 
 import gc
-import importlib.util
-import os
-import sys
 import threading
 import time
 
@@ -55,23 +52,6 @@ def wait_for(predicate, what, timeout=WAIT_S):
     while not predicate():
         assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
         time.sleep(0.005)
-
-
-@pytest.fixture(scope='module')
-def interfaces(request):
-    spec = importlib.util.find_spec('crimp_twin_interfaces')
-    if spec is None or spec.origin is None:  # (the source folder: a namespace package)
-        ws = request.getfixturevalue('ros_workspace')
-        underlay = (ws / 'underlay').read_text()
-        for prefix in (str(ws / 'install'), underlay):
-            site = os.path.join(prefix, 'lib', 'python%d.%d' % sys.version_info[:2],
-                                'site-packages')
-            if prefix and os.path.isdir(os.path.join(site, 'crimp_twin_interfaces')):
-                sys.path.append(site)
-                break
-    types = action.load_interfaces()
-    assert types is not None, 'crimp_twin_interfaces built but not importable'
-    return types
 
 
 class Cell:

@@ -109,11 +109,7 @@ def test_a_fill_does_not_touch_the_bytes_of_an_earlier_fill():
     assert first == copy
 
 
-def test_the_stamped_current_and_energy_deserialise_to_their_messages():
-    from crimp_twin.node.action import load_interfaces
-    interfaces = load_interfaces()
-    if interfaces is None:
-        pytest.skip('crimp_twin_interfaces is not built (make build)')
+def test_the_stamped_current_and_energy_deserialise_to_their_messages(interfaces):
     stamped_type = interfaces[1]
     t, outs = outputs_along_a_crimp()
     kwargs = {'atmospheric_pa': t.fluid.atmospheric_pressure_pa, 'sensor_variance': 0.0,
