@@ -38,7 +38,7 @@ help:
 	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
-	@echo 'make docs       regenerate docs/validation.md, the calibration tables and the bag reports (runs a live node; about 40 s)'
+	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores)'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
