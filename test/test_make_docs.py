@@ -1,0 +1,92 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""scripts/make_docs.py: the optimize table's renderer, on a small synthetic result (no run)."""
+
+import dataclasses
+import os
+
+from crimp_twin.paper import PUBLISHED
+from helpers import script_module
+import pytest
+
+DOC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
+                   'optimize.md')
+
+
+@pytest.fixture(scope='module')
+def make_docs():
+    return script_module('make_docs')
+
+
+def _row(energy, time, ratio, diameter_mm, violates=(), torque=0.5):
+    return {'energy_j': energy, 'crimp_time_s': time, 'motor_torque_nm': torque,
+            'parameters': {'gear.ratio': ratio, 'gear.efficiency': 0.95,
+                           'pump.piston_diameter_m': diameter_mm * 1e-3},
+            'violates': list(violates)}
+
+
+def _result(reading, paper_violates, front):
+    return {
+        'connector': '750mcm_cu_splice', 'reading': reading,
+        'vary': [{'key': 'gear.ratio', 'lo': 7.5, 'hi': 30.0},
+                 {'key': 'pump.piston_diameter_m', 'lo': 5.6e-3, 'hi': 11.3e-3}],
+        'constraints': {'motor_torque_nm': 0.5025},
+        'as_is': _row(2000.0, 10.0, 10.5, 6.5),
+        'paper_design': _row(2200.0, 10.5, 25.0, 10.287, paper_violates),
+        'front': front, 'best_energy': front[0] if front else None,
+        'n_screened': 9, 'n_feasible': 4, 'n_confirmed': 3, 'n_confirmed_feasible': len(front),
+    }
+
+
+def test_the_rows_come_from_the_results_and_the_papers_published_figures(make_docs):
+    results = {
+        'physical': _result('physical', ['time', 'torque'], [_row(1990.0, 9.9, 12.0, 7.0)]),
+        'paper': _result('paper', [], [_row(1980.0, 9.95, 12.0, 7.0),
+                                       _row(1985.0, 9.9, 19.9, 8.5)]),
+    }
+    published = [dataclasses.replace(p, paper=2000.0) if p.key == 'as_is_energy_j' else p
+                 for p in PUBLISHED]
+    printed = {p.key: p.paper for p in PUBLISHED}
+    text = '\n'.join(make_docs.optimize_lines(results, published, rtol=2e-4))
+    assert '| tool as is | 2000.0 | 10.000 | 10.5 | 6.500 | |' in text
+    assert ("| paper's recommended design, physical reading | 2200.0 (+10.0 %) | 10.500 | 25 "
+            '| 10.287 | the time limit, the Eq. 22 torque cap |') in text
+    assert "| paper's recommended design, paper reading | 2200.0 (+10.0 %)" in text
+    assert '| best energy, physical reading (front: this one design) | 1990.0 (-0.5 %)' in text
+    assert ('| best energy, paper reading (front: 2 designs, gear ratio 12 to 19.9) '
+            '| 1980.0 (-1.0 %)') in text
+    # the printed figures, against the paper's own as-is energy (here replaced)
+    saving = 100.0 * (printed['recommended_energy_j'] / 2000.0 - 1.0)
+    assert "| paper's printed figures for its design | %.0f (%+.1f %%) | %.1f | 25 | 10.287 |" % (
+        printed['recommended_energy_j'], saving, printed['recommended_crimp_time_s']) in text
+    prose = ' '.join(text.split())
+    assert 'solver rtol 0.0002' in prose
+    assert '9 designs screened with the reduced model, 4 feasible; 3 confirmed' in prose
+    assert all(len(line) <= 90 for line in text.splitlines() if not line.startswith('|'))
+
+
+def test_no_feasible_design_is_a_row_that_says_so(make_docs):
+    results = {k: _result(k, [], []) for k in make_docs.OPTIMIZE_READINGS}
+    text = '\n'.join(make_docs.optimize_lines(results, PUBLISHED, rtol=2e-4))
+    assert '| best energy, physical reading | none meets the constraints |' in text
+
+
+def test_docs_optimize_holds_one_generated_block_with_the_table(make_docs):
+    with open(DOC, encoding='utf-8') as fh:
+        text = fh.read()
+    assert text.count(make_docs.BEGIN) == 1 and text.count(make_docs.END) == 1
+    block = text[text.index(make_docs.BEGIN):text.index(make_docs.END)]
+    assert '| | energy J | crimp time s | gear ratio | piston mm | constraints broken |' in block
+    assert "| paper's printed figures for its design |" in block
