@@ -212,11 +212,14 @@ def plot_front(res, path_or_file):
     p = res['paper_design']
     ax.plot(p['crimp_time_s'], p['energy_j'], '*', ms=16, color='tab:orange',
             label="paper's recommended design (R_GT 25, d_pp 10.287 mm), full model")
-    ax.plot(10.4, 1850.0, '*', ms=14, mfc='none', mew=1.5, color='tab:orange',
-            label="paper's printed figures for it (10.4 s, 1850 J)")
+    from .paper import PUBLISHED
+    printed = {p.key: p.paper for p in PUBLISHED}
+    t_pub, e_pub = printed['recommended_crimp_time_s'], printed['recommended_energy_j']
+    ax.plot(t_pub, e_pub, '*', ms=14, mfc='none', mew=1.5, color='tab:orange',
+            label="paper's printed figures for it (%g s, %g J)" % (t_pub, e_pub))
     limit = res['constraints']['crimp_time_s']
     ax.axvline(limit, color='k', ls=':', lw=1, label='crimp time limit (as is)')
-    ax.set_xlim(0.8 * min(limit, 10.4), 1.6 * limit)
+    ax.set_xlim(0.8 * min(limit, t_pub), 1.6 * limit)
     ax.set_xlabel('crimp time [s]')
     ax.set_ylabel('energy per crimp [J]')
     ax.set_title('Design optimisation, %s: %s' % (
