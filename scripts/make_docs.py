@@ -600,17 +600,13 @@ def optimize_lines(results, published, *, rtol, seconds=None, cores=None):
 
 def optimize_doc():
     """Write the table of docs/optimize.md: ``optimize`` under the physical and paper readings."""
-    import time
     from crimp_twin.model.params import ToolParams
     from crimp_twin.optimize import optimize
     from crimp_twin.paper import PUBLISHED
     doc = read_yaml(default_params_file())
     rtol = ToolParams.from_mapping(doc).solver.rtol
-    start = time.perf_counter()
-    results = {}
-    for k in OPTIMIZE_READINGS:
-        results[k] = optimize(doc, CONNECTOR, reading=k, jobs=2)
-    seconds = time.perf_counter() - start
+    results, seconds = _timed(lambda: {k: optimize(doc, CONNECTOR, reading=k, jobs=2)
+                                       for k in OPTIMIZE_READINGS})
     _replace_generated(os.path.join(ROOT, 'docs', 'optimize.md'),
                        optimize_lines(results, PUBLISHED, rtol=rtol, seconds=seconds,
                                       cores=os.cpu_count() or 1))
