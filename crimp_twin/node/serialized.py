@@ -130,10 +130,11 @@ class SerializedStreams:
         batt = _Template(convert.battery_state(stamp, frame_id, fields),
                          [('voltage', 'f', f[0]), ('current', 'f', f[1]),
                           ('charge', 'f', f[2]), ('percentage', 'f', f[3])])
-        # the status byte follows the float32 fields; find it after the last of them
-        status_from = batt.packers[-1][1] + 4
-        at = batt.buf.find(b'\xa5', status_from)
-        if at < 0 or batt.buf.find(b'\xa5', at + 1) >= 0:
+        # the status byte (uint8, no alignment) comes right after percentage, the last
+        # float32; a search past it could meet 0xA5 in the padding before the cell arrays,
+        # which holds whatever rclpy's buffer held (a sim once failed to start so)
+        at = batt.packers[-1][1] + 4
+        if batt.buf[at] != 0xA5:
             raise RuntimeError('serialized streams: cannot place power_supply_status')
         self._status_at = at
         names = list(streams.JOINTS)
