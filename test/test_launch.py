@@ -40,6 +40,10 @@ class FakeNode:
 
 @pytest.fixture
 def sim_launch():
+    # (without the launch package, `launch` is this repository's launch/ folder)
+    if not hasattr(pytest.importorskip('launch', reason='the launch package is not installed'),
+                   'LaunchDescription'):
+        pytest.skip('the launch package is not installed (../shared/ros-tools, make venv)')
     return module_at(os.path.join('launch', 'sim.launch.py'), 'sim_launch')
 
 
