@@ -52,9 +52,6 @@ inlet_valve:
   spring_preload_m: {value: 1.0e-3, unit: m, provenance: "assumed: 0.1 N preload, cracking pressure about 0.2 bar"}
   lift_max_m: {value: 6.0e-4, unit: m, provenance: "assumed: lift stop"}
   leakage_area_m2: {value: 1.0e-11, unit: m^2, provenance: "assumed: seat leakage, about 0.01 mL/s at 690 bar"}
-  contact_stiffness_n_per_m: {value: 1.0e+7, unit: N/m, provenance: "assumed: ball on seat including seat-edge compliance, 30 um under the 300 N of 690 bar (5 % of lift)"}
-  contact_damping_n_s_per_m: {value: 70.0, unit: N s/m, provenance: "assumed: near critical for the contact (2 sqrt(k m) = 73): no bouncing"}
-  contact_smoothing_m: {value: 2.0e-7, unit: m, provenance: "assumed: numerical smoothing of the contact onset, 3e-4 of the lift"}
 
 outlet_valve:
   ball_diameter_m: {value: 3.175e-3, unit: m, provenance: "assumed: 1/8 in steel ball"}
@@ -65,9 +62,6 @@ outlet_valve:
   spring_preload_m: {value: 1.0e-3, unit: m, provenance: "assumed: 0.3 N preload, cracking pressure about 0.7 bar"}
   lift_max_m: {value: 6.0e-4, unit: m, provenance: "assumed: lift stop"}
   leakage_area_m2: {value: 1.0e-11, unit: m^2, provenance: "assumed: seat leakage"}
-  contact_stiffness_n_per_m: {value: 1.0e+7, unit: N/m, provenance: "assumed: as the inlet valve"}
-  contact_damping_n_s_per_m: {value: 70.0, unit: N s/m, provenance: "assumed: near critical for the contact"}
-  contact_smoothing_m: {value: 2.0e-7, unit: m, provenance: "assumed: numerical smoothing of the contact onset"}
 
 fluid:
   density_kg_per_m3: {value: 870.0, unit: kg/m^3, provenance: "assumed: mineral hydraulic oil"}

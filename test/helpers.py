@@ -51,8 +51,14 @@ def fd_jacobian(fun, x, rel=1e-6):
 
 
 def assert_jacobian_matches(prm, x, u):
-    """Assert the analytic Jacobian of Eq. 17 equals central differences at (x, u)."""
+    """
+    Assert the analytic Jacobian of Eq. 17 equals central differences at (x, u).
+
+    The valve regions are held at those of x, as the integrator holds them over a step
+    (a difference across a ball's seat would difference two regions).
+    """
     from crimp_twin.model import rhs
+    u = np.concatenate([np.asarray(u, float)[:3], rhs.valve_regions(x, prm)])
     jac = rhs.jacobian(0.0, x, u, prm)
     num = fd_jacobian(lambda z: rhs.rhs(0.0, z, u, prm), x)
     scale = np.abs(num).max(axis=1, keepdims=True) + 1e-30

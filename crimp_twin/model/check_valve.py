@@ -12,19 +12,42 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Spring-loaded ball check valve: seat geometry (Eqs. 12, 14) and ball motion (Eq. 13)."""
+"""
+Spring-loaded ball check valve: geometry (Eqs. 12, 14), ball (Eq. 13), seat and stop.
+
+The ball's seat and its lift stop are rigid and the impacts plastic (issue 22; MODEL_NOTES
+section 4 allows penalty contacts or events).  A ball is in one of three regions:
+
+* SEATED: held at x_b = 0 with x_b' = 0 while the pressure force on it does not exceed the
+  spring preload, dp A_pb,seat <= k_cv x_cv (``seat_margin`` <= 0);
+* FREE: Eq. 13 without contact forces, between the seat and the stop;
+* AT_STOP: held at x_b = x_max while dp A_pb,stop >= k_cv (x_max + x_cv)
+  (``stop_margin`` >= 0).
+
+A free ball that reaches its seat or stop stops there (its velocity is set to zero: the
+impact is plastic) and is held if the force keeps it there; a held ball is released when
+its margin changes sign.  The integrator locates these events (``integrator.advance``)
+and holds each valve's region constant over a step, so the right-hand side is smooth
+within every step.  Until issue 22 the seat and stop were penalty contacts (1e7 N/m,
+70 N s/m, a 0.2 um smoothed onset); their microsecond transients at every impact set most
+of the integrator's steps (docs/model.md, numerics).
+"""
 
 import math
 
 from ._jit import kernel
-from .smooth import cap, pos
+from .smooth import cap
 from .states import V
+
+SEATED = 0
+FREE = 1
+AT_STOP = 2
 
 
 @kernel
-def geometry(x_b, prm, b):
+def geometry(x_b, prm, b, region):
     """
-    Flow area and pressure area of a ball on a sharp-edged seat.
+    Flow area and pressure area of a ball on a sharp-edged seat, in ``region``.
 
     The ball (radius r_b) sits on a seat edge of radius r_v; seated, its centre is
     z0 = sqrt(r_b^2 - r_v^2) above the edge plane, so the contact angle of Eq. 14 is
@@ -33,12 +56,21 @@ def geometry(x_b, prm, b):
     meets the ball at radius r_p = r_b r_v / sqrt(r_v^2 + (z0 + x_b)^2), which is
     d_p / 2 of Eq. 14 exactly.  The flow area is the lateral area of that frustum,
     pi (r_v + r_p) s (erratum 8: the paper prints pi (r_v - r_p) sqrt(...), which is not
-    zero when seated), capped smoothly at the orifice area, plus a leakage area.
+    zero when seated), capped smoothly at the orifice area, plus a leakage area.  A held
+    ball is at its seat (the leakage alone) or its stop whatever x_b says; a free ball's
+    geometry is the analytic one at x_b (it extends smoothly past the seat and the stop
+    for the integrator's stage values; an accepted step never ends there).
     Returns (A, dA/dx_b, A_pb, dA_pb/dx_b).
     """
+    if region == SEATED:
+        # the frustum is closed (s = 0, r_p = r_v): the leakage alone
+        return prm[b + V.A_LEAK], 0.0, prm[b + V.APB_SEAT], 0.0
     rb = prm[b + V.R_B]
     rv = prm[b + V.R_V]
-    y, dy = pos(x_b, 0.1 * prm[b + V.D_C])
+    if region == AT_STOP:
+        y, dy = prm[b + V.X_MAX], 0.0
+    else:
+        y, dy = x_b, 1.0
     z = prm[b + V.Z0] + y
     dist = math.sqrt(rv * rv + z * z)
     s = dist - rb
@@ -57,36 +89,52 @@ def geometry(x_b, prm, b):
 
 
 @kernel
-def contact(pen, vel_in, k, c, d):
+def seat_margin(dp, prm, b):
     """
-    Penalty contact force for penetration ``pen`` closing at speed ``vel_in``.
+    Net force lifting a seated ball [N]: dp A_pb,seat - k_cv x_cv (held while <= 0).
 
-    F = k pos(pen) + c w(pen) vel_in, with w = d pos / d pen a smooth contact indicator,
-    so the force and damping fade out continuously as the bodies separate.
-    Returns (F, dF/dpen, dF/dvel_in).
+    dp is the pressure difference that opens the valve; A_pb,seat = pi r_v^2 (Eq. 14 at
+    x_b = 0).  Its derivative with respect to dp is A_pb,seat.
     """
-    pp, w = pos(pen, d)
-    r2 = pen * pen + d * d
-    dw = 0.5 * d * d / (r2 * math.sqrt(r2))
-    return k * pp + c * w * vel_in, k * w + c * dw * vel_in, c * w
+    return dp * prm[b + V.APB_SEAT] - prm[b + V.K_CV] * prm[b + V.X_CV]
 
 
 @kernel
-def ball_acceleration(x_b, v_b, dp, apb, dapb, prm, b):
-    """
-    Ball acceleration, Eq. 13, with seat and lift-stop contacts.
+def stop_margin(dp, prm, b):
+    """Net force holding a ball on its lift stop [N]: dp A_pb,stop - k_cv (x_max + x_cv)."""
+    return (dp * prm[b + V.APB_STOP]
+            - prm[b + V.K_CV] * (prm[b + V.X_MAX] + prm[b + V.X_CV]))
 
-    m_b x'' = dp A_pb - c_b x' - k_cv (x + x_cv) + F_seat - F_stop; dp is the pressure
-    difference that opens the valve.  Returns (a, da/dx, da/dv, da/ddp).
+
+@kernel
+def region_of(x_b, dp, prm, b):
     """
+    Return the region of a ball at lift ``x_b`` under pressure difference ``dp``.
+
+    SEATED at or below the seat while the seat margin is not positive, AT_STOP at or
+    beyond the stop while the stop margin is not negative, FREE otherwise.  A state has
+    one region: the integrator locks it at each step's start and moves a ball that
+    reached its seat or stop onto it, at rest.
+    """
+    if x_b <= 0.0 and seat_margin(dp, prm, b) <= 0.0:
+        return SEATED
+    if x_b >= prm[b + V.X_MAX] and stop_margin(dp, prm, b) >= 0.0:
+        return AT_STOP
+    return FREE
+
+
+@kernel
+def ball_acceleration(x_b, v_b, dp, apb, dapb, prm, b, region):
+    """
+    Ball acceleration, Eq. 13, of a free ball; zero for a held one.
+
+    m_b x'' = dp A_pb - c_b x' - k_cv (x + x_cv); dp is the pressure difference that
+    opens the valve.  Returns (a, da/dx, da/dv, da/ddp).
+    """
+    if region != FREE:
+        return 0.0, 0.0, 0.0, 0.0
     inv_m = 1.0 / prm[b + V.M_B]
-    kc = prm[b + V.K_C]
-    cc = prm[b + V.C_C]
-    dc = prm[b + V.D_C]
-    f_seat, dfs_dpen, dfs_dvin = contact(-x_b, -v_b, kc, cc, dc)
-    f_stop, dft_dpen, dft_dvin = contact(x_b - prm[b + V.X_MAX], v_b, kc, cc, dc)
     k = prm[b + V.K_CV]
-    force = dp * apb - prm[b + V.C_B] * v_b - k * (x_b + prm[b + V.X_CV]) + f_seat - f_stop
-    dforce_dx = dp * dapb - k - dfs_dpen - dft_dpen
-    dforce_dv = -prm[b + V.C_B] - dfs_dvin - dft_dvin
-    return force * inv_m, dforce_dx * inv_m, dforce_dv * inv_m, apb * inv_m
+    force = dp * apb - prm[b + V.C_B] * v_b - k * (x_b + prm[b + V.X_CV])
+    dforce_dx = dp * dapb - k
+    return force * inv_m, dforce_dx * inv_m, -prm[b + V.C_B] * inv_m, apb * inv_m

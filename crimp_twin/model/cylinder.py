@@ -15,7 +15,7 @@
 """Single-acting spring-return cylinder (Eqs. 15-16) and the return valve."""
 
 from ._jit import kernel
-from .check_valve import contact
+from .smooth import contact
 from .states import P
 
 

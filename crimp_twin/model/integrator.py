@@ -46,8 +46,9 @@ import numpy as np
 
 from . import static_lu
 from ._jit import kernel
-from .rhs import JAC_MASK, rhs_jac
-from .states import N_STATES
+from .check_valve import FREE, seat_margin, SEATED, stop_margin
+from .rhs import JAC_MASK, rhs_jac, valve_regions
+from .states import N_INPUTS, N_STATES, P, S, U, V
 
 GAMMA = 0.25
 A21 = 1.544
@@ -107,7 +108,23 @@ ST_REJECTS = 1
 ST_RHS = 2
 ST_JAC = 3
 ST_DENSE = 4    # steps factored by the dense, pivoting LU (a tiny sparse pivot)
-N_STATS = 5
+ST_EVENTS = 5   # valve events (a ball reaching or leaving its seat or stop) stepped onto
+ST_EVENT_RETRIES = 6  # attempts repeated shorter to end on a valve event
+N_STATS = 7
+
+# Valve events (check_valve): each step holds the valve regions of its start; a step in
+# which a ball leaves its region is repeated shorter until it ends just past the event,
+# within EVENT_TIME_PER_RTOL * rtol seconds (2e-7 s at the default rtol 2e-4), or, for a
+# free ball, within EVENT_LIFT_PER_ATOL times its lift tolerance past its seat or stop, or,
+# for a held ball, within EVENT_FORCE_PER_RTOL * rtol times its spring preload force past
+# its release.  The event kinds, a switching function of each positive once it happened:
+EV_SEAT = 0         # a free ball at its seat: -x_b
+EV_STOP = 1         # a free ball at its lift stop: x_b - x_max
+EV_LEAVE_SEAT = 2   # a seated ball lifted: check_valve.seat_margin
+EV_LEAVE_STOP = 3   # a ball leaving its stop: -check_valve.stop_margin
+EVENT_TIME_PER_RTOL = 1e-3
+EVENT_LIFT_PER_ATOL = 1.0
+EVENT_FORCE_PER_RTOL = 10.0
 
 # Fields of the controller memory (the last item of the work tuple), kept across calls.
 M_ERR = 0       # error norm of the last accepted step (floored)
@@ -333,9 +350,155 @@ def _build_g(jac, jbits, inv, lu, pat, outmask, rowbits):
 
 
 @kernel
+def event_g(x, prm, j, kind):
+    """Switching function of event ``kind`` of valve j (0 inlet, 1 outlet) at state x."""
+    b = P.VALVE_IN if j == 0 else P.VALVE_OUT
+    if kind == EV_SEAT:
+        return -x[S.XB_IN if j == 0 else S.XB_OUT]
+    if kind == EV_STOP:
+        return x[S.XB_IN if j == 0 else S.XB_OUT] - prm[b + V.X_MAX]
+    dp = prm[P.P_OR] - x[S.P_PUMP] if j == 0 else x[S.P_PUMP] - x[S.P_CYL]
+    if kind == EV_LEAVE_SEAT:
+        return seat_margin(dp, prm, b)
+    return -stop_margin(dp, prm, b)
+
+
+@kernel
+def event_rate(x, f, prm, j, kind):
+    """Time derivative of ``event_g`` at x, where dx/dt = f [units of g per second]."""
+    b = P.VALVE_IN if j == 0 else P.VALVE_OUT
+    if kind == EV_SEAT:
+        return -f[S.XB_IN if j == 0 else S.XB_OUT]
+    if kind == EV_STOP:
+        return f[S.XB_IN if j == 0 else S.XB_OUT]
+    ddp = -f[S.P_PUMP] if j == 0 else f[S.P_PUMP] - f[S.P_CYL]
+    if kind == EV_LEAVE_SEAT:
+        return ddp * prm[b + V.APB_SEAT]
+    return -ddp * prm[b + V.APB_STOP]
+
+
+@kernel
+def event_fraction(g0, d0, g1):
+    """
+    Fraction of a step at which g crosses zero, g0 <= 0 < g1 at its ends, d0 = g' / h.
+
+    The root in (0, 1] of the quadratic through g0 with slope d0 at the start and g1 at
+    the end, or, where that has none, of the secant.
+    """
+    secant = g0 / (g0 - g1)
+    c = g1 - g0 - d0
+    if abs(c) <= 1e-12 * (abs(g1) + abs(g0) + abs(d0)):
+        return -g0 / d0 if d0 > 0.0 else secant
+    disc = d0 * d0 - 4.0 * c * g0
+    if disc < 0.0:
+        return secant
+    r = math.sqrt(disc)
+    best = 2.0
+    for s in ((-d0 + r) / (2.0 * c), (-d0 - r) / (2.0 * c)):
+        if 0.0 <= s <= 1.0 and s < best:
+            best = s
+    return best if best <= 1.0 else secant
+
+
+@kernel
+def first_event(x, f, xnew, hs, prm, r_in, r_out):
+    """
+    Find the earliest valve event of a step of size hs from x (dx/dt = f) to xnew.
+
+    The valve regions are those locked at x.  Returns (j, kind, theta, g_new): the valve
+    (-1 if none), the event kind, the fraction of the step at which its switching
+    function crosses zero (``event_fraction``) and its value at xnew.
+    """
+    best_j = -1
+    best_kind = 0
+    best_th = 2.0
+    best_g = 0.0
+    for j in range(2):
+        r = r_in if j == 0 else r_out
+        for kind in range(4):
+            if r == FREE:
+                if kind > EV_STOP:
+                    continue
+            elif r == SEATED:
+                if kind != EV_LEAVE_SEAT:
+                    continue
+            elif kind != EV_LEAVE_STOP:     # AT_STOP
+                continue
+            g1 = event_g(xnew, prm, j, kind)
+            if g1 > 0.0:
+                g0 = min(event_g(x, prm, j, kind), 0.0)
+                th = event_fraction(g0, event_rate(x, f, prm, j, kind) * hs, g1)
+                if th < best_th:
+                    best_j, best_kind, best_th, best_g = j, kind, th, g1
+    return best_j, best_kind, best_th, best_g
+
+
+@kernel
+def predicted_event(x, f, hs, prm, r_in, r_out):
+    """Fraction of a step of size hs at which the rates at x predict the first event."""
+    best = 2.0
+    for j in range(2):
+        r = r_in if j == 0 else r_out
+        for kind in range(4):
+            if r == FREE:
+                if kind > EV_STOP:
+                    continue
+            elif r == SEATED:
+                if kind != EV_LEAVE_SEAT:
+                    continue
+            elif kind != EV_LEAVE_STOP:
+                continue
+            g0 = event_g(x, prm, j, kind)
+            d = event_rate(x, f, prm, j, kind) * hs
+            if g0 <= 0.0 and d > 0.0 and g0 + d > 0.0:
+                th = -g0 / d
+                if th < best:
+                    best = th
+    return best
+
+
+@kernel
+def event_tolerance(j, kind, prm, rtol, atol):
+    """How far past an event a step may end, in its switching function's units."""
+    b = P.VALVE_IN if j == 0 else P.VALVE_OUT
+    if kind == EV_SEAT or kind == EV_STOP:
+        return EVENT_LIFT_PER_ATOL * atol[S.XB_IN if j == 0 else S.XB_OUT]
+    return EVENT_FORCE_PER_RTOL * rtol * prm[b + V.K_CV] * prm[b + V.X_CV]
+
+
+@kernel
+def land_balls(x, prm):
+    """
+    Plastic impacts: a ball past its seat or stop is put on it at rest.
+
+    Returns the number of balls moved (a step ends at most EVENT_LIFT_PER_ATOL lift
+    tolerances past the surface, so the move is that small).
+    """
+    moved = 0
+    for j in range(2):
+        ix = S.XB_IN if j == 0 else S.XB_OUT
+        xm = prm[(P.VALVE_IN if j == 0 else P.VALVE_OUT) + V.X_MAX]
+        if x[ix] < 0.0:
+            x[ix] = 0.0
+            x[ix + 1] = 0.0
+            moved += 1
+        elif x[ix] > xm:
+            x[ix] = xm
+            x[ix + 1] = 0.0
+            moved += 1
+    return moved
+
+
+@kernel
 def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
     """
     Integrate x' = f(x, u) from t to exactly t_end with inputs u held constant.
+
+    Each step holds the valve regions of its start (check_valve) and ends on any valve
+    event it meets (``first_event``): a step that passes one is repeated shorter, aimed
+    just past the event by the secant of its switching function, until it ends within
+    the event tolerance past it; a ball that reached its seat or stop is then put on it
+    at rest (``land_balls``), and the next step starts in the new region.
 
     Parameters
     ----------
@@ -380,6 +543,17 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
     n = x.shape[0]
     h = min(h, hmax)
     need_jac = True
+    ul = np.empty(N_INPUTS + 2)     # u with the locked valve regions
+    for i in range(N_INPUTS):
+        ul[i] = u[i]
+    # (at least a thousand times the step floor below, so that aiming past the event by
+    # half of it always gives a step)
+    tol_t = max(EVENT_TIME_PER_RTOL * rtol, 1e-11 * max(1.0, abs(t_end)))
+    ev_t = -1.0     # a step from t to ev_t passes event (ev_j, ev_kind), g ev_g there
+    ev_j = -1
+    ev_kind = 0
+    ev_g = 0.0
+    h_nat = 0.0     # the step proposal from before the event was met
     while t < t_end:
         remaining = t_end - t
         if remaining <= 1e-13 * max(1.0, abs(t_end)):
@@ -387,15 +561,36 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         # stretch a step that would leave a sliver, split one that would leave a short one
         last = h >= 0.99 * remaining
         hs = remaining if last else min(h, 0.5 * remaining) if h > 0.5 * remaining else h
-        if hs < 1e-14 * max(1.0, abs(t)) + 1e-15:
-            return STEP_TOO_SMALL, h
         if need_jac:
-            rhs_jac(x, u, prm, f, jac, True)
+            r_in, r_out = valve_regions(x, prm)
+            ul[U.REGION_IN] = r_in
+            ul[U.REGION_OUT] = r_out
+            rhs_jac(x, ul, prm, f, jac, True)
             stats[ST_RHS] += 1
             stats[ST_JAC] += 1
             need_jac = False
             if memory[M_GENERIC] == 0.0 and static_lu.outside(jbits):
                 memory[M_GENERIC] = 1.0     # a nonzero outside JAC_PATTERN: grow, below
+        if ev_j < 0:
+            # an event the start's rates predict within the step: aim just past it
+            th = predicted_event(x, f, hs, prm, int(ul[U.REGION_IN]), int(ul[U.REGION_OUT]))
+            if th < 1.0:
+                hs = th * hs + 0.5 * tol_t
+                last = False
+        if ev_j >= 0:
+            if ev_t <= t:
+                ev_j = -1
+            else:
+                # aim just past the event (event_fraction over the span to ev_t)
+                span = ev_t - t
+                g0 = min(event_g(x, prm, ev_j, ev_kind), 0.0)
+                aim = span * event_fraction(g0, event_rate(x, f, prm, ev_j, ev_kind) * span,
+                                            ev_g) + 0.5 * tol_t
+                if aim < hs:
+                    hs = aim
+                    last = False
+        if hs < 1e-14 * max(1.0, abs(t)) + 1e-15:
+            return STEP_TOO_SMALL, h
         inv = 1.0 / (hs * GAMMA)
         if memory[M_GENERIC] == 0.0:
             how = STATIC
@@ -422,35 +617,35 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         # stage 2
         for i in range(n):
             y[i] = x[i] + A21 * k[0, i]
-        rhs_jac(y, u, prm, k[1], jac, False)
+        rhs_jac(y, ul, prm, k[1], jac, False)
         for i in range(n):
             k[1, i] += C21 * ih * k[0, i]
         _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[1])
         # stage 3
         for i in range(n):
             y[i] = x[i] + A31 * k[0, i] + A32 * k[1, i]
-        rhs_jac(y, u, prm, k[2], jac, False)
+        rhs_jac(y, ul, prm, k[2], jac, False)
         for i in range(n):
             k[2, i] += ih * (C31 * k[0, i] + C32 * k[1, i])
         _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[2])
         # stage 4
         for i in range(n):
             y[i] = x[i] + A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i]
-        rhs_jac(y, u, prm, k[3], jac, False)
+        rhs_jac(y, ul, prm, k[3], jac, False)
         for i in range(n):
             k[3, i] += ih * (C41 * k[0, i] + C42 * k[1, i] + C43 * k[2, i])
         _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[3])
         # stage 5
         for i in range(n):
             y[i] = x[i] + A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i]
-        rhs_jac(y, u, prm, k[4], jac, False)
+        rhs_jac(y, ul, prm, k[4], jac, False)
         for i in range(n):
             k[4, i] += ih * (C51 * k[0, i] + C52 * k[1, i] + C53 * k[2, i] + C54 * k[3, i])
         _solve(how, lu, piv, dinv, rptr, rcols, uptr, ucols, k[4])
         # stage 6 (stiffly accurate: y6 = y5 + k5)
         for i in range(n):
             y[i] = y[i] + k[4, i]
-        rhs_jac(y, u, prm, k[5], jac, False)
+        rhs_jac(y, ul, prm, k[5], jac, False)
         for i in range(n):
             k[5, i] += ih * (C61 * k[0, i] + C62 * k[1, i] + C63 * k[2, i] + C64 * k[3, i]
                              + C65 * k[4, i])
@@ -472,6 +667,24 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             memory[M_REJECTED] = 1.0
             continue
         if err <= 1.0:
+            j, kind, th, g1 = first_event(x, f, xnew, hs, prm, int(ul[U.REGION_IN]),
+                                          int(ul[U.REGION_OUT]))
+            landed = False
+            if j >= 0:
+                if ((1.0 - th) * hs > tol_t
+                        and g1 > event_tolerance(j, kind, prm, rtol, atol)):
+                    # passed an event: repeat shorter, from the same x (f and J valid)
+                    if ev_j < 0:
+                        h_nat = h
+                    ev_t = t + hs
+                    ev_j = j
+                    ev_kind = kind
+                    ev_g = g1
+                    stats[ST_EVENT_RETRIES] += 1
+                    continue
+                stats[ST_EVENTS] += 1
+                ev_j = -1
+                landed = land_balls(xnew, prm) > 0
             for i in range(n):
                 x[i] = xnew[i]
             t = t + hs if not last else t_end
@@ -493,6 +706,9 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
                 h = min(max(hnew, h), hmax)
             else:
                 h = min(hnew, hmax)
+            if landed:
+                # an impact ends the ball's motion: go on with the step of before the event
+                h = min(max(h, h_nat), hmax)
             need_jac = True
         else:
             # x is unchanged: f and the Jacobian at x stay valid for the retry

@@ -101,6 +101,9 @@ class _Validated:
             raise ParamError('%s: expected a mapping of parameters, got %r'
                              % (section, type(mapping).__name__))
         names = [f.name for f in dataclasses.fields(cls) if 'unit' in f.metadata]
+        retired = sorted(set(mapping) & set(getattr(cls, 'RETIRED', {})))
+        if retired:
+            raise ParamError('%s.%s: %s' % (section, retired[0], cls.RETIRED[retired[0]]))
         unknown = sorted(set(mapping) - set(names))
         if unknown:
             raise ParamError('%s.%s: unknown key (valid keys: %s)'
@@ -277,10 +280,12 @@ class CheckValveParams(_Validated):
     spring_preload_m: float = _f('m', 'nonneg')
     lift_max_m: float = _f('m', 'pos')
     leakage_area_m2: float = _f('m^2', 'nonneg')
-    contact_stiffness_n_per_m: float = _f('N/m', 'pos')
-    contact_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
-    contact_smoothing_m: float = _f('m', 'pos')
     section: str = dataclasses.field(default='check_valve', repr=False, compare=False)
+    # keys of earlier parameter files, refused with the reason
+    RETIRED = dict.fromkeys(
+        ('contact_stiffness_n_per_m', 'contact_damping_n_s_per_m', 'contact_smoothing_m'),
+        'no longer a parameter: the ball seat and lift stop are rigid, with plastic impacts '
+        'located as events, since issue 22 (docs/model.md); delete the key')
 
     def _check_relations(self):
         if self.seat_diameter_m >= self.ball_diameter_m:
@@ -538,9 +543,11 @@ def _pack_valve(prm, base, v: CheckValveParams):
     prm[base + V.X_MAX] = v.lift_max_m
     prm[base + V.A_LEAK] = v.leakage_area_m2
     prm[base + V.A_ORIF] = math.pi * rv * rv
-    prm[base + V.K_C] = v.contact_stiffness_n_per_m
-    prm[base + V.C_C] = v.contact_damping_n_s_per_m
-    prm[base + V.D_C] = v.contact_smoothing_m
+    prm[base + V.APB_SEAT] = math.pi * rv * rv
+    # Eq. 14 at the lift stop: r_p = r_b r_v / sqrt(r_v^2 + (z0 + x_max)^2)
+    zm = prm[base + V.Z0] + v.lift_max_m
+    rp = rb * rv / math.sqrt(rv * rv + zm * zm)
+    prm[base + V.APB_STOP] = math.pi * rp * rp
 
 
 def pack(tool: ToolParams, connector: str, cutoff_pressure_pa=None) -> np.ndarray:

@@ -62,10 +62,10 @@ import numpy as np
 
 from . import cylinder, electronics, fluid, gear, load, motor, pump
 from ._jit import kernel
-from .check_valve import contact, geometry
 from .crimp import CrimpSummary
 from .params import pack, ToolParams
 from .simulate import check_horizon
+from .smooth import contact
 from .states import P, V
 
 N_THETA = 64        # cam angles per revolution in the averages
@@ -120,8 +120,7 @@ N_RESULT = 10
 @kernel
 def cracking_pressure(prm, b):
     """Pressure difference that lifts a seated ball off its spring preload [Pa]."""
-    _, _, apb, _ = geometry(0.0, prm, b)
-    return prm[b + V.K_CV] * prm[b + V.X_CV] / apb
+    return prm[b + V.K_CV] * prm[b + V.X_CV] / prm[b + V.APB_SEAT]
 
 
 @kernel

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import check_valve, cylinder, fluid, gear, load, motor, pump
 from ._jit import kernel
-from .states import N_STATES, P, S, U, Y
+from .states import N_INPUTS, N_STATES, P, S, U, Y
 
 # The nonzeros ``rhs_jac`` can write, row by row (the columns of each row of df/dx):
 # the static pattern of the unrolled LU (static_lu.py, scripts/make_static_lu.py).  A
@@ -54,8 +54,22 @@ JAC_MASK.setflags(write=False)
 
 
 @kernel
+def valve_regions(x, prm):
+    """Regions (check_valve.SEATED, FREE, AT_STOP) of the inlet and outlet balls at x."""
+    p_p = x[S.P_PUMP]
+    return (check_valve.region_of(x[S.XB_IN], prm[P.P_OR] - p_p, prm, P.VALVE_IN),
+            check_valve.region_of(x[S.XB_OUT], p_p - x[S.P_CYL], prm, P.VALVE_OUT))
+
+
+@kernel
 def rhs_jac(x, u, prm, f, jac, want_jac):
-    """Fill ``f`` with dx/dt and, if ``want_jac``, ``jac`` with df/dx (in place)."""
+    """
+    Fill ``f`` with dx/dt and, if ``want_jac``, ``jac`` with df/dx (in place).
+
+    The valve regions are those of x (``valve_regions``), or, when u has the two extra
+    entries U.REGION_IN and U.REGION_OUT, those: the integrator locks them over a step
+    so that the right-hand side is smooth within it (check_valve).
+    """
     i_f = x[S.I_F]            # A
     theta = x[S.THETA_M]      # rad
     omega = x[S.OMEGA_M]      # rad/s
@@ -70,6 +84,11 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     on = u[U.MOTOR_ON]
     volt = u[U.VOLTAGE]
     p_or = prm[P.P_OR]
+    if u.shape[0] > N_INPUTS:
+        r_in = int(u[U.REGION_IN])
+        r_out = int(u[U.REGION_OUT])
+    else:
+        r_in, r_out = valve_regions(x, prm)
 
     # Motor electrical, Eq. 3 (row 1).
     di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, prm)
@@ -98,8 +117,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     dom, dom_di, dom_dom, dom_dtl = motor.speed_rate(i_f, omega, tl, prm)
 
     # Check-valve areas (Eqs. 12, 14, erratum 8) and flows (Eqs. 19-20, erratum 2).
-    a_in, da_in, apb_in, dapb_in = check_valve.geometry(xbi, prm, P.VALVE_IN)
-    a_out, da_out, apb_out, dapb_out = check_valve.geometry(xbo, prm, P.VALVE_OUT)
+    a_in, da_in, apb_in, dapb_in = check_valve.geometry(xbi, prm, P.VALVE_IN, r_in)
+    a_out, da_out, apb_out, dapb_out = check_valve.geometry(xbo, prm, P.VALVE_OUT, r_out)
     q_in, dqin_da, dqin_ddp = fluid.orifice(a_in, p_or - p_p, prm)
     q_out, dqout_da, dqout_ddp = fluid.orifice(a_out, p_p - p_c, prm)
     # A bench with the valves blocked (bench.py): no flow through either valve.
@@ -122,11 +141,13 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     k4 = beta_p / v_p
     dpp = k4 * n4
 
-    # Ball valves, Eq. 13 (rows 6 and 8).
+    # Ball valves, Eq. 13 (rows 6 and 8); a ball held on its seat or stop stands still.
     abi, dabi_dx, dabi_dv, dabi_ddp = check_valve.ball_acceleration(
-        xbi, vbi, p_or - p_p, apb_in, dapb_in, prm, P.VALVE_IN)
+        xbi, vbi, p_or - p_p, apb_in, dapb_in, prm, P.VALVE_IN, r_in)
     abo, dabo_dx, dabo_dv, dabo_ddp = check_valve.ball_acceleration(
-        xbo, vbo, p_p - p_c, apb_out, dapb_out, prm, P.VALVE_OUT)
+        xbo, vbo, p_p - p_c, apb_out, dapb_out, prm, P.VALVE_OUT, r_out)
+    free_in = 1.0 if r_in == check_valve.FREE else 0.0
+    free_out = 1.0 if r_out == check_valve.FREE else 0.0
 
     # Cylinder pressure, Eq. 15 / row 9 (erratum 5: the swept volume enters as -A_r v).
     beta_c, dbeta_c = fluid.bulk_modulus(p_c, prm)
@@ -147,9 +168,9 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     f[S.THETA_M] = omega
     f[S.OMEGA_M] = dom
     f[S.P_PUMP] = dpp
-    f[S.XB_IN] = vbi
+    f[S.XB_IN] = vbi * free_in
     f[S.VB_IN] = abi
-    f[S.XB_OUT] = vbo
+    f[S.XB_OUT] = vbo * free_out
     f[S.VB_OUT] = abo
     f[S.P_CYL] = dpc
     f[S.X_RAM] = v_r
@@ -194,13 +215,13 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     jac[S.P_PUMP, S.XB_IN] = k4 * dqin_da * da_in
     jac[S.P_PUMP, S.XB_OUT] = -k4 * dqout_da * da_out
     jac[S.P_PUMP, S.P_CYL] = k4 * dqout_ddp
-    # rows 5-6
-    jac[S.XB_IN, S.VB_IN] = 1.0
+    # rows 5-6 (zero while the ball is held)
+    jac[S.XB_IN, S.VB_IN] = free_in
     jac[S.VB_IN, S.XB_IN] = dabi_dx
     jac[S.VB_IN, S.VB_IN] = dabi_dv
     jac[S.VB_IN, S.P_PUMP] = -dabi_ddp
     # rows 7-8
-    jac[S.XB_OUT, S.VB_OUT] = 1.0
+    jac[S.XB_OUT, S.VB_OUT] = free_out
     jac[S.VB_OUT, S.XB_OUT] = dabo_dx
     jac[S.VB_OUT, S.VB_OUT] = dabo_dv
     jac[S.VB_OUT, S.P_PUMP] = dabo_ddp
@@ -249,8 +270,9 @@ def outputs_into(x, u, prm, y):
     tl, _ = gear.load_torque(ts, prm)
     tl += motor.brake_torque(omega, prm)[0]
     cur, _ = motor.linear_current(tl, on, prm)
-    a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN)
-    a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT)
+    r_in, r_out = valve_regions(x, prm)
+    a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN, r_in)
+    a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT, r_out)
     open_v = 1.0 - prm[P.B_NO_VALVES]
     q_in = fluid.orifice(a_in, p_or - p_p, prm)[0] * open_v
     q_out = fluid.orifice(a_out, p_p - p_c, prm)[0] * open_v
@@ -306,8 +328,9 @@ def rhs(t, x, u, p):
         ``rhs(t, x, u, p)`` convention.
     x : array_like, shape (12,)
         State (see ``states.S``).
-    u : array_like, shape (3,)
-        Input (see ``states.U``).
+    u : array_like, shape (3,) or (5,)
+        Input (see ``states.U``); with five entries the last two are the valve regions
+        to hold (U.REGION_IN, U.REGION_OUT), else the regions of x apply.
     p : ndarray, shape (N_PARAMS,)
         Packed parameters from ``params.pack``.
 
@@ -321,8 +344,9 @@ def rhs(t, x, u, p):
     u = np.asarray(u, dtype=float)
     if x.shape != (N_STATES,):
         raise ValueError('state must have shape (%d,), got %s' % (N_STATES, x.shape))
-    if u.shape != (3,):
-        raise ValueError('input must have shape (3,), got %s' % (u.shape,))
+    if u.shape not in ((N_INPUTS,), (N_INPUTS + 2,)):
+        raise ValueError('input must have shape (%d,) or (%d,), got %s'
+                         % (N_INPUTS, N_INPUTS + 2, u.shape))
     f = np.empty(N_STATES)
     jac = np.empty((N_STATES, N_STATES))
     rhs_jac(x, u, p, f, jac, False)

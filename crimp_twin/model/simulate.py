@@ -22,7 +22,8 @@ from typing import Optional
 import numpy as np
 
 from . import driver
-from .integrator import make_work, N_STATS, NON_FINITE, OK, STEP_TOO_SMALL
+from .integrator import (make_work, N_STATS, NON_FINITE, OK, ST_EVENT_RETRIES, ST_EVENTS,
+                         STEP_TOO_SMALL)
 from .params import pack, ParamError, ToolParams
 from .rhs import outputs_into
 from .states import E, N_ELECTRONICS, N_OUTPUTS, N_STATES, P, S, V, Y
@@ -128,13 +129,8 @@ def _contact_rest(k_contact, d, force):
 
 
 def initial_state(tool: ToolParams):
-    """Tool at rest: balls seated on their springs, ram on its rear stop, no pressure."""
-    x = np.zeros(N_STATES)
-    for idx, v in ((S.XB_IN, tool.inlet_valve), (S.XB_OUT, tool.outlet_valve)):
-        # seat force equals the spring force k (x + x_cv) at x = -pen (pen << x_cv)
-        pen = _contact_rest(v.contact_stiffness_n_per_m, v.contact_smoothing_m,
-                            v.spring_rate_n_per_m * v.spring_preload_m)
-        x[idx] = -pen
+    """Tool at rest: balls held on their seats, ram on its rear stop, no pressure."""
+    x = np.zeros(N_STATES)    # a ball on its seat is at x_b = 0 (check_valve)
     cy = tool.cylinder
     pen = _contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
                         cy.spring_rate_n_per_m * cy.spring_preload_m)
@@ -262,7 +258,9 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         cutoff_time_s=est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0 else float('nan'),
         trigger_time_s=est[E.TRIGGER_T] if est[E.TRIGGER_T] >= 0 else float('nan'),
         stats={'steps': int(stats[0]), 'rejected': int(stats[1]), 'rhs': int(stats[2]),
-               'jacobians': int(stats[3]), 'dense_lu': int(stats[4]), 'status': int(status)},
+               'jacobians': int(stats[3]), 'dense_lu': int(stats[4]),
+               'valve_events': int(stats[ST_EVENTS]),
+               'event_retries': int(stats[ST_EVENT_RETRIES]), 'status': int(status)},
         wall_time_s=wall)
 
 

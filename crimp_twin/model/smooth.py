@@ -67,3 +67,19 @@ def smin(a, b, d):
     """Smooth minimum of a and b; returns (value, d/da)."""
     r = math.sqrt((a - b) * (a - b) + d * d)
     return 0.5 * (a + b - r), 0.5 * (1.0 - (a - b) / r)
+
+
+@kernel
+def contact(pen, vel_in, k, c, d):
+    """
+    Penalty contact force for penetration ``pen`` closing at speed ``vel_in``.
+
+    F = k pos(pen) + c w(pen) vel_in, with w = d pos / d pen a smooth contact indicator,
+    so the force and damping fade out continuously as the bodies separate (the ram's end
+    stops; the check-valve balls have events instead, check_valve).
+    Returns (F, dF/dpen, dF/dvel_in).
+    """
+    pp, w = pos(pen, d)
+    r2 = pen * pen + d * d
+    dw = 0.5 * d * d / (r2 * math.sqrt(r2))
+    return k * pp + c * w * vel_in, k * w + c * dw * vel_in, c * w

@@ -50,6 +50,11 @@ class U(IntEnum):
     MOTOR_ON = 0  # 1 when the electronics drive the motor, else 0
     VOLTAGE = 1   # battery terminal voltage [V]
     RETURN = 2    # 1 when the return (release) valve is open, else 0
+    # Only in the integrator's copy of u (integrator.advance): the valve regions it locks
+    # over a step (check_valve.SEATED, FREE, AT_STOP); without them rhs_jac takes the
+    # regions of the state.
+    REGION_IN = 3
+    REGION_OUT = 4
 
 
 N_INPUTS = 3
@@ -207,9 +212,9 @@ class V(IntEnum):
     X_MAX = 7      # lift stop [m]
     A_LEAK = 8     # leakage area when seated [m^2]
     A_ORIF = 9     # orifice area cap [m^2]
-    K_C = 10       # seat / stop contact stiffness [N/m]
-    C_C = 11       # seat / stop contact damping [N s/m]
-    D_C = 12       # contact smoothing length [m]
+    APB_SEAT = 10  # pressure area of a seated ball, pi r_v^2 [m^2]
+    APB_STOP = 11  # pressure area of a ball on its lift stop (Eq. 14 at x_max) [m^2]
+    # 12: unused (the penalty contact's smoothing until issue 22)
 
 
 VALVE_SIZE = 13
