@@ -118,6 +118,11 @@ def _loop_dense(jac, n, solves):
     return acc
 
 
+def _attempts(stats):
+    """Count the attempts: steps accepted, rejected, and repeated to end on a valve event."""
+    return stats['steps'] + stats['rejected'] + stats['event_retries']
+
+
 def _best_us(fn, n, repeat=5):
     """Smallest CPU time of ``fn(n)`` over ``repeat`` runs, per iteration [us]."""
     fn(10)
@@ -142,7 +147,7 @@ def profile(tool):
     summary, res = run_crimp(tool, CONNECTOR)
     st = res.stats
     revs = res.final_state[S.THETA_M] / prm[P.R_GT] / (2.0 * math.pi)
-    attempts = st['steps'] + st['rejected']
+    attempts = _attempts(st)
     # a state in the high-pressure phase, pump and cylinder loaded
     k = int(np.searchsorted(res.t, 0.8 * summary.crimp_time_s))
     x = res.x[k].copy()
@@ -182,6 +187,7 @@ def profile(tool):
     st2 = run_crimp(slow, CONNECTOR)[1].stats
     return {
         'sim_s': float(t_end), 'steps': st['steps'], 'rejected': st['rejected'],
+        'valve_events': st['valve_events'], 'event_retries': st['event_retries'],
         'attempts': attempts, 'rejected_share': st['rejected'] / attempts,
         'rhs_evaluations': st['rhs'], 'jacobians': st['jacobians'],
         'dense_lu_fallbacks': st['dense_lu'], 'pump_revolutions': float(revs),
@@ -196,7 +202,7 @@ def profile(tool):
         'sparse_factor_and_solves_us': lin_part,
         'output_1khz_cpu_s': cpu_1khz, 'output_10hz_cpu_s': cpu_sparse,
         'output_sampling_share': max(0.0, 1.0 - cpu_sparse / cpu_1khz),
-        'attempts_with_2ms_samples': st2['steps'] + st2['rejected'],
+        'attempts_with_2ms_samples': _attempts(st2),
     }
 
 
@@ -231,7 +237,7 @@ def _errors(tool, connector, tols):
                      'crimp_time_rel_error': abs(s.crimp_time_s / ref.crimp_time_s - 1.0),
                      'energy_at_fixed_times_max_rel_error': max(fixed) if fixed else None,
                      'steps': res.stats['steps'],
-                     'attempts': res.stats['steps'] + res.stats['rejected']})
+                     'attempts': _attempts(res.stats)})
     return {'reference_energy_j': ref.energy_j, 'reference_crimp_time_s': ref.crimp_time_s,
             'reference_completed': ref.completed, 'rows': rows}
 
@@ -268,7 +274,8 @@ c0 = time.thread_time()
 s, r = run_crimp(tool, '750mcm_cu_splice')
 cpu = time.thread_time() - c0
 json.dump({'wall_s': r.wall_time_s, 'cpu_s': cpu, 'sim_s': r.t_end,
-           'steps': r.stats['steps'], 'attempts': r.stats['steps'] + r.stats['rejected'],
+           'steps': r.stats['steps'],
+           'attempts': r.stats['steps'] + r.stats['rejected'] + r.stats.get('event_retries', 0),
            'energy_j': s.energy_j, 'crimp_time_s': s.crimp_time_s}, sys.stdout)
 """
 

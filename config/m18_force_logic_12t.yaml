@@ -103,8 +103,8 @@ battery:
   max_voltage_v: {value: 21.0, unit: V, provenance: "assumed: fully charged five-cell lithium-ion pack, with margin"}
 
 solver:
-  rtol: {value: 2.0e-4, unit: '1', provenance: "assumed: measured (issue 22), the as-is crimp and every Table 2 design within 2.2e-5 of a 1e-9 solve in energy and equal in crimp time; 3.5 times below 7e-4, where simulation 3's cutoff moves one pump stroke (1.5e-3 in crimp time) (bench/solver_bench.py, crimp_tolerance; docs/model.md numerics)"}
-  atol_scale: {value: 2.0e-4, unit: '1', provenance: "assumed: chosen with rtol, absolute tolerance as a fraction of each state's typical size"}
+  rtol: {value: 5.0e-4, unit: '1', provenance: "assumed: measured (issue 22, with the valve events): every Table 2 design that completes, and the as-is crimp, within the 0.1 % budget of a 1e-9 solve in energy and equal to it in crimp time from 1e-4 to 7e-4; simulation 1 stalls with fluttering valves and scatters at any tolerance (bench/solver_bench.py, crimp_tolerance in bench/results.json; docs/model.md numerics)"}
+  atol_scale: {value: 5.0e-4, unit: '1', provenance: "assumed: chosen with rtol, absolute tolerance as a fraction of each state's typical size"}
   max_step_s: {value: 1.0e-3, unit: s, provenance: "assumed: at most one electronics sample"}
   time_limit_s: {value: 60.0, unit: s, provenance: "assumed: a crimp that has not cut off by then is reported as not completed"}
   output_period_s: {value: 1.0e-3, unit: s, provenance: "assumed: 1 kHz recording, as the paper's data"}

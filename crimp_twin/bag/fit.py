@@ -64,7 +64,7 @@ CONNECTOR_LAW = ('contact_position_m', 'travel_to_rated_m', 'exponent')
 DEFAULT_WEIGHTS = (('motor_current', 0.0), ('pump_pressure', 0.0))
 # The fit's replays integrate at this relative (and absolute-scale) tolerance at most.  Its
 # Jacobian is a finite difference of 1 % of each range: the integration error must stay
-# well below what such a step moves.  The default crimp tolerance (2e-4, issue 22) is
+# well below what such a step moves.  The default crimp tolerance (5e-4, issue 22) is
 # chosen for energy and crimp time; at it the residuals' numerical noise widened the seal
 # friction's interval past "pinned" on a whole-crimp recording that pins it at 1e-4, the
 # tolerance the packaged calibration was fitted at.

@@ -73,10 +73,11 @@ def geometry(x_b, prm, b, region):
         y, dy = x_b, 1.0
     z = prm[b + V.Z0] + y
     dist = math.sqrt(rv * rv + z * z)
+    inv_d = 1.0 / dist
     s = dist - rb
-    rp = rb * rv / dist
-    ddist = z / dist
-    drp = -rb * rv * z / (dist * dist * dist)
+    rp = rb * rv * inv_d
+    ddist = z * inv_d
+    drp = -rp * ddist * inv_d
     a_geo = math.pi * (rv + rp) * s
     da_geo = math.pi * (drp * s + (rv + rp) * ddist)
     a_orif = prm[b + V.A_ORIF]

@@ -48,19 +48,21 @@ def bulk_modulus(p_gauge, prm):
     """
     beta_l = prm[P.BETA_L]
     alpha = prm[P.ALPHA]
-    n = prm[P.N_POLY]
+    inv_n = 1.0 / prm[P.N_POLY]
     pmin = prm[P.P_MIN]
     pa = prm[P.P_ATM]
     pabs, dpabs = pos(pa + p_gauge - pmin, 0.1 * pmin)
     pabs += pmin
-    a1 = alpha * math.exp(math.log(pa / pabs) / n)     # air volume fraction at pabs
+    inv_p = 1.0 / pabs
+    a1 = alpha * math.exp(math.log(pa * inv_p) * inv_n)     # air volume fraction at pabs
     num = 1.0 + a1
-    t = a1 * beta_l / (n * pabs)
+    t = a1 * beta_l * inv_n * inv_p
     den = 1.0 + t
-    beta = beta_l * num / den
-    dnum = -a1 / (n * pabs)
-    dden = -t * (1.0 + 1.0 / n) / pabs
-    dbeta = beta_l * (dnum * den - num * dden) / (den * den)
+    inv_den = 1.0 / den
+    beta = beta_l * num * inv_den
+    dnum = -a1 * inv_n * inv_p
+    dden = -t * (1.0 + inv_n) * inv_p
+    dbeta = beta_l * (dnum * den - num * dden) * inv_den * inv_den
     return beta, dbeta * dpabs
 
 
@@ -86,6 +88,7 @@ def orifice(area, dp, prm):
     k = prm[P.C_D] * prm[P.SQ2RHO]
     r2 = dp * dp + pcr * pcr
     q4 = math.sqrt(math.sqrt(r2))
-    g = dp / q4
-    dg = (0.5 * dp * dp + pcr * pcr) / (q4 * r2)
+    inv = 1.0 / (q4 * r2)     # one division for both
+    g = dp * r2 * inv
+    dg = (0.5 * dp * dp + pcr * pcr) * inv
     return k * area * g, k * g, k * area * dg

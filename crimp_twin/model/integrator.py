@@ -114,7 +114,7 @@ N_STATS = 7
 
 # Valve events (check_valve): each step holds the valve regions of its start; a step in
 # which a ball leaves its region is repeated shorter until it ends just past the event,
-# within EVENT_TIME_PER_RTOL * rtol seconds (2e-7 s at the default rtol 2e-4), or, for a
+# within EVENT_TIME_PER_RTOL * rtol seconds (5e-7 s at the default rtol 5e-4), or, for a
 # free ball, within EVENT_LIFT_PER_ATOL times its lift tolerance past its seat or stop, or,
 # for a held ball, within EVENT_FORCE_PER_RTOL * rtol times its spring preload force past
 # its release.  The event kinds, a switching function of each positive once it happened:

@@ -29,13 +29,13 @@ def piston(theta_m, omega_m, prm):
     Erratum 4: the piston follows the cam angle theta_s = theta_m / R_GT, not the motor
     angle.  Returns (x_p, xdot_p, dxdot_dtheta_m, dxdot_domega_m, sin, cos, omega_s).
     """
-    r = prm[P.R_GT]
+    inv_r = 1.0 / prm[P.R_GT]
     e = prm[P.ECC]
-    th = theta_m / r
-    om = omega_m / r
+    th = theta_m * inv_r
+    om = omega_m * inv_r
     s = math.sin(th)
     c = math.cos(th)
-    return e * (1.0 - c), e * s * om, e * c * om / r, e * s / r, s, c, om
+    return e * (1.0 - c), e * s * om, e * c * om * inv_r, e * s * inv_r, s, c, om
 
 
 @kernel
@@ -53,9 +53,9 @@ def seal_friction(xdot_p, p_pump, prm):
     """
     pp, dpp = pos(p_pump, prm[P.P_CR])
     fs = prm[P.F_SEAL_C] + prm[P.F_SEAL_P] * pp
-    vs = prm[P.V_SEAL]
-    th = math.tanh(xdot_p / vs)
-    return fs * th, fs * (1.0 - th * th) / vs, prm[P.F_SEAL_P] * dpp * th
+    inv_vs = 1.0 / prm[P.V_SEAL]
+    th = math.tanh(xdot_p * inv_vs)
+    return fs * th, fs * (1.0 - th * th) * inv_vs, prm[P.F_SEAL_P] * dpp * th
 
 
 @kernel
@@ -104,7 +104,8 @@ def cam_torque(sin_s, cos_s, omega_s, p_pump, prm):
     ts = e * s * force
     dts_dth = e * c * force + e * s * dforce_dth
     dts_dom = e * s * dforce_dom
-    return ts, dts_dth / r, dts_dom / r, e * s * (ap + dff_dp)
+    inv_r = 1.0 / r
+    return ts, dts_dth * inv_r, dts_dom * inv_r, e * s * (ap + dff_dp)
 
 
 @kernel

@@ -130,7 +130,10 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     dqout_da *= open_v
     dqout_ddp *= open_v
     # Return valve (release trigger): an orifice from cylinder to reservoir.
-    q_ret, _, dqret_ddp = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
+    a_ret = u[U.RETURN] * prm[P.A_RET]
+    q_ret = dqret_ddp = 0.0
+    if a_ret != 0.0:    # closed (trigger held): no flow, and no square roots to take
+        q_ret, _, dqret_ddp = fluid.orifice(a_ret, p_c - p_or, prm)
 
     # Pump pressure, Eq. 8 / row 4: p' = beta / V (Q_in - Q_out - Q_leak + A_p xdot_p),
     # with the leakage past the piston (an addition to the paper, pump.leakage).
@@ -138,7 +141,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     beta_p, dbeta_p = fluid.bulk_modulus(p_p, prm)
     ap = prm[P.A_P]
     n4 = q_in - q_out - q_leak + ap * xpd
-    k4 = beta_p / v_p
+    inv_vp = 1.0 / v_p
+    k4 = beta_p * inv_vp
     dpp = k4 * n4
 
     # Ball valves, Eq. 13 (rows 6 and 8); a ball held on its seat or stop stands still.
@@ -154,7 +158,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     v_c = cylinder.volume(x_r, prm)
     ar = prm[P.A_R]
     n9 = q_out - ar * v_r - q_ret
-    k9 = beta_c / v_c
+    inv_vc = 1.0 / v_c
+    k9 = beta_c * inv_vc
     dpc = k9 * n9
 
     # Ram, Eq. 16 (row 11) with the application force F_A(x_r).
@@ -209,9 +214,9 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     jac[S.OMEGA_M, S.P_PUMP] = g * dts_dpp
     # row 4
     dn4_dpp = -dqin_ddp - dqout_ddp - dqleak_dpp
-    jac[S.P_PUMP, S.THETA_M] = -dpp / v_p * dvp_dth + k4 * ap * dxpd_dth
+    jac[S.P_PUMP, S.THETA_M] = -dpp * inv_vp * dvp_dth + k4 * ap * dxpd_dth
     jac[S.P_PUMP, S.OMEGA_M] = k4 * ap * dxpd_dom
-    jac[S.P_PUMP, S.P_PUMP] = dbeta_p / v_p * n4 + k4 * dn4_dpp
+    jac[S.P_PUMP, S.P_PUMP] = dbeta_p * inv_vp * n4 + k4 * dn4_dpp
     jac[S.P_PUMP, S.XB_IN] = k4 * dqin_da * da_in
     jac[S.P_PUMP, S.XB_OUT] = -k4 * dqout_da * da_out
     jac[S.P_PUMP, S.P_CYL] = k4 * dqout_ddp
@@ -229,8 +234,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # row 9
     jac[S.P_CYL, S.P_PUMP] = k9 * dqout_ddp
     jac[S.P_CYL, S.XB_OUT] = k9 * dqout_da * da_out
-    jac[S.P_CYL, S.P_CYL] = dbeta_c / v_c * n9 + k9 * (-dqout_ddp - dqret_ddp)
-    jac[S.P_CYL, S.X_RAM] = -dpc / v_c * ar
+    jac[S.P_CYL, S.P_CYL] = dbeta_c * inv_vc * n9 + k9 * (-dqout_ddp - dqret_ddp)
+    jac[S.P_CYL, S.X_RAM] = -dpc * inv_vc * ar
     jac[S.P_CYL, S.V_RAM] = -k9 * ar
     # rows 10-11
     jac[S.X_RAM, S.V_RAM] = 1.0

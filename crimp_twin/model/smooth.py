@@ -59,7 +59,8 @@ def cap(a, b):
     b4 = b * b * b * b
     s = a4 + b4
     r = math.sqrt(math.sqrt(s))
-    return a * b / r, b4 * b / (s * r)
+    inv = 1.0 / (s * r)     # one division for both
+    return a * b * s * inv, b4 * b * inv
 
 
 @kernel
