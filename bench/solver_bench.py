@@ -33,9 +33,14 @@ The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
 * ``solvers``: the twin (compiled Rodas4), scipy's LSODA and CVODE (BDF, dense linear
   solver, the Jacobian from the twin's compiled ``rhs_jac``; scikit-sundae) on the same
   segments, the first second and the whole crimp with the motor on (to the cutoff
-  sample), with the twin's tolerances and largest step.  The peers call the compiled
-  kernels through Python callbacks, which they cannot avoid; the counts of right-hand
-  sides, Jacobians and steps are reported beside the times for that reason.
+  sample), with the twin's tolerances and largest step.  The peers solve the twin's hybrid
+  valve model (check_valve, integrator.advance): the valve regions locked in the input
+  until the first valve event, which the peer's own root finding locates (solve_ivp's
+  terminal events; CVODE's root functions), then the twin's transition (the impacts of
+  ``integrator.land_balls``, nothing moved on a release, the regions of the new state)
+  and a restart.  The peers call the compiled kernels through Python callbacks, which
+  they cannot avoid; the counts of right-hand sides, Jacobians, steps and valve events
+  (summed over the restarts) are reported beside the times for that reason.
 
 Times are CPU seconds of the measuring thread (``time.thread_time``: on a shared machine
 wall time also counts the other processes) and wall seconds.  Prints JSON.
@@ -53,12 +58,13 @@ sys.path.insert(0, ROOT)
 
 from crimp_twin.config import load_tool  # noqa: E402
 from crimp_twin.model import integrator  # noqa: E402
+from crimp_twin.model.check_valve import AT_STOP, FREE, SEATED  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.params import pack  # noqa: E402
-from crimp_twin.model.rhs import rhs_jac  # noqa: E402
+from crimp_twin.model.rhs import rhs_jac, valve_regions  # noqa: E402
 from crimp_twin.model.simulate import (  # noqa: E402
     initial_state, InputSchedule, simulate, tolerances)
-from crimp_twin.model.states import N_STATES, P, S  # noqa: E402
+from crimp_twin.model.states import N_STATES, P, S, U, V  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -302,73 +308,243 @@ def _twin(tool, seg, rtol=None):
     st = res.stats
     return {'cpu_s': cpu, 'wall_s': wall, 'steps': st['steps'],
             'rhs_evaluations': st['rhs'], 'jacobians': st['jacobians'],
+            'valve_events': st['valve_events'],
             'energy_j': float(res.final_state[S.ENERGY]), 'success': True}
 
 
+# Switching functions of the peers, two slots per valve (inlet 0, 1; outlet 2, 3): those of
+# its locked region (integrator.event_g), each rising through zero at its event; a held
+# ball's second slot is a constant -1 (CVODE's root functions are a fixed set).
+SLOT_KINDS = {FREE: (integrator.EV_SEAT, integrator.EV_STOP),
+              SEATED: (integrator.EV_LEAVE_SEAT, None),
+              AT_STOP: (integrator.EV_LEAVE_STOP, None)}
+# A peer's restart on the event it just left (no progress in time) this many times in a
+# row is a failure, not an endless loop.
+STALLED_RESTARTS = 100
+
+
+@numba.njit(cache=True)
+def _switching(x, prm, u, out):
+    for j in range(2):
+        r = int(u[U.REGION_IN + j])
+        if r == FREE:
+            out[2 * j] = integrator.event_g(x, prm, j, integrator.EV_SEAT)
+            out[2 * j + 1] = integrator.event_g(x, prm, j, integrator.EV_STOP)
+        else:
+            kind = integrator.EV_LEAVE_SEAT if r == SEATED else integrator.EV_LEAVE_STOP
+            out[2 * j] = integrator.event_g(x, prm, j, kind)
+            out[2 * j + 1] = -1.0
+
+
+class _Hybrid:
+    """
+    The twin's hybrid valve model for a peer solver (integrator.advance's semantics).
+
+    The regions are locked in ``u`` (U.REGION_IN, U.REGION_OUT) between events, so that
+    the peer integrates a smooth right-hand side; ``transition`` applies an event the peer
+    located: the impacts of ``integrator.land_balls`` on a copy of the state, nothing
+    moved on a release, and the regions of the new state (``valve_regions``).
+    """
+
+    def __init__(self, tool):
+        self.prm = pack(tool, CONNECTOR)
+        self.u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0, FREE, FREE])
+        self.scratch_j = np.empty((N_STATES, N_STATES))
+        self.scratch_f = np.empty(N_STATES)
+        self.count = {'rhs': 0, 'jac': 0, 'events': 0, 'restarts': 0}
+        # compile (or load) the kernels here, outside the timed run, for the writable
+        # arrays of scipy and the read-only ones CVODE passes
+        x0 = initial_state(tool)
+        x_ro = x0.copy()
+        x_ro.setflags(write=False)
+        for x in (x0, x_ro):
+            _switching(x, self.prm, self.u, np.empty(4))
+            rhs_jac(x, self.u, self.prm, self.scratch_f, self.scratch_j, True)
+
+    def lock(self, regions):
+        self.u[U.REGION_IN], self.u[U.REGION_OUT] = regions
+
+    def regions(self):
+        return int(self.u[U.REGION_IN]), int(self.u[U.REGION_OUT])
+
+    def fun(self, x, out):
+        self.count['rhs'] += 1
+        rhs_jac(np.ascontiguousarray(x), self.u, self.prm, out, self.scratch_j, False)
+
+    def jacobian(self, x, out):
+        self.count['jac'] += 1
+        rhs_jac(np.ascontiguousarray(x), self.u, self.prm, self.scratch_f, out, True)
+
+    def switching(self, x, out):
+        _switching(np.ascontiguousarray(x), self.prm, self.u, out)
+
+    def slot_kind(self, slot):
+        """(valve, event kind) of switching slot ``slot`` in the locked regions."""
+        j = slot // 2
+        return j, SLOT_KINDS[self.regions()[j]][slot % 2]
+
+    def transition(self, x, fired):
+        """
+        Return the state and regions after the events ``fired`` ((valve, kind)) at x.
+
+        A root finder ends within round-off of the surface, on either side: a ball that
+        reached its seat or stop is put on it at rest (``land_balls`` does so for a ball
+        past it; one short of it by round-off is put there alike), and a released ball
+        whose margin is still within round-off of zero is set free explicitly (from its
+        state, valve_regions would hold it and the same event would fire again).
+        """
+        y = np.array(x, dtype=float)
+        for j, kind in fired:
+            if kind in (integrator.EV_SEAT, integrator.EV_STOP):
+                ix = S.XB_IN if j == 0 else S.XB_OUT
+                b = P.VALVE_IN if j == 0 else P.VALVE_OUT
+                surface = 0.0 if kind == integrator.EV_SEAT else self.prm[b + V.X_MAX]
+                if (y[ix] - surface) * (1.0 if kind == integrator.EV_SEAT else -1.0) >= 0.0:
+                    y[ix] = surface
+                    y[ix + 1] = 0.0
+        integrator.land_balls(y, self.prm)
+        regions = list(valve_regions(y, self.prm))
+        for j, kind in fired:
+            if kind == integrator.EV_LEAVE_SEAT and regions[j] == SEATED:
+                regions[j] = FREE
+            elif kind == integrator.EV_LEAVE_STOP and regions[j] == AT_STOP:
+                regions[j] = FREE
+        self.count['events'] += len(fired)
+        return y, tuple(regions)
+
+
 def _callbacks(tool):
-    prm = pack(tool, CONNECTOR)
-    u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0])
-    scratch_j = np.empty((N_STATES, N_STATES))
-    scratch_f = np.empty(N_STATES)
-    count = {'rhs': 0, 'jac': 0}
+    """Return the hybrid model a peer integrates (``_Hybrid``; counters in ``count``)."""
+    return _Hybrid(tool)
 
-    def fun(x, out):
-        count['rhs'] += 1
-        rhs_jac(np.ascontiguousarray(x), u, prm, out, scratch_j, False)
 
-    def jacobian(x, out):
-        count['jac'] += 1
-        rhs_jac(np.ascontiguousarray(x), u, prm, scratch_f, out, True)
+def _scipy_events(model, cache):
+    """solve_ivp's terminal event functions of the locked regions (rising through 0)."""
+    key = model.regions()
+    if key not in cache:
+        g = np.empty(4)
+        events = []
+        for slot in range(4):
+            j, kind = model.slot_kind(slot)
+            if kind is None:
+                continue
 
-    return fun, jacobian, count
+            def event(_t, x, slot=slot):
+                model.switching(x, g)
+                return g[slot]
+
+            event.terminal = True
+            event.direction = 1.0
+            event.valve_event = (j, kind)
+            events.append(event)
+        cache[key] = events
+    return cache[key]
+
+
+def _stalled(t, t_start, stall):
+    """Count the restarts in a row that made no progress in time, with this one."""
+    return stall + 1 if t - t_start <= 1e-13 * max(1.0, abs(t)) else 0
 
 
 def _lsoda(tool, seg):
     from scipy.integrate import solve_ivp
     rtol, atol = tolerances(tool)
-    fun, jacobian, count = _callbacks(tool)
+    model = _callbacks(tool)
     f = np.empty(N_STATES)
     jac = np.empty((N_STATES, N_STATES))
+    cache = {}
 
     def rhs(_t, x):
-        fun(x, f)
+        model.fun(x, f)
         return f.copy()
 
     def jfun(_t, x):
-        jacobian(x, jac)
+        model.jacobian(x, jac)
         return jac.copy()
 
-    sol, cpu, wall = _timed(lambda: solve_ivp(
-        rhs, (0.0, seg), initial_state(tool), method='LSODA', jac=jfun, rtol=rtol,
-        atol=atol, max_step=tool.solver.max_step_s))
-    return {'cpu_s': cpu, 'wall_s': wall, 'steps': int(sol.t.size - 1),
+    def run():
+        t, x = 0.0, initial_state(tool)
+        model.lock(valve_regions(x, model.prm))
+        steps, stall = 0, 0
+        while True:
+            events = _scipy_events(model, cache)
+            sol = solve_ivp(rhs, (t, seg), x, method='LSODA', jac=jfun, rtol=rtol,
+                            atol=atol, max_step=tool.solver.max_step_s, events=events)
+            steps += sol.t.size - 1
+            t_start, t, x = t, float(sol.t[-1]), sol.y[:, -1]
+            if sol.status != 1:
+                return sol, x, steps
+            stall = _stalled(t, t_start, stall)
+            if stall > STALLED_RESTARTS:
+                sol.success = False
+                return sol, x, steps
+            fired = [ev.valve_event for ev, te in zip(events, sol.t_events) if te.size]
+            x, regions = model.transition(x, fired)
+            model.lock(regions)
+            model.count['restarts'] += 1
+
+    (sol, x, steps), cpu, wall = _timed(run)
+    count = model.count
+    return {'cpu_s': cpu, 'wall_s': wall, 'steps': int(steps),
             'rhs_evaluations': count['rhs'], 'jacobians': count['jac'],
-            'energy_j': float(sol.y[S.ENERGY, -1]), 'success': bool(sol.success)}
+            'valve_events': count['events'], 'restarts': count['restarts'],
+            'energy_j': float(x[S.ENERGY]), 'success': bool(sol.success)}
 
 
 def _cvode(tool, seg):
     import sksundae
     rtol, atol = tolerances(tool)
-    fun, jacobian, count = _callbacks(tool)
+    model = _callbacks(tool)
+
+    def events(_t, x, out):
+        model.switching(x, out)
+
+    events.terminal = [True] * 4
+    events.direction = [1] * 4
     solver = sksundae.cvode.CVODE(
-        lambda _t, x, xdot: fun(x, xdot), method='BDF', rtol=rtol, atol=atol,
-        jacfn=lambda _t, x, _xdot, jj: jacobian(x, jj), linsolver='dense',
-        max_step=tool.solver.max_step_s, max_num_steps=100000)
+        lambda _t, x, xdot: model.fun(x, xdot), method='BDF', rtol=rtol, atol=atol,
+        jacfn=lambda _t, x, _xdot, jj: model.jacobian(x, jj), linsolver='dense',
+        max_step=tool.solver.max_step_s, max_num_steps=100000, eventsfn=events,
+        num_events=4)
 
     def run():
-        solver.init_step(0.0, initial_state(tool))
-        steps = 0
+        t, x = 0.0, initial_state(tool)
+        model.lock(valve_regions(x, model.prm))
+        solver.init_step(t, x)
+        steps, stall = 0, 0
         while True:
+            # one internal step at a time (CVODE's own count), to the root it locates
             r = solver.step(seg, method='onestep', tstop=seg)
             steps += 1
             if not r.success:
                 return r, steps
-            if float(np.ravel(r.t)[-1]) >= seg:
+            if r.status != 2:       # CV_SUCCESS or CV_TSTOP_RETURN
+                if float(np.ravel(r.t)[-1]) >= seg:
+                    return r, steps
+                continue
+            # CV_ROOT_RETURN: the roots of this step, at the time CVODE located
+            t_start, t = t, float(np.ravel(r.t)[-1])
+            stall = _stalled(t, t_start, stall)
+            if stall > STALLED_RESTARTS:
+                r.success = False
                 return r, steps
+            fired = [model.slot_kind(slot) for slot in np.flatnonzero(r.i_events[-1])]
+            x, regions = model.transition(np.ravel(r.y), fired)
+            model.lock(regions)
+            model.count['restarts'] += 1
+            solver.init_step(t, x)
+            # scikit-sundae keeps every root it met in lists on the events function and
+            # turns them into arrays at each step's return: emptied once read, or the
+            # cost of a step grows with the number of roots met so far
+            for name in ('_i', '_t', '_y'):
+                if isinstance(getattr(events, name, None), list):
+                    getattr(events, name).clear()
 
     (r, steps), cpu, wall = _timed(run)
+    count = model.count
     return {'cpu_s': cpu, 'wall_s': wall, 'steps': steps, 'rhs_evaluations': count['rhs'],
-            'jacobians': count['jac'], 'energy_j': float(np.ravel(r.y)[S.ENERGY]),
+            'jacobians': count['jac'], 'valve_events': count['events'],
+            'restarts': count['restarts'], 'energy_j': float(np.ravel(r.y)[S.ENERGY]),
             'success': bool(r.success), 'library': 'scikit-sundae %s (SUNDIALS CVODE)'
             % getattr(sksundae, '__version__', '?')}
 
@@ -399,9 +575,11 @@ def solvers(tool):
             r['real_time_factor_cpu'] = seg / r['cpu_s']
             r['energy_rel_error'] = abs(r['energy_j'] / row['reference_energy_j'] - 1.0)
             row[label] = r
-            print('  %-10s %-24s cpu %7.2f s  steps %7d  rhs %8d  jac %6d  E %.4f J '
-                  '(%.1e)' % (name, label, r['cpu_s'], r['steps'], r['rhs_evaluations'],
-                              r['jacobians'], r['energy_j'], r['energy_rel_error']),
+            print('  %-10s %-24s cpu %7.2f s  steps %7d  rhs %8d  jac %6d  events %5d  '
+                  'E %.4f J (%.1e)' % (name, label, r['cpu_s'], r['steps'],
+                                       r['rhs_evaluations'], r['jacobians'],
+                                       r['valve_events'], r['energy_j'],
+                                       r['energy_rel_error']),
                   file=sys.stderr, flush=True)
         twin = row['twin_rodas4']
         for label in ('lsoda_compiled_rhs', 'cvode_bdf_compiled_rhs'):
