@@ -323,7 +323,10 @@ SLOT_KINDS = {FREE: (integrator.EV_SEAT, integrator.EV_STOP),
 STALLED_RESTARTS = 100
 
 
-@numba.njit(cache=True)
+# (not cached: numba's cache of a function in a script does not load in a process that
+# imported the script otherwise, as test_solver_bench_peers does; _Hybrid compiles it
+# before the timed runs)
+@numba.njit
 def _switching(x, prm, u, out):
     for j in range(2):
         r = int(u[U.REGION_IN + j])
@@ -480,6 +483,8 @@ def _lsoda(tool, seg):
                 return sol, x, steps
             fired = [ev.valve_event for ev, te in zip(events, sol.t_events) if te.size]
             x, regions = model.transition(x, fired)
+            if t >= seg:        # an event on the segment's end: nothing left to integrate
+                return sol, x, steps
             model.lock(regions)
             model.count['restarts'] += 1
 
@@ -530,6 +535,8 @@ def _cvode(tool, seg):
                 return r, steps
             fired = [model.slot_kind(slot) for slot in np.flatnonzero(r.i_events[-1])]
             x, regions = model.transition(np.ravel(r.y), fired)
+            if t >= seg:
+                return r, steps
             model.lock(regions)
             model.count['restarts'] += 1
             solver.init_step(t, x)
