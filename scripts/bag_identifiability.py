@@ -51,7 +51,7 @@ def study(doc, objective, keys, jobs):
     prob = Problem(doc=doc, free=tuple(free_parameters(doc, keys)), residual_fn=objective,
                    residual_names=tuple(range(objective(doc)[0].size)),
                    ties=bag_fit.ties_for(keys), prior_weight=PRIOR_WEIGHT)
-    lin = linearise(prob, jobs=jobs)
+    lin = linearise(prob, jobs=jobs, step=bag_fit.JACOBIAN_STEP)
     lin = lin.with_noise(bag_fit.groups(lin.info['layout']),
                          systematic=lin.info['systematic'])
     table = parameter_rows(lin)

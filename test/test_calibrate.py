@@ -47,6 +47,10 @@ PERTURBED = {
     'contact': ('connectors.%s.contact_position_m' % C,
                 BASE['connectors.%s.contact_position_m' % C] + 1e-3),
 }
+# How close the fitted value must come.  The seal friction acts through the energy of the
+# whole crimp, whose cost against it is a sawtooth of pump-stroke teeth about 4.5 % of its
+# range (7 % of this value) wide (crimp_twin.bag.fit.JACOBIAN_STEP): within half a tooth.
+RECOVERED_REL = {'seal_friction': 0.04}
 
 
 def _recipe():
@@ -86,7 +90,7 @@ def test_a_known_perturbation_is_recovered_with_an_interval_covering_it(
     assert rc in (0, 1), err
     doc = result(tmp_path)
     p = doc['parameters'][key]
-    assert p['value'] == pytest.approx(truth, rel=0.02), p
+    assert p['value'] == pytest.approx(truth, rel=RECOVERED_REL.get(name, 0.02)), p
     assert p['ci95'][0] <= truth <= p['ci95'][1], p
     assert not p['at_bound'] and p['pinned_by_data']
     assert doc['improved'] and doc['cost_after'] < 0.5 * doc['cost_before']

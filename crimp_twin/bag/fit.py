@@ -63,12 +63,21 @@ CONNECTOR_LAW = ('contact_position_m', 'travel_to_rated_m', 'exponent')
 # pressure every stroke: the same.
 DEFAULT_WEIGHTS = (('motor_current', 0.0), ('pump_pressure', 0.0))
 # The fit's replays integrate at this relative (and absolute-scale) tolerance at most.  Its
-# Jacobian is a finite difference of 1 % of each range: the integration error must stay
-# well below what such a step moves.  The default crimp tolerance (5e-4, issue 22) is
+# Jacobian is a finite difference of JACOBIAN_STEP of each range: the integration error must
+# stay well below what such a step moves.  The default crimp tolerance (5e-4, issue 22) is
 # chosen for energy and crimp time; at it the residuals' numerical noise widened the seal
 # friction's interval past "pinned" on a whole-crimp recording that pins it at 1e-4, the
 # tolerance the packaged calibration was fitted at.
 FIT_TOLERANCE = 1e-4
+# The Jacobian's forward difference, as a fraction of each parameter's range.  A recording
+# is compared at equal times, and the pump strokes quantise the crimp: one stroke more or
+# less before the cutoff moves the compared energy by a step, so the cost against a
+# parameter is a sawtooth on its trend.  On the seal friction of a whole crimp (issue 22,
+# test_calibrate) its teeth are about 4.5 % of the range wide; a 1 % difference measured
+# a tooth's slope, of either sign, and the fit could stall on the start's tooth.  A 3 %
+# difference measures the trend; the fitted value is then within about a tooth of the
+# best one.
+JACOBIAN_STEP = 0.03
 
 
 def at_fit_tolerance(doc):

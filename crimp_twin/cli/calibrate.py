@@ -179,7 +179,8 @@ def body(args):
         print('calibrate: fitting %s to %s on %d worker(s)'
               % (', '.join(keys), ', '.join(args.bags), args.jobs), file=sys.stderr)
     res = fit(problem, jobs=args.jobs, max_nfev=args.max_evals, loss='linear',
-              x_scale='jac', ftol=FTOL, xtol=XTOL, progress=None if args.quiet else sys.stderr)
+              x_scale='jac', ftol=FTOL, xtol=XTOL, step=bag_fit.JACOBIAN_STEP,
+              progress=None if args.quiet else sys.stderr)
     res = res.with_noise(bag_fit.groups(layout), systematic=res.info.get('systematic'))
     table = parameter_rows(res)
     fitted_doc = problem.document(res.values)
