@@ -238,3 +238,57 @@ def test_a_jacobian_entry_outside_the_pattern_leaves_the_unrolled_lu():
     assert work[8][integrator.M_GENERIC] == 1.0
     assert work[7][0][S.I_F, S.ENERGY] == 1
     assert np.allclose((10.0 * np.eye(S.ENERGY + 1) - jac) @ x, b)
+
+
+# -- valve events (check_valve: rigid seat and lift stop, plastic impacts) --------------
+
+def test_event_fraction_finds_the_root_of_the_quadratic_and_falls_back_to_the_secant():
+    # g(s) = -1 + 0.5 s + 2 s^2 on [0, 1]: g0 = -1, slope 0.5, g1 = 1.5; root 0.5884...
+    root = (-0.5 + np.sqrt(0.25 + 8.0)) / 4.0
+    assert integrator.event_fraction(-1.0, 0.5, 1.5) == pytest.approx(root, rel=1e-12)
+    # a straight line: its root, whatever the slope argument says about curvature
+    assert integrator.event_fraction(-1.0, 3.0, 2.0) == pytest.approx(1.0 / 3.0, rel=1e-9)
+    # a start moving away from the event: the quadratic's root, past the secant's 0.5
+    assert integrator.event_fraction(-1.0, -10.0, 1.0) == pytest.approx(
+        (10.0 + np.sqrt(148.0)) / 24.0, rel=1e-12)
+    assert integrator.event_fraction(0.0, 0.0, 1.0) == 0.0
+
+
+def test_land_balls_puts_a_ball_past_its_seat_or_stop_on_it_at_rest():
+    prm = packed()
+    xmax = tool().outlet_valve.lift_max_m
+    x = np.zeros(S.ENERGY + 1)
+    x[S.XB_IN], x[S.VB_IN] = -3e-9, -0.02
+    x[S.XB_OUT], x[S.VB_OUT] = xmax + 1e-9, 0.05
+    assert integrator.land_balls(x, prm) == 2
+    assert (x[S.XB_IN], x[S.VB_IN], x[S.XB_OUT], x[S.VB_OUT]) == (0.0, 0.0, xmax, 0.0)
+    x[S.XB_OUT], x[S.VB_OUT] = 0.5 * xmax, 0.05
+    assert integrator.land_balls(x, prm) == 0 and x[S.VB_OUT] == 0.05
+
+
+def test_first_event_is_the_earliest_of_the_locked_regions_events():
+    prm = packed()
+    f = np.zeros(S.ENERGY + 1)
+    f[S.XB_IN] = f[S.XB_OUT] = -0.2         # both balls falling at 0.2 m/s
+    x = np.zeros(S.ENERGY + 1)
+    x[S.XB_IN], x[S.XB_OUT] = 1e-5, 2e-5
+    xnew = x.copy()
+    xnew[S.XB_IN], xnew[S.XB_OUT] = -1e-5, -1e-5       # both free balls pass their seats
+    free = 1
+    j, kind, th, g = integrator.first_event(x, f, xnew, 1e-4, prm, free, free)
+    assert (j, kind) == (0, integrator.EV_SEAT) and th == pytest.approx(0.5)
+    assert g == pytest.approx(1e-5)
+    # held balls have no seat event, only their release
+    assert integrator.first_event(x, f, xnew, 1e-4, prm, 0, 0)[0] == -1
+
+
+def test_a_crimp_keeps_every_ball_between_its_seat_and_stop_and_held_balls_still():
+    t = tool()
+    res = simulate(t, CONNECTOR, InputSchedule.constant(trigger=True), 3.0)
+    assert res.stats['valve_events'] > 100
+    for ix, xmax in ((S.XB_IN, t.inlet_valve.lift_max_m),
+                     (S.XB_OUT, t.outlet_valve.lift_max_m)):
+        lift, vel = res.x[:, ix], res.x[:, ix + 1]
+        assert lift.min() >= 0.0 and lift.max() <= xmax
+        held = lift == 0.0
+        assert held.sum() > 100 and np.all(vel[held] == 0.0)
