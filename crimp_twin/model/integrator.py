@@ -350,6 +350,16 @@ def _build_g(jac, jbits, inv, lu, pat, outmask, rowbits):
 
 
 @kernel
+def event_applies(region, kind):
+    """Tell whether a ball in ``region`` can meet event ``kind``."""
+    if region == FREE:
+        return kind == EV_SEAT or kind == EV_STOP
+    if region == SEATED:
+        return kind == EV_LEAVE_SEAT
+    return kind == EV_LEAVE_STOP      # AT_STOP
+
+
+@kernel
 def event_g(x, prm, j, kind):
     """Switching function of event ``kind`` of valve j (0 inlet, 1 outlet) at state x."""
     b = P.VALVE_IN if j == 0 else P.VALVE_OUT
@@ -413,23 +423,16 @@ def first_event(x, f, xnew, hs, prm, r_in, r_out):
     best_kind = 0
     best_th = 2.0
     best_g = 0.0
-    for j in range(2):
-        r = r_in if j == 0 else r_out
-        for kind in range(4):
-            if r == FREE:
-                if kind > EV_STOP:
-                    continue
-            elif r == SEATED:
-                if kind != EV_LEAVE_SEAT:
-                    continue
-            elif kind != EV_LEAVE_STOP:     # AT_STOP
-                continue
-            g1 = event_g(xnew, prm, j, kind)
-            if g1 > 0.0:
-                g0 = min(event_g(x, prm, j, kind), 0.0)
-                th = event_fraction(g0, event_rate(x, f, prm, j, kind) * hs, g1)
-                if th < best_th:
-                    best_j, best_kind, best_th, best_g = j, kind, th, g1
+    for e in range(8):      # valve j = e // 4, kind = e % 4
+        j, kind = e >> 2, e & 3
+        if not event_applies(r_in if j == 0 else r_out, kind):
+            continue
+        g1 = event_g(xnew, prm, j, kind)
+        if g1 > 0.0:
+            g0 = min(event_g(x, prm, j, kind), 0.0)
+            th = event_fraction(g0, event_rate(x, f, prm, j, kind) * hs, g1)
+            if th < best_th:
+                best_j, best_kind, best_th, best_g = j, kind, th, g1
     return best_j, best_kind, best_th, best_g
 
 
@@ -437,23 +440,14 @@ def first_event(x, f, xnew, hs, prm, r_in, r_out):
 def predicted_event(x, f, hs, prm, r_in, r_out):
     """Fraction of a step of size hs at which the rates at x predict the first event."""
     best = 2.0
-    for j in range(2):
-        r = r_in if j == 0 else r_out
-        for kind in range(4):
-            if r == FREE:
-                if kind > EV_STOP:
-                    continue
-            elif r == SEATED:
-                if kind != EV_LEAVE_SEAT:
-                    continue
-            elif kind != EV_LEAVE_STOP:
-                continue
-            g0 = event_g(x, prm, j, kind)
-            d = event_rate(x, f, prm, j, kind) * hs
-            if g0 <= 0.0 and d > 0.0 and g0 + d > 0.0:
-                th = -g0 / d
-                if th < best:
-                    best = th
+    for e in range(8):
+        j, kind = e >> 2, e & 3
+        if not event_applies(r_in if j == 0 else r_out, kind):
+            continue
+        g0 = event_g(x, prm, j, kind)
+        d = event_rate(x, f, prm, j, kind) * hs
+        if g0 <= 0.0 and d > 0.0 and g0 + d > 0.0:
+            best = min(best, -g0 / d)
     return best
 
 
