@@ -292,3 +292,11 @@ def test_a_crimp_keeps_every_ball_between_its_seat_and_stop_and_held_balls_still
         assert lift.min() >= 0.0 and lift.max() <= xmax
         held = lift == 0.0
         assert held.sum() > 100 and np.all(vel[held] == 0.0)
+
+
+def test_loose_tolerances_end_on_the_valve_events_and_complete():
+    """At rtol 2e-2 a predicted event once kept a rejected step at its length: a hang."""
+    for rtol in (2e-2, 1e-2):
+        summary, res = run_crimp(tool(), CONNECTOR, rtol=rtol, atol_scale=rtol)
+        assert summary.completed and res.stats['valve_events'] > 1000
+        assert summary.crimp_time_s == pytest.approx(11.378, abs=0.01)

@@ -125,6 +125,9 @@ EV_LEAVE_STOP = 3   # a ball leaving its stop: -check_valve.stop_margin
 EVENT_TIME_PER_RTOL = 1e-3
 EVENT_LIFT_PER_ATOL = 1.0
 EVENT_FORCE_PER_RTOL = 10.0
+# Attempts without an accepted step after which ``advance`` gives up (STEP_TOO_SMALL): a
+# shrinking step reaches the step floor in about 160 rejections, an event in a few retries.
+MAX_TRIES = 1000
 
 # Fields of the controller memory (the last item of the work tuple), kept across calls.
 M_ERR = 0       # error norm of the last accepted step (floored)
@@ -548,7 +551,11 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
     ev_kind = 0
     ev_g = 0.0
     h_nat = 0.0     # the step proposal from before the event was met
+    tries = 0       # attempts since the last accepted step
     while t < t_end:
+        tries += 1
+        if tries > MAX_TRIES:
+            return STEP_TOO_SMALL, h    # no progress: an error, never a hang
         remaining = t_end - t
         if remaining <= 1e-13 * max(1.0, abs(t_end)):
             break  # round-off left of the span: t is t_end to working precision
@@ -568,8 +575,9 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
         if ev_j < 0:
             # an event the start's rates predict within the step: aim just past it
             th = predicted_event(x, f, hs, prm, int(ul[U.REGION_IN]), int(ul[U.REGION_OUT]))
-            if th < 1.0:
-                hs = th * hs + 0.5 * tol_t
+            aim = th * hs + 0.5 * tol_t
+            if aim < hs:    # never longer: a rejection must be able to shorten the step
+                hs = aim
                 last = False
         if ev_j >= 0:
             if ev_t <= t:
@@ -682,6 +690,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             for i in range(n):
                 x[i] = xnew[i]
             t = t + hs if not last else t_end
+            tries = 0
             stats[ST_STEPS] += 1
             err = max(err, 1e-10)
             fac = min(FAC_MAX, max(FAC_MIN, SAFETY * err ** -0.25))
