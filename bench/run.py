@@ -120,8 +120,11 @@ def _py(code, *args, env_extra=None, timeout=3600, root=ROOT):
     env = dict(os.environ)
     env['PYTHONPATH'] = root + os.pathsep + env.get('PYTHONPATH', '')
     env.update(env_extra or {})
+    # in ``root``: ``python -c`` puts its working folder first on sys.path, so a process
+    # started in this checkout imported its crimp_twin (and its warm cache) whatever
+    # PYTHONPATH said
     out = subprocess.run([sys.executable, '-c', code, *args], env=env, capture_output=True,
-                         text=True, timeout=timeout)
+                         text=True, timeout=timeout, cwd=root)
     if out.returncode != 0:
         raise SystemExit('benchmark step failed:\n' + out.stderr[-2000:])
     return json.loads(out.stdout.strip().splitlines()[-1])
