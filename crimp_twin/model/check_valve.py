@@ -59,7 +59,8 @@ def geometry(x_b, prm, b, region):
     zero when seated), capped smoothly at the orifice area, plus a leakage area.  A held
     ball is at its seat (the leakage alone) or its stop whatever x_b says; a free ball's
     geometry is the analytic one at x_b (it extends smoothly past the seat and the stop
-    for the integrator's stage values; an accepted step never ends there).
+    for the integrator's stage values; a ball that a step ends past its seat or stop is
+    put on it, ``integrator.land_balls``).
     Returns (A, dA/dx_b, A_pb, dA_pb/dx_b).
     """
     if region == SEATED:

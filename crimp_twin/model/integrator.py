@@ -493,9 +493,10 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
 
     Each step holds the valve regions of its start (check_valve) and ends on any valve
     event it meets (``first_event``): a step that passes one is repeated shorter, aimed
-    just past the event by the secant of its switching function, until it ends within
-    the event tolerance past it; a ball that reached its seat or stop is then put on it
-    at rest (``land_balls``), and the next step starts in the new region.
+    just past the event by the root of its switching function's quadratic
+    (``event_fraction``), until it ends within the event tolerance past it; a ball that
+    reached its seat or stop is then put on it at rest (``land_balls``), and the next
+    step starts in the new region.
 
     Parameters
     ----------
@@ -572,6 +573,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             need_jac = False
             if memory[M_GENERIC] == 0.0 and static_lu.outside(jbits):
                 memory[M_GENERIC] = 1.0     # a nonzero outside JAC_PATTERN: grow, below
+        aimed = False
         if ev_j < 0:
             # an event the start's rates predict within the step: aim just past it
             th = predicted_event(x, f, hs, prm, int(ul[U.REGION_IN]), int(ul[U.REGION_OUT]))
@@ -579,6 +581,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             if aim < hs:    # never longer: a rejection must be able to shorten the step
                 hs = aim
                 last = False
+                aimed = True
         if ev_j >= 0:
             if ev_t <= t:
                 ev_j = -1
@@ -591,6 +594,9 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
                 if aim < hs:
                     hs = aim
                     last = False
+                    aimed = True
+        if aimed and h_nat == 0.0:
+            h_nat = h       # the step the controller wanted before the event shortened it
         if hs < 1e-14 * max(1.0, abs(t)) + 1e-15:
             return STEP_TOO_SMALL, h
         inv = 1.0 / (hs * GAMMA)
@@ -676,7 +682,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
                 if ((1.0 - th) * hs > tol_t
                         and g1 > event_tolerance(j, kind, prm, rtol, atol)):
                     # passed an event: repeat shorter, from the same x (f and J valid)
-                    if ev_j < 0:
+                    if h_nat == 0.0:
                         h_nat = h
                     ev_t = t + hs
                     ev_j = j
@@ -712,6 +718,8 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             if landed:
                 # an impact ends the ball's motion: go on with the step of before the event
                 h = min(max(h, h_nat), hmax)
+            if j >= 0 or (ev_j < 0 and not aimed):
+                h_nat = 0.0     # used, or no event was met: forget it
             need_jac = True
         else:
             # x is unchanged: f and the Jacobian at x stay valid for the retry
