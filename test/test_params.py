@@ -149,3 +149,14 @@ def test_overrides_by_dotted_path():
     with pytest.raises(ParamError, match='names a section'):
         apply_overrides(DOC, [('gear', 1.0)])
     assert os.path.isfile(default_params_file())
+
+
+@pytest.mark.parametrize('key', ['contact_stiffness_n_per_m', 'contact_damping_n_s_per_m',
+                                 'contact_smoothing_m'])
+def test_a_retired_valve_contact_key_is_refused_saying_why(key):
+    """A parameter file from before the valve events (issue 22) names the key and why."""
+    doc = read_yaml(default_params_file())
+    doc['outlet_valve'][key] = {'value': 1.0, 'unit': 'x', 'provenance': 'old file'}
+    with pytest.raises(ParamError, match=r'outlet_valve\.%s: no longer a parameter: the '
+                       r'ball seat and lift stop are rigid' % key):
+        ToolParams.from_mapping(doc)
