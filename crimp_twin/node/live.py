@@ -249,7 +249,17 @@ def run_live(events, *, end_s, context, namespace='/', node_name=NODE_NAME,
                         signals=signals)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(client)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinning = threading.Event()
+    spinning.set()
+
+    def spin():
+        # spin until told to stop, then let the executor shut down from here: shutting it
+        # down while its spin() ran raced a task's guard condition (AttributeError in the
+        # spinning thread, seen once in a test run)
+        while spinning.is_set() and context.ok():
+            executor.spin_once(timeout_sec=0.05)
+
+    spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     try:
         if not _wait(lambda: client.states, timeout_s):
@@ -327,6 +337,7 @@ def run_live(events, *, end_s, context, namespace='/', node_name=NODE_NAME,
         client.publish('trigger', False)
         client.publish('retract', False)
         time.sleep(0.05)  # let the reliable writers deliver before they go
-        executor.shutdown(timeout_sec=5.0)
+        spinning.clear()
         spinner.join(timeout=5.0)
+        executor.shutdown(timeout_sec=5.0)
         client.destroy_node()
