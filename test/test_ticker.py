@@ -15,7 +15,9 @@
 """The node's tick thread (node/ticker.py) on clocks of the test's own: no ROS, no timing."""
 
 import gc
+import os
 import threading
+import time
 
 from crimp_twin.node import realtime, ticker
 from crimp_twin.node.ticker import SYSTEM_CLOCKS, TickThread
@@ -135,3 +137,40 @@ def test_the_heap_is_frozen_while_any_node_of_the_process_ticks():
         assert gc.get_freeze_count() == 0
     finally:
         gc.unfreeze()
+
+
+@pytest.mark.parametrize('value, says', [('0', 'normal priority (CRIMP_TWIN_TICK_PRIORITY=0)'),
+                                         ('x', "normal priority (CRIMP_TWIN_TICK_PRIORITY='x'")])
+def test_the_real_time_request_can_be_turned_off_and_refuses_a_bad_value(value, says):
+    got = []
+    th = threading.Thread(target=lambda: got.append(ticker.request_realtime(
+        {'CRIMP_TWIN_TICK_PRIORITY': value})))
+    th.start()
+    th.join()
+    assert got[0].startswith(says)
+
+
+def test_the_tick_thread_runs_under_sched_fifo_where_allowed_and_says_which():
+    """The thread's policy is what ``priority`` says: SCHED_FIFO, or normal and why."""
+    seen = []
+
+    def tick(_late):
+        if not seen:
+            seen.append(os.sched_getscheduler(0) if hasattr(os, 'sched_getscheduler')
+                        else None)
+
+    th = TickThread(tick, 0.001, lock=threading.Lock(), on_error=lambda exc: False)
+    th.start()
+    try:
+        assert th.priority is not None
+        deadline = time.monotonic() + 5.0
+        while not seen and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        assert th.stop()
+    assert seen
+    if th.priority.startswith('SCHED_FIFO'):
+        assert seen[0] == os.SCHED_FIFO
+    else:
+        assert th.priority.startswith('normal priority (') and seen[0] != getattr(
+            os, 'SCHED_FIFO', -1)

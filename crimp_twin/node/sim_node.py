@@ -178,7 +178,8 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
                                % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
                                   ' (ignored: use_sim_time)' if self._sim_time() else '',
                                   self.reliability, 'ticking on the node clock (executor '
-                                  'timer)' if self._sim_time() else 'tick thread'))
+                                  'timer)' if self._sim_time() else 'tick thread at %s'
+                                  % self._ticker.priority))
 
     def _deactivate(self):
         """Stop ticking: the model holds its state, inputs wait for the next activation."""

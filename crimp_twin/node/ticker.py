@@ -28,12 +28,24 @@ The deadlines follow rcl's timer rule: a tick that wakes more than a period late
 periods it missed and runs once, so the tick statistics (late ticks, missed periods) mean
 what they mean on the executor's timer, with the lateness measured on the steady clock.
 No ROS here: the thread is tested with a stepped clock of the test's own.
+
+The thread asks for the real-time policy SCHED_FIFO at a low priority (TICK_PRIORITY),
+as control loops do where the system allows it, and ticks at normal priority where it
+does not (no CAP_SYS_NICE or RLIMIT_RTPRIO, another OS); ``priority`` says which.  On the
+nearly idle 2-core machine of issue 22 the 1 kHz tick was late (begun more than a period
+after its deadline) 0.16-0.22 % of the time without it and 0.008 % with it: the late
+ticks were the operating system running other processes first.  It sleeps between ticks
+and the kernel's real-time throttling bounds it, so it cannot take a whole core.
+``CRIMP_TWIN_TICK_PRIORITY`` sets the priority (1-99), 0 turns it off.
 """
 
 import gc
+import os
 import sys
 import threading
 import time
+
+TICK_PRIORITY = 10
 
 
 class SystemClocks:
@@ -55,6 +67,25 @@ class SystemClocks:
 
 
 SYSTEM_CLOCKS = SystemClocks()
+
+
+def request_realtime(environ=os.environ):
+    """Put the calling thread under SCHED_FIFO (best effort); return what it got, in words."""
+    text = environ.get('CRIMP_TWIN_TICK_PRIORITY', '').strip()
+    try:
+        priority = int(text) if text else TICK_PRIORITY
+    except ValueError:
+        return 'normal priority (CRIMP_TWIN_TICK_PRIORITY=%r is not an integer)' % text
+    if priority <= 0:
+        return 'normal priority (CRIMP_TWIN_TICK_PRIORITY=%d)' % priority
+    if not hasattr(os, 'sched_setscheduler'):
+        return 'normal priority (no SCHED_FIFO on this system)'
+    try:
+        priority = min(priority, os.sched_get_priority_max(os.SCHED_FIFO))
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # this thread
+    except OSError as exc:
+        return 'normal priority (SCHED_FIFO refused: %s)' % (exc.strerror or exc)
+    return 'SCHED_FIFO priority %d' % priority
 
 
 # Nodes of this process that are ticking with the heap frozen (a process may hold several)
@@ -113,6 +144,9 @@ class TickThread:
         self._stop.acquire()  # released by stop()
         self._stopped = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        # what the thread got: 'SCHED_FIFO priority N', or why it runs at normal priority
+        self.priority = None
+        self._scheduled = threading.Event()
 
     @staticmethod
     def _period_ns(period_s):
@@ -127,6 +161,7 @@ class TickThread:
         if switch_s < sys.getswitchinterval():
             sys.setswitchinterval(switch_s)
         self._thread.start()
+        self._scheduled.wait(1.0)   # ``priority`` is set once the thread has asked
 
     def set_period(self, period_s):
         """Tick every ``period_s`` from the next tick on (deadlines re-anchored there)."""
@@ -148,6 +183,8 @@ class TickThread:
         return not self._thread.is_alive()
 
     def _run(self):
+        self.priority = request_realtime()
+        self._scheduled.set()
         clocks, stop = self._clocks, self._stop
         period = self.period_ns
         deadline = clocks.steady_ns() + period
