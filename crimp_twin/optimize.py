@@ -35,7 +35,8 @@ import numpy as np
 
 from .config import apply_overrides
 from .model.params import ParamError, ToolParams
-from .sweep import _value, check_design_count, design_overrides, run_sweep, table2
+from .sweep import (_value, check_design_count, design_overrides,  # noqa: F401
+                    efficiency_of_ratio, run_sweep, table2)
 
 DEFAULT_VARY = (('gear.ratio', 7.5, 30.0), ('pump.piston_diameter_m', 5.6e-3, 11.3e-3))
 TORQUE_TOLERANCE = 0.005
@@ -84,14 +85,6 @@ def check_vary(doc, vary):
                 ToolParams.from_mapping(apply_overrides(doc, [(key, end)]))
             except ParamError as exc:
                 raise ParamError('--vary %s=%g:%g: %s' % (key, lo, hi, exc)) from None
-
-
-def efficiency_of_ratio(ratio, table=None):
-    """Gear-train efficiency at ``ratio``, interpolated in Table 2 (clamped at its ends)."""
-    table = table or table2()[1]
-    pts = sorted({(dict(d['overrides'])['gear.ratio'], dict(d['overrides'])['gear.efficiency'])
-                  for d in table})
-    return float(np.interp(ratio, [p[0] for p in pts], [p[1] for p in pts]))
 
 
 def motor_torque_nm(tool: ToolParams):

@@ -190,7 +190,8 @@ def measure_design_study(doc, reading, *, jobs=1, as_is_energy_j=None):
     sweep; ``as_is_energy_j`` (default: a crimp of ``doc``) is the base of the saving.
     No parameter of ``doc`` moves with the reading: 'as-computed' adds only its slip.
     """
-    from .sweep import design_overrides, monotonic_decrease, reading_slip, run_sweep, table2
+    from .sweep import (design_overrides, monotonic_decrease, nonphysical, reading_slip,
+                        run_sweep, table2)
     rec, _ = run_crimp(_tool(doc, design_overrides(doc, RECOMMENDED, reading)), CONNECTOR,
                        slip=reading_slip(doc, reading))
     if as_is_energy_j is None:
@@ -210,11 +211,34 @@ def measure_design_study(doc, reading, *, jobs=1, as_is_energy_j=None):
         'recommended_mean_motor_speed_rad_s': rec.mean_motor_speed_rad_s,
         'recommended_mean_motor_torque_nm': rec.mean_motor_torque_nm,
         'recommended_energy_budget': rec.energy_budget,
+        'recommended_nonphysical': nonphysical(rec.energy_j,
+                                               rec.losses_j['application_work_j']),
         'table2_rows': table,
+        'nonphysical_rows': [r['name'] for r in table if r.get('nonphysical')],
     }
 
 
 DESIGN_KEYS = tuple(p.key for p in PUBLISHED if p.role == 'predicted')
+
+
+def nonphysical_line(readings):
+    """
+    Say which design-study rows drew less energy than their connector work, or None.
+
+    ``readings``: the ``measure(...)['readings']`` of each reading; the recommended
+    design counts as a row of its own.
+    """
+    parts = []
+    for reading, m in readings.items():
+        names = list(m.get('nonphysical_rows') or [])
+        if m.get('recommended_nonphysical'):
+            names.append('the recommended design')
+        if names:
+            parts.append('%s: %s' % (reading, ', '.join(names)))
+    if not parts:
+        return None
+    return ('non-physical (electrical energy below the connector work of the same crimp): %s'
+            % '; '.join(parts))
 
 
 def measure(doc, *, reading='paper', jobs=1, readings=None):

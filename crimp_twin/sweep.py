@@ -173,16 +173,21 @@ def run_design(doc, connector, design, model='full'):
     A design that fails (bad value, integrator error) is a row with its ``error`` set,
     so one failing design does not stop the others.  ``model`` is 'full' (the
     integrated model of Eq. 17) or 'reduced' (the per-revolution averaged model,
-    crimp_twin.model.reduced); the row has the same keys either way.
+    crimp_twin.model.reduced, and the full model for a design outside its validity:
+    ``model_summary``); the row has the same keys either way, ``model`` the one that
+    ran and ``fallback`` why, or None.  ``nonphysical`` marks a row whose electrical
+    energy is below its connector work (``nonphysical``).
     """
     start = time.perf_counter()
     reading = design.get('reading', 'physical')
     row = {'name': design['name'], 'overrides': dict(design['overrides']), 'reading': reading}
     try:
         tool = ToolParams.from_mapping(apply_overrides(doc, design['overrides']))
-        summary = crimp_summary(tool, connector, model, reading_slip(doc, reading))
+        summary, ran, fallback = model_summary(tool, connector, model,
+                                               reading_slip(doc, reading))
         budget = summary.energy_budget or None
         row.update({
+            'model': ran, 'fallback': fallback,
             'gear_ratio': tool.gear.ratio, 'efficiency': tool.gear.efficiency,
             'piston_diameter_m': tool.pump.piston_diameter_m,
             'completed': summary.completed, 'reason': summary.reason,
@@ -198,12 +203,42 @@ def run_design(doc, connector, design, model='full'):
             'mean_motor_speed_rad_s': summary.mean_motor_speed_rad_s,
             'energy_budget': budget,
             'lower_bound_j': budget['lower_bound_j'] if budget else None,
+            'nonphysical': nonphysical(summary.energy_j,
+                                       summary.losses_j['application_work_j']),
             'error': None,
         })
     except Exception as exc:  # noqa: B902  (one failing design must not stop the rest)
         row.update({'completed': False, 'error': '%s: %s' % (type(exc).__name__, exc)})
     row['wall_time_s'] = time.perf_counter() - start
     return row
+
+
+def nonphysical(energy_j, connector_work_j):
+    """
+    Tell if a crimp drew less electrical energy than the work it did on the connector.
+
+    No motor, gear or pump delivers more work than it draws: such a row is non-physical
+    (the as-computed reading's slip creates hydraulic work the cam torque does not
+    carry; docs/validation.md).
+    """
+    return bool(energy_j < connector_work_j)
+
+
+def model_summary(tool, connector, model='full', slip=None):
+    """
+    Return (CrimpSummary, the model that ran, why it is not the one asked, or None).
+
+    'reduced' runs the reduced model and, where the design is outside its validity
+    (``model.reduced.Validity``), the full model instead: the reason says why.
+    """
+    if model != 'reduced':
+        return crimp_summary(tool, connector, model, slip), model, None
+    from .model.reduced import reduced_crimp
+    summary, check = reduced_crimp(tool, connector, slip=slip)
+    if check.valid:
+        return summary, 'reduced', None
+    return (crimp_summary(tool, connector, 'full', slip), 'full',
+            "outside the reduced model's validity (%s)" % check.reason)
 
 
 def crimp_summary(tool, connector, model='full', slip=None):
@@ -378,6 +413,10 @@ def run_sweep(doc, connector, designs, *, jobs=None, progress=None, scheduler=No
         rows[first:] = rest_rows
     if progress:
         progress.write('\n')
+    fell = [r for r in rows if r.get('fallback')]
+    if fell:
+        note("%d of %d designs outside the reduced model's validity ran on the full model "
+             '(first: %s: %s)' % (len(fell), len(rows), fell[0]['name'], fell[0]['fallback']))
     return rows
 
 
@@ -511,4 +550,48 @@ def accuracy_designs(doc):
             over = [(k, _value(doc, k) * (1.0 + step)) for k in keys]
             designs.append({'name': '%s %+d %%' % (keys[0], round(100 * step)),
                             'overrides': over, 'group': 'perturbed'})
+    return designs
+
+
+# The design variables of the reduced model's validity study beside the parameter bounds
+# of the file: the optimiser's default ranges and the battery from a nearly flat
+# five-cell pack (3.0 V a cell) to a full one (4.2 V).
+STUDY_RANGES = (('gear.ratio', 7.5, 30.0), ('pump.piston_diameter_m', 5.6e-3, 11.3e-3),
+                ('battery.nominal_voltage_v', 15.0, 21.0))
+
+
+def efficiency_of_ratio(ratio, table=None):
+    """Gear-train efficiency at ``ratio``, interpolated in Table 2 (clamped at its ends)."""
+    import numpy as np
+    table = table or table2()[1]
+    pts = sorted({(dict(d['overrides'])['gear.ratio'], dict(d['overrides'])['gear.efficiency'])
+                  for d in table})
+    return float(np.interp(ratio, [p[0] for p in pts], [p[1] for p in pts]))
+
+
+def random_designs(doc, count, seed):
+    """
+    Return ``count`` designs drawn uniformly inside the parameter bounds (seeded).
+
+    Every entry of ``doc`` that declares bounds (``config.bounded_parameters``) and the
+    STUDY_RANGES are drawn independently; the torque constant follows the back-emf
+    constant (SI), the gear efficiency the gear ratio as Table 2 has it.  A draw the
+    parameter checks refuse (c_is K_b < 1) is drawn again.
+    """
+    import numpy as np
+
+    from .config import bounded_parameters
+    rng = np.random.default_rng(seed)
+    bounds = [(k, lo, hi) for k, (_, lo, hi, _) in bounded_parameters(doc).items()]
+    designs = []
+    while len(designs) < count:
+        over = {k: float(rng.uniform(lo, hi)) for k, lo, hi in bounds + list(STUDY_RANGES)}
+        over['motor.torque_constant_n_m_per_a'] = over['motor.back_emf_v_s_per_rad']
+        over['gear.efficiency'] = efficiency_of_ratio(over['gear.ratio'])
+        try:
+            ToolParams.from_mapping(apply_overrides(doc, list(over.items())))
+        except ParamError:
+            continue
+        designs.append({'name': 'random %d' % (len(designs) + 1),
+                        'overrides': list(over.items())})
     return designs

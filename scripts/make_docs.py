@@ -110,7 +110,7 @@ def _as_is_with_literal_slip(doc):
 
 def validation():
     """docs/validation.md from the ``paper`` table: three readings, budgets, exponents."""
-    from crimp_twin.paper import measure, rows
+    from crimp_twin.paper import measure, nonphysical_line, rows
     doc = read_yaml(default_params_file())
     measured = measure(doc, reading='paper', jobs=2)
     table = rows(measured)
@@ -161,8 +161,9 @@ def validation():
         if r.get('error'):
             return 'failed | | '
         m = '' if r['completed'] else '>'
-        return '%s%.0f | %s%.2f | %.4f' % (m, r['energy_j'], m, r['crimp_time_s'],
-                                           r['mean_motor_torque_nm'])
+        flag = ' (non-physical)' if r.get('nonphysical') else ''
+        return '%s%.0f%s | %s%.2f | %.4f' % (m, r['energy_j'], flag, m, r['crimp_time_s'],
+                                             r['mean_motor_torque_nm'])
     for name, p in studies['paper'].items():
         lines.append('| %s | %.3f | %.2f | %.3f | %s |' % (
             name, p['gear_ratio'], p['efficiency'], p['piston_diameter_m'] * 1e3,
@@ -170,7 +171,14 @@ def validation():
     as_is_budget = measured['context']['as_is_energy_budget']
     rec_budgets = [('recommended, %s' % k, rd[k]['recommended_energy_budget'])
                    for k in READINGS]
-    lines += ['', '`>`: no cutoff within the time limit (lower bounds).', '',
+    lines += ['', '`>`: no cutoff within the time limit (lower bounds). (non-physical): the '
+              "row's electrical energy is below its own work on the connector "
+              '(`application_work_j`), which no motor, gear and pump can do (`nonphysical` in '
+              'the sweep rows).', '']
+    line = nonphysical_line(rd)
+    if line:
+        lines += [line[0].upper() + line[1:] + '.']
+    lines += ['',
               '### Where the energy goes', '',
               'The energy budget of `crimp --json` and of every sweep row',
               '(crimp_twin/model/crimp.py, `energy_budget`; docs/model.md): each item from',
@@ -429,6 +437,76 @@ def _replace_generated(path, lines):
     head, _, rest = text.partition(BEGIN)
     _, _, tail = rest.partition(END)
     _write(path, head + '\n'.join([BEGIN, ''] + lines + ['', END]) + tail)
+
+
+REDUCED_VALIDITY_JSON = os.path.join(ROOT, 'docs', 'reduced_validity.json')
+
+
+def _pct(value):
+    return 'n/a' if value is None else '%+.2f %%' % value
+
+
+def reduced_validity_lines(result):
+    """Markdown of the reduced model's validity study (scripts/reduced_validity.py)."""
+    s = result['summary']
+    lim = result['limits']
+    ranges = ', '.join('%s %g-%g' % tuple(r) for r in result['ranges']['study'])
+    causes = ', '.join('%s: %d' % kv for kv in sorted(s['causes'].items()))
+    lines = [
+        'Generated from docs/reduced_validity.json (`python scripts/reduced_validity.py`, run '
+        'by `make bench`): %d designs drawn uniformly (seed %d) inside the bounds of every '
+        'parameter of %s that declares them, and %s; both models on %s.' % (
+            s['designs'], result['seed'], result['ranges']['bounds of'], ranges,
+            result['connector']),
+        '',
+        'Limits: speed dip above %g, suction ratio at most %g, mean cam speed at most %g '
+        'rad/s.' % (lim['min_speed_dip'], lim['max_suction_ratio'],
+                    lim['max_cam_speed_rad_s']),
+        '',
+        '**Inside its validity (%d designs) the worst error is %s in energy and %s in crimp '
+        'time.** Outside it (%d designs; %s) the reduced model is off by up to %s in energy '
+        'and %s in time; %d of those are wrong by more than %g %%, %d are within it (the '
+        'check is conservative there). Valid designs wrong by more than %g %%: %s.' % (
+            s['valid'], _pct(s['worst_valid_energy_pct']), _pct(s['worst_valid_time_pct']),
+            s['outside'], causes, _pct(s['worst_outside_energy_pct']),
+            _pct(s['worst_outside_time_pct']), s['outside_and_wrong'], s['wrong_pct'],
+            len(s['outside_but_right']), s['wrong_pct'],
+            ', '.join(s['valid_but_wrong']) or 'none'),
+        '',
+        'Near stall the peak load torque at the cutoff is %.2f-%.2f times the stall torque. '
+        'The peak Eq. 22 torque over the stall torque alone does not separate the designs: '
+        'designs right within %g %% reach %.2f, wrong ones near stall start at %.2f. The '
+        'suction limit '
+        'is conservative: designs off the stall with a suction ratio up to %.2f are still '
+        'right within %g %%.' % (
+            s['stall_peak_torque_ratio'][0], s['stall_peak_torque_ratio'][1], s['wrong_pct'],
+            s['eq22_ratio_right_max'], s['eq22_ratio_wrong_min'], s['suction_ratio_right_max'],
+            s['wrong_pct']),
+        '',
+        '| design | ratio | d_pp mm | V | Eq. 22 / stall | peak T_L / stall | speed dip | '
+        'suction | cam rad/s | full: energy J | time s | energy error | time error | valid |',
+        '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|',
+    ]
+    for r in result['rows']:
+        v, o, f = r['validity'], r['overrides'], r['full']
+        mark = '' if f['completed'] else ' (no cutoff)'
+        lines.append('| %s | %.2f | %.2f | %.1f | %.2f | %.2f | %.2f | %.2f | %.0f | %.0f%s | '
+                     '%.2f | %+.1f %% | %+.1f %% | %s |' % (
+                         r['name'], o['gear.ratio'], o['pump.piston_diameter_m'] * 1e3,
+                         o['battery.nominal_voltage_v'], v['eq22_torque_ratio'],
+                         v['peak_torque_ratio'], v['speed_dip'], v['suction_ratio'],
+                         v['mean_cam_speed_rad_s'], f['energy_j'], mark, f['crimp_time_s'],
+                         r['energy_error_pct'], r['time_error_pct'],
+                         'yes' if v['valid'] else '**no**'))
+    return lines
+
+
+def reduced_validity_doc(result=None):
+    """Write the study's table into docs/reduced.md (from docs/reduced_validity.json)."""
+    if result is None:
+        with open(REDUCED_VALIDITY_JSON, encoding='utf-8') as fh:
+            result = json.load(fh)
+    _replace_generated(os.path.join(ROOT, 'docs', 'reduced.md'), reduced_validity_lines(result))
 
 
 def _validate_table(argv):
@@ -794,6 +872,7 @@ def main(argv=None):
     rigs_doc()
     calibration_tables()
     optimize_doc()
+    reduced_validity_doc()
     bag_reports(live=args != ['--no-live'])
     print('written docs/validation.md, docs/rigs.md, docs/calibration.md, docs/optimize.md '
           'and docs/bags.md')

@@ -92,16 +92,26 @@ def _body(args):
     tool = load_tool_args(args)
     tool.connector(args.connector)
     check_voltage(tool, args.voltage)
+    ran, fallback = args.model, None
     if args.model == 'reduced':
         if args.plot or args.bag:
             raise UsageError('--plot and --bag need time series: use --model full')
-        from ..model.reduced import run_crimp_reduced
-        summary = run_crimp_reduced(tool, args.connector, voltage_v=args.voltage,
-                                    time_limit_s=args.time_limit)
+        from ..model.reduced import reduced_crimp
+        summary, check = reduced_crimp(tool, args.connector, voltage_v=args.voltage,
+                                       time_limit_s=args.time_limit)
+        if not check.valid:
+            # outside its validity the reduced figures are wrong by more than its
+            # documented error (docs/reduced.md): the full model answers instead
+            fallback = "outside the reduced model's validity (%s)" % check.reason
+            print('crimp: %s: running the full model' % fallback, file=sys.stderr)
+            summary, _ = run_crimp(tool, args.connector, voltage_v=args.voltage,
+                                   time_limit_s=args.time_limit)
+            ran = 'full'
     else:
         summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
                                     time_limit_s=args.time_limit)
     data = summary.as_dict()
+    data['model'], data['fallback'] = ran, fallback
     data['params_file'] = args.params or 'packaged'
     data['overrides'] = list(args.set)
     data['command_wall_time_s'] = time.perf_counter() - started

@@ -70,7 +70,7 @@ def format_rows(rows, readings=READINGS):
 
 def _body(args):
     from ..config import apply_overrides, default_params_file, parse_override, read_yaml
-    from ..paper import measure, rows
+    from ..paper import measure, nonphysical_line, rows
     load_tool_args(args)  # validates the file and the overrides: one-line errors
     doc = read_yaml(args.params or default_params_file())
     if args.set:
@@ -94,6 +94,9 @@ def _body(args):
             sum(1 for r in fitted if r['within']), len(fitted), ', '.join(
                 '%s %d of %d' % (k, sum(1 for r in predicted if r['readings'][k]['within']),
                                  len(predicted)) for k in READINGS)))
+        line = nonphysical_line(measured['readings'])
+        if line:
+            print(line)
     return EXIT_OK
 
 

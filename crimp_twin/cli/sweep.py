@@ -28,8 +28,8 @@ DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters
 CSV_FIELDS = ['name', 'gear_ratio', 'efficiency', 'piston_diameter_m', 'completed',
               'energy_j', 'crimp_time_s', 'mean_motor_torque_nm', 'crimps_per_charge',
               'ram_force_at_cutoff_n', 'piston_damping_loss_j', 'seal_friction_loss_j',
-              'leakage_loss_j', 'gear_loss_j', 'lower_bound_j', 'reading', 'error',
-              'wall_time_s']
+              'leakage_loss_j', 'gear_loss_j', 'lower_bound_j', 'application_work_j',
+              'nonphysical', 'reading', 'model', 'fallback', 'error', 'wall_time_s']
 
 
 def add_arguments(parser):
@@ -59,6 +59,9 @@ def add_arguments(parser):
     parser.add_argument('--quiet', action='store_true', help='no table on stdout')
 
 
+NONPHYSICAL_NOTE = 'NON-PHYSICAL: electrical energy below its connector work'
+
+
 def format_table(rows):
     out = ['%-16s %7s %5s %8s %9s %8s %9s %8s' % ('design', 'ratio', 'eta', 'd_pp mm',
                                                   'energy J', 'time s', 'torque Nm',
@@ -68,10 +71,15 @@ def format_table(rows):
             out.append('%-16s FAILED: %s' % (r['name'][:16], r['error']))
             continue
         mark = ' ' if r['completed'] else '>'
+        notes = [] if r['completed'] else ['no cutoff: lower bounds']
+        if r.get('nonphysical'):
+            notes.append(NONPHYSICAL_NOTE + ' (%.1f J)' % r['application_work_j'])
+        if r.get('fallback'):
+            notes.append('full model: reduced model outside its validity')
         out.append('%-16s %7.3f %5.2f %8.3f %s%8.1f %s%7.3f %9.4f %8.1f%s' % (
             r['name'][:16], r['gear_ratio'], r['efficiency'], r['piston_diameter_m'] * 1e3,
             mark, r['energy_j'], mark, r['crimp_time_s'], r['mean_motor_torque_nm'],
-            r['crimps_per_charge'], '' if r['completed'] else '  (no cutoff: lower bounds)'))
+            r['crimps_per_charge'], ''.join('  (%s)' % n for n in notes)))
     return '\n'.join(out)
 
 
@@ -109,7 +117,9 @@ def _body(args):
               'time_decreasing': monotonic_decrease(rows, 'crimp_time_s'),
               'failed': sum(1 for r in rows if r.get('error')),
               'not_completed': sum(1 for r in rows if not r.get('error')
-                                   and not r.get('completed'))}
+                                   and not r.get('completed')),
+              'nonphysical': [r['name'] for r in rows if r.get('nonphysical')],
+              'fallback_to_full': [r['name'] for r in rows if r.get('fallback')]}
     if args.json:
         with atomic_write(args.json) as fh:
             json.dump(result, fh, indent=2)
@@ -134,6 +144,9 @@ def _body(args):
         print('%d designs in %.1f s; energy falls monotonically: %s; time falls '
               'monotonically: %s' % (len(rows), wall, result['energy_decreasing'],
                                      result['time_decreasing']))
+        if result['nonphysical']:
+            print('%d non-physical designs (electrical energy below the connector work): %s'
+                  % (len(result['nonphysical']), ', '.join(result['nonphysical'])))
     if result['failed']:  # whatever --quiet says: an exit status of 1 is never silent
         first = next(r for r in rows if r.get('error'))
         print('sweep: %d of %d designs failed (first: %s: %s)'

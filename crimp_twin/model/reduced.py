@@ -55,12 +55,13 @@ ratios (Table 2 simulation 1, R_GT = 0.5: the cam turns at 4000 rad/s, the valve
 follow and the piston inertia dominates) and when the pump stalls (no cutoff).
 """
 
+import dataclasses
 import math
 import time
 
 import numpy as np
 
-from . import cylinder, electronics, fluid, gear, load, motor, pump
+from . import check_valve, cylinder, electronics, fluid, gear, load, motor, pump
 from ._jit import kernel
 from .crimp import CrimpSummary
 from .params import pack, ToolParams
@@ -73,10 +74,23 @@ N_PRESSURE = 40     # cylinder pressures of the table, quadratic spacing from 0
 N_HARMONICS = 6    # harmonics of the load torque in the motor speed ripple
 N_SPEED = 12        # cam speeds of the table, uniform from 0
 SAMPLES_PER_STEP = 10  # sensor samples per Runge-Kutta step (10 ms against tau_m ~ 50 ms)
-# Above this mean cam speed the check-valve balls lag the piston (docs/reduced.md): the
-# full model then delivers less per revolution than the averages, the reduced model's
-# crimp time is short by more than 2 %, and its summary says so in ``reason``.
+# The validity of the averages (``Validity``; docs/reduced.md, "Where it stops being
+# valid"), each limit held against the full model on random designs inside the parameter
+# bounds (scripts/reduced_validity.py):
+# above this mean cam speed the check-valve balls lag the piston: the full model then
+# delivers less per revolution than the averages, and the reduced crimp time is short;
 MAX_CAM_SPEED_RAD_S = 300.0
+# the averages take the motor speed ripple as linear about the mean speed; at the cutoff
+# pressure the lowest speed of that ripple must stay above this fraction of the mean
+# (at or below zero the motor stalls on the peak torque of every stroke, and the time
+# it then spends there is no longer a small correction);
+MIN_SPEED_DIP = 0.0
+# the chamber must fill on each suction stroke: the peak suction flow A_p e omega_s at
+# the no-load cam speed must pass the inlet ball at its stop (the full model's seat
+# geometry, Eq. 2) with at most the pressure the reservoir has to push it (reservoir
+# absolute pressure less the oil's floor and the inlet's cracking pressure); above it
+# the chamber fills partly and the full model delivers less than the averages.
+MAX_SUCTION_RATIO = 1.0
 N_INT = 600         # pressure grid of the compression integral I(p) = int dp / beta
 
 # columns of the per-revolution table
@@ -197,6 +211,55 @@ def pressure_profile(p_c, prm, pg, ig, prof):
 
 
 @kernel
+def load_torques(omega_s, prm, prof, ts, tl):
+    """
+    Fill the cam torque ``ts`` (Eq. 10) and the motor load torque ``tl`` (Eq. 7) [N m].
+
+    At the N_THETA cam angles of ``prof`` (the chamber pressure, ``pressure_profile``),
+    mean cam speed ``omega_s`` [rad/s]; returns the mean of ``tl`` over the angles.
+    """
+    n = N_THETA
+    dth = 2.0 * math.pi / n
+    mean_tl = 0.0
+    for k in range(n):
+        th = (k + 0.5) * dth
+        ts[k] = pump.cam_torque(math.sin(th), math.cos(th), omega_s, prof[k], prm)[0]
+        tl[k] = gear.load_torque(ts[k], prm)[0]                     # Eq. 7
+        mean_tl += tl[k] / n
+    return mean_tl
+
+
+@kernel
+def speed_ripple(tl, mean_tl, omega_s, prm, trig, dw):
+    """
+    Add the motor speed ripple [rad/s] at the N_THETA cam angles to ``dw``.
+
+    The steady response of the motor with a quasi-static field current (Eqs. 3-4:
+    I_m dw/dt + D w = -dT_L, D = K_T K_b / R_f + c_m) to the first N_HARMONICS harmonics
+    of the load torque ``tl`` [N m] about its mean ``mean_tl``, at mean cam speed
+    ``omega_s`` [rad/s].  ``trig`` as in ``revolution``.
+    """
+    n = N_THETA
+    damp = prm[P.K_T] * prm[P.K_B] / prm[P.R_F] + prm[P.C_M]
+    for h in range(1, N_HARMONICS + 1):
+        a = 0.0
+        b = 0.0
+        for k in range(n):
+            a += (tl[k] - mean_tl) * trig[2 * h, k]
+            b += (tl[k] - mean_tl) * trig[2 * h + 1, k]
+        a *= 2.0 / n
+        b *= 2.0 / n
+        # harmonic T = a cos + b sin at angular frequency h omega_s in time
+        x = prm[P.I_M] * h * omega_s
+        den = damp * damp + x * x
+        # steady response of I_m w' + D w = -(a cos + b sin)(h omega_s t)
+        ca = -(damp * a - x * b) / den
+        cb = -(damp * b + x * a) / den
+        for k in range(n):
+            dw[k] += ca * trig[2 * h, k] + cb * trig[2 * h + 1, k]
+
+
+@kernel
 def revolution(p_c, omega_s, prm, prof, v_comp, trig, out):
     """
     Average the pump over one cam revolution; fill ``out`` (columns T_*).
@@ -218,34 +281,13 @@ def revolution(p_c, omega_s, prm, prof, v_comp, trig, out):
     dth = 2.0 * math.pi / n
     tl = np.empty(n)
     ts = np.empty(n)
-    mean_tl = 0.0
-    for k in range(n):
-        th = (k + 0.5) * dth
-        ts[k] = pump.cam_torque(math.sin(th), math.cos(th), omega_s, prof[k], prm)[0]
-        tl[k] = gear.load_torque(ts[k], prm)[0]                     # Eq. 7
-        mean_tl += tl[k] / n
+    mean_tl = load_torques(omega_s, prm, prof, ts, tl)
     # time weights dt/dtheta of each cam angle, from the motor speed ripple
     wt = np.ones(n)
     om_m = omega_s * r
     if om_m > 0.0:
-        damp = prm[P.K_T] * prm[P.K_B] / prm[P.R_F] + prm[P.C_M]
         dw = np.zeros(n)
-        for h in range(1, N_HARMONICS + 1):
-            a = 0.0
-            b = 0.0
-            for k in range(n):
-                a += (tl[k] - mean_tl) * trig[2 * h, k]
-                b += (tl[k] - mean_tl) * trig[2 * h + 1, k]
-            a *= 2.0 / n
-            b *= 2.0 / n
-            # harmonic T = a cos + b sin at angular frequency h omega_s in time
-            x = prm[P.I_M] * h * omega_s
-            den = damp * damp + x * x
-            # steady response of I_m w' + D w = -(a cos + b sin)(h omega_s t)
-            ca = -(damp * a - x * b) / den
-            cb = -(damp * b + x * a) / den
-            for k in range(n):
-                dw[k] += ca * trig[2 * h, k] + cb * trig[2 * h + 1, k]
+        speed_ripple(tl, mean_tl, omega_s, prm, trig, dw)
         tot = 0.0
         for k in range(n):
             wt[k] = 1.0 / max(om_m + dw[k], 0.5 * om_m)
@@ -285,17 +327,24 @@ def revolution(p_c, omega_s, prm, prof, v_comp, trig, out):
 
 
 @kernel
-def build_table(prm, p_hi, w_hi, pg, ig, table):
-    """Tabulate ``revolution`` on the (p_c, omega_s) grid; table shape (NP, NW, N_TABLE)."""
-    npr = table.shape[0]
-    nw = table.shape[1]
-    prof = np.empty(N_THETA)
+def harmonics():
+    """Return cos(h theta_k) in row 2 h and sin(h theta_k) in row 2 h + 1 (h to N_HARMONICS)."""
     trig = np.empty((2 * N_HARMONICS + 2, N_THETA))
     for h in range(N_HARMONICS + 1):
         for k in range(N_THETA):
             th = (k + 0.5) * 2.0 * math.pi / N_THETA
             trig[2 * h, k] = math.cos(h * th)
             trig[2 * h + 1, k] = math.sin(h * th)
+    return trig
+
+
+@kernel
+def build_table(prm, p_hi, w_hi, pg, ig, table):
+    """Tabulate ``revolution`` on the (p_c, omega_s) grid; table shape (NP, NW, N_TABLE)."""
+    npr = table.shape[0]
+    nw = table.shape[1]
+    prof = np.empty(N_THETA)
+    trig = harmonics()
     for i in range(npr):
         rp = i / (npr - 1.0)
         p_c = p_hi * rp * rp
@@ -497,17 +546,144 @@ def tables(tool: ToolParams, prm):
     return p_hi, w_hi, pg, ig, table
 
 
+@kernel
+def steady_motor_speed(table, p_hi, w_hi, p_c, volt, prm):
+    """
+    Motor speed [rad/s] at which the motor holds cylinder pressure p_c [Pa] at ``volt``.
+
+    The root of K_T (V - K_b omega) / R_f - c_m omega = <T_L>(p_c, omega / R_GT) (Eqs. 3-4,
+    the averaged load torque of the table) by bisection; 0 where the mean load torque
+    at rest already exceeds the stall torque K_T V / R_f.
+    """
+    avg = np.zeros(N_TABLE)
+    lo = 0.0
+    hi = volt / prm[P.K_B]
+    for it in range(61):
+        om = lo if it == 0 else 0.5 * (lo + hi)
+        lookup(table, p_hi, w_hi, p_c, om / prm[P.R_GT], avg, 2)
+        f = (prm[P.K_T] * (volt - prm[P.K_B] * om) / prm[P.R_F] - prm[P.C_M] * om
+             - avg[T_LOAD])
+        if it == 0:
+            if f <= 0.0:
+                return 0.0
+        elif f > 0.0:
+            lo = om
+        else:
+            hi = om
+    return lo
+
+
+@dataclasses.dataclass(frozen=True)
+class Validity:
+    """
+    Where a design stands against the reduced model's limits (docs/reduced.md).
+
+    ``speed_dip``: the lowest motor speed over the mean in the linear speed ripple at
+    the cutoff pressure (1: no ripple; at or below 0 the motor stalls each stroke; -1
+    where the mean load torque there exceeds the stall torque).  ``peak_torque_ratio``:
+    the peak load torque of that revolution (Eq. 7 of the Eq. 10 cam torque) over the
+    stall torque K_T V / R_f; ``eq22_torque_ratio``: the same with the peak torque of
+    Eq. 22 over the gear efficiency (for the reader: the limit is ``speed_dip``).
+    ``suction_ratio``: the pressure the peak suction flow at the no-load cam speed needs
+    through the open inlet seat over the pressure available.  ``mean_cam_speed_rad_s``:
+    of the reduced crimp (nan before it ran).  ``reasons``: one clause per limit broken.
+    """
+
+    speed_dip: float
+    peak_torque_ratio: float
+    eq22_torque_ratio: float
+    suction_ratio: float
+    cutoff_cam_speed_rad_s: float
+    no_load_cam_speed_rad_s: float
+    mean_cam_speed_rad_s: float
+    reasons: tuple
+
+    @property
+    def valid(self):
+        return not self.reasons
+
+    @property
+    def reason(self):
+        """The broken limits in one line ('' when valid)."""
+        return '; '.join(self.reasons)
+
+    def as_dict(self):
+        d = dataclasses.asdict(self)
+        d['reasons'] = list(self.reasons)
+        d['valid'] = self.valid
+        return d
+
+
+def validity(tool: ToolParams, prm, tabs, volt, mean_cam_speed_rad_s=math.nan):
+    """
+    Return the ``Validity`` of the reduced model for one design at ``volt`` [V].
+
+    ``prm`` is the packed design (with the reading's slip, if any), ``tabs`` its
+    ``tables``; ``mean_cam_speed_rad_s`` that of its reduced crimp, if it ran.
+    """
+    p_hi, w_hi, pg, ig, table = tabs
+    p_cut = prm[P.P_CUT]
+    ratio = prm[P.R_GT]
+    stall = prm[P.K_T] * volt / prm[P.R_F]
+    om_cut = steady_motor_speed(table, p_hi, w_hi, p_cut, volt, prm)
+    om_0 = steady_motor_speed(table, p_hi, w_hi, 0.0, volt, prm)
+    prof = np.empty(N_THETA)
+    pressure_profile(p_cut, prm, pg, ig, prof)
+    ts = np.empty(N_THETA)
+    tl = np.empty(N_THETA)
+    mean_tl = load_torques(om_cut / ratio, prm, prof, ts, tl)
+    if om_cut > 0.0:
+        dw = np.zeros(N_THETA)
+        speed_ripple(tl, mean_tl, om_cut / ratio, prm, harmonics(), dw)
+        dip = float((om_cut + dw.min()) / om_cut)
+    else:
+        dip = -1.0
+    eq22 = (prm[P.A_P] * p_cut * prm[P.ECC] / ratio) / tool.gear.efficiency
+    # the peak suction flow A_p e omega_s through the inlet at its stop (Eq. 2)
+    a_in = check_valve.geometry(0.0, prm, int(P.VALVE_IN), check_valve.AT_STOP)[0]
+    q = prm[P.A_P] * prm[P.ECC] * om_0 / ratio
+    need = 0.5 * prm[P.RHO] * (q / (prm[P.C_D] * a_in)) ** 2
+    avail = (prm[P.P_OR] + prm[P.P_ATM] - prm[P.P_MIN]
+             - cracking_pressure(prm, int(P.VALVE_IN)))
+    suction = need / avail
+    reasons = []
+    if dip <= MIN_SPEED_DIP:
+        reasons.append(
+            'near stall: at %.0f bar the peak load torque is %.2f x the stall torque at %.1f V'
+            ' and the motor stops on every stroke' % (p_cut / 1e5, float(tl.max()) / stall,
+                                                      volt))
+    if suction > MAX_SUCTION_RATIO:
+        reasons.append('the chamber does not fill: the suction flow at %.0f rad/s cam speed '
+                       'needs %.0f %% of the inlet pressure available (limit %.0f %%)'
+                       % (om_0 / ratio, 100.0 * suction, 100.0 * MAX_SUCTION_RATIO))
+    if mean_cam_speed_rad_s > MAX_CAM_SPEED_RAD_S:
+        reasons.append('the valves lag the piston: mean cam speed %.0f rad/s > %.0f'
+                       % (mean_cam_speed_rad_s, MAX_CAM_SPEED_RAD_S))
+    return Validity(speed_dip=dip, peak_torque_ratio=float(tl.max()) / stall,
+                    eq22_torque_ratio=eq22 / stall, suction_ratio=suction,
+                    cutoff_cam_speed_rad_s=om_cut / ratio, no_load_cam_speed_rad_s=om_0 / ratio,
+                    mean_cam_speed_rad_s=float(mean_cam_speed_rad_s), reasons=tuple(reasons))
+
+
 def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
                       cutoff_pressure_pa=None, slip=None):
     """
     One crimp with the reduced model; returns a CrimpSummary with the full model's keys.
 
     ``slip`` (reading.Slip) runs the as-computed reading: the cam torque of the
-    averages is the full model's kernel, which reads the flag.
+    averages is the full model's kernel, which reads the flag.  Outside the model's
+    validity the summary's ``reason`` says so (``reduced_crimp`` returns the figures).
 
     The wall time (and so the real-time factor) includes building the per-revolution
     table of the design, not the one-off compilation.
     """
+    return reduced_crimp(tool, connector, voltage_v=voltage_v, time_limit_s=time_limit_s,
+                         cutoff_pressure_pa=cutoff_pressure_pa, slip=slip)[0]
+
+
+def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
+                  cutoff_pressure_pa=None, slip=None):
+    """Return (CrimpSummary, Validity) of one reduced crimp (``run_crimp_reduced``)."""
     volt = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     check_horizon(limit)
@@ -516,15 +692,19 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
         slip.apply(prm)
     _compile(prm)
     start = time.perf_counter()
-    p_hi, w_hi, _, _, table = tables(tool, prm)
+    tabs = tables(tool, prm)
+    p_hi, w_hi, _, _, table = tabs
     res = np.zeros(N_RESULT)
     quad = np.zeros(N_QUAD)
     cy = tool.cylinder
     x0 = -_rest_penetration(cy)
     crimp(prm, table, p_hi, w_hi, volt, x0, limit, res, quad)
-    wall = time.perf_counter() - start
     completed = bool(res[R_COMPLETED] > 0.5)
     t_cut = float(res[R_CUT_T])
+    energy = float(quad[Q_ENERGY])
+    span = t_cut if t_cut > 0 else 1.0
+    check = validity(tool, prm, tabs, volt, float(quad[Q_SPEED]) / span / tool.gear.ratio)
+    wall = time.perf_counter() - start
     if completed:
         step = tool.electronics.sensor_resolution_pa
         reading = round(res[R_CUT_PC] / step) * step if step > 0 else res[R_CUT_PC]
@@ -532,12 +712,8 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
     else:
         reason = ('no cutoff within the %.1f s time limit (stall, flat battery or load '
                   'above the rated force)' % limit)
-    energy = float(quad[Q_ENERGY])
-    span = t_cut if t_cut > 0 else 1.0
-    cam_speed = float(quad[Q_SPEED]) / span / tool.gear.ratio
-    if cam_speed > MAX_CAM_SPEED_RAD_S:
-        reason += ("; outside the reduced model's validity (mean cam speed %.0f rad/s > %.0f)"
-                   % (cam_speed, MAX_CAM_SPEED_RAD_S))
+    if not check.valid:
+        reason += "; outside the reduced model's validity (%s)" % check.reason
     # the pump's delivery pressure at the peak cylinder pressure
     peak = float(res[R_PEAK_PC] + cracking_pressure(prm, int(P.VALVE_OUT)))
     losses = {
@@ -556,7 +732,8 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
         transition_time_s=float(res[R_TRANS_T]),
         crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
         losses_j=losses, simulated_time_s=t_cut, wall_time_s=wall,
-        real_time_factor=t_cut / wall if wall > 0 else float('inf'), steps=int(res[R_STEPS]))
+        real_time_factor=t_cut / wall if wall > 0 else float('inf'),
+        steps=int(res[R_STEPS])), check
 
 
 def _rest_penetration(cy):
@@ -576,3 +753,8 @@ def _compile(prm):
     build_table(prm, 1e6, 1.0, pg, ig, table)
     crimp(prm, table, 1e6, 1.0, 0.0, 0.0, prm[P.T_SAMPLE], np.zeros(N_RESULT),
           np.zeros(N_QUAD))
+    steady_motor_speed(table, 1e6, 1.0, 0.0, 1.0, prm)
+    prof = np.zeros(N_THETA)
+    load_torques(0.0, prm, prof, np.empty(N_THETA), np.empty(N_THETA))
+    speed_ripple(prof, 0.0, 1.0, prm, harmonics(), np.zeros(N_THETA))
+    check_valve.geometry(0.0, prm, int(P.VALVE_IN), check_valve.AT_STOP)

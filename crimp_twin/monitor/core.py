@@ -151,6 +151,13 @@ class Monitor:
         self.baseline_label = baseline_label
         v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
         self.reference = reference_crimp(tool, connector, v)
+        from ..model.reduced import reduced_crimp
+        check = reduced_crimp(tool, connector, voltage_v=v)[1]
+        if not check.valid:
+            # its features are the reduced model's: outside its validity they are wrong
+            # by more than the wear they should show (docs/reduced.md)
+            raise ValueError("the baseline is outside the reduced model's validity (%s): the "
+                             'monitor cannot follow this tool' % check.reason)
         keys = [p.key for p in self.params]
         self.model = ReducedFeatures(tool, connector, keys, cr.PULSE_FROM_PA)
         self.offset = (np.array([self.reference.features[f] for f in ('press_s', 'stroke_hz')])
