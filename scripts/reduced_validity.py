@@ -79,7 +79,7 @@ def worst(rows):
 
 
 def summarise(rows):
-    """The figures of a study: counts, worst errors inside and outside validity."""
+    """Return the figures of a study: counts, worst errors inside and outside validity."""
     inside = [r for r in rows if r['validity']['valid']]
     outside = [r for r in rows if not r['validity']['valid']]
 

@@ -604,7 +604,7 @@ class Validity:
 
     @property
     def reason(self):
-        """The broken limits in one line ('' when valid)."""
+        """Return the broken limits in one line ('' when valid)."""
         return '; '.join(self.reasons)
 
     def as_dict(self):
