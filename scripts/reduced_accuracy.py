@@ -28,8 +28,10 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from crimp_twin.config import default_params_file, read_yaml  # noqa: E402
-from crimp_twin.sweep import accuracy_designs, run_sweep  # noqa: E402
+from crimp_twin.config import apply_overrides, default_params_file, read_yaml  # noqa: E402
+from crimp_twin.model.params import ToolParams  # noqa: E402
+from crimp_twin.model.reduced import run_crimp_reduced  # noqa: E402
+from crimp_twin.sweep import accuracy_designs, reading_slip, run_sweep  # noqa: E402
 
 DOC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
                    'reduced.md')
@@ -59,6 +61,18 @@ def table(designs, full, red):
     return out, worst_e, worst_t
 
 
+def reduced_rows(doc, designs):
+    """The reduced model on every design, also outside its validity (no fallback)."""
+    rows = []
+    for d in designs:
+        tool = ToolParams.from_mapping(apply_overrides(doc, d['overrides']))
+        s = run_crimp_reduced(tool, CONNECTOR,
+                              slip=reading_slip(doc, d.get('reading', 'physical')))
+        rows.append({'energy_j': s.energy_j, 'crimp_time_s': s.crimp_time_s,
+                     'completed': s.completed, 'reason': s.reason, 'error': None})
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--jobs', type=int, default=2, help='local dask workers for the full runs')
@@ -66,7 +80,7 @@ def main(argv=None):
     doc = read_yaml(default_params_file())
     designs = accuracy_designs(doc)
     start = time.perf_counter()
-    red = run_sweep(doc, CONNECTOR, designs, jobs=1, model='reduced')
+    red = reduced_rows(doc, designs)
     t_red = time.perf_counter() - start
     start = time.perf_counter()
     full = run_sweep(doc, CONNECTOR, designs, jobs=args.jobs, model='full')
