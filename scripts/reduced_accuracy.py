@@ -62,7 +62,7 @@ def table(designs, full, red):
 
 
 def reduced_rows(doc, designs):
-    """The reduced model on every design, also outside its validity (no fallback)."""
+    """Run the reduced model on every design, also outside its validity (no fallback)."""
     rows = []
     for d in designs:
         tool = ToolParams.from_mapping(apply_overrides(doc, d['overrides']))
