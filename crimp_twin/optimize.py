@@ -284,4 +284,9 @@ def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=N
         'front': front, 'best_energy': best, 'as_is': full[0], 'paper_design': full[1],
         'screened': red[2:], 'n_screened': len(screen), 'n_feasible': len(feasible),
         'n_confirmed': len(candidates), 'n_confirmed_feasible': len(confirmed),
+        # screened designs outside the reduced model's validity: screened with the full
+        # model instead (``sweep.model_summary``)
+        'screened_full': [r['name'] for r in red[2:] if r.get('fallback')],
+        'screened_full_reason': next((r['fallback'] for r in red[2:] if r.get('fallback')),
+                                     None),
     }

@@ -101,3 +101,18 @@ def test_optimize_user_errors(argv, match, capsys):
 
 def test_parse_vary_defaults_to_the_papers_pair():
     assert [k for k, _, _ in parse_vary([])] == ['gear.ratio', 'pump.piston_diameter_m']
+
+
+def test_screened_designs_outside_the_reduced_validity_are_screened_with_the_full_model(capsys):
+    """A weak motor on a nearly flat pack stalls on each stroke: the full model screens it."""
+    assert optimize_cli.main(['--points', '3', '--jobs', '1', '--set',
+                              'battery.nominal_voltage_v=15', '--vary',
+                              'motor.resistance_ohm=0.15:0.4', '--json', '-']) == 0
+    res = json.loads(capsys.readouterr().out)
+    by_name = {r['name']: r for r in res['screened']}
+    assert res['screened_full'] and 'near stall' in res['screened_full_reason']
+    for name, r in by_name.items():
+        assert (r['model'] == 'full') == (name in res['screened_full'])
+        assert (r['fallback'] is None) == (r['model'] == 'reduced')
+    line = optimize_cli.format_result(res).splitlines()[-1]
+    assert "outside the reduced model's validity were screened with the full model" in line

@@ -92,6 +92,11 @@ def format_result(res):
     out.append('%d designs screened (reduced model), %d feasible, %d confirmed with the full '
                'model, %d of them feasible' % (res['n_screened'], res['n_feasible'],
                                                res['n_confirmed'], res['n_confirmed_feasible']))
+    if res.get('screened_full'):
+        out.append("%d screened designs outside the reduced model's validity were screened "
+                   'with the full model (first: %s: %s)' % (
+                       len(res['screened_full']), res['screened_full'][0],
+                       res['screened_full_reason']))
     return '\n'.join(out)
 
 
