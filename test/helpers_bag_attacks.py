@@ -109,6 +109,24 @@ def huge_record_length(file, chunk, length=2 ** 62):
     _patch(file, start + 1, struct.pack('<Q', length))
 
 
+def huge_data_length(file, chunk):
+    """Set the top bit of chunk ``chunk``'s data length: 2**63 and more (a flipped bit)."""
+    start, _ = chunk_offsets(file)[chunk]
+    at = start + _CRC_AT + 4 + 4  # (after the CRC and an empty compression name)
+    with open(file, 'r+b') as fh:
+        fh.seek(at + 7)
+        b = fh.read(1)
+        fh.seek(at + 7)
+        fh.write(bytes([b[0] ^ 0x80]))
+
+
+def record_length_over_the_next(file, chunk):
+    """Grow chunk ``chunk``'s record length by the next chunk's (it would swallow it)."""
+    offsets = chunk_offsets(file)
+    start, length = offsets[chunk]
+    _patch(file, start + 1, struct.pack('<Q', length - 9 + offsets[chunk + 1][1]))
+
+
 def _bomb_data(compression, size):
     zero = bytes(_STEP)
     if compression == 'zstd':

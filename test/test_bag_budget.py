@@ -124,7 +124,7 @@ def test_a_chunk_inflating_past_what_it_declares_is_stopped_at_the_declared_size
         reader.read_bag(bag)
     partial, _ = attacks.as_partial(bag, tmp_path, 'l')
     report = recover(partial)
-    assert [r for _, _, r in report.skipped] == [
+    assert [r.split(';')[0] for _, _, r in report.skipped] == [
         'chunk: declares 1024 bytes uncompressed, holds more']
 
 
@@ -145,11 +145,15 @@ DAMAGE = {
     'bad crc': attacks.flip_a_byte,
     'bad declared size': attacks.bad_declared_size,
     'record length 2**62': attacks.huge_record_length,
+    # issue 29 item 3: a flipped top bit of the data length was an OverflowError, nothing
+    # salvaged; a record length that grew swallowed the next chunk without a word
+    'data length 2**63': attacks.huge_data_length,
+    'record length over the next chunk': attacks.record_length_over_the_next,
 }
 
 
 @pytest.mark.parametrize('damage', sorted(DAMAGE))
-@pytest.mark.parametrize('chunk', [0, 2, CHUNKS - 1])
+@pytest.mark.parametrize('chunk', [0, 2, CHUNKS - 2])
 def test_recover_salvages_every_good_chunk_before_and_after_the_damage(
         good, tmp_path, capsys, damage, chunk):
     bag, values = good
@@ -159,11 +163,18 @@ def test_recover_salvages_every_good_chunk_before_and_after_the_damage(
     assert recover_cli.main([partial]) == 0, capsys.readouterr().err
     out = capsys.readouterr().out
     assert '1 skipped' in out and 'skipped at byte' in out, out
+    # what was lost: the log times the damaged chunk declares it held
+    assert 'lost with it: log times %.3f to %.3f s' % values_span(chunk) in out, out
     got = reader.read_bag(str(tmp_path / 'd'), required=['energy'])
     # exactly the damaged chunk's samples are gone, the rest is there in order
     lost = set(range(chunk * PER_CHUNK, (chunk + 1) * PER_CHUNK))
     assert got.series['energy'].columns['value'].tolist() == [v for v in values
                                                               if v not in lost]
+
+
+def values_span(chunk):
+    """Log times [s] of chunk ``chunk``'s samples (good_bag writes one every 10 ms)."""
+    return 0.01 * chunk * PER_CHUNK, 0.01 * ((chunk + 1) * PER_CHUNK - 1)
 
 
 @pytest.mark.parametrize('damage', sorted(DAMAGE))

@@ -37,6 +37,7 @@ environment variables ``CRIMP_TWIN_MAX_CHUNK_MIB`` and ``CRIMP_TWIN_MAX_BAG_MIB`
 
 import io
 import os
+import struct
 import zlib
 
 from mcap.data_stream import ReadDataStream
@@ -112,9 +113,15 @@ class Damage(Exception):
 class _Exact(io.BytesIO):
     """Bytes whose every read must be served in full (a length past the end is damage)."""
 
+    def __init__(self, data):
+        super().__init__(data)
+        self._total = len(data)
+
     def read(self, n=-1):
         if n is None or n < 0:
             raise Damage('negative length')
+        if n > self._total - self.tell():  # (also a length of 2**63 and more)
+            raise Damage('a length runs past the end of its record')
         data = super().read(n)
         if len(data) != n:
             raise Damage('a length runs past the end of its record')
@@ -132,9 +139,13 @@ def _parse(op, body):
         if op == Opcode.MESSAGE:
             return Message.read(s, len(body))
         kind = _CLASSES.get(op)
-        return kind.read(s) if kind is not None else None
-    except (McapError, UnicodeDecodeError, ValueError) as exc:
+        rec = kind.read(s) if kind is not None else None
+    except (McapError, UnicodeDecodeError, ValueError, OverflowError) as exc:
         raise Damage('%s record does not decode (%s)' % (_name(op), exc)) from None
+    if op == Opcode.CHUNK and _CHUNK_FIXED + len(rec.compression) + len(rec.data) != len(body):
+        # a record length that grew would swallow the next chunk, one that shrank cut this one
+        raise Damage('its record length %d is not what its fields take' % len(body))
+    return rec
 
 
 _CLASSES = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.CHUNK: Chunk,
@@ -145,6 +156,14 @@ _READ = frozenset(_CLASSES) | {Opcode.MESSAGE}
 
 def _name(op):
     return Opcode(op).name.lower() if op in _KNOWN else 'record'
+
+
+def _span(op, times):
+    """'; lost with it: log times A to B s' (what a damaged chunk declares it held)."""
+    if op != Opcode.CHUNK or len(times) != 16:
+        return ''
+    start, end = struct.unpack('<QQ', times)  # (its first fields, readable however it is)
+    return '; lost with it: log times %.3f to %.3f s' % (start * 1e-9, end * 1e-9)
 
 
 def _framing(head):
@@ -287,7 +306,8 @@ class Scan:
                         yield r
                 pos += 9 + length
             except Damage as exc:
-                self._fail(pos, '%s: %s' % (_name(op), exc))
+                self._fail(pos, '%s: %s%s' % (_name(op), exc,
+                                              _span(op, self._read_at(pos + 9, 16))))
                 nxt = self._resync(pos + 1)
                 if nxt is None:
                     self.end = 'eof'
