@@ -21,6 +21,8 @@ import sys
 import yaml
 
 from .model.params import ParamError, ToolParams
+# the bounds of every YAML read (parameter files here, a bag's in bag.rosbag2)
+from .yamlbounds import clip, MAX_MESSAGE_VALUE, MAX_YAML_BYTES, problem, safe_load
 
 DEFAULT_TOOL_FILE = 'm18_force_logic_12t.yaml'
 
@@ -78,53 +80,6 @@ def default_params_file():
     return os.path.join(config_dir(), DEFAULT_TOOL_FILE)
 
 
-# Bounds on what a parameter file may cost to read: the packaged files are ~10 KB, a few
-# levels deep and use no anchors.  An alias-free document costs memory in proportion to
-# its size, so these three bounds make every read fast and small (issue 11: a 10 KB alias
-# bomb took 114 s and 5 GB).
-MAX_YAML_BYTES = 1 << 20
-MAX_YAML_DEPTH = 32
-# Longest rendering of a value in an error message [characters].
-MAX_MESSAGE_VALUE = 200
-
-
-class _BoundedLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses aliases and nesting deeper than MAX_YAML_DEPTH."""
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
-            raise yaml.composer.ComposerError(
-                None, None, 'aliases (*%s) are not accepted in parameter files'
-                % clip(event.anchor, 40), event.start_mark)
-        self._depth = getattr(self, '_depth', 0) + 1
-        try:
-            if self._depth > MAX_YAML_DEPTH:
-                raise yaml.composer.ComposerError(
-                    None, None, 'nested deeper than %d levels' % MAX_YAML_DEPTH,
-                    self.peek_event().start_mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-
-def clip(text, limit=MAX_MESSAGE_VALUE):
-    """Return ``text`` (any object: its str) on one line, at most ``limit`` characters."""
-    text = ' '.join(str(text).split())
-    return text if len(text) <= limit else text[:limit - 5] + ' ...'
-
-
-def _yaml_problem(exc):
-    mark = getattr(exc, 'problem_mark', None)
-    where = ' line %d' % (mark.line + 1) if mark is not None else ''
-    return where, clip(getattr(exc, 'problem', None) or exc)
-
-
-def safe_load(text):
-    """Parse YAML text with the bounds of parameter files (no aliases, limited depth)."""
-    return yaml.load(text, Loader=_BoundedLoader)  # noqa: S506  (a SafeLoader subclass)
-
-
 def read_yaml(path):
     """Parse a YAML file within MAX_YAML_BYTES and the loader's bounds; ParamError naming it."""
     if os.path.exists(path) and not os.path.isfile(path):  # a FIFO or /dev/zero: no read
@@ -144,8 +99,8 @@ def read_yaml(path):
     try:
         doc = safe_load(text)
     except yaml.YAMLError as exc:
-        where, problem = _yaml_problem(exc)
-        raise ParamError('%s:%s not valid YAML (%s)' % (path, where, problem)) from None
+        where, why = problem(exc)
+        raise ParamError('%s:%s not valid YAML (%s)' % (path, where, why)) from None
     except RecursionError:  # (the depth bound stops the composer first)
         raise ParamError('%s: nested too deeply' % path) from None
     return doc

@@ -127,6 +127,25 @@ def record_length_over_the_next(file, chunk):
     _patch(file, start + 1, struct.pack('<Q', length - 9 + offsets[chunk + 1][1]))
 
 
+def alias_bomb(levels=9, width=9):
+    """YAML lines of an alias bomb (width**levels items), indented for custom_data."""
+    lines = ['    a0: &x0 [%s]' % ','.join(['1'] * width)]
+    for i in range(1, levels):
+        lines.append('    a%d: &x%d [%s]' % (i, i, ','.join(['*x%d' % (i - 1)] * width)))
+    return '\n'.join(lines) + '\n'
+
+
+def hostile_metadata(bag, custom_lines):
+    """Replace the custom_data of ``bag``'s metadata.yaml by ``custom_lines``."""
+    path = os.path.join(bag, 'metadata.yaml')
+    with open(path, encoding='utf-8') as fh:
+        text = fh.read()
+    head, tail = text.split('  custom_data:\n', 1)
+    tail = tail.split('\n', 1)[1].split('  ros_distro:', 1)[1]  # (custom_data: one key)
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(head + '  custom_data:\n' + custom_lines + '  ros_distro:' + tail)
+
+
 def _bomb_data(compression, size):
     zero = bytes(_STEP)
     if compression == 'zstd':

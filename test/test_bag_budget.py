@@ -29,6 +29,7 @@ import sys
 
 from crimp_twin.bag import mcapio, reader
 from crimp_twin.bag.errors import BagError
+from crimp_twin.bag import recover as recover_mod
 from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
@@ -225,3 +226,51 @@ def test_recover_writes_into_a_temporary_folder_and_renames_it_at_the_end(
     report = recover(partial)
     assert report.out == out and os.path.isfile(os.path.join(out, 'metadata.yaml'))
     assert not os.path.exists(out + RECOVERING_SUFFIX)
+
+
+# issue 29 item 4: what a bag's YAML may cost (the parameter files' bounds)
+HOSTILE_METADATA = {
+    # 9**9 list items through aliases: 26 s and 1.9 GB before; a 3**9 one still passed
+    'alias bomb': (lambda: attacks.alias_bomb(levels=9, width=3),
+                   r'metadata.yaml: line \d+ not valid YAML \(aliases \(\*x0\) are not '
+                   r'accepted in bag metadata\)'),
+    # a 2 MiB custom_data value (a 50 MB one took 14-35 s)
+    'large': (lambda: '    big: ' + 'x' * (2 << 20) + '\n',
+              'metadata.yaml: larger than 1024 KiB, not rosbag2 metadata'),
+    'deep': (lambda: '    deep: ' + '[' * 1000 + ']' * 1000 + '\n',
+             'nested deeper than 32 levels'),
+}
+
+
+@pytest.fixture(scope='module')
+def small(tmp_path_factory):
+    root = tmp_path_factory.mktemp('small')
+    return {storage: attacks.good_bag(root / storage, chunks=2, per_chunk=10, storage=storage)
+            for storage in ('mcap', 'sqlite3')}
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+@pytest.mark.parametrize('attack', sorted(HOSTILE_METADATA))
+def test_a_hostile_metadata_yaml_is_refused_in_one_line(small, tmp_path, capsys, storage,
+                                                         attack):
+    from crimp_twin.cli import monitor
+    make, words = HOSTILE_METADATA[attack]
+    bag = str(tmp_path / storage)
+    shutil.copytree(small[storage], bag)
+    attacks.hostile_metadata(bag, make())
+    with pytest.raises(BagError, match=words):
+        reader.read_bag(bag)
+    for main, extra in ((validate.main, ['--quiet']), (calibrate.main, []),
+                        (monitor.main, ['--quiet'])):
+        assert main([bag, '--out', str(tmp_path / 'out')] + extra) == 2
+        line = one_line(capsys.readouterr().err)
+        assert bag in line and 'metadata.yaml' in line, line
+
+
+def test_recover_takes_a_hostile_metadata_record_as_absent(small, tmp_path):
+    from crimp_twin.bag import rosbag2
+    with pytest.raises(BagError, match='aliases'):
+        rosbag2.load_yaml('custom_data:\n' + attacks.alias_bomb(levels=9, width=3), 'record')
+    assert recover_mod._meta_of('custom_data:\n' + attacks.alias_bomb(3, 3)) == ('', {})
+    assert recover_mod._meta_of('ros_distro: jazzy\ncustom_data: {k: v}\n') == (
+        'jazzy', {'k': 'v'})

@@ -231,10 +231,11 @@ class McapSource:
 
 
 def _custom_of_record(rec):
-    import yaml
+    from . import rosbag2
     try:
-        doc = yaml.safe_load(rec.metadata.get('serialized_metadata') or '') or {}
-    except yaml.YAMLError:
+        doc = rosbag2.load_yaml(rec.metadata.get('serialized_metadata') or '',
+                                'the rosbag2 metadata record') or {}
+    except BagError:
         return {}
     return dict(doc.get('custom_data') or {}) if isinstance(doc, dict) else {}
 
@@ -276,6 +277,8 @@ def open_source(path, budget=None):
     folder = path if os.path.isdir(path) else None
     try:
         info = rosbag2.read_metadata_yaml(folder) if folder else None
+    except BagError as exc:
+        raise BagError('%s: %s' % (path, exc)) from None
     except Exception as exc:  # noqa: B902  (yaml and file errors)
         raise BagError('%s: unreadable metadata.yaml (%s)' % (path, _one_line(exc))) from None
     if storage == 'mcap':

@@ -37,8 +37,6 @@ import os
 import shutil
 import sqlite3
 
-import yaml
-
 from . import convert, rosbag2
 from .errors import BagError
 from .writer import BagWriter, PARTIAL_SUFFIX
@@ -126,8 +124,8 @@ def _inner_files(partial):
 def _meta_of(serialized):
     """(distro, custom_data) of a serialized rosbag2 metadata document ('' / {} if absent)."""
     try:
-        doc = yaml.safe_load(serialized or '') or {}
-    except yaml.YAMLError:
+        doc = rosbag2.load_yaml(serialized or '', 'serialized metadata') or {}
+    except BagError:  # (unreadable, an alias bomb, too large: as if absent)
         return '', {}
     if not isinstance(doc, dict):
         return '', {}

@@ -36,6 +36,9 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
                                 QosTime)
 import yaml
 
+from .. import yamlbounds
+from .errors import BagError
+
 # the ROS 2 distributions the type stores cover, and what rosbag2 of each writes: format
 # version 9 (Jazzy and Kilted).  Humble's rosbag2 writes version 5, which has neither
 # custom_data nor ros_distro; the twin writes version 8 for it, the lowest with both, which
@@ -150,7 +153,10 @@ def parse_qos(text):
     Numbered policies (versions before 9) and named ones (9) are both read; what cannot be
     read gives no profile (as rosbag2 does for an empty string).
     """
-    doc = yaml.safe_load(text) if isinstance(text, str) else text
+    try:
+        doc = load_yaml(text, 'offered_qos_profiles') if isinstance(text, str) else text
+    except BagError:
+        return []  # (as rosbag2 does for what it cannot read)
     if not isinstance(doc, list):
         return []
     out = []
@@ -256,16 +262,56 @@ def write_metadata_yaml(folder, info):
     return path
 
 
+class _BagLoader(yamlbounds.BoundedLoader):
+    """The parameter files' YAML loader (no aliases, bounded depth), naming bag metadata."""
+
+    WHAT = 'bag metadata'
+
+
+def load_yaml(text, what):
+    """
+    Parse YAML text read from a bag (metadata.yaml, a metadata record, QoS text) with bounds.
+
+    The parameter files' rules (issue 29): at most ``yamlbounds.MAX_YAML_BYTES``, no aliases,
+    nesting at most ``yamlbounds.MAX_YAML_DEPTH`` deep, so that an alias bomb or a 50 MB
+    document is refused at once.  A BagError names ``what`` and the reason.
+    """
+    if isinstance(text, bytes):
+        try:
+            text = text.decode('utf-8')
+        except UnicodeDecodeError as exc:
+            raise BagError('%s: not UTF-8 text (byte %d)' % (what, exc.start)) from None
+    if len(text) > yamlbounds.MAX_YAML_BYTES:
+        raise BagError('%s: larger than %d KiB, not rosbag2 metadata'
+                       % (what, yamlbounds.MAX_YAML_BYTES >> 10))
+    try:
+        return yamlbounds.safe_load(text, _BagLoader)
+    except yaml.YAMLError as exc:
+        raise BagError('%s:%s not valid YAML (%s)' % ((what,) + yamlbounds.problem(exc))) \
+            from None
+    except RecursionError:  # (the depth bound stops the composer first)
+        raise BagError('%s: nested too deeply' % what) from None
+
+
 def read_metadata_yaml(folder):
-    """Return ``rosbag2_bagfile_information`` of a bag folder, or None without one."""
+    """
+    Return ``rosbag2_bagfile_information`` of a bag folder, or None without one.
+
+    Read within ``load_yaml``'s bounds (a larger file is not read past them); a BagError
+    says what is wrong with 'metadata.yaml' (the caller names the folder).
+    """
     path = os.path.join(folder, 'metadata.yaml')
     if not os.path.isfile(path):
         return None
-    with open(path, 'r', encoding='utf-8') as fh:
-        doc = yaml.safe_load(fh)
+    try:
+        with open(path, 'rb') as fh:
+            data = fh.read(yamlbounds.MAX_YAML_BYTES + 1)
+    except OSError as exc:
+        raise BagError('metadata.yaml: cannot read (%s)' % (exc.strerror or exc)) from None
+    doc = load_yaml(data, 'metadata.yaml')
     info = doc.get('rosbag2_bagfile_information') if isinstance(doc, dict) else None
     if not isinstance(info, dict):
-        raise ValueError('%s has no rosbag2_bagfile_information' % path)
+        raise BagError('metadata.yaml has no rosbag2_bagfile_information')
     return info
 
 
