@@ -85,12 +85,68 @@ def test_the_ros_distro_is_the_one_that_runs(monkeypatch):
     assert rosbag2.ros_distro({}) == rosbag2.DEFAULT_DISTRO
 
 
-def test_recover_refuses_what_is_not_a_partial_recording(tmp_path, capsys):
-    assert recover_cli.main([str(tmp_path)]) == 2
-    assert 'expected an interrupted recording' in capsys.readouterr().err
+def test_recover_refuses_what_is_not_a_recording(tmp_path, capsys):
+    (tmp_path / 'empty').mkdir()
+    assert recover_cli.main([str(tmp_path / 'empty')]) == 2
+    assert 'no .mcap or .db3 storage file inside' in capsys.readouterr().err
     (tmp_path / 'x.partial').mkdir()
     assert recover_cli.main([str(tmp_path / 'x.partial')]) == 2
     assert 'no .mcap or .db3 storage file inside' in capsys.readouterr().err
+    assert recover_cli.main([str(tmp_path / 'nothing')]) == 2
+    assert 'no such folder' in capsys.readouterr().err
+
+
+def _truncated_bag(root):
+    """A closed MCAP bag (metadata.yaml and all) whose file was cut inside its fourth chunk."""
+    import helpers_bag_attacks as attacks
+    bag = attacks.good_bag(os.path.join(str(root), 'cut'), chunks=5, per_chunk=50)
+    file = attacks.mcap_file(bag)
+    start, length = attacks.chunk_offsets(file)[4]
+    with open(file, 'r+b') as fh:
+        fh.truncate(start + length // 2)
+    return bag
+
+
+def test_a_truncated_bag_is_refused_with_the_way_forward_and_recover_takes_it(
+        tmp_path, capsys):
+    from crimp_twin.cli import calibrate, monitor
+    bag = _truncated_bag(tmp_path)
+    # issue 29 item 8: each refusal names recover, with the bag's own path
+    for main, extra in ((validate.main, ['--quiet']), (calibrate.main, []),
+                        (monitor.main, ['--quiet'])):
+        assert main([bag, '--out', str(tmp_path / 'out')] + extra) == 2
+        err = capsys.readouterr().err
+        assert err.count('\n') == 1 and 'Traceback' not in err, err
+        assert 'truncated or corrupt' in err, err
+        assert '`python -m crimp_twin recover %s` salvages what reads whole' % bag in err, err
+    # recover takes the bag by its own name (it refused anything not named DIR.partial) ...
+    assert recover_cli.main([bag]) == 0, capsys.readouterr().err
+    assert 'recovered 1203 messages into %s.recovered' % bag in capsys.readouterr().out
+    got = reader.read_bag(bag + '.recovered', required=['energy'])
+    # ... and salvages what it salvages when the bag is renamed DIR.partial: three whole chunks
+    renamed = tmp_path / 'renamed.partial'
+    shutil.copytree(bag, str(renamed / 'renamed'))
+    os.rename(str(renamed / 'renamed' / 'cut.mcap'), str(renamed / 'renamed' / 'renamed.mcap'))
+    os.unlink(str(renamed / 'renamed' / 'metadata.yaml'))
+    assert recover(str(renamed)).count == 1203
+    again = reader.read_bag(str(tmp_path / 'renamed'), required=['energy'])
+    assert got.series['energy'].columns['value'].tolist() == \
+        again.series['energy'].columns['value'].tolist() == [float(i) for i in range(150)]
+    assert got.custom_data == again.custom_data == {'k': 'v'}
+
+
+def test_monitor_says_a_partial_folder_is_an_interrupted_recording(tmp_path, capsys):
+    from crimp_twin.cli import monitor
+    bag = _truncated_bag(tmp_path)
+    partial = tmp_path / 'p.partial'
+    shutil.copytree(bag, str(partial / 'p'))
+    os.unlink(str(partial / 'p' / 'metadata.yaml'))
+    for path in (partial, partial / 'p'):
+        assert monitor.main([str(path), '--out', str(tmp_path / 'out')]) == 2
+        err = capsys.readouterr().err
+        assert 'no bags in it' not in err, err
+        assert ('%s: an interrupted recording (no metadata.yaml): make it a bag with '
+                '`python -m crimp_twin recover %s`' % (path, partial)) in err, err
 
 
 # each storage at one rate in the suite; the other two cases are long (make bench runs them)

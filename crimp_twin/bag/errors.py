@@ -17,3 +17,7 @@
 
 class BagError(Exception):
     """A bag cannot be read or written as asked; the message is one line for the user."""
+
+
+class DamagedBagError(BagError):
+    """A bag's storage file is truncated or corrupt: ``recover`` may salvage what reads whole."""

@@ -46,7 +46,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, IndexType, MCAP0_MAGIC, Writer
 
-from .errors import BagError
+from .errors import BagError, DamagedBagError
 
 MIB = 1 << 20
 DEFAULT_CHUNK_MIB = 64
@@ -254,7 +254,7 @@ class Scan:
 
     def _fail(self, offset, reason):
         if not self.salvage:
-            raise BagError('%s: truncated or corrupt at byte %d: %s'
+            raise DamagedBagError('%s: truncated or corrupt at byte %d: %s'
                            % (self.path, offset, reason))
         self.skipped.append((offset, reason))
 
@@ -316,7 +316,7 @@ class Scan:
 
     def _torn(self, pos):
         if not self.salvage:
-            raise BagError('%s: truncated or corrupt: the file ends inside the record at '
+            raise DamagedBagError('%s: truncated or corrupt: the file ends inside the record at '
                            'byte %d' % (self.path, pos))
 
     def _open_chunk(self, chunk, pos):

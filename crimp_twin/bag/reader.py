@@ -27,7 +27,7 @@ import os
 import numpy as np
 
 from . import convert
-from .errors import BagError
+from .errors import BagError, DamagedBagError
 from .topics import BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
 
 # topic key -> fields read from it, each (field name, extractor)
@@ -143,26 +143,49 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
     wanted = {k: names[k] for k in required + optional if k in BY_KEY}
     if not os.path.exists(path):
         raise BagError('%s: no such bag' % path)
+    interrupted = interrupted_recording(path)
+    if interrupted:
+        raise BagError(interrupted)
+    first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
+    try:
+        try:
+            source = open_source(path, budget)
+        except BagError as exc:
+            text = str(exc)
+            text = text[len(path) + 2:] if text.startswith(path + ': ') else text
+            raise type(exc)('%s: topic %s: %s' % (path, first, text)) from None
+        except _READ_ERRORS as exc:
+            raise DamagedBagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
+                                  % (path, first, _one_line(exc))) from None
+        try:
+            return _read(source, path, wanted, required, stamps, joints or {})
+        finally:
+            source.close()
+    except DamagedBagError as exc:
+        if _storage_of(path) != 'mcap':  # (a truncated sqlite3 file does not open at all)
+            raise
+        # the way forward (issue 29): recover keeps every chunk that reads whole
+        folder = path if os.path.isdir(path) else os.path.dirname(os.path.abspath(path))
+        raise DamagedBagError('%s; `python -m crimp_twin recover %s` salvages what reads '
+                              'whole' % (exc, folder.rstrip('/'))) from None
+
+
+def interrupted_recording(path):
+    """
+    Say how to recover ``path`` if it is an interrupted recording, else return None.
+
+    ``DIR.partial`` (or the ``DIR.partial/DIR`` inside it) without a metadata.yaml is what
+    a killed or failed recording leaves: 'PATH: an interrupted recording ...: make it a bag
+    with `python -m crimp_twin recover DIR.partial`'.
+    """
+    path = os.fspath(path)
     partial = [p for p in (path.rstrip('/'), os.path.dirname(path.rstrip('/')))
                if p.endswith('.partial')]
     if partial and os.path.isdir(path) and not os.path.isfile(
             os.path.join(path, 'metadata.yaml')):
-        raise BagError('%s: an interrupted recording (no metadata.yaml): make it a bag with '
-                       '`python -m crimp_twin recover %s`' % (path, partial[0]))
-    first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
-    try:
-        source = open_source(path, budget)
-    except BagError as exc:
-        text = str(exc)
-        text = text[len(path) + 2:] if text.startswith(path + ': ') else text
-        raise BagError('%s: topic %s: %s' % (path, first, text)) from None
-    except _READ_ERRORS as exc:
-        raise BagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
-                       % (path, first, _one_line(exc))) from None
-    try:
-        return _read(source, path, wanted, required, stamps, joints or {})
-    finally:
-        source.close()
+        return ('%s: an interrupted recording (no metadata.yaml): make it a bag with '
+                '`python -m crimp_twin recover %s`' % (path, partial[0]))
+    return None
 
 
 class Connection:
@@ -331,7 +354,7 @@ def _read(reader, path, wanted, required, stamps, joints):
             for key in by_id[conn.id]:
                 raw[key].append((t_ns, data))
     except _READ_ERRORS as exc:
-        raise BagError('%s: topic %s: storage file truncated or corrupt (%s)'
+        raise DamagedBagError('%s: topic %s: storage file truncated or corrupt (%s)'
                        % (path, current or ', '.join(sorted(set(wanted.values()))),
                           _one_line(exc))) from None
     series = {}
@@ -340,9 +363,9 @@ def _read(reader, path, wanted, required, stamps, joints):
         listed = sum(c.msgcount for c in cs)
         msgs = raw[key]
         if listed and len(msgs) < listed:
-            raise BagError('%s: topic %s: only %d of the %d indexed messages are readable, '
-                           'the storage file is truncated or corrupt'
-                           % (path, name, len(msgs), listed))
+            raise DamagedBagError('%s: topic %s: only %d of the %d indexed messages are '
+                                  'readable, the storage file is truncated or corrupt'
+                                  % (path, name, len(msgs), listed))
         if not msgs:
             if key in required:
                 raise BagError('%s: topic %s: no messages' % (path, name))

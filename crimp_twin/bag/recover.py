@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Recover an interrupted or damaged recording (``DIR.partial``) into a readable bag ``DIR``.
+Recover an interrupted or damaged recording (``DIR.partial``, or a damaged bag) into a bag.
 
 What rosbag2's ``ros2 bag reindex`` does for a bag without its metadata, for the files a
 killed recorder leaves (an MCAP file without its summary and footer, possibly ending in a
@@ -42,6 +42,7 @@ from .errors import BagError
 from .writer import BagWriter, PARTIAL_SUFFIX
 
 RECOVERING_SUFFIX = '.recovering'
+RECOVERED_SUFFIX = '.recovered'  # (the default output of a damaged bag not named DIR.partial)
 _MAX_LISTED = 5  # skipped chunks named one by one in the report
 
 
@@ -94,8 +95,9 @@ class Report:
 
 
 def _inner_files(partial):
-    """Return (storage, [files]) of the storage files inside ``partial``."""
-    name = os.path.basename(partial[:-len(PARTIAL_SUFFIX)])
+    """Return (storage, [files]) of the storage files inside ``partial`` (or a bag folder)."""
+    name = os.path.basename(partial[:-len(PARTIAL_SUFFIX)] if partial.endswith(PARTIAL_SUFFIX)
+                            else partial)
     folders = [os.path.join(partial, name)]
     with contextlib.suppress(OSError):
         folders += sorted(os.path.join(partial, n) for n in os.listdir(partial)
@@ -250,9 +252,11 @@ def recover(partial, out=None):
     Parameters
     ----------
     partial : str
-        An interrupted recording's folder, ``DIR.partial``.
+        An interrupted recording's folder, ``DIR.partial``, or a damaged (truncated,
+        corrupt) bag folder ``DIR``.
     out : str, optional
-        Bag folder to create (default: ``DIR``); it must not exist.
+        Bag folder to create (default: ``DIR`` for ``DIR.partial``, else ``DIR.recovered``);
+        it must not exist.
 
     Returns
     -------
@@ -260,11 +264,9 @@ def recover(partial, out=None):
 
     """
     partial = os.fspath(partial).rstrip('/')
-    if not partial.endswith(PARTIAL_SUFFIX):
-        raise BagError('%s: expected an interrupted recording DIR%s' % (partial, PARTIAL_SUFFIX))
     if not os.path.isdir(partial):
         raise BagError('%s: no such folder' % partial)
-    out = os.fspath(out or partial[:-len(PARTIAL_SUFFIX)]).rstrip('/')
+    out = os.fspath(out or default_output(partial)).rstrip('/')
     if os.path.lexists(out):
         raise BagError('%s: exists already, not overwriting' % out)
     parent = os.path.dirname(os.path.abspath(out))
@@ -276,7 +278,8 @@ def recover(partial, out=None):
         if os.path.lexists(work):  # left by a recover that was killed: start over
             shutil.rmtree(work)
         os.mkdir(work)
-        report = _recover_into(work, os.path.basename(out), storage, files)
+        report = _recover_into(work, os.path.basename(out), storage, files,
+                               _listed_metadata(files[0]))
         os.rename(os.path.join(work, os.path.basename(out)), out)
         os.rmdir(work)
     except BaseException as exc:
@@ -292,9 +295,29 @@ def recover(partial, out=None):
     return report
 
 
-def _recover_into(work, name, storage, files):
-    report = Report(os.path.join(work, name), storage)
+def default_output(path):
+    """The bag ``recover`` writes by default: DIR for DIR.partial, else DIR.recovered."""
+    path = os.fspath(path).rstrip('/')
+    if path.endswith(PARTIAL_SUFFIX):
+        return path[:-len(PARTIAL_SUFFIX)]
+    return path + RECOVERED_SUFFIX
+
+
+def _listed_metadata(file):
+    """A _Found with the distro and custom_data of a damaged bag's metadata.yaml, if any."""
     found = _Found()
+    try:
+        info = rosbag2.read_metadata_yaml(os.path.dirname(file)) or {}
+    except BagError:  # (unreadable or hostile: the storage file's own records say it)
+        return found
+    custom = info.get('custom_data')
+    found.take(str(info.get('ros_distro') or ''), {
+        str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {})
+    return found
+
+
+def _recover_into(work, name, storage, files, found):
+    report = Report(os.path.join(work, name), storage)
     topics = {}
     reader = _mcap_messages if storage == 'mcap' else _sqlite_messages
     messages = reader(files, report, found, topics)

@@ -145,6 +145,7 @@ def is_bag(path):
 
 def expand_bags(paths):
     """Bags named, and the bags inside named folders (sorted); UsageError for the rest."""
+    from ..bag.reader import interrupted_recording
     out = []
     for path in paths:
         if not os.path.exists(path):
@@ -152,6 +153,9 @@ def expand_bags(paths):
         if is_bag(path) or not os.path.isdir(path):
             out.append(path)
             continue
+        interrupted = interrupted_recording(path)
+        if interrupted:  # (issue 29: it was 'a folder with no bags in it')
+            raise UsageError(interrupted)
         inner = sorted(os.path.join(path, n) for n in os.listdir(path)
                        if is_bag(os.path.join(path, n)))
         if not inner:

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``recover``: turn an interrupted recording ``DIR.partial`` into a readable bag ``DIR``."""
+"""``recover``: turn an interrupted recording or a damaged bag into a readable bag."""
 
 import sys
 
@@ -21,13 +21,16 @@ from .common import EXIT_OK, run_main, UsageError
 DESCRIPTION = ('Recover a recording that was killed, failed or damaged (DIR.partial, left by '
                'sim -p record_bag:=DIR): every MCAP chunk that reads whole (before and after '
                'a damaged one) or committed sqlite3 transaction is written into a new, '
-               'readable bag DIR with its metadata; what was skipped is reported.')
+               'readable bag DIR with its metadata; what was skipped is reported. A damaged '
+               'bag DIR (truncated, corrupt) is recovered into DIR.recovered.')
 
 
 def add_arguments(parser):
-    parser.add_argument('partial', metavar='DIR.partial', help='the interrupted recording')
+    parser.add_argument('partial', metavar='DIR.partial',
+                        help='the interrupted recording, or a damaged bag folder DIR')
     parser.add_argument('-o', '--output', metavar='DIR',
-                        help='bag folder to create (default: DIR.partial without .partial)')
+                        help='bag folder to create (default: DIR.partial without .partial; '
+                             'DIR.recovered for a bag DIR)')
 
 
 def body(args):
