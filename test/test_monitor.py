@@ -27,6 +27,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 
 from crimp_twin.cli import monitor as cli
 from crimp_twin.config import load_tool
@@ -153,6 +154,25 @@ def test_the_bag_and_the_in_memory_recording_give_the_same_crimp(
     assert a.verdict == b.verdict == 'pass'
     assert a.features == b.features
     assert a.cutoff_s == b.cutoff_s and a.voltage_v == b.voltage_v
+
+
+@pytest.mark.parametrize('missing, words', [
+    ('battery_voltage', 'topic /battery_voltage: no samples (the monitor replays each crimp '
+                        'at the recorded battery voltage, or at a constant one given with '
+                        '--voltage V)'),
+    ('trigger', 'topic /trigger: no samples (the monitor finds each crimp by its trigger '
+                'press)'),
+])
+def test_a_missing_series_is_named_not_a_bare_key(fleet, tool, missing, words):
+    from crimp_twin.bag.errors import BagError
+    c = next(fleet.fleet_crimps(N, rtol=RTOL, indices=[0]))
+    rec = fleet.recording(c['res'], c['tool'], c['meas'], epoch_s=fleet.EPOCH_S, path='live')
+    del rec.series[missing]  # (what the live monitor had before any voltage arrived)
+    with pytest.raises(BagError, match='^live: ' + re.escape(words) + '$'):
+        cr.crimps_of(rec, tool.fluid.atmospheric_pressure_pa)
+    if missing == 'battery_voltage':  # a constant voltage needs none
+        (crimp,) = cr.crimps_of(rec, tool.fluid.atmospheric_pressure_pa, voltage_v=18.0)
+        assert crimp.constant_voltage_v == 18.0
 
 
 @pytest.fixture(scope='session')

@@ -1181,3 +1181,35 @@ def test_a_crash_in_the_tick_thread_is_a_fault_and_the_ticking_goes_on(context):
     finally:
         node.destroy_node()
     assert node._ticker is None
+
+
+def test_lost_inputs_are_named_by_their_topic():
+    """Issue 29 item 9: the warning said 'voltage_v message(s) lost' for battery_voltage."""
+    from crimp_twin.node.inputs import InputsMixin
+
+    class Inputs(InputsMixin):
+        def __init__(self):
+            self.input_gaps = {k: realtime.SequenceGaps() for k in realtime.INPUTS}
+            self.taken, self.logged = [], []
+
+        def _on_trigger(self, msg):
+            self.taken.append(msg)
+
+        _on_retract = _on_voltage = _on_trigger
+
+        def get_logger(self):
+            return types.SimpleNamespace(
+                warning=lambda text, **kw: self.logged.append(text))
+
+        def resolve_topic_name(self, topic):
+            return '/tool/' + topic
+
+    inputs = Inputs()
+    take = inputs._counting(inputs._on_voltage, 'battery_voltage')
+    for seq in (1, 5):
+        take(Float64(data=18.0), {'publisher_gid': {'data': b'p'},
+                                  'publication_sequence_number': seq})
+    assert len(inputs.taken) == 2 and inputs.input_gaps[realtime.VOLTAGE].lost == 3
+    assert inputs.logged == ['3 message(s) on /tool/battery_voltage lost before this one '
+                             '(3 in total): the input queue overflowed or the network '
+                             'dropped them']

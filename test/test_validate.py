@@ -198,6 +198,22 @@ def test_truncated_file(capsys, tmp_path, tool, short_run, storage):
     assert_one_line(err, path, '/trigger', 'truncated or corrupt')
 
 
+@pytest.mark.parametrize('sql, words', [
+    ('ALTER TABLE messages RENAME TO old_messages',
+     "not a rosbag2 sqlite3 file: it has no table 'messages' (its tables: "),
+    ('ALTER TABLE topics RENAME COLUMN type TO msgtype',
+     "not a rosbag2 sqlite3 file: its table 'topics' has no column 'type' (its columns: "),
+])
+def test_a_renamed_sqlite3_table_is_named(capsys, tmp_path, tool, short_run, sql, words):
+    import sqlite3
+    path = write_result_bag(short_run, tool, str(tmp_path / 'b'), storage='sqlite3')
+    with sqlite3.connect(os.path.join(path, 'b.db3')) as db:
+        db.execute(sql)
+    rc, _, err = run(capsys, path)
+    assert rc == 2
+    assert_one_line(err, path, '/trigger', words)
+
+
 def test_garbage_file(capsys, tmp_path):
     path = tmp_path / 'junk'
     shutil.copytree(os.path.join(DATA, 'twin_jazzy'), path)

@@ -21,6 +21,7 @@ present with the expected types and have messages, every message decodes, the nu
 matches the bag's index (a truncated storage file reads short), stamps never go backwards.
 """
 
+import contextlib
 import dataclasses
 import os
 
@@ -274,6 +275,9 @@ class Sqlite3Source:
             raise BagError('%s: a compressed sqlite3 bag (compression_mode %s) is not read: '
                            'decompress it first (ros2 bag convert)'
                            % (path, info.get('compression_mode')))
+        for db in ([path] if os.path.isfile(path) else sorted(
+                os.path.join(path, n) for n in os.listdir(path) if n.endswith('.db3'))):
+            check_sqlite_tables(db)
         self.reader = Reader(path)
         self.reader.open()
         self.connections = [Connection(c.id, c.topic, c.msgtype, c.msgcount)
@@ -291,6 +295,33 @@ class Sqlite3Source:
     def close(self):
         if self.reader.is_open:
             self.reader.close()
+
+
+# the tables and columns of rosbag2's sqlite3 schema that a reader needs (every version)
+SQLITE_TABLES = {'topics': ('id', 'name', 'type', 'serialization_format'),
+                 'messages': ('id', 'topic_id', 'timestamp', 'data')}
+
+
+def check_sqlite_tables(db):
+    """BagError naming the table or column of rosbag2's schema that an sqlite3 file lacks."""
+    import sqlite3
+    try:
+        with contextlib.closing(sqlite3.connect('file:%s?mode=ro' % db, uri=True)) as con:
+            tables = {r[0] for r in con.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            for table, needed in SQLITE_TABLES.items():
+                if table not in tables:
+                    raise BagError('%s: not a rosbag2 sqlite3 file: it has no table %r (its '
+                                   'tables: %s)' % (db, table, ', '.join(sorted(tables))
+                                                    or 'none'))
+                cols = [r[1] for r in con.execute('PRAGMA table_info(%s)' % table)]
+                missing = [c for c in needed if c not in cols]
+                if missing:
+                    raise BagError('%s: not a rosbag2 sqlite3 file: its table %r has no column '
+                                   '%r (its columns: %s)' % (db, table, missing[0],
+                                                             ', '.join(cols)))
+    except sqlite3.Error as exc:
+        raise DamagedBagError('%s: sqlite3 file truncated or corrupt (%s)' % (db, exc)) from None
 
 
 def open_source(path, budget=None):

@@ -39,6 +39,7 @@ import sqlite3
 
 from . import convert, rosbag2
 from .errors import BagError
+from .reader import check_sqlite_tables
 from .writer import BagWriter, PARTIAL_SUFFIX
 
 RECOVERING_SUFFIX = '.recovering'
@@ -186,6 +187,7 @@ def _mcap_messages(files, report, found, topics):
 def _sqlite_messages(files, report, found, topics):
     """Yield (topic key, timestamp ns, bytes) of every committed message."""
     for path in files:
+        check_sqlite_tables(path)  # (names a renamed table or column)
         # read-only: rolls back (ignores) the transaction a killed writer left open
         try:
             db = sqlite3.connect('file:%s?mode=ro' % path, uri=True)

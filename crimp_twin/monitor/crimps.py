@@ -303,9 +303,19 @@ def _finite(series, column):
     return series.t_ns[ok], v[ok]
 
 
+def _needed(rec, key, why):
+    """The Series ``key`` of ``rec``; a BagError naming its topic and ``why`` without it."""
+    if key not in rec.series:  # (it was a bare KeyError: "not judged: 'battery_voltage'")
+        from ..bag.errors import BagError
+        from ..bag.topics import BY_KEY
+        raise BagError('%s: topic %s: no samples (%s)' % (rec.path, BY_KEY[key].name, why))
+    return rec.series[key]
+
+
 def presses(rec):
     """Return the rising edges of the recorded trigger [ns] (a pressed first sample counts)."""
-    t, v = _finite(rec.series['trigger'], 'value')
+    t, v = _finite(_needed(rec, 'trigger', 'the monitor finds each crimp by its trigger '
+                                           'press'), 'value')
     on = v > 0.5
     edges = np.flatnonzero(on & ~np.concatenate([[False], on[:-1]]))
     return [int(t[i]) for i in edges]
@@ -331,6 +341,9 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
     if not edges:
         trig = rec.series['trigger']
         raise BagError('%s: topic %s: the trigger is never pressed' % (rec.path, trig.topic))
+    voltage = None if voltage_v is not None else _needed(
+        rec, 'battery_voltage', 'the monitor replays each crimp at the recorded battery '
+        'voltage, or at a constant one given with --voltage V')
     out = []
     for k, edge in enumerate(edges):
         lo = edge - int(lead_s * 1e9)
@@ -347,8 +360,7 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
             continue   # a press with no pressure samples: nothing to judge
         out.append(Crimp(
             press_ns=edge, source=rec.path, trigger=(tt, tv > 0.5), pressure=pressure,
-            voltage=(cut(rec.series['battery_voltage'], 'value')
-                     if voltage_v is None else None),
+            voltage=cut(voltage, 'value') if voltage is not None else None,
             constant_voltage_v=voltage_v,
             ram=cut(rec.series['ram'], 'position') if 'ram' in rec.series else None,
             current=(cut(rec.series['motor_current'], 'value')

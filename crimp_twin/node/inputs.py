@@ -35,7 +35,7 @@ class InputsMixin:
                                           (Bool, 'retract', self._on_retract),
                                           (Float64, 'battery_voltage', self._on_voltage)):
             if self.count_lost_inputs:
-                callback = self._counting(callback)
+                callback = self._counting(callback, topic)
             self._entities.append(self.create_subscription(
                 msg_type, topic, self._locked(callback), COMMAND_QOS))
 
@@ -44,8 +44,8 @@ class InputsMixin:
             return self.stepper.t  # held: applies from the first sample after activation
         return self.model_clock.model_time(self._clock_now_ns())
 
-    def _counting(self, callback):
-        """Wrap an input callback to count the messages lost before each one."""
+    def _counting(self, callback, topic):
+        """Wrap an input callback to count the messages lost before each one on ``topic``."""
         kind = {self._on_trigger: realtime.TRIGGER, self._on_retract: realtime.RETRACT,
                 self._on_voltage: realtime.VOLTAGE}[callback]
         gaps = self.input_gaps[kind]
@@ -57,10 +57,11 @@ class InputsMixin:
                 lost = gaps.see(bytes(gid.get('data', b'')), seq)
                 if lost:
                     self._warn_until = time.monotonic() + WARN_HOLD_S
+                    # (named by its topic: the kind, 'voltage_v', is no name a user sees)
                     self.get_logger().warning(
-                        '%d %s message(s) lost before this one (%d in total): the input '
-                        'queue overflowed or the network dropped them' % (lost, kind,
-                                                                          gaps.lost),
+                        '%d message(s) on %s lost before this one (%d in total): the input '
+                        'queue overflowed or the network dropped them'
+                        % (lost, self.resolve_topic_name(topic), gaps.lost),
                         throttle_duration_sec=WARN_THROTTLE_S)
             callback(msg)
 
