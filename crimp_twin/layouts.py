@@ -38,18 +38,45 @@ PLOTJUGGLER = 'plotjuggler.xml'
 URDF = 'crimp_twin.urdf'
 # PlotJuggler's ROS 2 streamer (plotjuggler-ros-plugins: DataStreamROS2::name())
 PLOTJUGGLER_STREAMER = 'ROS2 Topic Subscriber'
+# the node's topics the layouts show (relative names)
+_NAMES = PRESSURES + ('ram', 'motor', 'joint_states', 'motor_current_stamped',
+                      'energy_stamped', 'battery', 'tool_state', 'robot_description')
 # Foxglove's script output topics start here (they are not the node's)
 FOXGLOVE_SCRIPT_PREFIX = '/studio_script/'
 
 
+# rmw's limits (rmw/validate_namespace.h, validate_full_topic_name.h): a topic name has at
+# most RMW_TOPIC_MAX_NAME_LENGTH characters, a namespace two fewer
+TOPIC_MAX_LENGTH = 247
+NAMESPACE_MAX_LENGTH = TOPIC_MAX_LENGTH - 2
+_ASCII_WORD = frozenset('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_')
+
+
 def namespace_prefix(namespace):
-    """Return '/t1' for 't1', '/t1' or '/t1/'; '' for the root namespace."""
+    """
+    Return '/t1' for 't1', '/t1' or '/t1/'; '' for the root namespace.
+
+    rcl's rules (rmw_validate_namespace): parts of ASCII letters, digits and _, none empty or
+    starting with a digit, at most NAMESPACE_MAX_LENGTH characters in all, and every topic of
+    the layouts at most TOPIC_MAX_LENGTH; ValueError saying which rule ``namespace`` breaks.
+    """
     ns = (namespace or '').strip('/')
-    if ns and not all(part and (part[0].isalpha() or part[0] == '_')
-                      and all(c.isalnum() or c == '_' for c in part)
-                      for part in ns.split('/')):
-        raise ValueError('namespace %r: each part must be letters, digits and _, not '
-                         'starting with a digit' % namespace)
+    shown = namespace if len(namespace or '') <= 60 else namespace[:40] + '...'
+    for part in ns.split('/') if ns else ():
+        if not part:
+            raise ValueError('namespace %r: an empty part (a repeated /)' % shown)
+        if not set(part) <= _ASCII_WORD:
+            raise ValueError('namespace %r: %r is not an ASCII letter, digit or _ (ROS names '
+                             'allow no others)' % (shown, next(c for c in part
+                                                               if c not in _ASCII_WORD)))
+        if part[0].isdigit():
+            raise ValueError('namespace %r: the part %r starts with a digit' % (shown, part))
+    longest = max(len(name) for name in _NAMES)
+    if len(ns) + 1 > NAMESPACE_MAX_LENGTH or len(ns) + 2 + longest > TOPIC_MAX_LENGTH:
+        raise ValueError('namespace %r: %d characters, over the %d that leave its topics '
+                         '(/%s, %d characters) within ROS\'s %d' % (
+                             shown, len(ns) + 1, TOPIC_MAX_LENGTH - 1 - longest,
+                             max(_NAMES, key=len), longest + 1, TOPIC_MAX_LENGTH))
     return '/' + ns if ns else ''
 
 
@@ -62,9 +89,7 @@ def frame_for(namespace, frame_id=None):
 def topics(namespace):
     """Return {key: full topic name} of what the layouts show."""
     ns = namespace_prefix(namespace)
-    names = PRESSURES + ('ram', 'motor', 'joint_states', 'motor_current_stamped',
-                         'energy_stamped', 'battery', 'tool_state', 'robot_description')
-    found = {name: '%s/%s' % (ns, name) for name in names}
+    found = {name: '%s/%s' % (ns, name) for name in _NAMES}
     found['diagnostics'] = '/diagnostics'
     return found
 

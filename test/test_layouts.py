@@ -162,3 +162,51 @@ def test_urdf_limits_cover_what_the_node_publishes_and_every_link_has_an_inertia
     assert max(map(abs, seen['motor_torque_nm'])) <= motor['effort']
     # the free advance is the one that reaches the issue's 0.42 m/s region
     assert max(map(abs, seen['ram_velocity_m_s'])) > 0.05
+
+
+# issue 29 item 10: what ROS refuses, the layouts refuse (rclpy's own rules, the reference)
+NAMESPACES = ['t1', '/t1/', 'a/b_c/_d9', 'a__b', 'ñ/日本', '9bad', 'a//b', 'a-b', 'a.b',
+              'x' * 224, 'x' * 225, 'x' * 100000, 'a/' + 'b' * 222, 'a/' + 'b' * 223]
+
+
+def test_a_namespace_is_what_rclpy_accepts_for_every_topic_of_the_layouts():
+    from rclpy.exceptions import InvalidNamespaceException, InvalidTopicNameException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+    from rclpy.validate_namespace import validate_namespace
+    accepted = []
+    for ns in NAMESPACES:
+        absolute = '/' + ns.strip('/')
+        try:
+            validate_namespace(absolute)
+            for name in layouts.topics('').values():
+                validate_full_topic_name(absolute + name)
+            ros = True
+        except (InvalidNamespaceException, InvalidTopicNameException):
+            ros = False
+        try:
+            ours = layouts.namespace_prefix(ns) == absolute
+        except ValueError as exc:
+            ours = False
+            assert len(str(exc)) < 300 and '\n' not in str(exc)
+        assert ours == ros, ns[:60]
+        accepted.append(ros)
+    assert accepted == [True] * 4 + [False] * 5 + [True, False, False, True, False]
+
+
+def test_layout_out_creates_the_folder_and_refuses_a_bad_namespace_in_one_line(
+        tmp_path, capsys):
+    from crimp_twin.cli import layout
+    out = tmp_path / 'new' / 'views'
+    assert layout.main(['--namespace', 't1', '--out', str(out)]) == 0
+    assert sorted(os.listdir(str(out))) == sorted([layouts.FOXGLOVE, layouts.PLOTJUGGLER,
+                                                   layouts.URDF])
+    capsys.readouterr()
+    for ns, words in (('ñ/日本', "'ñ' is not an ASCII letter, digit or _"),
+                      ('x' * 100000, '100001 characters, over the 225')):
+        assert layout.main(['--namespace', ns, '--out', str(tmp_path / 'no')]) == 2
+        err = capsys.readouterr().err
+        assert err.count('\n') == 1 and words in err and len(err) < 300, err[:300]
+        assert not os.path.exists(str(tmp_path / 'no'))
+    (tmp_path / 'file').write_text('x')
+    assert layout.main(['--out', str(tmp_path / 'file')]) == 2
+    assert 'exists and is not a folder' in capsys.readouterr().err

@@ -62,6 +62,13 @@ def test_what_was_flushed_is_recovered_and_nothing_else(tmp_path, storage):
         os.rename(str(killed / 'killed' / name),
                   str(killed / 'killed' / name.replace('run', 'killed')))
     rec.close()
+    # what a kill leaves beside the recording: the note written at open (docs/node.md)
+    with open(str(killed / 'INCOMPLETE.txt'), encoding='utf-8') as fh:
+        assert 'and not (yet) closed' in fh.read()
+    with open(os.path.join(REPO, 'docs', 'node.md'), encoding='utf-8') as fh:
+        doc = ' '.join(fh.read().split())
+    assert ('A `kill -9` leaves `DIR.partial/DIR` too, with the note as the recorder wrote it '
+            'at open ("recording started at ... and not (yet) closed")') in doc
     report = recover(str(tmp_path / 'killed.partial'))
     out, last_ns = report.out, report.last_ns
     assert out == str(tmp_path / 'killed')

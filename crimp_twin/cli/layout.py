@@ -31,7 +31,7 @@ def add_arguments(parser):
                         help="the node's frame_id parameter, if set (default: the namespace "
                              'without slashes, crimp_twin in the root namespace)')
     parser.add_argument('--out', required=True, metavar='DIR',
-                        help='an existing folder for the three files')
+                        help='the folder for the three files (created if it does not exist)')
     parser.add_argument('--params', metavar='FILE',
                         help='tool parameter file (default: the packaged M18 file): joint '
                              'limits, inertials and the atmospheric pressure come from it')
@@ -39,12 +39,16 @@ def add_arguments(parser):
 
 def body(args):
     from .. import layouts
-    if not os.path.isdir(args.out):
-        raise UsageError('--out %s: not an existing folder' % args.out)
+    if os.path.lexists(args.out) and not os.path.isdir(args.out):
+        raise UsageError('--out %s: exists and is not a folder' % args.out)
     try:
         files = layouts.render(load_tool_args(args), args.namespace, args.frame_id)
     except ValueError as exc:
         raise UsageError('--namespace: %s' % exc) from None
+    try:  # (after the namespace is checked: a refused one leaves no folder behind)
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
+        raise UsageError('--out %s: cannot create (%s)' % (args.out, exc.strerror)) from None
     for path in layouts.write(args.out, files, atomic_write):
         print('wrote %s' % path)
     return EXIT_OK
