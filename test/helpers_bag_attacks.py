@@ -49,6 +49,26 @@ def good_bag(path, *, chunks=5, per_chunk=50, storage='mcap'):
     return str(path)
 
 
+def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap'):
+    """
+    A bag of ``n`` tiny Float64 messages on ``key`` over 10 s, beside a trigger press.
+
+    What a flooding publisher leaves (issue 29 item 5: 10**6 of them).  ``out_of_order``:
+    the last message goes back in time (a bag refused for it, at its end).
+    """
+    from crimp_twin.bag.writer import BagRecorder
+    import struct
+    rec = BagRecorder(str(path), storage=storage, flush_period_s=3600.0)
+    step = 10.0 / n
+    with rec:
+        rec.write_inputs(0.0, trigger=True, voltage_v=18.0)
+        head = b'\x00\x01\x00\x00'  # (CDR little endian)
+        for i in range(n):
+            t = step * i if not (out_of_order and i == n - 1) else 0.5 * step * i
+            rec.write_serialized(key, t, head + struct.pack('<d', 1.0 + (i % 7)))
+    return str(path)
+
+
 def mcap_file(bag):
     return os.path.join(bag, os.path.basename(bag) + '.mcap')
 

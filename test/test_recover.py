@@ -241,12 +241,8 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
     # (over the span the test saw: the bag starts before discovery lets the test listen)
     seen_span = [t for t in ram if min(published) <= t <= max(published)]
     assert len(seen_span) < len(published) * 1.1
-    # and the offline model reads it: the crimp (11.3 s) cut off before the kill at 13 s
-    names = {k: '/killed_%s/%s' % (storage, k)
-             for k in ('trigger', 'battery_voltage', 'ram', 'cylinder_pressure',
-                       'pressure_sensor', 'pump_pressure', 'motor_current', 'energy',
-                       'tool_state')}
+    # and the offline model reads it: the crimp (11.3 s) cut off before the kill at 13 s,
+    # under the namespace the bag names (issue 29: it took nine --map flags)
     argv = [bag, '--quiet', '--out', str(tmp_path / 'report')]
-    argv += ['--map=%s=%s' % kv for kv in names.items()]
     assert validate.main(argv) in (0, 1), capsys.readouterr()
     assert os.path.isfile(str(tmp_path / 'report' / 'validate.json'))

@@ -214,6 +214,34 @@ def test_a_renamed_sqlite3_table_is_named(capsys, tmp_path, tool, short_run, sql
     assert_one_line(err, path, '/trigger', words)
 
 
+def test_a_namespaced_recording_needs_no_map(capsys, tmp_path, tool, short_run):
+    """Issue 29 item 16: the bag names its node; nine --map flags were needed."""
+    from crimp_twin.bag import reader
+    from crimp_twin.bag.topics import TOPICS
+    names = {t.key: '/line_2/t1' + t.name for t in TOPICS if t.role != 'optional'}
+    path = write_result_bag(short_run, tool, str(tmp_path / 'ns'), names=names, metadata={
+        'source': 'crimp_twin sim node /line_2/t1/crimp_twin'})
+    assert reader.recorded_namespace(path) == '/line_2/t1'
+    rc, _, err = run(capsys, path, '--quiet', '--out', tmp_path / 'v')
+    assert rc in (0, 1), err
+    report = json.load(open(str(tmp_path / 'v' / 'validate.json'), encoding='utf-8'))
+    assert {s['name'] for s in report['signals']} >= {'ram_position', 'cylinder_pressure'}
+    # a bag that does not name its node: --namespace offline
+    bare = write_result_bag(short_run, tool, str(tmp_path / 'bare'), names=names)
+    assert reader.recorded_namespace(bare) == ''
+    rc, _, err = run(capsys, bare, '--quiet', '--out', tmp_path / 'w')
+    assert rc == 2
+    assert_one_line(err, bare, '/trigger', 'not in the bag')
+    rc, _, err = run(capsys, bare, '--quiet', '--out', tmp_path / 'w', '--namespace',
+                     'line_2/t1')
+    assert rc in (0, 1), err
+    # and --map still overrides one topic
+    rc, _, err = run(capsys, path, '--quiet', '--out', tmp_path / 'x',
+                     '--map', 'trigger=/elsewhere/trigger')
+    assert rc == 2
+    assert_one_line(err, path, '/elsewhere/trigger', 'not in the bag')
+
+
 def test_garbage_file(capsys, tmp_path):
     path = tmp_path / 'junk'
     shutil.copytree(os.path.join(DATA, 'twin_jazzy'), path)

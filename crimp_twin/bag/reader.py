@@ -24,6 +24,7 @@ matches the bag's index (a truncated storage file reads short), stamps never go 
 import contextlib
 import dataclasses
 import os
+import re
 
 import numpy as np
 
@@ -91,6 +92,31 @@ class Recording:
 def default_names():
     """Topic key -> the node's bag topic name."""
     return {k: t.name for k, t in BY_KEY.items() if t.role != 'optional'}
+
+
+# what the node's recorder writes as custom_data 'source' (node.recording)
+_SOURCE = re.compile(r'^crimp_twin sim node (/\S*?)/[^/\s]+$')
+
+
+def recorded_namespace(path):
+    """
+    Return the namespace of the sim node that recorded the bag ``path`` ('' for the root).
+
+    From the ``source`` its recorder writes into custom_data ('crimp_twin sim node
+    /t1/crimp_twin': '/t1'), read from metadata.yaml; '' when the bag does not say (or its
+    metadata.yaml does not read: ``read_bag`` then says why).
+    """
+    folder = os.fspath(path)
+    if not os.path.isdir(folder):
+        return ''
+    from . import rosbag2
+    try:
+        info = rosbag2.read_metadata_yaml(folder) or {}
+    except BagError:
+        return ''
+    custom = info.get('custom_data')
+    found = _SOURCE.match(str(custom.get('source', ''))) if isinstance(custom, dict) else None
+    return found.group(1) if found else ''
 
 
 def _storage_of(path):

@@ -544,7 +544,7 @@ def result_outputs(result, i):
 
 def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
                      distro=None, epoch_offset_s=0.0, metadata=None,
-                     topics=None, compress=False):
+                     topics=None, compress=False, names=None):
     """
     Write a whole SimResult as a bag of the node's topics; return the bag path.
 
@@ -570,6 +570,8 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
         Topic keys (default: all).
     compress : bool
         zstd chunk compression (MCAP only).
+    names : dict, optional
+        Topic key -> bag topic name (default: the node's names in the root namespace).
 
     Returns
     -------
@@ -581,7 +583,7 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
     rec = BagRecorder(path, storage=storage, distro=distro,
                       atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
                       epoch_offset_s=epoch_offset_s, metadata=meta, topics=topics,
-                      compress=compress, battery=tool.battery)
+                      compress=compress, battery=tool.battery, names=names)
     last = (None, None, None)
     selected = np.zeros(result.t.size, dtype=bool)
     selected[result_rows(result, tool, rate_hz)] = True

@@ -62,8 +62,6 @@ def add_arguments(parser):
     parser.add_argument('--live-timeout', type=positive_float, default=10.0, metavar='S',
                         help='--live: how long to wait for the node and each of its answers '
                              '(default: %(default)s s)')
-    parser.add_argument('--namespace', default='/', metavar='NS',
-                        help="--live: the sim node's namespace (default: %(default)s)")
     parser.add_argument('--node', default='crimp_twin', metavar='NAME',
                         help="--live: the sim node's name (default: %(default)s)")
     parser.add_argument('--quiet', action='store_true', help='no report on stdout')
@@ -84,6 +82,11 @@ def add_mapping_arguments(parser):
                         metavar='KEY=UNIT',
                         help='unit of a recorded topic: pressures %s (default pa, absolute); '
                              'ram m or mm (position and velocity)' % ', '.join(PRESSURE_UNITS))
+    parser.add_argument('--namespace', default=None, metavar='NS',
+                        help="the namespace of the sim node that recorded the bags: its "
+                             "topics, e.g. /t1/trigger, are read (default: the one the bag's "
+                             'metadata names, else the root); --map overrides a topic; with '
+                             "validate --live, the running sim node's namespace (default /)")
     parser.add_argument('--map-file', metavar='YAML',
                         help='topics:, joints: and units: mappings (KEY: value) in one file; '
                              '--map, --joint and --unit override it')
@@ -288,7 +291,7 @@ def compare_live(rec, tool, args, *, limits, lead_s):
     rclpy.init(context=context, args=['validate'])
     try:
         run = live.run_live(schedule_events(sched), end_s=(pl.out_end_ns - pl.t0_ns) * 1e-9,
-                            context=context, namespace=args.namespace, node_name=args.node,
+                            context=context, namespace=args.namespace or '/', node_name=args.node,
                             timeout_s=args.live_timeout, signals=[s.name for s in pl.present])
     except live.LiveError as exc:
         raise UsageError('--live: %s' % exc) from None
@@ -337,7 +340,12 @@ def open_recording(path, args, maps, atmospheric_pa):
     mapped, joints, units = maps
     required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
     required += [k for k in mapped if k not in required]
-    rec = reader.read_bag(path, mapped, required=required, stamps=args.stamps,
+    # the node's topics under its namespace: given, or the one the bag names (issue 29:
+    # a namespaced recording needed nine --map flags)
+    ns = args.namespace if args.namespace is not None else reader.recorded_namespace(path)
+    ns = '/' + ns.strip('/') if ns.strip('/') else ''
+    names = {k: ns + name for k, name in reader.default_names().items()}
+    rec = reader.read_bag(path, dict(names, **mapped), required=required, stamps=args.stamps,
                           joints=joints)
     to_si(rec, units, atmospheric_pa)
     factor = rec.custom_data.get('real_time_factor', '1')
