@@ -34,6 +34,7 @@ from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
 import helpers_bag_attacks as attacks
+import numpy as np
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -274,3 +275,82 @@ def test_recover_takes_a_hostile_metadata_record_as_absent(small, tmp_path):
     assert recover_mod._meta_of('custom_data:\n' + attacks.alias_bomb(3, 3)) == ('', {})
     assert recover_mod._meta_of('ros_distro: jazzy\ncustom_data: {k: v}\n') == (
         'jazzy', {'k': 'v'})
+
+
+# issue 29 item 5: a million tiny messages (validate 8.8 s / 374 MB before); here a tenth
+# of it, memory counted with tracemalloc (not timed); the full size is the slow test below
+TINY = 100000
+
+
+@pytest.fixture(scope='module')
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp('tiny')
+    return attacks.tiny_bag(root / 'tiny', TINY)
+
+
+def test_a_flood_of_tiny_messages_is_read_in_a_few_bytes_each(tiny):
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        rec = reader.read_bag(tiny, required=['trigger'])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    got = rec.series['motor_current']
+    assert got.size == TINY
+    assert got.columns['value'][:8].tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 1.0]
+    # the messages as read (12 bytes, their log time and end: 28 bytes each) and the
+    # decoded columns (16 bytes each) with a chunk in flight; a list of the messages as
+    # objects took over 150 bytes each
+    assert peak < 90 * TINY + (8 << 20), peak / TINY
+
+
+def test_the_numpy_decoding_of_float64_and_bool_is_rosbags_own(tmp_path):
+    from crimp_twin.bag import convert
+    from crimp_twin.bag.topics import BOOL, FLOAT64
+    store = convert.typestore(convert.DEFAULT_DISTRO)
+    values = [0.0, -1.5, 1e300, float('inf'), float('nan'), 5e-324]
+    cases = {FLOAT64: values, BOOL: [True, False, True]}
+    for msgtype, items in cases.items():
+        msgs = reader.Messages()
+        for i, v in enumerate(items):
+            msg = store.types[msgtype](data=v)
+            msgs.add(i, store.serialize_cdr(msg, msgtype))
+        fast = reader._fixed_values(msgtype, msgs)
+        slow = [float(store.deserialize_cdr(msgs.message(i), msgtype).data)
+                for i in range(len(msgs))]
+        np.testing.assert_array_equal(fast, slow)
+    # another size or a big-endian message: decoded one by one by rosbags
+    msgs = reader.Messages()
+    msgs.add(0, b'\x00\x00\x00\x00' + b'\x3f\xf0' + bytes(6))  # big endian 1.0
+    assert reader._fixed_values(FLOAT64, msgs) is None
+    series = reader._decode('b', '/x', 'energy', FLOAT64, msgs, store, 'log')
+    assert series.columns['value'].tolist() == [1.0]
+
+
+def test_a_plotted_line_keeps_its_envelope_and_gaps():
+    from crimp_twin.bag.report import envelope
+    t = np.arange(10 ** 6) * 1e-5
+    y = np.sin(t * 7.0)
+    y[123456] = 5.0       # a spike
+    y[500000:500010] = np.nan  # a gap
+    tt, yy = envelope(t, y, buckets=1000)
+    assert tt.size < 5000 and np.all(np.diff(tt) > 0)
+    assert np.nanmax(yy) == 5.0 and np.nanmin(yy) == np.nanmin(y)
+    assert np.isnan(yy).any() and tt[0] == t[0] and tt[-1] == t[-1]
+    short = np.arange(10.0)
+    assert envelope(short, short)[0] is short or envelope(short, short)[0].size == 10
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('verb', [
+    # reading is 72 MB at its peak now (193 before), but validate's comparison of a million
+    # samples still takes it to 326 MB on a 220 MB baseline: not yet within the budget
+    pytest.param('validate', marks=pytest.mark.xfail(
+        strict=True, reason='the comparison of 10**6 samples: 326 MB (issue 29 item 5)')),
+    'monitor'])
+def test_a_million_tiny_messages_within_300_mb(tmp_path, verb):
+    bag = attacks.tiny_bag(tmp_path / 'million', 10 ** 6)
+    rc, err, rss = child_rss_mb([verb, bag, '--quiet', '--out', str(tmp_path / 'out')])
+    assert rc in (0, 1, 2) and 'Traceback' not in err, err
+    assert rss < RSS_LIMIT_MB, rss

@@ -214,19 +214,35 @@ def _capped(read, declared):
     return b''.join(parts)
 
 
+_FRAMING = struct.Struct('<BQ')
+_MESSAGE_HEAD = struct.Struct('<HIQQ')  # channel id, sequence, log time, publish time
+
+
 def _chunk_records(data):
     """Return the schema, channel and message records of an inflated chunk (Damage: bad)."""
     out = []
     n, pos = len(data), 0
+    framing, head = _FRAMING.unpack_from, _MESSAGE_HEAD.unpack_from
     while pos < n:
         if n - pos < 9:
             raise Damage('torn record at the end of the chunk')
-        op, length = _framing(data[pos:pos + 9])
+        op, length = framing(data, pos)
         if length > n - pos - 9:
             raise Damage('a record inside declares length %d, past the chunk end' % length)
-        rec = _parse(op, data[pos + 9:pos + 9 + length])
-        if rec is not None:
-            out.append(rec)
+        if op == Opcode.MESSAGE:
+            # the bulk of a chunk: its fixed fields read in place, as Message.read reads
+            # them (a million tiny messages took 20 s through the library's stream)
+            if length < _MESSAGE_HEAD.size:
+                raise Damage('message record of %d bytes, under the %d its fields take'
+                             % (length, _MESSAGE_HEAD.size))
+            cid, seq, log_time, publish_time = head(data, pos + 9)
+            out.append(Message(channel_id=cid, sequence=seq, log_time=log_time,
+                               publish_time=publish_time,
+                               data=data[pos + 9 + _MESSAGE_HEAD.size:pos + 9 + length]))
+        else:
+            rec = _parse(op, data[pos + 9:pos + 9 + length])
+            if rec is not None:
+                out.append(rec)
         pos += 9 + length
     return out
 

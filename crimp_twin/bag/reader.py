@@ -21,6 +21,7 @@ present with the expected types and have messages, every message decodes, the nu
 matches the bag's index (a truncated storage file reads short), stamps never go backwards.
 """
 
+import array
 import contextlib
 import dataclasses
 import os
@@ -176,7 +177,7 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
     first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
     try:
         try:
-            source = open_source(path, budget)
+            source = open_source(path, budget, set(wanted.values()))
         except BagError as exc:
             text = str(exc)
             text = text[len(path) + 2:] if text.startswith(path + ': ') else text
@@ -215,6 +216,44 @@ def interrupted_recording(path):
     return None
 
 
+class Messages:
+    """
+    The messages of one topic as they were read: log times [ns] and the CDR bytes end to end.
+
+    Compact (8 + 8 bytes and the message per message; a Python object per message cost ten
+    times that): ``times`` and ``ends`` are int64 arrays, message i is
+    ``data[ends[i - 1]:ends[i]]``.
+    """
+
+    def __init__(self):
+        self.times = array.array('q')
+        self.ends = array.array('q')
+        self.data = bytearray()
+
+    def __len__(self):
+        return len(self.times)
+
+    def add(self, t_ns, data):
+        self.times.append(t_ns)
+        self.data += data
+        self.ends.append(len(self.data))
+
+    def extend(self, other):
+        for i, t_ns in enumerate(other.times):
+            self.add(t_ns, other.message(i))
+
+    def message(self, i):
+        return bytes(self.data[self.ends[i - 1] if i else 0:self.ends[i]])
+
+    def sorted(self):
+        """The same messages in log time order (stable)."""
+        order = np.argsort(np.frombuffer(self.times, dtype=np.int64), kind='stable')
+        out = Messages()
+        for i in order:
+            out.add(self.times[i], self.message(i))
+        return out
+
+
 class Connection:
     """A topic of a bag: id, name, type and the message count its index lists (or 0)."""
 
@@ -226,11 +265,17 @@ class Connection:
 
 
 class McapSource:
-    """The messages of an MCAP bag, read with ``mcapio.Scan`` under a decompression budget."""
+    """
+    The messages of an MCAP bag, read with ``mcapio.Scan`` under a decompression budget.
+
+    One pass over the files; the messages of ``topics`` (names; None: all) are kept per
+    channel as a Messages (log times, CDR bytes end to end), the others only counted (a
+    million tiny messages: about 30 MB, where a list of them took 400).
+    """
 
     storage = 'mcap'
 
-    def __init__(self, files, info, budget=None):
+    def __init__(self, files, info, budget=None, topics=None):
         from . import mcapio
         budget = budget or mcapio.Budget()
         counts = {}
@@ -242,6 +287,7 @@ class McapSource:
             custom = dict(info.get('custom_data') or {})
         self.connections, self.raw = [], {}
         by_key = {}
+        count = 0
 
         def connection(ch):
             key = (ch.topic, schemas.get(ch.schema_id, ''))
@@ -249,7 +295,7 @@ class McapSource:
                 by_key[key] = Connection(len(by_key) + 1, key[0], key[1],
                                          counts.get(key[0], 0))
                 self.connections.append(by_key[key])
-                self.raw[by_key[key].id] = []
+                self.raw[by_key[key].id] = Messages()
             return by_key[key]
         for path in files:
             schemas, channels = {}, {}
@@ -263,21 +309,23 @@ class McapSource:
                     if ch is None:
                         raise BagError('%s: a message on channel %d, which no channel record '
                                        'declares' % (path, rec.channel_id))
-                    self.raw[connection(ch).id].append((rec.log_time, rec.data))
+                    count += 1
+                    if topics is None or ch.topic in topics:
+                        self.raw[connection(ch).id].add(rec.log_time, rec.data)
                 elif isinstance(rec, mcapio.Metadata) and rec.name == 'rosbag2' and not info:
                     custom.update(_custom_of_record(rec))
             for ch in channels.values():  # topics without messages are topics too
                 connection(ch)
-        self.message_count = sum(len(v) for v in self.raw.values())
+        self.message_count = count
         self.custom_data = {str(k): str(v) for k, v in custom.items()}
 
     def close(self):
         self.raw = {}
 
-    def messages(self, connections):
+    def columns(self, connections):
+        """Yield (connection, Messages) of each connection."""
         for c in connections:
-            for t_ns, data in self.raw[c.id]:
-                yield c, t_ns, data
+            yield c, self.raw[c.id]
 
 
 def _custom_of_record(rec):
@@ -312,11 +360,14 @@ class Sqlite3Source:
         self.custom_data = dict((info or {}).get('custom_data') or {})
         self._by_id = {c.id: c for c in self.reader.connections}
 
-    def messages(self, connections):
+    def columns(self, connections):
+        """Yield (connection, Messages) of each connection."""
         wanted = [self._by_id[c.id] for c in connections]
-        mine = {c.id: c for c in connections}
+        out = {c.id: Messages() for c in connections}
         for conn, t_ns, data in self.reader.messages(connections=wanted):
-            yield mine[conn.id], t_ns, data
+            out[conn.id].add(t_ns, data)
+        for c in connections:
+            yield c, out[c.id]
 
     def close(self):
         if self.reader.is_open:
@@ -350,8 +401,12 @@ def check_sqlite_tables(db):
         raise DamagedBagError('%s: sqlite3 file truncated or corrupt (%s)' % (db, exc)) from None
 
 
-def open_source(path, budget=None):
-    """Open a bag folder or storage file for reading: an McapSource or Sqlite3Source."""
+def open_source(path, budget=None, topics=None):
+    """
+    Open a bag folder or storage file for reading: an McapSource or Sqlite3Source.
+
+    ``topics``: the names whose messages an MCAP bag keeps (None: all).
+    """
     from . import rosbag2
     storage = _storage_of(path)
     folder = path if os.path.isdir(path) else None
@@ -363,14 +418,14 @@ def open_source(path, budget=None):
         raise BagError('%s: unreadable metadata.yaml (%s)' % (path, _one_line(exc))) from None
     if storage == 'mcap':
         if folder is None:
-            return McapSource([path], None, budget)
+            return McapSource([path], None, budget, topics)
         listed = [os.path.join(folder, p) for p in (info or {}).get('relative_file_paths') or []]
         files = [p for p in listed if p.endswith('.mcap')] or sorted(
             os.path.join(folder, n) for n in os.listdir(folder) if n.endswith('.mcap'))
         missing = [p for p in files if not os.path.isfile(p)]
         if missing:
             raise BagError('%s: storage file %s is missing' % (path, missing[0]))
-        return McapSource(files, info, budget)
+        return McapSource(files, info, budget, topics)
     if storage == 'sqlite3':
         return Sqlite3Source(path, info)
     raise BagError('%s: %s' % (path, folder and rosbag2.missing_storage(folder, info)
@@ -402,28 +457,33 @@ def _read(reader, path, wanted, required, stamps, joints):
         for c in cs:
             by_id.setdefault(c.id, []).append(key)
     store = convert.typestore(convert.DEFAULT_DISTRO)
-    raw = {key: [] for key in conns}
+    raw = {}
     selected = list({c.id: c for cs in conns.values() for c in cs}.values())
     current = None
     try:
-        for conn, t_ns, data in reader.messages(selected):
+        for conn, msgs in reader.columns(selected):
             current = conn.topic
             for key in by_id[conn.id]:
-                raw[key].append((t_ns, data))
+                if key in raw:  # (one topic of two types)
+                    raw[key].extend(msgs)
+                else:
+                    raw[key] = msgs
     except _READ_ERRORS as exc:
         raise DamagedBagError('%s: topic %s: storage file truncated or corrupt (%s)'
-                       % (path, current or ', '.join(sorted(set(wanted.values()))),
-                          _one_line(exc))) from None
+                              % (path, current or ', '.join(sorted(set(wanted.values()))),
+                                 _one_line(exc))) from None
     series = {}
     for key, cs in conns.items():
         name = cs[0].topic
         listed = sum(c.msgcount for c in cs)
-        msgs = raw[key]
+        msgs = raw.get(key, Messages())
+        if len(cs) > 1:  # (one topic of two types: in log time order, as a bag plays it)
+            msgs = msgs.sorted()
         if listed and len(msgs) < listed:
             raise DamagedBagError('%s: topic %s: only %d of the %d indexed messages are '
                                   'readable, the storage file is truncated or corrupt'
                                   % (path, name, len(msgs), listed))
-        if not msgs:
+        if not len(msgs):
             if key in required:
                 raise BagError('%s: topic %s: no messages' % (path, name))
             continue
@@ -445,25 +505,77 @@ def _joint_index(path, name, key, names, joint, chosen):
                                              key))
 
 
+# CDR of the fixed-size std_msgs a bag holds most of: the little-endian encapsulation header
+# (as rmw writes it), then the value: (value dtype, the sizes a message may have with its
+# trailing alignment padding)
+_CDR_LE = b'\x00\x01\x00\x00'
+_FIXED = {FLOAT64: ('<f8', (12,)), BOOL: ('u1', (5, 6, 7, 8))}
+
+
+def _fixed_values(msgtype, msgs):
+    """
+    The values of Float64 or Bool messages read in place with numpy, or None if they are not
+    all one size of little-endian CDR (then rosbags decodes them one by one).
+
+    What rosbags' ``deserialize_cdr`` gives (``msg.data``; a Bool is any byte but 0),
+    without a Python object per message: a million of them in a fraction of a second.
+    """
+    if msgtype not in _FIXED or not len(msgs):
+        return None
+    kind, sizes = _FIXED[msgtype]
+    size = msgs.ends[0]
+    ends = np.frombuffer(msgs.ends, dtype=np.int64)
+    if size not in sizes or ends[-1] != size * ends.size or np.any(np.diff(ends) != size):
+        return None
+    rows = np.frombuffer(msgs.data, dtype=np.dtype({'names': ['head', 'value'],
+                                              'formats': ['<u4', kind], 'offsets': [0, 4],
+                                              'itemsize': size}))
+    if np.any(rows['head'] != np.frombuffer(_CDR_LE, '<u4')[0]):
+        return None
+    value = rows['value']
+    return (value != 0).astype(float) if msgtype == BOOL else value.astype(float)
+
+
 def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
     n = len(msgs)
     t_ns = np.empty(n, dtype=np.int64)
     fields = FIELDS.get(key, ())
     if msgtype in ALTERNATIVES.get(key, {}):
         fields = (('value', ALTERNATIVES[key][msgtype]),)
+    use_header = stamps == 'header' and msgtype in STAMPED
+    fast = _fixed_values(msgtype, msgs) if fields == (('value', convert.data),) else None
+    if fast is not None:
+        cols = {'value': fast}
+        t_ns[:] = np.frombuffer(msgs.times, dtype=np.int64)
+        text = []
+    else:
+        cols, text = _decode_each(path, name, key, msgtype, msgs, store, use_header, joint,
+                                  fields, t_ns)
+    if n > 1:
+        back = np.flatnonzero(np.diff(t_ns) < 0)
+        if back.size:
+            j = int(back[0]) + 1
+            raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
+                           % (path, name, 'header' if use_header else 'log', j,
+                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
+    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+
+
+def _decode_each(path, name, key, msgtype, msgs, store, use_header, joint, fields, t_ns):
+    """Decode message by message with rosbags; fill ``t_ns``; return (columns, text)."""
+    n = len(msgs)
     cols = {f: np.empty(n) for f, _ in fields}
     text = []
-    use_header = stamps == 'header' and msgtype in STAMPED
     chosen = joint is not None
     if msgtype == JOINT_STATE and joint is None:
         joint = BY_KEY[key].name.lstrip('/')
-    for i, (log_ns, data) in enumerate(msgs):
+    for i in range(n):
         try:
-            msg = store.deserialize_cdr(data, msgtype)
+            msg = store.deserialize_cdr(msgs.message(i), msgtype)
         except _READ_ERRORS as exc:
             raise BagError('%s: topic %s: message %d does not decode as %s (%s)'
                            % (path, name, i, msgtype, _one_line(exc))) from None
-        t_ns[i] = convert.stamp_ns(msg) if use_header else log_ns
+        t_ns[i] = convert.stamp_ns(msg) if use_header else msgs.times[i]
         if msgtype == JOINT_STATE and 'position' in cols:
             j = _joint_index(path, name, key, list(msg.name), joint, chosen)
             cols['position'][i] = msg.position[j] if len(msg.position) > j else np.nan
@@ -474,14 +586,7 @@ def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
             cols[f][i] = get(msg)
         if msgtype == STRING:
             text.append(str(msg.data))
-    if n > 1:
-        back = np.flatnonzero(np.diff(t_ns) < 0)
-        if back.size:
-            j = int(back[0]) + 1
-            raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
-                           % (path, name, 'header' if use_header else 'log', j,
-                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
-    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+    return cols, text
 
 
 __all__ = ['BOOL', 'FLOAT64', 'read_bag', 'Recording', 'Series']

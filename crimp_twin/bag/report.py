@@ -17,6 +17,8 @@
 import json
 import math
 
+import numpy as np
+
 from .compare import TWIN_GAP_FACTOR
 
 PAPER_TABLE_1 = (
@@ -106,6 +108,36 @@ def to_json(cmp):
     return json.dumps(cmp.as_dict(), indent=2, sort_keys=True) + '\n'
 
 
+# samples per line drawn: far more than a panel's pixels (4.2 in at 90 dpi, 378 px wide)
+PLOT_BUCKETS = 2000
+
+
+def envelope(t, y, buckets=PLOT_BUCKETS):
+    """
+    Thin a line to what a plot of it shows: per one of ``buckets`` runs of samples, its
+    first sample, its lowest and highest and its first NaN (a gap stays a gap), in order.
+
+    A line of a million samples (a flooding publisher) drew through matplotlib in 98 s and
+    375 MB; its envelope looks the same at the figure's resolution.
+    """
+    t, y = np.asarray(t), np.asarray(y, dtype=float)
+    n = t.size
+    if n <= 4 * buckets:
+        return t, y
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    keep = [edges[:-1], [n - 1]]
+    finite = np.isfinite(y)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        ok = np.flatnonzero(finite[lo:hi])
+        if ok.size:
+            seg = y[lo:hi][ok]
+            keep.append([lo + ok[np.argmin(seg)], lo + ok[np.argmax(seg)]])
+        if ok.size < hi - lo:
+            keep.append([lo + int(np.flatnonzero(~finite[lo:hi])[0])])
+    idx = np.unique(np.concatenate([np.asarray(k, dtype=int) for k in keep]))
+    return t[idx], y[idx]
+
+
 def plot(cmp, fh):
     """Overlay (top) and difference (bottom) per signal, like the paper's Figs. 14-15."""
     import matplotlib
@@ -116,13 +148,13 @@ def plot(cmp, fh):
     axes = fig.subplots(2, n, squeeze=False, sharex='col')
     for j, s in enumerate(cmp.signals):
         top, bot = axes[0][j], axes[1][j]
-        top.plot(s.t_s, s.recorded, lw=0.8, color='0.3', label='recorded')
-        top.plot(s.t_s, s.twin, lw=1.2, color='tab:red', label='twin')
+        top.plot(*envelope(s.t_s, s.recorded), lw=0.8, color='0.3', label='recorded')
+        top.plot(*envelope(s.t_s, s.twin), lw=1.2, color='tab:red', label='twin')
         top.set_title(s.label + (' (derived)' if s.derived else ''))
         top.set_ylabel('%s [%s]' % (s.label, s.unit))
         top.grid(alpha=0.3)
         top.legend(loc='best', fontsize='small')
-        bot.plot(s.t_s, s.twin - s.recorded, lw=0.8, color='tab:blue')
+        bot.plot(*envelope(s.t_s, s.twin - s.recorded), lw=0.8, color='tab:blue')
         bot.axhline(0.0, color='0.5', lw=0.5)
         bot.set_ylabel('twin - recorded [%s]' % s.unit)
         bot.set_xlabel('time since trigger press [s]')
