@@ -23,7 +23,9 @@ of real time, ``--no-live`` skips it), and the connector-exponent study of
 scripts/exponent_study.py (docs/exponent_study*.json; ``--exponents-only`` rewrites just
 that section), and the ``optimize`` runs of docs/optimize.md under the physical and paper
 readings (``--optimize-only`` rewrites just that table).
-Run:  python scripts/make_docs.py [--no-live | --exponents-only | --optimize-only]
+and README's paragraph on the paper's saving (``--readme-only``: docs/readme_figures.json).
+Run:  python scripts/make_docs.py [--no-live | --exponents-only | --optimize-only |
+      --readme-only]
 """
 
 import json
@@ -762,6 +764,42 @@ def rigs_doc():
     _write(os.path.join(ROOT, 'docs', 'rigs.md'), '\n'.join(lines))
 
 
+README_FIGURES = os.path.join(ROOT, 'docs', 'readme_figures.json')
+
+
+def readme_lines(fig):
+    """The README's generated paragraph: what the twin found of the paper's 30 % saving."""
+    more = 100.0 * (fig['recommended_energy_j'] / fig['as_is_energy_j'] - 1.0)
+    return _wrap([
+        "What the twin found: the paper's saving is not reproduced. In the twin's default "
+        "design study (`sweep`, the physical reading), the paper's recommended design "
+        '(simulation 9: gear ratio 25, piston %.3f mm) takes %.1f J per crimp, %.0f %% %s '
+        'than the tool as is (%.1f J): %.1f crimps per charge against %.1f. A saving appears '
+        'only in the as-computed reading, whose cam torque keeps the as-is piston area '
+        '(docs/validation.md, "Where the paper\'s 30 %% comes from"; docs/optimize.md).'
+        % (fig['recommended_piston_mm'], fig['recommended_energy_j'], abs(more),
+           'more' if more > 0 else 'less', fig['as_is_energy_j'],
+           fig['recommended_crimps_per_charge'], fig['as_is_crimps_per_charge'])], 90)
+
+
+def readme_doc():
+    """Measure the as-is tool and simulation 9 (physical reading); write README's block."""
+    from crimp_twin.paper import measure_as_is, measure_design_study
+    doc = read_yaml(default_params_file())
+    as_is = measure_as_is(doc)
+    rec = measure_design_study(doc, 'physical', jobs=2, as_is_energy_j=as_is['as_is_energy_j'])
+    tool = load_tool()
+    fig = {'as_is_energy_j': round(as_is['as_is_energy_j'], 1),
+           'as_is_crimps_per_charge': round(as_is['as_is_crimps_per_charge'], 1),
+           'recommended_energy_j': round(rec['recommended_energy_j'], 1),
+           'recommended_crimps_per_charge': round(rec['recommended_crimps_per_charge'], 1),
+           'recommended_piston_mm': round(float(RECOMMENDED[2].split('=')[1]) * 1e3, 3),
+           'reading': 'physical', 'pack_energy_j': tool.battery.pack_energy_j}
+    _write(README_FIGURES, json.dumps(fig, indent=2, sort_keys=True) + '\n')
+    _replace_generated(os.path.join(ROOT, 'README.md'), readme_lines(fig))
+    return fig
+
+
 EXPONENT_HEADING = '## How much the verdict depends on the connector law'
 
 
@@ -782,18 +820,24 @@ def main(argv=None):
         exponents_only()
         print('written the exponent section of docs/validation.md')
         return 0
+    if args == ['--readme-only']:
+        readme_doc()
+        print('written the generated paragraph of README.md (docs/readme_figures.json)')
+        return 0
     if args == ['--optimize-only']:
         _, seconds = optimize_doc()
         print('written the table of docs/optimize.md (optimize runs: %.0f s)' % seconds)
         return 0
     if args not in ([], ['--no-live']):
-        print('usage: make_docs.py [--no-live | --exponents-only | --optimize-only]',
+        print('usage: make_docs.py [--no-live | --exponents-only | --optimize-only | '
+              '--readme-only]',
               file=sys.stderr)
         return 2
     validation()
     rigs_doc()
     calibration_tables()
     optimize_doc()
+    readme_doc()
     bag_reports(live=args != ['--no-live'])
     print('written docs/validation.md, docs/rigs.md, docs/calibration.md, docs/optimize.md '
           'and docs/bags.md')

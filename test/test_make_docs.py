@@ -90,3 +90,35 @@ def test_docs_optimize_holds_one_generated_block_with_the_table(make_docs):
     block = text[text.index(make_docs.BEGIN):text.index(make_docs.END)]
     assert '| | energy J | crimp time s | gear ratio | piston mm | constraints broken |' in block
     assert "| paper's printed figures for its design |" in block
+
+
+def _block(path, make_docs):
+    with open(path, encoding='utf-8') as fh:
+        text = fh.read()
+    assert text.count(make_docs.BEGIN) == 1 and text.count(make_docs.END) == 1
+    return text[text.index(make_docs.BEGIN) + len(make_docs.BEGIN):text.index(make_docs.END)]
+
+
+def test_the_readme_says_what_the_twin_found_of_the_papers_saving(make_docs):
+    """Issue 29 item 11: the README promised the paper's 30 %; the twin finds 11 % more."""
+    import json
+    root = os.path.dirname(DOC)
+    with open(make_docs.README_FIGURES, encoding='utf-8') as fh:
+        fig = json.load(fh)
+    block = _block(os.path.join(os.path.dirname(root), 'README.md'), make_docs)
+    # the README's paragraph is the script's rendering of its results file ...
+    assert block.strip() == '\n'.join(make_docs.readme_lines(fig)).strip()
+    assert 'the paper\'s saving is not reproduced' in block
+    assert '%.1f J per crimp, 11 %% more than the tool as is' % fig['recommended_energy_j'] \
+        in ' '.join(block.split())
+    # ... and those figures are the other generated pages' (optimize, validation)
+    with open(DOC, encoding='utf-8') as fh:
+        optimize = fh.read()
+    assert '| tool as is | %.1f |' % fig['as_is_energy_j'] in optimize
+    assert "| paper's recommended design, physical reading | %.1f (" % (
+        fig['recommended_energy_j']) in optimize
+    with open(os.path.join(root, 'validation.md'), encoding='utf-8') as fh:
+        validation = fh.read()
+    assert 'physical %.1f' % fig['recommended_crimps_per_charge'] in validation
+    crimps = fig['pack_energy_j'] / fig['as_is_energy_j']
+    assert abs(crimps - fig['as_is_crimps_per_charge']) < 0.05
