@@ -31,6 +31,7 @@ Run:  python scripts/make_docs.py [--no-live | --exponents-only | --optimize-onl
 import json
 import math
 import os
+import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -765,6 +766,30 @@ def rigs_doc():
 
 
 README_FIGURES = os.path.join(ROOT, 'docs', 'readme_figures.json')
+BENCH_RESULTS = os.path.join(ROOT, 'bench', 'results.json')
+# docs/node.md's sentence on the first start, its figure from bench/results.json
+COMPILE_SENTENCE = re.compile(r"compiles the model's kernels \([^)]*\)")
+
+
+def compile_text(results):
+    """The first-start compile, as docs/node.md gives it, from bench/results.json."""
+    first = results['first_start']['after_pip']
+    return ("compiles the model's kernels (%.0f s in the last `make bench`, "
+            '`first_start.after_pip.compile_s` of bench/results.json; cached on disk '
+            'afterwards)' % first['compile_s'])
+
+
+def node_figures():
+    """Rewrite docs/node.md's figures that bench/results.json holds (the first compile)."""
+    path = os.path.join(ROOT, 'docs', 'node.md')
+    with open(BENCH_RESULTS, encoding='utf-8') as fh:
+        results = json.load(fh)
+    with open(path, encoding='utf-8') as fh:
+        text = fh.read()
+    new, n = COMPILE_SENTENCE.subn(compile_text(results), text)
+    if n != 1:
+        raise SystemExit("docs/node.md: expected one sentence on compiling the model's kernels")
+    _write(path, new)
 
 
 def readme_lines(fig):
@@ -822,7 +847,9 @@ def main(argv=None):
         return 0
     if args == ['--readme-only']:
         readme_doc()
-        print('written the generated paragraph of README.md (docs/readme_figures.json)')
+        node_figures()
+        print('written the generated paragraph of README.md (docs/readme_figures.json) and '
+              "docs/node.md's compile time (bench/results.json)")
         return 0
     if args == ['--optimize-only']:
         _, seconds = optimize_doc()
@@ -838,6 +865,7 @@ def main(argv=None):
     calibration_tables()
     optimize_doc()
     readme_doc()
+    node_figures()
     bag_reports(live=args != ['--no-live'])
     print('written docs/validation.md, docs/rigs.md, docs/calibration.md, docs/optimize.md '
           'and docs/bags.md')

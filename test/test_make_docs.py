@@ -122,3 +122,15 @@ def test_the_readme_says_what_the_twin_found_of_the_papers_saving(make_docs):
     assert 'physical %.1f' % fig['recommended_crimps_per_charge'] in validation
     crimps = fig['pack_energy_j'] / fig['as_is_energy_j']
     assert abs(crimps - fig['as_is_crimps_per_charge']) < 0.05
+
+
+def test_docs_node_gives_the_first_compile_that_the_bench_measured(make_docs):
+    """Issue 29 item 20: it said 6 to 10 s; the bench has it, and make_docs writes it."""
+    import json
+    root = os.path.dirname(os.path.dirname(DOC))
+    with open(make_docs.BENCH_RESULTS, encoding='utf-8') as fh:
+        results = json.load(fh)
+    with open(os.path.join(root, 'docs', 'node.md'), encoding='utf-8') as fh:
+        text = ' '.join(fh.read().split())
+    assert make_docs.compile_text(results) in text
+    assert '(6 to 10 s' not in text
