@@ -74,7 +74,7 @@ def namespace_prefix(namespace):
     longest = max(len(name) for name in _NAMES)
     if len(ns) + 1 > NAMESPACE_MAX_LENGTH or len(ns) + 2 + longest > TOPIC_MAX_LENGTH:
         raise ValueError('namespace %r: %d characters, over the %d that leave its topics '
-                         '(/%s, %d characters) within ROS\'s %d' % (
+                         "(/%s, %d characters) within ROS's %d" % (
                              shown, len(ns) + 1, TOPIC_MAX_LENGTH - 1 - longest,
                              max(_NAMES, key=len), longest + 1, TOPIC_MAX_LENGTH))
     return '/' + ns if ns else ''

@@ -772,7 +772,7 @@ COMPILE_SENTENCE = re.compile(r"compiles the model's kernels \([^)]*\)")
 
 
 def compile_text(results):
-    """The first-start compile, as docs/node.md gives it, from bench/results.json."""
+    """Return the first-start compile, as docs/node.md gives it, from bench/results.json."""
     first = results['first_start']['after_pip']
     return ("compiles the model's kernels (%.0f s in the last `make bench`, "
             '`first_start.after_pip.compile_s` of bench/results.json; cached on disk '
@@ -793,7 +793,7 @@ def node_figures():
 
 
 def readme_lines(fig):
-    """The README's generated paragraph: what the twin found of the paper's 30 % saving."""
+    """Return the README's generated paragraph: what the twin found of the paper's saving."""
     more = 100.0 * (fig['recommended_energy_j'] / fig['as_is_energy_j'] - 1.0)
     return _wrap([
         "What the twin found: the paper's saving is not reproduced. In the twin's default "

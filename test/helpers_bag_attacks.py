@@ -51,7 +51,7 @@ def good_bag(path, *, chunks=5, per_chunk=50, storage='mcap'):
 
 def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap'):
     """
-    A bag of ``n`` tiny Float64 messages on ``key`` over 10 s, beside a trigger press.
+    Write a bag of ``n`` tiny Float64 messages on ``key`` over 10 s, beside a trigger press.
 
     What a flooding publisher leaves (issue 29 item 5: 10**6 of them).  ``out_of_order``:
     the last message goes back in time (a bag refused for it, at its end).

@@ -28,8 +28,8 @@ import subprocess
 import sys
 
 from crimp_twin.bag import mcapio, reader
-from crimp_twin.bag.errors import BagError
 from crimp_twin.bag import recover as recover_mod
+from crimp_twin.bag.errors import BagError
 from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
@@ -253,7 +253,7 @@ def small(tmp_path_factory):
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 @pytest.mark.parametrize('attack', sorted(HOSTILE_METADATA))
 def test_a_hostile_metadata_yaml_is_refused_in_one_line(small, tmp_path, capsys, storage,
-                                                         attack):
+                                                        attack):
     from crimp_twin.cli import monitor
     make, words = HOSTILE_METADATA[attack]
     bag = str(tmp_path / storage)

@@ -108,7 +108,7 @@ def test_the_readme_says_what_the_twin_found_of_the_papers_saving(make_docs):
     block = _block(os.path.join(os.path.dirname(root), 'README.md'), make_docs)
     # the README's paragraph is the script's rendering of its results file ...
     assert block.strip() == '\n'.join(make_docs.readme_lines(fig)).strip()
-    assert 'the paper\'s saving is not reproduced' in block
+    assert "the paper's saving is not reproduced" in block
     assert '%.1f J per crimp, 11 %% more than the tool as is' % fig['recommended_energy_j'] \
         in ' '.join(block.split())
     # ... and those figures are the other generated pages' (optimize, validation)

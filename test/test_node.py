@@ -1188,6 +1188,7 @@ def test_lost_inputs_are_named_by_their_topic():
     from crimp_twin.node.inputs import InputsMixin
 
     class Inputs(InputsMixin):
+
         def __init__(self):
             self.input_gaps = {k: realtime.SequenceGaps() for k in realtime.INPUTS}
             self.taken, self.logged = [], []

@@ -104,7 +104,7 @@ def test_recover_refuses_what_is_not_a_recording(tmp_path, capsys):
 
 
 def _truncated_bag(root):
-    """A closed MCAP bag (metadata.yaml and all) whose file was cut inside its fourth chunk."""
+    """Write a closed MCAP bag (metadata.yaml and all), then cut it inside its fourth chunk."""
     import helpers_bag_attacks as attacks
     bag = attacks.good_bag(os.path.join(str(root), 'cut'), chunks=5, per_chunk=50)
     file = attacks.mcap_file(bag)

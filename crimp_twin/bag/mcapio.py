@@ -271,7 +271,7 @@ class Scan:
     def _fail(self, offset, reason):
         if not self.salvage:
             raise DamagedBagError('%s: truncated or corrupt at byte %d: %s'
-                           % (self.path, offset, reason))
+                                  % (self.path, offset, reason))
         self.skipped.append((offset, reason))
 
     def records(self):
@@ -332,8 +332,8 @@ class Scan:
 
     def _torn(self, pos):
         if not self.salvage:
-            raise DamagedBagError('%s: truncated or corrupt: the file ends inside the record at '
-                           'byte %d' % (self.path, pos))
+            raise DamagedBagError('%s: truncated or corrupt: the file ends inside the record '
+                                  'at byte %d' % (self.path, pos))
 
     def _open_chunk(self, chunk, pos):
         if chunk.compression not in COMPRESSIONS:

@@ -245,8 +245,8 @@ class Messages:
     def message(self, i):
         return bytes(self.data[self.ends[i - 1] if i else 0:self.ends[i]])
 
-    def sorted(self):
-        """The same messages in log time order (stable)."""
+    def in_time_order(self):
+        """Return the same messages in log time order (stable)."""
         order = np.argsort(np.frombuffer(self.times, dtype=np.int64), kind='stable')
         out = Messages()
         for i in order:
@@ -380,7 +380,7 @@ SQLITE_TABLES = {'topics': ('id', 'name', 'type', 'serialization_format'),
 
 
 def check_sqlite_tables(db):
-    """BagError naming the table or column of rosbag2's schema that an sqlite3 file lacks."""
+    """Raise a BagError naming the table or column of rosbag2's schema ``db`` lacks."""
     import sqlite3
     try:
         with contextlib.closing(sqlite3.connect('file:%s?mode=ro' % db, uri=True)) as con:
@@ -478,7 +478,7 @@ def _read(reader, path, wanted, required, stamps, joints):
         listed = sum(c.msgcount for c in cs)
         msgs = raw.get(key, Messages())
         if len(cs) > 1:  # (one topic of two types: in log time order, as a bag plays it)
-            msgs = msgs.sorted()
+            msgs = msgs.in_time_order()
         if listed and len(msgs) < listed:
             raise DamagedBagError('%s: topic %s: only %d of the %d indexed messages are '
                                   'readable, the storage file is truncated or corrupt'
@@ -514,10 +514,10 @@ _FIXED = {FLOAT64: ('<f8', (12,)), BOOL: ('u1', (5, 6, 7, 8))}
 
 def _fixed_values(msgtype, msgs):
     """
-    The values of Float64 or Bool messages read in place with numpy, or None if they are not
-    all one size of little-endian CDR (then rosbags decodes them one by one).
+    Return the values of Float64 or Bool messages, read in place with numpy.
 
-    What rosbags' ``deserialize_cdr`` gives (``msg.data``; a Bool is any byte but 0),
+    None if they are not all one size of little-endian CDR (then rosbags decodes them one
+    by one).  What rosbags' ``deserialize_cdr`` gives (``msg.data``; a Bool is any byte but 0),
     without a Python object per message: a million of them in a fraction of a second.
     """
     if msgtype not in _FIXED or not len(msgs):
@@ -527,9 +527,9 @@ def _fixed_values(msgtype, msgs):
     ends = np.frombuffer(msgs.ends, dtype=np.int64)
     if size not in sizes or ends[-1] != size * ends.size or np.any(np.diff(ends) != size):
         return None
-    rows = np.frombuffer(msgs.data, dtype=np.dtype({'names': ['head', 'value'],
-                                              'formats': ['<u4', kind], 'offsets': [0, 4],
-                                              'itemsize': size}))
+    layout = np.dtype({'names': ['head', 'value'], 'formats': ['<u4', kind],
+                       'offsets': [0, 4], 'itemsize': size})
+    rows = np.frombuffer(msgs.data, dtype=layout)
     if np.any(rows['head'] != np.frombuffer(_CDR_LE, '<u4')[0]):
         return None
     value = rows['value']

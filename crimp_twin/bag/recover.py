@@ -298,7 +298,7 @@ def recover(partial, out=None):
 
 
 def default_output(path):
-    """The bag ``recover`` writes by default: DIR for DIR.partial, else DIR.recovered."""
+    """Return the bag ``recover`` writes by default: DIR for DIR.partial, else DIR.recovered."""
     path = os.fspath(path).rstrip('/')
     if path.endswith(PARTIAL_SUFFIX):
         return path[:-len(PARTIAL_SUFFIX)]
@@ -306,7 +306,7 @@ def default_output(path):
 
 
 def _listed_metadata(file):
-    """A _Found with the distro and custom_data of a damaged bag's metadata.yaml, if any."""
+    """Return a _Found with the distro and custom_data of a bag's metadata.yaml, if any."""
     found = _Found()
     try:
         info = rosbag2.read_metadata_yaml(os.path.dirname(file)) or {}

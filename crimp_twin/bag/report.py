@@ -114,8 +114,10 @@ PLOT_BUCKETS = 2000
 
 def envelope(t, y, buckets=PLOT_BUCKETS):
     """
-    Thin a line to what a plot of it shows: per one of ``buckets`` runs of samples, its
-    first sample, its lowest and highest and its first NaN (a gap stays a gap), in order.
+    Thin a line to what a plot of it shows.
+
+    Per one of ``buckets`` runs of samples: its first sample, its lowest and highest and
+    its first NaN (a gap stays a gap), in order.
 
     A line of a million samples (a flooding publisher) drew through matplotlib in 98 s and
     375 MB; its envelope looks the same at the figure's resolution.

@@ -36,8 +36,8 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
                                 QosTime)
 import yaml
 
-from .. import yamlbounds
 from .errors import BagError
+from .. import yamlbounds
 
 # the ROS 2 distributions the type stores cover, and what rosbag2 of each writes: format
 # version 9 (Jazzy and Kilted).  Humble's rosbag2 writes version 5, which has neither

@@ -83,7 +83,7 @@ def add_mapping_arguments(parser):
                         help='unit of a recorded topic: pressures %s (default pa, absolute); '
                              'ram m or mm (position and velocity)' % ', '.join(PRESSURE_UNITS))
     parser.add_argument('--namespace', default=None, metavar='NS',
-                        help="the namespace of the sim node that recorded the bags: its "
+                        help='the namespace of the sim node that recorded the bags: its '
                              "topics, e.g. /t1/trigger, are read (default: the one the bag's "
                              'metadata names, else the root); --map overrides a topic; with '
                              "validate --live, the running sim node's namespace (default /)")

@@ -304,7 +304,7 @@ def _finite(series, column):
 
 
 def _needed(rec, key, why):
-    """The Series ``key`` of ``rec``; a BagError naming its topic and ``why`` without it."""
+    """Return the Series ``key`` of ``rec``; a BagError naming its topic and ``why`` if none."""
     if key not in rec.series:  # (it was a bare KeyError: "not judged: 'battery_voltage'")
         from ..bag.errors import BagError
         from ..bag.topics import BY_KEY
