@@ -86,7 +86,8 @@ def add_mapping_arguments(parser):
                         help='the namespace of the sim node that recorded the bags: its '
                              "topics, e.g. /t1/trigger, are read (default: the one the bag's "
                              'metadata names, else the root); --map overrides a topic; with '
-                             "validate --live, the running sim node's namespace (default /)")
+                             "validate --live, the running sim node's namespace instead "
+                             '(default /)')
     parser.add_argument('--map-file', metavar='YAML',
                         help='topics:, joints: and units: mappings (KEY: value) in one file; '
                              '--map, --joint and --unit override it')
@@ -342,7 +343,9 @@ def open_recording(path, args, maps, atmospheric_pa):
     required += [k for k in mapped if k not in required]
     # the node's topics under its namespace: given, or the one the bag names (issue 29:
     # a namespaced recording needed nine --map flags)
-    ns = args.namespace if args.namespace is not None else reader.recorded_namespace(path)
+    # (with --live, --namespace is the running node's: the bag's topics are its own)
+    given = None if getattr(args, 'live', False) else args.namespace
+    ns = given if given is not None else reader.recorded_namespace(path)
     ns = '/' + ns.strip('/') if ns.strip('/') else ''
     names = {k: ns + name for k, name in reader.default_names().items()}
     rec = reader.read_bag(path, dict(names, **mapped), required=required, stamps=args.stamps,
