@@ -49,6 +49,26 @@ def good_bag(path, *, chunks=5, per_chunk=50, storage='mcap'):
     return str(path)
 
 
+def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap'):
+    """
+    Write a bag of ``n`` tiny Float64 messages on ``key`` over 10 s, beside a trigger press.
+
+    What a flooding publisher leaves (issue 29 item 5: 10**6 of them).  ``out_of_order``:
+    the last message goes back in time (a bag refused for it, at its end).
+    """
+    from crimp_twin.bag.writer import BagRecorder
+    import struct
+    rec = BagRecorder(str(path), storage=storage, flush_period_s=3600.0)
+    step = 10.0 / n
+    with rec:
+        rec.write_inputs(0.0, trigger=True, voltage_v=18.0)
+        head = b'\x00\x01\x00\x00'  # (CDR little endian)
+        for i in range(n):
+            t = step * i if not (out_of_order and i == n - 1) else 0.5 * step * i
+            rec.write_serialized(key, t, head + struct.pack('<d', 1.0 + (i % 7)))
+    return str(path)
+
+
 def mcap_file(bag):
     return os.path.join(bag, os.path.basename(bag) + '.mcap')
 
@@ -107,6 +127,43 @@ def huge_record_length(file, chunk, length=2 ** 62):
     """Make chunk ``chunk``'s record declare a length of 2**62 (the framing is lost)."""
     start, _ = chunk_offsets(file)[chunk]
     _patch(file, start + 1, struct.pack('<Q', length))
+
+
+def huge_data_length(file, chunk):
+    """Set the top bit of chunk ``chunk``'s data length: 2**63 and more (a flipped bit)."""
+    start, _ = chunk_offsets(file)[chunk]
+    at = start + _CRC_AT + 4 + 4  # (after the CRC and an empty compression name)
+    with open(file, 'r+b') as fh:
+        fh.seek(at + 7)
+        b = fh.read(1)
+        fh.seek(at + 7)
+        fh.write(bytes([b[0] ^ 0x80]))
+
+
+def record_length_over_the_next(file, chunk):
+    """Grow chunk ``chunk``'s record length by the next chunk's (it would swallow it)."""
+    offsets = chunk_offsets(file)
+    start, length = offsets[chunk]
+    _patch(file, start + 1, struct.pack('<Q', length - 9 + offsets[chunk + 1][1]))
+
+
+def alias_bomb(levels=9, width=9):
+    """YAML lines of an alias bomb (width**levels items), indented for custom_data."""
+    lines = ['    a0: &x0 [%s]' % ','.join(['1'] * width)]
+    for i in range(1, levels):
+        lines.append('    a%d: &x%d [%s]' % (i, i, ','.join(['*x%d' % (i - 1)] * width)))
+    return '\n'.join(lines) + '\n'
+
+
+def hostile_metadata(bag, custom_lines):
+    """Replace the custom_data of ``bag``'s metadata.yaml by ``custom_lines``."""
+    path = os.path.join(bag, 'metadata.yaml')
+    with open(path, encoding='utf-8') as fh:
+        text = fh.read()
+    head, tail = text.split('  custom_data:\n', 1)
+    tail = tail.split('\n', 1)[1].split('  ros_distro:', 1)[1]  # (custom_data: one key)
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(head + '  custom_data:\n' + custom_lines + '  ros_distro:' + tail)
 
 
 def _bomb_data(compression, size):

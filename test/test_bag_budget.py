@@ -28,11 +28,13 @@ import subprocess
 import sys
 
 from crimp_twin.bag import mcapio, reader
+from crimp_twin.bag import recover as recover_mod
 from crimp_twin.bag.errors import BagError
 from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
 import helpers_bag_attacks as attacks
+import numpy as np
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -124,7 +126,7 @@ def test_a_chunk_inflating_past_what_it_declares_is_stopped_at_the_declared_size
         reader.read_bag(bag)
     partial, _ = attacks.as_partial(bag, tmp_path, 'l')
     report = recover(partial)
-    assert [r for _, _, r in report.skipped] == [
+    assert [r.split(';')[0] for _, _, r in report.skipped] == [
         'chunk: declares 1024 bytes uncompressed, holds more']
 
 
@@ -145,11 +147,15 @@ DAMAGE = {
     'bad crc': attacks.flip_a_byte,
     'bad declared size': attacks.bad_declared_size,
     'record length 2**62': attacks.huge_record_length,
+    # issue 29 item 3: a flipped top bit of the data length was an OverflowError, nothing
+    # salvaged; a record length that grew swallowed the next chunk without a word
+    'data length 2**63': attacks.huge_data_length,
+    'record length over the next chunk': attacks.record_length_over_the_next,
 }
 
 
 @pytest.mark.parametrize('damage', sorted(DAMAGE))
-@pytest.mark.parametrize('chunk', [0, 2, CHUNKS - 1])
+@pytest.mark.parametrize('chunk', [0, 2, CHUNKS - 2])
 def test_recover_salvages_every_good_chunk_before_and_after_the_damage(
         good, tmp_path, capsys, damage, chunk):
     bag, values = good
@@ -159,11 +165,18 @@ def test_recover_salvages_every_good_chunk_before_and_after_the_damage(
     assert recover_cli.main([partial]) == 0, capsys.readouterr().err
     out = capsys.readouterr().out
     assert '1 skipped' in out and 'skipped at byte' in out, out
+    # what was lost: the log times the damaged chunk declares it held
+    assert 'lost with it: log times %.3f to %.3f s' % values_span(chunk) in out, out
     got = reader.read_bag(str(tmp_path / 'd'), required=['energy'])
     # exactly the damaged chunk's samples are gone, the rest is there in order
     lost = set(range(chunk * PER_CHUNK, (chunk + 1) * PER_CHUNK))
     assert got.series['energy'].columns['value'].tolist() == [v for v in values
                                                               if v not in lost]
+
+
+def values_span(chunk):
+    """Log times [s] of chunk ``chunk``'s samples (good_bag writes one every 10 ms)."""
+    return 0.01 * chunk * PER_CHUNK, 0.01 * ((chunk + 1) * PER_CHUNK - 1)
 
 
 @pytest.mark.parametrize('damage', sorted(DAMAGE))
@@ -214,3 +227,130 @@ def test_recover_writes_into_a_temporary_folder_and_renames_it_at_the_end(
     report = recover(partial)
     assert report.out == out and os.path.isfile(os.path.join(out, 'metadata.yaml'))
     assert not os.path.exists(out + RECOVERING_SUFFIX)
+
+
+# issue 29 item 4: what a bag's YAML may cost (the parameter files' bounds)
+HOSTILE_METADATA = {
+    # 9**9 list items through aliases: 26 s and 1.9 GB before; a 3**9 one still passed
+    'alias bomb': (lambda: attacks.alias_bomb(levels=9, width=3),
+                   r'metadata.yaml: line \d+ not valid YAML \(aliases \(\*x0\) are not '
+                   r'accepted in bag metadata\)'),
+    # a 2 MiB custom_data value (a 50 MB one took 14-35 s)
+    'large': (lambda: '    big: ' + 'x' * (2 << 20) + '\n',
+              'metadata.yaml: larger than 1024 KiB, not rosbag2 metadata'),
+    'deep': (lambda: '    deep: ' + '[' * 1000 + ']' * 1000 + '\n',
+             'nested deeper than 32 levels'),
+}
+
+
+@pytest.fixture(scope='module')
+def small(tmp_path_factory):
+    root = tmp_path_factory.mktemp('small')
+    return {storage: attacks.good_bag(root / storage, chunks=2, per_chunk=10, storage=storage)
+            for storage in ('mcap', 'sqlite3')}
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+@pytest.mark.parametrize('attack', sorted(HOSTILE_METADATA))
+def test_a_hostile_metadata_yaml_is_refused_in_one_line(small, tmp_path, capsys, storage,
+                                                        attack):
+    from crimp_twin.cli import monitor
+    make, words = HOSTILE_METADATA[attack]
+    bag = str(tmp_path / storage)
+    shutil.copytree(small[storage], bag)
+    attacks.hostile_metadata(bag, make())
+    with pytest.raises(BagError, match=words):
+        reader.read_bag(bag)
+    for main, extra in ((validate.main, ['--quiet']), (calibrate.main, []),
+                        (monitor.main, ['--quiet'])):
+        assert main([bag, '--out', str(tmp_path / 'out')] + extra) == 2
+        line = one_line(capsys.readouterr().err)
+        assert bag in line and 'metadata.yaml' in line, line
+
+
+def test_recover_takes_a_hostile_metadata_record_as_absent(small, tmp_path):
+    from crimp_twin.bag import rosbag2
+    with pytest.raises(BagError, match='aliases'):
+        rosbag2.load_yaml('custom_data:\n' + attacks.alias_bomb(levels=9, width=3), 'record')
+    assert recover_mod._meta_of('custom_data:\n' + attacks.alias_bomb(3, 3)) == ('', {})
+    assert recover_mod._meta_of('ros_distro: jazzy\ncustom_data: {k: v}\n') == (
+        'jazzy', {'k': 'v'})
+
+
+# issue 29 item 5: a million tiny messages (validate 8.8 s / 374 MB before); here a tenth
+# of it, memory counted with tracemalloc (not timed); the full size is the slow test below
+TINY = 100000
+
+
+@pytest.fixture(scope='module')
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp('tiny')
+    return attacks.tiny_bag(root / 'tiny', TINY)
+
+
+def test_a_flood_of_tiny_messages_is_read_in_a_few_bytes_each(tiny):
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        rec = reader.read_bag(tiny, required=['trigger'])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    got = rec.series['motor_current']
+    assert got.size == TINY
+    assert got.columns['value'][:8].tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 1.0]
+    # the messages as read (12 bytes, their log time and end: 28 bytes each) and the
+    # decoded columns (16 bytes each) with a chunk in flight; a list of the messages as
+    # objects took over 150 bytes each
+    assert peak < 90 * TINY + (8 << 20), peak / TINY
+
+
+def test_the_numpy_decoding_of_float64_and_bool_is_rosbags_own(tmp_path):
+    from crimp_twin.bag import convert
+    from crimp_twin.bag.topics import BOOL, FLOAT64
+    store = convert.typestore(convert.DEFAULT_DISTRO)
+    values = [0.0, -1.5, 1e300, float('inf'), float('nan'), 5e-324]
+    cases = {FLOAT64: values, BOOL: [True, False, True]}
+    for msgtype, items in cases.items():
+        msgs = reader.Messages()
+        for i, v in enumerate(items):
+            msg = store.types[msgtype](data=v)
+            msgs.add(i, store.serialize_cdr(msg, msgtype))
+        fast = reader._fixed_values(msgtype, msgs)
+        slow = [float(store.deserialize_cdr(msgs.message(i), msgtype).data)
+                for i in range(len(msgs))]
+        np.testing.assert_array_equal(fast, slow)
+    # another size or a big-endian message: decoded one by one by rosbags
+    msgs = reader.Messages()
+    msgs.add(0, b'\x00\x00\x00\x00' + b'\x3f\xf0' + bytes(6))  # big endian 1.0
+    assert reader._fixed_values(FLOAT64, msgs) is None
+    series = reader._decode('b', '/x', 'energy', FLOAT64, msgs, store, 'log')
+    assert series.columns['value'].tolist() == [1.0]
+
+
+def test_a_plotted_line_keeps_its_envelope_and_gaps():
+    from crimp_twin.bag.report import envelope
+    t = np.arange(10 ** 6) * 1e-5
+    y = np.sin(t * 7.0)
+    y[123456] = 5.0       # a spike
+    y[500000:500010] = np.nan  # a gap
+    tt, yy = envelope(t, y, buckets=1000)
+    assert tt.size < 5000 and np.all(np.diff(tt) > 0)
+    assert np.nanmax(yy) == 5.0 and np.nanmin(yy) == np.nanmin(y)
+    assert np.isnan(yy).any() and tt[0] == t[0] and tt[-1] == t[-1]
+    short = np.arange(10.0)
+    assert envelope(short, short)[0] is short or envelope(short, short)[0].size == 10
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('verb', [
+    # reading is 72 MB at its peak now (193 before), but validate's comparison of a million
+    # samples still takes it to 326 MB on a 220 MB baseline: not yet within the budget
+    pytest.param('validate', marks=pytest.mark.xfail(
+        strict=True, reason='the comparison of 10**6 samples: 326 MB (issue 29 item 5)')),
+    'monitor'])
+def test_a_million_tiny_messages_within_300_mb(tmp_path, verb):
+    bag = attacks.tiny_bag(tmp_path / 'million', 10 ** 6)
+    rc, err, rss = child_rss_mb([verb, bag, '--quiet', '--out', str(tmp_path / 'out')])
+    assert rc in (0, 1, 2) and 'Traceback' not in err, err
+    assert rss < RSS_LIMIT_MB, rss

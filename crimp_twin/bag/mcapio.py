@@ -37,6 +37,7 @@ environment variables ``CRIMP_TWIN_MAX_CHUNK_MIB`` and ``CRIMP_TWIN_MAX_BAG_MIB`
 
 import io
 import os
+import struct
 import zlib
 
 from mcap.data_stream import ReadDataStream
@@ -45,7 +46,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, IndexType, MCAP0_MAGIC, Writer
 
-from .errors import BagError
+from .errors import BagError, DamagedBagError
 
 MIB = 1 << 20
 DEFAULT_CHUNK_MIB = 64
@@ -112,9 +113,15 @@ class Damage(Exception):
 class _Exact(io.BytesIO):
     """Bytes whose every read must be served in full (a length past the end is damage)."""
 
+    def __init__(self, data):
+        super().__init__(data)
+        self._total = len(data)
+
     def read(self, n=-1):
         if n is None or n < 0:
             raise Damage('negative length')
+        if n > self._total - self.tell():  # (also a length of 2**63 and more)
+            raise Damage('a length runs past the end of its record')
         data = super().read(n)
         if len(data) != n:
             raise Damage('a length runs past the end of its record')
@@ -132,9 +139,13 @@ def _parse(op, body):
         if op == Opcode.MESSAGE:
             return Message.read(s, len(body))
         kind = _CLASSES.get(op)
-        return kind.read(s) if kind is not None else None
-    except (McapError, UnicodeDecodeError, ValueError) as exc:
+        rec = kind.read(s) if kind is not None else None
+    except (McapError, UnicodeDecodeError, ValueError, OverflowError) as exc:
         raise Damage('%s record does not decode (%s)' % (_name(op), exc)) from None
+    if op == Opcode.CHUNK and _CHUNK_FIXED + len(rec.compression) + len(rec.data) != len(body):
+        # a record length that grew would swallow the next chunk, one that shrank cut this one
+        raise Damage('its record length %d is not what its fields take' % len(body))
+    return rec
 
 
 _CLASSES = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.CHUNK: Chunk,
@@ -145,6 +156,14 @@ _READ = frozenset(_CLASSES) | {Opcode.MESSAGE}
 
 def _name(op):
     return Opcode(op).name.lower() if op in _KNOWN else 'record'
+
+
+def _span(op, times):
+    """'; lost with it: log times A to B s' (what a damaged chunk declares it held)."""
+    if op != Opcode.CHUNK or len(times) != 16:
+        return ''
+    start, end = struct.unpack('<QQ', times)  # (its first fields, readable however it is)
+    return '; lost with it: log times %.3f to %.3f s' % (start * 1e-9, end * 1e-9)
 
 
 def _framing(head):
@@ -195,19 +214,35 @@ def _capped(read, declared):
     return b''.join(parts)
 
 
+_FRAMING = struct.Struct('<BQ')
+_MESSAGE_HEAD = struct.Struct('<HIQQ')  # channel id, sequence, log time, publish time
+
+
 def _chunk_records(data):
     """Return the schema, channel and message records of an inflated chunk (Damage: bad)."""
     out = []
     n, pos = len(data), 0
+    framing, head = _FRAMING.unpack_from, _MESSAGE_HEAD.unpack_from
     while pos < n:
         if n - pos < 9:
             raise Damage('torn record at the end of the chunk')
-        op, length = _framing(data[pos:pos + 9])
+        op, length = framing(data, pos)
         if length > n - pos - 9:
             raise Damage('a record inside declares length %d, past the chunk end' % length)
-        rec = _parse(op, data[pos + 9:pos + 9 + length])
-        if rec is not None:
-            out.append(rec)
+        if op == Opcode.MESSAGE:
+            # the bulk of a chunk: its fixed fields read in place, as Message.read reads
+            # them (a million tiny messages took 20 s through the library's stream)
+            if length < _MESSAGE_HEAD.size:
+                raise Damage('message record of %d bytes, under the %d its fields take'
+                             % (length, _MESSAGE_HEAD.size))
+            cid, seq, log_time, publish_time = head(data, pos + 9)
+            out.append(Message(channel_id=cid, sequence=seq, log_time=log_time,
+                               publish_time=publish_time,
+                               data=data[pos + 9 + _MESSAGE_HEAD.size:pos + 9 + length]))
+        else:
+            rec = _parse(op, data[pos + 9:pos + 9 + length])
+            if rec is not None:
+                out.append(rec)
         pos += 9 + length
     return out
 
@@ -235,8 +270,8 @@ class Scan:
 
     def _fail(self, offset, reason):
         if not self.salvage:
-            raise BagError('%s: truncated or corrupt at byte %d: %s'
-                           % (self.path, offset, reason))
+            raise DamagedBagError('%s: truncated or corrupt at byte %d: %s'
+                                  % (self.path, offset, reason))
         self.skipped.append((offset, reason))
 
     def records(self):
@@ -287,7 +322,8 @@ class Scan:
                         yield r
                 pos += 9 + length
             except Damage as exc:
-                self._fail(pos, '%s: %s' % (_name(op), exc))
+                self._fail(pos, '%s: %s%s' % (_name(op), exc,
+                                              _span(op, self._read_at(pos + 9, 16))))
                 nxt = self._resync(pos + 1)
                 if nxt is None:
                     self.end = 'eof'
@@ -296,8 +332,8 @@ class Scan:
 
     def _torn(self, pos):
         if not self.salvage:
-            raise BagError('%s: truncated or corrupt: the file ends inside the record at '
-                           'byte %d' % (self.path, pos))
+            raise DamagedBagError('%s: truncated or corrupt: the file ends inside the record '
+                                  'at byte %d' % (self.path, pos))
 
     def _open_chunk(self, chunk, pos):
         if chunk.compression not in COMPRESSIONS:

@@ -21,13 +21,16 @@ present with the expected types and have messages, every message decodes, the nu
 matches the bag's index (a truncated storage file reads short), stamps never go backwards.
 """
 
+import array
+import contextlib
 import dataclasses
 import os
+import re
 
 import numpy as np
 
 from . import convert
-from .errors import BagError
+from .errors import BagError, DamagedBagError
 from .topics import BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
 
 # topic key -> fields read from it, each (field name, extractor)
@@ -92,6 +95,31 @@ def default_names():
     return {k: t.name for k, t in BY_KEY.items() if t.role != 'optional'}
 
 
+# what the node's recorder writes as custom_data 'source' (node.recording)
+_SOURCE = re.compile(r'^crimp_twin sim node (/\S*?)/[^/\s]+$')
+
+
+def recorded_namespace(path):
+    """
+    Return the namespace of the sim node that recorded the bag ``path`` ('' for the root).
+
+    From the ``source`` its recorder writes into custom_data ('crimp_twin sim node
+    /t1/crimp_twin': '/t1'), read from metadata.yaml; '' when the bag does not say (or its
+    metadata.yaml does not read: ``read_bag`` then says why).
+    """
+    folder = os.fspath(path)
+    if not os.path.isdir(folder):
+        return ''
+    from . import rosbag2
+    try:
+        info = rosbag2.read_metadata_yaml(folder) or {}
+    except BagError:
+        return ''
+    custom = info.get('custom_data')
+    found = _SOURCE.match(str(custom.get('source', ''))) if isinstance(custom, dict) else None
+    return found.group(1) if found else ''
+
+
 def _storage_of(path):
     if os.path.isdir(path):
         for name in os.listdir(path):
@@ -143,26 +171,87 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
     wanted = {k: names[k] for k in required + optional if k in BY_KEY}
     if not os.path.exists(path):
         raise BagError('%s: no such bag' % path)
+    interrupted = interrupted_recording(path)
+    if interrupted:
+        raise BagError(interrupted)
+    first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
+    try:
+        try:
+            source = open_source(path, budget, set(wanted.values()))
+        except BagError as exc:
+            text = str(exc)
+            text = text[len(path) + 2:] if text.startswith(path + ': ') else text
+            raise type(exc)('%s: topic %s: %s' % (path, first, text)) from None
+        except _READ_ERRORS as exc:
+            raise DamagedBagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
+                                  % (path, first, _one_line(exc))) from None
+        try:
+            return _read(source, path, wanted, required, stamps, joints or {})
+        finally:
+            source.close()
+    except DamagedBagError as exc:
+        if _storage_of(path) != 'mcap':  # (a truncated sqlite3 file does not open at all)
+            raise
+        # the way forward (issue 29): recover keeps every chunk that reads whole
+        folder = path if os.path.isdir(path) else os.path.dirname(os.path.abspath(path))
+        raise DamagedBagError('%s; `python -m crimp_twin recover %s` salvages what reads '
+                              'whole' % (exc, folder.rstrip('/'))) from None
+
+
+def interrupted_recording(path):
+    """
+    Say how to recover ``path`` if it is an interrupted recording, else return None.
+
+    ``DIR.partial`` (or the ``DIR.partial/DIR`` inside it) without a metadata.yaml is what
+    a killed or failed recording leaves: 'PATH: an interrupted recording ...: make it a bag
+    with `python -m crimp_twin recover DIR.partial`'.
+    """
+    path = os.fspath(path)
     partial = [p for p in (path.rstrip('/'), os.path.dirname(path.rstrip('/')))
                if p.endswith('.partial')]
     if partial and os.path.isdir(path) and not os.path.isfile(
             os.path.join(path, 'metadata.yaml')):
-        raise BagError('%s: an interrupted recording (no metadata.yaml): make it a bag with '
-                       '`python -m crimp_twin recover %s`' % (path, partial[0]))
-    first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
-    try:
-        source = open_source(path, budget)
-    except BagError as exc:
-        text = str(exc)
-        text = text[len(path) + 2:] if text.startswith(path + ': ') else text
-        raise BagError('%s: topic %s: %s' % (path, first, text)) from None
-    except _READ_ERRORS as exc:
-        raise BagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
-                       % (path, first, _one_line(exc))) from None
-    try:
-        return _read(source, path, wanted, required, stamps, joints or {})
-    finally:
-        source.close()
+        return ('%s: an interrupted recording (no metadata.yaml): make it a bag with '
+                '`python -m crimp_twin recover %s`' % (path, partial[0]))
+    return None
+
+
+class Messages:
+    """
+    The messages of one topic as they were read: log times [ns] and the CDR bytes end to end.
+
+    Compact (8 + 8 bytes and the message per message; a Python object per message cost ten
+    times that): ``times`` and ``ends`` are int64 arrays, message i is
+    ``data[ends[i - 1]:ends[i]]``.
+    """
+
+    def __init__(self):
+        self.times = array.array('q')
+        self.ends = array.array('q')
+        self.data = bytearray()
+
+    def __len__(self):
+        return len(self.times)
+
+    def add(self, t_ns, data):
+        self.times.append(t_ns)
+        self.data += data
+        self.ends.append(len(self.data))
+
+    def extend(self, other):
+        for i, t_ns in enumerate(other.times):
+            self.add(t_ns, other.message(i))
+
+    def message(self, i):
+        return bytes(self.data[self.ends[i - 1] if i else 0:self.ends[i]])
+
+    def in_time_order(self):
+        """Return the same messages in log time order (stable)."""
+        order = np.argsort(np.frombuffer(self.times, dtype=np.int64), kind='stable')
+        out = Messages()
+        for i in order:
+            out.add(self.times[i], self.message(i))
+        return out
 
 
 class Connection:
@@ -176,11 +265,17 @@ class Connection:
 
 
 class McapSource:
-    """The messages of an MCAP bag, read with ``mcapio.Scan`` under a decompression budget."""
+    """
+    The messages of an MCAP bag, read with ``mcapio.Scan`` under a decompression budget.
+
+    One pass over the files; the messages of ``topics`` (names; None: all) are kept per
+    channel as a Messages (log times, CDR bytes end to end), the others only counted (a
+    million tiny messages: about 30 MB, where a list of them took 400).
+    """
 
     storage = 'mcap'
 
-    def __init__(self, files, info, budget=None):
+    def __init__(self, files, info, budget=None, topics=None):
         from . import mcapio
         budget = budget or mcapio.Budget()
         counts = {}
@@ -192,6 +287,7 @@ class McapSource:
             custom = dict(info.get('custom_data') or {})
         self.connections, self.raw = [], {}
         by_key = {}
+        count = 0
 
         def connection(ch):
             key = (ch.topic, schemas.get(ch.schema_id, ''))
@@ -199,7 +295,7 @@ class McapSource:
                 by_key[key] = Connection(len(by_key) + 1, key[0], key[1],
                                          counts.get(key[0], 0))
                 self.connections.append(by_key[key])
-                self.raw[by_key[key].id] = []
+                self.raw[by_key[key].id] = Messages()
             return by_key[key]
         for path in files:
             schemas, channels = {}, {}
@@ -213,28 +309,31 @@ class McapSource:
                     if ch is None:
                         raise BagError('%s: a message on channel %d, which no channel record '
                                        'declares' % (path, rec.channel_id))
-                    self.raw[connection(ch).id].append((rec.log_time, rec.data))
+                    count += 1
+                    if topics is None or ch.topic in topics:
+                        self.raw[connection(ch).id].add(rec.log_time, rec.data)
                 elif isinstance(rec, mcapio.Metadata) and rec.name == 'rosbag2' and not info:
                     custom.update(_custom_of_record(rec))
             for ch in channels.values():  # topics without messages are topics too
                 connection(ch)
-        self.message_count = sum(len(v) for v in self.raw.values())
+        self.message_count = count
         self.custom_data = {str(k): str(v) for k, v in custom.items()}
 
     def close(self):
         self.raw = {}
 
-    def messages(self, connections):
+    def columns(self, connections):
+        """Yield (connection, Messages) of each connection."""
         for c in connections:
-            for t_ns, data in self.raw[c.id]:
-                yield c, t_ns, data
+            yield c, self.raw[c.id]
 
 
 def _custom_of_record(rec):
-    import yaml
+    from . import rosbag2
     try:
-        doc = yaml.safe_load(rec.metadata.get('serialized_metadata') or '') or {}
-    except yaml.YAMLError:
+        doc = rosbag2.load_yaml(rec.metadata.get('serialized_metadata') or '',
+                                'the rosbag2 metadata record') or {}
+    except BagError:
         return {}
     return dict(doc.get('custom_data') or {}) if isinstance(doc, dict) else {}
 
@@ -250,6 +349,9 @@ class Sqlite3Source:
             raise BagError('%s: a compressed sqlite3 bag (compression_mode %s) is not read: '
                            'decompress it first (ros2 bag convert)'
                            % (path, info.get('compression_mode')))
+        for db in ([path] if os.path.isfile(path) else sorted(
+                os.path.join(path, n) for n in os.listdir(path) if n.endswith('.db3'))):
+            check_sqlite_tables(db)
         self.reader = Reader(path)
         self.reader.open()
         self.connections = [Connection(c.id, c.topic, c.msgtype, c.msgcount)
@@ -258,36 +360,72 @@ class Sqlite3Source:
         self.custom_data = dict((info or {}).get('custom_data') or {})
         self._by_id = {c.id: c for c in self.reader.connections}
 
-    def messages(self, connections):
+    def columns(self, connections):
+        """Yield (connection, Messages) of each connection."""
         wanted = [self._by_id[c.id] for c in connections]
-        mine = {c.id: c for c in connections}
+        out = {c.id: Messages() for c in connections}
         for conn, t_ns, data in self.reader.messages(connections=wanted):
-            yield mine[conn.id], t_ns, data
+            out[conn.id].add(t_ns, data)
+        for c in connections:
+            yield c, out[c.id]
 
     def close(self):
         if self.reader.is_open:
             self.reader.close()
 
 
-def open_source(path, budget=None):
-    """Open a bag folder or storage file for reading: an McapSource or Sqlite3Source."""
+# the tables and columns of rosbag2's sqlite3 schema that a reader needs (every version)
+SQLITE_TABLES = {'topics': ('id', 'name', 'type', 'serialization_format'),
+                 'messages': ('id', 'topic_id', 'timestamp', 'data')}
+
+
+def check_sqlite_tables(db):
+    """Raise a BagError naming the table or column of rosbag2's schema ``db`` lacks."""
+    import sqlite3
+    try:
+        with contextlib.closing(sqlite3.connect('file:%s?mode=ro' % db, uri=True)) as con:
+            tables = {r[0] for r in con.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            for table, needed in SQLITE_TABLES.items():
+                if table not in tables:
+                    raise BagError('%s: not a rosbag2 sqlite3 file: it has no table %r (its '
+                                   'tables: %s)' % (db, table, ', '.join(sorted(tables))
+                                                    or 'none'))
+                cols = [r[1] for r in con.execute('PRAGMA table_info(%s)' % table)]
+                missing = [c for c in needed if c not in cols]
+                if missing:
+                    raise BagError('%s: not a rosbag2 sqlite3 file: its table %r has no column '
+                                   '%r (its columns: %s)' % (db, table, missing[0],
+                                                             ', '.join(cols)))
+    except sqlite3.Error as exc:
+        raise DamagedBagError('%s: sqlite3 file truncated or corrupt (%s)' % (db, exc)) from None
+
+
+def open_source(path, budget=None, topics=None):
+    """
+    Open a bag folder or storage file for reading: an McapSource or Sqlite3Source.
+
+    ``topics``: the names whose messages an MCAP bag keeps (None: all).
+    """
     from . import rosbag2
     storage = _storage_of(path)
     folder = path if os.path.isdir(path) else None
     try:
         info = rosbag2.read_metadata_yaml(folder) if folder else None
+    except BagError as exc:
+        raise BagError('%s: %s' % (path, exc)) from None
     except Exception as exc:  # noqa: B902  (yaml and file errors)
         raise BagError('%s: unreadable metadata.yaml (%s)' % (path, _one_line(exc))) from None
     if storage == 'mcap':
         if folder is None:
-            return McapSource([path], None, budget)
+            return McapSource([path], None, budget, topics)
         listed = [os.path.join(folder, p) for p in (info or {}).get('relative_file_paths') or []]
         files = [p for p in listed if p.endswith('.mcap')] or sorted(
             os.path.join(folder, n) for n in os.listdir(folder) if n.endswith('.mcap'))
         missing = [p for p in files if not os.path.isfile(p)]
         if missing:
             raise BagError('%s: storage file %s is missing' % (path, missing[0]))
-        return McapSource(files, info, budget)
+        return McapSource(files, info, budget, topics)
     if storage == 'sqlite3':
         return Sqlite3Source(path, info)
     raise BagError('%s: %s' % (path, folder and rosbag2.missing_storage(folder, info)
@@ -319,28 +457,33 @@ def _read(reader, path, wanted, required, stamps, joints):
         for c in cs:
             by_id.setdefault(c.id, []).append(key)
     store = convert.typestore(convert.DEFAULT_DISTRO)
-    raw = {key: [] for key in conns}
+    raw = {}
     selected = list({c.id: c for cs in conns.values() for c in cs}.values())
     current = None
     try:
-        for conn, t_ns, data in reader.messages(selected):
+        for conn, msgs in reader.columns(selected):
             current = conn.topic
             for key in by_id[conn.id]:
-                raw[key].append((t_ns, data))
+                if key in raw:  # (one topic of two types)
+                    raw[key].extend(msgs)
+                else:
+                    raw[key] = msgs
     except _READ_ERRORS as exc:
-        raise BagError('%s: topic %s: storage file truncated or corrupt (%s)'
-                       % (path, current or ', '.join(sorted(set(wanted.values()))),
-                          _one_line(exc))) from None
+        raise DamagedBagError('%s: topic %s: storage file truncated or corrupt (%s)'
+                              % (path, current or ', '.join(sorted(set(wanted.values()))),
+                                 _one_line(exc))) from None
     series = {}
     for key, cs in conns.items():
         name = cs[0].topic
         listed = sum(c.msgcount for c in cs)
-        msgs = raw[key]
+        msgs = raw.get(key, Messages())
+        if len(cs) > 1:  # (one topic of two types: in log time order, as a bag plays it)
+            msgs = msgs.in_time_order()
         if listed and len(msgs) < listed:
-            raise BagError('%s: topic %s: only %d of the %d indexed messages are readable, '
-                           'the storage file is truncated or corrupt'
-                           % (path, name, len(msgs), listed))
-        if not msgs:
+            raise DamagedBagError('%s: topic %s: only %d of the %d indexed messages are '
+                                  'readable, the storage file is truncated or corrupt'
+                                  % (path, name, len(msgs), listed))
+        if not len(msgs):
             if key in required:
                 raise BagError('%s: topic %s: no messages' % (path, name))
             continue
@@ -362,25 +505,77 @@ def _joint_index(path, name, key, names, joint, chosen):
                                              key))
 
 
+# CDR of the fixed-size std_msgs a bag holds most of: the little-endian encapsulation header
+# (as rmw writes it), then the value: (value dtype, the sizes a message may have with its
+# trailing alignment padding)
+_CDR_LE = b'\x00\x01\x00\x00'
+_FIXED = {FLOAT64: ('<f8', (12,)), BOOL: ('u1', (5, 6, 7, 8))}
+
+
+def _fixed_values(msgtype, msgs):
+    """
+    Return the values of Float64 or Bool messages, read in place with numpy.
+
+    None if they are not all one size of little-endian CDR (then rosbags decodes them one
+    by one).  What rosbags' ``deserialize_cdr`` gives (``msg.data``; a Bool is any byte but 0),
+    without a Python object per message: a million of them in a fraction of a second.
+    """
+    if msgtype not in _FIXED or not len(msgs):
+        return None
+    kind, sizes = _FIXED[msgtype]
+    size = msgs.ends[0]
+    ends = np.frombuffer(msgs.ends, dtype=np.int64)
+    if size not in sizes or ends[-1] != size * ends.size or np.any(np.diff(ends) != size):
+        return None
+    layout = np.dtype({'names': ['head', 'value'], 'formats': ['<u4', kind],
+                       'offsets': [0, 4], 'itemsize': size})
+    rows = np.frombuffer(msgs.data, dtype=layout)
+    if np.any(rows['head'] != np.frombuffer(_CDR_LE, '<u4')[0]):
+        return None
+    value = rows['value']
+    return (value != 0).astype(float) if msgtype == BOOL else value.astype(float)
+
+
 def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
     n = len(msgs)
     t_ns = np.empty(n, dtype=np.int64)
     fields = FIELDS.get(key, ())
     if msgtype in ALTERNATIVES.get(key, {}):
         fields = (('value', ALTERNATIVES[key][msgtype]),)
+    use_header = stamps == 'header' and msgtype in STAMPED
+    fast = _fixed_values(msgtype, msgs) if fields == (('value', convert.data),) else None
+    if fast is not None:
+        cols = {'value': fast}
+        t_ns[:] = np.frombuffer(msgs.times, dtype=np.int64)
+        text = []
+    else:
+        cols, text = _decode_each(path, name, key, msgtype, msgs, store, use_header, joint,
+                                  fields, t_ns)
+    if n > 1:
+        back = np.flatnonzero(np.diff(t_ns) < 0)
+        if back.size:
+            j = int(back[0]) + 1
+            raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
+                           % (path, name, 'header' if use_header else 'log', j,
+                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
+    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+
+
+def _decode_each(path, name, key, msgtype, msgs, store, use_header, joint, fields, t_ns):
+    """Decode message by message with rosbags; fill ``t_ns``; return (columns, text)."""
+    n = len(msgs)
     cols = {f: np.empty(n) for f, _ in fields}
     text = []
-    use_header = stamps == 'header' and msgtype in STAMPED
     chosen = joint is not None
     if msgtype == JOINT_STATE and joint is None:
         joint = BY_KEY[key].name.lstrip('/')
-    for i, (log_ns, data) in enumerate(msgs):
+    for i in range(n):
         try:
-            msg = store.deserialize_cdr(data, msgtype)
+            msg = store.deserialize_cdr(msgs.message(i), msgtype)
         except _READ_ERRORS as exc:
             raise BagError('%s: topic %s: message %d does not decode as %s (%s)'
                            % (path, name, i, msgtype, _one_line(exc))) from None
-        t_ns[i] = convert.stamp_ns(msg) if use_header else log_ns
+        t_ns[i] = convert.stamp_ns(msg) if use_header else msgs.times[i]
         if msgtype == JOINT_STATE and 'position' in cols:
             j = _joint_index(path, name, key, list(msg.name), joint, chosen)
             cols['position'][i] = msg.position[j] if len(msg.position) > j else np.nan
@@ -391,14 +586,7 @@ def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
             cols[f][i] = get(msg)
         if msgtype == STRING:
             text.append(str(msg.data))
-    if n > 1:
-        back = np.flatnonzero(np.diff(t_ns) < 0)
-        if back.size:
-            j = int(back[0]) + 1
-            raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
-                           % (path, name, 'header' if use_header else 'log', j,
-                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
-    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+    return cols, text
 
 
 __all__ = ['BOOL', 'FLOAT64', 'read_bag', 'Recording', 'Series']

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Recover an interrupted or damaged recording (``DIR.partial``) into a readable bag ``DIR``.
+Recover an interrupted or damaged recording (``DIR.partial``, or a damaged bag) into a bag.
 
 What rosbag2's ``ros2 bag reindex`` does for a bag without its metadata, for the files a
 killed recorder leaves (an MCAP file without its summary and footer, possibly ending in a
@@ -37,13 +37,13 @@ import os
 import shutil
 import sqlite3
 
-import yaml
-
 from . import convert, rosbag2
 from .errors import BagError
+from .reader import check_sqlite_tables
 from .writer import BagWriter, PARTIAL_SUFFIX
 
 RECOVERING_SUFFIX = '.recovering'
+RECOVERED_SUFFIX = '.recovered'  # (the default output of a damaged bag not named DIR.partial)
 _MAX_LISTED = 5  # skipped chunks named one by one in the report
 
 
@@ -96,8 +96,9 @@ class Report:
 
 
 def _inner_files(partial):
-    """Return (storage, [files]) of the storage files inside ``partial``."""
-    name = os.path.basename(partial[:-len(PARTIAL_SUFFIX)])
+    """Return (storage, [files]) of the storage files inside ``partial`` (or a bag folder)."""
+    name = os.path.basename(partial[:-len(PARTIAL_SUFFIX)] if partial.endswith(PARTIAL_SUFFIX)
+                            else partial)
     folders = [os.path.join(partial, name)]
     with contextlib.suppress(OSError):
         folders += sorted(os.path.join(partial, n) for n in os.listdir(partial)
@@ -126,8 +127,8 @@ def _inner_files(partial):
 def _meta_of(serialized):
     """(distro, custom_data) of a serialized rosbag2 metadata document ('' / {} if absent)."""
     try:
-        doc = yaml.safe_load(serialized or '') or {}
-    except yaml.YAMLError:
+        doc = rosbag2.load_yaml(serialized or '', 'serialized metadata') or {}
+    except BagError:  # (unreadable, an alias bomb, too large: as if absent)
         return '', {}
     if not isinstance(doc, dict):
         return '', {}
@@ -186,6 +187,7 @@ def _mcap_messages(files, report, found, topics):
 def _sqlite_messages(files, report, found, topics):
     """Yield (topic key, timestamp ns, bytes) of every committed message."""
     for path in files:
+        check_sqlite_tables(path)  # (names a renamed table or column)
         # read-only: rolls back (ignores) the transaction a killed writer left open
         try:
             db = sqlite3.connect('file:%s?mode=ro' % path, uri=True)
@@ -252,9 +254,11 @@ def recover(partial, out=None):
     Parameters
     ----------
     partial : str
-        An interrupted recording's folder, ``DIR.partial``.
+        An interrupted recording's folder, ``DIR.partial``, or a damaged (truncated,
+        corrupt) bag folder ``DIR``.
     out : str, optional
-        Bag folder to create (default: ``DIR``); it must not exist.
+        Bag folder to create (default: ``DIR`` for ``DIR.partial``, else ``DIR.recovered``);
+        it must not exist.
 
     Returns
     -------
@@ -262,11 +266,9 @@ def recover(partial, out=None):
 
     """
     partial = os.fspath(partial).rstrip('/')
-    if not partial.endswith(PARTIAL_SUFFIX):
-        raise BagError('%s: expected an interrupted recording DIR%s' % (partial, PARTIAL_SUFFIX))
     if not os.path.isdir(partial):
         raise BagError('%s: no such folder' % partial)
-    out = os.fspath(out or partial[:-len(PARTIAL_SUFFIX)]).rstrip('/')
+    out = os.fspath(out or default_output(partial)).rstrip('/')
     if os.path.lexists(out):
         raise BagError('%s: exists already, not overwriting' % out)
     parent = os.path.dirname(os.path.abspath(out))
@@ -278,7 +280,8 @@ def recover(partial, out=None):
         if os.path.lexists(work):  # left by a recover that was killed: start over
             shutil.rmtree(work)
         os.mkdir(work)
-        report = _recover_into(work, os.path.basename(out), storage, files)
+        report = _recover_into(work, os.path.basename(out), storage, files,
+                               _listed_metadata(files[0]))
         os.rename(os.path.join(work, os.path.basename(out)), out)
         os.rmdir(work)
     except BaseException as exc:
@@ -294,9 +297,29 @@ def recover(partial, out=None):
     return report
 
 
-def _recover_into(work, name, storage, files):
-    report = Report(os.path.join(work, name), storage)
+def default_output(path):
+    """Return the bag ``recover`` writes by default: DIR for DIR.partial, else DIR.recovered."""
+    path = os.fspath(path).rstrip('/')
+    if path.endswith(PARTIAL_SUFFIX):
+        return path[:-len(PARTIAL_SUFFIX)]
+    return path + RECOVERED_SUFFIX
+
+
+def _listed_metadata(file):
+    """Return a _Found with the distro and custom_data of a bag's metadata.yaml, if any."""
     found = _Found()
+    try:
+        info = rosbag2.read_metadata_yaml(os.path.dirname(file)) or {}
+    except BagError:  # (unreadable or hostile: the storage file's own records say it)
+        return found
+    custom = info.get('custom_data')
+    found.take(str(info.get('ros_distro') or ''), {
+        str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {})
+    return found
+
+
+def _recover_into(work, name, storage, files, found):
+    report = Report(os.path.join(work, name), storage)
     topics = {}
     reader = _mcap_messages if storage == 'mcap' else _sqlite_messages
     messages = reader(files, report, found, topics)
