@@ -274,3 +274,108 @@ def test_a_burst_of_lifecycle_requests_is_answered_in_full(context):
         executor.shutdown(timeout_sec=5.0)
         caller.destroy_node()
         node.destroy_node()
+
+
+class Peer:
+    """A second DDS participant (a context of its own): what a hostile peer can send."""
+
+    def __init__(self, namespace):
+        import rclpy
+        from rclpy.node import Node
+        from rosgraph_msgs.msg import Clock
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = Node('peer', namespace=namespace, context=self.context)
+        self.clock = self.node.create_publisher(Clock, '/clock', 10)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown(timeout_sec=5.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def publish_clock(self, sec, nanosec=0):
+        from builtin_interfaces.msg import Time as TimeMsg
+        from rosgraph_msgs.msg import Clock
+        self.clock.publish(Clock(clock=TimeMsg(sec=sec, nanosec=nanosec)))
+
+
+def refused(node):
+    """Return the /clock messages ``node`` refused (None: it has no guard)."""
+    guard = getattr(node, 'clock_guard', None)
+    return None if guard is None else guard.refused
+
+
+def _spin_both(executor, peer, predicate, what, timeout=WAIT_S):
+    """Spin the node under test (its callbacks raise into the test) and the peer."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, 'timed out waiting for %s' % what
+        executor.spin_once(timeout_sec=0.02)
+        peer.executor.spin_once(timeout_sec=0.0)
+
+
+@pytest.mark.parametrize('sim_time_first', [False, True])
+def test_a_clock_message_of_negative_seconds_does_not_end_the_sim(context, sim_time_first):
+    """Issue 29.1: /clock sec=-1 raised in rclpy's time source and ended spin()."""
+    ns = 'clock_attack_%d' % sim_time_first
+    overrides = [] if sim_time_first else [Parameter('use_sim_time', value=True)]
+    node = SimNode(namespace=ns, context=context, parameter_overrides=overrides)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    peer = Peer(ns)
+    try:
+        if sim_time_first:  # the peer turns use_sim_time on, through the parameter service
+            from rclpy.parameter_client import AsyncParameterClient
+            client = AsyncParameterClient(peer.node, '/%s/crimp_twin' % ns)
+            _spin_both(executor, peer, lambda: client.services_are_ready(),
+                       'the parameter services')
+            future = client.set_parameters([Parameter('use_sim_time', value=True)])
+            _spin_both(executor, peer, future.done, 'the parameter set')
+            assert future.result().results[0].successful
+        _spin_both(executor, peer, lambda: peer.clock.get_subscription_count() > 0,
+                   'the /clock subscription')
+        peer.publish_clock(100)
+        _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 100 * 10**9,
+                   'the clock at 100 s')
+        ticks = node.stats.total.ticks
+        peer.publish_clock(-1)  # the attack (before: ValueError out of spin_once)
+        _spin_both(executor, peer, lambda: refused(node) == 1, 'the refused /clock message')
+        assert node.get_clock().now().nanoseconds == 100 * 10**9  # the clock held its time
+        peer.publish_clock(101)  # (/clock is depth 1: after the attack was taken)
+        _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 101 * 10**9
+                   and node.stats.total.ticks > ticks, 'a tick on the next valid /clock')
+        values = node.diagnostic_values()
+        assert values['clock_refused'] == 1 and node.fault is None
+        assert node.clock_guard.last.startswith('/clock -1 s 0 ns refused')
+    finally:
+        peer.close()
+        executor.shutdown(timeout_sec=5.0)
+        node.destroy_node()
+
+
+def test_a_clock_message_of_negative_seconds_does_not_end_the_live_monitor(context):
+    from crimp_twin.config import load_tool
+    from crimp_twin.monitor.core import Monitor
+    from crimp_twin.node.monitor_node import MonitorNode
+    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='clock_mon',
+                       context=context,
+                       parameter_overrides=[Parameter('use_sim_time', value=True)])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    peer = Peer('clock_mon')
+    try:
+        _spin_both(executor, peer, lambda: peer.clock.get_subscription_count() > 0,
+                   'the /clock subscription')
+        peer.publish_clock(-1, 5)  # before: ValueError out of spin_once
+        _spin_both(executor, peer, lambda: refused(node) == 1, 'the refused /clock message')
+        peer.publish_clock(7)
+        _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 7 * 10**9,
+                   'the next valid /clock')
+        assert node.clock_guard.refused == 1
+    finally:
+        peer.close()
+        executor.shutdown(timeout_sec=5.0)
+        node.destroy_node()

@@ -57,6 +57,7 @@ class DiagnosticsMixin:
             'jumped_s': total.skipped_s,
             'clock_jumps': self.stats.clock_jumps,
             'last_clock_jump_s': self.stats.last_clock_jump_s,
+            'clock_refused': self.clock_guard.refused,
             'inputs_received': self.inputs_received,
             'inputs_lost': sum(g.lost for g in self.input_gaps.values()),
             'inputs_lost_by_topic': ' '.join('%s=%d' % (k, g.lost)

@@ -30,7 +30,7 @@ The same parameters, topics and service as ``sim``, taken through the lifecycle 
 from lifecycle_msgs.srv import ChangeState, GetAvailableStates, GetAvailableTransitions, GetState
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from . import convert, realtime
+from . import clock_guard, convert, realtime
 from .interface import SERVICE_QOS
 from .parameters import NODE_OPTIONS, override_errors
 from .sim_node import NODE_NAME, SimNode
@@ -57,6 +57,7 @@ class ManagedSimNode(SimNode, LifecycleNode):
         with override_errors():
             LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
                                    **NODE_OPTIONS, **kwargs)
+        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         if own:
             for name, srv_type in LIFECYCLE_SERVICES:
                 self.create_service(srv_type, '~/' + name, getattr(self, _MIXIN + name),

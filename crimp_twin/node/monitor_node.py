@@ -50,6 +50,7 @@ from sensor_msgs.msg import BatteryState, FluidPressure, JointState
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
+from . import clock_guard
 from ..bag.reader import Recording, Series
 from ..bag.topics import BY_KEY
 from ..monitor import crimps as cr
@@ -99,6 +100,7 @@ class MonitorNode(Node):
                  out_dir=None, reload=None, baseline='', node_name='crimp_twin_monitor',
                  **kwargs):
         super().__init__(node_name, **kwargs)
+        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         self.monitor = monitor
         self.reload = reload    # baseline file -> Monitor (cli.monitor.service_reset)
         if reload is not None:

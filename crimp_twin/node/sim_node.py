@@ -39,7 +39,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from . import realtime, ticker
+from . import clock_guard, realtime, ticker
 from .action import CrimpActionMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .inputs import InputsMixin
@@ -84,6 +84,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
     def __init__(self, node_name=NODE_NAME, **kwargs):
         with override_errors():
             super().__init__(node_name, **NODE_OPTIONS, **kwargs)
+        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         try:
             self._declare_parameters()
             self._configure()
