@@ -302,7 +302,7 @@ class Peer:
         self.clock.publish(Clock(clock=TimeMsg(sec=sec, nanosec=nanosec)))
 
 
-def refused(node):
+def refused_by(node):
     """Return the /clock messages ``node`` refused (None: it has no guard)."""
     guard = getattr(node, 'clock_guard', None)
     return None if guard is None else guard.refused
@@ -342,7 +342,7 @@ def test_a_clock_message_of_negative_seconds_does_not_end_the_sim(context, sim_t
                    'the clock at 100 s')
         ticks = node.stats.total.ticks
         peer.publish_clock(-1)  # the attack (before: ValueError out of spin_once)
-        _spin_both(executor, peer, lambda: refused(node) == 1, 'the refused /clock message')
+        _spin_both(executor, peer, lambda: refused_by(node) == 1, 'the refused /clock message')
         assert node.get_clock().now().nanoseconds == 100 * 10**9  # the clock held its time
         peer.publish_clock(101)  # (/clock is depth 1: after the attack was taken)
         _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 101 * 10**9
@@ -370,7 +370,7 @@ def test_a_clock_message_of_negative_seconds_does_not_end_the_live_monitor(conte
         _spin_both(executor, peer, lambda: peer.clock.get_subscription_count() > 0,
                    'the /clock subscription')
         peer.publish_clock(-1, 5)  # before: ValueError out of spin_once
-        _spin_both(executor, peer, lambda: refused(node) == 1, 'the refused /clock message')
+        _spin_both(executor, peer, lambda: refused_by(node) == 1, 'the refused /clock message')
         peer.publish_clock(7)
         _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 7 * 10**9,
                    'the next valid /clock')
