@@ -528,6 +528,31 @@ def test_undeclared_and_bad_names_are_refused_at_start(context, overrides, words
 
 
 @pytest.mark.parametrize('managed', [False, True])
+def test_a_shared_parameter_file_key_of_another_node_is_ignored_with_a_warning(
+        context, tmp_path, managed):
+    """Issue 29.14: a /** section's key for another node stopped the node (exit 2)."""
+    from crimp_twin.node.managed import ManagedSimNode
+    path = tmp_path / 'shared.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    cutoff_pressure_bar: 30.0\n'
+                    '    robot_speed: 2.5\n    planner:\n      horizon_s: 4.0\n')
+    node = (ManagedSimNode if managed else SimNode)(
+        node_name='crimp_twin_shared', context=context,
+        cli_args=['--ros-args', '--params-file', str(path)])
+    try:
+        assert node.ignored_parameters == ['planner.horizon_s', 'robot_speed']
+        assert node.cutoff_pressure_pa == pytest.approx(30e5)  # its own key applies
+        assert not node.has_parameter('robot_speed')
+    finally:
+        node.destroy_node()
+    # the node's own section: an unknown key there is a typo, refused as before
+    own = tmp_path / 'own.yaml'
+    own.write_text('crimp_twin_shared:\n  ros__parameters:\n    robot_speed: 2.5\n')
+    with pytest.raises(ParamError, match="unknown parameter 'robot_speed'"):
+        SimNode(node_name='crimp_twin_shared', context=context,
+                cli_args=['--ros-args', '--params-file', str(own)])
+
+
+@pytest.mark.parametrize('managed', [False, True])
 def test_an_override_without_a_value_is_refused_in_one_line(context, managed):
     # -p frame_id:=[] (rcl: a parameter of no type), which rclpy cannot declare
     from crimp_twin.node.managed import ManagedSimNode

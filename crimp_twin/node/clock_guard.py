@@ -18,15 +18,21 @@ A ``/clock`` message no ROS time can hold is refused, not raised into the execut
 rclpy's ``TimeSource`` turns every ``/clock`` message into a ``Time``, which raises for
 negative seconds (an int32 overflow in a peer, say); the exception ends ``spin()`` and
 with it the node.  Any peer can set ``use_sim_time`` true first, so any peer could end any
-node in two messages.  ``guard(node)`` wraps the node's time source callback: such a
-message is dropped, counted, and said in a rate-limited warning; the clock keeps the last
-time it held.
+node in two messages.  ``guard(node)`` wraps the callback of the node's ``/clock``
+subscription (the one rclpy's time source creates while ``use_sim_time`` is true) through
+the subscription's public ``callback`` property, at once and after every parameter change
+(the time source creates it anew when ``use_sim_time`` turns true): such a message is
+dropped, counted, and said in a rate-limited warning; the clock keeps the last time it held.
 """
 
 import time
 
+from rosgraph_msgs.msg import Clock
+
 from . import realtime
 from .interface import LOG_BURST, LOG_PERIOD_S
+
+CLOCK_TOPIC = '/clock'
 
 
 class ClockGuard:
@@ -37,40 +43,43 @@ class ClockGuard:
         self.refused = 0
         self.last = ''
         self._throttle = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
+        self._guarded = set()  # the callbacks made here (not wrapped twice)
 
     def refuse(self, msg, exc):
         self.refused += 1
-        self.last = ('/clock %d s %d ns refused: %s' % (msg.clock.sec, msg.clock.nanosec, exc))
+        self.last = '/clock %d s %d ns refused: %s' % (msg.clock.sec, msg.clock.nanosec, exc)
         held = self._throttle.allow(time.monotonic())
         if held is not None:
             self.node.get_logger().warning(
                 '%s; the clock holds its last time%s' % (
                     self.last, ' (%d similar lines held back)' % held if held else ''))
 
+    def guarded(self, callback):
+        """Return ``callback`` refusing, not raising, what it cannot convert."""
+        def clock_callback(msg):
+            try:
+                callback(msg)
+            except (ValueError, OverflowError, TypeError) as exc:
+                self.refuse(msg, exc)
+
+        self._guarded.add(clock_callback)
+        return clock_callback
+
+    def wrap_all(self):
+        """Guard the node's ``/clock`` subscriptions not guarded yet."""
+        for sub in self.node.subscriptions:
+            if (sub.topic_name == CLOCK_TOPIC and sub.msg_type is Clock
+                    and sub.callback not in self._guarded):
+                sub.callback = self.guarded(sub.callback)
+
+    def on_parameters(self, params):
+        if any(p.name == 'use_sim_time' for p in params):
+            self.wrap_all()
+
 
 def guard(node):
-    """
-    Make ``node``'s ``/clock`` subscription refuse what rclpy cannot convert; return the guard.
-
-    rclpy gives no public hook into the time source of a node: its ``clock_callback`` is
-    wrapped on the instance (used by the ``/clock`` subscription created when
-    ``use_sim_time`` turns true), and the subscription made already, if any (the node was
-    created with ``use_sim_time``), gets the wrapped callback through its public setter.
-    """
+    """Make ``node``'s ``/clock`` subscription refuse what rclpy cannot convert; return it."""
     watch = ClockGuard(node)
-    source = getattr(node, '_time_source', None)
-    if source is None:
-        return watch
-    original = source.clock_callback
-
-    def clock_callback(msg):
-        try:
-            original(msg)
-        except (ValueError, OverflowError, TypeError) as exc:
-            watch.refuse(msg, exc)
-
-    source.clock_callback = clock_callback
-    subscription = getattr(source, '_clock_sub', None)
-    if subscription is not None:
-        subscription.callback = clock_callback
+    watch.wrap_all()
+    node.add_post_set_parameters_callback(watch.on_parameters)
     return watch

@@ -32,7 +32,7 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from . import clock_guard, convert, realtime
 from .interface import SERVICE_QOS
-from .parameters import NODE_OPTIONS, override_errors
+from .parameters import NODE_OPTIONS, override_errors, ros_arguments
 from .sim_node import NODE_NAME, SimNode
 from ..model.params import ParamError
 
@@ -54,6 +54,7 @@ class ManagedSimNode(SimNode, LifecycleNode):
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         own = all(hasattr(LifecycleNode, _MIXIN + name) for name, _ in LIFECYCLE_SERVICES)
+        self._ros_arguments = ros_arguments(kwargs)  # its parameter files
         with override_errors():
             LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
                                    **NODE_OPTIONS, **kwargs)

@@ -20,6 +20,7 @@ A mixin of ``SimNode``: the ranges and checks themselves live in ``settings``.
 
 import contextlib
 import copy
+import sys
 
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
@@ -28,7 +29,7 @@ from rclpy.parameter import Parameter
 
 from . import settings
 from .. import streams
-from ..config import default_params_file, load_tool
+from ..config import default_params_file, load_tool, read_yaml
 from ..model.params import ParamError
 
 DOUBLE = ParameterType.PARAMETER_DOUBLE
@@ -58,6 +59,46 @@ def override_errors():
         raise ParamError('a parameter override has no value (NAME:=[] on the command line, '
                          'or an empty list in the params file), which rclpy cannot declare '
                          'and does not name: give every override a value') from None
+
+
+def ros_arguments(kwargs):
+    """Return the command-line arguments rcl reads for a node made with ``kwargs``."""
+    glob = list(sys.argv) if kwargs.get('use_global_arguments', True) else []
+    return glob + list(kwargs.get('cli_args') or [])
+
+
+def shared_file_keys(args):
+    """
+    Return the parameter names of the wildcard sections (``/**``) of ``--params-file`` files.
+
+    Such a section is shared by every node of a launch, each taking its own keys: rclpy
+    ignores the rest, and so does the twin (with a warning); a key in a section that names
+    this node is the twin's alone, and one it does not know is refused as a typo.
+    """
+    keys = set()
+
+    def names(params, prefix=''):
+        for key, value in (params.items() if isinstance(params, dict) else ()):
+            if isinstance(value, dict):
+                names(value, prefix + str(key) + '.')
+            else:
+                keys.add(prefix + str(key))
+
+    def sections(doc, path):
+        for key, value in (doc.items() if isinstance(doc, dict) else ()):
+            if key == 'ros__parameters':
+                if '*' in path:
+                    names(value)
+            else:
+                sections(value, path + '/' + str(key))
+
+    for i, arg in enumerate(args[:-1]):
+        if arg == '--params-file':
+            try:
+                sections(read_yaml(args[i + 1]), '')
+            except ParamError:
+                pass  # rcl read it already; what it says of it stands
+    return keys
 
 
 # What rclpy declares on every node itself (TimeSource, TypeDescriptionService), with its
@@ -115,6 +156,16 @@ class ParametersMixin:
         # overrides rclpy declared (NODE_OPTIONS) that are neither ours nor rclpy's own
         declared = set(self.list_parameters([], 0).names)
         unknown = sorted(declared - {s.name for s in settings.SPECS} - set(RCLPY_PARAMETERS))
+        shared = shared_file_keys(getattr(self, '_ros_arguments', []))
+        self.ignored_parameters = [name for name in unknown if name in shared]
+        for name in self.ignored_parameters:
+            self.undeclare_parameter(name)
+        if self.ignored_parameters:
+            self.get_logger().warning(
+                'ignored %s of a shared (/**) section of the parameter file: not parameters '
+                'of this node (as rclpy ignores them)'
+                % ', '.join(map(repr, self.ignored_parameters)))
+        unknown = [name for name in unknown if name not in shared]
         if unknown:
             raise ParamError('unknown parameter%s %s (declared: %s)'
                              % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),

@@ -47,7 +47,7 @@ from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, N
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
                         WITH_MESSAGE_INFO)
 from .loading import LoadingMixin
-from .parameters import NODE_OPTIONS, override_errors, ParametersMixin
+from .parameters import NODE_OPTIONS, override_errors, ParametersMixin, ros_arguments
 from .publishing import PublishingMixin
 from .recording import RecordingMixin
 from .tick import TickMixin
@@ -82,6 +82,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
     count_lost_inputs = WITH_MESSAGE_INFO
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
+        self._ros_arguments = ros_arguments(kwargs)  # its parameter files
         with override_errors():
             super().__init__(node_name, **NODE_OPTIONS, **kwargs)
         self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
