@@ -72,6 +72,11 @@ class Cell:
         self.stamped = []
         self.client_node.create_subscription(self.Stamped, 'energy_stamped',
                                              self.stamped.append, 10)
+        from sensor_msgs.msg import FluidPressure
+        self.sensor_abs_pa = [0.0]
+        self.client_node.create_subscription(
+            FluidPressure, 'pressure_sensor',
+            lambda m: self.sensor_abs_pa.append(m.fluid_pressure), 10)
         self.executors, self.threads = [], []
         for n in (self.node, self.client_node):
             ex = SingleThreadedExecutor(context=context)
@@ -149,6 +154,7 @@ def idle_and_home(cell):
 
 def crimps_as_offline(cell):
     """Send a goal with its own set point (40 bar); check it against the offline crimp."""
+    cell.sensor_abs_pa[:] = [0.0]  # (what this goal publishes)
     handle, feedback = cell.send(connector='750mcm_cu_splice', cutoff_pressure_pa=40e5)
     assert handle.accepted
     result = cell.result_of(handle.get_result_async(), 'the result').result
@@ -157,7 +163,7 @@ def crimps_as_offline(cell):
     assert result.success and result.outcome == 'cutoff' and result.reason == ''
     assert result.energy_j == pytest.approx(ref.energy_j, rel=0.01)
     assert result.crimp_time_s == pytest.approx(ref.crimp_time_s, rel=0.01)
-    assert result.peak_pressure_pa >= 40e5 - 0.2e5
+    assert result.peak_gauge_pressure_pa >= 40e5 - 0.2e5
     assert result.cutoff_ram_position_m > 1e-3  # the die closed on the connector
     # retracted: home and IDLE; the node's own set point back in force
     assert result.final_state == 'IDLE'
@@ -166,6 +172,15 @@ def crimps_as_offline(cell):
     states = {f.state for f in feedback}
     assert 'ADVANCING' in states and 'RETRACTING' in states
     assert all(b.elapsed_s >= a.elapsed_s for a, b in zip(feedback, feedback[1:]))
+    # issue 29.18: the first feedback is the press (it said IDLE), elapsed_s to the
+    # microsecond (0.10000000000000142), the pressures gauge as named: the absolute
+    # FluidPressure topic less the atmosphere
+    assert feedback[0].state == 'ADVANCING'
+    assert all(f.elapsed_s == round(f.elapsed_s, 6) for f in feedback)
+    assert all(f.elapsed_s == round(f.elapsed_s, 3) for f in feedback)  # on the 1 ms samples
+    atm = cell.node.tool.fluid.atmospheric_pressure_pa
+    assert result.peak_gauge_pressure_pa == pytest.approx(
+        max(cell.sensor_abs_pa) - atm, abs=0.2e5)
     # the stamped energy: the node's frame, and the energy of the crimp reached
     assert cell.stamped and cell.stamped[-1].header.frame_id == cell.namespace.strip('/')
     assert max(m.data for m in cell.stamped) >= result.energy_j - 1e-9
@@ -206,7 +221,7 @@ def test_cancel_releases_the_trigger_retracts_and_says_so(cell):
     idle_and_home(cell)
     handle, feedback = cell.send(cutoff_pressure_pa=600e5)
     assert handle.accepted
-    wait_for(lambda: feedback and feedback[-1].pressure_pa > 5e5, 'the pressure to rise')
+    wait_for(lambda: feedback and feedback[-1].gauge_pressure_pa > 5e5, 'the pressure to rise')
     cancel = cell.result_of(handle.cancel_goal_async(), 'the cancel response')
     assert len(cancel.goals_canceling) == 1
     done = cell.result_of(handle.get_result_async(), 'the result')
@@ -215,7 +230,7 @@ def test_cancel_releases_the_trigger_retracts_and_says_so(cell):
     assert not result.success and result.outcome == 'cancelled'
     assert result.final_state == 'IDLE'
     assert result.final_ram_position_m <= action.HOME_TOLERANCE_M
-    assert 5e5 < result.peak_pressure_pa < 600e5
+    assert 5e5 < result.peak_gauge_pressure_pa < 600e5
     idle_and_home(cell)
 
 
@@ -263,6 +278,15 @@ def test_a_fault_ends_the_goal_and_reset_frees_the_tool(cell, monkeypatch):
     ({'voltage_v': 25.0}, 'voltage_v above the pack maximum'),
     ({'voltage_v': float('nan')}, 'voltage_v not finite'),
     ({'cutoff_pressure_pa': 5000e5}, 'cutoff_pressure_pa: must be a number in'),
+    # issue 29.2: a set point no crimp can reach (the ram never moved, success=true)
+    ({'cutoff_pressure_pa': 1e-295}, 'cutoff_pressure_pa: must be a number in [185705, '),
+    ({'cutoff_pressure_pa': 5e-324}, 'got 5e-324 Pa'),
+    ({'voltage_v': 5e-324}, 'voltage_v below the pack minimum 12.5 V'),
+    # issue 29.9: a cutoff in Pa said in Pa, and the value refused beside the limit
+    ({'cutoff_pressure_pa': -1e5}, '7e+07] Pa (from the pressure that brings the die to '
+                                   'the connector against the return spring to the sensor '
+                                   'range), got -100000.0 Pa'),
+    ({'voltage_v': 21.0000001}, 'voltage_v above the pack maximum 21 V, got 21.0000001 V'),
 ])
 def test_goals_the_tool_cannot_run_are_rejected_with_the_reason(cell, goal, reason):
     idle_and_home(cell)
@@ -339,14 +363,138 @@ def test_deactivating_the_managed_node_ends_its_running_goal(managed):
     idle_and_home(managed)
     handle, feedback = managed.send(cutoff_pressure_pa=600e5)  # no cutoff before deactivate
     assert handle.accepted
-    wait_for(lambda: feedback and feedback[-1].pressure_pa > 5e5, 'the pressure to rise')
+    wait_for(lambda: feedback and feedback[-1].gauge_pressure_pa > 5e5, 'the pressure to rise')
     assert node.trigger_deactivate() == SUCCESS
     done = managed.result_of(handle.get_result_async(), 'the result')
     result = done.result
     assert done.status == 6  # GoalStatus.STATUS_ABORTED
     assert not result.success and result.outcome == 'aborted'
     assert result.reason == 'the node was deactivated'
-    assert 5e5 < result.peak_pressure_pa < 600e5
+    assert 5e5 < result.peak_gauge_pressure_pa < 600e5
     assert not node.goal_running()
     # the node's own set point back in force, for the next activation
     assert node.stepper.cutoff_pressure_pa == pytest.approx(CUTOFF_BAR * 1e5)
+
+
+def test_the_cutoff_floor_is_the_return_spring_at_the_die_contact(cell):
+    """Issue 29.2: the floor from the tool file's numbers, by hand (an independent path)."""
+    import math
+    from crimp_twin.node import settings
+    tool = cell.node.tool
+    cyl, load = tool.cylinder, tool.connectors['750mcm_cu_splice']
+    force_n = cyl.spring_rate_n_per_m * (cyl.spring_preload_m + load.contact_position_m)
+    floor = force_n / (math.pi / 4 * cyl.ram_diameter_m ** 2)
+    assert floor == pytest.approx(1.857e5, rel=1e-3)  # 295 N on a 45 mm bore
+    assert settings.cutoff_floor_pa(tool, '750mcm_cu_splice') == pytest.approx(floor)
+    described = cell.node.describe_parameter('cutoff_pressure_bar')
+    assert described.floating_point_range[0].from_value == pytest.approx(floor / 1e5)
+    assert not cell.node.set_parameters(
+        [Parameter('cutoff_pressure_bar', value=1e-300)])[0].successful
+
+
+def test_a_cutoff_before_the_die_reaches_the_connector_is_no_success(cell):
+    """Issue 29.2: 2 bar stops the motor with the ram 4 mm out, the splice at 6.9 mm."""
+    idle_and_home(cell)
+    handle, _ = cell.send(cutoff_pressure_pa=2.0e5)
+    assert handle.accepted
+    result = cell.result_of(handle.get_result_async(), 'the result').result
+    contact = cell.node.tool.connectors['750mcm_cu_splice'].contact_position_m
+    assert result.outcome == 'cutoff' and not result.success
+    assert 'short of the connector' in result.reason
+    assert 0.0 < result.cutoff_ram_position_m < contact - action.CLOSED_TOLERANCE_M
+    idle_and_home(cell)
+
+
+def test_a_goal_voltage_applies_to_that_goal_only(cell):
+    """Issue 29.2: a goal's voltage_v stayed in force after the goal."""
+    from crimp_twin.node import realtime
+    idle_and_home(cell)
+    node = cell.node
+    before = node.inputs.latest[realtime.VOLTAGE]
+    handle, _ = cell.send(voltage_v=15.0, cutoff_pressure_pa=40e5)
+    assert handle.accepted
+    result = cell.result_of(handle.get_result_async(), 'the result').result
+    at = {v: run_crimp(node.tool, '750mcm_cu_splice', voltage_v=v, cutoff_pressure_pa=40e5)[0]
+          for v in (15.0, 18.0)}
+    assert result.success
+    # the crimp at 15 V (2.68 s offline; at 18 V 2.27 s): within the 3 % the state a goal
+    # starts from (the crimps before it) makes
+    assert result.crimp_time_s == pytest.approx(at[15.0].crimp_time_s, rel=0.03)
+    assert at[18.0].crimp_time_s < 0.9 * at[15.0].crimp_time_s
+    assert before == 18.0 and node.inputs.latest[realtime.VOLTAGE] == before
+    wait_for(lambda: node.diagnostic_values()['voltage_v'] == before, 'the voltage back')
+    idle_and_home(cell)
+
+
+def test_two_sims_of_one_name_refuse_goals_while_the_name_is_shared(interfaces):
+    """
+    Issue 29.6: two twins of one name both executed one goal.
+
+    Each twin a DDS participant of its own, the client a third; the first twin has run
+    long past the old 10 s look-out when the second one starts.
+    """
+    from crimp_twin.node.sim_node import SimNode
+    Crimp, _ = interfaces
+    ns = '/act_twins'
+    contexts, nodes, executors, threads = [], [], [], []
+
+    def participant(make):
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        node = make(context)
+        ex = SingleThreadedExecutor(context=context)
+        ex.add_node(node)
+        thread = threading.Thread(target=ex.spin, daemon=True)
+        thread.start()
+        contexts.append(context)
+        nodes.append(node)
+        executors.append(ex)
+        threads.append(thread)
+        return node
+
+    params = [Parameter('real_time_factor', value=4.0), Parameter('max_lag_s', value=5.0)]
+    try:
+        first = participant(lambda c: SimNode(context=c, namespace=ns,
+                                              parameter_overrides=params))
+        client_node = participant(lambda c: Node('cell', namespace=ns, context=c))
+        client = ActionClient(client_node, Crimp, 'crimp_twin/crimp')
+        assert client.wait_for_server(timeout_sec=WAIT_S)
+        first_start = time.monotonic()
+        wait_for(lambda: first.stats.total.ticks > 0 and first.state == 'IDLE', 'IDLE')
+        first._started_s = first_start - 100.0  # (the old look-out ended 10 s after this)
+        second = participant(lambda c: SimNode(context=c, namespace=ns,
+                                               parameter_overrides=params))
+        wait_for(lambda: first.duplicate_name and second.duplicate_name,
+                 'both twins to see the other')
+        rejected = [n.rejected_inputs for n in (first, second)]
+        future = client.send_goal_async(Crimp.Goal(cutoff_pressure_pa=40e5))
+        wait_for(future.done, 'the goal response')
+        assert not future.result().accepted
+        wait_for(lambda: all(n.rejected_inputs > r for n, r in zip((first, second), rejected)),
+                 'both twins to refuse the goal')
+        for node in (first, second):
+            assert 'another node is named %s/crimp_twin' % ns in node.last_rejection
+            assert 'neither does while the name is shared' in node.last_rejection
+            assert not node.stepper.outputs()['trigger']  # never pressed
+        # the second one gone, the first takes goals again
+        executors[2].shutdown(timeout_sec=5.0)
+        second.destroy_node()
+        wait_for(lambda: not first.duplicate_name, 'the name to be free',
+                 timeout=WAIT_S)
+        future = client.send_goal_async(Crimp.Goal(cutoff_pressure_pa=40e5))
+        wait_for(future.done, 'the goal response')
+        assert future.result().accepted
+        result = future.result().get_result_async()
+        wait_for(result.done, 'the result')
+        assert result.result().result.success
+        client.destroy()
+    finally:
+        for ex in executors:
+            ex.shutdown(timeout_sec=5.0)
+        for thread in threads:
+            thread.join(timeout=5.0)
+        for node in nodes:
+            node.destroy_node()
+        for context in contexts:
+            rclpy.try_shutdown(context=context)
+        gc.collect()

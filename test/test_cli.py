@@ -55,6 +55,14 @@ def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
     assert crimp_cli.main(['--voltage', '2', '--time-limit', '1.0', '--json', '-']) == 0
     data = json.loads(capsys.readouterr().out)
     assert data['completed'] is False and 'time limit' in data['reason']
+    # issue 29.19: a stall has no crimps per charge (it said 77.8)
+    assert data['crimps_per_charge'] is None
+    assert crimp_cli.main(['--voltage', '2', '--time-limit', '1.0']) == 0
+    out = capsys.readouterr().out
+    assert 'NOT COMPLETED' in out
+    (line,) = [x for x in out.splitlines() if 'crimps per charge' in x]
+    assert 'no cutoff: not a crimp' in line
+    assert not any(ch.isdigit() for ch in line)
 
 
 @pytest.mark.parametrize('argv,match', [
@@ -65,7 +73,7 @@ def test_crimp_that_never_cuts_off_is_reported_not_an_error(capsys):
     (['--params', '/no/such.yaml'], 'cannot read'),
     (['--voltage', 'lots'], 'expected a voltage'),
     (['--json', '/no/such/dir/x.json'], 'does not exist'),
-    (['--voltage', '25'], r'--voltage: above the pack maximum 21 V \(25 V\)'),
+    (['--voltage', '25'], r'--voltage: above the pack maximum 21 V, got 25.0 V'),
     (['--voltage', '-1'], 'expected a finite voltage >= 0 V'),
     (['--json', '/dev/null'], 'not a regular file'),
     (['--plot', '/tmp'], 'is a folder'),

@@ -180,6 +180,23 @@ def test_ros2_param_set_an_integer_keeps_the_double(ros2, env, sim):
     assert 'out of range' in out
 
 
+def test_ros2_refuses_a_set_point_no_crimp_reaches(ros2, env, sim):
+    """Issue 29.2, through the real client: 1e-300 bar was accepted, and a goal succeeded."""
+    out = ros2_until(ros2, env, ['param', 'set', *NO_DAEMON, '/cli/crimp_twin',
+                                 'cutoff_pressure_bar', '1e-300'], 'Setting parameter failed',
+                     log=sim)
+    assert 'cutoff_pressure_bar' in out
+    if importlib.util.find_spec('ros2action') is None:
+        pytest.skip('the ros2 command here lacks the action verb (ros2action)')
+    for goal, words in (('{cutoff_pressure_pa: 1.0e-295}', 'got 1e-295 Pa'),
+                        ('{voltage_v: 5.0e-324}', 'below the pack minimum')):
+        done = subprocess.run([ros2, 'action', 'send_goal', '/cli/crimp_twin/crimp',
+                               'crimp_twin_interfaces/action/Crimp', goal], env=env,
+                              capture_output=True, text=True, timeout=300)
+        assert 'Goal was rejected' in done.stdout + done.stderr, done.stdout + done.stderr
+        sim.wait_for(words)
+
+
 def test_ros2_run_refuses_an_undeclared_parameter(ros2, env):
     out = subprocess.run([ros2, 'run', 'crimp_twin', 'sim', '--ros-args', '-p',
                           'publish_rate:=50.0'], env=env, capture_output=True, text=True,

@@ -224,7 +224,7 @@ def test_voltage_the_node_would_reject_is_unusable(capsys, tmp_path, tool, short
     assert_one_line(err, path, '/battery_voltage', words)
     rc, _, err = run(capsys, path, '--voltage', '25')
     assert rc == 2
-    assert_one_line(err, '--voltage: above the pack maximum 21 V (25 V)')
+    assert_one_line(err, '--voltage: above the pack maximum 21 V, got 25.0 V')
 
 
 def test_a_stamp_far_ahead_is_refused_not_simulated(capsys, tmp_path, tool, short_run):

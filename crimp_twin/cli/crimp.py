@@ -70,7 +70,10 @@ def format_summary(s):
         '  %s' % s.reason,
         '  crimp time              %8.3f s' % s.crimp_time_s,
         '  energy                  %8.1f J' % s.energy_j,
-        '  crimps per charge       %8.1f' % s.crimps_per_charge,
+        # a crimp that never cut off is no crimp: the pack's energy over its energy counts
+        # nothing (a stall read 77.8 crimps per charge)
+        '  crimps per charge       %8.1f' % s.crimps_per_charge if s.completed else
+        '  crimps per charge              -  (no cutoff: not a crimp)',
         '  cylinder p at cutoff    %8.1f bar' % (s.cutoff_cylinder_pressure_pa / 1e5),
         '  peak pump pressure      %8.1f bar' % (s.peak_pump_pressure_pa / 1e5),
         '  ram travel              %8.2f mm' % (s.ram_travel_m * 1e3),
@@ -102,6 +105,8 @@ def _body(args):
         summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
                                     time_limit_s=args.time_limit)
     data = summary.as_dict()
+    if not summary.completed:
+        data['crimps_per_charge'] = None  # no cutoff: not a crimp, nothing per charge
     data['params_file'] = args.params or 'packaged'
     data['overrides'] = list(args.set)
     data['command_wall_time_s'] = time.perf_counter() - started

@@ -43,6 +43,9 @@ from ..model.params import ParamError
 
 # the ram is home within this distance of its rear stop [m]
 HOME_TOLERANCE_M = 0.2e-3
+# a cutoff is a crimp when the die reached the connector's contact position, less this [m]
+# (the load model's contact smoothing is 0.1 mm)
+CLOSED_TOLERANCE_M = 0.2e-3
 # no pressure rise of STALL_PRESSURE_PA nor travel of STALL_TRAVEL_M within STALL_WINDOW_S
 # of model time, trigger held before the cutoff: a stall [s, Pa, m]
 STALL_WINDOW_S = 2.0
@@ -53,6 +56,9 @@ PRESS_LIMIT_S = 60.0
 RETRACT_LIMIT_S = 10.0
 # feedback at most this often, in model time [s]
 FEEDBACK_PERIOD_S = 0.1
+# elapsed_s to the microsecond: a difference of two model times carries float noise
+# (0.10000000000000142 s) below the 1 ms sample
+ELAPSED_DIGITS = 6
 
 CUTOFF, STALL, FAULT, CANCELLED, ABORTED = 'cutoff', 'stall', 'fault', 'cancelled', 'aborted'
 # phases of a goal, driven by the tick
@@ -96,6 +102,7 @@ class Goal:
         self.request = request
         self.cutoff_pa = cutoff_pa  # None: the node's set point
         self.voltage_v = voltage_v  # None: the voltage in force
+        self.voltage_after = None  # the voltage in force after the goal (its own given)
         self.future = future
         self.handle = None  # set by the execute callback; the tick waits for it
         self.phase = START
@@ -156,6 +163,10 @@ class CrimpActionMixin:
             return 'the node is not active', None, None
         if self._goal is not None:
             return 'a goal is running (one goal at a time)', None, None
+        if self._check_duplicate_name():
+            return ('another node is named %s on this ROS graph: both would execute this '
+                    'goal, so neither does while the name is shared (give each its own '
+                    'namespace)' % self.get_fully_qualified_name(), None, None)
         if self.fault is not None:
             return 'the tool is in FAULT (%s): call ~/reset' % self.fault, None, None
         if self.state != realtime.IDLE:
@@ -178,16 +189,17 @@ class CrimpActionMixin:
                     None, None)
         voltage = None
         if request.voltage_v != 0.0:
-            problem = settings.voltage_problem(self.tool, request.voltage_v)
+            problem = settings.goal_voltage_problem(self.tool, request.voltage_v)
             if problem is not None:
                 return 'voltage_v %s' % problem, None, None
             voltage = float(request.voltage_v)
         cutoff = None
         if request.cutoff_pressure_pa != 0.0:
             try:
-                cutoff = settings.check_cutoff_bar(self.tool, request.cutoff_pressure_pa / 1e5)
+                cutoff = settings.check_cutoff_pa(self.tool, request.cutoff_pressure_pa,
+                                                  self.connector)
             except ParamError as exc:
-                return 'cutoff_pressure_pa: %s' % str(exc).split(': ', 1)[-1], None, None
+                return str(exc), None, None
             if self.recorder is not None:
                 return ('cutoff_pressure_pa: not while recording to %s (its metadata holds '
                         'the set point)' % self.recorder.path, None, None)
@@ -252,11 +264,11 @@ class CrimpActionMixin:
             goal.t_start = goal.t_phase = t
             if goal.cutoff_pa is not None:
                 self.stepper.set_cutoff(goal.cutoff_pa)
-            if goal.voltage_v is not None:
+            if goal.voltage_v is not None:  # for this goal only: restored at its end
+                goal.voltage_after = self.inputs.latest[realtime.VOLTAGE]
                 self._press(realtime.VOLTAGE, goal.voltage_v)
             self._press(realtime.TRIGGER, True)
             goal.phase = PRESS
-            self._crimp_feedback(goal, out, state)
             return
         goal.peak_pa = max(goal.peak_pa, out['sensor_pa'])
         if state == realtime.FAULT:
@@ -328,12 +340,14 @@ class CrimpActionMixin:
         goal.phase, goal.t_phase = RETRACT, t
 
     def _crimp_feedback(self, goal, out, state):
-        if out['t'] < goal.next_feedback_t:
+        # from the press on (before it, the tool still says IDLE)
+        if not goal.pressed or out['t'] < goal.next_feedback_t:
             return
         goal.next_feedback_t = out['t'] + FEEDBACK_PERIOD_S
         feedback = self.interfaces[0].Feedback(
-            state=state, pressure_pa=out['sensor_pa'], ram_position_m=out['ram_position_m'],
-            elapsed_s=out['t'] - goal.t_start,
+            state=state, gauge_pressure_pa=out['sensor_pa'],
+            ram_position_m=out['ram_position_m'],
+            elapsed_s=round(out['t'] - goal.t_start, ELAPSED_DIGITS),
             energy_j=out['energy_j'] - self._press_energy_j if goal.pressed else 0.0)
         goal.handle.publish_feedback(feedback)
 
@@ -343,7 +357,17 @@ class CrimpActionMixin:
             goal.outcome, goal.reason = outcome, reason
         if goal.cutoff_pa is not None and self.stepper is not None:
             self.stepper.set_cutoff(self.cutoff_pressure_pa)
+        if goal.voltage_after is not None and self.stepper is not None:
+            self._press(realtime.VOLTAGE, goal.voltage_after)
         success = goal.outcome == CUTOFF
+        closed_m = settings.contact_position_m(self.tool, self.connector) - CLOSED_TOLERANCE_M
+        if success and (goal.cutoff_ram_m is None or goal.cutoff_ram_m < closed_m):
+            success = False  # the motor stopped, but the die never reached the connector
+            goal.reason = ('the cutoff came with the die %.2f mm short of the connector '
+                           '(ram at %.2f mm, contact at %.2f mm): no crimp'
+                           % (1e3 * (closed_m + CLOSED_TOLERANCE_M - (goal.cutoff_ram_m or 0.0)),
+                              1e3 * (goal.cutoff_ram_m or 0.0),
+                              1e3 * (closed_m + CLOSED_TOLERANCE_M)))
         record = goal.record
         if record is not None:
             energy, crimp_time = record.energy_j, record.crimp_time_s
@@ -357,7 +381,7 @@ class CrimpActionMixin:
         result = self.interfaces[0].Result(
             success=success, outcome=goal.outcome or ABORTED, reason=goal.reason or '',
             energy_j=float(energy), crimp_time_s=float(crimp_time),
-            peak_pressure_pa=float(goal.peak_pa),
+            peak_gauge_pressure_pa=float(goal.peak_pa),
             final_ram_position_m=float(out['ram_position_m']), final_state=str(state),
             cutoff_ram_position_m=float(out['ram_position_m'] if goal.cutoff_ram_m is None
                                         else goal.cutoff_ram_m))

@@ -25,10 +25,6 @@ from . import convert, realtime
 DIAGNOSTICS_PERIOD_S = 1.0
 # Late ticks in one diagnostics window above this share make the status WARN [%].
 LATE_WARN_PERCENT = 1.0
-# For this long after start [s, steady] each diagnostics period looks in the ROS graph for
-# another node of this node's name and namespace (discovery takes a moment; a node that
-# starts later finds this one itself).
-DUPLICATE_CHECK_S = 10.0
 
 
 class DiagnosticsMixin:
@@ -77,18 +73,28 @@ class DiagnosticsMixin:
         }
 
     def _check_duplicate_name(self):
-        """Warn once if the graph holds another node of this name and namespace."""
-        if self.duplicate_name or (self._duplicate_checks >= 3  # a starved start looks too
-                                   and time.monotonic() > self._started_s + DUPLICATE_CHECK_S):
-            return
-        self._duplicate_checks += 1
+        """
+        Look in the ROS graph for another node of this name and namespace; return the answer.
+
+        Every diagnostics period for the node's whole life (a twin started later is found
+        then, however late), and at each goal (node/action.py refuses goals while the name
+        is shared: both twins would execute one goal).  One log line when it starts being
+        shared and one when it stops.
+        """
         me = (self.get_name(), self.get_namespace())
-        if sum(1 for found in self.get_node_names_and_namespaces() if found == me) > 1:
-            self.duplicate_name = True
-            self.get_logger().warning(
-                'another node is named %s on this ROS graph: both take the same inputs '
-                'and publish the same streams; give each its own namespace (-r __ns:=/tool2)'
-                % self.get_fully_qualified_name())
+        shared = sum(1 for found in self.get_node_names_and_namespaces() if found == me) > 1
+        if shared != self.duplicate_name:
+            self.duplicate_name = shared
+            if shared:
+                self.get_logger().warning(
+                    'another node is named %s on this ROS graph: both take the same inputs '
+                    'and publish the same streams, and ~/crimp goals are refused while it is '
+                    'there; give each its own namespace (-r __ns:=/tool2)'
+                    % self.get_fully_qualified_name())
+            else:
+                self.get_logger().info('the other node named %s is gone: ~/crimp goals are '
+                                       'accepted again' % self.get_fully_qualified_name())
+        return shared
 
     def _on_diagnostics(self):
         self._check_duplicate_name()

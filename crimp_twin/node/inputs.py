@@ -92,6 +92,9 @@ class InputsMixin:
                          % (problem, self.inputs.latest[realtime.VOLTAGE]))
             return
         self.inputs.put(realtime.VOLTAGE, msg.data, self._model_now())
+        goal = self._goal
+        if goal is not None and goal.voltage_after is not None:
+            goal.voltage_after = float(msg.data)  # the topic's voltage, after the goal
 
     def _reject(self, why):
         self.rejected_inputs += 1

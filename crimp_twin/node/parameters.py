@@ -132,14 +132,15 @@ class ParametersMixin:
         except ParamError as exc:
             raise ParamError("parameter 'params_file': %s" % exc) from None
         tool = self.tool
-        limits = settings.limits(tool)
         self.connector = settings.check_connector(
             tool, self._declare('connector', settings.DEFAULT_CONNECTOR))
+        limits = settings.limits(tool, self.connector)
         self.initial_voltage_v = settings.check_voltage(
             tool, self._declare('initial_voltage_v', tool.battery.nominal_voltage_v, limits))
         self.cutoff_pressure_pa = settings.check_cutoff_bar(
             tool, self._declare('cutoff_pressure_bar',
-                                tool.electronics.cutoff_pressure_pa / 1e5, limits))
+                                tool.electronics.cutoff_pressure_pa / 1e5, limits),
+            self.connector)
         self.pacing = settings.check_pacing(
             self._declare('publish_rate_hz', settings.DEFAULT_PUBLISH_RATE_HZ, limits),
             self._declare('real_time_factor', settings.DEFAULT_REAL_TIME_FACTOR, limits),
@@ -235,7 +236,8 @@ class ParametersMixin:
         try:
             settings.check_pacing(**pacing)
             if 'cutoff_pressure_bar' in changes:
-                settings.check_cutoff_bar(self.tool, changes['cutoff_pressure_bar'])
+                settings.check_cutoff_bar(self.tool, changes['cutoff_pressure_bar'],
+                                          self.connector)
                 if self.recorder is not None:
                     raise ParamError('parameter %r: not while recording to %s (its metadata '
                                      'holds the set point)'
@@ -256,7 +258,7 @@ class ParametersMixin:
         restart = False
         if 'cutoff_pressure_bar' in names:
             self.cutoff_pressure_pa = settings.check_cutoff_bar(
-                self.tool, self.get_parameter('cutoff_pressure_bar').value)
+                self.tool, self.get_parameter('cutoff_pressure_bar').value, self.connector)
             if self.stepper is not None:  # else configure builds the stepper with it
                 self.stepper.set_cutoff(self.cutoff_pressure_pa)
             self.get_logger().info('cutoff set point %.1f bar from the next sample on'

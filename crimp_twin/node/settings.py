@@ -85,16 +85,19 @@ SPECS = (
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
 
-def limits(tool):
+def limits(tool, connector=None):
     """
     Return {name: (low, high)} of the numeric parameters, for the descriptors' ranges.
 
-    The ranges are closed; the checks below also refuse an open end (a cutoff or lag of
-    0) and the relation between the pacing settings.
+    The ranges are closed; the checks below also refuse an open end (a lag of 0) and the
+    relation between the pacing settings.  With ``connector``, the cutoff's range starts
+    at its floor (``cutoff_floor_pa``), else at 0.
     """
     return {
         'initial_voltage_v': (0.0, tool.battery.max_voltage_v),
-        'cutoff_pressure_bar': (0.0, tool.electronics.sensor_range_pa / 1e5),
+        'cutoff_pressure_bar': (0.0 if connector is None else
+                                cutoff_floor_pa(tool, connector) / 1e5,
+                                tool.electronics.sensor_range_pa / 1e5),
         'publish_rate_hz': RATE_RANGE_HZ,
         'real_time_factor': (RTF_MIN, RTF_MAX),
         'max_lag_s': (0.0, MAX_LAG_MAX_S),
@@ -102,7 +105,8 @@ def limits(tool):
 
 
 CONSTRAINTS = {
-    'cutoff_pressure_bar': '> 0',
+    'cutoff_pressure_bar': '>= the floor of the connector: the return spring at the die '
+                           'contact over the ram area',
     'real_time_factor': '>= %g (stamps stay int64 nanoseconds)' % RTF_MIN,
     'max_lag_s': '>= 2 * real_time_factor / publish_rate_hz',
     'connector': 'a key of connectors: in params_file',
@@ -178,10 +182,87 @@ def check_voltage(tool, value):
     return number('initial_voltage_v', value, 0.0, tool.battery.max_voltage_v)
 
 
-def check_cutoff_bar(tool, value):
-    """Return the cutoff set point in Pa (gauge), within the sensor range."""
-    return 1e5 * number('cutoff_pressure_bar', value, 0.0,
-                        tool.electronics.sensor_range_pa / 1e5, low_open=True)
+def contact_position_m(tool, connector):
+    """
+    Return the ram position where the die closes on ``connector`` [m].
+
+    The load's contact position (power law), the first position of a tabulated force above
+    zero, or (no connector) the ram's stroke end.
+    """
+    load = tool.connectors[connector]
+    if load.model == 'power_law':
+        return float(load.contact_position_m)
+    if load.model == 'table':
+        return float(next((x for x, f in zip(load.position_m, load.force_n) if f > 0.0),
+                          load.position_m[-1] if load.position_m else 0.0))
+    return float(tool.cylinder.stroke_m)
+
+
+def cutoff_floor_pa(tool, connector):
+    """
+    Return the lowest cutoff set point that can close the die on ``connector`` [Pa, gauge].
+
+    The physical floor: the return spring's force with the die at the connector, over
+    the ram's area; a cutoff below it stops the motor before the die touches the
+    connector, whatever the friction (which only adds to the pressure needed).  And at
+    least one step of the pressure sensor's converter, the smallest reading the
+    electronics can compare.  For the packaged tool and the 750 MCM splice, 1.86 bar.
+    """
+    cyl = tool.cylinder
+    spring_n = cyl.spring_rate_n_per_m * (cyl.spring_preload_m
+                                          + contact_position_m(tool, connector))
+    return max(spring_n / cyl.ram_area_m2, tool.electronics.sensor_resolution_pa)
+
+
+def check_cutoff_bar(tool, value, connector=None):
+    """
+    Return the cutoff set point in Pa (gauge), within the sensor range.
+
+    With ``connector``, also above the cutoff floor for it (``cutoff_floor_pa``).
+    """
+    high = tool.electronics.sensor_range_pa / 1e5
+    if connector is None:
+        return 1e5 * number('cutoff_pressure_bar', value, 0.0, high, low_open=True)
+    floor = cutoff_floor_pa(tool, connector)
+    bar = number('cutoff_pressure_bar', value, floor / 1e5, high)
+    return 1e5 * bar
+
+
+def check_cutoff_pa(tool, value, connector, name='cutoff_pressure_pa'):
+    """Return a cutoff set point given in Pa (a goal's field): the checks, the words in Pa."""
+    floor = cutoff_floor_pa(tool, connector)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParamError('%s: expected a number, got %r' % (name, value))
+    value = float(value)
+    if not (math.isfinite(value) and floor <= value <= tool.electronics.sensor_range_pa):
+        raise ParamError('%s: must be a number in [%.6g, %.6g] Pa (from the pressure that '
+                         'brings the die to the connector against the return spring to the '
+                         'sensor range), got %r Pa'
+                         % (name, floor, tool.electronics.sensor_range_pa, value))
+    return value
+
+
+# A lithium-ion cell is full at 4.2 V and discharged at 2.5 V, where a pack's electronics
+# switch it off (the cell makers' discharge cut-off); a pack of max_voltage_v / 4.2 cells in
+# series delivers nothing below that many times 2.5 V.
+CELL_FULL_V = 4.2
+CELL_CUTOFF_V = 2.5
+
+
+def min_pack_voltage_v(tool):
+    """Return the lowest voltage the pack delivers [V]: its cells at their discharge cut-off."""
+    cells = max(1, round(tool.battery.max_voltage_v / CELL_FULL_V))
+    return cells * CELL_CUTOFF_V
+
+
+def goal_voltage_problem(tool, value):
+    """Return why a goal's voltage set point cannot run, or None (the pack's range)."""
+    problem = voltage_problem(tool, value)
+    if problem is None and value < min_pack_voltage_v(tool):
+        return ('below the pack minimum %g V (%d cells at their %g V discharge cut-off), '
+                'got %r V' % (min_pack_voltage_v(tool), min_pack_voltage_v(tool) / CELL_CUTOFF_V,
+                              CELL_CUTOFF_V, value))
+    return problem
 
 
 def choice(name, value, choices):
@@ -210,5 +291,5 @@ def voltage_problem(tool, value):
     if value < 0.0:
         return 'negative (%g V)' % value
     if value > tool.battery.max_voltage_v:
-        return 'above the pack maximum %g V (%g V)' % (tool.battery.max_voltage_v, value)
+        return 'above the pack maximum %g V, got %r V' % (tool.battery.max_voltage_v, value)
     return None

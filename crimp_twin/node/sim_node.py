@@ -31,7 +31,6 @@ threads at once, whatever executor spins the node.
 import contextlib
 import math
 import threading
-import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -168,8 +167,6 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._active = True
         self._anchor_stale = True  # the model clock restarts at the held model time
         self._diag_steady_ns = self._steady_now_ns()
-        self._started_s = time.monotonic()  # the duplicate-name look-out starts
-        self._duplicate_checks = 0
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         # diagnostics on the steady clock: reported even while a simulated clock stands
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
