@@ -24,6 +24,7 @@ a free one, crimp_twin.rosenv).  The node's log goes to stderr; the operator's s
 
 import argparse
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -35,8 +36,9 @@ from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
 PACKAGE = 'crimp_twin'
 
 WATCH = """
-To watch the twin on a full ROS 2 install (in another shell, same ROS_DOMAIN_ID={domain}
-and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, after `source install/setup.bash`):
+To watch the twin, paste into another shell (same ROS_DOMAIN_ID, localhost only):
+  source {setup}
+  export ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
   ros2 run crimp_twin sim
   ros2 topic echo /tool_state
   ros2 topic echo /cylinder_pressure --field fluid_pressure
@@ -46,6 +48,22 @@ and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, after `source install/setup.bash`):
   ros2 param set /crimp_twin real_time_factor 2.0
   ros2 run crimp_twin operator --crimps 3
 """
+
+
+def watch_hint(domain, root=ROOT, install=None):
+    """
+    Return the closing hint, to paste into a fresh shell.
+
+    Its first line sources the checkout's ``.venv/setup.bash`` (the venv, ``ros2`` and
+    the colcon install, ROS_DISTRO and ROS_VERSION), by its absolute path, so that it
+    works from any folder; without that venv (a ROS 2 install of the machine's own, which
+    the shell has sourced), the install's ``setup.bash``.
+    """
+    setup = os.path.join(root, '.venv', 'setup.bash')
+    if not os.path.isfile(setup):
+        setup = os.path.join(os.path.abspath(install or os.path.join(root, 'install')),
+                             'setup.bash')
+    return WATCH.format(setup=shlex.quote(setup), domain=domain)
 
 
 def parse_args(argv):
@@ -113,7 +131,7 @@ def main(argv=None):
             sim_rc = sim.wait()
     print('\noperator summary:')
     print(op.stdout.rstrip() or '(no crimp completed)')
-    print(WATCH.format(domain=env['ROS_DOMAIN_ID']))
+    print(watch_hint(env['ROS_DOMAIN_ID'], install=args.install))
     if op.returncode != 0:
         return op.returncode
     return 0 if sim_rc == 0 else 1

@@ -30,6 +30,28 @@ case ":${AMENT_PREFIX_PATH:-}:" in
   *":$_crimp_twin_venv:"*) ;;
   *) export AMENT_PREFIX_PATH="$_crimp_twin_venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" ;;
 esac
+# ROS_DISTRO and ROS_VERSION, which a ROS install's ros_environment package sets and ROS
+# tools and users read: the wheels carry no ros_environment, so the distribution is read
+# from the installed rclpy wheel, whose major version each distribution has its own of
+# (REP 2000 release tables: rclpy 3 Humble, 4 Iron, 7 Jazzy, 9 Kilted, 10 Rolling); a
+# value set already (a sourced ROS install) stays.
+if [ -z "${ROS_DISTRO:-}" ]; then
+  _crimp_twin_distro="$("$_crimp_twin_venv/bin/python" -c '
+import importlib.metadata as m
+try:
+    major = int(m.version("rclpy").split(".")[0])
+except (m.PackageNotFoundError, ValueError):
+    major = None
+print({3: "humble", 4: "iron", 7: "jazzy", 9: "kilted", 10: "rolling"}.get(major, ""))
+' 2>/dev/null)"
+  if [ -n "$_crimp_twin_distro" ]; then
+    export ROS_DISTRO="$_crimp_twin_distro" ROS_VERSION=2
+  fi
+  unset _crimp_twin_distro
+fi
+if [ -z "${ROS_VERSION:-}" ] && [ -n "${ROS_DISTRO:-}" ]; then
+  export ROS_VERSION=2
+fi
 if [ -f "$_crimp_twin_venv/../install/setup.bash" ]; then
   # shellcheck disable=SC1091
   . "$_crimp_twin_venv/../install/setup.bash"

@@ -29,7 +29,8 @@ import sys
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_path):
+def make_checkout(tmp_path, ros_workspace):
+    """Lay out a checkout as make venv and make build leave it; return it and a bare env."""
     checkout = tmp_path / 'checkout'
     venv = checkout / '.venv'
     venv.mkdir(parents=True)
@@ -40,6 +41,11 @@ def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_pa
     env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path), 'LANG': 'C.UTF-8',
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID']}
+    return checkout, venv, env
+
+
+def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_path):
+    checkout, venv, env = make_checkout(tmp_path, ros_workspace)
     script = ('source .venv/setup.bash && echo "APP=$AMENT_PREFIX_PATH" && '
               'ros2 interface show std_msgs/msg/Bool && '
               'ros2 pkg executables crimp_twin && '
@@ -66,3 +72,27 @@ def test_venv_setup_gives_ros2_its_packages_and_ours(ros2, ros_workspace, tmp_pa
     assert 'crimp_twin sim\n' in out and 'crimp_twin compile\n' in out
     assert 'compile: compiled kernels in' in out
     assert "'namespace':" in out and "'params_file':" in out
+
+
+def test_the_demo_hint_works_pasted_into_a_fresh_shell(ros2, ros_workspace, tmp_path):
+    """Issue 29.12: the hint said `source install/setup.bash`, which gave ros2: not found."""
+    from helpers import script_module
+    checkout, _, env = make_checkout(tmp_path, ros_workspace)
+    hint = script_module('demo_node').watch_hint('77', root=str(checkout))
+    lines = [line.strip() for line in hint.splitlines()]
+    setup = lines.index(next(line for line in lines if line.startswith('source ')))
+    assert lines[setup + 1].startswith('export ROS_DOMAIN_ID=77 ')
+    pasted = '\n'.join(lines[setup:setup + 2]) + (
+        '\necho "DISTRO=$ROS_DISTRO VERSION=$ROS_VERSION DOMAIN=$ROS_DOMAIN_ID"'
+        '\nros2 pkg executables crimp_twin\n')
+    elsewhere = tmp_path / 'elsewhere'  # a fresh shell, in any folder
+    elsewhere.mkdir()
+    env.pop('ROS_DOMAIN_ID')
+    done = subprocess.run(['bash', '-e', '-c', pasted], cwd=str(elsewhere), env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    # rclpy 9 is Kilted's (REP 2000), as the wheels of requirements-ros.txt are
+    import importlib.metadata
+    assert importlib.metadata.version('rclpy').startswith('9.')
+    assert 'DISTRO=kilted VERSION=2 DOMAIN=77' in done.stdout
+    assert 'crimp_twin sim\n' in done.stdout
