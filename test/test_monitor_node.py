@@ -136,3 +136,59 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
     assert [r['crimp'] for r in got['record']] == [1, 2, 3]
     assert any(m.status and 'wear leakage' in m.status[0].name for m in got['diagnostics'])
     assert [p.status for p in cleared] == ['cleared', 'cleared']
+
+
+def test_a_clock_that_steps_back_starts_a_new_crimp_and_says_so(bags, context):
+    """Issue 29.7: the same bag played twice (a loop) gave no verdict the second time."""
+    import os
+    rec = read_bag(os.path.join(bags, 'crimp_%03d' % INDICES[0]), required=['trigger'])
+    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_loop',
+                       context=context,
+                       parameter_overrides=[Parameter('use_sim_time', value=True)])
+    driver = Node('mon_loop_driver', namespace='mon_loop', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(driver)
+    thread = threading.Thread(target=ex.spin, daemon=True)
+    thread.start()
+    try:
+        first = replay_stepped([rec], node, driver, timeout_s=20.0)
+        # before: every input of the second pass lay below the buffered stamps, dropped
+        # unsaid, and replay_stepped timed out waiting for them
+        second = replay_stepped([rec], node, driver, timeout_s=20.0)
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        thread.join(timeout=5.0)
+        driver.destroy_node()
+        node.destroy_node()
+    assert node.clock_steps_back == 1
+    assert len(first) == len(second) == 1
+    assert second[0].verdict == first[0].verdict == 'pass'
+    assert second[0].features.get('strokes') == first[0].features.get('strokes')
+
+
+def test_the_buffers_stay_bounded_while_the_tool_idles(context):
+    """Issue 29.7: the buffers were trimmed only after a judged crimp."""
+    from crimp_twin.node import monitor_node
+    from sensor_msgs.msg import FluidPressure
+    from std_msgs.msg import Float64
+    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_idle',
+                       context=context)
+    try:
+        rate_hz, span_s = 100, 30.0
+        node._on_input('battery_voltage', Float64(data=18.0), {'source_timestamp': 10**9})
+        for k in range(int(rate_hz * span_s)):
+            msg = FluidPressure(fluid_pressure=101325.0)
+            t_ns = 10**9 + k * 10**9 // rate_hz
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 10**9)
+            node._on_input('cylinder_pressure', msg)
+            if k % rate_hz == 0:
+                node._check_due()  # (the node's 20 Hz timer, here once a second)
+        node._check_due()
+        ts = node.buffers['cylinder_pressure'][0]
+        # what KEEP_S holds at 100 Hz, not the 3000 samples of 30 s
+        assert len(ts) <= rate_hz * monitor_node.KEEP_S + 1
+        assert (ts[-1] - ts[0]) * 1e-9 == pytest.approx(monitor_node.KEEP_S, abs=0.011)
+        assert node.buffers['battery_voltage'][1] == [18.0]  # the value in force is kept
+    finally:
+        node.destroy_node()

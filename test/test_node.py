@@ -491,7 +491,9 @@ def test_parameters_have_fixed_types_and_ranges(rig):
     node = rig.node
     for name, low, high in (('publish_rate_hz', 1.0, 1000.0),
                             ('real_time_factor', settings.RTF_MIN, 100.0),
-                            ('cutoff_pressure_bar', 0.0, 700.0)):
+                            # from the floor of the splice (test_action checks it by hand)
+                            ('cutoff_pressure_bar', settings.cutoff_floor_pa(
+                                node.tool, node.connector) / 1e5, 700.0)):
         described = node.describe_parameter(name)
         assert described.type == Parameter.Type.DOUBLE.value and not described.dynamic_typing
         (span,) = described.floating_point_range

@@ -31,6 +31,12 @@ the press (node clock) when neither comes.  Per crimp it publishes
 ``~/verdict`` and ``~/wear`` (diagnostic_msgs/DiagnosticArray, stamped with the crimp's
 cutoff or release), ``~/record`` (std_msgs/String, the monitor.json record) and the
 parameters' states on ``/diagnostics`` (ERROR while in alarm; also once a second).
+A stamp more than STEP_BACK_S behind its topic's newest one (a bag played in a loop, an
+NTP step) is a clock that stepped back: the node says so in a warning, drops its buffers
+and the crimp it follows, and goes on with the new timeline (a shorter step back is a
+late message, dropped and counted).  While no crimp is followed, each topic keeps only
+KEEP_S before its newest sample (and the value in force before that span), so the
+buffers stay bounded however long the tool idles.
 ``~/reset_baseline`` (std_srvs/Trigger) is the service reset: the baseline is read again
 from the ``baseline`` parameter (default ``--baseline``; '' is the packaged file) and the
 wear state starts cleared against it.  ``--out DIR`` rewrites monitor.csv, .json and
@@ -68,7 +74,11 @@ SETTLE_S = cr.SETTLE_S
 RELEASE_GRACE_S = 0.2
 MAX_CRIMP_S = 65.0         # the tool's 60 s time limit and a margin
 WALL_GRACE_S = 2.0         # or once no input came for this long (wall clock)
-KEEP_S = 2.0               # buffered before a press
+KEEP_S = 2.0               # buffered before a press (and all that is kept while idle)
+# A stamp this far behind the newest one of its topic is a clock that stepped back (a bag
+# played in a loop, an NTP step), not a late message: the buffers start over [s].  Each
+# topic's messages come in the order they were sent; a shorter step back is dropped.
+STEP_BACK_S = 1.0
 INPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000,   # 10 s at 200 Hz
                        reliability=ReliabilityPolicy.RELIABLE)
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -116,6 +126,7 @@ class MonitorNode(Node):
         self.records = []
         self.rejected = 0
         self.received = 0
+        self.clock_steps_back = 0
         self.last_rx_wall = time.monotonic()
         self.pressed_ns = None      # the press being followed
         self.due_ns = None          # judge it at this node time ...
@@ -161,7 +172,9 @@ class MonitorNode(Node):
             self.rejected += 1
             return
         ts, vs = self.buffers[key]
-        if ts and t_ns < ts[-1]:
+        if ts and t_ns < ts[-1] - int(STEP_BACK_S * 1e9):
+            self._start_over(key, ts[-1], t_ns)
+        elif ts and t_ns < ts[-1]:
             self.rejected += 1  # a stamp going backwards: the reader refuses it too
             return
         ts.append(t_ns)
@@ -172,6 +185,35 @@ class MonitorNode(Node):
             self._on_trigger(t_ns, bool(value))
         elif key in ('cylinder_pressure', 'pressure_sensor'):
             self._on_pressure(key, t_ns, value)
+
+    def _start_over(self, key, newest_ns, t_ns):
+        """The clock stepped back: say so, drop the buffers and any crimp being followed."""
+        self.clock_steps_back += 1
+        self.get_logger().warning(
+            'the clock stepped back %.3f s on %s (%.3f s after %.3f s): a new recording or '
+            'a clock step; the buffers start over%s' % (
+                (newest_ns - t_ns) * 1e-9, self.names[key], t_ns * 1e-9, newest_ns * 1e-9,
+                ', the crimp pressed at %.3f s is not judged' % (self.pressed_ns * 1e-9)
+                if self.pressed_ns is not None else ''))
+        for ts, vs in self.buffers.values():
+            del ts[:]
+            del vs[:]
+        self.pressed_ns = self.due_ns = self.event_seen = None
+        self.last_trigger = False
+
+    def _bound_idle(self):
+        """While no crimp is followed, keep only KEEP_S before each topic's newest sample."""
+        if self.pressed_ns is not None:
+            return
+        for key, (ts, vs) in self.buffers.items():
+            if len(ts) < 2 or ts[-1] - ts[0] <= int(KEEP_S * 1e9):
+                continue
+            k = int(np.searchsorted(np.asarray(ts, dtype=np.int64),
+                                    ts[-1] - int(KEEP_S * 1e9)))
+            if key in ('trigger', 'battery_voltage') and k > 0:
+                k -= 1  # the value in force at the start of the kept span (sent on change)
+            del ts[:k]
+            del vs[:k]
 
     def _unstamped_ns(self, info):
         """
@@ -247,6 +289,7 @@ class MonitorNode(Node):
 
     def _check_due(self):
         if self.pressed_ns is None:
+            self._bound_idle()
             return
         if self.event_seen is None:   # no cutoff nor release yet: the time limit
             if self.get_clock().now().nanoseconds >= self.due_ns:
