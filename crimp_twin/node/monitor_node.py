@@ -187,7 +187,7 @@ class MonitorNode(Node):
             self._on_pressure(key, t_ns, value)
 
     def _start_over(self, key, newest_ns, t_ns):
-        """The clock stepped back: say so, drop the buffers and any crimp being followed."""
+        """Start over after a clock step back: say so, drop the buffers and the followed crimp."""
         self.clock_steps_back += 1
         self.get_logger().warning(
             'the clock stepped back %.3f s on %s (%.3f s after %.3f s): a new recording or '
