@@ -162,3 +162,14 @@ def test_urdf_limits_cover_what_the_node_publishes_and_every_link_has_an_inertia
     assert max(map(abs, seen['motor_torque_nm'])) <= motor['effort']
     # the free advance is the one that reaches the issue's 0.42 m/s region
     assert max(map(abs, seen['ram_velocity_m_s'])) > 0.05
+
+
+def test_the_bag_writers_float64stamped_is_the_interface_packages():
+    """The definition the bag writer registers is crimp_twin_interfaces' own .msg."""
+    import os
+    from crimp_twin.bag import topics
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'crimp_twin_interfaces', 'msg', 'Float64Stamped.msg')
+    with open(path, encoding='utf-8') as fh:
+        lines = [line for line in fh.read().splitlines() if line and not line.startswith('#')]
+    assert '\n'.join(lines) + '\n' == topics.FLOAT64_STAMPED_DEFINITION

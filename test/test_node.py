@@ -634,6 +634,72 @@ def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context
                 parameter_overrides=[Parameter('params_file', value=str(path))])
 
 
+def _bag_messages(path):
+    """Return {topic: [(log ns, message)]} of a bag, read by rosbags alone (another path)."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    import pathlib
+    out = {}
+    with AnyReader([pathlib.Path(path)],
+                   default_typestore=get_typestore(Stores.ROS2_KILTED)) as bag:
+        for conn, log_ns, raw in bag.messages():
+            out.setdefault(conn.topic, []).append((log_ns, bag.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def test_the_layouts_topics_are_in_the_bags_of_crimp_and_of_the_node(context, tmp_path):
+    """
+    Issue 29.15: the Foxglove and PlotJuggler layouts plot the stamped current and energy.
+
+    Neither ``crimp --bag`` nor the node recorded them (nor the node ``/diagnostics``), so
+    the plots stayed empty on the project's own bags.
+    """
+    from crimp_twin import layouts
+    from crimp_twin.cli import crimp as crimp_cli
+    offline = str(tmp_path / 'offline')
+    assert crimp_cli.main(['--bag', offline, '--time-limit', '0.5', '--quiet']) == 0
+    live = str(tmp_path / 'live')
+    node = SimNode(node_name='crimp_twin', namespace='lay', context=context,
+                   parameter_overrides=[Parameter('record_bag', value=live),
+                                        Parameter('max_lag_s', value=2.0)])
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.node import Node
+    listener = Node('lay_listener', namespace='lay', context=context)
+    statuses = []
+    listener.create_subscription(DiagnosticArray, '/diagnostics', lambda m: statuses.extend(
+        s for s in m.status if s.name.startswith('/lay/crimp_twin')), 10)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(listener)
+    try:
+        end = time.monotonic() + WAIT_S
+        # a diagnostics status published (and so queued for the bag) and some ticks
+        while node.stats.total.ticks < 20 or not statuses:
+            assert time.monotonic() < end, 'the node did not tick and report'
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        ex.shutdown(timeout_sec=5.0)
+        listener.destroy_node()
+        node.destroy_node()  # closes the bag (its queue first)
+    for path, namespace, node_bag in ((offline, '/', False), (live, '/lay', True)):
+        messages = _bag_messages(path)
+        shown = layouts.topics(namespace)
+        # the URDF comes from robot_state_publisher, /diagnostics from a node
+        expected = {k: v for k, v in shown.items() if k != 'robot_description'
+                    and (node_bag or k != 'diagnostics')}
+        missing = sorted(name for name in expected.values() if name not in messages)
+        assert missing == [], path
+        for stamped in ('motor_current_stamped', 'energy_stamped'):
+            values = [m.data for _, m in messages[shown[stamped]]]
+            stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                      for _, m in messages[shown[stamped]]]
+            same = [m.data for _, m in messages[shown[stamped].replace('_stamped', '')]]
+            assert values == same and len(values) > 10  # the same reading, with a header
+            assert stamps == [t for t, _ in messages[shown[stamped]]]  # log time = stamp
+            assert messages[shown[stamped]][0][1].header.frame_id == layouts.frame_for(
+                namespace)
+
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys, storage):
     # real time: the stamps are node clock, so only a factor-1 bag is on the model's time
@@ -711,7 +777,7 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     argv = [bag, '--set', 'electronics.cutoff_pressure_pa=%g' % (CUTOFF_BAR * 1e5), '--quiet',
             '--out', str(tmp_path / 'report')]
     for key, name in names.items():
-        if key != 'tool_state' and key != 'motor':
+        if BY_KEY[key].role != 'copy' and key != 'tool_state' and key != 'motor':
             argv += ['--map', '%s=%s' % (key, name)]
     assert validate.main(argv) == 0, capsys.readouterr()
     with open(str(tmp_path / 'report' / 'validate.json'), encoding='utf-8') as fh:

@@ -17,11 +17,12 @@
 import math
 
 import numpy as np
-from rosbags.typesys import get_typestore, Stores
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 from . import rosbag2
 from .errors import BagError
-from .topics import ADVANCING, CUTOFF, IDLE, RETRACTING
+from .topics import (ADVANCING, CUTOFF, FLOAT64_STAMPED, FLOAT64_STAMPED_DEFINITION, IDLE,
+                     RETRACTING)
 
 DISTROS = {
     'humble': Stores.ROS2_HUMBLE,
@@ -42,7 +43,10 @@ def typestore(distro=DEFAULT_DISTRO):
         raise BagError('unknown ROS distro %r (expected one of %s)'
                        % (distro, ', '.join(sorted(DISTROS))))
     if distro not in _STORES:
-        _STORES[distro] = get_typestore(DISTROS[distro])
+        store = get_typestore(DISTROS[distro])
+        # the node's own stamped reading (crimp_twin_interfaces), for bags that hold it
+        store.register(get_types_from_msg(FLOAT64_STAMPED_DEFINITION, FLOAT64_STAMPED))
+        _STORES[distro] = store
     return _STORES[distro]
 
 
@@ -70,6 +74,7 @@ class MessageFactory:
         self._joint = t['sensor_msgs/msg/JointState']
         self._battery = t['sensor_msgs/msg/BatteryState']
         self._header = t['std_msgs/msg/Header']
+        self._float_stamped = t[FLOAT64_STAMPED]
         self._time = t['builtin_interfaces/msg/Time']
 
     def header(self, t_ns):
@@ -84,6 +89,9 @@ class MessageFactory:
 
     def string(self, value):
         return self._string(data=str(value))
+
+    def float64_stamped(self, t_ns, value):
+        return self._float_stamped(header=self.header(t_ns), data=float(value))
 
     def fluid_pressure(self, t_ns, pressure_abs_pa, variance=0.0):
         return self._fluid(header=self.header(t_ns), fluid_pressure=float(pressure_abs_pa),

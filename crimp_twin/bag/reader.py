@@ -89,7 +89,7 @@ class Recording:
 
 def default_names():
     """Topic key -> the node's bag topic name."""
-    return {k: t.name for k, t in BY_KEY.items() if t.role != 'optional'}
+    return {k: t.name for k, t in BY_KEY.items() if t.role in ('input', 'output')}
 
 
 def _storage_of(path):

@@ -26,6 +26,10 @@ FLUID_PRESSURE = 'sensor_msgs/msg/FluidPressure'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 BATTERY_STATE = 'sensor_msgs/msg/BatteryState'
 DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
+# crimp_twin_interfaces/msg/Float64Stamped: its definition, for a type store that has not
+# got it (rosbags': the bag writer registers it; test_layouts checks it against the .msg)
+FLOAT64_STAMPED = 'crimp_twin_interfaces/msg/Float64Stamped'
+FLOAT64_STAMPED_DEFINITION = 'std_msgs/Header header\nfloat64 data\n'
 
 _ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
 
@@ -53,7 +57,9 @@ class Topic:
     name: str
     msgtype: str
     qos: Qos
-    role: str  # 'input', 'output' or 'optional' (recorded only when asked for)
+    # 'input', 'output', 'copy' (an output again with a header, for plots that need one:
+    # recorded, not read by the tools) or 'optional' (recorded only when asked for)
+    role: str
 
 
 TOPICS = (
@@ -70,12 +76,17 @@ TOPICS = (
     Topic('battery', '/battery', BATTERY_STATE, STREAM_QOS, 'output'),
     Topic('joint_states', '/joint_states', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
+    Topic('motor_current_stamped', '/motor_current_stamped', FLOAT64_STAMPED, STREAM_QOS,
+          'copy'),
+    Topic('energy_stamped', '/energy_stamped', FLOAT64_STAMPED, STREAM_QOS, 'copy'),
     Topic('diagnostics', '/diagnostics', DIAGNOSTIC_ARRAY, DIAGNOSTICS_QOS, 'optional'),
 )
 
 BY_KEY = {t.key: t for t in TOPICS}
 INPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'input')
 OUTPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'output')
+READ_KEYS = INPUT_KEYS + OUTPUT_KEYS  # what the tools read from a bag
+RECORDED_KEYS = tuple(t.key for t in TOPICS if t.role != 'optional')  # a bag's default
 
 # the tool states the node publishes on tool_state
 IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT = 'IDLE', 'ADVANCING', 'CUTOFF', 'RETRACTING', 'FAULT'

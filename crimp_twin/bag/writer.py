@@ -42,7 +42,7 @@ import numpy as np
 
 from . import convert, rosbag2
 from .errors import BagError
-from .topics import BY_KEY, TOPICS
+from .topics import BY_KEY, RECORDED_KEYS
 from ..streams import battery_fields, joint_fields
 
 PARTIAL_SUFFIX = '.partial'
@@ -266,7 +266,7 @@ class BagRecorder:
         metadata : dict of str, optional
             The bag's custom_data (metadata.yaml and the MCAP rosbag2 metadata record).
         topics : iterable of str, optional
-            Topic keys to record (default: every topic of topics.TOPICS but diagnostics).
+            Topic keys to record (default: topics.RECORDED_KEYS, all but diagnostics).
         compress : bool
             zstd chunk compression (MCAP only).
         names : dict, optional
@@ -295,8 +295,7 @@ class BagRecorder:
         self.atmospheric_pa = float(atmospheric_pa)
         self.epoch_ns = convert.to_ns(epoch_offset_s)
         self.metadata = {str(k): str(v) for k, v in (metadata or {}).items()}
-        keys = [t.key for t in TOPICS if t.role != 'optional'] if topics is None \
-            else list(topics)
+        keys = list(RECORDED_KEYS) if topics is None else list(topics)
         unknown = [k for k in keys if k not in BY_KEY]
         if unknown:
             raise BagError('%s: unknown topic key(s) %s' % (self.path, ', '.join(unknown)))
@@ -501,6 +500,12 @@ class BagRecorder:
         if 'tool_state' in c:
             self.write_state(t_s, out.get('tool_state') or convert.tool_state(
                 out.get('motor_on', False), out.get('latched', False), out.get('retract', False)))
+        # (last: the order of topics.TOPICS, in which the topics are registered)
+        if 'motor_current_stamped' in c:
+            self.write('motor_current_stamped', t_s,
+                       f.float64_stamped(t_ns, out['motor_current_a']))
+        if 'energy_stamped' in c:
+            self.write('energy_stamped', t_s, f.float64_stamped(t_ns, out['energy_j']))
 
     def write_state(self, t_s, state):
         """Write the tool state string if it differs from the last one written."""

@@ -162,12 +162,12 @@ def apply_limit_options(limits, args):
 
 
 def topic_names(pairs):
-    from ..bag.topics import BY_KEY
+    from ..bag.topics import READ_KEYS
     names = {}
     for key, topic in pairs:
-        if key not in BY_KEY or BY_KEY[key].role == 'optional':
+        if key not in READ_KEYS:
             raise UsageError('--map %s=%s: unknown topic key %r (keys: %s)' % (
-                key, topic, key, ', '.join(k for k, t in BY_KEY.items() if t.role != 'optional')))
+                key, topic, key, ', '.join(READ_KEYS)))
         names[key] = topic if topic.startswith('/') else '/' + topic
     return names
 

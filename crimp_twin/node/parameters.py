@@ -148,7 +148,7 @@ class ParametersMixin:
         self.storage = settings.check_storage(
             self._declare('record_storage', settings.DEFAULT_STORAGE))
         self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
-        self.record_diagnostics = bool(self._declare('record_diagnostics', False))
+        self.record_diagnostics = bool(self._declare('record_diagnostics', True))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
         self.frame_id = settings.text('frame_id', self._declare(

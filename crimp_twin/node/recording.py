@@ -38,7 +38,7 @@ class RecordingMixin:
     def _open_bag(self, path, storage, voltage):
         try:
             from ..bag.errors import BagError
-            from ..bag.topics import TOPICS
+            from ..bag.topics import RECORDED_KEYS, TOPICS
             from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
         except ImportError as exc:
             raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
@@ -50,7 +50,8 @@ class RecordingMixin:
         self._bag_epoch_ns = epoch_s * 10**9
         names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS}
         names['diagnostics'] = '/diagnostics'  # (absolute, as the node publishes it)
-        topics = [t.key for t in TOPICS if t.role != 'optional']
+        # every output, the stamped current and energy too (the layouts plot those)
+        topics = list(RECORDED_KEYS)
         if getattr(self, 'record_diagnostics', False):
             topics.append('diagnostics')
         metadata = {
