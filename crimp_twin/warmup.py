@@ -112,6 +112,74 @@ def ensure_compiled(prog, tool=None, progress=None):
     return True
 
 
+# What the child of compile_in_child runs: the warm-up, one progress line per target.
+_CHILD = ('from crimp_twin import warmup\n'
+          'warmup.compile_all(progress=lambda line: print(line, flush=True))\n')
+
+
+def compile_in_child(prog, *, progress, alive, poll_s=0.05):
+    """
+    Compile as ``ensure_compiled`` does, in a child process, while ``alive()`` holds.
+
+    For the node: its main thread only waits and relays the child's progress lines, so a
+    Ctrl-C (which shuts the node's context down: ``alive()`` turns false) ends the wait
+    at once, the child is terminated and no thread is left publishing into a dead
+    context.  numba writes each cache file under a new name and renames it, and the stamp
+    comes last (``compile_all``), so a terminated compile leaves a cache that the next
+    start compiles again.  Returns True if it compiled, False if nothing was to compile
+    (or a warm-up failure, said: the kernels then compile when first called), None if
+    ``alive()`` turned false first.
+    """
+    import os
+    import subprocess
+    fits, why = _jit.cache_status()
+    if fits:
+        return False
+    if _jit.cache_folder() is None:
+        progress('%s: %s' % (prog, why))
+        return False
+    progress('%s: %s: compiling the model once for this machine (tens of seconds; '
+             '`crimp-twin compile` does it ahead)' % (prog, why))
+    env = dict(os.environ)
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # this crimp_twin's
+    env['PYTHONPATH'] = here + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH')
+                                else '')
+    # a session of its own: the terminal's Ctrl-C reaches the node, which ends the child
+    proc = subprocess.Popen([sys.executable, '-c', _CHILD], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    lines = []
+
+    def relay():
+        for line in proc.stdout:
+            lines.append(line.rstrip('\n'))
+
+    reader = threading.Thread(target=relay, name='crimp_twin-compile', daemon=True)
+    reader.start()
+    try:
+        while proc.poll() is None:
+            if not alive():
+                proc.terminate()
+                proc.wait()
+                return None
+            while lines:
+                progress(lines.pop(0))
+            time.sleep(poll_s)
+        reader.join()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+    for line in lines if alive() else ():
+        progress(line)
+    if proc.returncode != 0:
+        progress('%s: the warm-up failed (exit status %d); the kernels compile when first '
+                 'called' % (prog, proc.returncode))
+        return False
+    return True
+
+
 def _preload():
     try:
         fits, _ = _jit.cache_status()

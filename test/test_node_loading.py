@@ -214,3 +214,46 @@ def test_the_operator_times_out_on_a_sim_that_never_appears():
     script, _ = _script([], timeout_s=0.2)
     with pytest.raises(OperatorTimeout, match='the sim .its tool_state.'):
         script.connect()
+
+
+def test_ctrl_c_during_a_first_start_compile_ends_sim_cleanly(tmp_path):
+    """
+    Issue 29.13: Ctrl-C during the compile was honoured only when it ended (20-23 s).
+
+    And then with a traceback from the loading thread and 'Failed to publish log message'
+    lines.  The cache here is empty (its stamp lists no machine, so nothing is seeded from
+    the package's), so the node compiles; SIGINT comes as it says so.  The process must
+    end before the compile's first target (the full model, tens of seconds) is done: no
+    progress line of it, no ready line.
+    """
+    import os
+    import signal
+    import subprocess
+    import sys
+    from crimp_twin.model import _jit
+    cache = tmp_path / 'cache' / os.path.basename(_jit.cache_folder())
+    cache.mkdir(parents=True)
+    (cache / _jit.STAMP).write_text('{"machines": []}')
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'),
+               PYTHONPATH=root + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    err = tmp_path / 'sim.err'
+    with open(err, 'w') as fh:
+        proc = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'sim', '--ros-args',
+                                 '-r', '__ns:=/ctrl_c'], env=env, cwd=str(tmp_path),
+                                stdout=subprocess.DEVNULL, stderr=fh)
+    try:
+        wait_for(lambda: 'compiling the model once' in err.read_text()
+                 or proc.poll() is not None, 'the compile to start', timeout=300.0)
+        assert proc.poll() is None, err.read_text()
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=300.0)  # (a watchdog: the assertions below are the test)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    text = err.read_text()
+    assert rc == 0, text
+    assert 'Traceback' not in text and 'Failed to publish' not in text, text
+    assert '[1/3] full model' not in text and 'ready: ' not in text, text
+    assert _jit.cache_status()[0]  # (this session's own cache is untouched)

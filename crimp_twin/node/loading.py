@@ -45,7 +45,8 @@ class LoadingMixin:
     @contextlib.contextmanager
     def _loading(self):
         """Say LOADING, and what loads, until the block ends; compile first if needed."""
-        from ..warmup import ensure_compiled
+        from rclpy.executors import ExternalShutdownException
+        from ..warmup import compile_in_child
         fits, why = _jit.cache_status()
         what = 'loading the model' if fits else 'compiling the model (%s)' % why
         self.state = realtime.LOADING
@@ -54,20 +55,32 @@ class LoadingMixin:
         start = time.monotonic()
 
         def beat():
-            while True:
-                self._publish_loading(what, time.monotonic() - start)
+            while self.context.ok():  # (a Ctrl-C shuts the context down: nothing to say)
+                try:
+                    self._publish_loading(what, time.monotonic() - start)
+                except Exception:  # noqa: B902  (the context went down while it published)
+                    if self.context.ok():
+                        raise
+                    return
                 if stop.wait(DIAGNOSTICS_PERIOD_S):
                     return
 
         thread = threading.Thread(target=beat, name='crimp_twin-loading', daemon=True)
         thread.start()
         try:
-            if not fits:
-                ensure_compiled(self.get_name(), progress=self.get_logger().info)
+            # in a child process, so that a Ctrl-C ends it at once (it took 20 s and more)
+            if not fits and compile_in_child(self.get_name(), progress=self._log_while_up,
+                                             alive=self.context.ok) is None:
+                raise ExternalShutdownException()  # (Ctrl-C: no model to load)
             yield
         finally:
             stop.set()
             thread.join()
+
+    def _log_while_up(self, line):
+        # after a Ctrl-C the context is down: rcl would print 'Failed to publish log message'
+        if self.context.ok():
+            self.get_logger().info(line)
 
     def _publish_loading(self, what, elapsed_s):
         self._pub_diag.publish(convert.diagnostics(
