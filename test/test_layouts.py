@@ -210,3 +210,13 @@ def test_layout_out_creates_the_folder_and_refuses_a_bad_namespace_in_one_line(
     (tmp_path / 'file').write_text('x')
     assert layout.main(['--out', str(tmp_path / 'file')]) == 2
     assert 'exists and is not a folder' in capsys.readouterr().err
+
+
+def test_the_bag_writers_float64stamped_is_the_interface_packages():
+    """The definition the bag writer registers is crimp_twin_interfaces' own .msg."""
+    from crimp_twin.bag import topics
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'crimp_twin_interfaces', 'msg', 'Float64Stamped.msg')
+    with open(path, encoding='utf-8') as fh:
+        lines = [line for line in fh.read().splitlines() if line and not line.startswith('#')]
+    assert '\n'.join(lines) + '\n' == topics.FLOAT64_STAMPED_DEFINITION

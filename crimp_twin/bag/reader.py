@@ -92,7 +92,7 @@ class Recording:
 
 def default_names():
     """Topic key -> the node's bag topic name."""
-    return {k: t.name for k, t in BY_KEY.items() if t.role != 'optional'}
+    return {k: t.name for k, t in BY_KEY.items() if t.role in ('input', 'output')}
 
 
 # what the node's recorder writes as custom_data 'source' (node.recording)

@@ -31,7 +31,6 @@ threads at once, whatever executor spins the node.
 import contextlib
 import math
 import threading
-import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -39,7 +38,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from . import realtime, ticker
+from . import clock_guard, realtime, ticker
 from .action import CrimpActionMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .inputs import InputsMixin
@@ -47,7 +46,7 @@ from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, N
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
                         WITH_MESSAGE_INFO)
 from .loading import LoadingMixin
-from .parameters import NODE_OPTIONS, override_errors, ParametersMixin
+from .parameters import NODE_OPTIONS, override_errors, ParametersMixin, ros_arguments
 from .publishing import PublishingMixin
 from .recording import RecordingMixin
 from .tick import TickMixin
@@ -82,8 +81,10 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
     count_lost_inputs = WITH_MESSAGE_INFO
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
+        self._ros_arguments = ros_arguments(kwargs)  # its parameter files
         with override_errors():
             super().__init__(node_name, **NODE_OPTIONS, **kwargs)
+        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         try:
             self._declare_parameters()
             self._configure()
@@ -166,8 +167,6 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._active = True
         self._anchor_stale = True  # the model clock restarts at the held model time
         self._diag_steady_ns = self._steady_now_ns()
-        self._started_s = time.monotonic()  # the duplicate-name look-out starts
-        self._duplicate_checks = 0
         self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
         # diagnostics on the steady clock: reported even while a simulated clock stands
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
