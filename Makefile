@@ -42,6 +42,7 @@ help:
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
+	@echo '                + bench/peers_bench.py + bench/scaling_bench.py (docs/performance.md)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -112,13 +113,19 @@ exponent-study: venv
 	$(VPY) scripts/exponent_study.py
 
 bench: venv build
-	$(VPY) -m pip install -r requirements-bench.txt || echo 'scikit-sundae not installed: the bench skips CVODE'
+	@# one requirement at a time: a peer that does not install is skipped by its bench
+	grep -v '^\s*#' requirements-bench.txt | grep . | while read -r req; do \
+	  $(VPY) -m pip install "$$req" || echo "$$req not installed: the bench skips it and says why"; \
+	done
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
 	$(VPY) bench/monitor_bench.py
 	$(VPY) bench/node_bench.py --matrix --results-key make_bench \
 	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
 	$(VPY) bench/bag_kill_bench.py --results-key make_bench
+	$(VPY) bench/peers_bench.py --no-docs
+	$(VPY) bench/scaling_bench.py
+	$(VPY) bench/perf_doc.py
 	$(VPY) -m pytest -q -m slow test
 
 clean:

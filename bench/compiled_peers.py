@@ -54,7 +54,7 @@ from crimp_twin.model.check_valve import AT_STOP, FREE, SEATED  # noqa: E402
 from crimp_twin.model.params import pack  # noqa: E402
 from crimp_twin.model.rhs import rhs_jac, valve_regions  # noqa: E402
 from crimp_twin.model.simulate import initial_state, tolerances  # noqa: E402
-from crimp_twin.model.states import N_STATES, P, S, U, V  # noqa: E402
+from crimp_twin.model.states import N_STATES, P, S, V  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -108,7 +108,7 @@ _CFUNCS = {}
 
 
 def _lsoda_cfunc(n_data):
-    """The twin's right-hand side in the scaled state as a numbalsoda cfunc."""
+    """Return the twin's right-hand side in the scaled state as a numbalsoda cfunc."""
     if n_data in _CFUNCS:
         return _CFUNCS[n_data]
     from numbalsoda import lsoda_sig
@@ -134,7 +134,7 @@ def _lsoda_cfunc(n_data):
 
 @numba.njit
 def _slot_event(slot, regions):
-    """The event kind of switching slot ``slot`` (-1: none) in ``regions``."""
+    """Return the event kind of switching slot ``slot`` (-1: none) in ``regions``."""
     r = regions[slot // 2]
     if r == FREE:
         return integrator.EV_SEAT if slot % 2 == 0 else integrator.EV_STOP
@@ -175,7 +175,7 @@ def _dz(z, data, scale, prm, f_out):
 
 @numba.njit
 def _land(x, prm, regions, slot_fired, n_slots):
-    """The twin's transition after the events of ``slot_fired``: new regions in place."""
+    """Apply the twin's transition after the events ``slot_fired`` (regions in place)."""
     for slot in range(n_slots):
         if not slot_fired[slot]:
             continue
@@ -395,12 +395,10 @@ def _jax_math():
 def _application_force_jax(x_r, prm):
     """load.application_force's power law with its branch as jnp.where (JAX)."""
     import jax.numpy as jnp
-    from crimp_twin.model.smooth import pos
     if int(prm[P.LD_KIND]) != load_mod.LOAD_POWER_LAW:
         raise NotImplementedError('the JAX right-hand side has the power-law load only')
-    y = 0.5 * ((x_r - prm[P.LD_XC]) + jnp.sqrt((x_r - prm[P.LD_XC]) ** 2
-                                                 + prm[P.LD_SMOOTH] ** 2))
-    del pos
+    z = x_r - prm[P.LD_XC]
+    y = 0.5 * (z + jnp.sqrt(z * z + prm[P.LD_SMOOTH] ** 2))     # smooth.pos
     rn = (y / prm[P.LD_TRAVEL]) ** prm[P.LD_EXP]
     return prm[P.LD_F] * rn, 0.0     # the slope is not needed without the Jacobian
 
@@ -522,8 +520,8 @@ class DiffraxPeer:
         self._solve = jax.jit(solve)
         self.compile_s = None
 
-    def compile(self):
-        """Compile the solve (once per tolerance); returns its wall seconds."""
+    def jit_compile(self):
+        """Compile the solve (once: the tolerances are traced); return its wall seconds."""
         w0 = time.perf_counter()
         x0 = initial_state(self.tool)
         regions = np.array(valve_regions(x0, self.prm), np.int64)
@@ -540,7 +538,7 @@ class DiffraxPeer:
     def solve(self, t_end):
         """Solve from rest to ``t_end``; returns the dict of numbalsoda_solve's keys."""
         if self.compile_s is None:
-            self.compile()
+            self.jit_compile()
         x = initial_state(self.tool)
         regions = np.array(valve_regions(x, self.prm), np.int64)
         n = int(round(t_end / SAMPLE_S)) + 1
@@ -613,5 +611,5 @@ class DiffraxPeer:
 def diffrax_solve(tool, t_end, rtol=None, solver='Kvaerno5'):
     """Compile (timed apart) and run diffrax on the hybrid model to ``t_end``."""
     peer = DiffraxPeer(tool, rtol, solver)
-    peer.compile()
+    peer.jit_compile()
     return peer.solve(t_end)

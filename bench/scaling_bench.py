@@ -16,21 +16,21 @@
 Cost against work (``make bench``): wall time against the amount of work of the verbs that scale.
 
 * ``monitor``: the offline verb (``python -m crimp_twin monitor --out DIR BAG...``, a fresh
-  process, so its start-up and baseline crimp count) over the first 10, 30 and 100 crimps
+  process, so its start-up and baseline crimp count) over the first 1, 10, 30 and 100 crimps
   of an unchanged-tool fleet (scripts/make_reference_bag.py's write_fleet, kept in
   ``--cache``).  There is no ``charge`` verb yet.
-* ``sweep``: ``crimp_twin.sweep.run_sweep`` (what ``sweep --grid`` runs) over 10, 100
+* ``sweep``: ``crimp_twin.sweep.run_sweep`` (what ``sweep --grid`` runs) over 2, 10, 100
   and 1000 designs of bench/design_bench.py's grid, reduced model, in one process, on one
   dask worker (a local cluster started before the clock, its start timed apart) and on
   two (``path='dask'``: the local cluster's start inside the clock, as the verb pays it);
-  the full model at 10 and 100 designs only (1000 full crimps take about 3 min a
-  configuration on this machine, beyond the bench's budget).
+  the full model at 2, 10 and 100 designs only (1000 full crimps take about 5 to 10 min a
+  configuration on this shared 2-core machine, beyond the bench's budget).
 * the node's published rate: bench/node_bench.py's figures in bench/results.json
   (``node_tick.make_bench``), CPU per second of simulated time at 100 Hz and 1 kHz.
 
-Each figure with the 1 min load average before it.  A least-squares line per series
-gives the fixed cost (intercept) and the cost per unit of work (slope).  Writes the key
-``cost_against_work`` of bench/results.json; docs via bench/perf_doc.py.
+Each figure with the 1 min load average before it; per series the marginal cost between
+neighbouring counts, the slope of the last two and the fixed cost at the smallest count.
+Writes the key ``cost_against_work`` of bench/results.json; docs via bench/perf_doc.py.
 """
 
 import argparse
@@ -46,9 +46,11 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'bench'))
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
-MONITOR_COUNTS = (10, 30, 100)
-SWEEP_COUNTS = (10, 100, 1000)
-FULL_SWEEP_COUNTS = (10, 100)
+# the issue's counts, and the smallest work a verb takes (one crimp; two designs, as one
+# design never goes to dask): the fixed cost measured, not extrapolated
+MONITOR_COUNTS = (1, 10, 30, 100)
+SWEEP_COUNTS = (2, 10, 100, 1000)
+FULL_SWEEP_COUNTS = (2, 10, 100)
 FLEET_RTOL = 3e-3     # scripts/monitor_scenarios.py's fleets
 
 
@@ -63,10 +65,20 @@ def fit_line(xs, ys):
 
 
 def _series(points, key='wall_s'):
-    xs = [p['n'] for p in points]
-    ys = [p[key] for p in points]
-    a, b = fit_line(xs, ys) if len(points) > 1 else (None, None)
-    return {'points': points, 'fixed_s': a, 'per_unit_s': b}
+    """
+    Points with the marginal cost between neighbours, the fixed cost and the slope.
+
+    The slope is that of the last two points (the most work); the fixed cost is the
+    smallest point's time less that slope's share of it.  A series is linear where its
+    marginal costs agree.
+    """
+    for p, q in zip(points, points[1:]):
+        q['marginal_s'] = (q[key] - p[key]) / (q['n'] - p['n'])
+    if len(points) < 2:
+        return {'points': points, 'fixed_s': None, 'per_unit_s': None}
+    slope = points[-1]['marginal_s']
+    return {'points': points, 'per_unit_s': slope,
+            'fixed_s': points[0][key] - slope * points[0]['n']}
 
 
 def monitor_series(cache, counts=MONITOR_COUNTS):
@@ -101,10 +113,10 @@ def monitor_series(cache, counts=MONITOR_COUNTS):
 
 
 def _designs(n):
+    """Return the first ``n`` designs of bench/design_bench.py's 1000-design grid."""
     from crimp_twin.sweep import grid
     import design_bench
-    keys = {10: 1, 100: 2, 1000: 3}[n]
-    return grid(design_bench.GRID[:keys])
+    return grid(design_bench.GRID)[:n]
 
 
 def _sweep_once(model, n, where, scheduler=None):
@@ -151,7 +163,7 @@ def sweep_series(model, counts):
 
 
 def node_rates():
-    """The node's CPU share at 100 Hz and 1 kHz from bench/results.json (node_bench)."""
+    """Return the node's CPU share at 100 Hz and 1 kHz from bench/results.json."""
     path = os.path.join(ROOT, 'bench', 'results.json')
     try:
         with open(path) as fh:
@@ -180,8 +192,8 @@ def node_rates():
 def run(cache, quick=False):
     res = {'date': time.strftime('%Y-%m-%d %H:%M:%S'), 'charge_verb': 'not present',
            'basis': 'bench/scaling_bench.py: wall s, 1 min load average before each point'}
-    res['monitor'] = monitor_series(cache, (10, 30) if quick else MONITOR_COUNTS)
-    res['sweep_reduced'] = sweep_series('reduced', (10, 100) if quick else SWEEP_COUNTS)
+    res['monitor'] = monitor_series(cache, (1, 10) if quick else MONITOR_COUNTS)
+    res['sweep_reduced'] = sweep_series('reduced', (2, 10, 100) if quick else SWEEP_COUNTS)
     if not quick:
         res['sweep_full'] = sweep_series('full', FULL_SWEEP_COUNTS)
     res['node'] = node_rates()

@@ -76,3 +76,89 @@ def test_the_peers_meet_the_twins_events_and_energy(sb, tool, peer):
     assert res['valve_events'] == twin['valve_events'] == ref['valve_events']
     assert res['restarts'] == res['valve_events']
     assert abs(res['energy_j'] / ref['energy_j'] - 1.0) < 1e-3
+
+
+# --- the compiled peers (bench/compiled_peers.py): numbalsoda and diffrax ---------------
+
+PEER_SEGMENT_S = 1.0
+
+
+@pytest.fixture(scope='module')
+def cpeers():
+    return module_at('bench/compiled_peers.py', 'compiled_peers')
+
+
+def _agree(res, twin, ref, rtol):
+    """Assert a peer and the twin each within their tolerance of the tight reference."""
+    assert res['success']
+    assert res['valve_events'] == pytest.approx(ref['valve_events'], abs=4)
+    # the energy is an integral over the segment: each solver's error a small multiple
+    # of its rtol (the twin's is 2.9e-7 at 5e-4, bench/results.json; LSODA's 9e-4)
+    e_ref = ref['energy_j']
+    for e in (res['final_state'][S.ENERGY], twin['energy_j']):
+        assert abs(e / e_ref - 1.0) < 5.0 * rtol
+    # the ram's path, sample by sample, within the twin's absolute tolerance scale of
+    # the stroke
+    stroke = 0.0 + ref['stroke_m']
+    err = np.nanmax(np.abs(res['x'][:, S.X_RAM] - ref['x'][:, S.X_RAM])) / stroke
+    assert err < 5.0 * rtol
+
+
+@pytest.fixture(scope='module')
+def reference_1s(sb, tool):
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
+    res = simulate(tool, sb.CONNECTOR, sched, PEER_SEGMENT_S, rtol=1e-9, atol_scale=1e-9)
+    return {'x': res.x, 'energy_j': float(res.final_state[S.ENERGY]),
+            'valve_events': res.stats['valve_events'], 'stroke_m': tool.cylinder.stroke_m}
+
+
+@pytest.mark.parametrize('peer', ['numbalsoda', pytest.param('diffrax', marks=pytest.mark.slow)])
+def test_the_compiled_peers_and_the_twin_agree_on_a_1s_segment(sb, cpeers, tool, reference_1s,
+                                                               peer):
+    why = getattr(cpeers, peer + '_missing')()
+    if why:
+        pytest.skip(why)
+    rtol = tool.solver.rtol
+    twin = sb._twin(tool, PEER_SEGMENT_S)
+    if peer == 'numbalsoda':
+        res = cpeers.numbalsoda_solve(tool, PEER_SEGMENT_S)
+    else:
+        res = cpeers.diffrax_solve(tool, PEER_SEGMENT_S)
+    assert res['x'].shape == reference_1s['x'].shape
+    _agree(res, twin, reference_1s, rtol)
+
+
+def test_the_jax_right_hand_side_is_the_kernels(cpeers, tool):
+    """The kernels traced by JAX give the numba kernels' dx/dt in every region pair."""
+    if cpeers.diffrax_missing():
+        pytest.skip(cpeers.diffrax_missing())
+    import jax.numpy as jnp
+    from crimp_twin.model.rhs import rhs_jac
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    f, _, prm = cpeers.jax_rhs(tool)
+    sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
+    run = simulate(tool, cpeers.CONNECTOR, sched, 0.3)
+    for k in range(0, run.t.size, 50):
+        for regions in [(a, b) for a in range(3) for b in range(3)]:
+            want = np.empty(12)
+            rhs_jac(run.x[k], cpeers._inputs(tool, regions), prm, want, np.empty((12, 12)),
+                    False)
+            got = np.asarray(f(jnp.asarray(run.x[k]), jnp.asarray(regions)))
+            # the ram's force balance cancels to 1e-9 of its terms: compare each row
+            # against its own terms' scale, not its (possibly small) value
+            scale = np.abs(want) + 1e-6 * np.max(np.abs(want))
+            assert np.all(np.abs(got - want) <= 1e-6 * scale)
+
+
+def test_docs_performance_is_rendered_from_the_bench_results():
+    """docs/performance.md's generated block is bench/perf_doc.py's rendering of results."""
+    import json
+    doc = module_at('bench/perf_doc.py', 'perf_doc')
+    with open(doc.RESULTS, encoding='utf-8') as fh:
+        results = json.load(fh)
+    with open(doc.DOC, encoding='utf-8') as fh:
+        text = fh.read()
+    block = doc.BEGIN + text.split(doc.BEGIN, 1)[1].split(doc.END, 1)[0] + doc.END
+    assert block == doc.render(results)
+    assert 'compiled_peers' in results and 'cost_against_work' in results
