@@ -33,7 +33,7 @@ regions locked between valve events, with nothing in Python per right-hand side:
   right-hand side in JAX: the model's own kernels (their Python source) traced by JAX
   with ``jax.numpy`` in place of ``math`` (``jax_rhs``), the locked regions selected
   with ``lax.switch``; the valve events as diffrax ``Event`` s (upcrossings, located by
-  an optimistix Newton root finder on the dense output), the transition applied in
+  optimistix's bisection on the dense output of the step), the transition applied in
   Python between solves (one compiled solve per event interval).  The JIT compile is
   timed separately.
 """
@@ -498,7 +498,9 @@ class DiffraxPeer:
         self.solver_name = solver
         term = diffrax.ODETerm(lambda t, x, args: f(x, args))
         conds = [(lambda t, y, args, g=g, **kw: g(y, args)) for g in gs]
-        event = diffrax.Event(conds, root_finder=optx.Newton(1e-12, 1e-12),
+        # bisection within the step that met the event (diffrax passes its ends): Newton
+        # on the dense output failed to converge at some valve events of the crimp
+        event = diffrax.Event(conds, root_finder=optx.Bisection(rtol=1e-12, atol=1e-12),
                               direction=True)
         self.rtol, self.atol = rt, atol
         method = getattr(diffrax, solver)()
@@ -513,7 +515,8 @@ class DiffraxPeer:
                 throw=False)
             good = ((sol.result == diffrax.RESULTS.successful)
                     | (sol.result == diffrax.RESULTS.event_occurred))
-            return (sol.ts, sol.ys, jnp.stack(sol.event_mask), good,
+            # the result's index, for the reason of a failure (RESULTS' order)
+            return (sol.ts, sol.ys, jnp.stack(sol.event_mask), good, sol.result._value,
                     sol.stats['num_steps'], sol.stats['num_accepted_steps'],
                     sol.stats['num_rejected_steps'])
 
@@ -550,7 +553,7 @@ class DiffraxPeer:
         samples[0] = x
         count = {'steps': 0, 'accepted': 0, 'rejected': 0, 'events': 0, 'restarts': 0,
                  'calls': 0}
-        t, stall, ok = 0.0, 0, True
+        t, stall, ok, failure = 0.0, 0, True, None
         w0 = time.perf_counter()
         c0 = time.process_time()      # XLA computes on threads of its own
         while t < t_end:
@@ -559,7 +562,7 @@ class DiffraxPeer:
             t1 = float(ts[-1])
             ts = np.concatenate([ts, np.full(self.CALL_SAMPLES - ts.size, t1)])
             out = self._solve(t, t1, x, regions, ts, self.rtol, self.atol)
-            t_out, y_out, mask, good, steps, acc, rej = (np.asarray(v) for v in out)
+            t_out, y_out, mask, good, code, steps, acc, rej = (np.asarray(v) for v in out)
             count['calls'] += 1
             count['steps'] += int(steps)
             count['accepted'] += int(acc)
@@ -567,6 +570,7 @@ class DiffraxPeer:
             fired = np.flatnonzero(mask)
             if not bool(good):
                 ok = False
+                failure = 'diffrax result %d at t = %.6f s' % (int(code), t)
                 break
             # ts, then the end (t1 or the event), then inf for the ts past an event
             fin = np.flatnonzero(np.isfinite(t_out))
@@ -583,6 +587,7 @@ class DiffraxPeer:
             stall = stall + 1 if t_stop - t <= 1e-13 * max(1.0, t) else 0
             if stall > STALLED_RESTARTS:
                 ok = False
+                failure = 'stalled at t = %.6f s' % t
                 break
             t = t_stop
             count['restarts'] += 1
@@ -595,7 +600,7 @@ class DiffraxPeer:
                 'rejected': count['rejected'], 'valve_events': count['events'],
                 'restarts': count['restarts'], 'solves': count['calls'],
                 'jacobians': None, 'lu_factorisations': None,
-                'compile_s': self.compile_s,
+                'compile_s': self.compile_s, 'failure': failure,
                 'library': 'diffrax %s %s (JAX %s, CPU)' % (
                     _version('diffrax'), self.solver_name, _version('jax'))}
 

@@ -54,6 +54,26 @@ def _int(v):
     return '-' if v is None else '{:,}'.format(int(v))
 
 
+def at_error(rows, target, key='energy_rel_error', value='cpu_s'):
+    """
+    Return (how, v): the rows' ``value`` (CPU seconds) at error ``target``.
+
+    Log-log interpolation between the first two neighbouring rows (loose to tight) that
+    bracket it: ('interpolated', s).  A curve below the target already at its loosest
+    tolerance gives that point's CPU as an upper bound: ('at most', s); one that never
+    reaches it: ('not reached', None).
+    """
+    pts = [(r[key], r[value]) for r in rows
+           if r.get('success') and r.get(key) and r.get(value)]
+    for (e0, c0), (e1, c1) in zip(pts, pts[1:]):
+        if e0 >= target >= e1 and e0 > e1:
+            w = (math.log(e0) - math.log(target)) / (math.log(e0) - math.log(e1))
+            return 'interpolated', math.exp(math.log(c0) + w * (math.log(c1) - math.log(c0)))
+    if pts and pts[0][0] <= target:
+        return 'at most', pts[0][1]
+    return 'not reached', None
+
+
 def wp_table(case):
     """Markdown rows: one per solver and tolerance, errors, CPU, load and counts."""
     lines = ['| solver | rtol | energy error | crimp-time error | ram RMS / stroke | CPU s '
@@ -61,8 +81,9 @@ def wp_table(case):
              '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for solver, rows in case['solvers'].items():
         for r in rows:
-            lines.append('| %s | %g | %s | %s | %s | %s | %.2f | %s | %s | %s | %s | %s | %s |'
+            lines.append('| %s | %g%s | %s | %s | %s | %s | %.2f | %s | %s | %s | %s | %s | %s |'
                          % (LABELS.get(solver, solver), r['rtol'],
+                            '' if r.get('success', True) else ' (failed)',
                             _g(r['energy_rel_error']), _g(r.get('crimp_time_rel_error')),
                             _g(r['ram_rms_over_stroke']), _g(r['cpu_s'], '%.3g'),
                             r['load_average_1min'], _int(r.get('steps')),
@@ -168,6 +189,16 @@ def peer_findings(res):
                               for s, r in eq['peer_over_twin'].items())
             out.append("* %s, at %s (energy error %.1e): CPU time over the twin's: %s."
                        % (label.capitalize(), what, eq['energy_rel_error'], peers or '-'))
+            counts = []
+            for solver, rows in case['solvers'].items():
+                for value in ('attempts', 'rhs_evaluations'):
+                    how, v = at_error(rows, eq['energy_rel_error'], value=value)
+                    if v is not None:
+                        counts.append('%s %s%s %s' % (
+                            LABELS.get(solver, solver), '<= ' if how == 'at most' else '',
+                            _int(v), value.replace('_', ' ')))
+            if counts:
+                out.append('  The counts there: %s.' % '; '.join(counts))
     seg = res.get('segment_1s')
     if seg:
         parts = []

@@ -99,8 +99,7 @@ def _agree(res, twin, ref, rtol):
         assert abs(e / e_ref - 1.0) < 5.0 * rtol
     # the ram's path, sample by sample, within the twin's absolute tolerance scale of
     # the stroke
-    stroke = 0.0 + ref['stroke_m']
-    err = np.nanmax(np.abs(res['x'][:, S.X_RAM] - ref['x'][:, S.X_RAM])) / stroke
+    err = np.nanmax(np.abs(res['x'][:, S.X_RAM] - ref['x'][:, S.X_RAM])) / ref['stroke_m']
     assert err < 5.0 * rtol
 
 
