@@ -497,10 +497,17 @@ class DiffraxPeer:
         f, gs, self.prm = jax_rhs(tool)
         self.solver_name = solver
         term = diffrax.ODETerm(lambda t, x, args: f(x, args))
-        conds = [(lambda t, y, args, g=g, **kw: g(y, args)) for g in gs]
-        # bisection within the step that met the event (diffrax passes its ends): Newton
-        # on the dense output failed to converge at some valve events of the crimp
-        event = diffrax.Event(conds, root_finder=optx.Bisection(rtol=1e-12, atol=1e-12),
+        # one switching function, the largest slot's (bisection takes a scalar): the
+        # slot that fired is the one at zero at the event (``_fired``)
+        self._slots = jax.jit(lambda y, regions: jnp.stack([g(y, regions) for g in gs]))
+
+        def cond(t, y, args, **kw):
+            return jnp.max(jnp.stack([g(y, args) for g in gs]))
+        # bisection within the step that met the event (diffrax passes its ends); its
+        # tolerance 1e-9 in the switching function's units (m, N): at 1e-12, float64's
+        # spacing of t near 1.3 s times a margin's slope (about 1e5 N/s) is above it and
+        # the root finder never converged (the solve ended: 'maximum number of steps')
+        event = diffrax.Event(cond, root_finder=optx.Bisection(rtol=1e-9, atol=1e-9),
                               direction=True)
         self.rtol, self.atol = rt, atol
         method = getattr(diffrax, solver)()
@@ -516,7 +523,7 @@ class DiffraxPeer:
             good = ((sol.result == diffrax.RESULTS.successful)
                     | (sol.result == diffrax.RESULTS.event_occurred))
             # the result's index, for the reason of a failure (RESULTS' order)
-            return (sol.ts, sol.ys, jnp.stack(sol.event_mask), good, sol.result._value,
+            return (sol.ts, sol.ys, sol.event_mask, good, sol.result._value,
                     sol.stats['num_steps'], sol.stats['num_accepted_steps'],
                     sol.stats['num_rejected_steps'])
 
@@ -567,10 +574,10 @@ class DiffraxPeer:
             count['steps'] += int(steps)
             count['accepted'] += int(acc)
             count['rejected'] += int(rej)
-            fired = np.flatnonzero(mask)
             if not bool(good):
                 ok = False
-                failure = 'diffrax result %d at t = %.6f s' % (int(code), t)
+                failure = 'diffrax result %d (%s) at t = %.6f s' % (
+                    int(code), _result_message(int(code)), t)
                 break
             # ts, then the end (t1 or the event), then inf for the ts past an event
             fin = np.flatnonzero(np.isfinite(t_out))
@@ -579,9 +586,10 @@ class DiffraxPeer:
             x = np.array(y_out[last])
             keep = fin[:-1][fin[:-1] < min(self.CALL_SAMPLES, n - k)]
             samples[k + keep] = y_out[keep]
-            if fired.size == 0:
+            if not bool(mask):
                 t = t_stop
                 continue
+            fired = self._fired(x, regions)
             x, regions = self._transition(x, regions, fired)
             count['events'] += fired.size
             stall = stall + 1 if t_stop - t <= 1e-13 * max(1.0, t) else 0
@@ -604,6 +612,12 @@ class DiffraxPeer:
                 'library': 'diffrax %s %s (JAX %s, CPU)' % (
                     _version('diffrax'), self.solver_name, _version('jax'))}
 
+    def _fired(self, x, regions):
+        """Return the slots at the event: within round-off of the largest, at zero."""
+        g = np.asarray(self._slots(x, regions))
+        top = g.max()
+        return np.flatnonzero(g >= top - 1e-9 * max(1.0, abs(top)))
+
     def _transition(self, x, regions, fired):
         slots = np.zeros(4, np.bool_)
         slots[fired] = True
@@ -611,6 +625,15 @@ class DiffraxPeer:
         reg = np.array(regions, np.int64)
         _land(y, self.prm, reg, slots, 4)
         return y, reg
+
+
+def _result_message(code):
+    """Return the first line of diffrax's message for result ``code``, if it has one."""
+    import diffrax
+    messages = getattr(diffrax.RESULTS, '_index_to_message', None)
+    if not messages or not 0 <= code < len(messages):
+        return '?'
+    return messages[code].splitlines()[0] if messages[code] else 'successful'
 
 
 def diffrax_solve(tool, t_end, rtol=None, solver='Kvaerno5'):

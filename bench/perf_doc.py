@@ -90,6 +90,15 @@ def wp_table(case):
                             _int(r.get('attempts')), _int(r.get('rhs_evaluations')),
                             _int(r.get('jacobians')), _int(r.get('lu_factorisations')),
                             _int(r.get('valve_events'))))
+    failed = []
+    for solver, rows in case['solvers'].items():
+        for r in rows:
+            if not r.get('success', True):
+                failed.append('* %s at rtol %g: %s.' % (
+                    LABELS.get(solver, solver), r['rtol'],
+                    r.get('failure') or 'did not reach the segment end'))
+    if failed:
+        lines += ['', 'Failed points (their errors are of the partial solve):'] + failed
     return lines
 
 
