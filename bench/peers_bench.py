@@ -73,7 +73,6 @@ DIFFRAX_CRIMP_TOLERANCES = {'diffrax_kvaerno5': (1e-2, 1e-3, 5e-4),
 DIFFRAX = {'diffrax_kvaerno5': ('Kvaerno5', None),
            'diffrax_kvaerno3': ('Kvaerno3', {'pcoeff': 0.3, 'icoeff': 0.4})}
 EQUAL_ENERGY_ERROR = 1e-4
-NO_CUTOFF_PA = 1e12   # the twin's cutoff set point in the segments: never reached
 PAST_CUTOFF_S = 5e-3  # the whole crimp's segment ends this long after the cutoff sample
 TWIN_RTOL = 5e-4      # the packaged solver tolerance (config), the node's accuracy
 SOLVERS = ('twin', 'numbalsoda') + tuple(DIFFRAX)
@@ -89,13 +88,22 @@ def _timed(fn):
     return out, time.process_time() - c0, time.perf_counter() - w0, load
 
 
+def no_cutoff_pa(tool):
+    """Return the twin's cutoff set point in the segments: the sensor's range.
+
+    The set point may not exceed the range; the pressure reaches it tens of ms after the
+    packaged set point's crossing, past every segment's end (PAST_CUTOFF_S).
+    """
+    return tool.electronics.sensor_range_pa
+
+
 def twin_solve(tool, t_end, rtol):
     """Run the twin from rest to ``t_end``, motor on, at rtol = atol scale ``rtol``."""
     sched = InputSchedule.constant(voltage_v=tool.battery.nominal_voltage_v)
     # the cutoff set out of reach: the motor stays on, as in the peers (no electronics)
     res, cpu, wall, load = _timed(lambda: simulate(tool, cp.CONNECTOR, sched, t_end,
                                                    rtol=rtol, atol_scale=rtol,
-                                                   cutoff_pressure_pa=NO_CUTOFF_PA))
+                                                   cutoff_pressure_pa=no_cutoff_pa(tool)))
     st = res.stats
     attempts = st['steps'] + st['rejected'] + st['event_retries']
     x = res.x
