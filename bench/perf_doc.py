@@ -279,6 +279,18 @@ def scaling_block(res):
     return out
 
 
+def _linearity(marg, points):
+    """Say whether marginal costs ``marg`` are linear, growing or scattered."""
+    if min(marg) > 0 and max(marg) < 1.5 * min(marg):
+        return 'about linear'
+    if all(b > a for a, b in zip(marg, marg[1:])):
+        return 'growing with the work'
+    loads = [p['load_average_1min'] for p in points]
+    return ('not linear: the marginal costs scatter by %.1f times while the load average '
+            'moved from %.1f to %.1f' % (max(marg) / max(min(marg), 1e-12), min(loads),
+                                         max(loads)))
+
+
 def findings(res):
     """Sentences computed from the figures: fixed costs, linearity, where dask pays."""
     out = []
@@ -291,7 +303,10 @@ def findings(res):
         for conf, label in (('dask_1_worker', 'one dask worker'),
                             ('dask_2_workers', 'two dask workers')):
             other = {p['n']: p['wall_s'] for p in s[conf]['points']}
-            pays = [n for n in sorted(other) if n in proc and other[n] < proc[n]]
+            counts = [n for n in sorted(other) if n in proc]
+            # faster from n on: at n and at every larger count measured
+            pays = [n for i, n in enumerate(counts)
+                    if all(other[m] < proc[m] for m in counts[i:])]
             out.append('* %s model, %s against one process: %.2f s fixed (%s) against %.2f '
                        's, %.3g s a design against %.3g s at the largest counts; %s. Load '
                        'average %.1f to %.1f on %d cores.' % (
@@ -309,8 +324,7 @@ def findings(res):
         out.append('* monitor: %.2f s for one crimp (process start, imports, the baseline '
                    'full-model crimp, the first bag); then %s s a crimp between the counts, '
                    '%s.' % (m['points'][0]['wall_s'], ', '.join('%.3g' % v for v in marg),
-                            'about linear' if max(marg) < 1.5 * min(marg)
-                            else 'growing with the number of crimps in the run'))
+                            _linearity(marg, m['points'])))
     out.append('* There is no `charge` verb yet: nothing to measure.')
     out.append('')
     return out
@@ -339,6 +353,11 @@ def plot_wp(res, path=WP_PNG):
     for i, (key, label) in enumerate(cases):
         for j, (err, elabel) in enumerate(ERRORS):
             ax = axes[i][j]
+            if not any(r.get(err) for rows in res[key]['solvers'].values() for r in rows):
+                ax.text(0.5, 0.5, 'no cutoff in the %s' % label, ha='center',
+                        transform=ax.transAxes)
+                ax.set_axis_off()
+                continue
             for solver, rows in res[key]['solvers'].items():
                 pts = [(r['cpu_s'], r[err]) for r in rows
                        if r.get(err) and r.get('success', True)]
