@@ -89,7 +89,8 @@ def _timed(fn):
 
 
 def no_cutoff_pa(tool):
-    """Return the twin's cutoff set point in the segments: the sensor's range.
+    """
+    Return the twin's cutoff set point in the segments: the sensor's range.
 
     The set point may not exceed the range; the pressure reaches it tens of ms after the
     packaged set point's crossing, past every segment's end (PAST_CUTOFF_S).
