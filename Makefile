@@ -43,6 +43,7 @@ help:
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
 	@echo '                + scripts/reduced_validity.py (docs/reduced_validity.json, docs/reduced.md)'
+	@echo '                + bench/peers_bench.py + bench/scaling_bench.py (docs/performance.md)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -113,7 +114,10 @@ exponent-study: venv
 	$(VPY) scripts/exponent_study.py
 
 bench: venv build
-	$(VPY) -m pip install -r requirements-bench.txt || echo 'scikit-sundae not installed: the bench skips CVODE'
+	@# one requirement at a time: a peer that does not install is skipped by its bench
+	grep -v '^\s*#' requirements-bench.txt | grep . | while read -r req; do \
+	  $(VPY) -m pip install "$$req" || echo "$$req not installed: the bench skips it and says why"; \
+	done
 	$(VPY) bench/run.py
 	$(VPY) bench/calibrate_bench.py
 	$(VPY) bench/monitor_bench.py
@@ -121,6 +125,9 @@ bench: venv build
 	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
 	$(VPY) bench/bag_kill_bench.py --results-key make_bench
 	$(VPY) scripts/reduced_validity.py
+	$(VPY) bench/peers_bench.py --no-docs
+	$(VPY) bench/scaling_bench.py
+	$(VPY) bench/perf_doc.py
 	$(VPY) -m pytest -q -m slow test
 
 clean:
