@@ -183,8 +183,8 @@ def test_ros2_param_set_an_integer_keeps_the_double(ros2, env, sim):
 def test_ros2_refuses_a_set_point_no_crimp_reaches(ros2, env, sim):
     """Issue 29.2, through the real client: 1e-300 bar was accepted, and a goal succeeded."""
     out = ros2_until(ros2, env, ['param', 'set', *NO_DAEMON, '/cli/crimp_twin',
-                                 'cutoff_pressure_bar', '1e-300'], 'Setting parameter failed',
-                     log=sim)
+                                 'cutoff_pressure_bar', '1.0e-300'],
+                     'Setting parameter failed', log=sim)
     assert 'cutoff_pressure_bar' in out
     if importlib.util.find_spec('ros2action') is None:
         pytest.skip('the ros2 command here lacks the action verb (ros2action)')
@@ -194,7 +194,16 @@ def test_ros2_refuses_a_set_point_no_crimp_reaches(ros2, env, sim):
                                'crimp_twin_interfaces/action/Crimp', goal], env=env,
                               capture_output=True, text=True, timeout=300)
         assert 'Goal was rejected' in done.stdout + done.stderr, done.stdout + done.stderr
-        sim.wait_for(words)
+        # the reason: the node's last_rejection (its warning is rate-limited to one per 5 s),
+        # in full and with YAML's line folding undone
+        end = time.monotonic() + 120.0
+        while True:
+            echo = subprocess.run([ros2, 'topic', 'echo', *NO_DAEMON, '--once', '--full-length',
+                                   '/diagnostics'], env=env, capture_output=True, text=True,
+                                  timeout=120)
+            if words in ' '.join(echo.stdout.split()):
+                break
+            assert time.monotonic() < end, echo.stdout + echo.stderr + sim.output()
 
 
 def test_ros2_run_refuses_an_undeclared_parameter(ros2, env):
