@@ -112,9 +112,15 @@ class Damage(Exception):
 class _Exact(io.BytesIO):
     """Bytes whose every read must be served in full (a length past the end is damage)."""
 
+    def __init__(self, data):
+        super().__init__(data)
+        self._length = len(data)
+
     def read(self, n=-1):
         if n is None or n < 0:
             raise Damage('negative length')
+        if n > self._length - self.tell():  # (before reading: 2**62 overflows BytesIO)
+            raise Damage('a length runs past the end of its record')
         data = super().read(n)
         if len(data) != n:
             raise Damage('a length runs past the end of its record')
