@@ -20,9 +20,12 @@ import sys
 
 import yaml
 
+from .model.pack import Pack
 from .model.params import ParamError, ToolParams
 
 DEFAULT_TOOL_FILE = 'm18_force_logic_12t.yaml'
+# battery packs (model/pack.py), by the name the CLI and the node take
+PACK_FILES = {'cp2.0': 'pack_m18_cp2_0.yaml', 'xc5.0': 'pack_m18_xc5_0.yaml'}
 
 
 def config_dir():
@@ -213,6 +216,26 @@ def load_tool(path=None, overrides=()):
         raise ParamError('%s: %s' % (path, clip(exc, 4 * MAX_MESSAGE_VALUE))) from None
     except RecursionError:
         raise ParamError('%s: nested too deeply' % path) from None
+
+
+def load_pack(name_or_path, *, soc=None, temperature_c=None):
+    """
+    Load and validate a pack file: a name of PACK_FILES or a path; optionally set its state.
+
+    ``soc`` (one value, or one per cell) and ``temperature_c`` replace the file's
+    ``state``; every value is checked before the pack is returned (nothing half-applied).
+    """
+    path = name_or_path
+    if name_or_path in PACK_FILES:
+        path = os.path.join(config_dir(), PACK_FILES[name_or_path])
+    doc = read_yaml(path)
+    try:
+        found = Pack.from_mapping(doc)
+        if soc is not None or temperature_c is not None:
+            found = found.with_state(soc=soc, temperature_c=temperature_c)
+        return found
+    except ParamError as exc:
+        raise ParamError('%s: %s' % (path, clip(exc, 4 * MAX_MESSAGE_VALUE))) from None
 
 
 def bounded_parameters(doc):

@@ -30,8 +30,10 @@ import inspect
 
 from crimp_twin.model import integrator, rhs, static_lu
 from crimp_twin.model.crimp import run_crimp
-from crimp_twin.model.simulate import InputSchedule, simulate, tolerances
-from crimp_twin.model.states import S
+from crimp_twin.config import load_pack
+from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
+from crimp_twin.model.simulate import tolerances
+from crimp_twin.model.states import N_STATES, S
 from helpers import CONNECTOR, packed, run_python, script_module, tool
 import numpy as np
 import pytest
@@ -52,13 +54,19 @@ json.dump({'cutoff': r.cutoff_time_s, 'final': r.final_state.tolist(), 'x': r.x.
 """
 
 
-def _run_scenario(pure):
-    return run_python(SCENARIO, pure=pure)
+def _run_scenario(pure, battery=False):
+    text = SCENARIO
+    if battery:
+        # the pack in the loop (pack.py): its EMF and resistance, the physical current
+        text = text.replace("output_period_s=0.05)", "output_period_s=0.05, battery=__import__("
+                            "'crimp_twin.config', fromlist=['load_pack']).load_pack('cp2.0'))")
+    return run_python(text, pure=pure)
 
 
-def test_plain_python_reference_path_agrees_with_compiled_path():
-    fast = _run_scenario(pure=False)
-    ref = _run_scenario(pure=True)
+@pytest.mark.parametrize('battery', [False, True], ids=['ideal', 'pack'])
+def test_plain_python_reference_path_agrees_with_compiled_path(battery):
+    fast = _run_scenario(pure=False, battery=battery)
+    ref = _run_scenario(pure=True, battery=battery)
     assert ref['jit'] is True and fast['jit'] is False
     assert fast['cutoff'] == pytest.approx(ref['cutoff'], abs=1.5e-3)
     assert fast['motor_on'] == ref['motor_on']            # same cutoff and release sequence
@@ -123,18 +131,24 @@ def _sparse_solve(work, jac, shift, b, how=None):
 
 def _generic_work():
     """Work arrays of the model whose steps take the general sparse LU."""
-    work = integrator.make_work(S.ENERGY + 1)
+    work = integrator.make_work(N_STATES)
     work[8][integrator.M_GENERIC] = 1.0
     return work
 
 
+@pytest.mark.parametrize('battery', [False, True], ids=['ideal', 'pack'])
 @pytest.mark.parametrize('generic', [False, True], ids=['unrolled', 'general'])
-def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians(generic):
+def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians(generic, battery):
     """The steps' sparse LU solves G x = b as the dense LU does, on a crimp's Jacobians."""
     t = tool()
     prm = packed()
-    res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.1, output_period_s=0.005)
-    work = _generic_work() if generic else integrator.make_work(S.ENERGY + 1)
+    cells = None
+    if battery:
+        cells = load_pack('cp2.0')
+        prm = simulate_packed(t, CONNECTOR, battery=cells)[0]
+    res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.1, output_period_s=0.005,
+                   battery=cells)
+    work = _generic_work() if generic else integrator.make_work(N_STATES)
     how = integrator.SPARSE if generic else integrator.STATIC
     rng = np.random.default_rng(1)
     u = np.array([1.0, 18.0, 0.0])
@@ -189,7 +203,7 @@ def test_unrolled_lu_is_the_general_sparse_lu_on_crimp_jacobians():
     t = tool()
     prm = packed()
     res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.3, output_period_s=0.01)
-    static, generic = integrator.make_work(S.ENERGY + 1), _generic_work()
+    static, generic = integrator.make_work(N_STATES), _generic_work()
     rng = np.random.default_rng(2)
     u = np.array([1.0, 18.0, 0.0])
     for x in res.x:
@@ -226,10 +240,10 @@ def test_jacobian_pattern_holds_every_entry_rhs_jac_writes():
 
 def test_a_jacobian_entry_outside_the_pattern_leaves_the_unrolled_lu():
     """A nonzero rhs.JAC_PATTERN lacks is not dropped: the general sparse LU takes over."""
-    work = integrator.make_work(S.ENERGY + 1)
+    work = integrator.make_work(N_STATES)
     rng = np.random.default_rng(3)
-    jac = rng.standard_normal((S.ENERGY + 1, S.ENERGY + 1)) * rhs.JAC_MASK
-    b = rng.standard_normal(S.ENERGY + 1)
+    jac = rng.standard_normal((N_STATES, N_STATES)) * rhs.JAC_MASK
+    b = rng.standard_normal(N_STATES)
     assert _sparse_solve(work, jac, 10.0, b, integrator.STATIC) is not None
     assert not static_lu.outside(jac.view(np.int64))
     jac[S.I_F, S.ENERGY] = 0.5                       # not in row 1 of the pattern
@@ -237,7 +251,7 @@ def test_a_jacobian_entry_outside_the_pattern_leaves_the_unrolled_lu():
     x = _sparse_solve(work, jac, 10.0, b, integrator.SPARSE)
     assert work[8][integrator.M_GENERIC] == 1.0
     assert work[7][0][S.I_F, S.ENERGY] == 1
-    assert np.allclose((10.0 * np.eye(S.ENERGY + 1) - jac) @ x, b)
+    assert np.allclose((10.0 * np.eye(N_STATES) - jac) @ x, b)
 
 
 # -- valve events (check_valve: rigid seat and lift stop, plastic impacts) --------------
@@ -257,7 +271,7 @@ def test_event_fraction_finds_the_root_of_the_quadratic_and_falls_back_to_the_se
 def test_land_balls_puts_a_ball_past_its_seat_or_stop_on_it_at_rest():
     prm = packed()
     xmax = tool().outlet_valve.lift_max_m
-    x = np.zeros(S.ENERGY + 1)
+    x = np.zeros(N_STATES)
     x[S.XB_IN], x[S.VB_IN] = -3e-9, -0.02
     x[S.XB_OUT], x[S.VB_OUT] = xmax + 1e-9, 0.05
     assert integrator.land_balls(x, prm) == 2
@@ -268,9 +282,9 @@ def test_land_balls_puts_a_ball_past_its_seat_or_stop_on_it_at_rest():
 
 def test_first_event_is_the_earliest_of_the_locked_regions_events():
     prm = packed()
-    f = np.zeros(S.ENERGY + 1)
+    f = np.zeros(N_STATES)
     f[S.XB_IN] = f[S.XB_OUT] = -0.2         # both balls falling at 0.2 m/s
-    x = np.zeros(S.ENERGY + 1)
+    x = np.zeros(N_STATES)
     x[S.XB_IN], x[S.XB_OUT] = 1e-5, 2e-5
     xnew = x.copy()
     xnew[S.XB_IN], xnew[S.XB_OUT] = -1e-5, -1e-5       # both free balls pass their seats

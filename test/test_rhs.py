@@ -78,8 +78,8 @@ def test_no_nan_from_random_reachable_states():
     """States within physical ranges, any voltage 0-21 V, motor on or off, valve open."""
     prm = packed()
     rng = np.random.default_rng(7)
-    lo = np.array([-50, -1e4, -200, -1.0e5, -1e-4, -5, -1e-4, -5, -1.0e5, -1e-4, -1, 0])
-    hi = np.array([150, 1e4, 2500, 7.5e7, 8e-4, 5, 8e-4, 5, 7.5e7, 0.043, 1, 1e4])
+    lo = np.array([-50, -1e4, -200, -1.0e5, -1e-4, -5, -1e-4, -5, -1.0e5, -1e-4, -1, 0, 0, 0])
+    hi = np.array([150, 1e4, 2500, 7.5e7, 8e-4, 5, 8e-4, 5, 7.5e7, 0.043, 1, 1e4, 1e3, 1e5])
     for _ in range(3000):
         x = lo + (hi - lo) * rng.random(lo.size)
         u = np.array([float(rng.random() < 0.5), 21.0 * rng.random(), float(rng.random() < 0.3)])

@@ -16,12 +16,13 @@
 
 import dataclasses
 import math
+from typing import Optional
 
 import numpy as np
 
 from .params import ToolParams
 from .simulate import InputSchedule, simulate
-from .states import S, Y
+from .states import P, S, Y
 
 # Pressure that ends the low-pressure (free travel) phase, as a fraction of the cutoff.
 TRANSITION_FRACTION = 0.05
@@ -54,6 +55,7 @@ class CrimpSummary:
     real_time_factor: float
     steps: int
     energy_budget: dict = dataclasses.field(default_factory=dict)
+    pack: Optional[dict] = None     # pack_budget, with a pack in the loop
 
     def as_dict(self):
         return dataclasses.asdict(self)
@@ -155,12 +157,52 @@ def energy_budget(tool: ToolParams, res):
     return out
 
 
+def pack_budget(res):
+    """
+    Return the pack's books of a run with the pack in the loop (``battery``) [J].
+
+    ``chemical_j`` (sum of OCV q over the cells) is what the cells gave up; it goes to the
+    tool's terminals (``terminal_j``, the integrator's S.ENERGY), the R0 heat, the contact
+    heat and the RC pairs (heat v1^2 / R1 plus the change of C1 v1^2 / 2).
+    ``residual_pct`` is the physics residual: chemical energy less every sink and store,
+    over the chemical energy, in %.  Returns None without a pack.
+    """
+    from .states import PS
+    p, p0 = res.pack_state, res.pack_state0
+    if p is None:
+        return None
+    terminal = float(res.final_state[S.ENERGY] - res.x[0, S.ENERGY])
+    chem = p[PS.CHEM_J] - p0[PS.CHEM_J]
+    stored = _rc_stored(res) - p0[PS.STORED0_J]
+    heat = {'heat_r0_j': p[PS.HEAT_R0_J] - p0[PS.HEAT_R0_J],
+            'heat_rc_j': p[PS.HEAT_RC_J] - p0[PS.HEAT_RC_J],
+            'heat_contact_j': p[PS.HEAT_CONTACT_J] - p0[PS.HEAT_CONTACT_J]}
+    sinks = terminal + sum(heat.values()) + stored
+    out = {'chemical_j': float(chem), 'terminal_j': terminal, 'rc_stored_j': float(stored)}
+    out.update({k: float(v) for k, v in heat.items()})
+    out['pack_heat_j'] = float(sum(heat.values()))
+    out['residual_pct'] = float((chem - sinks) / chem * 100.0) if chem > 0 else math.nan
+    return out
+
+
+def _rc_stored(res):
+    from .pack import stored_rc
+    return stored_rc(res.pack_state, res.prm)
+
+
 def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s):
     """Build a CrimpSummary from a SimResult of a crimp started at t = 0."""
     t = res.t
     cut = res.cutoff_time_s
     completed = math.isfinite(cut)
-    if completed:
+    uv = getattr(res, 'uv_cutoff_time_s', math.nan)
+    if not completed and math.isfinite(uv):
+        k = min(int(np.searchsorted(t, uv - 1e-9)), t.size - 1)
+        reason = ('under-voltage cutoff: a cell below %.2f V under load for %.0f ms, at '
+                  '%.1f bar' % (res.prm[P.UV_CUT], res.prm[P.UV_DEBOUNCE] * 1e3,
+                                res.sensor_pa[k] / 1e5))
+        t_crimp = uv - (res.trigger_time_s if math.isfinite(res.trigger_time_s) else 0.0)
+    elif completed:
         k = int(np.searchsorted(t, cut - 1e-9))
         k = min(k, t.size - 1)
         reason = 'cutoff at %.1f bar (sensed)' % (res.sensor_pa[k] / 1e5)
@@ -199,15 +241,20 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
-        steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res))
+        steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res),
+        pack=pack_budget(res))
 
 
 def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-              cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None):
+              cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None, battery=None,
+              current='paper'):
     """
     Press the trigger at t = 0 until the cutoff (or the time limit); summarise.
 
-    ``slip`` (reading.Slip) runs the as-computed reading of the design study.
+    ``slip`` (reading.Slip) runs the as-computed reading of the design study (it and the
+    paper's tables use the ideal source with Eq. 5's current, ``current='paper'``, the
+    paper's reading); ``battery`` (pack.Pack) puts a pack in the loop instead, with the
+    physical current (simulate.simulate).
 
     Returns
     -------
@@ -218,5 +265,6 @@ def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
                    limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff_pressure_pa,
-                   rtol=rtol, atol_scale=atol_scale, slip=slip)
+                   rtol=rtol, atol_scale=atol_scale, slip=slip, battery=battery,
+                   current=current)
     return summarise(tool, connector, voltage_v, res, limit), res

@@ -22,11 +22,11 @@ of outputs, and integrates the model to the next sample with ``integrator.advanc
 
 import numpy as np
 
-from . import electronics
+from . import electronics, pack
 from ._jit import kernel
 from .integrator import advance, OK
 from .rhs import outputs_into
-from .states import E, N_OUTPUTS, N_STATES, P, S, U
+from .states import E, N_OUTPUTS, N_STATES, P, PS, S, U
 
 # Columns of a recorded row.
 COL_T = 0
@@ -45,17 +45,21 @@ STOPPED = 100   # the stop condition (time after cutoff) was met
 
 
 @kernel
-def run(x, est, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm, rtol, atol,
+def run(x, est, pst, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm, rtol, atol,
         hmax, h, stats, work, out, out_every, row0, stop_after_cutoff, u):
     """
     Run up to ``n_samples`` electronics samples from the sample index in ``est``.
 
     Parameters
     ----------
-    x : ndarray (12,)
+    x : ndarray (14,)
         State, advanced in place.
     est : ndarray
         Electronics state (states.E), advanced in place; its SAMPLE field is the clock.
+    pst : ndarray
+        Pack state (states.PS), advanced in place when P.PACK_ON: the pack's EMF and
+        resistance then replace the schedule's voltage, and ``pack.sample`` moves the
+        cells after each sample.
     n_samples : int
         Samples to run.
     sched_t, sched_trig, sched_volt, sched_ret : ndarray
@@ -98,6 +102,7 @@ def run(x, est, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm, rtol
     row = row0
     done = 0
     status = OK
+    pack_on = prm[P.PACK_ON] > 0.5
     for _ in range(n_samples):
         k = int(est[E.SAMPLE])
         t = k * ts
@@ -106,7 +111,10 @@ def run(x, est, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm, rtol
         trig = sched_trig[j]
         volt = sched_volt[j]
         ret = sched_ret[j]
-        on = electronics.update(est, t, trig, ret, x[S.P_CYL], prm)
+        on = electronics.update(est, t, trig, ret, x[S.P_CYL], pst[PS.V_MIN], prm)
+        if pack_on:
+            volt = pst[PS.EMF]
+            prm[P.R_SRC] = pst[PS.R_EFF]
         u[U.MOTOR_ON] = on
         u[U.VOLTAGE] = volt
         u[U.RETURN] = ret
@@ -128,8 +136,11 @@ def run(x, est, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm, rtol
         done += 1
         if status != OK:
             break
-        if (stop_after_cutoff >= 0.0 and est[E.CUTOFF_T] >= 0.0
-                and (k + 1) * ts >= est[E.CUTOFF_T] + stop_after_cutoff - 1e-12):
+        if pack_on:
+            pack.sample(pst, x, ts, x[S.I_F] + prm[P.I_DRIVE] if on > 0.5 else 0.0, prm)
+        cut = est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0.0 else est[E.UV_CUTOFF_T]
+        if (stop_after_cutoff >= 0.0 and cut >= 0.0
+                and (k + 1) * ts >= cut + stop_after_cutoff - 1e-12):
             status = STOPPED
             break
     return status, h, done, row - row0

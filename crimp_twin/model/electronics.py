@@ -20,6 +20,12 @@ reads the cylinder pressure (optional Gaussian noise, clipped to its range, quan
 to its resolution); while the advance trigger is held, a reading at or above the
 cutoff set point latches the motor off until the trigger is released.  The release
 trigger opens the return valve and also keeps the motor off.
+
+With a battery pack in the loop (pack.py) the electronics also watch the cells: while the
+motor runs, a lowest cell voltage below the under-voltage cutoff (P.UV_CUT) for the
+debounce time (P.UV_DEBOUNCE) latches the drive off until the trigger is released, as
+the pressure cutoff does, and notes its time (E.UV_CUTOFF_T): a crimp that ends there
+did not reach its pressure.
 """
 
 import math
@@ -63,26 +69,42 @@ def sensor_reading(p_cyl, k, prm):
 
 
 @kernel
-def update(est, t, trigger, retract, p_cyl, prm):
+def update(est, t, trigger, retract, p_cyl, cell_min_v, prm):
     """
     Advance the electronics state ``est`` (see states.E) at sample time t.
 
-    Returns the motor drive decision (1.0 on, 0.0 off).
+    ``cell_min_v`` is the lowest cell's terminal voltage at the last sample [V] (any
+    value when the pack is not in the loop: P.UV_CUT is 0 then).  Returns the motor
+    drive decision (1.0 on, 0.0 off).
     """
     k = int(est[E.SAMPLE])
     pressed = trigger > 0.5
     if pressed and est[E.TRIGGER] < 0.5:
         est[E.TRIGGER_T] = t
         est[E.CUTOFF_T] = -1.0
+        est[E.UV_CUTOFF_T] = -1.0
     if not pressed:
         est[E.LATCHED] = 0.0
+        est[E.UV_LATCHED] = 0.0
+    # under-voltage under load: only while the drive ran at the last sample (a resting
+    # pack recovers above the cutoff; its reading at rest is no reason to cut)
+    if est[E.MOTOR_ON] > 0.5 and cell_min_v < prm[P.UV_CUT]:
+        if est[E.UV_SINCE] < 0.0:
+            est[E.UV_SINCE] = t
+        if t - est[E.UV_SINCE] >= prm[P.UV_DEBOUNCE] - 1e-12 and pressed:
+            est[E.UV_LATCHED] = 1.0
+            if est[E.UV_CUTOFF_T] < 0.0:
+                est[E.UV_CUTOFF_T] = t
+    elif est[E.UV_LATCHED] < 0.5:
+        est[E.UV_SINCE] = -1.0
     reading = sensor_reading(p_cyl, k, prm)
     est[E.SENSOR] = reading
     if pressed and est[E.LATCHED] < 0.5 and reading >= prm[P.P_CUT]:
         est[E.LATCHED] = 1.0
         if est[E.CUTOFF_T] < 0.0:
             est[E.CUTOFF_T] = t
-    on = 1.0 if (pressed and est[E.LATCHED] < 0.5 and retract < 0.5) else 0.0
+    on = 1.0 if (pressed and est[E.LATCHED] < 0.5 and est[E.UV_LATCHED] < 0.5
+                 and retract < 0.5) else 0.0
     est[E.MOTOR_ON] = on
     est[E.TRIGGER] = 1.0 if pressed else 0.0
     est[E.SAMPLE] = k + 1

@@ -539,6 +539,13 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
     lptr, uptr, rptr = index[0, :m], index[1, :m], index[2, :m]
     lrows, ucols, rcols = index[0, m:], index[1, m:], index[2, m:]
     n = x.shape[0]
+    # the error norm is the RMS over the error-controlled states: a state with an infinite
+    # absolute tolerance (the pack's charge integrals while they do not move,
+    # simulate.tolerances) adds nothing to it and is not counted
+    n_err = 0
+    for i in range(n):
+        if math.isfinite(atol[i]):
+            n_err += 1
     h = min(h, hmax)
     need_jac = True
     ul = np.empty(N_INPUTS + 2)     # u with the locked valve regions
@@ -668,7 +675,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, work):
             err += e * e
             if not math.isfinite(xnew[i]):
                 finite = False
-        err = math.sqrt(err / n)
+        err = math.sqrt(err / n_err)
         if not finite or not math.isfinite(err):
             h = 0.1 * hs
             stats[ST_REJECTS] += 1

@@ -22,9 +22,13 @@ from .states import P
 
 
 @kernel
-def field_current_rate(i_f, omega_m, on, voltage, prm):
+def field_current_rate(i_f, omega_m, on, voltage, r_source, prm):
     """
     Rate of the field current, Eq. 3; returns (rate, d/di_f, d/domega_m).
+
+    ``voltage`` is the source's EMF and ``r_source`` the resistance behind it (the pack's,
+    pack.py; 0 for the ideal source): while on, the winding sees the terminal voltage
+    V_t = voltage - r_source (i_f + i_d), i_d the drive's own draw (P.I_DRIVE).
 
     When the electronics switch the motor off they short the winding through the
     bridge (V_f = 0): the back EMF drives a braking current, the "software braking" the
@@ -36,9 +40,12 @@ def field_current_rate(i_f, omega_m, on, voltage, prm):
     if on <= 0.5 and prm[P.B_COAST] > 0.5:
         # bench only (bench.py): winding open, the current decays through R_f / L_f
         return -prm[P.R_F] * i_f * inv_l, -prm[P.R_F] * inv_l, 0.0
-    v = voltage if on > 0.5 else 0.0
+    if on <= 0.5:
+        return ((-prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
+                -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
+    v = voltage - r_source * (i_f + prm[P.I_DRIVE])
     return ((v - prm[P.R_F] * i_f - prm[P.K_B] * omega_m) * inv_l,
-            -prm[P.R_F] * inv_l, -prm[P.K_B] * inv_l)
+            -(prm[P.R_F] + r_source) * inv_l, -prm[P.K_B] * inv_l)
 
 
 @kernel
@@ -70,6 +77,22 @@ def linear_current(load_torque, on, prm):
     if on > 0.5:
         tp, dtp = pos(load_torque, prm[P.I_EPS])
         return prm[P.C_IS] * tp + prm[P.I_O], prm[P.C_IS] * dtp
+    return 0.0, 0.0
+
+
+@kernel
+def pack_current(i_f, on, prm):
+    """
+    Return the physical current from the source: i_f + i_d while on, 0 A off [A].
+
+    While on, the drive connects the winding to the pack (full duty: the crimper runs at
+    one speed), so the pack carries the winding's current i_f, in either direction, plus
+    the electronics' and drive's own draw i_d (P.I_DRIVE).  While off the winding is
+    shorted through the bridge (``field_current_rate``): no current from the pack; the
+    standby draw is below what the books carry.  Returns (current, d/di_f).
+    """
+    if on > 0.5:
+        return i_f + prm[P.I_DRIVE], 1.0
     return 0.0, 0.0
 
 

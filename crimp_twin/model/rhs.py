@@ -44,7 +44,9 @@ JAC_PATTERN = (
     (S.P_PUMP, S.XB_OUT, S.P_CYL, S.X_RAM, S.V_RAM),             # row 9
     (S.V_RAM,),                                                  # row 10
     (S.P_CYL, S.X_RAM, S.V_RAM),                                 # row 11
-    (S.THETA_M, S.OMEGA_M, S.P_PUMP),                            # energy
+    (S.I_F, S.THETA_M, S.OMEGA_M, S.P_PUMP),                     # energy
+    (S.I_F,),                                                    # charge
+    (S.I_F,),                                                    # charge squared
 )
 JAC_MASK = np.zeros((N_STATES, N_STATES), np.int8)
 for _row, _cols in enumerate(JAC_PATTERN):
@@ -82,7 +84,9 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     x_r = x[S.X_RAM]          # m
     v_r = x[S.V_RAM]          # m/s
     on = u[U.MOTOR_ON]
-    volt = u[U.VOLTAGE]
+    volt = u[U.VOLTAGE]       # V: the source's EMF, behind R_SRC (0 for the ideal source)
+    r_src = prm[P.R_SRC]      # ohm
+    phys = prm[P.PHYS_I] > 0.5
     p_or = prm[P.P_OR]
     if u.shape[0] > N_INPUTS:
         r_in = int(u[U.REGION_IN])
@@ -90,8 +94,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     else:
         r_in, r_out = valve_regions(x, prm)
 
-    # Motor electrical, Eq. 3 (row 1).
-    di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, prm)
+    # Motor electrical, Eq. 3 (row 1), at the terminal voltage of the source.
+    di, di_di, di_dom = motor.field_current_rate(i_f, omega, on, volt, r_src, prm)
 
     # Pump kinematics (Eq. 9) and chamber volume (Eq. 8, erratum 4).  On a bench with
     # the gear train disengaged (bench.py) the piston stands still: cam = 0.
@@ -166,8 +170,16 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     fa, dfa = load.application_force(x_r, prm)
     ar_acc, dar_dx, dar_dv, dar_dpc = cylinder.ram_acceleration(x_r, v_r, p_c, fa, dfa, prm)
 
-    # Electrical energy (auxiliary): V * i with i from Eq. 5.
-    cur, dcur_dtl = motor.linear_current(tl, on, prm)
+    # Electrical energy at the tool (auxiliary): V_t i with the physical current i_f + i_d
+    # and V_t = V - R_src i (pack.py), or, the paper's reading, V i with i from Eq. 5.
+    if phys:
+        cur, dcur_di = motor.pack_current(i_f, on, prm)
+        v_t = volt - r_src * cur
+        dcur_dtl = 0.0
+    else:
+        cur, dcur_dtl = motor.linear_current(tl, on, prm)
+        dcur_di = 0.0
+        v_t = volt
 
     f[S.I_F] = di
     f[S.THETA_M] = omega
@@ -180,7 +192,13 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     f[S.P_CYL] = dpc
     f[S.X_RAM] = v_r
     f[S.V_RAM] = ar_acc
-    f[S.ENERGY] = volt * cur
+    f[S.ENERGY] = v_t * cur
+    if phys:
+        f[S.CHARGE] = cur
+        f[S.CHARGE_SQ] = cur * cur
+    else:
+        f[S.CHARGE] = 0.0
+        f[S.CHARGE_SQ] = 0.0
     # Bench conditions (bench.py): a held speed, a held cylinder pressure, a clamped ram.
     fix_om = prm[P.B_FIX_OMEGA] > 0.5
     hold_pc = prm[P.B_HOLD_PC] > 0.5
@@ -247,6 +265,10 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     jac[S.ENERGY, S.THETA_M] = ge * dts_dth
     jac[S.ENERGY, S.OMEGA_M] = ge * dts_dom + volt * dcur_dtl * dtb_dom
     jac[S.ENERGY, S.P_PUMP] = ge * dts_dpp
+    if phys:
+        jac[S.ENERGY, S.I_F] = (volt - 2.0 * r_src * cur) * dcur_di
+        jac[S.CHARGE, S.I_F] = dcur_di
+        jac[S.CHARGE_SQ, S.I_F] = 2.0 * cur * dcur_di
     if fix_om:
         jac[S.OMEGA_M, :] = 0.0
     if hold_pc:
@@ -274,7 +296,15 @@ def outputs_into(x, u, prm, y):
     ts *= cam
     tl, _ = gear.load_torque(ts, prm)
     tl += motor.brake_torque(omega, prm)[0]
-    cur, _ = motor.linear_current(tl, on, prm)
+    volt = u[U.VOLTAGE]
+    if prm[P.PHYS_I] > 0.5:
+        cur, _ = motor.pack_current(x[S.I_F], on, prm)
+        v_t = volt - prm[P.R_SRC] * cur
+        no_load = v_t * prm[P.I_DRIVE] if on > 0.5 else 0.0
+    else:
+        cur, _ = motor.linear_current(tl, on, prm)
+        v_t = volt
+        no_load = volt * prm[P.I_O] if on > 0.5 else 0.0
     r_in, r_out = valve_regions(x, prm)
     a_in, _, _, _ = check_valve.geometry(x[S.XB_IN], prm, P.VALVE_IN, r_in)
     a_out, _, _, _ = check_valve.geometry(x[S.XB_OUT], prm, P.VALVE_OUT, r_out)
@@ -287,7 +317,7 @@ def outputs_into(x, u, prm, y):
     beta_c, _ = fluid.bulk_modulus(p_c, prm)
     v_r = x[S.V_RAM]
     y[Y.CURRENT] = cur
-    y[Y.POWER] = u[U.VOLTAGE] * cur
+    y[Y.POWER] = v_t * cur
     y[Y.RAM_FORCE] = fa
     y[Y.MOTOR_TORQUE] = prm[P.K_T] * x[S.I_F]
     y[Y.LOAD_TORQUE] = tl
@@ -319,7 +349,8 @@ def outputs_into(x, u, prm, y):
     y[Y.P_SLIP] = p_p * (ap - pump.torque_area(prm)) * xpd
     y[Y.P_STOP] = cylinder.stop_force(x[S.X_RAM], v_r, prm) * v_r
     y[Y.P_RESERVOIR] = p_or * (q_leak + q_ret - q_in)
-    y[Y.P_NO_LOAD] = u[U.VOLTAGE] * prm[P.I_O] if on > 0.5 else 0.0
+    y[Y.P_NO_LOAD] = no_load
+    y[Y.TERMINAL_V] = v_t
 
 
 def rhs(t, x, u, p):
@@ -331,7 +362,7 @@ def rhs(t, x, u, p):
     t : float
         Time [s]; unused (the model is autonomous for fixed inputs), kept for the
         ``rhs(t, x, u, p)`` convention.
-    x : array_like, shape (12,)
+    x : array_like, shape (14,)
         State (see ``states.S``).
     u : array_like, shape (3,) or (5,)
         Input (see ``states.U``); with five entries the last two are the valve regions
@@ -341,7 +372,7 @@ def rhs(t, x, u, p):
 
     Returns
     -------
-    ndarray, shape (12,)
+    ndarray, shape (14,)
         Time derivative of the state.
 
     """
@@ -359,7 +390,7 @@ def rhs(t, x, u, p):
 
 
 def jacobian(t, x, u, p):
-    """Analytic Jacobian d(dx/dt)/dx, shape (12, 12); arguments as for ``rhs``."""
+    """Analytic Jacobian d(dx/dt)/dx, shape (14, 14); arguments as for ``rhs``."""
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
     f = np.empty(N_STATES)

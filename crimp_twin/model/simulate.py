@@ -26,7 +26,7 @@ from .integrator import (make_work, N_STATS, NON_FINITE, OK, ST_EVENT_RETRIES, S
                          STEP_TOO_SMALL)
 from .params import pack, ParamError, ToolParams
 from .rhs import outputs_into
-from .states import E, N_ELECTRONICS, N_OUTPUTS, N_STATES, P, S, V, Y
+from .states import E, N_ELECTRONICS, N_OUTPUTS, N_PACK_STATE, N_STATES, P, PS, S, V, Y
 
 
 # Longest run [s of model time]: a result holds ~0.6 MB per second at the 1 kHz output
@@ -75,7 +75,7 @@ class SimResult:
     """Time series of a run, sampled every output period."""
 
     t: np.ndarray            # (n,) time [s]
-    x: np.ndarray            # (n, 12) states, see states.S
+    x: np.ndarray            # (n, 14) states, see states.S
     y: np.ndarray            # (n, 18) derived outputs, see states.Y
     sensor_pa: np.ndarray    # (n,) emulated sensor reading, gauge [Pa]
     latched: np.ndarray      # (n,) cutoff latch
@@ -83,12 +83,16 @@ class SimResult:
     motor_on: np.ndarray     # (n,) motor drive
     retract: np.ndarray      # (n,) release trigger input
     voltage_v: np.ndarray    # (n,) battery voltage input [V]
-    final_state: np.ndarray  # (12,) state at the end of the run
+    final_state: np.ndarray  # (14,) state at the end of the run
     t_end: float             # time at the end of the run [s]
     cutoff_time_s: float     # first cutoff time after the last trigger press, nan if none
     trigger_time_s: float    # time of the last trigger press, nan if none
     stats: dict              # integrator counters
     wall_time_s: float       # wall-clock time of the integration, compilation excluded [s]
+    uv_cutoff_time_s: float = float('nan')   # first under-voltage cutoff, nan if none
+    pack_state: Optional[np.ndarray] = None  # final pack state (states.PS), None if ideal
+    pack_state0: Optional[np.ndarray] = None  # initial pack state
+    prm: Optional[np.ndarray] = None         # the packed parameters of the run
 
     def state(self, s):
         """Column of state ``s`` (a states.S member)."""
@@ -99,7 +103,7 @@ class SimResult:
         return self.y[:, int(o)]
 
 
-def tolerances(tool: ToolParams, rtol=None, atol_scale=None):
+def tolerances(tool: ToolParams, rtol=None, atol_scale=None, physical_current=False):
     """Return the relative tolerance and per-state absolute tolerances in state units."""
     sol = tool.solver
     rtol = sol.rtol if rtol is None else float(rtol)
@@ -118,7 +122,13 @@ def tolerances(tool: ToolParams, rtol=None, atol_scale=None):
     typical[S.X_RAM] = tool.cylinder.stroke_m
     typical[S.V_RAM] = 0.01                     # m/s
     typical[S.ENERGY] = 100.0                   # J
-    return rtol, scale * typical
+    typical[S.CHARGE] = 10.0                    # A s
+    typical[S.CHARGE_SQ] = 1000.0               # A^2 s
+    atol = scale * typical
+    if not physical_current:
+        # the charge integrals stand still with Eq. 5's current: not error-controlled
+        atol[S.CHARGE] = atol[S.CHARGE_SQ] = math.inf
+    return rtol, atol
 
 
 def _contact_rest(k_contact, d, force):
@@ -142,6 +152,8 @@ def initial_electronics():
     est = np.zeros(N_ELECTRONICS)
     est[E.CUTOFF_T] = -1.0
     est[E.TRIGGER_T] = -1.0
+    est[E.UV_SINCE] = -1.0
+    est[E.UV_CUTOFF_T] = -1.0
     return est
 
 
@@ -164,7 +176,7 @@ def check_horizon(t_end):
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
-             bench=None, slip=None) -> SimResult:
+             bench=None, slip=None, battery=None, current='paper') -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -192,6 +204,12 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         Test-bench configuration (the paper's subsystem experiments); None: the tool.
     slip : reading.Slip, optional
         The as-computed reading of the design study (reading.py); None: the physics.
+    battery : pack.Pack, optional
+        The battery pack in the loop (its EMF and resistance replace the schedule's
+        voltage; the current is the physical one); None: the ideal source of the schedule.
+    current : str
+        With the ideal source: 'paper', Eq. 5's static current map (the paper's reading,
+        which reproduces its numbers), or 'physical', the motor's own i_f.
 
     Returns
     -------
@@ -199,7 +217,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
 
     """
     check_horizon(t_end)
-    prm = pack(tool, connector, cutoff_pressure_pa)
+    prm, pst = packed(tool, connector, cutoff_pressure_pa, battery=battery, current=current)
+    pst0 = pst.copy()
     if bench is not None:
         bench.apply(prm)
     if slip is not None:
@@ -211,7 +230,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         raise ParamError('output period %g s is not a multiple of the sample period %g s'
                          % (period, ts))
     n_samples = int(math.ceil(t_end / ts - 1e-9))
-    rtol, atol = tolerances(tool, rtol, atol_scale)
+    rtol, atol = tolerances(tool, rtol, atol_scale, prm[P.PHYS_I] > 0.5)
     x = initial_state(tool) if x0 is None else np.array(x0, dtype=float)
     est = initial_electronics()
     out = np.empty((n_samples // out_every + 2, driver.N_COLS))
@@ -221,12 +240,12 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     stop = -1.0 if stop_after_cutoff is None else float(stop_after_cutoff)
     # a call of zero samples compiles (or loads) the kernels, so wall_time_s and the
     # real-time factor measure the integration alone
-    driver.run(x, est, 0, schedule.t_s, schedule.trigger, schedule.voltage_v,
+    driver.run(x, est, pst, 0, schedule.t_s, schedule.trigger, schedule.voltage_v,
                schedule.retract, prm, rtol, atol, tool.solver.max_step_s, 1e-6, stats, work,
                out, out_every, 0, stop, u)
     start = time.perf_counter()
     status, h, done, rows = driver.run(
-        x, est, n_samples, schedule.t_s, schedule.trigger, schedule.voltage_v,
+        x, est, pst, n_samples, schedule.t_s, schedule.trigger, schedule.voltage_v,
         schedule.retract, prm, rtol, atol, tool.solver.max_step_s, 1e-6, stats, work, out,
         out_every, 0, stop, u)
     wall = time.perf_counter() - start
@@ -261,7 +280,36 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
                'jacobians': int(stats[3]), 'dense_lu': int(stats[4]),
                'valve_events': int(stats[ST_EVENTS]),
                'event_retries': int(stats[ST_EVENT_RETRIES]), 'status': int(status)},
-        wall_time_s=wall)
+        wall_time_s=wall,
+        uv_cutoff_time_s=est[E.UV_CUTOFF_T] if est[E.UV_CUTOFF_T] >= 0 else float('nan'),
+        pack_state=pst.copy() if battery is not None else None,
+        pack_state0=pst0 if battery is not None else None, prm=prm.copy())
+
+
+CURRENTS = ('paper', 'physical')
+
+
+def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None,
+           current='paper'):
+    """
+    Packed parameters and the initial pack state of a run.
+
+    ``battery`` (pack.Pack) puts the pack in the loop: the physical current, the pack's
+    resistance behind its EMF, and the motor's own resistance (motor.resistance_ohm less
+    the pack's share of the lumped fit, pack.Pack.lumped_share_ohm).  Without it the
+    source is ideal and ``current`` chooses Eq. 5 ('paper') or i_f ('physical').
+    """
+    if current not in CURRENTS:
+        raise ParamError('current: must be one of %s, got %r' % (', '.join(CURRENTS), current))
+    prm = pack(tool, connector, cutoff_pressure_pa)
+    pst = np.zeros(N_PACK_STATE)
+    if battery is not None:
+        battery.pack_into(prm)
+        pst = battery.initial_state(prm)
+        prm[P.R_SRC] = pst[PS.R_EFF]
+    elif current == 'physical':
+        prm[P.PHYS_I] = 1.0
+    return prm, pst
 
 
 __all__ = ['InputSchedule', 'IntegrationError', 'SimResult', 'initial_state', 'simulate',

@@ -15,9 +15,11 @@
 """
 Named indices of the state, input, output and packed-parameter vectors.
 
-The eleven states are those of Eq. 17 of the paper, in its order; one auxiliary
-quadrature (electrical energy) is appended so that energy is integrated with the same
-accuracy as the dynamics.  It does not feed back into the model.
+The eleven states are those of Eq. 17 of the paper, in its order; three auxiliary
+quadratures (electrical energy, the pack's charge and the integral of its current
+squared) are appended so that they are integrated with the same accuracy as the
+dynamics.  They do not feed back into the model within a step; the pack (pack.py) reads
+the two charge integrals at each electronics sample.
 """
 
 from enum import IntEnum
@@ -38,9 +40,12 @@ class S(IntEnum):
     X_RAM = 9     # ram position x_r (0 = retracted) [m]
     V_RAM = 10    # ram velocity [m/s]
     ENERGY = 11   # electrical energy drawn, integral of V * i dt [J] (auxiliary)
+    CHARGE = 12   # charge drawn from the pack, integral of i dt [A s] (auxiliary; 0 unless
+    #               the physical current is on, P.PHYS_I)
+    CHARGE_SQ = 13  # integral of i^2 dt [A^2 s] (auxiliary, as CHARGE): the pack's I^2 R
 
 
-N_STATES = 12
+N_STATES = 14
 N_PHYSICAL_STATES = 11
 
 
@@ -93,10 +98,12 @@ class Y(IntEnum):
     P_SLIP = 25         # hydraulic power the as-computed slip leaves off the cam torque [W]
     P_STOP = 26         # power the ram end stops deliver, (F_rear - F_front) v_r [W]
     P_RESERVOIR = 27    # reservoir pressure's share, p_OR (Q_leak + Q_ret - Q_in) [W]
-    P_NO_LOAD = 28      # no-load draw of motor and drive, V i_o while on (Eq. 5) [W]
+    P_NO_LOAD = 28      # no-load draw of motor and drive, V i_o while on (Eq. 5) [W];
+    #                     with the physical current the drive's own draw, V_t i_d
+    TERMINAL_V = 29     # voltage at the tool's terminals, V - R_src i [V] (= V when ideal)
 
 
-N_OUTPUTS = 29
+N_OUTPUTS = 30
 
 
 class E(IntEnum):
@@ -109,9 +116,14 @@ class E(IntEnum):
     CUTOFF_T = 4     # time of the first cutoff since the last reset [s], -1 if none
     TRIGGER = 5      # trigger level seen at the last sample
     TRIGGER_T = 6    # time of the last trigger press [s], -1 if none
+    # under-voltage cutoff of the pack (pack.py): any cell below P.UV_CUT under load for
+    # P.UV_DEBOUNCE ends the drive until the trigger is released, as the pressure cutoff
+    UV_SINCE = 7     # time the lowest cell first read below the cutoff [s], -1 if not
+    UV_LATCHED = 8   # 1 while the under-voltage latch is set
+    UV_CUTOFF_T = 9  # time of the first under-voltage cutoff since the last press, -1
 
 
-N_ELECTRONICS = 7
+N_ELECTRONICS = 10
 
 
 class P(IntEnum):
@@ -197,6 +209,16 @@ class P(IntEnum):
     # reading of the design study (reading.py); zero for the tool itself
     SLIP_CAM_AREA = 51 + 26 + 76  # as-computed: piston area of the cam torque's pressure
     #                               term [m^2]; 0 = the piston's own area A_P (the tool)
+    # the source and the current (pack.py); all zero for the ideal source and Eq. 5
+    PHYS_I = 51 + 26 + 77       # 1: the pack's current is the physical one, i_f + i_d while
+    #                             on (and U.VOLTAGE the source EMF behind R_SRC); 0: Eq. 5
+    I_DRIVE = 51 + 26 + 78      # the electronics' and drive's own draw while on, i_d [A]
+    R_SRC = 51 + 26 + 79        # source resistance behind U.VOLTAGE this sample [ohm]; the
+    #                             driver sets it from the pack at each sample (0: ideal)
+    PACK_ON = 51 + 26 + 80      # 1: the driver steps the pack (pack.sample) each sample
+    UV_CUT = 51 + 26 + 81       # under-voltage cutoff, per cell under load [V]; 0: none
+    UV_DEBOUNCE = 51 + 26 + 82  # how long a cell stays below it before the cutoff [s]
+    PK = 51 + 26 + 83           # first entry of the pack block (pack.K offsets)
 
 
 class V(IntEnum):
@@ -219,7 +241,56 @@ class V(IntEnum):
 
 VALVE_SIZE = 13
 MAX_TABLE = 32
-N_PARAMS = int(P.SLIP_CAM_AREA) + 1
+MAX_CELLS = 15      # 5S3P, the largest M18 pack (HD12.0)
+MAX_OCV = 32        # points of a cell's OCV and R0 tables
+
+
+class K(IntEnum):
+    """Offsets inside the pack block of the packed parameters (from P.PK, see pack.py)."""
+
+    N_SER = 0       # cells in series (5 for an M18 pack)
+    N_PAR = 1       # cells in parallel in each series group
+    R_CONTACT = 2   # contact, fuse-link, FET and wiring resistance of pack and tool [ohm]
+    T_CELL = 3      # cell temperature [K] (isothermal: the pack's thermal model is open)
+    T_REF = 4       # reference temperature of the tables [K]
+    EA_R0 = 5       # Arrhenius activation temperature E_a / R of R0 [K]
+    EA_R1 = 6       # the same for R1 [K]
+    R1 = 7          # RC pair resistance at T_REF [ohm]
+    TAU1 = 8        # RC pair time constant R1 C1 [s] (C1 scales inversely with R1)
+    DOCV_DT = 9     # OCV temperature coefficient [V/K]
+    N_TAB = 10      # points of the OCV and R0 tables
+    TAB_SOC = 11                        # SoC grid, increasing [1]
+    TAB_OCV = 11 + MAX_OCV              # open-circuit voltage at T_REF [V]
+    TAB_R0 = 11 + 2 * MAX_OCV           # series resistance at T_REF [ohm]
+    CAP = 11 + 3 * MAX_OCV              # capacity of each cell [A s], series-major
+    RF = 11 + 3 * MAX_OCV + MAX_CELLS   # resistance factor of each cell (1 = nominal)
+
+
+N_PACK = int(K.RF) + MAX_CELLS
+
+
+class PS(IntEnum):
+    """Pack state carried between samples (pack.py): per-cell blocks of MAX_CELLS."""
+
+    SOC = 0                     # state of charge of each cell [1]
+    V1 = MAX_CELLS              # RC pair voltage of each cell [V]
+    CELL_V = 2 * MAX_CELLS      # terminal voltage of each cell at the last sample [V]
+    CELL_I = 3 * MAX_CELLS      # current of each cell at the last sample [A]
+    LAST_Q = 4 * MAX_CELLS      # S.CHARGE at the last sample [A s]
+    LAST_Q2 = 4 * MAX_CELLS + 1  # S.CHARGE_SQ at the last sample [A^2 s]
+    EMF = 4 * MAX_CELLS + 2     # pack EMF behind R_EFF (cells' OCV less their RC) [V]
+    R_EFF = 4 * MAX_CELLS + 3   # pack resistance, cells' R0 and contacts [ohm]
+    V_MIN = 4 * MAX_CELLS + 4   # lowest cell terminal voltage at the last sample [V]
+    CHEM_J = 4 * MAX_CELLS + 5  # chemical energy drawn, sum OCV q [J]
+    HEAT_R0_J = 4 * MAX_CELLS + 6  # heat in the cells' R0 [J]
+    HEAT_RC_J = 4 * MAX_CELLS + 7  # heat in the RC pairs, v1^2 / R1 [J]
+    HEAT_CONTACT_J = 4 * MAX_CELLS + 8  # heat in contacts, FETs and wiring [J]
+    RC_IN_J = 4 * MAX_CELLS + 9  # energy the RC pairs took in, sum v1 q [J]
+    STORED0_J = 4 * MAX_CELLS + 10  # energy stored in the RC pairs at the start [J]
+
+
+N_PACK_STATE = int(PS.STORED0_J) + 1
+N_PARAMS = int(P.PK) + N_PACK
 assert int(P.LD_TAB_F) + MAX_TABLE <= int(P.B_BRAKE)
 
 LOAD_NONE = 0

@@ -17,7 +17,7 @@ Unrolled unpivoted LU of G = shift I - J on rhs.JAC_PATTERN (generated: do not e
 
 Written by scripts/make_static_lu.py from rhs.JAC_PATTERN; test_integrator checks that
 it is current.  ``factor`` builds G from J and performs the operations of
-integrator.sparse_factor, in the same order, on the 53 entries of the pattern's fill
+integrator.sparse_factor, in the same order, on the 76 entries of the pattern's fill
 (diagonal included), with the same pivot test; ``solve`` is integrator.sparse_solve on
 those factors; ``outside`` tells whether J has a nonzero the pattern lacks.  The
 integrator uses them while every nonzero of J lies in the pattern, and its general sparse
@@ -31,7 +31,7 @@ import numpy as np
 from ._jit import kernel
 
 ABS_BITS = np.int64(0x7FFFFFFFFFFFFFFF)   # all bits of a double but the sign
-N = 12
+N = 14
 # (row, column) of the entries of the fill pattern, row by row
 FILL = (
     (0, 0), (0, 2),
@@ -45,8 +45,12 @@ FILL = (
     (8, 3), (8, 4), (8, 5), (8, 6), (8, 7), (8, 8), (8, 9), (8, 10),
     (9, 9), (9, 10),
     (10, 8), (10, 9), (10, 10),
-    (11, 1), (11, 2), (11, 3), (11, 4), (11, 5), (11, 6), (11, 7), (11, 8), (11, 9), (11, 10),
-    (11, 11)
+    (11, 0), (11, 1), (11, 2), (11, 3), (11, 4), (11, 5), (11, 6), (11, 7), (11, 8), (11, 9),
+    (11, 10), (11, 11),
+    (12, 0), (12, 2), (12, 3), (12, 4), (12, 5), (12, 6), (12, 7), (12, 8), (12, 9), (12, 10),
+    (12, 12),
+    (13, 0), (13, 2), (13, 3), (13, 4), (13, 5), (13, 6), (13, 7), (13, 8), (13, 9), (13, 10),
+    (13, 13)
 )
 
 
@@ -63,6 +67,8 @@ def outside(jbits):
     acc |= jbits[0, 9]
     acc |= jbits[0, 10]
     acc |= jbits[0, 11]
+    acc |= jbits[0, 12]
+    acc |= jbits[0, 13]
     acc |= jbits[1, 0]
     acc |= jbits[1, 3]
     acc |= jbits[1, 4]
@@ -73,6 +79,8 @@ def outside(jbits):
     acc |= jbits[1, 9]
     acc |= jbits[1, 10]
     acc |= jbits[1, 11]
+    acc |= jbits[1, 12]
+    acc |= jbits[1, 13]
     acc |= jbits[2, 4]
     acc |= jbits[2, 5]
     acc |= jbits[2, 6]
@@ -81,12 +89,16 @@ def outside(jbits):
     acc |= jbits[2, 9]
     acc |= jbits[2, 10]
     acc |= jbits[2, 11]
+    acc |= jbits[2, 12]
+    acc |= jbits[2, 13]
     acc |= jbits[3, 0]
     acc |= jbits[3, 5]
     acc |= jbits[3, 7]
     acc |= jbits[3, 9]
     acc |= jbits[3, 10]
     acc |= jbits[3, 11]
+    acc |= jbits[3, 12]
+    acc |= jbits[3, 13]
     acc |= jbits[4, 0]
     acc |= jbits[4, 1]
     acc |= jbits[4, 2]
@@ -97,6 +109,8 @@ def outside(jbits):
     acc |= jbits[4, 9]
     acc |= jbits[4, 10]
     acc |= jbits[4, 11]
+    acc |= jbits[4, 12]
+    acc |= jbits[4, 13]
     acc |= jbits[5, 0]
     acc |= jbits[5, 1]
     acc |= jbits[5, 2]
@@ -106,6 +120,8 @@ def outside(jbits):
     acc |= jbits[5, 9]
     acc |= jbits[5, 10]
     acc |= jbits[5, 11]
+    acc |= jbits[5, 12]
+    acc |= jbits[5, 13]
     acc |= jbits[6, 0]
     acc |= jbits[6, 1]
     acc |= jbits[6, 2]
@@ -116,6 +132,8 @@ def outside(jbits):
     acc |= jbits[6, 9]
     acc |= jbits[6, 10]
     acc |= jbits[6, 11]
+    acc |= jbits[6, 12]
+    acc |= jbits[6, 13]
     acc |= jbits[7, 0]
     acc |= jbits[7, 1]
     acc |= jbits[7, 2]
@@ -124,6 +142,8 @@ def outside(jbits):
     acc |= jbits[7, 9]
     acc |= jbits[7, 10]
     acc |= jbits[7, 11]
+    acc |= jbits[7, 12]
+    acc |= jbits[7, 13]
     acc |= jbits[8, 0]
     acc |= jbits[8, 1]
     acc |= jbits[8, 2]
@@ -131,6 +151,8 @@ def outside(jbits):
     acc |= jbits[8, 5]
     acc |= jbits[8, 7]
     acc |= jbits[8, 11]
+    acc |= jbits[8, 12]
+    acc |= jbits[8, 13]
     acc |= jbits[9, 0]
     acc |= jbits[9, 1]
     acc |= jbits[9, 2]
@@ -141,6 +163,8 @@ def outside(jbits):
     acc |= jbits[9, 7]
     acc |= jbits[9, 8]
     acc |= jbits[9, 11]
+    acc |= jbits[9, 12]
+    acc |= jbits[9, 13]
     acc |= jbits[10, 0]
     acc |= jbits[10, 1]
     acc |= jbits[10, 2]
@@ -150,7 +174,8 @@ def outside(jbits):
     acc |= jbits[10, 6]
     acc |= jbits[10, 7]
     acc |= jbits[10, 11]
-    acc |= jbits[11, 0]
+    acc |= jbits[10, 12]
+    acc |= jbits[10, 13]
     acc |= jbits[11, 4]
     acc |= jbits[11, 5]
     acc |= jbits[11, 6]
@@ -158,6 +183,32 @@ def outside(jbits):
     acc |= jbits[11, 8]
     acc |= jbits[11, 9]
     acc |= jbits[11, 10]
+    acc |= jbits[11, 12]
+    acc |= jbits[11, 13]
+    acc |= jbits[12, 1]
+    acc |= jbits[12, 2]
+    acc |= jbits[12, 3]
+    acc |= jbits[12, 4]
+    acc |= jbits[12, 5]
+    acc |= jbits[12, 6]
+    acc |= jbits[12, 7]
+    acc |= jbits[12, 8]
+    acc |= jbits[12, 9]
+    acc |= jbits[12, 10]
+    acc |= jbits[12, 11]
+    acc |= jbits[12, 13]
+    acc |= jbits[13, 1]
+    acc |= jbits[13, 2]
+    acc |= jbits[13, 3]
+    acc |= jbits[13, 4]
+    acc |= jbits[13, 5]
+    acc |= jbits[13, 6]
+    acc |= jbits[13, 7]
+    acc |= jbits[13, 8]
+    acc |= jbits[13, 9]
+    acc |= jbits[13, 10]
+    acc |= jbits[13, 11]
+    acc |= jbits[13, 12]
     return acc & ABS_BITS != 0
 
 
@@ -212,6 +263,7 @@ def factor(jac, shift, tol, lu, dinv):
     g10_8 = -jac[10, 8]
     g10_9 = -jac[10, 9]
     g10_10 = shift - jac[10, 10]
+    g11_0 = -jac[11, 0]
     g11_1 = -jac[11, 1]
     g11_2 = -jac[11, 2]
     g11_3 = -jac[11, 3]
@@ -223,6 +275,28 @@ def factor(jac, shift, tol, lu, dinv):
     g11_9 = 0.0
     g11_10 = 0.0
     g11_11 = shift - jac[11, 11]
+    g12_0 = -jac[12, 0]
+    g12_2 = 0.0
+    g12_3 = 0.0
+    g12_4 = 0.0
+    g12_5 = 0.0
+    g12_6 = 0.0
+    g12_7 = 0.0
+    g12_8 = 0.0
+    g12_9 = 0.0
+    g12_10 = 0.0
+    g12_12 = shift - jac[12, 12]
+    g13_0 = -jac[13, 0]
+    g13_2 = 0.0
+    g13_3 = 0.0
+    g13_4 = 0.0
+    g13_5 = 0.0
+    g13_6 = 0.0
+    g13_7 = 0.0
+    g13_8 = 0.0
+    g13_9 = 0.0
+    g13_10 = 0.0
+    g13_13 = shift - jac[13, 13]
     r0 = abs(jac[0, 0])
     r0 = max(r0, abs(jac[0, 2]))
     r1 = abs(jac[1, 1])
@@ -258,16 +332,27 @@ def factor(jac, shift, tol, lu, dinv):
     r10 = abs(jac[10, 8])
     r10 = max(r10, abs(jac[10, 9]))
     r10 = max(r10, abs(jac[10, 10]))
-    r11 = abs(jac[11, 1])
+    r11 = abs(jac[11, 0])
+    r11 = max(r11, abs(jac[11, 1]))
     r11 = max(r11, abs(jac[11, 2]))
     r11 = max(r11, abs(jac[11, 3]))
     r11 = max(r11, abs(jac[11, 11]))
+    r12 = abs(jac[12, 0])
+    r12 = max(r12, abs(jac[12, 12]))
+    r13 = abs(jac[13, 0])
+    r13 = max(r13, abs(jac[13, 13]))
     if not (abs(g0_0) > tol * max(r0, shift)) or not math.isfinite(g0_0):
         return False
     inv = 1.0 / g0_0
     dinv[0] = inv
     g2_0 *= inv
     g2_2 -= g2_0 * g0_2
+    g11_0 *= inv
+    g11_2 -= g11_0 * g0_2
+    g12_0 *= inv
+    g12_2 -= g12_0 * g0_2
+    g13_0 *= inv
+    g13_2 -= g13_0 * g0_2
     if not (abs(g1_1) > tol * max(r1, shift)) or not math.isfinite(g1_1):
         return False
     inv = 1.0 / g1_1
@@ -286,6 +371,10 @@ def factor(jac, shift, tol, lu, dinv):
     g3_3 -= g3_2 * g2_3
     g11_2 *= inv
     g11_3 -= g11_2 * g2_3
+    g12_2 *= inv
+    g12_3 -= g12_2 * g2_3
+    g13_2 *= inv
+    g13_3 -= g13_2 * g2_3
     if not (abs(g3_3) > tol * max(r3, shift)) or not math.isfinite(g3_3):
         return False
     inv = 1.0 / g3_3
@@ -306,6 +395,14 @@ def factor(jac, shift, tol, lu, dinv):
     g11_4 -= g11_3 * g3_4
     g11_6 -= g11_3 * g3_6
     g11_8 -= g11_3 * g3_8
+    g12_3 *= inv
+    g12_4 -= g12_3 * g3_4
+    g12_6 -= g12_3 * g3_6
+    g12_8 -= g12_3 * g3_8
+    g13_3 *= inv
+    g13_4 -= g13_3 * g3_4
+    g13_6 -= g13_3 * g3_6
+    g13_8 -= g13_3 * g3_8
     if not (abs(g4_4) > tol * max(r4, shift)) or not math.isfinite(g4_4):
         return False
     inv = 1.0 / g4_4
@@ -318,6 +415,10 @@ def factor(jac, shift, tol, lu, dinv):
     g8_5 -= g8_4 * g4_5
     g11_4 *= inv
     g11_5 -= g11_4 * g4_5
+    g12_4 *= inv
+    g12_5 -= g12_4 * g4_5
+    g13_4 *= inv
+    g13_5 -= g13_4 * g4_5
     if not (abs(g5_5) > tol * max(r5, shift)) or not math.isfinite(g5_5):
         return False
     inv = 1.0 / g5_5
@@ -331,6 +432,12 @@ def factor(jac, shift, tol, lu, dinv):
     g11_5 *= inv
     g11_6 -= g11_5 * g5_6
     g11_8 -= g11_5 * g5_8
+    g12_5 *= inv
+    g12_6 -= g12_5 * g5_6
+    g12_8 -= g12_5 * g5_8
+    g13_5 *= inv
+    g13_6 -= g13_5 * g5_6
+    g13_8 -= g13_5 * g5_8
     if not (abs(g6_6) > tol * max(r6, shift)) or not math.isfinite(g6_6):
         return False
     inv = 1.0 / g6_6
@@ -341,6 +448,10 @@ def factor(jac, shift, tol, lu, dinv):
     g8_7 -= g8_6 * g6_7
     g11_6 *= inv
     g11_7 -= g11_6 * g6_7
+    g12_6 *= inv
+    g12_7 -= g12_6 * g6_7
+    g13_6 *= inv
+    g13_7 -= g13_6 * g6_7
     if not (abs(g7_7) > tol * max(r7, shift)) or not math.isfinite(g7_7):
         return False
     inv = 1.0 / g7_7
@@ -349,6 +460,10 @@ def factor(jac, shift, tol, lu, dinv):
     g8_8 -= g8_7 * g7_8
     g11_7 *= inv
     g11_8 -= g11_7 * g7_8
+    g12_7 *= inv
+    g12_8 -= g12_7 * g7_8
+    g13_7 *= inv
+    g13_8 -= g13_7 * g7_8
     if not (abs(g8_8) > tol * max(r8, shift)) or not math.isfinite(g8_8):
         return False
     inv = 1.0 / g8_8
@@ -359,6 +474,12 @@ def factor(jac, shift, tol, lu, dinv):
     g11_8 *= inv
     g11_9 -= g11_8 * g8_9
     g11_10 -= g11_8 * g8_10
+    g12_8 *= inv
+    g12_9 -= g12_8 * g8_9
+    g12_10 -= g12_8 * g8_10
+    g13_8 *= inv
+    g13_9 -= g13_8 * g8_9
+    g13_10 -= g13_8 * g8_10
     if not (abs(g9_9) > tol * max(r9, shift)) or not math.isfinite(g9_9):
         return False
     inv = 1.0 / g9_9
@@ -367,15 +488,29 @@ def factor(jac, shift, tol, lu, dinv):
     g10_10 -= g10_9 * g9_10
     g11_9 *= inv
     g11_10 -= g11_9 * g9_10
+    g12_9 *= inv
+    g12_10 -= g12_9 * g9_10
+    g13_9 *= inv
+    g13_10 -= g13_9 * g9_10
     if not (abs(g10_10) > tol * max(r10, shift)) or not math.isfinite(g10_10):
         return False
     inv = 1.0 / g10_10
     dinv[10] = inv
     g11_10 *= inv
+    g12_10 *= inv
+    g13_10 *= inv
     if not (abs(g11_11) > tol * max(r11, shift)) or not math.isfinite(g11_11):
         return False
     inv = 1.0 / g11_11
     dinv[11] = inv
+    if not (abs(g12_12) > tol * max(r12, shift)) or not math.isfinite(g12_12):
+        return False
+    inv = 1.0 / g12_12
+    dinv[12] = inv
+    if not (abs(g13_13) > tol * max(r13, shift)) or not math.isfinite(g13_13):
+        return False
+    inv = 1.0 / g13_13
+    dinv[13] = inv
     lu[0, 0] = g0_0
     lu[0, 2] = g0_2
     lu[1, 1] = g1_1
@@ -418,6 +553,7 @@ def factor(jac, shift, tol, lu, dinv):
     lu[10, 8] = g10_8
     lu[10, 9] = g10_9
     lu[10, 10] = g10_10
+    lu[11, 0] = g11_0
     lu[11, 1] = g11_1
     lu[11, 2] = g11_2
     lu[11, 3] = g11_3
@@ -429,6 +565,28 @@ def factor(jac, shift, tol, lu, dinv):
     lu[11, 9] = g11_9
     lu[11, 10] = g11_10
     lu[11, 11] = g11_11
+    lu[12, 0] = g12_0
+    lu[12, 2] = g12_2
+    lu[12, 3] = g12_3
+    lu[12, 4] = g12_4
+    lu[12, 5] = g12_5
+    lu[12, 6] = g12_6
+    lu[12, 7] = g12_7
+    lu[12, 8] = g12_8
+    lu[12, 9] = g12_9
+    lu[12, 10] = g12_10
+    lu[12, 12] = g12_12
+    lu[13, 0] = g13_0
+    lu[13, 2] = g13_2
+    lu[13, 3] = g13_3
+    lu[13, 4] = g13_4
+    lu[13, 5] = g13_5
+    lu[13, 6] = g13_6
+    lu[13, 7] = g13_7
+    lu[13, 8] = g13_8
+    lu[13, 9] = g13_9
+    lu[13, 10] = g13_10
+    lu[13, 13] = g13_13
     return True
 
 
@@ -447,6 +605,8 @@ def solve(lu, dinv, b):
     b9 = b[9]
     b10 = b[10]
     b11 = b[11]
+    b12 = b[12]
+    b13 = b[13]
     b2 -= lu[2, 0] * b0
     b2 -= lu[2, 1] * b1
     b3 -= lu[3, 1] * b1
@@ -464,6 +624,7 @@ def solve(lu, dinv, b):
     b8 -= lu[8, 7] * b7
     b10 -= lu[10, 8] * b8
     b10 -= lu[10, 9] * b9
+    b11 -= lu[11, 0] * b0
     b11 -= lu[11, 1] * b1
     b11 -= lu[11, 2] * b2
     b11 -= lu[11, 3] * b3
@@ -474,6 +635,28 @@ def solve(lu, dinv, b):
     b11 -= lu[11, 8] * b8
     b11 -= lu[11, 9] * b9
     b11 -= lu[11, 10] * b10
+    b12 -= lu[12, 0] * b0
+    b12 -= lu[12, 2] * b2
+    b12 -= lu[12, 3] * b3
+    b12 -= lu[12, 4] * b4
+    b12 -= lu[12, 5] * b5
+    b12 -= lu[12, 6] * b6
+    b12 -= lu[12, 7] * b7
+    b12 -= lu[12, 8] * b8
+    b12 -= lu[12, 9] * b9
+    b12 -= lu[12, 10] * b10
+    b13 -= lu[13, 0] * b0
+    b13 -= lu[13, 2] * b2
+    b13 -= lu[13, 3] * b3
+    b13 -= lu[13, 4] * b4
+    b13 -= lu[13, 5] * b5
+    b13 -= lu[13, 6] * b6
+    b13 -= lu[13, 7] * b7
+    b13 -= lu[13, 8] * b8
+    b13 -= lu[13, 9] * b9
+    b13 -= lu[13, 10] * b10
+    b13 *= dinv[13]
+    b12 *= dinv[12]
     b11 *= dinv[11]
     b10 *= dinv[10]
     b9 -= lu[9, 10] * b10
@@ -512,3 +695,5 @@ def solve(lu, dinv, b):
     b[9] = b9
     b[10] = b10
     b[11] = b11
+    b[12] = b12
+    b[13] = b13

@@ -27,10 +27,10 @@ import numpy as np
 
 from . import driver, electronics
 from .integrator import make_work, N_STATS, reset_memory
-from .params import pack, ToolParams
+from .params import ToolParams
 from .rhs import outputs_into
-from .simulate import check_status, initial_electronics, initial_state, tolerances
-from .states import E, N_OUTPUTS, N_STATES, P, S, U, Y
+from .simulate import check_status, initial_electronics, initial_state, packed, tolerances
+from .states import E, N_OUTPUTS, N_STATES, P, PS, S, U, Y
 
 
 class Stepper:
@@ -41,7 +41,7 @@ class Stepper:
     """
 
     def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
-                 cutoff_pressure_pa=None, record_rows=0):
+                 cutoff_pressure_pa=None, record_rows=0, battery=None, current='paper'):
         """
         Build a stepper at rest.
 
@@ -57,13 +57,21 @@ class Stepper:
             Cutoff set point [Pa, gauge] (default: from the parameters).
         record_rows : int
             Size of a ring of recorded samples (0: no recording); see ``drain``.
+        battery : pack.Pack, optional
+            The pack in the loop (its EMF and resistance drive the motor; the voltage
+            input is then not used); None: the ideal source at the voltage input.
+        current : str
+            With the ideal source, 'paper' (Eq. 5) or 'physical' (simulate.packed).
 
         """
         self.tool = tool
         self.connector = connector
-        self.prm = pack(tool, connector, cutoff_pressure_pa)
+        self.battery = battery
+        self.prm, self._pst0 = packed(tool, connector, cutoff_pressure_pa, battery=battery,
+                                      current=current)
+        self.pst = self._pst0.copy()
         self.sample_period_s = float(self.prm[P.T_SAMPLE])
-        self.rtol, self.atol = tolerances(tool)
+        self.rtol, self.atol = tolerances(tool, physical_current=self.prm[P.PHYS_I] > 0.5)
         self._work = make_work(N_STATES)
         self.stats = np.zeros(N_STATS, dtype=np.int64)
         self._record = np.empty((max(int(record_rows), 1), driver.N_COLS))
@@ -78,8 +86,12 @@ class Stepper:
         self.reset()
 
     def reset(self):
-        """Return states, energy, clock-relative latches and the sensor to rest."""
+        """Return states, energy, clock-relative latches and the sensor to rest (not the pack)."""
         self.x = initial_state(self.tool)
+        if hasattr(self, 'pst'):
+            # the pack keeps its charge across a reset; its counters restart with x
+            self.pst[PS.LAST_Q] = 0.0
+            self.pst[PS.LAST_Q2] = 0.0
         self.est = initial_electronics()
         # keep the sample clock where it is: a reset does not move time
         if hasattr(self, '_k'):
@@ -146,7 +158,8 @@ class Stepper:
         sched = np.array([0.0])
         rows_free = self._record.shape[0] - self._rows if self._record_on else 0
         status, self.h, done, rows = driver.run(
-            self.x, self.est, n, sched, np.array([self._trigger]), np.array([self._voltage]),
+            self.x, self.est, self.pst, n, sched, np.array([self._trigger]),
+            np.array([self._voltage]),
             np.array([self._retract]), self.prm, self.rtol, self.atol,
             self.tool.solver.max_step_s, self.h, self.stats, self._work,
             self._record[self._rows:] if rows_free > 0 else self._record[:0],
@@ -183,8 +196,9 @@ class Stepper:
         est = self.est.copy()
         u = np.empty(3)
         u[U.MOTOR_ON] = electronics.update(est, t, self._trigger, self._retract, x[S.P_CYL],
-                                           self.prm)
-        u[U.VOLTAGE] = self._voltage
+                                           self.pst[PS.V_MIN], self.prm)
+        pack_on = self.prm[P.PACK_ON] > 0.5
+        u[U.VOLTAGE] = self.pst[PS.EMF] if pack_on else self._voltage
         u[U.RETURN] = self._retract
         y = np.empty(N_OUTPUTS)  # per call: kernels release the GIL, no shared buffer
         outputs_into(x, u, self.prm, y)
@@ -200,6 +214,7 @@ class Stepper:
             'motor_speed_rad_s': float(x[S.OMEGA_M]),
             'motor_torque_nm': float(y[Y.LOAD_TORQUE]),
             'motor_current_a': float(y[Y.CURRENT]),
+            'terminal_voltage_v': float(y[Y.TERMINAL_V]),
             'energy_j': float(x[S.ENERGY]),
             'motor_on': bool(est[E.MOTOR_ON] > 0.5),
             'latched': bool(est[E.LATCHED] > 0.5),
@@ -208,4 +223,7 @@ class Stepper:
             'voltage_v': self._voltage,
             'cutoff_time_s': float(est[E.CUTOFF_T]) if est[E.CUTOFF_T] >= 0 else None,
             'trigger_time_s': float(est[E.TRIGGER_T]) if est[E.TRIGGER_T] >= 0 else None,
+            'uv_latched': bool(est[E.UV_LATCHED] > 0.5),
+            'uv_cutoff_time_s': (float(est[E.UV_CUTOFF_T]) if est[E.UV_CUTOFF_T] >= 0
+                                 else None),
         }

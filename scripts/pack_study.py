@@ -1,0 +1,259 @@
+#!/usr/bin/env python3
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The pack in the loop, in figures: the as-is crimp with a pack, its current, the oracle.
+
+    python scripts/pack_study.py [--pack cp2.0] [--no-pybamm] [--bench N] [--json FILE]
+
+Prints the as-is crimp with the ideal 18 V source (the paper's reading, Eq. 5) and with
+the pack at its stated state (energy at the tool and from the cells, pack heat, minimum
+terminal voltage, crimp time, against the paper's 2625 J / 11.4 s); the published current
+(peak, peak after start-up, RMS) of both; the pack's books (closure residual); the
+cell model against PyBaMM's Thevenin model on the crimp's current and on fifty crimps
+with rests (RMS and largest voltage error, heat error); with ``--bench N`` the per-step
+cost of N crimps with and without the pack.  PyBaMM is a test dependency
+(requirements.txt); ``--no-pybamm`` leaves the oracle out.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from crimp_twin.config import load_pack, load_tool  # noqa: E402, I100
+from crimp_twin.model import pack as pk  # noqa: E402
+from crimp_twin.model.crimp import run_crimp  # noqa: E402
+from crimp_twin.model.simulate import packed  # noqa: E402
+from crimp_twin.model.states import PS, S, Y  # noqa: E402
+
+CONNECTOR = '750mcm_cu_splice'
+PAPER_ENERGY_J = 2625.0
+PAPER_TIME_S = 11.4
+STARTUP_S = 0.2          # the start-up inrush, left out of the 'after start-up' peak
+# fifty crimps with rests: the crimp's current averaged over blocks of COARSE_S (the
+# oracle's second profile; coarse so that PyBaMM solves it in about a second), on the
+# XC5.0 (a CP2.0 holds 48 crimps of 149 A s from full), from a nearly full pack (PyBaMM
+# stops at SoC 1), the twin's cells stepped every FIFTY_DT_S (its slow states are exact
+# under a block's constant current)
+N_CRIMPS = 50
+REST_S = 20.0
+COARSE_S = 0.5
+FIFTY_PACK = 'xc5.0'
+FIFTY_SOC = 0.95
+FIFTY_DT_S = 5e-3
+
+
+def current_figures(res):
+    """Peak, peak after start-up and RMS (while on) of the published current [A]."""
+    on = res.motor_on > 0.5
+    i = res.y[:, Y.CURRENT]
+    late = on & (res.t >= STARTUP_S)
+    return {'peak_a': float(i.max()), 'peak_after_startup_a': float(i[late].max()),
+            'rms_a': float(np.sqrt(np.mean(i[on] ** 2))), 'mean_a': float(i[on].mean())}
+
+
+def crimp_figures(tool, battery):
+    """Run the as-is crimp with the ideal source (Eq. 5) and with ``battery`` in the loop."""
+    ideal, ires = run_crimp(tool, CONNECTOR)
+    summ, res = run_crimp(tool, CONNECTOR, battery=battery)
+    on = res.motor_on > 0.5
+    books = summ.pack
+    return {
+        'ideal': {'energy_j': ideal.energy_j, 'crimp_time_s': ideal.crimp_time_s,
+                  'steps': ideal.steps, 'current': current_figures(ires)},
+        'pack': {'pack': battery.name, 'soc': battery.state.soc[0],
+                 'temperature_c': battery.state.temperature_c,
+                 'motor_resistance_ohm': float(res.prm[1]),
+                 'pack_resistance_ohm': battery.resistance_ohm(),
+                 'open_circuit_v': battery.open_circuit_v(),
+                 'completed': summ.completed, 'reason': summ.reason,
+                 'energy_at_tool_j': summ.energy_j, 'energy_from_cells_j': books['chemical_j'],
+                 'pack_heat_j': books['pack_heat_j'], 'heat_r0_j': books['heat_r0_j'],
+                 'heat_rc_j': books['heat_rc_j'], 'heat_contact_j': books['heat_contact_j'],
+                 'rc_stored_j': books['rc_stored_j'], 'residual_pct': books['residual_pct'],
+                 'min_terminal_v': float(res.y[on, Y.TERMINAL_V].min()),
+                 'min_terminal_after_startup_v': float(
+                     res.y[on & (res.t >= STARTUP_S), Y.TERMINAL_V].min()),
+                 'min_cell_v_end': float(res.pack_state[PS.V_MIN]),
+                 'soc_end': float(res.pack_state[PS.SOC]),
+                 'charge_a_s': float(res.final_state[S.CHARGE]),
+                 'crimp_time_s': summ.crimp_time_s, 'steps': summ.steps,
+                 'current': current_figures(res)},
+        'paper': {'energy_j': PAPER_ENERGY_J, 'crimp_time_s': PAPER_TIME_S},
+    }, res
+
+
+def crimp_profile(res):
+    """Return the crimp's pack current as a piecewise-linear profile (t [s], i [A])."""
+    return res.t.copy(), res.y[:, Y.CURRENT].copy()
+
+
+def fifty_crimps(t, i, n=N_CRIMPS, rest_s=REST_S, block_s=COARSE_S):
+    """``n`` crimps of the profile (t, i), averaged over blocks, each followed by a rest."""
+    edges = np.arange(0.0, t[-1] + block_s, block_s)
+    q = np.concatenate([[0.0], np.cumsum(0.5 * (i[1:] + i[:-1]) * np.diff(t))])
+    mean = np.diff(np.interp(edges, t, q)) / np.diff(edges)   # the blocks' mean current
+    one_t, one_i = [], []
+    for k, m in enumerate(mean):
+        # a step of each block's mean, its edges 1 ms wide (PyBaMM and the twin alike)
+        one_t += [edges[k] + 1e-3, edges[k + 1]]
+        one_i += [m, m]
+    one_t = np.array([0.0] + one_t + [edges[-1] + 1e-3])
+    one_i = np.array([0.0] + one_i + [0.0])
+    period = edges[-1] + rest_s
+    ts = np.concatenate([one_t + k * period for k in range(n)] + [[n * period]])
+    cs = np.concatenate([one_i] * n + [[0.0]])
+    return ts, cs
+
+
+def twin_cell(battery, t, i, dt=1e-3):
+    """Drive the twin's cells by pack current i(t); cell 0's voltage at t, heat [V, J]."""
+    prm, _ = packed(load_tool(), CONNECTOR, battery=battery)
+    pst = battery.initial_state(prm)
+    v = np.empty(t.size)
+    pk.drive_profile(pst, prm, np.ascontiguousarray(t), np.ascontiguousarray(i), dt, 0, v)
+    n = battery.pack.n_cells
+    # the cells' share (the pack's cells are equal): R0 heat and what the RC pairs took in,
+    # as PyBaMM books its irreversible heat (I^2 R0 + I v1)
+    heat = (pst[PS.HEAT_R0_J] + pst[PS.RC_IN_J]) / n
+    return v, heat, float(pst[PS.SOC])
+
+
+def pybamm_cell(battery, t, i):
+    """Solve PyBaMM's Thevenin model with the twin's cell: voltage at t, heat [V, J]."""
+    os.environ.setdefault('PYBAMM_DISABLE_TELEMETRY', 'true')
+    import pybamm
+    c, st = battery.cell, battery.state
+    p = battery.pack.parallel
+    tref = c.reference_temperature_c + pk.KELVIN
+    shift = c.ocv_temperature_coefficient_v_per_k * (st.temperature_c
+                                                     - c.reference_temperature_c)
+    soc_grid = np.array(c.soc_grid)
+    ocv_tab = np.array(c.ocv_v) + shift
+    r0_tab = np.array(c.r0_ohm)
+
+    def arrhenius(ea, t_cell_c):
+        return pybamm.exp(ea * (1.0 / (t_cell_c + pk.KELVIN) - 1.0 / tref))
+
+    def ocv(sto):
+        return pybamm.Interpolant(soc_grid, ocv_tab, sto, 'twin OCV')
+
+    def r0(t_cell, current, soc):
+        return (pybamm.Interpolant(soc_grid, r0_tab, soc, 'twin R0')
+                * arrhenius(c.activation_temperature_r0_k, t_cell))
+
+    def r1(t_cell, current, soc):
+        return c.r1_ohm * arrhenius(c.activation_temperature_r1_k, t_cell)
+
+    def c1(t_cell, current, soc):
+        return c.tau1_s / r1(t_cell, current, soc)
+
+    def dudt(ocv_v, t_cell):
+        return pybamm.Scalar(0.0)
+
+    values = pybamm.ParameterValues('ECM_Example')
+    kelvin = st.temperature_c + pk.KELVIN
+    values.update({
+        'Cell capacity [A.h]': c.capacity_ah, 'Nominal cell capacity [A.h]': c.capacity_ah,
+        'Initial SoC': st.soc[0], 'Initial temperature [K]': kelvin,
+        'Ambient temperature [K]': kelvin,
+        # isothermal, as the twin's pack: thermal masses no heat can move
+        'Cell thermal mass [J/K]': 1e15, 'Jig thermal mass [J/K]': 1e15,
+        'Open-circuit voltage [V]': ocv, 'R0 [Ohm]': r0, 'R1 [Ohm]': r1, 'C1 [F]': c1,
+        'Entropic change [V/K]': dudt, 'Element-1 initial overpotential [V]': 0.0,
+        'Upper voltage cut-off [V]': 10.0, 'Lower voltage cut-off [V]': 0.01,
+        'Current function [A]': pybamm.Interpolant(t, i / p, pybamm.t, 'pack current',
+                                                   interpolator='linear'),
+    })
+    model = pybamm.equivalent_circuit.Thevenin()
+    solver = pybamm.IDAKLUSolver(rtol=1e-8, atol=1e-10)
+    sim = pybamm.Simulation(model, parameter_values=values, solver=solver)
+    sol = sim.solve([float(t[0]), float(t[-1])], t_interp=t)
+    v = sol['Voltage [V]'](t)
+    q = sol['Irreversible heat generation [W]'](t)
+    heat = float(np.trapezoid(q, t))
+    return v, heat, float(sol['SoC'](t)[-1])
+
+
+def oracle(battery, t, i, dt=1e-3):
+    """Compare twin and PyBaMM on one profile: voltage errors and heat error in %."""
+    vt, ht, st = twin_cell(battery, t, i, dt)
+    vp, hp, sp = pybamm_cell(battery, t, i)
+    err = (vt[1:] - vp[1:]) / vp[1:]
+    return {'points': int(t.size), 'duration_s': float(t[-1] - t[0]),
+            'rms_pct': float(np.sqrt(np.mean(err ** 2)) * 100.0),
+            'max_pct': float(np.abs(err).max() * 100.0),
+            'heat_twin_j': ht, 'heat_pybamm_j': hp,
+            'heat_pct': float((ht - hp) / hp * 100.0),
+            'soc_end_twin': st, 'soc_end_pybamm': sp}
+
+
+def bench(tool, battery, n):
+    """Time n crimps per step with the ideal source and with the pack [us]."""
+    out = {}
+    for name, bat in (('ideal', None), ('pack', battery)):
+        run_crimp(tool, CONNECTOR, battery=bat)     # compiled and warm
+        per = []
+        for _ in range(n):
+            s, _ = run_crimp(tool, CONNECTOR, battery=bat)
+            per.append(s.wall_time_s / s.steps * 1e6)
+        out[name] = {'us_per_step_median': float(np.median(per)),
+                     'us_per_step_min': float(np.min(per)), 'runs': n}
+    out['pack_over_ideal_pct'] = (out['pack']['us_per_step_median']
+                                  / out['ideal']['us_per_step_median'] - 1.0) * 100.0
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument('--pack', default='cp2.0', help='pack name or file (default cp2.0)')
+    ap.add_argument('--no-pybamm', action='store_true', help='leave the PyBaMM oracle out')
+    ap.add_argument('--bench', type=int, default=0, metavar='N',
+                    help='time N crimps with and without the pack')
+    ap.add_argument('--json', help='write the figures to this file')
+    args = ap.parse_args(argv)
+    tool = load_tool()
+    battery = load_pack(args.pack)
+    figs, res = crimp_figures(tool, battery)
+    if not args.no_pybamm:
+        t, i = crimp_profile(res)
+        start = time.perf_counter()
+        figs['oracle_crimp'] = oracle(battery, t, i)
+        figs['oracle_crimp']['wall_s'] = time.perf_counter() - start
+        full = load_pack(FIFTY_PACK, soc=FIFTY_SOC)
+        t50, i50 = fifty_crimps(t, i)
+        start = time.perf_counter()
+        figs['oracle_fifty'] = oracle(full, t50, i50, FIFTY_DT_S)
+        figs['oracle_fifty']['pack'] = full.name
+        figs['oracle_fifty']['wall_s'] = time.perf_counter() - start
+    if args.bench:
+        figs['bench'] = bench(tool, battery, args.bench)
+    text = json.dumps(figs, indent=1, sort_keys=True)
+    print(text)
+    if args.json:
+        with open(args.json, 'w') as fh:
+            fh.write(text + '\n')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
