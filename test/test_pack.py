@@ -264,3 +264,19 @@ def test_under_voltage_cutoff_ends_the_crimp_with_its_reason():
     k = np.searchsorted(res.t, res.uv_cutoff_time_s)
     assert np.all(res.motor_on[k + 1:] == 0.0) and np.all(res.motor_on[:k - 200] == 1.0)
     assert res.uv_cutoff_time_s > 0.1    # the start-up dip alone is debounced
+
+
+def test_crimp_cli_with_a_pack_and_its_bad_input(capsys, tmp_path):
+    from crimp_twin.cli import crimp as cli
+    out = tmp_path / 'c.json'
+    assert cli.main(['--battery', 'cp2.0', '--soc', '0.6', '--json', str(out), '--quiet']) == 0
+    import json
+    data = json.loads(out.read_text())
+    assert data['completed'] and data['pack']['residual_pct'] == pytest.approx(0.0, abs=0.1)
+    assert cli.main(['--battery', 'cp2.0', '--soc', '1.3']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'state.soc: must be in [0, 1], got 1.3' in err[0]
+    assert cli.main(['--battery', 'xc5.0', '--temperature', '80']) == 2
+    assert 'state.temperature_c: 80.0 degC is outside' in capsys.readouterr().err
+    assert cli.main(['--soc', '0.5']) == 2
+    assert '--battery' in capsys.readouterr().err

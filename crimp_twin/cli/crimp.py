@@ -48,6 +48,18 @@ def add_arguments(parser):
                         help='battery voltage in V (default: the pack nominal voltage)')
     parser.add_argument('--time-limit', type=positive_float, default=None,
                         help='end a crimp that never cuts off after this many seconds')
+    parser.add_argument('--battery', default='ideal', metavar='SOURCE',
+                        help="'ideal' (a constant --voltage, the paper's reading; the "
+                             'default), a pack name (cp2.0, xc5.0) or a pack file: the pack '
+                             'in the loop at its state (--soc, --temperature)')
+    parser.add_argument('--soc', type=float, default=None,
+                        help='state of charge of every cell of the pack, 0 to 1 '
+                             "(default: the pack file's state)")
+    parser.add_argument('--temperature', type=float, default=None, metavar='DEGC',
+                        help="cell temperature in degC (default: the pack file's state)")
+    parser.add_argument('--current', choices=('paper', 'physical'), default='paper',
+                        help="with the ideal source: Eq. 5's current map (paper) or the "
+                             "motor's own current (physical); a pack draws the physical one")
     parser.add_argument('--json', metavar='PATH', help="write the summary as JSON ('-': stdout)")
     parser.add_argument('--plot', metavar='PNG', help='write a figure of the crimp')
     parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag')
@@ -80,6 +92,14 @@ def format_summary(s):
         '  wall time               %8.3f s (%.1f x real time)'
         % (s.wall_time_s, s.real_time_factor),
     ]
+    if s.pack:
+        b = s.pack
+        lines[4:4] = [
+            '  energy from the cells   %8.1f J' % b['chemical_j'],
+            '  pack heat               %8.1f J (R0 %.1f, RC %.1f, contacts %.1f)'
+            % (b['pack_heat_j'], b['heat_r0_j'], b['heat_rc_j'], b['heat_contact_j']),
+            '  pack books residual     %8.4f %%' % b['residual_pct'],
+        ]
     return '\n'.join(lines)
 
 
@@ -92,7 +112,19 @@ def _body(args):
     tool = load_tool_args(args)
     tool.connector(args.connector)
     check_voltage(tool, args.voltage)
+    battery = None
+    if args.battery != 'ideal':
+        from ..config import load_pack
+        if args.voltage is not None:
+            raise UsageError('--voltage sets the ideal source: a pack gives its own voltage '
+                             '(set its --soc and --temperature)')
+        battery = load_pack(args.battery, soc=args.soc, temperature_c=args.temperature)
+    elif args.soc is not None or args.temperature is not None:
+        raise UsageError('--soc and --temperature set a pack: give --battery cp2.0 (or '
+                         'another pack)')
     if args.model == 'reduced':
+        if battery is not None or args.current != 'paper':
+            raise UsageError('the reduced model has the ideal source and Eq. 5 only')
         if args.plot or args.bag:
             raise UsageError('--plot and --bag need time series: use --model full')
         from ..model.reduced import run_crimp_reduced
@@ -100,7 +132,8 @@ def _body(args):
                                     time_limit_s=args.time_limit)
     else:
         summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
-                                    time_limit_s=args.time_limit)
+                                    time_limit_s=args.time_limit, battery=battery,
+                                    current=args.current)
     data = summary.as_dict()
     data['params_file'] = args.params or 'packaged'
     data['overrides'] = list(args.set)

@@ -190,6 +190,23 @@ def _rc_stored(res):
     return stored_rc(res.pack_state, res.prm)
 
 
+def _crimps_per_charge(tool, res, energy):
+    """
+    Crimps from a full charge: the pack's usable energy over the crimp's (ideal source).
+
+    With the pack in the loop: the pack's capacity (its smallest series group's) over the
+    crimp's charge, by coulomb counting.
+    """
+    if res.pack_state is not None:
+        from .states import K
+        q = float(res.final_state[S.CHARGE] - res.x[0, S.CHARGE])
+        n_ser, n_par = int(res.prm[P.PK + K.N_SER]), int(res.prm[P.PK + K.N_PAR])
+        cap = min(sum(res.prm[P.PK + K.CAP + g * n_par + j] for j in range(n_par))
+                  for g in range(n_ser))
+        return cap / q if q > 0 else float('inf')
+    return tool.battery.pack_energy_j / energy if energy > 0 else float('inf')
+
+
 def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s):
     """Build a CrimpSummary from a SimResult of a crimp started at t = 0."""
     t = res.t
@@ -238,7 +255,7 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         mean_motor_torque_nm=float(res.y[on, Y.LOAD_TORQUE].mean()) if on.any() else 0.0,
         mean_motor_speed_rad_s=float(res.x[on, S.OMEGA_M].mean()) if on.any() else 0.0,
         transition_time_s=trans,
-        crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
+        crimps_per_charge=_crimps_per_charge(tool, res, energy),
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
         steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res),
