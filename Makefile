@@ -42,6 +42,7 @@ help:
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
+	@echo '                + scripts/pack_study.py --bench 9 (per-step cost with the pack)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -119,6 +120,7 @@ bench: venv build
 	$(VPY) bench/node_bench.py --matrix --results-key make_bench \
 	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
 	$(VPY) bench/bag_kill_bench.py --results-key make_bench
+	$(VPY) scripts/pack_study.py --no-pybamm --bench 9 --json bench/pack_results.json
 	$(VPY) -m pytest -q -m slow test
 
 clean:

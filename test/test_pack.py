@@ -280,3 +280,24 @@ def test_crimp_cli_with_a_pack_and_its_bad_input(capsys, tmp_path):
     assert 'state.temperature_c: 80.0 degC is outside' in capsys.readouterr().err
     assert cli.main(['--soc', '0.5']) == 2
     assert '--battery' in capsys.readouterr().err
+
+
+def test_docs_pack_is_the_study_of_today(cp_crimp):
+    """docs/pack.md's generated section renders docs/pack.json, whose crimp is today's."""
+    from helpers import script_module
+    study = script_module('pack_study')
+    import json
+    with open(study.DOC_JSON, encoding='utf-8') as fh:
+        figs = json.load(fh)
+    with open(study.DOC_MD, encoding='utf-8') as fh:
+        text = fh.read()
+    block = text.split(study.BEGIN)[1].split(study.END)[0].strip('\n').splitlines()
+    assert block == study.doc_lines(figs)
+    tool, battery, (summary, res) = cp_crimp
+    p = figs['pack']
+    assert p['crimp_time_s'] == pytest.approx(summary.crimp_time_s, abs=1e-9)
+    assert p['energy_at_tool_j'] == pytest.approx(summary.energy_j, rel=1e-9)
+    assert p['energy_from_cells_j'] == pytest.approx(summary.pack['chemical_j'], rel=1e-9)
+    assert p['pack_heat_j'] == pytest.approx(summary.pack['pack_heat_j'], rel=1e-9)
+    assert p['steps'] == summary.steps
+    assert figs['ideal']['steps'] == 40766
