@@ -45,18 +45,25 @@ def battery_fields(out, battery):
     """
     Return the BatteryState numbers from stepper outputs and the pack's parameters.
 
-    The pack is described by its usable energy at the nominal voltage, so its capacity
-    [Ah] is ``pack_energy_j / nominal_voltage_v / 3600`` and the charge used is the energy
-    drawn since start or reset at that voltage.  BatteryState's current is negative while
+    The voltage is the terminal voltage at the tool.  With a pack in the loop (the
+    stepper's ``battery``) the charge and capacity come from it by coulomb counting and
+    ``cell_voltage`` holds every cell's terminal voltage; with the ideal source the pack is
+    described by its usable energy at the nominal voltage, so its capacity [Ah] is
+    ``pack_energy_j / nominal_voltage_v / 3600`` and the charge used is the energy drawn
+    since start or reset at that voltage.  BatteryState's current is negative while
     discharging.
     """
-    capacity_ah = battery.pack_energy_j / battery.nominal_voltage_v / 3600.0
-    used_ah = out['energy_j'] / battery.nominal_voltage_v / 3600.0
-    charge_ah = max(capacity_ah - used_ah, 0.0)
+    if 'battery_capacity_ah' in out:
+        capacity_ah = out['battery_capacity_ah']
+        charge_ah = out['battery_charge_ah']
+    else:
+        capacity_ah = battery.pack_energy_j / battery.nominal_voltage_v / 3600.0
+        used_ah = out['energy_j'] / battery.nominal_voltage_v / 3600.0
+        charge_ah = max(capacity_ah - used_ah, 0.0)
     current = out['motor_current_a']
-    return {
-        'voltage': float(out['voltage_v']),
-        'temperature': math.nan,  # not modelled
+    fields = {
+        'voltage': float(out.get('terminal_voltage_v', out['voltage_v'])),
+        'temperature': out.get('battery_temperature_c', math.nan),  # the pack's, if any
         'current': -float(current),
         'charge': charge_ah,
         'capacity': capacity_ah,
@@ -68,3 +75,6 @@ def battery_fields(out, battery):
         'power_supply_technology': POWER_SUPPLY_TECHNOLOGY_LION,
         'present': True,
     }
+    if 'cell_voltage_v' in out:
+        fields['cell_voltage'] = [float(v) for v in out['cell_voltage_v']]
+    return fields

@@ -24,6 +24,7 @@ No rclpy context is needed.
 
 import math
 
+from crimp_twin.config import load_pack
 from crimp_twin.model.stepper import Stepper
 from crimp_twin.node import convert
 from crimp_twin.node.serialized import SerializedStreams
@@ -55,10 +56,10 @@ def assert_same(got, want, path):
         assert got == want, (path, got, want)
 
 
-def outputs_along_a_crimp():
+def outputs_along_a_crimp(battery=None):
     """Stepper outputs at rest, advancing, at the cutoff and after a release."""
     t = tool()
-    stepper = Stepper(t, CONNECTOR, cutoff_pressure_pa=20e5)
+    stepper = Stepper(t, CONNECTOR, cutoff_pressure_pa=20e5, battery=battery)
     outs = [stepper.outputs()]
     stepper.set_input(trigger=True)
     for until in (0.05, 0.4, 1.5):
@@ -70,12 +71,15 @@ def outputs_along_a_crimp():
     return t, outs
 
 
-@pytest.mark.parametrize('frame_id,variance', [('crimp_twin', 0.0), ('tool1_a', 2.5e7)])
-def test_serialized_streams_deserialise_to_the_object_path_messages(frame_id, variance):
-    t, outs = outputs_along_a_crimp()
+@pytest.mark.parametrize('frame_id,variance,pack', [('crimp_twin', 0.0, None),
+                                                   ('tool1_a', 2.5e7, None),
+                                                   ('tool1_a', 0.0, 'xc5.0')])
+def test_serialized_streams_deserialise_to_the_object_path_messages(frame_id, variance, pack):
+    battery = load_pack(pack) if pack else None
+    t, outs = outputs_along_a_crimp(battery)
     atm = t.fluid.atmospheric_pressure_pa
     streams = SerializedStreams(frame_id, atmospheric_pa=atm, sensor_variance=variance,
-                                battery=t.battery)
+                                battery=t.battery, pack=battery)
     assert tuple(TYPES) == SerializedStreams.TOPICS
     stamps = (0, 1, 999_999_999, 1_700_000_000_123_456_789, 2**31 * 10**9 - 1)
     checked = 0
@@ -97,6 +101,13 @@ def test_serialized_streams_deserialise_to_the_object_path_messages(frame_id, va
     assert checked == 10 * len(TYPES)
     # the outputs cover both battery states: drawing current and not
     assert {o['motor_current_a'] > 0.0 for o in outs} == {True, False}
+    if battery is not None:
+        # the pack's BatteryState: a voltage per cell, the charge by coulomb counting
+        msg = deserialize_message(streams.fill(outs[2], 0)[7], convert.BatteryState)
+        assert len(msg.cell_voltage) == battery.pack.n_cells
+        assert msg.voltage < battery.open_circuit_v()       # drawing: below the OCV
+        assert msg.capacity == pytest.approx(5.0)
+        assert 0.0 < msg.percentage < battery.state.soc[0]
 
 
 def test_a_fill_does_not_touch_the_bytes_of_an_earlier_fill():

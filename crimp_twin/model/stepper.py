@@ -202,7 +202,7 @@ class Stepper:
         u[U.RETURN] = self._retract
         y = np.empty(N_OUTPUTS)  # per call: kernels release the GIL, no shared buffer
         outputs_into(x, u, self.prm, y)
-        return {
+        out = {
             't': float(t),
             'pump_pressure_pa': float(x[S.P_PUMP]),
             'cylinder_pressure_pa': float(x[S.P_CYL]),
@@ -227,3 +227,30 @@ class Stepper:
             'uv_cutoff_time_s': (float(est[E.UV_CUTOFF_T]) if est[E.UV_CUTOFF_T] >= 0
                                  else None),
         }
+        if pack_on:
+            out.update(self.pack_outputs())
+        return out
+
+    def pack_outputs(self):
+        """
+        Return the pack's charge by coulomb counting and its cells' voltages.
+
+        ``battery_charge_ah`` is what the smallest series group holds (its cells' SoC
+        times their capacity), ``battery_capacity_ah`` that group's full charge,
+        ``cell_voltage_v`` each cell's terminal voltage at the last sample (series-major).
+        Empty without a pack.
+        """
+        if self.battery is None:
+            return {}
+        pst, bat = self.pst, self.battery
+        n_par, cap = bat.pack.parallel, bat.cell.capacity_ah
+        factor = bat.pack.capacity_factor
+        groups = [range(g * n_par, (g + 1) * n_par) for g in range(bat.pack.series)]
+        full = [sum(cap * factor[c] for c in grp) for grp in groups]
+        held = [sum(cap * factor[c] * pst[PS.SOC + c] for c in grp) for grp in groups]
+        g = int(np.argmin(held))
+        return {'battery_charge_ah': float(max(held[g], 0.0)),
+                'battery_capacity_ah': float(full[g]),
+                'battery_temperature_c': float(bat.state.temperature_c),
+                'cell_voltage_v': tuple(float(v) for v in
+                                        pst[PS.CELL_V:PS.CELL_V + bat.pack.n_cells])}

@@ -106,10 +106,16 @@ class SerializedStreams:
     _STAMPED_KEYS = ('motor_current_a', 'energy_j')
 
     def __init__(self, frame_id, *, atmospheric_pa, sensor_variance, battery,
-                 stamped_type=None):
-        """Build the templates for ``frame_id`` and the pack ``battery`` (parameters)."""
+                 stamped_type=None, pack=None):
+        """
+        Build the templates for ``frame_id`` and the pack ``battery`` (parameters).
+
+        ``pack`` (model.pack.Pack), the pack in the loop: BatteryState then carries its
+        charge, capacity, temperature and one voltage per cell (streams.battery_fields).
+        """
         self._atm = float(atmospheric_pa)
         self._battery = battery
+        self._cells = pack.pack.n_cells if pack is not None else 0
         stamp = convert.FluidPressure().header.stamp
         stamp.sec, stamp.nanosec = _SEC_MARK, _NSEC_MARK
         d = _double_marks(8)
@@ -122,18 +128,24 @@ class SerializedStreams:
                   for name in ('ram', 'motor')]
         scalars = [_Template(convert.float64(d[0]), [('data', 'd', d[0])], stamped=False)
                    for _ in range(2)]
-        f = _float_marks(4)
-        fields = streams.battery_fields(
-            {'voltage_v': 0.0, 'motor_current_a': 1.0, 'energy_j': 0.0}, battery)
+        f = _float_marks(4 + self._cells)
+        fake = {'voltage_v': 0.0, 'motor_current_a': 1.0, 'energy_j': 0.0}
+        if pack is not None:
+            fake.update(battery_capacity_ah=pack.capacity_ah(), battery_charge_ah=0.0,
+                        battery_temperature_c=pack.state.temperature_c,
+                        cell_voltage_v=f[4:])
+        fields = streams.battery_fields(fake, battery)
         fields.update(voltage=f[0], current=f[1], charge=f[2], percentage=f[3],
                       power_supply_status=0xA5)
         batt = _Template(convert.battery_state(stamp, frame_id, fields),
                          [('voltage', 'f', f[0]), ('current', 'f', f[1]),
-                          ('charge', 'f', f[2]), ('percentage', 'f', f[3])])
+                          ('charge', 'f', f[2]), ('percentage', 'f', f[3])]
+                         + [('cell_voltage[%d]' % j, 'f', f[4 + j])
+                            for j in range(self._cells)])
         # the status byte (uint8, no alignment) comes right after percentage, the last
         # float32; a search past it could meet 0xA5 in the padding before the cell arrays,
         # which holds whatever rclpy's buffer held (a sim once failed to start so)
-        at = batt.packers[-1][1] + 4
+        at = batt.packers[3][1] + 4
         if batt.buf[at] != 0xA5:
             raise RuntimeError('serialized streams: cannot place power_supply_status')
         self._status_at = at
@@ -182,12 +194,19 @@ class SerializedStreams:
     def _battery_values(self, out):
         # streams.battery_fields, the numbers that change (as float32, as rclpy stores them)
         current = out['motor_current_a']
-        charge = max(self._capacity_ah - out['energy_j'] / self._volts / 3600.0, 0.0)
+        if self._cells:
+            capacity = out['battery_capacity_ah']
+            charge = out['battery_charge_ah']
+            cells = tuple(_f32(v) for v in out['cell_voltage_v'])
+        else:
+            capacity = self._capacity_ah
+            charge = max(capacity - out['energy_j'] / self._volts / 3600.0, 0.0)
+            cells = ()
         self._battery_buf[self._status_at] = (
             streams.POWER_SUPPLY_STATUS_DISCHARGING if current > 0.0
             else streams.POWER_SUPPLY_STATUS_NOT_CHARGING)
-        return (_f32(out['voltage_v']), _f32(-current), _f32(charge),
-                _f32(charge / self._capacity_ah))
+        return (_f32(out.get('terminal_voltage_v', out['voltage_v'])), _f32(-current),
+                _f32(charge), _f32(charge / capacity)) + cells
 
 
 def _f32(value):
