@@ -14,3 +14,5 @@
     max_lag_s: 0.1
     record_bag: ''         # a new bag folder to record into; empty: no recording
     record_storage: mcap
+    battery_source: topic  # topic: the ideal source at battery_voltage; pack: battery_pack
+    battery_pack: cp2.0    # the pack of battery_source pack (docs/pack.md)

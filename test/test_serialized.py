@@ -71,9 +71,8 @@ def outputs_along_a_crimp(battery=None):
     return t, outs
 
 
-@pytest.mark.parametrize('frame_id,variance,pack', [('crimp_twin', 0.0, None),
-                                                   ('tool1_a', 2.5e7, None),
-                                                   ('tool1_a', 0.0, 'xc5.0')])
+@pytest.mark.parametrize('frame_id,variance,pack', [
+    ('crimp_twin', 0.0, None), ('tool1_a', 2.5e7, None), ('tool1_a', 0.0, 'xc5.0')])
 def test_serialized_streams_deserialise_to_the_object_path_messages(frame_id, variance, pack):
     battery = load_pack(pack) if pack else None
     t, outs = outputs_along_a_crimp(battery)

@@ -109,6 +109,9 @@ class ParametersMixin:
         self.record_diagnostics = bool(self._declare('record_diagnostics', False))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
+        self.battery = settings.check_battery(
+            self._declare('battery_source', settings.DEFAULT_BATTERY_SOURCE),
+            self._declare('battery_pack', settings.DEFAULT_BATTERY_PACK))
         self.frame_id = settings.text('frame_id', self._declare(
             'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
         # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored: the

@@ -65,7 +65,7 @@ class PublishingMixin:
     def _make_stream_messages(self):
         self._serialized = SerializedStreams(
             self.frame_id, atmospheric_pa=self._atm_pa, sensor_variance=self._sensor_variance,
-            battery=self.tool.battery,
+            battery=self.tool.battery, pack=getattr(self, 'battery', None),
             stamped_type=None if self.interfaces is None else self.interfaces[1])
 
     def _publish_streams(self, out):

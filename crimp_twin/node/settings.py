@@ -23,6 +23,7 @@ is the reason of an unsuccessful SetParametersResult).
 import dataclasses
 import math
 
+from ..config import load_pack
 from ..model.params import ParamError
 
 DEFAULT_CONNECTOR = '750mcm_cu_splice'
@@ -81,7 +82,16 @@ SPECS = (
          'the namespace (without slashes), or the node name in the root namespace', True),
     Spec('qos_reliability', 'reliability of the output streams: reliable (REP 2003 '
          'default) or best_effort (sensor-data profile)', True),
+    # the battery (docs/pack.md, docs/node.md): the pack in the loop, or the voltage topic
+    Spec('battery_source', 'topic: the ideal source at the battery_voltage topic (Eq. 5, '
+         "the paper's reading); pack: the node steps battery_pack, whose terminal voltage "
+         'drives the motor (battery_voltage messages are then not applied)', True),
+    Spec('battery_pack', 'pack of battery_source pack: cp2.0, xc5.0 or a pack file, in its '
+         'file state', True),
 )
+BATTERY_SOURCES = ('topic', 'pack')
+DEFAULT_BATTERY_SOURCE = 'topic'
+DEFAULT_BATTERY_PACK = 'cp2.0'
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
 
@@ -108,6 +118,7 @@ CONSTRAINTS = {
     'connector': 'a key of connectors: in params_file',
     'record_storage': ' or '.join(STORAGES),
     'qos_reliability': ' or '.join(RELIABILITIES),
+    'battery_source': ' or '.join(BATTERY_SOURCES),
 }
 
 
@@ -201,6 +212,18 @@ def check_storage(value):
 def check_reliability(value):
     """Return the stream reliability name if it is one of RELIABILITIES."""
     return choice('qos_reliability', value, RELIABILITIES)
+
+
+def check_battery(source, pack):
+    """Return the pack in the loop (model.pack.Pack) or None for the voltage topic."""
+    source = choice('battery_source', source, BATTERY_SOURCES)
+    name = text('battery_pack', pack)
+    if source == 'topic':
+        return None
+    try:
+        return load_pack(name)
+    except ParamError as exc:
+        raise ParamError('%s: %s' % (_where('battery_pack'), exc)) from None
 
 
 def voltage_problem(tool, value):

@@ -61,10 +61,10 @@ __all__ = ['COMMAND_QOS', 'DIAGNOSTICS_PERIOD_S', 'DIAGNOSTICS_QOS', 'LATE_WARN_
            'STREAM_QOS', 'warm_up', 'WARN_HOLD_S', 'WARN_THROTTLE_S', 'WITH_MESSAGE_INFO']
 
 
-def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
+def warm_up(tool, connector, voltage_v, cutoff_pressure_pa, battery=None):
     """Load (or compile) the model's kernels on a throwaway stepper, for a punctual start."""
     stepper = Stepper(tool, connector, voltage_v=voltage_v,
-                      cutoff_pressure_pa=cutoff_pressure_pa)
+                      cutoff_pressure_pa=cutoff_pressure_pa, battery=battery)
     stepper.set_input(trigger=True)
     stepper.step_until(0.01)
     stepper.set_input(trigger=False, retract=True)
@@ -111,7 +111,8 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
                                   self.cutoff_pressure_pa / 1e5))
         with self._loading():
             try:
-                warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa)
+                warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa,
+                        getattr(self, 'battery', None))
             except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
                 raise ParamError("parameter 'params_file': %s: the model fails in its first "
                                  '20 ms (%s: %s)'
@@ -119,7 +120,8 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
                                     or default_params_file(), type(exc).__name__,
                                     clip(exc))) from None
         self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
-                               cutoff_pressure_pa=self.cutoff_pressure_pa)
+                               cutoff_pressure_pa=self.cutoff_pressure_pa,
+                               battery=getattr(self, 'battery', None))
         self.sample_period_s = self.stepper.sample_period_s
         self._atm_pa = tool.fluid.atmospheric_pressure_pa
         self._sensor_variance = tool.electronics.sensor_noise_pa ** 2

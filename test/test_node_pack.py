@@ -1,0 +1,70 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The node's battery: battery_source topic (the ideal source) or pack (docs/node.md)."""
+
+from crimp_twin.model.params import ParamError
+from crimp_twin.node import settings
+from crimp_twin.node.convert import BatteryState
+from crimp_twin.node.sim_node import SimNode
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+
+
+@pytest.mark.parametrize('overrides, words', [
+    ({'battery_source': 'mains'}, "'battery_source': expected one of topic, pack"),
+    ({'battery_source': 'pack', 'battery_pack': 'cp9.0'},
+     "'battery_pack': .*cannot read"),
+    ({'battery_source': 'pack', 'battery_pack': 7}, "'battery_pack': expected a string"),
+])
+def test_bad_battery_parameters_are_refused_at_start(context, overrides, words):
+    with pytest.raises(ParamError, match=words):
+        SimNode(node_name='crimp_twin_battery_refused', context=context,
+                parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+
+
+def test_the_default_is_the_voltage_topic():
+    assert settings.DEFAULT_BATTERY_SOURCE == 'topic'
+    assert settings.check_battery('topic', 'cp2.0') is None
+    assert settings.check_battery('pack', 'xc5.0').pack.parallel == 2
+
+
+def test_a_node_with_the_pack_in_the_loop(context):
+    node = SimNode(node_name='crimp_twin_pack', context=context, parameter_overrides=[
+        Parameter('battery_source', value='pack'), Parameter('battery_pack', value='cp2.0'),
+        # the node's own ticks move its model by a microsecond a second: this test steps it
+        Parameter('real_time_factor', value=settings.RTF_MIN)])
+    try:
+        stepper = node.stepper
+        assert stepper.battery is not None and stepper.battery.pack.n_cells == 5
+        assert node.describe_parameter('battery_source').read_only
+        with node._model_lock:
+            stepper.set_input(trigger=True)
+            stepper.step_until(0.5)
+            out = stepper.outputs()
+            # the pack drives the motor: a battery_voltage reading is not applied
+            stepper.set_input(voltage_v=3.0)
+            stepper.step_until(0.6)
+            later = stepper.outputs()
+        assert later['terminal_voltage_v'] > 10.0
+        assert out['terminal_voltage_v'] < stepper.battery.open_circuit_v()
+        # the published BatteryState: five cells, the charge by coulomb counting
+        raw = node._serialized.fill(later, 0)[7]
+        msg = deserialize_message(raw, BatteryState)
+        assert len(msg.cell_voltage) == 5
+        assert msg.voltage == pytest.approx(later['terminal_voltage_v'], rel=1e-6)
+        assert msg.percentage < stepper.battery.state.soc[0]
+    finally:
+        node.destroy_node()
