@@ -95,6 +95,7 @@ def crimp_figures(tool, battery):
                  'pack_heat_j': books['pack_heat_j'], 'heat_r0_j': books['heat_r0_j'],
                  'heat_rc_j': books['heat_rc_j'], 'heat_contact_j': books['heat_contact_j'],
                  'rc_stored_j': books['rc_stored_j'], 'residual_pct': books['residual_pct'],
+                 'closure_with_tool_pct': books['closure_with_tool_pct'],
                  'min_terminal_v': float(res.y[on, Y.TERMINAL_V].min()),
                  'min_terminal_after_startup_v': float(
                      res.y[on & (res.t >= STARTUP_S), Y.TERMINAL_V].min()),
@@ -259,8 +260,10 @@ def doc_lines(figs):
         '| pack heat: R0 / RC / contacts [J] | | | %.1f / %.1f / %.1f |'
         % (p['heat_r0_j'], p['heat_rc_j'], p['heat_contact_j']),
         '| energy left in the RC pairs [J] | | | %.1f |' % p['rc_stored_j'],
-        '| books residual (chemical less every sink and store) | | | %.2g %% |'
+        '| pack books residual (chemical less the terminals, heat and store) | | | %.2g %% |'
         % p['residual_pct'],
+        '| whole chain: chemical less pack and every item of the tool budget | | | %.2g %% |'
+        % p['closure_with_tool_pct'],
         '| minimum terminal voltage [V] (after the first %.1f s) | | %.2f | %.2f (%.2f) |'
         % (STARTUP_S, i['min_terminal_v'], p['min_terminal_v'],
            p['min_terminal_after_startup_v']),

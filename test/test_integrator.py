@@ -28,9 +28,9 @@ Integrator: the compiled fast path against references.
 import ast
 import inspect
 
+from crimp_twin.config import load_pack
 from crimp_twin.model import integrator, rhs, static_lu
 from crimp_twin.model.crimp import run_crimp
-from crimp_twin.config import load_pack
 from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
 from crimp_twin.model.simulate import tolerances
 from crimp_twin.model.states import N_STATES, S
@@ -58,7 +58,8 @@ def _run_scenario(pure, battery=False):
     text = SCENARIO
     if battery:
         # the pack in the loop (pack.py): its EMF and resistance, the physical current
-        text = text.replace("output_period_s=0.05)", "output_period_s=0.05, battery=__import__("
+        text = text.replace('output_period_s=0.05)',
+                            'output_period_s=0.05, battery=__import__('
                             "'crimp_twin.config', fromlist=['load_pack']).load_pack('cp2.0'))")
     return run_python(text, pure=pure)
 

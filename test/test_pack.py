@@ -17,14 +17,13 @@
 import copy
 import math
 
-import numpy as np
-import pytest
-
 from crimp_twin.config import config_dir, load_pack, load_tool, PACK_FILES, read_yaml
 from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
 from crimp_twin.model.states import N_STATES, P, PS, S
+import numpy as np
+import pytest
 
 CONNECTOR = '750mcm_cu_splice'
 
@@ -151,7 +150,7 @@ def test_arrhenius_law_of_the_resistances():
 
 
 def test_constant_current_discharge_against_the_analytic_solution():
-    """SoC by coulomb counting; v1 = R1 I (1 - exp(-t/tau)); v = OCV - v1 - R0 I."""
+    """Coulomb counting; v1 = R1 I (1 - exp(-t/tau)); v = OCV - v1 - R0 I."""
     battery = load_pack('cp2.0').with_state(soc=0.8, temperature_c=25.0)
     amps, secs = 10.0, 60.0
     prm, pst = drive(battery, lambda t: amps, secs)
@@ -240,6 +239,8 @@ def test_crimp_with_the_pack_in_the_loop(cp_crimp):
     assert summary.crimp_time_s == pytest.approx(11.4, rel=0.03)
     books = summary.pack
     assert abs(books['residual_pct']) < 0.1
+    # the whole chain, cells to connector: the tool's items from its 1 kHz powers
+    assert abs(books['closure_with_tool_pct']) < 0.1
     assert books['chemical_j'] > books['terminal_j'] > 0.0
     # coulomb counting: each cell's SoC fell by the charge the integrator counted
     q = res.final_state[S.CHARGE]

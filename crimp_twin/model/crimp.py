@@ -117,7 +117,13 @@ def energy_budget(tool: ToolParams, res):
     spring = 0.5 * cy.spring_rate_n_per_m * ((x_r[-1] + cy.spring_preload_m) ** 2
                                              - (x_r[0] + cy.spring_preload_m) ** 2)
     ram_ke = 0.5 * cy.ram_mass_kg * (v_r[-1] ** 2 - v_r[0] ** 2)
+    om, i_f = x[:, S.OMEGA_M], x[:, S.I_F]
+    m = tool.motor
     details = {
+        # the rotor's kinetic energy and the winding's magnetic energy (stored; both in
+        # the motor and drive loss item): the spin-up, and the run-down after the cutoff
+        'rotor_kinetic_j': 0.5 * m.inertia_kg_m2 * float(om[-1] ** 2 - om[0] ** 2),
+        'winding_magnetic_j': 0.5 * m.inductance_h * float(i_f[-1] ** 2 - i_f[0] ** 2),
         'piston_damping_j': integral(Y.P_PISTON_LOSS),
         'ram_damping_j': integral(Y.P_RAM_LOSS),
         'oil_compression_pump_j': integral(Y.P_COMP_PUMP),
@@ -157,7 +163,7 @@ def energy_budget(tool: ToolParams, res):
     return out
 
 
-def pack_budget(res):
+def pack_budget(res, tool=None):
     """
     Return the pack's books of a run with the pack in the loop (``battery``) [J].
 
@@ -165,12 +171,18 @@ def pack_budget(res):
     tool's terminals (``terminal_j``, the integrator's S.ENERGY), the R0 heat, the contact
     heat and the RC pairs (heat v1^2 / R1 plus the change of C1 v1^2 / 2).
     ``residual_pct`` is the physics residual: chemical energy less every sink and store,
-    over the chemical energy, in %.  Returns None without a pack.
+    over the chemical energy, in %.  With ``tool``, ``closure_with_tool_pct`` closes the
+    whole chain: the chemical energy against the pack's sinks and stores plus every item
+    of the tool's ``energy_budget`` (up to the sampling of its powers).  Returns None
+    without a pack.
     """
     from .states import PS
     p, p0 = res.pack_state, res.pack_state0
     if p is None:
         return None
+    if tool is not None:
+        # the whole chain: chemical energy = pack heat and store + the tool's budget items
+        tool_sum = energy_budget(tool, res)['sum_j']
     terminal = float(res.final_state[S.ENERGY] - res.x[0, S.ENERGY])
     chem = p[PS.CHEM_J] - p0[PS.CHEM_J]
     stored = _rc_stored(res) - p0[PS.STORED0_J]
@@ -182,6 +194,9 @@ def pack_budget(res):
     out.update({k: float(v) for k, v in heat.items()})
     out['pack_heat_j'] = float(sum(heat.values()))
     out['residual_pct'] = float((chem - sinks) / chem * 100.0) if chem > 0 else math.nan
+    if tool is not None and chem > 0:
+        whole = sinks - terminal + tool_sum
+        out['closure_with_tool_pct'] = float((chem - whole) / chem * 100.0)
     return out
 
 
@@ -259,7 +274,7 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
         steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res),
-        pack=pack_budget(res))
+        pack=pack_budget(res, tool))
 
 
 def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
