@@ -21,7 +21,7 @@ from crimp_twin.config import config_dir, load_pack, load_tool, PACK_FILES, read
 from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
-from crimp_twin.model.states import N_STATES, P, PS, S
+from crimp_twin.model.states import N_STATES, P, PS, S, Y
 import numpy as np
 import pytest
 
@@ -248,7 +248,10 @@ def test_crimp_with_the_pack_in_the_loop(cp_crimp):
     assert res.pack_state[PS.SOC] == pytest.approx(battery.state.soc[0] - drop, rel=1e-12)
     # the energy at the tool is the terminal voltage times the physical current
     on = res.motor_on > 0.5
-    assert np.all(res.y[on, 29] < battery.open_circuit_v())
+    assert np.all(res.y[on, Y.TERMINAL_V] < battery.open_circuit_v())
+    # the battery voltage of the run (bags, validate): the terminal voltage at the tool
+    assert np.array_equal(res.voltage_v, res.y[:, Y.TERMINAL_V])
+    assert summary.voltage_v == pytest.approx(battery.open_circuit_v())
 
 
 def test_under_voltage_cutoff_ends_the_crimp_with_its_reason():

@@ -294,6 +294,8 @@ def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=
 
     """
     voltage_v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
+    if battery is not None:
+        voltage_v = battery.open_circuit_v()    # the summary's voltage: the pack's at rest
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
                    limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff_pressure_pa,

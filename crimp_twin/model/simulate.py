@@ -82,7 +82,7 @@ class SimResult:
     trigger: np.ndarray      # (n,) trigger input
     motor_on: np.ndarray     # (n,) motor drive
     retract: np.ndarray      # (n,) release trigger input
-    voltage_v: np.ndarray    # (n,) battery voltage input [V]
+    voltage_v: np.ndarray    # (n,) battery voltage: the input, or a pack's terminal voltage [V]
     final_state: np.ndarray  # (14,) state at the end of the run
     t_end: float             # time at the end of the run [s]
     cutoff_time_s: float     # first cutoff time after the last trigger press, nan if none
@@ -272,7 +272,11 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         y=out[:, driver.COL_Y:driver.COL_SENSOR].copy(),
         sensor_pa=out[:, driver.COL_SENSOR].copy(), latched=out[:, driver.COL_LATCHED].copy(),
         trigger=out[:, driver.COL_TRIGGER].copy(), motor_on=out[:, driver.COL_MOTOR_ON].copy(),
-        retract=out[:, driver.COL_RETURN].copy(), voltage_v=out[:, driver.COL_VOLTAGE].copy(),
+        retract=out[:, driver.COL_RETURN].copy(),
+        # the battery voltage: the input of the ideal source; with the pack in the loop the
+        # terminal voltage at the tool (what a tool logs, issue 30), not the pack's EMF
+        voltage_v=(out[:, driver.COL_VOLTAGE].copy() if battery is None
+                   else out[:, driver.COL_Y + Y.TERMINAL_V].copy()),
         final_state=x.copy(), t_end=t_final,
         cutoff_time_s=est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0 else float('nan'),
         trigger_time_s=est[E.TRIGGER_T] if est[E.TRIGGER_T] >= 0 else float('nan'),
