@@ -305,3 +305,20 @@ def test_docs_pack_is_the_study_of_today(cp_crimp):
     assert p['pack_heat_j'] == pytest.approx(summary.pack['pack_heat_j'], rel=1e-9)
     assert p['steps'] == summary.steps
     assert figs['ideal']['steps'] == 40766
+
+
+def test_a_recorded_terminal_voltage_drives_the_motor_without_the_pack_twice(cp_crimp):
+    """Replay the pack run's terminal voltage (1 kHz): the same crimp, R applied once."""
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    tool, battery, (summary, res) = cp_crimp
+    sched = InputSchedule(res.t, np.ones(res.t.size), res.voltage_v, np.zeros(res.t.size))
+    again = simulate(tool, CONNECTOR, sched, res.t_end, stop_after_cutoff=0.1,
+                     terminal_of=battery)
+    assert again.cutoff_time_s == pytest.approx(res.cutoff_time_s, abs=0.02)
+    assert again.final_state[S.ENERGY] == pytest.approx(res.final_state[S.ENERGY], rel=2e-3)
+    assert again.final_state[S.CHARGE] == pytest.approx(res.final_state[S.CHARGE], rel=2e-3)
+    # read as an ideal source's voltage with the lumped fit, the pack's share would act
+    # twice: the crimp slower by far more than the replay's error
+    twice = simulate(tool, CONNECTOR, sched, res.t_end + 5.0, stop_after_cutoff=0.1)
+    assert twice.cutoff_time_s - res.cutoff_time_s > 0.1 > 10 * abs(again.cutoff_time_s
+                                                                    - res.cutoff_time_s)

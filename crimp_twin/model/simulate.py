@@ -176,7 +176,8 @@ def check_horizon(t_end):
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
-             bench=None, slip=None, battery=None, current='paper') -> SimResult:
+             bench=None, slip=None, battery=None, current='paper',
+             terminal_of=None) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -210,6 +211,9 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     current : str
         With the ideal source: 'paper', Eq. 5's static current map (the paper's reading,
         which reproduces its numbers), or 'physical', the motor's own i_f.
+    terminal_of : pack.Pack, optional
+        The schedule's voltage is the terminal voltage of this pack, as recorded at the
+        tool (``packed``); None: an ideal source's voltage.
 
     Returns
     -------
@@ -217,7 +221,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
 
     """
     check_horizon(t_end)
-    prm, pst = packed(tool, connector, cutoff_pressure_pa, battery=battery, current=current)
+    prm, pst = packed(tool, connector, cutoff_pressure_pa, battery=battery, current=current,
+                      terminal_of=terminal_of)
     pst0 = pst.copy()
     if bench is not None:
         bench.apply(prm)
@@ -294,7 +299,7 @@ CURRENTS = ('paper', 'physical')
 
 
 def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None,
-           current='paper'):
+           current='paper', terminal_of=None):
     """
     Packed parameters and the initial pack state of a run.
 
@@ -302,6 +307,10 @@ def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None
     resistance behind its EMF, and the motor's own resistance (motor.resistance_ohm less
     the pack's share of the lumped fit, pack.Pack.lumped_share_ohm).  Without it the
     source is ideal and ``current`` chooses Eq. 5 ('paper') or i_f ('physical').
+    ``terminal_of`` (pack.Pack) reads the schedule's voltage as the terminal voltage of
+    that pack recorded at the tool: the physical current with that pack's drive draw, and
+    the motor with its own resistance only (the pack's share is in the recorded voltage
+    already, so it is not applied a second time).
     """
     if current not in CURRENTS:
         raise ParamError('current: must be one of %s, got %r' % (', '.join(CURRENTS), current))
@@ -311,6 +320,12 @@ def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None
         battery.pack_into(prm)
         pst = battery.initial_state(prm)
         prm[P.R_SRC] = pst[PS.R_EFF]
+    elif terminal_of is not None:
+        prm[P.PHYS_I] = 1.0
+        prm[P.I_DRIVE] = terminal_of.pack.drive_draw_a
+        prm[P.R_F] -= terminal_of.lumped_share_ohm()
+        if not prm[P.R_F] > 0.0:
+            raise ParamError('terminal_of: the pack takes all of motor.resistance_ohm')
     elif current == 'physical':
         prm[P.PHYS_I] = 1.0
     return prm, pst
