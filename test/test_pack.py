@@ -322,3 +322,17 @@ def test_a_recorded_terminal_voltage_drives_the_motor_without_the_pack_twice(cp_
     twice = simulate(tool, CONNECTOR, sched, res.t_end + 5.0, stop_after_cutoff=0.1)
     assert twice.cutoff_time_s - res.cutoff_time_s > 0.1 > 10 * abs(again.cutoff_time_s
                                                                     - res.cutoff_time_s)
+
+
+@pytest.mark.parametrize('on', [1.0, 0.0])
+def test_the_jacobian_with_the_pack_matches_finite_differences(on):
+    from crimp_twin.model.simulate import packed
+    from helpers import assert_jacobian_matches
+    prm = packed(load_tool(), CONNECTOR, battery=load_pack('cp2.0'))[0]
+    assert prm[P.R_SRC] > 0.1 and prm[P.PHYS_I] == 1.0
+    x = np.zeros(N_STATES)
+    x[S.I_F], x[S.THETA_M], x[S.OMEGA_M] = 20.0, 3.0, 1500.0
+    x[S.P_PUMP], x[S.P_CYL], x[S.X_RAM] = 3.0e7, 2.9e7, 0.01
+    x[S.XB_OUT] = 2e-4
+    x[S.CHARGE], x[S.CHARGE_SQ] = 50.0, 4000.0
+    assert_jacobian_matches(prm, x, np.array([on, 18.0, 0.0]))

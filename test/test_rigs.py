@@ -21,7 +21,7 @@ from crimp_twin.cli import rig as rig_cli
 from crimp_twin.model import rigs
 from crimp_twin.model.bench import Bench
 from crimp_twin.model.params import ParamError
-from crimp_twin.model.states import S
+from crimp_twin.model.states import N_STATES, S
 from helpers import assert_jacobian_matches, packed, run_python, tool
 import numpy as np
 import pytest
@@ -152,7 +152,7 @@ BENCHES = [Bench(brake_torque_n_m=0.2, cam_engaged=False),
 
 @pytest.mark.parametrize('bench', BENCHES)
 def test_bench_jacobian_matches_finite_differences(bench):
-    x = np.zeros(12)
+    x = np.zeros(N_STATES)
     x[S.I_F], x[S.THETA_M], x[S.OMEGA_M] = 20.0, 3.0, 1500.0
     x[S.P_PUMP], x[S.P_CYL], x[S.X_RAM] = 3.0e7, 2.9e7, 0.01
     x[S.XB_OUT] = 2e-4
