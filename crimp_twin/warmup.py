@@ -35,9 +35,12 @@ RUN_S = 0.02
 
 
 def _full_model(tool):
-    """Run the full model: crimp, rig, validate, calibrate, sweep and optimize."""
+    """Run the full model: crimp, rig, validate, calibrate, sweep and optimize; a pack."""
+    from .config import load_pack
     from .model.crimp import run_crimp
     run_crimp(tool, CONNECTOR, time_limit_s=RUN_S)
+    # the pack in the loop (crimp --battery, the node's battery_source pack)
+    run_crimp(tool, CONNECTOR, time_limit_s=RUN_S, battery=load_pack('cp2.0'))
 
 
 def _stepper(tool):
