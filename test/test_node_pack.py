@@ -68,3 +68,15 @@ def test_a_node_with_the_pack_in_the_loop(context):
         assert msg.percentage < stepper.battery.state.soc[0]
     finally:
         node.destroy_node()
+
+
+def test_tool_state_says_undervoltage_when_the_pack_cut_the_drive():
+    from crimp_twin.node import realtime
+    out = {'retract': False, 'trigger': True, 'latched': False, 'uv_latched': True}
+    assert realtime.tool_state(out) == realtime.UNDERVOLTAGE
+    assert realtime.tool_state(dict(out, latched=True)) == realtime.CUTOFF
+    assert realtime.tool_state(dict(out, uv_latched=False)) == realtime.ADVANCING
+    # the ideal source's outputs have no under-voltage latch
+    assert realtime.tool_state({'retract': False, 'trigger': True,
+                                'latched': False}) == realtime.ADVANCING
+    assert realtime.UNDERVOLTAGE in realtime.STATES

@@ -294,6 +294,11 @@ class CrimpActionMixin:
                 goal.record = last
             goal.outcome = CUTOFF
             self._crimp_release(goal, t, retract=cancel or not goal.request.hold_closed)
+        elif state == realtime.UNDERVOLTAGE:   # the pack ended the drive (docs/pack.md)
+            goal.outcome, goal.reason = ABORTED, (
+                'under-voltage cutoff: a cell below %.2f V under load, at %.1f bar'
+                % (self.battery.pack.cutoff_cell_voltage_v, out['sensor_pa'] / 1e5))
+            self._crimp_release(goal, t, retract=True)
         elif cancel:
             goal.outcome, goal.reason = CANCELLED, 'cancelled before the cutoff'
             self._crimp_release(goal, t, retract=True)
