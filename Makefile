@@ -44,6 +44,7 @@ help:
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
 	@echo '                + scripts/reduced_validity.py (docs/reduced_validity.json, docs/reduced.md)'
 	@echo '                + bench/peers_bench.py + bench/scaling_bench.py (docs/performance.md)'
+	@echo '                + scripts/pack_study.py --bench 9 (per-step cost with the pack)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -128,6 +129,7 @@ bench: venv build
 	$(VPY) bench/peers_bench.py --no-docs
 	$(VPY) bench/scaling_bench.py
 	$(VPY) bench/perf_doc.py
+	$(VPY) scripts/pack_study.py --no-pybamm --bench 9 --json bench/pack_results.json
 	$(VPY) -m pytest -q -m slow test
 
 clean:

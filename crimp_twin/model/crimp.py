@@ -16,12 +16,13 @@
 
 import dataclasses
 import math
+from typing import Optional
 
 import numpy as np
 
 from .params import ToolParams
 from .simulate import InputSchedule, simulate
-from .states import S, Y
+from .states import P, S, Y
 
 # Pressure that ends the low-pressure (free travel) phase, as a fraction of the cutoff.
 TRANSITION_FRACTION = 0.05
@@ -54,6 +55,7 @@ class CrimpSummary:
     real_time_factor: float
     steps: int
     energy_budget: dict = dataclasses.field(default_factory=dict)
+    pack: Optional[dict] = None     # pack_budget, with a pack in the loop
 
     def as_dict(self):
         return dataclasses.asdict(self)
@@ -115,7 +117,13 @@ def energy_budget(tool: ToolParams, res):
     spring = 0.5 * cy.spring_rate_n_per_m * ((x_r[-1] + cy.spring_preload_m) ** 2
                                              - (x_r[0] + cy.spring_preload_m) ** 2)
     ram_ke = 0.5 * cy.ram_mass_kg * (v_r[-1] ** 2 - v_r[0] ** 2)
+    om, i_f = x[:, S.OMEGA_M], x[:, S.I_F]
+    m = tool.motor
     details = {
+        # the rotor's kinetic energy and the winding's magnetic energy (stored; both in
+        # the motor and drive loss item): the spin-up, and the run-down after the cutoff
+        'rotor_kinetic_j': 0.5 * m.inertia_kg_m2 * float(om[-1] ** 2 - om[0] ** 2),
+        'winding_magnetic_j': 0.5 * m.inductance_h * float(i_f[-1] ** 2 - i_f[0] ** 2),
         'piston_damping_j': integral(Y.P_PISTON_LOSS),
         'ram_damping_j': integral(Y.P_RAM_LOSS),
         'oil_compression_pump_j': integral(Y.P_COMP_PUMP),
@@ -155,12 +163,78 @@ def energy_budget(tool: ToolParams, res):
     return out
 
 
+def pack_budget(res, tool=None):
+    """
+    Return the pack's books of a run with the pack in the loop (``battery``) [J].
+
+    ``chemical_j`` (sum of OCV q over the cells) is what the cells gave up; it goes to the
+    tool's terminals (``terminal_j``, the integrator's S.ENERGY), the R0 heat, the contact
+    heat and the RC pairs (heat v1^2 / R1 plus the change of C1 v1^2 / 2).
+    ``residual_pct`` is the physics residual: chemical energy less every sink and store,
+    over the chemical energy, in %.  With ``tool``, ``closure_with_tool_pct`` closes the
+    whole chain: the chemical energy against the pack's sinks and stores plus every item
+    of the tool's ``energy_budget`` (up to the sampling of its powers).  Returns None
+    without a pack.
+    """
+    from .states import PS
+    p, p0 = res.pack_state, res.pack_state0
+    if p is None:
+        return None
+    if tool is not None:
+        # the whole chain: chemical energy = pack heat and store + the tool's budget items
+        tool_sum = energy_budget(tool, res)['sum_j']
+    terminal = float(res.final_state[S.ENERGY] - res.x[0, S.ENERGY])
+    chem = p[PS.CHEM_J] - p0[PS.CHEM_J]
+    stored = _rc_stored(res) - p0[PS.STORED0_J]
+    heat = {'heat_r0_j': p[PS.HEAT_R0_J] - p0[PS.HEAT_R0_J],
+            'heat_rc_j': p[PS.HEAT_RC_J] - p0[PS.HEAT_RC_J],
+            'heat_contact_j': p[PS.HEAT_CONTACT_J] - p0[PS.HEAT_CONTACT_J]}
+    sinks = terminal + sum(heat.values()) + stored
+    out = {'chemical_j': float(chem), 'terminal_j': terminal, 'rc_stored_j': float(stored)}
+    out.update({k: float(v) for k, v in heat.items()})
+    out['pack_heat_j'] = float(sum(heat.values()))
+    out['residual_pct'] = float((chem - sinks) / chem * 100.0) if chem > 0 else math.nan
+    if tool is not None and chem > 0:
+        whole = sinks - terminal + tool_sum
+        out['closure_with_tool_pct'] = float((chem - whole) / chem * 100.0)
+    return out
+
+
+def _rc_stored(res):
+    from .pack import stored_rc
+    return stored_rc(res.pack_state, res.prm)
+
+
+def _crimps_per_charge(tool, res, energy):
+    """
+    Crimps from a full charge: the pack's usable energy over the crimp's (ideal source).
+
+    With the pack in the loop: the pack's capacity (its smallest series group's) over the
+    crimp's charge, by coulomb counting.
+    """
+    if res.pack_state is not None:
+        from .states import K
+        q = float(res.final_state[S.CHARGE] - res.x[0, S.CHARGE])
+        n_ser, n_par = int(res.prm[P.PK + K.N_SER]), int(res.prm[P.PK + K.N_PAR])
+        cap = min(sum(res.prm[P.PK + K.CAP + g * n_par + j] for j in range(n_par))
+                  for g in range(n_ser))
+        return cap / q if q > 0 else float('inf')
+    return tool.battery.pack_energy_j / energy if energy > 0 else float('inf')
+
+
 def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s):
     """Build a CrimpSummary from a SimResult of a crimp started at t = 0."""
     t = res.t
     cut = res.cutoff_time_s
     completed = math.isfinite(cut)
-    if completed:
+    uv = getattr(res, 'uv_cutoff_time_s', math.nan)
+    if not completed and math.isfinite(uv):
+        k = min(int(np.searchsorted(t, uv - 1e-9)), t.size - 1)
+        reason = ('under-voltage cutoff: a cell below %.2f V under load for %.0f ms, at '
+                  '%.1f bar' % (res.prm[P.UV_CUT], res.prm[P.UV_DEBOUNCE] * 1e3,
+                                res.sensor_pa[k] / 1e5))
+        t_crimp = uv - (res.trigger_time_s if math.isfinite(res.trigger_time_s) else 0.0)
+    elif completed:
         k = int(np.searchsorted(t, cut - 1e-9))
         k = min(k, t.size - 1)
         reason = 'cutoff at %.1f bar (sensed)' % (res.sensor_pa[k] / 1e5)
@@ -196,18 +270,23 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         mean_motor_torque_nm=float(res.y[on, Y.LOAD_TORQUE].mean()) if on.any() else 0.0,
         mean_motor_speed_rad_s=float(res.x[on, S.OMEGA_M].mean()) if on.any() else 0.0,
         transition_time_s=trans,
-        crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
+        crimps_per_charge=_crimps_per_charge(tool, res, energy),
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
-        steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res))
+        steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res),
+        pack=pack_budget(res, tool))
 
 
 def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-              cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None):
+              cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None, battery=None,
+              current='paper'):
     """
     Press the trigger at t = 0 until the cutoff (or the time limit); summarise.
 
-    ``slip`` (reading.Slip) runs the as-computed reading of the design study.
+    ``slip`` (reading.Slip) runs the as-computed reading of the design study (it and the
+    paper's tables use the ideal source with Eq. 5's current, ``current='paper'``, the
+    paper's reading); ``battery`` (pack.Pack) puts a pack in the loop instead, with the
+    physical current (simulate.simulate).
 
     Returns
     -------
@@ -215,8 +294,11 @@ def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=
 
     """
     voltage_v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
+    if battery is not None:
+        voltage_v = battery.open_circuit_v()    # the summary's voltage: the pack's at rest
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
                    limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff_pressure_pa,
-                   rtol=rtol, atol_scale=atol_scale, slip=slip)
+                   rtol=rtol, atol_scale=atol_scale, slip=slip, battery=battery,
+                   current=current)
     return summarise(tool, connector, voltage_v, res, limit), res
