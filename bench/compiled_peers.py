@@ -99,6 +99,9 @@ def _inputs(tool, regions=(FREE, FREE)):
 
 # --- numbalsoda -------------------------------------------------------------------------
 
+# the absolute tolerance given to a state the twin leaves out of its error norm
+UNCONTROLLED_SCALE = 1e30
+
 # data block of the cfunc: [rhs count, u (5), scale (12), prm (...)]
 _D_COUNT = 0
 _D_U = 1
@@ -341,7 +344,9 @@ def numbalsoda_solve(tool, t_end, rtol=None):
     rt, atol = tolerances(tool, rtol, rtol)
     prm = pack(tool, CONNECTOR)
     a0 = 1.0
-    scale = atol / a0
+    # a state out of the error norm (the pack's charge quadratures: atol inf in the
+    # paper's reading) gets a scale so large that its error never limits a step
+    scale = np.where(np.isfinite(atol), atol, UNCONTROLLED_SCALE) / a0
     x0 = initial_state(tool)
     data = np.concatenate([[0.0], _inputs(tool, valve_regions(x0, prm)), scale, prm])
     cf = _lsoda_cfunc(data.size)
@@ -494,6 +499,7 @@ class DiffraxPeer:
         import optimistix as optx
         self.tool = tool
         rt, atol = tolerances(tool, rtol, rtol)
+        atol = np.where(np.isfinite(atol), atol, UNCONTROLLED_SCALE)
         f, gs, self.prm = jax_rhs(tool)
         self.solver_name = solver
         term = diffrax.ODETerm(lambda t, x, args: f(x, args))
@@ -543,7 +549,8 @@ class DiffraxPeer:
 
     def set_tolerance(self, rtol):
         """Use rtol = atol scale ``rtol`` (None: the twin's); no recompile."""
-        self.rtol, self.atol = tolerances(self.tool, rtol, rtol)
+        self.rtol, atol = tolerances(self.tool, rtol, rtol)
+        self.atol = np.where(np.isfinite(atol), atol, UNCONTROLLED_SCALE)
 
     def solve(self, t_end):
         """Solve from rest to ``t_end``; returns the dict of numbalsoda_solve's keys."""

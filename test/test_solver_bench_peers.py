@@ -18,7 +18,7 @@ from crimp_twin.config import load_tool
 from crimp_twin.model import integrator
 from crimp_twin.model.check_valve import FREE, SEATED
 from crimp_twin.model.rhs import valve_regions
-from crimp_twin.model.states import P, S, V
+from crimp_twin.model.states import N_STATES, P, S, V
 from helpers import module_at
 import numpy as np
 import pytest
@@ -140,9 +140,9 @@ def test_the_jax_right_hand_side_is_the_kernels(cpeers, tool):
     run = simulate(tool, cpeers.CONNECTOR, sched, 0.3)
     for k in range(0, run.t.size, 50):
         for regions in [(a, b) for a in range(3) for b in range(3)]:
-            want = np.empty(12)
-            rhs_jac(run.x[k], cpeers._inputs(tool, regions), prm, want, np.empty((12, 12)),
-                    False)
+            want = np.empty(N_STATES)
+            rhs_jac(run.x[k], cpeers._inputs(tool, regions), prm, want,
+                    np.empty((N_STATES, N_STATES)), False)
             got = np.asarray(f(jnp.asarray(run.x[k]), jnp.asarray(regions)))
             # the ram's force balance cancels to 1e-9 of its terms: compare each row
             # against its own terms' scale, not its (possibly small) value
