@@ -54,6 +54,7 @@ ROS_EXECUTABLES = [
     'sim_managed = crimp_twin.cli.sim_managed:main',
     'crimp = crimp_twin.cli.crimp:main',
     'sweep = crimp_twin.cli.sweep:main',
+    'charge = crimp_twin.cli.charge:main',
     'optimize = crimp_twin.cli.optimize:main',
     'rig = crimp_twin.cli.rig:main',
     'paper = crimp_twin.cli.paper:main',

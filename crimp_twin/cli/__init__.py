@@ -14,5 +14,5 @@
 
 """Command-line shells: each module has add_arguments(parser) and main(argv) -> int."""
 
-COMMANDS = ('crimp', 'sweep', 'optimize', 'rig', 'paper', 'sim', 'sim_managed', 'operator',
-            'validate', 'recover', 'calibrate', 'compile', 'monitor', 'layout')
+COMMANDS = ('crimp', 'sweep', 'charge', 'optimize', 'rig', 'paper', 'sim', 'sim_managed',
+            'operator', 'validate', 'recover', 'calibrate', 'compile', 'monitor', 'layout')

@@ -101,7 +101,9 @@ Q_APP = 7
 Q_SHAFT = 8
 Q_TORQUE = 9    # integral of <T_L> dt (for the mean motor torque)
 Q_SPEED = 10    # integral of omega dt
-N_QUAD = 11
+Q_IF = 11       # integral of the quasi-static field current i_f dt [A s]
+Q_IF_SQ = 12    # integral of i_f^2 dt [A^2 s]
+N_QUAD = 13
 
 # result vector of the kernel
 R_COMPLETED = 0
@@ -114,7 +116,8 @@ R_FORCE = 6
 R_TRANS_T = 7
 R_STEPS = 8
 R_T_END = 9
-N_RESULT = 10
+R_OMEGA = 10    # motor speed at the end [rad/s]
+N_RESULT = 11
 
 
 @kernel
@@ -379,6 +382,8 @@ def derivatives(y, volt, prm, table, p_hi, w_hi, avg, dy):
     dy[q0 + Q_SHAFT] = tl * omega
     dy[q0 + Q_TORQUE] = tl
     dy[q0 + Q_SPEED] = omega
+    dy[q0 + Q_IF] = i_f
+    dy[q0 + Q_IF_SQ] = i_f * i_f
     return p_c, v
 
 
@@ -479,6 +484,7 @@ def crimp(prm, table, p_hi, w_hi, volt, x0, t_limit, res, quad):
     res[R_FORCE] = ram_balance(tmp[1], prm)[2]
     res[R_STEPS] = steps
     res[R_T_END] = k_done * ts
+    res[R_OMEGA] = tmp[0]
     for m in range(N_QUAD):
         quad[m] = tmp[2 + m]
 
@@ -507,6 +513,20 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
 
     The wall time (and so the real-time factor) includes building the per-revolution
     table of the design, not the one-off compilation.
+    """
+    return reduced_crimp(tool, connector, voltage_v=voltage_v, time_limit_s=time_limit_s,
+                         cutoff_pressure_pa=cutoff_pressure_pa, slip=slip)[0]
+
+
+def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
+                  cutoff_pressure_pa=None, slip=None):
+    """
+    ``run_crimp_reduced`` with what a pack needs of the crimp besides its summary.
+
+    Returns (CrimpSummary, currents), ``currents`` a dict of the quasi-static field
+    current's integrals over the crimp, ``charge_as`` (int i_f dt) and ``charge_sq_a2s``
+    (int i_f^2 dt), its value at the end ``current_end_a`` and ``resistance_ohm``, the
+    field circuit's R_F the crimp ran with (crimp_twin.charge puts a pack behind it).
     """
     volt = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
@@ -546,7 +566,7 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
         'ram_damping_j': float(quad[Q_RAM]), 'motor_damping_j': float(quad[Q_MOTOR]),
         'application_work_j': float(quad[Q_APP]), 'shaft_work_j': float(quad[Q_SHAFT]),
     }
-    return CrimpSummary(
+    summary = CrimpSummary(
         connector=connector, voltage_v=volt, completed=completed, reason=reason,
         crimp_time_s=t_cut, energy_j=energy, cutoff_cylinder_pressure_pa=float(res[R_CUT_PC]),
         peak_pump_pressure_pa=peak, peak_cylinder_pressure_pa=float(res[R_PEAK_PC]),
@@ -557,6 +577,10 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
         crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
         losses_j=losses, simulated_time_s=t_cut, wall_time_s=wall,
         real_time_factor=t_cut / wall if wall > 0 else float('inf'), steps=int(res[R_STEPS]))
+    currents = {'charge_as': float(quad[Q_IF]), 'charge_sq_a2s': float(quad[Q_IF_SQ]),
+                'current_end_a': float((volt - prm[P.K_B] * res[R_OMEGA]) / prm[P.R_F]),
+                'resistance_ohm': float(prm[P.R_F])}
+    return summary, currents
 
 
 def _rest_penetration(cy):
