@@ -264,3 +264,40 @@ def test_under_voltage_cutoff_ends_the_crimp_with_its_reason():
     k = np.searchsorted(res.t, res.uv_cutoff_time_s)
     assert np.all(res.motor_on[k + 1:] == 0.0) and np.all(res.motor_on[:k - 200] == 1.0)
     assert res.uv_cutoff_time_s > 0.1    # the start-up dip alone is debounced
+
+
+def test_crimp_cli_with_a_pack_and_its_bad_input(capsys, tmp_path):
+    from crimp_twin.cli import crimp as cli
+    out = tmp_path / 'c.json'
+    assert cli.main(['--battery', 'cp2.0', '--soc', '0.6', '--json', str(out), '--quiet']) == 0
+    import json
+    data = json.loads(out.read_text())
+    assert data['completed'] and data['pack']['residual_pct'] == pytest.approx(0.0, abs=0.1)
+    assert cli.main(['--battery', 'cp2.0', '--soc', '1.3']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'state.soc: must be in [0, 1], got 1.3' in err[0]
+    assert cli.main(['--battery', 'xc5.0', '--temperature', '80']) == 2
+    assert 'state.temperature_c: 80.0 degC is outside' in capsys.readouterr().err
+    assert cli.main(['--soc', '0.5']) == 2
+    assert '--battery' in capsys.readouterr().err
+
+
+def test_docs_pack_is_the_study_of_today(cp_crimp):
+    """docs/pack.md's generated section renders docs/pack.json, whose crimp is today's."""
+    from helpers import script_module
+    study = script_module('pack_study')
+    import json
+    with open(study.DOC_JSON, encoding='utf-8') as fh:
+        figs = json.load(fh)
+    with open(study.DOC_MD, encoding='utf-8') as fh:
+        text = fh.read()
+    block = text.split(study.BEGIN)[1].split(study.END)[0].strip('\n').splitlines()
+    assert block == study.doc_lines(figs)
+    tool, battery, (summary, res) = cp_crimp
+    p = figs['pack']
+    assert p['crimp_time_s'] == pytest.approx(summary.crimp_time_s, abs=1e-9)
+    assert p['energy_at_tool_j'] == pytest.approx(summary.energy_j, rel=1e-9)
+    assert p['energy_from_cells_j'] == pytest.approx(summary.pack['chemical_j'], rel=1e-9)
+    assert p['pack_heat_j'] == pytest.approx(summary.pack['pack_heat_j'], rel=1e-9)
+    assert p['steps'] == summary.steps
+    assert figs['ideal']['steps'] == 40766
