@@ -123,6 +123,9 @@ class Condition:
     hold_temperatures: bool = False     # winding and oil at their calibration values
     max_crimps: int = 400
     max_hours: float = 12.0
+    # the motor's own resistance at the calibration (default: motor.resistance_ohm less
+    # this pack's share; an aged pack gives the new pack's value, see ``aged``)
+    motor_own_ohm: Optional[float] = None
 
     def check(self):
         """Refuse bad input with the field and the reason; return self."""
@@ -145,6 +148,25 @@ class Condition:
             raise ParamError('max hours: must be above 0 and at most %g, got %r'
                              % (MAX_HOURS, h))
         return self
+
+
+def aged(battery, tool, resistance_factor=2.0, capacity_factor=0.8):
+    """
+    Return (``battery`` aged, the motor's own resistance to keep with it [ohm]).
+
+    Every cell's resistances (R0 and R1) and capacity are scaled.  The motor's own
+    resistance stays the one of the new pack's split of the lumped fit
+    (motor.resistance_ohm less Pack.lumped_share_ohm of the new pack): pass it as
+    ``Condition.motor_own_ohm``, else the aged pack's larger share would shrink it.
+    """
+    pk = battery.pack
+    old = dataclasses.replace(
+        pk, resistance_factor=tuple(resistance_factor * f for f in pk.resistance_factor),
+        capacity_factor=tuple(capacity_factor * f for f in pk.capacity_factor))
+    name = '%s, aged (R x%g, capacity x%g)' % (battery.name, resistance_factor,
+                                               capacity_factor)
+    own = tool.motor.resistance_ohm - battery.lumped_share_ohm()
+    return dataclasses.replace(battery, pack=old, name=name), own
 
 
 def load_thermal(path=None):
@@ -243,7 +265,7 @@ def _full_crimp(tool_k, cond, battery, pst):
         'duration_s': float(res.t_end), 'wall_s': float(res.wall_time_s)}
 
 
-def _reduced_crimp(tool_k, cond, battery, pst, prm):
+def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
     import dataclasses as dc
 
     from .model.reduced import reduced_crimp
@@ -252,15 +274,18 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm):
     start = time.perf_counter()
     p = pst.copy()
     pack_model.refresh(p, prm)
-    guess = None
-    for _ in range(2):   # at the crimp's start, then at its predicted midpoint
+    table = None
+    # the pack at the crimp's midpoint, predicted by the previous crimp's charge (the
+    # first crimp runs once at the pack's present state to predict it)
+    for _ in range(1 if guess is not None else 2):
         if guess is not None:
-            mid = pst.copy()
-            _move_pack(mid, prm, 0.5 * guess[0], 0.5 * guess[1], 0.5 * guess[2], guess[3])
-            p = mid
+            p = pst.copy()
+            _move_pack(p, prm, 0.5 * guess[0], 0.5 * guess[1], 0.5 * guess[2], guess[3])
         emf, r_p = p[PS.EMF], p[PS.R_EFF]
         tool_r = dc.replace(tool_k, motor=dc.replace(tool_k.motor, resistance_ohm=own + r_p))
-        summ, cur = reduced_crimp(tool_r, cond.connector, voltage_v=emf - r_p * i_d)
+        summ, cur = reduced_crimp(tool_r, cond.connector, voltage_v=emf - r_p * i_d,
+                                  table=table)
+        table = cur['table']
         t = summ.crimp_time_s
         q = cur['charge_as'] + i_d * t
         q2 = cur['charge_sq_a2s'] + 2.0 * i_d * cur['charge_as'] + i_d * i_d * t
@@ -277,6 +302,7 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm):
                   'below %.2f V' % (pst[PS.V_MIN], guess[3],
                                     battery.pack.cutoff_cell_voltage_v))
     summ = dc.replace(summ, completed=completed, reason=reason)
+    books['guess'] = guess
     return summ, books
 
 
@@ -322,8 +348,10 @@ def run_charge(cond: Condition, progress=None):
         temps[th.OIL] = thermal.oil.calibration_temperature_c
         temps[th.H] = temps[th.W]
     cells0 = battery.with_state(temperature_c=float(temps[th.CELL0:].mean()))
-    _, pst = packed(cond.tool, cond.connector, battery=cells0)
     share = battery.lumped_share_ohm()
+    tool0 = th.adjusted(cond.tool, thermal, temps[th.W], temps[th.OIL], share,
+                        cond.motor_own_ohm)
+    _, pst = packed(tool0, cond.connector, battery=cells0)
     e0 = energy_left_j(battery, pst, n_cells, temps[th.CELL0:].mean())
     rows = []
     clock = 0.0
@@ -331,6 +359,7 @@ def run_charge(cond: Condition, progress=None):
     ended_by = None
     complete = True
     used = 0.0
+    guess = None
     try:
         for k in range(1, cond.max_crimps + 1):
             t_cell = float(temps[th.CELL0:].mean())
@@ -347,13 +376,15 @@ def run_charge(cond: Condition, progress=None):
             if temps[th.OIL] > thermal.oil.temperature_max_c:
                 ended_by = 'the oil is above its limit (%g degC)' % thermal.oil.temperature_max_c
                 break
-            tool_k = th.adjusted(cond.tool, thermal, temps[th.W], temps[th.OIL], share)
+            tool_k = th.adjusted(cond.tool, thermal, temps[th.W], temps[th.OIL], share,
+                                 cond.motor_own_ohm)
             prm, _ = packed(tool_k, cond.connector, battery=cells)
             if cond.model == 'full':
                 summ, pst_new, prm, books = _full_crimp(tool_k, cond, cells, pst)
                 pst = pst_new
             else:
-                summ, books = _reduced_crimp(tool_k, cond, cells, pst, prm)
+                summ, books = _reduced_crimp(tool_k, cond, cells, pst, prm, guess)
+                guess = books['guess']
             used += books['chemical_j']
             completed = summ.completed
             reason = summ.reason

@@ -217,3 +217,35 @@ def test_energy_left_is_the_integral_of_the_ocv():
     grid, ocv = np.array(battery.cell.soc_grid), np.array(battery.cell.ocv_v)
     want = 5 * battery.cell.capacity_ah * 3600.0 * trapezoid(ocv, grid)
     assert full == pytest.approx(want, rel=1e-9)
+
+
+def test_an_aged_pack_keeps_the_motor_resistance_of_the_fit():
+    tool = load_tool()
+    new = load_pack('cp2.0', soc=0.8)
+    old, own = ch.aged(new, tool)
+    assert old.pack.resistance_factor == (2.0,) * 5 and old.pack.capacity_factor == (0.8,) * 5
+    assert old.capacity_ah() == pytest.approx(0.8 * new.capacity_ah())
+    assert old.resistance_ohm() > 1.5 * new.resistance_ohm()
+    thermal = ch.load_thermal()
+    t_cal = thermal.motor.calibration_temperature_c
+    prm = {}
+    for key, battery, own_ohm in (('new', new, None), ('aged', old, own)):
+        tk = ch.th.adjusted(tool, thermal, t_cal, thermal.oil.calibration_temperature_c,
+                            battery.lumped_share_ohm(), own_ohm)
+        prm[key] = pack_params(tk, CONNECTOR)
+        battery.pack_into(prm[key])
+    from crimp_twin.model.states import P
+    assert prm['aged'][P.R_F] == pytest.approx(prm['new'][P.R_F], rel=1e-12)
+
+
+def test_several_charges_on_a_local_dask_cluster_equal_the_ones_here():
+    from crimp_twin.sweep import have_dask
+    if not have_dask():
+        pytest.skip('dask (the optional extra crimp_twin[dask]) is not installed')
+    conds = [condition(load_pack(name, soc=0.08), 'reduced') for name in ('cp2.0', 'xc5.0')]
+    here = ch.run_charges(conds, jobs=1)
+    there = ch.run_charges(conds, jobs=2)
+    for a, b in zip(here, there):
+        assert a['condition'] == b['condition']
+        assert [r['crimp_time_s'] for r in a['rows']] == [r['crimp_time_s'] for r in b['rows']]
+        assert a['totals']['crimps_per_charge'] == b['totals']['crimps_per_charge']

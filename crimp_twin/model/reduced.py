@@ -519,14 +519,17 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
 
 
 def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-                  cutoff_pressure_pa=None, slip=None):
+                  cutoff_pressure_pa=None, slip=None, table=None):
     """
     ``run_crimp_reduced`` with what a pack needs of the crimp besides its summary.
 
     Returns (CrimpSummary, currents), ``currents`` a dict of the quasi-static field
     current's integrals over the crimp, ``charge_as`` (int i_f dt) and ``charge_sq_a2s``
     (int i_f^2 dt), its value at the end ``current_end_a`` and ``resistance_ohm``, the
-    field circuit's R_F the crimp ran with (crimp_twin.charge puts a pack behind it).
+    field circuit's R_F the crimp ran with (crimp_twin.charge puts a pack behind it),
+    and ``table``, the per-revolution averages of the design: they do not depend on the
+    voltage or R_F, so a crimp of the same design at another voltage can take them
+    (``table=``) instead of building them again.
     """
     volt = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
@@ -536,12 +539,14 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
         slip.apply(prm)
     _compile(prm)
     start = time.perf_counter()
-    p_hi, w_hi, _, _, table = tables(tool, prm)
+    if table is None:
+        table = tables(tool, prm)
+    p_hi, w_hi, _, _, avg = table
     res = np.zeros(N_RESULT)
     quad = np.zeros(N_QUAD)
     cy = tool.cylinder
     x0 = -_rest_penetration(cy)
-    crimp(prm, table, p_hi, w_hi, volt, x0, limit, res, quad)
+    crimp(prm, avg, p_hi, w_hi, volt, x0, limit, res, quad)
     wall = time.perf_counter() - start
     completed = bool(res[R_COMPLETED] > 0.5)
     t_cut = float(res[R_CUT_T])
@@ -579,7 +584,7 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
         real_time_factor=t_cut / wall if wall > 0 else float('inf'), steps=int(res[R_STEPS]))
     currents = {'charge_as': float(quad[Q_IF]), 'charge_sq_a2s': float(quad[Q_IF_SQ]),
                 'current_end_a': float((volt - prm[P.K_B] * res[R_OMEGA]) / prm[P.R_F]),
-                'resistance_ohm': float(prm[P.R_F])}
+                'resistance_ohm': float(prm[P.R_F]), 'table': table}
     return summary, currents
 
 

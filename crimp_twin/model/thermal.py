@@ -48,7 +48,6 @@ import math
 from typing import Tuple
 
 import numpy as np
-from scipy.linalg import expm
 
 from .params import _f, _Validated, check_number, ParamError
 
@@ -110,7 +109,7 @@ class OilThermal(_Validated):
 
     @property
     def walther(self):
-        """(A, B) of log10 log10(nu + 0.7) = A - B log10(T_K), fitted to the table."""
+        """Return (A, B) of log10 log10(nu + 0.7) = A - B log10(T_K), fitted to the table."""
         return self._walther
 
     def check_temperature(self, where, t_c):
@@ -183,7 +182,8 @@ def walther_fit(t_c, nu_cst):
 
 # -- the tool at a temperature ----------------------------------------------------------
 
-def adjusted(tool, thermal: ThermalParams, winding_c, oil_c, pack_share_ohm=0.0):
+def adjusted(tool, thermal: ThermalParams, winding_c, oil_c, pack_share_ohm=0.0,
+             own_ohm=None):
     """
     Return ``tool`` with its winding at ``winding_c`` and its oil at ``oil_c`` [degC].
 
@@ -192,11 +192,14 @@ def adjusted(tool, thermal: ThermalParams, winding_c, oil_c, pack_share_ohm=0.0)
     which the pack replaces by its own.  Copper's coefficient applies to the motor's own
     part alone: R = share + (R_fit - share) (1 + alpha (T_w - T_cal)).  The leakage
     conductance scales with mu_cal / mu, the piston's viscous damping with mu / mu_cal.
+    ``own_ohm`` sets the motor's own resistance at the calibration temperature (default
+    R_fit - share): an aged pack has a larger share than the pack of the fit, and the
+    motor's own resistance must not shrink for it.
     """
     m, o = thermal.motor, thermal.oil
     o.check_temperature('oil temperature', oil_c)
     r_fit = tool.motor.resistance_ohm
-    own = r_fit - pack_share_ohm
+    own = r_fit - pack_share_ohm if own_ohm is None else own_ohm
     factor = 1.0 + m.resistance_coefficient_per_k * (winding_c - m.calibration_temperature_c)
     if not factor > 0.0:
         raise ParamError('winding temperature: %r degC makes the winding resistance '
@@ -240,21 +243,21 @@ class Network:
         self.g_amb = g_amb
         self.a = -lap / cap[:, None]     # dT/dt = A T + (g_amb T_a + q) / C
         self._lap = lap
-        self._cache = {}
+        # A = -C^-1 L with L symmetric: C^-1/2 L C^-1/2 = U diag(lam) U^T, so
+        # exp(A t) = C^-1/2 U diag(exp(-lam t)) U^T C^1/2, one decomposition for every t
+        r = 1.0 / np.sqrt(cap)
+        lam, u = np.linalg.eigh(r[:, None] * lap * r[None, :])
+        self._lam = lam
+        self._left = r[:, None] * u
+        self._right = u.T * np.sqrt(cap)[None, :]
 
     def steady(self, ambient_c, heat_w):
         """Steady temperatures under constant heat inputs ``heat_w`` (per node) [degC]."""
         return np.linalg.solve(self._lap, self.g_amb * ambient_c + np.asarray(heat_w))
 
     def propagator(self, dt):
-        """exp(A dt), cached by dt."""
-        key = float(dt)
-        p = self._cache.get(key)
-        if p is None:
-            p = expm(self.a * dt)
-            if len(self._cache) < 64:
-                self._cache[key] = p
-        return p
+        """exp(A dt), by the decomposition of the symmetric form of A."""
+        return (self._left * np.exp(-self._lam * dt)[None, :]) @ self._right
 
     def advance(self, temps, dt, ambient_c, heat_w=None):
         """Return the temperatures after ``dt`` [s] of constant heat inputs [W], exactly."""
@@ -267,7 +270,7 @@ class Network:
 
     def time_constants_s(self):
         """Return the time constants, -1 / eigenvalues of A, ascending [s]."""
-        return np.sort(-1.0 / np.linalg.eigvals(self.a).real)
+        return np.sort(1.0 / self._lam)
 
 
 def cell_heat_shares(r0_per_cell, parallel):
