@@ -81,6 +81,9 @@ class OilThermal(_Validated):
     temperature_max_c: float = _f('degC', 'any')
     calibration_temperature_c: float = _f('degC', 'any')
     section: str = dataclasses.field(default='oil', repr=False, compare=False)
+    # (A, B) of log10 log10(nu + 0.7) = A - B log10(T_K), fitted to the table at load
+    walther: Tuple[float, float] = dataclasses.field(default=(0.0, 0.0), init=False,
+                                                     repr=False, compare=False)
 
     def _check_relations(self):
         s = self.section
@@ -104,13 +107,7 @@ class OilThermal(_Validated):
             raise ParamError("%s.calibration_temperature_c: must lie within the oil's "
                              'range %r to %r degC' % (s, self.temperature_min_c,
                                                       self.temperature_max_c))
-        a, b = walther_fit(t, nu)
-        object.__setattr__(self, '_walther', (a, b))
-
-    @property
-    def walther(self):
-        """Return (A, B) of log10 log10(nu + 0.7) = A - B log10(T_K), fitted to the table."""
-        return self._walther
+        object.__setattr__(self, 'walther', walther_fit(t, nu))
 
     def check_temperature(self, where, t_c):
         """Refuse an oil temperature outside the range the viscosity law is held for."""
@@ -123,7 +120,7 @@ class OilThermal(_Validated):
 
     def viscosity_cst(self, t_c):
         """Kinematic viscosity at t_c [mm^2/s] (Walther / ASTM D341)."""
-        a, b = self._walther
+        a, b = self.walther
         return 10.0 ** (10.0 ** (a - b * math.log10(t_c + KELVIN))) - WALTHER_SHIFT_CST
 
     def viscosity_pa_s(self, t_c):
