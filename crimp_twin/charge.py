@@ -189,6 +189,19 @@ class _Carried:
         self.battery = battery
         self.pst = pst
 
+    def __getattr__(self, name):
+        # everything but the state is the pack's own (name, cell, pack, lumped share, ...)
+        return getattr(self.battery, name)
+
+    def open_circuit_v(self, state=None):
+        """Open-circuit voltage at the carried SoC (the RC pairs at rest) [V]."""
+        if state is None:
+            n = self.battery.pack.n_cells
+            state = pack_model.PackState(
+                soc=tuple(float(v) for v in self.pst[PS.SOC:PS.SOC + n]),
+                temperature_c=self.battery.state.temperature_c)
+        return self.battery.open_circuit_v(state)
+
     def pack_into(self, prm):
         self.battery.pack_into(prm)
 

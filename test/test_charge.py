@@ -63,8 +63,8 @@ def condition(battery, model, **kw):
                         thermal=ch.load_thermal(), model=model, **kw)
 
 
-@pytest.mark.parametrize('model', ['reduced', 'full'])
-def test_ideal_pack_gives_the_division_count(tmp_path, model):
+@pytest.mark.parametrize('model, q_ah', [('reduced', 0.25), ('full', 0.25), ('reduced', 2.0)])
+def test_ideal_pack_gives_the_division_count(tmp_path, model, q_ah):
     """
     No pack resistance, a flat 18 V, winding and oil at the calibration: the division.
 
@@ -72,7 +72,8 @@ def test_ideal_pack_gives_the_division_count(tmp_path, model):
     physical current, or the reduced model's own crimp, at 18 V), and the pack's energy
     5 x 3.6 V x Q; the charge must count floor(pack / crimp) within one crimp.
     """
-    q_ah = 0.25   # about six crimps: short enough for the suite
+    # 0.25 A h: about six crimps, short enough for the full model in the suite; 2.0 A h:
+    # the CP2.0's capacity, about fifty
     battery = ideal_pack(tmp_path, q_ah)
     res = ch.run_charge(condition(battery, model, hold_temperatures=True))
     tool = load_tool()
@@ -81,7 +82,7 @@ def test_ideal_pack_gives_the_division_count(tmp_path, model):
     else:
         one = run_crimp_reduced(tool, CONNECTOR, voltage_v=5 * CELL_V)
     division = 5 * (CELL_V + 5e-4) * q_ah * 3600.0 / one.energy_j
-    assert 4 < division < 10
+    assert 4 < division * 0.25 / q_ah < 10
     count = res['totals']['crimps_per_charge']
     assert abs(count - math.floor(division)) <= 1, (count, division)
     last = res['rows'][-1]
