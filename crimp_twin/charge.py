@@ -499,15 +499,40 @@ def describe(cond):
                                1e3 * cond.battery.pack.cutoff_debounce_s))}
 
 
+def not_run(cond):
+    """Return the result of a charge that Ctrl-C stopped before it began."""
+    nan = math.nan
+    return {'condition': describe(cond), 'rows': [], 'totals': {
+        'crimps_per_charge': 0, 'complete': False, 'ended_by': 'interrupted',
+        'energy_used_j': 0.0, 'energy_at_start_j': nan, 'energy_left_j': nan,
+        'tool_time_s': 0.0, 'wall_time_s': 0.0, 'speed_vs_tool': nan,
+        'divided_by_first_crimp': nan, 'first': None, 'last': None,
+        'end_temperatures_c': {'winding': nan, 'housing': nan, 'oil': nan,
+                               'cell_max': nan}}}
+
+
 def run_charges(conditions, *, jobs=1, scheduler=None, progress=None):
-    """Run several charges, here (``jobs`` 1) or on a local or remote dask cluster."""
-    if scheduler is None and (jobs == 1 or len(conditions) <= 1):
-        out = []
-        for c in conditions:
-            out.append(run_charge(c))
-            if progress is not None:
-                progress(len(out), len(conditions))
-        return out
+    """
+    Run several charges, here (``jobs`` 1) or on a local or remote dask cluster.
+
+    Ctrl-C returns what is done: the charge under way ends as ``run_charge`` ends it
+    (here), the ones not begun or not returned are ``not_run`` results.
+    """
+    out = [None] * len(conditions)
+    try:
+        if scheduler is None and (jobs == 1 or len(conditions) <= 1):
+            for i, c in enumerate(conditions):
+                out[i] = run_charge(c)
+                if progress is not None:
+                    progress(i + 1, len(conditions))
+        else:
+            _run_dask(conditions, out, jobs, scheduler, progress)
+    except KeyboardInterrupt:
+        pass
+    return [r if r is not None else not_run(c) for r, c in zip(out, conditions)]
+
+
+def _run_dask(conditions, out, jobs, scheduler, progress):
     from distributed import as_completed, Client
 
     from .sweep import local_cluster
@@ -521,12 +546,10 @@ def run_charges(conditions, *, jobs=1, scheduler=None, progress=None):
     try:
         futures = {client.submit(run_charge, c, pure=False): i
                    for i, c in enumerate(conditions)}
-        out = [None] * len(conditions)
         for n, fut in enumerate(as_completed(futures), 1):
             out[futures[fut]] = fut.result()
             if progress is not None:
                 progress(n, len(conditions))
-        return out
     finally:
         client.close()
         if cluster is not None:

@@ -250,3 +250,20 @@ def test_several_charges_on_a_local_dask_cluster_equal_the_ones_here():
         assert a['condition'] == b['condition']
         assert [r['crimp_time_s'] for r in a['rows']] == [r['crimp_time_s'] for r in b['rows']]
         assert a['totals']['crimps_per_charge'] == b['totals']['crimps_per_charge']
+
+
+def test_interrupt_between_charges_returns_the_done_and_marks_the_rest(monkeypatch):
+    conds = [condition(load_pack('cp2.0', soc=0.08), 'reduced') for _ in range(3)]
+    real = ch.run_charge
+    calls = []
+
+    def second_interrupted(cond, progress=None):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(cond, progress)
+    monkeypatch.setattr(ch, 'run_charge', second_interrupted)
+    out = ch.run_charges(conds)
+    assert out[0]['totals']['complete'] and out[0]['rows']
+    assert [o['totals']['ended_by'] for o in out[1:]] == ['interrupted'] * 2
+    assert out[1]['rows'] == [] and out[1]['condition'] == out[0]['condition']
