@@ -4,6 +4,9 @@
 # "fitted" (by scripts/calibrate.py, to which targets) or "assumed" (not in the paper: why
 # the value is plausible). Loaded by crimp_twin.config, which rejects missing, unknown,
 # mistyped, mis-united and non-physical entries.
+# Temperatures the calibration holds for (config/thermal_m18.yaml, docs/charge.md): the oil at
+# 40 degC (ISO VG 32, 32 cSt, 0.028 Pa s: inside the 0.02-0.05 Pa s of the leakage and damping
+# bounds' basis, the oil at 27-48 degC), the motor's winding at 25 degC.
 tool:
   name: M18 FORCE LOGIC 12 t utility crimper
 
