@@ -267,3 +267,16 @@ def test_interrupt_between_charges_returns_the_done_and_marks_the_rest(monkeypat
     assert out[0]['totals']['complete'] and out[0]['rows']
     assert [o['totals']['ended_by'] for o in out[1:]] == ['interrupted'] * 2
     assert out[1]['rows'] == [] and out[1]['condition'] == out[0]['condition']
+
+
+@pytest.mark.slow
+def test_a_whole_cp2_charge_full_and_reduced_within_one_crimp():
+    """The headline's CP2.0 charge from full, 25 degC: the models agree within one crimp."""
+    counts = {}
+    for model in ('reduced', 'full'):
+        res = ch.run_charge(ch.Condition(name=model, tool=load_tool(),
+                                         battery=load_pack('cp2.0', soc=1.0),
+                                         thermal=ch.load_thermal(), model=model))
+        counts[model] = res['totals']['crimps_per_charge']
+        assert 'under-voltage cutoff' in res['totals']['ended_by']
+    assert abs(counts['full'] - counts['reduced']) <= 1, counts
