@@ -115,7 +115,9 @@ Q_APP = 7
 Q_SHAFT = 8
 Q_TORQUE = 9    # integral of <T_L> dt (for the mean motor torque)
 Q_SPEED = 10    # integral of omega dt
-N_QUAD = 11
+Q_IF = 11       # integral of the quasi-static field current i_f dt [A s]
+Q_IF_SQ = 12    # integral of i_f^2 dt [A^2 s]
+N_QUAD = 13
 
 # result vector of the kernel
 R_COMPLETED = 0
@@ -128,7 +130,8 @@ R_FORCE = 6
 R_TRANS_T = 7
 R_STEPS = 8
 R_T_END = 9
-N_RESULT = 10
+R_OMEGA = 10    # motor speed at the end [rad/s]
+N_RESULT = 11
 
 
 @kernel
@@ -428,6 +431,8 @@ def derivatives(y, volt, prm, table, p_hi, w_hi, avg, dy):
     dy[q0 + Q_SHAFT] = tl * omega
     dy[q0 + Q_TORQUE] = tl
     dy[q0 + Q_SPEED] = omega
+    dy[q0 + Q_IF] = i_f
+    dy[q0 + Q_IF_SQ] = i_f * i_f
     return p_c, v
 
 
@@ -528,6 +533,7 @@ def crimp(prm, table, p_hi, w_hi, volt, x0, t_limit, res, quad):
     res[R_FORCE] = ram_balance(tmp[1], prm)[2]
     res[R_STEPS] = steps
     res[R_T_END] = k_done * ts
+    res[R_OMEGA] = tmp[0]
     for m in range(N_QUAD):
         quad[m] = tmp[2 + m]
 
@@ -682,8 +688,19 @@ def run_crimp_reduced(tool: ToolParams, connector: str, *, voltage_v=None, time_
 
 
 def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
-                  cutoff_pressure_pa=None, slip=None):
-    """Return (CrimpSummary, Validity) of one reduced crimp (``run_crimp_reduced``)."""
+                  cutoff_pressure_pa=None, slip=None, table=None, currents=False):
+    """
+    Return (CrimpSummary, Validity) of one reduced crimp (``run_crimp_reduced``).
+
+    With ``currents`` true, (CrimpSummary, Validity, currents): what a pack needs of the
+    crimp besides its summary, a dict of the quasi-static field current's integrals over
+    the crimp, ``charge_as`` (int i_f dt) and ``charge_sq_a2s`` (int i_f^2 dt), its value
+    at the end ``current_end_a`` and ``resistance_ohm``, the field circuit's R_F the crimp
+    ran with (crimp_twin.charge puts a pack behind it), and ``table``, the per-revolution
+    averages of the design: they do not depend on the voltage or R_F, so a crimp of the
+    same design at another voltage can take them (``table=``) instead of building them
+    again.
+    """
     volt = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
     limit = tool.solver.time_limit_s if time_limit_s is None else float(time_limit_s)
     check_horizon(limit)
@@ -692,13 +709,13 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
         slip.apply(prm)
     _compile(prm)
     start = time.perf_counter()
-    tabs = tables(tool, prm)
-    p_hi, w_hi, _, _, table = tabs
+    tabs = tables(tool, prm) if table is None else table
+    p_hi, w_hi, _, _, avg = tabs
     res = np.zeros(N_RESULT)
     quad = np.zeros(N_QUAD)
     cy = tool.cylinder
     x0 = -_rest_penetration(cy)
-    crimp(prm, table, p_hi, w_hi, volt, x0, limit, res, quad)
+    crimp(prm, avg, p_hi, w_hi, volt, x0, limit, res, quad)
     completed = bool(res[R_COMPLETED] > 0.5)
     t_cut = float(res[R_CUT_T])
     energy = float(quad[Q_ENERGY])
@@ -722,7 +739,7 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
         'ram_damping_j': float(quad[Q_RAM]), 'motor_damping_j': float(quad[Q_MOTOR]),
         'application_work_j': float(quad[Q_APP]), 'shaft_work_j': float(quad[Q_SHAFT]),
     }
-    return CrimpSummary(
+    summary = CrimpSummary(
         connector=connector, voltage_v=volt, completed=completed, reason=reason,
         crimp_time_s=t_cut, energy_j=energy, cutoff_cylinder_pressure_pa=float(res[R_CUT_PC]),
         peak_pump_pressure_pa=peak, peak_cylinder_pressure_pa=float(res[R_PEAK_PC]),
@@ -733,7 +750,13 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
         crimps_per_charge=tool.battery.pack_energy_j / energy if energy > 0 else float('inf'),
         losses_j=losses, simulated_time_s=t_cut, wall_time_s=wall,
         real_time_factor=t_cut / wall if wall > 0 else float('inf'),
-        steps=int(res[R_STEPS])), check
+        steps=int(res[R_STEPS]))
+    if not currents:
+        return summary, check
+    books = {'charge_as': float(quad[Q_IF]), 'charge_sq_a2s': float(quad[Q_IF_SQ]),
+             'current_end_a': float((volt - prm[P.K_B] * res[R_OMEGA]) / prm[P.R_F]),
+             'resistance_ohm': float(prm[P.R_F]), 'table': tabs}
+    return summary, check, books
 
 
 def _rest_penetration(cy):
