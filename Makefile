@@ -43,6 +43,7 @@ help:
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
 	@echo '                + scripts/pack_study.py --bench 9 (per-step cost with the pack)'
+	@echo '                + scripts/reduced_validity.py (docs/reduced_validity.json, docs/reduced.md)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
 	@echo 'make distclean  clean, and remove $(VENV)'
@@ -121,6 +122,7 @@ bench: venv build
 	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
 	$(VPY) bench/bag_kill_bench.py --results-key make_bench
 	$(VPY) scripts/pack_study.py --no-pybamm --bench 9 --json bench/pack_results.json
+	$(VPY) scripts/reduced_validity.py
 	$(VPY) -m pytest -q -m slow test
 
 clean:
