@@ -88,6 +88,9 @@ cylinder:
   end_stop_damping_n_s_per_m: {value: 80000.0, unit: N s/m, provenance: "assumed: near critical for the stop (2 sqrt(k m) = 80,000)"}
   end_stop_smoothing_m: {value: 1.0e-6, unit: m, provenance: "assumed: numerical smoothing of the stop onset"}
   return_valve_area_m2: {value: 3.0e-6, unit: m^2, provenance: "assumed: return valve, ram returns 36 mm in about 2 s on its spring"}
+  relief_cracking_pressure_pa: {value: 7.5e+7, unit: Pa, provenance: "assumed: the paper's relief valve is 'only actuated if the pressure sensor fails': set above the 690 bar cutoff and the sensor's 700 bar range, about 9 % over the cutoff, as relief valves sit 5-10 % over the working pressure"}
+  relief_full_open_pressure_pa: {value: 8.0e+7, unit: Pa, provenance: "assumed: a direct-acting poppet opens fully some 5-10 % over its cracking pressure (its spring rate over its seat area)"}
+  relief_valve_area_m2: {value: 1.0e-6, unit: m^2, provenance: "assumed: a 1.1 mm poppet seat; fully open it passes 250 cm^3/s at 750 bar, some hundred times the pump's flow, so it holds the cylinder near its cracking pressure"}
 
 electronics:
   sensor_range_pa: {value: 7.0e+7, unit: Pa, provenance: "paper: 700 bar pressure sensor"}

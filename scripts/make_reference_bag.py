@@ -34,7 +34,10 @@ A fleet (``--fleet DIR``): a sequence of such crimp bags, one every ``--interval
 from a tool whose parameters drift from crimp to crimp (``--drift KEY=linear:START:END`` or
 ``KEY=step:CRIMP:BEFORE:AFTER``, multipliers of the packaged value), each crimp with its own
 instrument noise; DIR/fleet.json lists each crimp's true multipliers (for the monitor's
-tests and benchmark, docs/monitor.md).
+tests and benchmark, docs/monitor.md).  ``--fault UNIT:MODE:MAGNITUDE[:ONSET_S[:RAMP_S]]``
+(repeatable, docs/faults.md) injects faults on the fleet's clock (seconds from the first
+press); each bag carries the truth on ``/fault_truth`` (std_msgs/String, JSON) and
+fleet.json lists it per crimp.
 
 Usage: python scripts/make_reference_bag.py [--out test/data] [--force]
        python scripts/make_reference_bag.py --fleet DIR --crimps 60 \
@@ -51,7 +54,11 @@ sys.path.insert(0, os.path.dirname(HERE))
 
 from crimp_twin.bag import convert  # noqa: E402
 from crimp_twin.bag.writer import BagRecorder, write_result_bag  # noqa: E402
+from crimp_twin.cli.common import add_fault_argument  # noqa: E402
 from crimp_twin.config import load_tool  # noqa: E402
+from crimp_twin.model.faults import (check_set, FaultError, install,  # noqa: E402
+                                     sensor_view, truth)
+from crimp_twin.model.params import pack  # noqa: E402
 from crimp_twin.model.simulate import InputSchedule, simulate  # noqa: E402
 from crimp_twin.model.states import S, Y  # noqa: E402
 import numpy as np  # noqa: E402
@@ -82,34 +89,46 @@ DESCRIPTION = ('SYNTHETIC recording, not measured data: a tight-tolerance (rtol 
 
 
 def reference_solve(tool, *, connector=CONNECTOR, voltage_v=VOLTAGE_V, duration_s=None,
-                    release_s=None, rtol=1e-8):
+                    release_s=None, rtol=1e-8, faults=(), fault_t0_s=0.0):
     """
     Solve the 'true' tool: trigger pressed at PRESS_S, held to AFTER_CUTOFF_S past cutoff.
 
     ``duration_s``: stop this long after the press instead (a short recording);
     ``release_s``: the operator lets go this long after the press (and the recording
-    ends AFTER_CUTOFF_S later).
+    ends AFTER_CUTOFF_S later); ``faults`` (model.faults.Fault) are injected, their
+    schedule at ``fault_t0_s`` when the logger starts.
     """
+    inject = {'faults': tuple(faults), 'fault_t0_s': fault_t0_s}
     if release_s is not None:
         rel = PRESS_S + float(release_s)
         sched = InputSchedule(np.array([0.0, PRESS_S, rel]), np.array([0.0, 1.0, 0.0]),
                               np.full(3, voltage_v), np.zeros(3))
         return simulate(tool, connector, sched, rel + AFTER_CUTOFF_S, rtol=rtol,
-                        atol_scale=rtol)
+                        atol_scale=rtol, **inject)
     sched = InputSchedule(np.array([0.0, PRESS_S]), np.array([0.0, 1.0]),
                           np.array([voltage_v, voltage_v]), np.array([0.0, 0.0]))
     end = PRESS_S + (tool.solver.time_limit_s if duration_s is None else duration_s)
     return simulate(tool, connector, sched, end, stop_after_cutoff=AFTER_CUTOFF_S,
-                    rtol=rtol, atol_scale=rtol)
+                    rtol=rtol, atol_scale=rtol, **inject)
 
 
 def instruments(res, tool, rng, noise=1.0):
-    """Emulated measurements at the solve's 1 kHz samples: dict of arrays (SI, gauge)."""
+    """
+    Emulated measurements at the solve's 1 kHz samples: dict of arrays (SI, gauge).
+
+    The pressure is the tool's transducer: a fault of it injected into the solve
+    (model/faults.py: gain, offset, drift, extra noise, stuck, off) is in the recording
+    too; with the sensor off its samples are NaN (and not written).
+    """
     n = res.t.size
     dt = float(np.median(np.diff(res.t)))
     step = SENSOR_RANGE_PA / 2 ** SENSOR_BITS
-    p = res.x[:, S.P_CYL] + noise * rng.normal(0.0, PRESSURE_NOISE_PA, n)
+    view = sensor_view(res.prm, res.t)
+    p = (res.x[:, S.P_CYL] * (1.0 + view['gain']) + view['offset_pa']
+         + noise * rng.normal(0.0, PRESSURE_NOISE_PA, n) + view['noise_pa'] * rng.normal(size=n))
+    p = np.where(view['stuck'] > 0.5, view['stuck_pa'], p)
     p = np.clip(np.round(p / step), 0, 2 ** SENSOR_BITS - 1) * step
+    p = np.where(view['off'] > 0.5, np.nan, p)
     x = res.x[:, S.X_RAM] + noise * rng.normal(0.0, POSITION_NOISE_M, n)
     alpha = 1.0 - np.exp(-2.0 * np.pi * CLAMP_CUTOFF_HZ * dt)  # exact first-order hold
     cur = np.empty(n)
@@ -125,19 +144,22 @@ def instruments(res, tool, rng, noise=1.0):
 
 
 def write_reference(res, tool, meas, path, storage, *, description=DESCRIPTION,
-                    connector=CONNECTOR, seed=SEED, epoch_s=EPOCH_S, extra=None):
-    """Write the emulated recording as a bag."""
+                    connector=CONNECTOR, seed=SEED, epoch_s=EPOCH_S, extra=None,
+                    fault_truth=None):
+    """Write the emulated recording as a bag (with ``fault_truth`` on its topic)."""
     meta = {'synthetic': 'true', 'description': description, 'connector': connector,
             'seed': str(seed), 'generator': 'scripts/make_reference_bag.py'}
     meta.update(extra or {})
     topics = ('trigger', 'retract', 'battery_voltage', 'cylinder_pressure', 'ram',
-              'motor_current')
+              'motor_current') + (() if fault_truth is None else ('fault_truth',))
     atm = tool.fluid.atmospheric_pressure_pa
     trig_on, volt_on, out_on = _stored(res)
     rec = BagRecorder(path, storage=storage, epoch_offset_s=epoch_s, metadata=meta,
                       topics=topics, compress=storage == 'mcap')
     f = rec.factory
     with rec:
+        if fault_truth is not None:
+            rec.write_fault_truth(float(res.t[0]), fault_truth)
         for i in range(res.t.size):
             t = float(res.t[i])
             t_ns = convert.to_ns(t) + rec.epoch_ns
@@ -147,8 +169,9 @@ def write_reference(res, tool, meas, path, storage, *, description=DESCRIPTION,
                 rec.write_inputs(t, voltage_v=meas['voltage_v'][i])
             if not out_on[i]:
                 continue
-            rec.write('cylinder_pressure', t, f.fluid_pressure(
-                t_ns, meas['cylinder_pa'][i] + atm, meas['pressure_variance']))
+            if np.isfinite(meas['cylinder_pa'][i]):     # a sensor that is off: no message
+                rec.write('cylinder_pressure', t, f.fluid_pressure(
+                    t_ns, meas['cylinder_pa'][i] + atm, meas['pressure_variance']))
             rec.write('ram', t, f.joint_state(t_ns, 'ram', meas['position_m'][i], np.nan,
                                               np.nan))
             rec.write('motor_current', t, f.float64(meas['current_a'][i]))
@@ -185,6 +208,7 @@ def recording(res, tool, meas, *, epoch_s=EPOCH_S, path='memory'):
     t_trig = np.concatenate([ns[trig_on], [ns[-1]]])
     atm = tool.fluid.atmospheric_pressure_pa
     nan = np.full(int(out_on.sum()), np.nan)
+    p_on = out_on & np.isfinite(meas['cylinder_pa'])
     series = {
         'trigger': Series('/trigger', 'std_msgs/msg/Bool', t_trig, {'value': trig}),
         'retract': Series('/retract', 'std_msgs/msg/Bool', ns[trig_on],
@@ -192,7 +216,7 @@ def recording(res, tool, meas, *, epoch_s=EPOCH_S, path='memory'):
         'battery_voltage': Series('/battery_voltage', 'std_msgs/msg/Float64', ns[volt_on],
                                   {'value': meas['voltage_v'][volt_on]}),
         'cylinder_pressure': Series('/cylinder_pressure', 'sensor_msgs/msg/FluidPressure',
-                                    ns[out_on], {'value': meas['cylinder_pa'][out_on] + atm}),
+                                    ns[p_on], {'value': meas['cylinder_pa'][p_on] + atm}),
         'ram': Series('/ram', 'sensor_msgs/msg/JointState', ns[out_on],
                       {'position': meas['position_m'][out_on], 'velocity': nan,
                        'effort': nan}),
@@ -253,15 +277,19 @@ def drift_multiplier(spec, k, n):
 
 
 def fleet_crimps(n, drifts=(), *, seed=SEED, connector=CONNECTOR, voltage_v=VOLTAGE_V,
-                 noise=1.0, rtol=1e-8, indices=None, released=None):
+                 noise=1.0, rtol=1e-8, indices=None, released=None, faults=(),
+                 interval_s=15.0):
     """
     Yield crimps ``indices`` (default all) of an ``n``-crimp fleet, in order.
 
     Crimp k is the reference recipe from the packaged tool with each ``drifts`` parameter
     (KEY, spec) scaled by ``drift_multiplier(spec, k, n)``, with instrument noise seeded
     ``seed + k``; ``released``: {k: seconds after the press at which that crimp's trigger
-    is let go}.  Identical tools are solved once.  Yields dicts with index, multipliers,
-    released_s, seed, tool, res and meas.
+    is let go}.  ``faults`` (model.faults.Fault) are injected on the fleet's clock:
+    seconds from the first press, crimp k pressed ``k * interval_s`` after it, so a
+    fault of onset 120 s and ramp 240 s grows over crimps 8 to 24 at 15 s.  Identical
+    tools are solved once.  Yields dicts with index, multipliers, released_s, seed,
+    truth (model.faults.truth at the press), tool, res and meas.
     """
     base = load_tool()
     released = dict(released or {})
@@ -273,33 +301,38 @@ def fleet_crimps(n, drifts=(), *, seed=SEED, connector=CONNECTOR, voltage_v=VOLT
             section, field = key.split('.', 1)
             overrides.append((key, getattr(getattr(base, section), field) * m))
         rel = released.get(k)
-        cache_key = (tuple(overrides), rel)
+        press_s = k * interval_s              # this crimp's press on the fleet's clock
+        t0 = press_s - PRESS_S                # its logger's start
+        cache_key = (tuple(overrides), rel, t0 if faults else None)
         if cache_key not in solves:
             tool = load_tool(overrides=overrides)
             solves[cache_key] = (tool, reference_solve(tool, connector=connector,
                                                        voltage_v=voltage_v, release_s=rel,
-                                                       rtol=rtol))
+                                                       rtol=rtol, faults=faults,
+                                                       fault_t0_s=t0))
         tool, res = solves[cache_key]
         meas = instruments(res, tool, np.random.default_rng(seed + k), noise=noise)
         yield {'index': k, 'multipliers': mult, 'released_s': rel, 'seed': seed + k,
-               'tool': tool, 'res': res, 'meas': meas}
+               'truth': truth(faults, press_s), 'tool': tool, 'res': res, 'meas': meas}
 
 
 def write_fleet(out, n, drifts=(), *, seed=SEED, interval_s=15.0, connector=CONNECTOR,
                 voltage_v=VOLTAGE_V, noise=1.0, rtol=1e-8, indices=None, released=None,
-                storage='mcap', force=False):
+                storage='mcap', force=False, faults=()):
     """
     Write crimps of an ``n``-crimp fleet (``fleet_crimps``) as bags ``out/crimp_KKK``.
 
     Crimp k is pressed ``k * interval_s`` after the first.  Writes ``out/fleet.json``
-    (atomically) with each crimp's true multipliers; returns the bag paths in order.
+    (atomically) with each crimp's true multipliers and faults (each bag has its faults
+    on ``fault_truth`` too, an empty list for a healthy tool); returns the bag paths.
     """
     import json
     from crimp_twin.cli.common import atomic_write
     os.makedirs(out, exist_ok=True)
     paths, crimps = [], []
     for c in fleet_crimps(n, drifts, seed=seed, connector=connector, voltage_v=voltage_v,
-                          noise=noise, rtol=rtol, indices=indices, released=released):
+                          noise=noise, rtol=rtol, indices=indices, released=released,
+                          faults=faults, interval_s=interval_s):
         k, mult = c['index'], c['multipliers']
         path = os.path.join(out, 'crimp_%03d' % k)
         _clear(path, force)
@@ -310,13 +343,16 @@ def write_fleet(out, n, drifts=(), *, seed=SEED, interval_s=15.0, connector=CONN
         paths.append(write_reference(c['res'], c['tool'], c['meas'], path, storage,
                                      description=note, connector=connector, seed=c['seed'],
                                      epoch_s=EPOCH_S + k * interval_s,
-                                     extra={'fleet_crimp': str(k)}))
+                                     extra={'fleet_crimp': str(k)},
+                                     fault_truth=c['truth']))
         crimps.append({'index': k, 'bag': os.path.basename(path), 'multipliers': mult,
-                       'released_s': c['released_s'], 'seed': c['seed']})
+                       'released_s': c['released_s'], 'seed': c['seed'],
+                       'faults': c['truth']['faults']})
     with atomic_write(os.path.join(out, 'fleet.json')) as fh:
         json.dump({'crimps': crimps, 'n': n, 'interval_s': interval_s, 'noise': noise,
                    'rtol': rtol, 'connector': connector, 'voltage_v': voltage_v,
-                   'drifts': [{'key': key, 'law': list(spec)} for key, spec in drifts]},
+                   'drifts': [{'key': key, 'law': list(spec)} for key, spec in drifts],
+                   'faults': [f.spec() for f in faults]},
                   fh, indent=1)
         fh.write('\n')
     return paths
@@ -379,7 +415,11 @@ def main(argv=None):
                         help='--fleet: solver tolerance of the true tool (default 1e-8)')
     parser.add_argument('--release', action='append', default=[], metavar='K=S',
                         help='--fleet: crimp K has its trigger let go S s after the press')
+    add_fault_argument(parser, "the fleet's tool (onsets and ramps in seconds from the "
+                               'first press; --fleet only)')
     args = parser.parse_args(argv)
+    if args.fault and not args.fleet:
+        parser.error('--fault: only with --fleet (the reference bags are of the healthy tool)')
     if args.fleet:
         if args.crimps < 1:
             parser.error('--crimps: expected at least 1')
@@ -387,9 +427,14 @@ def main(argv=None):
             released = {int(k): float(v) for k, v in (r.split('=', 1) for r in args.release)}
         except ValueError:
             parser.error('--release: expected K=SECONDS')
+        try:    # refused before any bag is written (a cell fault: the fleet's source is ideal)
+            faults = check_set(args.fault)
+            install(pack(load_tool(), CONNECTOR), faults)
+        except FaultError as exc:
+            parser.error(str(exc))
         paths = write_fleet(args.fleet, args.crimps, args.drift, seed=args.seed,
                             interval_s=args.interval, noise=args.noise, rtol=args.rtol,
-                            released=released, force=args.force)
+                            released=released, force=args.force, faults=faults)
         print('wrote %d crimp bags and fleet.json into %s' % (len(paths), args.fleet))
         return 0
     res, written = write_references(args.out, args.force)

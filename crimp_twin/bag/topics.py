@@ -71,6 +71,9 @@ TOPICS = (
     Topic('joint_states', '/joint_states', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
     Topic('diagnostics', '/diagnostics', DIAGNOSTIC_ARRAY, DIAGNOSTICS_QOS, 'optional'),
+    # ground truth of injected faults (model/faults.py), JSON in a String: what was
+    # injected, not what the tool can know, so never on /diagnostics (docs/faults.md)
+    Topic('fault_truth', '/fault_truth', STRING, LATCHED_QOS, 'optional'),
 )
 
 BY_KEY = {t.key: t for t in TOPICS}

@@ -33,6 +33,7 @@ committed), so a killed process leaves everything written until about then on di
 """
 
 import contextlib
+import json
 import math
 import os
 import sys
@@ -452,6 +453,11 @@ class BagRecorder:
         """Return the metadata as 'key: value' lines."""
         return '\n'.join('%s: %s' % kv for kv in sorted(self.metadata.items()))
 
+    def write_fault_truth(self, t_s, truth):
+        """Write the ground truth of injected faults (JSON-able) on ``fault_truth``."""
+        self.write('fault_truth', t_s, self.factory.string(
+            json.dumps(truth, sort_keys=True, allow_nan=False)))
+
     def write_inputs(self, t_s, *, trigger=None, retract=None, voltage_v=None):
         """Write the inputs given (None: not written)."""
         f = self.factory
@@ -544,7 +550,7 @@ def result_outputs(result, i):
 
 def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
                      distro=None, epoch_offset_s=0.0, metadata=None,
-                     topics=None, compress=False):
+                     topics=None, compress=False, fault_truth=None):
     """
     Write a whole SimResult as a bag of the node's topics; return the bag path.
 
@@ -570,12 +576,19 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
         Topic keys (default: all).
     compress : bool
         zstd chunk compression (MCAP only).
+    fault_truth : object, optional
+        Ground truth of the run's injected faults (JSON-able, faults.truth): written once,
+        at the first stamp, on the latched ``fault_truth`` topic (added to ``topics``).
 
     Returns
     -------
     str
 
     """
+    if fault_truth is not None:
+        keys = [t.key for t in TOPICS if t.role != 'optional'] if topics is None \
+            else list(topics)
+        topics = keys + ([] if 'fault_truth' in keys else ['fault_truth'])
     meta = {'source': 'crimp_twin offline simulation'}
     meta.update(metadata or {})
     rec = BagRecorder(path, storage=storage, distro=distro,
@@ -586,6 +599,8 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
     selected = np.zeros(result.t.size, dtype=bool)
     selected[result_rows(result, tool, rate_hz)] = True
     with rec:
+        if fault_truth is not None:
+            rec.write_fault_truth(float(result.t[0]), fault_truth)
         for i in range(result.t.size):
             t = float(result.t[i])
             now = (result.trigger[i] > 0.5, result.retract[i] > 0.5, float(result.voltage_v[i]))

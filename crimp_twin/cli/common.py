@@ -99,6 +99,24 @@ def positive_int(text):
     return value
 
 
+def fault(text):
+    """``type=`` validator: one ``UNIT:MODE[:MAGNITUDE[:ONSET_S[:RAMP_S]]]`` (faults.py)."""
+    from ..model.faults import FaultError, parse
+    try:
+        return parse(text)
+    except FaultError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_fault_argument(parser, what='the run'):
+    """``--fault`` (repeatable), the shared fault interface of docs/faults.md."""
+    parser.add_argument('--fault', type=fault, action='append', default=[],
+                        metavar='UNIT:MODE[:MAG[:ONSET_S[:RAMP_S]]]',
+                        help='inject a fault into %s (repeatable; units, modes and ranges '
+                             'in docs/faults.md), e.g. sensor:stuck:0 or '
+                             'piston_seal:blowby:3:2:5' % what)
+
+
 def run_main(prog, add_arguments, body, argv=None, description=None, kernels=True):
     """
     Parse ``argv`` and run ``body(args)``; user errors become one line and exit 2.

@@ -18,7 +18,8 @@ import json
 import sys
 import time
 
-from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_OK,
+from .common import (add_fault_argument, add_params_arguments, atomic_write, check_output,
+                     check_voltage, EXIT_OK,
                      load_tool_args, positive_float, run_main, UsageError, voltage)
 
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
@@ -72,6 +73,7 @@ def add_arguments(parser):
                         help='bag time of t = 0: seconds since 1970 or an ISO 8601 UTC time '
                              '(2026-01-01T00:00:00); default: when the run starts, to the '
                              'second')
+    add_fault_argument(parser, 'the crimp (onsets from the trigger press)')
     parser.add_argument('--quiet', action='store_true', help='no summary on stdout')
 
 
@@ -100,6 +102,12 @@ def format_summary(s):
             % (b['pack_heat_j'], b['heat_r0_j'], b['heat_rc_j'], b['heat_contact_j']),
             '  pack books residual     %8.4f %%' % b['residual_pct'],
         ]
+    if s.faults:
+        lines += ['  fault                   %s' % f['spec'] for f in s.faults]
+        lines.append('  peak cylinder pressure  %8.1f bar' % (s.peak_cylinder_pressure_pa / 1e5))
+        lines.append('  relief valve            %s' % (
+            'shut' if not s.relief_volume_m3 > 0.0 else 'opened at %.3f s, let out %.2f cm^3'
+            % (s.relief_open_time_s, s.relief_volume_m3 * 1e6)))
     return '\n'.join(lines)
 
 
@@ -123,7 +131,12 @@ def _body(args):
         raise UsageError('--soc and --temperature set a pack: give --battery cp2.0 (or '
                          'another pack)')
     ran, fallback = args.model, None
+    from ..model.faults import check_set, truth
+    faults = check_set(args.fault)
     if args.model == 'reduced':
+        if faults:
+            raise UsageError('--fault needs the full model (--model full): the reduced '
+                             'model has no sensor, valves or cells to fail')
         if battery is not None or args.current != 'paper':
             raise UsageError('the reduced model has the ideal source and Eq. 5 only')
         if args.plot or args.bag:
@@ -142,7 +155,7 @@ def _body(args):
     else:
         summary, result = run_crimp(tool, args.connector, voltage_v=args.voltage,
                                     time_limit_s=args.time_limit, battery=battery,
-                                    current=args.current)
+                                    current=args.current, faults=faults)
     data = summary.as_dict()
     data['model'], data['fallback'] = ran, fallback
     data['params_file'] = args.params or 'packaged'
@@ -162,7 +175,8 @@ def _body(args):
         try:
             write_result_bag(result, tool, args.bag, storage=args.storage,
                              epoch_offset_s=started_s if args.epoch is None else args.epoch,
-                             metadata={'source': 'crimp_twin crimp (offline model run)'})
+                             metadata={'source': 'crimp_twin crimp (offline model run)'},
+                             fault_truth=truth(faults, 0.0) if faults else None)
         except BagError as exc:
             raise UsageError(str(exc)) from None
     if not args.quiet and args.json != '-':

@@ -56,6 +56,9 @@ class CrimpSummary:
     steps: int
     energy_budget: dict = dataclasses.field(default_factory=dict)
     pack: Optional[dict] = None     # pack_budget, with a pack in the loop
+    relief_volume_m3: float = 0.0   # oil the relief valve let out of the cylinder [m^3]
+    relief_open_time_s: float = math.nan  # first time it passed flow, nan if never [s]
+    faults: tuple = ()              # the injected faults (faults.Fault.as_dict each)
 
     def as_dict(self):
         return dataclasses.asdict(self)
@@ -207,8 +210,9 @@ def _crimps_per_charge(tool, res, energy):
     return tool.battery.pack_energy_j / energy if energy > 0 else float('inf')
 
 
-def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s):
-    """Build a CrimpSummary from a SimResult of a crimp started at t = 0."""
+def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limit_s,
+              faults=()):
+    """Build a CrimpSummary from a SimResult of a crimp started at t = 0 (with ``faults``)."""
     t = res.t
     cut = res.cutoff_time_s
     completed = math.isfinite(cut)
@@ -259,14 +263,23 @@ def summarise(tool: ToolParams, connector: str, voltage_v: float, res, time_limi
         losses_j=losses, simulated_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
         real_time_factor=res.t_end / res.wall_time_s if res.wall_time_s > 0 else float('inf'),
         steps=int(res.stats['steps']), energy_budget=energy_budget(tool, res),
-        pack=pack_budget(res))
+        pack=pack_budget(res), relief_volume_m3=_integral(res.y[:, Y.Q_RELIEF], t),
+        relief_open_time_s=_first(t, res.y[:, Y.Q_RELIEF] > 0.0),
+        faults=tuple(f.as_dict() for f in faults))
+
+
+def _first(t, mask):
+    idx = np.nonzero(mask)[0]
+    return float(t[idx[0]]) if idx.size else math.nan
 
 
 def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=None,
               cutoff_pressure_pa=None, rtol=None, atol_scale=None, slip=None, battery=None,
-              current='paper'):
+              current='paper', faults=()):
     """
     Press the trigger at t = 0 until the cutoff (or the time limit); summarise.
+
+    ``faults`` (faults.Fault each) are injected into the run, onsets from t = 0.
 
     ``slip`` (reading.Slip) runs the as-computed reading of the design study (it and the
     paper's tables use the ideal source with Eq. 5's current, ``current='paper'``, the
@@ -283,5 +296,5 @@ def run_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limit_s=
     res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
                    limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff_pressure_pa,
                    rtol=rtol, atol_scale=atol_scale, slip=slip, battery=battery,
-                   current=current)
-    return summarise(tool, connector, voltage_v, res, limit), res
+                   current=current, faults=faults)
+    return summarise(tool, connector, voltage_v, res, limit, faults), res

@@ -12,11 +12,58 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Single-acting spring-return cylinder (Eqs. 15-16) and the return valve."""
+"""
+Single-acting spring-return cylinder (Eqs. 15-16), the return valve and the relief valve.
+
+Both valves drain the cylinder to the reservoir through the regularised orifice of
+fluid.orifice.  The return valve opens with the release trigger.  The relief valve (the
+paper: "only actuated if the pressure sensor fails") is shut below its cracking pressure
+and opens over a band of pressure to its full area, as a direct-acting poppet's spring
+lets it; its cracking pressure lies above the cutoff, so in a healthy crimp it never
+opens and its area is exactly zero.  The faults of faults.py enter here as their
+parameters (a leak area past either seat, a stuck opening), never as a branch on a mode.
+"""
 
 from ._jit import kernel
 from .smooth import contact
-from .states import P
+from .states import F, P
+
+
+@kernel
+def return_valve_area(opening, prm):
+    """
+    Flow area of the return valve [m^2] for its commanded opening (0 shut, 1 open).
+
+    A stuck valve (F.RET_STUCK) holds F.RET_STUCK_OPEN whatever it is told; a worn seat
+    adds F.RET_LEAK.
+    """
+    if prm[F.RET_STUCK] > 0.5:
+        opening = prm[F.RET_STUCK_OPEN]
+    return opening * prm[P.A_RET] + prm[F.RET_LEAK]
+
+
+@kernel
+def relief_valve_area(p_c, prm):
+    """
+    Flow area of the relief valve at cylinder pressure p_c, and its derivative.
+
+    Shut (exactly 0) below F.REL_CRACK; from there to F.REL_FULL the opening follows a
+    smoothstep 3 s^2 - 2 s^3 of s = (p_c - crack) / (full - crack), continuous with its
+    slope at both ends; a stuck valve holds F.REL_STUCK_OPEN; a leak adds F.REL_LEAK.
+    Returns (area [m^2], d area / d p_c [m^2/Pa]).
+    """
+    area = prm[F.REL_AREA]
+    leak = prm[F.REL_LEAK]
+    if prm[F.REL_STUCK] > 0.5:
+        return prm[F.REL_STUCK_OPEN] * area + leak, 0.0
+    crack = prm[F.REL_CRACK]
+    if area == 0.0 or p_c <= crack:
+        return leak, 0.0
+    band = prm[F.REL_FULL] - crack
+    s = (p_c - crack) / band
+    if s >= 1.0:
+        return area + leak, 0.0
+    return area * s * s * (3.0 - 2.0 * s) + leak, area * 6.0 * s * (1.0 - s) / band
 
 
 @kernel

@@ -22,11 +22,11 @@ of outputs, and integrates the model to the next sample with ``integrator.advanc
 
 import numpy as np
 
-from . import electronics, pack
+from . import electronics, faults, pack
 from ._jit import kernel
 from .integrator import advance, OK
 from .rhs import outputs_into
-from .states import E, N_OUTPUTS, N_STATES, P, PS, S, U
+from .states import E, F, N_OUTPUTS, N_STATES, P, PS, S, U
 
 # Columns of a recorded row.
 COL_T = 0
@@ -111,6 +111,8 @@ def run(x, est, pst, n_samples, sched_t, sched_trig, sched_volt, sched_ret, prm,
         trig = sched_trig[j]
         volt = sched_volt[j]
         ret = sched_ret[j]
+        if prm[F.N_ACT] > 0.0:
+            faults.apply(prm, t)    # the faults' parameters at this sample (faults.py)
         on = electronics.update(est, t, trig, ret, x[S.P_CYL], pst[PS.V_MIN], prm)
         if pack_on:
             volt = pst[PS.EMF]

@@ -26,12 +26,15 @@ motor runs, a lowest cell voltage below the under-voltage cutoff (P.UV_CUT) for 
 debounce time (P.UV_DEBOUNCE) latches the drive off until the trigger is released, as
 the pressure cutoff does, and notes its time (E.UV_CUTOFF_T): a crimp that ends there
 did not reach its pressure.
+
+Faults of the sensor and the trigger switch (faults.py) are values of the F entries of
+the packed parameters, zero while healthy.
 """
 
 import math
 
 from ._jit import kernel
-from .states import E, P
+from .states import E, F, P
 
 _M = 2147483647  # 2^31 - 1, the Park-Miller modulus
 
@@ -54,17 +57,27 @@ def _uniform(seed, k, lane):
 
 @kernel
 def sensor_reading(p_cyl, k, prm):
-    """Return the emulated pressure sensor reading at sample k, gauge [Pa]."""
-    reading = p_cyl
+    """
+    Return the emulated pressure sensor reading at sample k, gauge [Pa].
+
+    A sensor fault (faults.py) is a value of its parameters: a gain error and an offset
+    (zero while healthy), a reading it is stuck at, or no reading at all (NaN, which no
+    cutoff test passes).
+    """
+    reading = p_cyl * (1.0 + prm[F.SENS_GAIN]) + prm[F.SENS_OFFSET]
     sigma = prm[P.SENS_NOISE]
     if sigma > 0.0:
         u1 = _uniform(prm[P.SENS_SEED], k, 0)
         u2 = _uniform(prm[P.SENS_SEED], k, 1)
         reading += sigma * math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    if prm[F.SENS_STUCK] > 0.5:
+        reading = prm[F.SENS_STUCK_PA]
     reading = min(max(reading, 0.0), prm[P.SENS_RANGE])
     step = prm[P.SENS_STEP]
     if step > 0.0:
         reading = math.floor(reading / step + 0.5) * step
+    if prm[F.SENS_OFF] > 0.5:
+        return math.nan
     return reading
 
 
@@ -79,6 +92,14 @@ def update(est, t, trigger, retract, p_cyl, cell_min_v, prm):
     """
     k = int(est[E.SAMPLE])
     pressed = trigger > 0.5
+    # the switch's contacts: for F.TRIG_BOUNCE after they close (0 while healthy) the
+    # electronics read them open or closed at random, a bouncing switch
+    if not pressed:
+        est[E.RAW_PRESS_T] = -1.0
+    elif est[E.RAW_PRESS_T] < 0.0:
+        est[E.RAW_PRESS_T] = t
+    if pressed and t - est[E.RAW_PRESS_T] < prm[F.TRIG_BOUNCE]:
+        pressed = _uniform(prm[P.SENS_SEED], k, 2) < 0.5
     if pressed and est[E.TRIGGER] < 0.5:
         est[E.TRIGGER_T] = t
         est[E.CUTOFF_T] = -1.0

@@ -28,7 +28,7 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from .states import (LOAD_NONE, LOAD_POWER_LAW, LOAD_TABLE, MAX_TABLE, N_PARAMS, P, V,
+from .states import (F, LOAD_NONE, LOAD_POWER_LAW, LOAD_TABLE, MAX_TABLE, N_PARAMS, P, V,
                      VALVE_SIZE)
 
 PROVENANCE_KINDS = ('paper', 'derived', 'fitted', 'assumed')
@@ -330,7 +330,17 @@ class CylinderParams(_Validated):
     end_stop_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
     end_stop_smoothing_m: float = _f('m', 'pos')
     return_valve_area_m2: float = _f('m^2', 'pos')
+    relief_cracking_pressure_pa: float = _f('Pa', 'pos')
+    relief_full_open_pressure_pa: float = _f('Pa', 'pos')
+    relief_valve_area_m2: float = _f('m^2', 'pos')
     section: str = dataclasses.field(default='cylinder', repr=False, compare=False)
+
+    def _check_relations(self):
+        if self.relief_full_open_pressure_pa <= self.relief_cracking_pressure_pa:
+            raise ParamError('cylinder.relief_full_open_pressure_pa: must be above '
+                             'relief_cracking_pressure_pa (%r Pa), got %r'
+                             % (self.relief_cracking_pressure_pa,
+                                self.relief_full_open_pressure_pa))
 
     @property
     def ram_area_m2(self):
@@ -512,6 +522,14 @@ class ToolParams:
                     '= %.4g rad/s must be at most %.4g rad/s (1,000,000 rpm), i.e. at most '
                     '%.4g V, got %r' % (name, name, speed, self.MAX_MOTOR_SPEED_RAD_S,
                                         self.voltage_ceiling_v(), volts))
+        # the relief valve is the tool's last protection when the sensor fails ("only
+        # actuated if the pressure sensor fails", the paper): it must stay shut while the
+        # sensor and the cutoff work
+        crack = self.cylinder.relief_cracking_pressure_pa
+        if not crack > self.electronics.cutoff_pressure_pa:
+            raise ParamError('cylinder.relief_cracking_pressure_pa: must be above the '
+                             'cutoff, electronics.cutoff_pressure_pa = %r Pa, got %r'
+                             % (self.electronics.cutoff_pressure_pa, crack))
 
     def voltage_ceiling_v(self):
         """Return the highest battery voltage the motor of this tool can be given [V]."""
@@ -597,6 +615,9 @@ def pack(tool: ToolParams, connector: str, cutoff_pressure_pa=None) -> np.ndarra
     prm[P.C_STOP] = cy.end_stop_damping_n_s_per_m
     prm[P.D_STOP] = cy.end_stop_smoothing_m
     prm[P.A_RET] = cy.return_valve_area_m2
+    prm[F.REL_CRACK] = cy.relief_cracking_pressure_pa
+    prm[F.REL_FULL] = cy.relief_full_open_pressure_pa
+    prm[F.REL_AREA] = cy.relief_valve_area_m2
     load = tool.connector(connector)
     kind = {'none': LOAD_NONE, 'power_law': LOAD_POWER_LAW, 'table': LOAD_TABLE}[load.model]
     prm[P.LD_KIND] = kind

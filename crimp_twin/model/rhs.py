@@ -134,10 +134,18 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     dqout_da *= open_v
     dqout_ddp *= open_v
     # Return valve (release trigger): an orifice from cylinder to reservoir.
-    a_ret = u[U.RETURN] * prm[P.A_RET]
+    a_ret = cylinder.return_valve_area(u[U.RETURN], prm)
     q_ret = dqret_ddp = 0.0
     if a_ret != 0.0:    # closed (trigger held): no flow, and no square roots to take
         q_ret, _, dqret_ddp = fluid.orifice(a_ret, p_c - p_or, prm)
+    # Relief valve (an addition to the paper's equations; its text has the valve): an
+    # orifice from cylinder to reservoir whose area opens with p_c above its cracking
+    # pressure.  Shut below it (the healthy crimp): no flow, nothing computed.
+    a_rel, da_rel = cylinder.relief_valve_area(p_c, prm)
+    q_rel = dqrel_ddp = 0.0
+    if a_rel != 0.0:
+        q_rel, dqrel_da, dqrel_ddp = fluid.orifice(a_rel, p_c - p_or, prm)
+        dqrel_ddp += dqrel_da * da_rel
 
     # Pump pressure, Eq. 8 / row 4: p' = beta / V (Q_in - Q_out - Q_leak + A_p xdot_p),
     # with the leakage past the piston (an addition to the paper, pump.leakage).
@@ -161,7 +169,7 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     beta_c, dbeta_c = fluid.bulk_modulus(p_c, prm)
     v_c = cylinder.volume(x_r, prm)
     ar = prm[P.A_R]
-    n9 = q_out - ar * v_r - q_ret
+    n9 = q_out - ar * v_r - q_ret - q_rel
     inv_vc = 1.0 / v_c
     k9 = beta_c * inv_vc
     dpc = k9 * n9
@@ -252,7 +260,8 @@ def rhs_jac(x, u, prm, f, jac, want_jac):
     # row 9
     jac[S.P_CYL, S.P_PUMP] = k9 * dqout_ddp
     jac[S.P_CYL, S.XB_OUT] = k9 * dqout_da * da_out
-    jac[S.P_CYL, S.P_CYL] = dbeta_c * inv_vc * n9 + k9 * (-dqout_ddp - dqret_ddp)
+    dn9_dpc = -dqout_ddp - dqret_ddp - dqrel_ddp
+    jac[S.P_CYL, S.P_CYL] = dbeta_c * inv_vc * n9 + k9 * dn9_dpc
     jac[S.P_CYL, S.X_RAM] = -dpc * inv_vc * ar
     jac[S.P_CYL, S.V_RAM] = -k9 * ar
     # rows 10-11
@@ -311,7 +320,9 @@ def outputs_into(x, u, prm, y):
     open_v = 1.0 - prm[P.B_NO_VALVES]
     q_in = fluid.orifice(a_in, p_or - p_p, prm)[0] * open_v
     q_out = fluid.orifice(a_out, p_p - p_c, prm)[0] * open_v
-    q_ret, _, _ = fluid.orifice(u[U.RETURN] * prm[P.A_RET], p_c - p_or, prm)
+    q_ret, _, _ = fluid.orifice(cylinder.return_valve_area(u[U.RETURN], prm), p_c - p_or,
+                                prm)
+    q_rel, _, _ = fluid.orifice(cylinder.relief_valve_area(p_c, prm)[0], p_c - p_or, prm)
     fa, _ = load.application_force(x[S.X_RAM], prm)
     beta_p, _ = fluid.bulk_modulus(p_p, prm)
     beta_c, _ = fluid.bulk_modulus(p_c, prm)
@@ -341,16 +352,18 @@ def outputs_into(x, u, prm, y):
     # Energy budget: the pump continuity (row 4) times p_p, the cylinder's (row 9) times
     # p_c and the ram's Eq. 16 times v_r split the piston's hydraulic power into these.
     ap = prm[P.A_P]
-    y[Y.P_THROTTLE] = q_in * (p_or - p_p) + q_out * (p_p - p_c) + q_ret * (p_c - p_or)
+    y[Y.P_THROTTLE] = (q_in * (p_or - p_p) + q_out * (p_p - p_c)
+                       + (q_ret + q_rel) * (p_c - p_or))
     y[Y.P_COMP_PUMP] = p_p * (q_in - q_out - q_leak + ap * xpd)
-    y[Y.P_COMP_CYL] = p_c * (q_out - prm[P.A_R] * v_r - q_ret)
+    y[Y.P_COMP_CYL] = p_c * (q_out - prm[P.A_R] * v_r - q_ret - q_rel)
     om_s2 = om_s * om_s
     y[Y.P_PISTON_INERTIA] = prm[P.M_P] * prm[P.ECC] * om_s2 * c * xpd
     y[Y.P_SLIP] = p_p * (ap - pump.torque_area(prm)) * xpd
     y[Y.P_STOP] = cylinder.stop_force(x[S.X_RAM], v_r, prm) * v_r
-    y[Y.P_RESERVOIR] = p_or * (q_leak + q_ret - q_in)
+    y[Y.P_RESERVOIR] = p_or * (q_leak + q_ret + q_rel - q_in)
     y[Y.P_NO_LOAD] = no_load
     y[Y.TERMINAL_V] = v_t
+    y[Y.Q_RELIEF] = q_rel
 
 
 def rhs(t, x, u, p):

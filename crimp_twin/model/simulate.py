@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 
 from . import driver
+from . import faults as fault_set
 from .integrator import (make_work, N_STATS, NON_FINITE, OK, ST_EVENT_RETRIES, ST_EVENTS,
                          STEP_TOO_SMALL)
 from .params import pack, ParamError, ToolParams
@@ -154,6 +155,7 @@ def initial_electronics():
     est[E.TRIGGER_T] = -1.0
     est[E.UV_SINCE] = -1.0
     est[E.UV_CUTOFF_T] = -1.0
+    est[E.RAW_PRESS_T] = -1.0
     return est
 
 
@@ -176,7 +178,8 @@ def check_horizon(t_end):
 def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: float, *,
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
-             bench=None, slip=None, battery=None, current='paper') -> SimResult:
+             bench=None, slip=None, battery=None, current='paper',
+             faults=(), fault_t0_s=0.0) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -210,6 +213,11 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     current : str
         With the ideal source: 'paper', Eq. 5's static current map (the paper's reading,
         which reproduces its numbers), or 'physical', the motor's own i_f.
+    faults : sequence of faults.Fault
+        Faults injected into the run (faults.py); empty: a healthy tool.
+    fault_t0_s : float
+        Time of the faults' schedule at the run's t = 0 [s] (faults.install): 0, their
+        onsets are in the run's time.
 
     Returns
     -------
@@ -223,6 +231,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         bench.apply(prm)
     if slip is not None:
         slip.apply(prm)
+    fault_set.install(prm, faults, fault_t0_s)
     ts = prm[P.T_SAMPLE]
     period = tool.solver.output_period_s if output_period_s is None else output_period_s
     out_every = max(1, int(round(period / ts)))

@@ -101,9 +101,10 @@ class Y(IntEnum):
     P_NO_LOAD = 28      # no-load draw of motor and drive, V i_o while on (Eq. 5) [W];
     #                     with the physical current the drive's own draw, V_t i_d
     TERMINAL_V = 29     # voltage at the tool's terminals, V - R_src i [V] (= V when ideal)
+    Q_RELIEF = 30       # relief-valve flow, cylinder to reservoir [m^3/s] (0 while closed)
 
 
-N_OUTPUTS = 30
+N_OUTPUTS = 31
 
 
 class E(IntEnum):
@@ -121,9 +122,10 @@ class E(IntEnum):
     UV_SINCE = 7     # time the lowest cell first read below the cutoff [s], -1 if not
     UV_LATCHED = 8   # 1 while the under-voltage latch is set
     UV_CUTOFF_T = 9  # time of the first under-voltage cutoff since the last press, -1
+    RAW_PRESS_T = 10  # time the trigger's contacts were last closed (before any bounce) [s]
 
 
-N_ELECTRONICS = 10
+N_ELECTRONICS = 11
 
 
 class P(IntEnum):
@@ -290,7 +292,51 @@ class PS(IntEnum):
 
 
 N_PACK_STATE = int(PS.STORED0_J) + 1
-N_PARAMS = int(P.PK) + N_PACK
+_F0 = int(P.PK) + N_PACK
+MAX_FAULT_ACTIONS = 16
+FAULT_ACTION_SIZE = 6
+
+
+class F(IntEnum):
+    """
+    Packed parameters after the pack block: the relief valve and what faults change.
+
+    Every entry but the relief valve's own three is zero for a healthy tool, so that a
+    vector packed without them is a healthy tool.  The fault table (faults.py) holds one
+    row of FA offsets per action; ``faults.apply`` rewrites its targets at each sample.
+    """
+
+    REL_CRACK = _F0          # relief valve cracking pressure, gauge [Pa]
+    REL_FULL = _F0 + 1       # pressure at which it is fully open, gauge [Pa]
+    REL_AREA = _F0 + 2       # its flow area fully open [m^2]; 0: no relief valve
+    REL_LEAK = _F0 + 3       # fault: leak area past its seat [m^2]
+    REL_STUCK = _F0 + 4      # fault: 1 while stuck at REL_STUCK_OPEN, whatever p_c
+    REL_STUCK_OPEN = _F0 + 5  # fault: opening it is stuck at, 0 shut ... 1 open [1]
+    RET_LEAK = _F0 + 6       # fault: return valve leak area while closed [m^2]
+    RET_STUCK = _F0 + 7      # fault: 1 while the return valve is stuck at RET_STUCK_OPEN
+    RET_STUCK_OPEN = _F0 + 8  # fault: its stuck opening, 0 shut ... 1 open [1]
+    SENS_OFF = _F0 + 9       # fault: 1 while the sensor gives no reading (NaN)
+    SENS_STUCK = _F0 + 10    # fault: 1 while the sensor reads SENS_STUCK_PA
+    SENS_STUCK_PA = _F0 + 11  # fault: the reading it is stuck at, gauge [Pa]
+    SENS_OFFSET = _F0 + 12   # fault: offset added to the reading [Pa]
+    SENS_GAIN = _F0 + 13     # fault: gain error, reading = (1 + gain) p_c [1]
+    TRIG_BOUNCE = _F0 + 14   # fault: trigger contact bounce after each press [s]
+    N_ACT = _F0 + 15         # fault actions in the table
+    ACT = _F0 + 16           # first row of the fault table (FA offsets)
+
+
+class FA(IntEnum):
+    """Offsets inside one row of the fault table (faults.py)."""
+
+    TARGET = 0     # index into the packed parameters it changes
+    OP = 1         # faults.OP_ADD, OP_SCALE, OP_SET or OP_RATE
+    VALUE = 2      # the change at full level (its unit is the target's)
+    ONSET = 3      # time it begins [s]
+    RAMP = 4       # time from onset to full level [s]; 0: a step
+    BASE = 5       # the target's healthy value, restored before the actions apply
+
+
+N_PARAMS = int(F.ACT) + MAX_FAULT_ACTIONS * FAULT_ACTION_SIZE
 assert int(P.LD_TAB_F) + MAX_TABLE <= int(P.B_BRAKE)
 
 LOAD_NONE = 0
