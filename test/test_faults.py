@@ -236,3 +236,99 @@ def test_crimp_fault_errors_are_one_line_exit_2(argv, match, capsys):
     err = capsys.readouterr().err.strip()
     assert match in err, err
     assert len(err.splitlines()) == 1 and 'Traceback' not in err
+
+
+# ---------------------------------------------------------------- the pack's cells, the trigger
+
+def test_a_weak_cell_halves_the_crimps_per_charge_of_a_one_string_pack():
+    from crimp_twin.config import load_pack
+    pack = load_pack('cp2.0')          # 5S1P: every cell is its own series group
+    healthy, _ = run_crimp(tool(), CONNECTOR, battery=pack)
+    weak, res = run_crimp(tool(), CONNECTOR, battery=pack,
+                          faults=(parse('cell2:capacity:0.5'),))
+    # coulomb counting on the smallest group: half the capacity, about the same charge
+    assert weak.crimps_per_charge == pytest.approx(0.5 * healthy.crimps_per_charge, rel=0.02)
+    # a resistive cell sags under load: slower, and at 10x its voltage under load trips
+    # the pack's under-voltage cutoff before the pressure does
+    aged, _ = run_crimp(tool(), CONNECTOR, battery=pack,
+                        faults=(parse('cell1:resistance:2'),))
+    assert aged.completed and aged.crimp_time_s > healthy.crimp_time_s
+    failing, _ = run_crimp(tool(), CONNECTOR, battery=pack,
+                           faults=(parse('cell1:resistance:10'),))
+    assert not failing.completed and failing.reason.startswith('under-voltage cutoff')
+
+
+def test_trigger_bounce_chatters_the_drive_only_for_its_duration():
+    _, res = _crimp('trigger:bounce:20')
+    on = res.motor_on > 0.5
+    early = res.t < 0.020 - 1e-9
+    assert 0 < on[early].sum() < early.sum()       # open and closed at random
+    run = (res.t >= 0.020) & (res.t < res.cutoff_time_s - 1e-9)
+    assert on[run].all()
+
+
+# ---------------------------------------------------------------- the truth in bags
+
+def _truth_messages(path):
+    from rosbags.highlevel import AnyReader
+    import pathlib
+    with AnyReader([pathlib.Path(path)]) as reader:
+        cons = [c for c in reader.connections if c.topic == '/fault_truth']
+        msgs = [(c.msgtype, json.loads(reader.deserialize(raw, c.msgtype).data))
+                for c, _, raw in reader.messages(connections=cons)]
+        n_p = sum(1 for c in reader.connections if c.topic == '/cylinder_pressure'
+                  for _ in reader.messages(connections=[c]))
+    return msgs, n_p
+
+
+def test_crimp_bag_carries_the_fault_truth(tmp_path, capsys):
+    bag = tmp_path / 'b'
+    assert crimp_cli.main(['--fault', 'piston_seal:blowby:2:1:3', '--bag', str(bag),
+                           '--quiet']) == 0
+    msgs, _ = _truth_messages(bag)
+    assert len(msgs) == 1 and msgs[0][0] == 'std_msgs/msg/String'
+    (fault,) = msgs[0][1]['faults']
+    assert (fault['unit'], fault['mode'], fault['magnitude'], fault['onset_s'],
+            fault['ramp_s']) == ('piston_seal', 'blowby', 2.0, 1.0, 3.0)
+    assert parse(fault['spec']) == parse('piston_seal:blowby:2:1:3')
+
+
+def test_fleet_faults_run_on_the_fleets_clock_and_are_recorded(tmp_path):
+    from helpers import script_module
+    fleet = script_module('make_reference_bag')
+    faults_ = (parse('sensor:offset:20:15:15'), parse('sensor:off::40'))
+    out = str(tmp_path / 'fleet')
+    paths = fleet.write_fleet(out, 4, rtol=5e-4, indices=[0, 2, 3], faults=faults_,
+                              interval_s=15.0)
+    data = json.loads(open(out + '/fleet.json').read())
+    levels = [[f['level'] for f in c['faults']] for c in data['crimps']]
+    # crimp k pressed at 15 k s: the offset ramps from 15 s to 30 s, off from 40 s
+    assert levels == [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+    for path, c in zip(paths, data['crimps']):
+        msgs, n_p = _truth_messages(path)
+        assert msgs[0][1]['faults'] == c['faults']
+        if c['index'] == 3:
+            assert n_p == 0            # no reading: no pressure message
+    # the logger reads the tool's sensor: at rest before the press it reads the true
+    # pressure plus the offset, still ramping (the logger starts at 29.5 s of the fleet's
+    # clock), within the quantum; 500 samples average the noise out
+    c2 = next(fleet.fleet_crimps(4, rtol=5e-4, indices=[2], faults=faults_))
+    t = c2['res'].t
+    rest = t < fleet.PRESS_S
+    step = fleet.SENSOR_RANGE_PA / 2 ** fleet.SENSOR_BITS
+    offset = 20e5 * np.minimum(1.0, (30.0 - fleet.PRESS_S + t[rest] - 15.0) / 15.0)
+    bias = c2['meas']['cylinder_pa'][rest] - c2['res'].x[rest, S.P_CYL] - offset
+    assert np.mean(bias) == pytest.approx(0.0, abs=step)
+
+
+def test_fleet_writer_refuses_bad_faults_in_one_line(tmp_path, capsys):
+    from helpers import script_module
+    fleet = script_module('make_reference_bag')
+    for argv, match in ((['--fault', 'cell1:capacity:0.5'], 'needs a battery pack'),
+                        (['--fault', 'sensor:scale:3'], 'magnitude must be in [0.5, 1.5]')):
+        with pytest.raises(SystemExit) as info:
+            fleet.main(['--fleet', str(tmp_path / 'f'), '--crimps', '1'] + argv)
+        assert info.value.code == 2
+        err = capsys.readouterr().err
+        assert match in err and 'Traceback' not in err
+    assert not (tmp_path / 'f').exists()
