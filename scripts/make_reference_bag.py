@@ -125,7 +125,9 @@ def instruments(res, tool, rng, noise=1.0):
     step = SENSOR_RANGE_PA / 2 ** SENSOR_BITS
     view = sensor_view(res.prm, res.t)
     p = (res.x[:, S.P_CYL] * (1.0 + view['gain']) + view['offset_pa']
-         + noise * rng.normal(0.0, PRESSURE_NOISE_PA, n) + view['noise_pa'] * rng.normal(size=n))
+         + noise * rng.normal(0.0, PRESSURE_NOISE_PA, n))
+    if np.any(view['noise_pa'] > 0.0):   # drawn only then: a healthy fleet is unchanged
+        p += view['noise_pa'] * rng.normal(size=n)
     p = np.where(view['stuck'] > 0.5, view['stuck_pa'], p)
     p = np.clip(np.round(p / step), 0, 2 ** SENSOR_BITS - 1) * step
     p = np.where(view['off'] > 0.5, np.nan, p)
