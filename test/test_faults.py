@@ -332,3 +332,40 @@ def test_fleet_writer_refuses_bad_faults_in_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert match in err and 'Traceback' not in err
     assert not (tmp_path / 'f').exists()
+
+
+# ---------------------------------------------------------------- docs/faults.md
+
+@pytest.fixture(scope='module')
+def study():
+    from helpers import script_module
+    return script_module('fault_study')
+
+
+def _block(text, name, study):
+    begin = study.BEGIN % name
+    i = text.index(begin) + len(begin)
+    return text[i:text.index(study.END, i)].strip('\n').splitlines()
+
+
+def test_faults_doc_json_and_a_fresh_run_agree(study):
+    text = open(study.DOC, encoding='utf-8').read()
+    doc = json.loads(open(study.JSON, encoding='utf-8').read())
+    assert _block(text, 'units', study) == study.units_lines()
+    assert _block(text, 'cases', study) == study.case_lines(doc)
+    by_faults = {(tuple(c['faults']), c['battery']): c for c in doc['cases']}
+    assert len(by_faults) == len(study.CASES)
+    for specs in ((), ('sensor:stuck:0',), ('relief_valve:leaking:0.01',),
+                  ('return_valve:leaking:0.01',)):
+        fresh = study.run_case(specs)
+        old = by_faults[(tuple(fresh['faults']), 'ideal')]
+        assert fresh['completed'] == old['completed']
+        for key in ('crimp_time_s', 'energy_j', 'peak_cylinder_bar', 'relief_volume_cm3'):
+            assert fresh[key] == pytest.approx(old[key], rel=1e-6, abs=1e-9), key
+    # the healthy row is the as-is crimp; the two leaks are one orifice from the cylinder
+    healthy = by_faults[((), 'ideal')]
+    assert (round(healthy['energy_j'], 1), round(healthy['crimp_time_s'], 3)) == (2623.1, 11.378)
+    relief = by_faults[(('relief_valve:leaking:0.01:0:0',), 'ideal')]
+    ret = by_faults[(('return_valve:leaking:0.01:0:0',), 'ideal')]
+    assert relief['energy_j'] == pytest.approx(ret['energy_j'], rel=1e-9)
+    assert relief['crimp_time_s'] == ret['crimp_time_s']

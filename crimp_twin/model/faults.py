@@ -182,8 +182,8 @@ UNITS: Dict[str, Dict[str, Mode]] = {
         'ok': Mode('healthy (an explicit label)', '', 0.0, 0.0, 'no change', _none),
         'blowby': Mode('blow-by: the leakage conductance past the piston grows', 'factor',
                        1.0, 20.0,
-                       'a worn seal passes up to 20x the fitted leakage; long before, the '
-                       'tool no longer reaches its cutoff (docs/faults.md)',
+                       'a worn seal passes up to 20x the fitted leakage: there the tool no '
+                       'longer reaches its cutoff (docs/faults.md)',
                        lambda m, c: ((P.G_LEAK, OP_SCALE, m),)),
     },
     'oil': {
