@@ -118,7 +118,7 @@ def _num(v, fmt):
 
 
 def units_lines():
-    """The table of units and modes (faults.describe)."""
+    """Return the table of units and modes (faults.describe)."""
     lines = ['| unit | mode | magnitude | range | what it is | basis of the range |',
              '|---|---|---|---|---|---|']
     for unit, mode, mag_unit, low, high, description, basis in faults.describe():
@@ -135,7 +135,7 @@ def units_lines():
 
 
 def case_lines(doc):
-    """The table of the study's cases."""
+    """Return the table of the study's cases."""
     lines = ['| faults | source | ends | time [s] | energy [J] | p_c at cutoff [bar] | '
              'peak p_c [bar] | relief flow from [s] | relief volume [cm^3] | drive toggles | '
              'crimps per charge |', '|---|---|---|---|---|---|---|---|---|---|---|']
