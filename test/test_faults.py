@@ -22,7 +22,7 @@ from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.model import cylinder, electronics, faults
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.faults import FaultError, parse
-from crimp_twin.model.states import F, P, S, Y
+from crimp_twin.model.states import E, F, P, S, Y
 from helpers import CONNECTOR, packed, tool
 import numpy as np
 import pytest
@@ -369,3 +369,22 @@ def test_faults_doc_json_and_a_fresh_run_agree(study):
     ret = by_faults[(('return_valve:leaking:0.01:0:0',), 'ideal')]
     assert relief['energy_j'] == pytest.approx(ret['energy_j'], rel=1e-9)
     assert relief['crimp_time_s'] == ret['crimp_time_s']
+
+
+# ---------------------------------------------------------------- the stepper (the node's model)
+
+def test_stepper_faults_count_from_their_injection():
+    from crimp_twin.model.stepper import Stepper
+    st = Stepper(tool(), CONNECTOR)
+    st.set_input(trigger=False)
+    st.step_until(1.0)
+    st.inject_faults([parse('sensor:stuck:0:0.5')])   # stuck half a second from now
+    assert st.active_faults()['faults'][0]['level'] == 0.0
+    st.set_input(trigger=True)
+    st.step_until(16.0)
+    assert st.active_faults()['faults'][0]['level'] == 1.0
+    # no cutoff: the relief valve holds the cylinder in its band
+    assert st.prm[F.REL_CRACK] < st.x[S.P_CYL] < st.prm[F.REL_FULL]
+    assert st.est[E.CUTOFF_T] < 0.0
+    st.inject_faults([])
+    assert np.array_equal(st.prm, packed())      # healthy again, every target restored

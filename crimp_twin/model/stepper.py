@@ -137,6 +137,25 @@ class Stepper:
                              % (pressure_pa,))
         self.prm[P.P_CUT] = p
 
+    def inject_faults(self, faults):
+        """
+        Replace the injected faults (faults.Fault each; empty: healthy) from now on.
+
+        Onsets count from the model time of the call (``t``), as a test bench injects a
+        fault "in 2 s"; a fault already in effect is replaced by its new set, each target
+        restored first (faults.install).  Returns the faults as installed.
+        """
+        from . import faults as fault_set
+        self._faults = fault_set.install(self.prm, faults, t0_s=-self.t)
+        self._faults_t0 = self.t
+        return self._faults
+
+    def active_faults(self):
+        """Return the injected faults' ground truth now (faults.truth, onsets from injection)."""
+        from . import faults as fault_set
+        faults = getattr(self, '_faults', ())
+        return fault_set.truth(faults, self.t - getattr(self, '_faults_t0', 0.0))
+
     @property
     def cutoff_pressure_pa(self):
         """Return the cutoff set point [Pa, gauge]."""
