@@ -22,6 +22,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "action/Crimp.action"
   "msg/Float64Stamped.msg"
+  "srv/InjectFault.srv"
   DEPENDENCIES action_msgs std_msgs
 )
 

@@ -135,7 +135,7 @@ def _interfaces_install():
     import filecmp
     install = os.path.join(REPO_ROOT, 'install')
     share = os.path.join(install, 'share', 'crimp_twin_interfaces')
-    for kind in ('action', 'msg'):
+    for kind in ('action', 'msg', 'srv'):
         names = sorted(os.listdir(os.path.join(INTERFACES, kind)))
         if not all(os.path.isfile(os.path.join(share, kind, n))
                    and filecmp.cmp(os.path.join(INTERFACES, kind, n),

@@ -73,6 +73,8 @@ class DiagnosticsMixin:
             'tick_thread': self._ticker is not None,
             'duplicate_node_name': self.duplicate_name,
             'crimp_goal': self._goal.phase if self.goal_running() else '',
+            'faults_enabled': self.faults_enabled,
+            'injected_faults': ' '.join(self.injected_faults()),
         }
 
     def _check_duplicate_name(self):

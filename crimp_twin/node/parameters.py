@@ -107,6 +107,7 @@ class ParametersMixin:
             self._declare('record_storage', settings.DEFAULT_STORAGE))
         self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
         self.record_diagnostics = bool(self._declare('record_diagnostics', False))
+        self.faults_enabled = bool(self._declare('faults_enabled', False))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
         self.frame_id = settings.text('frame_id', self._declare(

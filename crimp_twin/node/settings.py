@@ -81,6 +81,8 @@ SPECS = (
          'the namespace (without slashes), or the node name in the root namespace', True),
     Spec('qos_reliability', 'reliability of the output streams: reliable (REP 2003 '
          'default) or best_effort (sensor-data profile)', True),
+    Spec('faults_enabled', 'serve ~/inject_fault (docs/faults.md); false: every call is '
+         'refused, as a tool in service', True),
 )
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 

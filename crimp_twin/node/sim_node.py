@@ -42,6 +42,7 @@ from std_srvs.srv import Trigger
 from . import realtime, ticker
 from .action import CrimpActionMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
+from .faults import FaultInjectionMixin
 from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
@@ -73,7 +74,8 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa):
 
 
 class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, InputsMixin,
-              TickMixin, DiagnosticsMixin, CrimpActionMixin, Node):
+              TickMixin, DiagnosticsMixin, CrimpActionMixin, FaultInjectionMixin,
+              Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
 
     # Count lost input messages (two-argument callbacks with the rmw message info).  The
@@ -160,6 +162,7 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._entities.append(self.create_service(Trigger, '~/reset',
                                                   self._locked(self._on_reset),
                                                   qos_profile=SERVICE_QOS))
+        self._make_fault_service()
 
     def _activate(self):
         """Start stepping and publishing; the model carries on from the state it holds."""
