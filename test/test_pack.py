@@ -17,14 +17,13 @@
 import copy
 import math
 
-import numpy as np
-import pytest
-
 from crimp_twin.config import config_dir, load_pack, load_tool, PACK_FILES, read_yaml
 from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
-from crimp_twin.model.states import N_STATES, P, PS, S
+from crimp_twin.model.states import N_STATES, P, PS, S, Y
+import numpy as np
+import pytest
 
 CONNECTOR = '750mcm_cu_splice'
 
@@ -151,7 +150,7 @@ def test_arrhenius_law_of_the_resistances():
 
 
 def test_constant_current_discharge_against_the_analytic_solution():
-    """SoC by coulomb counting; v1 = R1 I (1 - exp(-t/tau)); v = OCV - v1 - R0 I."""
+    """Coulomb counting; v1 = R1 I (1 - exp(-t/tau)); v = OCV - v1 - R0 I."""
     battery = load_pack('cp2.0').with_state(soc=0.8, temperature_c=25.0)
     amps, secs = 10.0, 60.0
     prm, pst = drive(battery, lambda t: amps, secs)
@@ -240,6 +239,8 @@ def test_crimp_with_the_pack_in_the_loop(cp_crimp):
     assert summary.crimp_time_s == pytest.approx(11.4, rel=0.03)
     books = summary.pack
     assert abs(books['residual_pct']) < 0.1
+    # the whole chain, cells to connector: the tool's items from its 1 kHz powers
+    assert abs(books['closure_with_tool_pct']) < 0.1
     assert books['chemical_j'] > books['terminal_j'] > 0.0
     # coulomb counting: each cell's SoC fell by the charge the integrator counted
     q = res.final_state[S.CHARGE]
@@ -247,7 +248,10 @@ def test_crimp_with_the_pack_in_the_loop(cp_crimp):
     assert res.pack_state[PS.SOC] == pytest.approx(battery.state.soc[0] - drop, rel=1e-12)
     # the energy at the tool is the terminal voltage times the physical current
     on = res.motor_on > 0.5
-    assert np.all(res.y[on, 29] < battery.open_circuit_v())
+    assert np.all(res.y[on, Y.TERMINAL_V] < battery.open_circuit_v())
+    # the battery voltage of the run (bags, validate): the terminal voltage at the tool
+    assert np.array_equal(res.voltage_v, res.y[:, Y.TERMINAL_V])
+    assert summary.voltage_v == pytest.approx(battery.open_circuit_v())
 
 
 def test_under_voltage_cutoff_ends_the_crimp_with_its_reason():
@@ -301,3 +305,34 @@ def test_docs_pack_is_the_study_of_today(cp_crimp):
     assert p['pack_heat_j'] == pytest.approx(summary.pack['pack_heat_j'], rel=1e-9)
     assert p['steps'] == summary.steps
     assert figs['ideal']['steps'] == 40766
+
+
+def test_a_recorded_terminal_voltage_drives_the_motor_without_the_pack_twice(cp_crimp):
+    """Replay the pack run's terminal voltage (1 kHz): the same crimp, R applied once."""
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    tool, battery, (summary, res) = cp_crimp
+    sched = InputSchedule(res.t, np.ones(res.t.size), res.voltage_v, np.zeros(res.t.size))
+    again = simulate(tool, CONNECTOR, sched, res.t_end, stop_after_cutoff=0.1,
+                     terminal_of=battery)
+    assert again.cutoff_time_s == pytest.approx(res.cutoff_time_s, abs=0.02)
+    assert again.final_state[S.ENERGY] == pytest.approx(res.final_state[S.ENERGY], rel=2e-3)
+    assert again.final_state[S.CHARGE] == pytest.approx(res.final_state[S.CHARGE], rel=2e-3)
+    # read as an ideal source's voltage with the lumped fit, the pack's share would act
+    # twice: the crimp slower by far more than the replay's error
+    twice = simulate(tool, CONNECTOR, sched, res.t_end + 5.0, stop_after_cutoff=0.1)
+    assert twice.cutoff_time_s - res.cutoff_time_s > 0.1 > 10 * abs(again.cutoff_time_s
+                                                                    - res.cutoff_time_s)
+
+
+@pytest.mark.parametrize('on', [1.0, 0.0])
+def test_the_jacobian_with_the_pack_matches_finite_differences(on):
+    from crimp_twin.model.simulate import packed
+    from helpers import assert_jacobian_matches
+    prm = packed(load_tool(), CONNECTOR, battery=load_pack('cp2.0'))[0]
+    assert prm[P.R_SRC] > 0.1 and prm[P.PHYS_I] == 1.0
+    x = np.zeros(N_STATES)
+    x[S.I_F], x[S.THETA_M], x[S.OMEGA_M] = 20.0, 3.0, 1500.0
+    x[S.P_PUMP], x[S.P_CYL], x[S.X_RAM] = 3.0e7, 2.9e7, 0.01
+    x[S.XB_OUT] = 2e-4
+    x[S.CHARGE], x[S.CHARGE_SQ] = 50.0, 4000.0
+    assert_jacobian_matches(prm, x, np.array([on, 18.0, 0.0]))

@@ -83,7 +83,7 @@ class SimResult:
     trigger: np.ndarray      # (n,) trigger input
     motor_on: np.ndarray     # (n,) motor drive
     retract: np.ndarray      # (n,) release trigger input
-    voltage_v: np.ndarray    # (n,) battery voltage input [V]
+    voltage_v: np.ndarray    # (n,) battery voltage: the input, or a pack's terminal voltage [V]
     final_state: np.ndarray  # (14,) state at the end of the run
     t_end: float             # time at the end of the run [s]
     cutoff_time_s: float     # first cutoff time after the last trigger press, nan if none
@@ -179,7 +179,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
              bench=None, slip=None, battery=None, current='paper',
-             faults=(), fault_t0_s=0.0) -> SimResult:
+             terminal_of=None, faults=(), fault_t0_s=0.0) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -213,6 +213,9 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     current : str
         With the ideal source: 'paper', Eq. 5's static current map (the paper's reading,
         which reproduces its numbers), or 'physical', the motor's own i_f.
+    terminal_of : pack.Pack, optional
+        The schedule's voltage is the terminal voltage of this pack, as recorded at the
+        tool (``packed``); None: an ideal source's voltage.
     faults : sequence of faults.Fault
         Faults injected into the run (faults.py); empty: a healthy tool.
     fault_t0_s : float
@@ -225,7 +228,8 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
 
     """
     check_horizon(t_end)
-    prm, pst = packed(tool, connector, cutoff_pressure_pa, battery=battery, current=current)
+    prm, pst = packed(tool, connector, cutoff_pressure_pa, battery=battery, current=current,
+                      terminal_of=terminal_of)
     pst0 = pst.copy()
     if bench is not None:
         bench.apply(prm)
@@ -281,7 +285,11 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         y=out[:, driver.COL_Y:driver.COL_SENSOR].copy(),
         sensor_pa=out[:, driver.COL_SENSOR].copy(), latched=out[:, driver.COL_LATCHED].copy(),
         trigger=out[:, driver.COL_TRIGGER].copy(), motor_on=out[:, driver.COL_MOTOR_ON].copy(),
-        retract=out[:, driver.COL_RETURN].copy(), voltage_v=out[:, driver.COL_VOLTAGE].copy(),
+        retract=out[:, driver.COL_RETURN].copy(),
+        # the battery voltage: the input of the ideal source; with the pack in the loop the
+        # terminal voltage at the tool (what a tool logs, issue 30), not the pack's EMF
+        voltage_v=(out[:, driver.COL_VOLTAGE].copy() if battery is None
+                   else out[:, driver.COL_Y + Y.TERMINAL_V].copy()),
         final_state=x.copy(), t_end=t_final,
         cutoff_time_s=est[E.CUTOFF_T] if est[E.CUTOFF_T] >= 0 else float('nan'),
         trigger_time_s=est[E.TRIGGER_T] if est[E.TRIGGER_T] >= 0 else float('nan'),
@@ -299,7 +307,7 @@ CURRENTS = ('paper', 'physical')
 
 
 def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None,
-           current='paper'):
+           current='paper', terminal_of=None):
     """
     Packed parameters and the initial pack state of a run.
 
@@ -307,6 +315,10 @@ def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None
     resistance behind its EMF, and the motor's own resistance (motor.resistance_ohm less
     the pack's share of the lumped fit, pack.Pack.lumped_share_ohm).  Without it the
     source is ideal and ``current`` chooses Eq. 5 ('paper') or i_f ('physical').
+    ``terminal_of`` (pack.Pack) reads the schedule's voltage as the terminal voltage of
+    that pack recorded at the tool: the physical current with that pack's drive draw, and
+    the motor with its own resistance only (the pack's share is in the recorded voltage
+    already, so it is not applied a second time).
     """
     if current not in CURRENTS:
         raise ParamError('current: must be one of %s, got %r' % (', '.join(CURRENTS), current))
@@ -316,6 +328,12 @@ def packed(tool: ToolParams, connector, cutoff_pressure_pa=None, *, battery=None
         battery.pack_into(prm)
         pst = battery.initial_state(prm)
         prm[P.R_SRC] = pst[PS.R_EFF]
+    elif terminal_of is not None:
+        prm[P.PHYS_I] = 1.0
+        prm[P.I_DRIVE] = terminal_of.pack.drive_draw_a
+        prm[P.R_F] -= terminal_of.lumped_share_ohm()
+        if not prm[P.R_F] > 0.0:
+            raise ParamError('terminal_of: the pack takes all of motor.resistance_ohm')
     elif current == 'physical':
         prm[P.PHYS_I] = 1.0
     return prm, pst
