@@ -46,11 +46,13 @@ def wait_for(predicate, what, timeout=WAIT_S):
 class Bench:
     """A SimNode in ``namespace`` and a client node: the service client, trigger, pressure."""
 
-    def __init__(self, context, srv, namespace, enabled):
+    def __init__(self, context, srv, namespace, enabled, bag=None):
         from crimp_twin.node.sim_node import SimNode
         self.srv = srv
         params = [Parameter('real_time_factor', value=4.0), Parameter('max_lag_s', value=5.0),
                   Parameter('faults_enabled', value=enabled)]
+        if bag:
+            params.append(Parameter('record_bag', value=bag))
         self.node = SimNode(context=context, namespace=namespace, parameter_overrides=params)
         self.client_node = Node('bench', namespace=namespace, context=context)
         self.client = self.client_node.create_client(srv, 'crimp_twin/inject_fault')
@@ -96,10 +98,10 @@ def srv(interfaces):
     return service
 
 
-def _bench(srv, namespace, enabled):
+def _bench(srv, namespace, enabled, bag=None):
     context = rclpy.Context()
     rclpy.init(context=context)
-    bench = Bench(context, srv, namespace, enabled)
+    bench = Bench(context, srv, namespace, enabled, bag)
     try:
         yield bench
     finally:
@@ -163,3 +165,21 @@ def test_stuck_sensor_the_relief_valve_bounds_the_published_pressure(enabled):
     healthy = enabled.call()
     assert healthy.accepted and list(healthy.active) == []
     assert node.diagnostic_values()['injected_faults'] == ''
+
+
+def test_the_nodes_bag_records_what_was_injected(srv, tmp_path):
+    import json
+    import pathlib
+    from rosbags.highlevel import AnyReader
+    bag = str(tmp_path / 'bench_bag')
+    for bench in _bench(srv, '/flt_bag', True, bag):
+        assert bench.call('oil:air:0.05:1:2').accepted
+        assert not bench.call('oil:air:0.5').accepted     # refused: not recorded
+        assert bench.call().accepted
+        bench.ticks_on()
+    with AnyReader([pathlib.Path(bag)]) as reader:
+        cons = [c for c in reader.connections if c.topic == '/flt_bag/fault_truth']
+        truths = [json.loads(reader.deserialize(raw, c.msgtype).data)['faults']
+                  for c, _, raw in reader.messages(connections=cons)]
+    assert [[f['spec'] for f in t] for t in truths] == [['oil:air:0.05:1:2'], []]
+    assert truths[0][0]['level'] == 0.0      # at injection, before its onset

@@ -20,6 +20,7 @@ faults of docs/faults.md in their text form, onsets from the call in model time,
 replaces the faults in effect (an empty list: healthy again).  It is refused unless the
 read-only parameter ``faults_enabled`` is true: a tool in service must not be made to
 fail by a stray call.  A bad request is refused with its reason and the node ticks on.
+An accepted request goes into the node's bag (``record_bag``) on ``fault_truth``.
 """
 
 from .interface import SERVICE_QOS
@@ -70,6 +71,8 @@ class FaultInjectionMixin:
                 response.accepted, response.message = False, str(exc)
             else:
                 response.accepted = True
+                # the ground truth into the node's bag, if it records one
+                self._record('write_fault_truth', self.stepper.t, self.stepper.active_faults())
                 response.message = ('injected at model time %.3f s: %s'
                                     % (self.stepper.t, ' '.join(f.spec() for f in faults)
                                        or 'none (healthy)'))

@@ -53,6 +53,8 @@ class RecordingMixin:
         topics = [t.key for t in TOPICS if t.role != 'optional']
         if getattr(self, 'record_diagnostics', False):
             topics.append('diagnostics')
+        if getattr(self, 'faults_enabled', False):
+            topics.append('fault_truth')    # what ~/inject_fault injected (docs/faults.md)
         metadata = {
             'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
             'tool': tool.name, 'connector': self.connector,
