@@ -80,6 +80,9 @@ TOPICS = (
           'copy'),
     Topic('energy_stamped', '/energy_stamped', FLOAT64_STAMPED, STREAM_QOS, 'copy'),
     Topic('diagnostics', '/diagnostics', DIAGNOSTIC_ARRAY, DIAGNOSTICS_QOS, 'optional'),
+    # ground truth of injected faults (model/faults.py), JSON in a String: what was
+    # injected, not what the tool can know, so never on /diagnostics (docs/faults.md)
+    Topic('fault_truth', '/fault_truth', STRING, LATCHED_QOS, 'optional'),
 )
 
 BY_KEY = {t.key: t for t in TOPICS}

@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 
 from . import driver
+from . import faults as fault_set
 from .integrator import (make_work, N_STATS, NON_FINITE, OK, ST_EVENT_RETRIES, ST_EVENTS,
                          STEP_TOO_SMALL)
 from .params import pack, ParamError, ToolParams
@@ -154,6 +155,7 @@ def initial_electronics():
     est[E.TRIGGER_T] = -1.0
     est[E.UV_SINCE] = -1.0
     est[E.UV_CUTOFF_T] = -1.0
+    est[E.RAW_PRESS_T] = -1.0
     return est
 
 
@@ -177,7 +179,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
              stop_after_cutoff: Optional[float] = None, cutoff_pressure_pa=None,
              rtol=None, atol_scale=None, output_period_s=None, x0=None,
              bench=None, slip=None, battery=None, current='paper',
-             terminal_of=None) -> SimResult:
+             terminal_of=None, faults=(), fault_t0_s=0.0) -> SimResult:
     """
     Run the model from rest (or ``x0``) to ``t_end`` under ``schedule``.
 
@@ -214,6 +216,11 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
     terminal_of : pack.Pack, optional
         The schedule's voltage is the terminal voltage of this pack, as recorded at the
         tool (``packed``); None: an ideal source's voltage.
+    faults : sequence of faults.Fault
+        Faults injected into the run (faults.py); empty: a healthy tool.
+    fault_t0_s : float
+        Time of the faults' schedule at the run's t = 0 [s] (faults.install): 0, their
+        onsets are in the run's time.
 
     Returns
     -------
@@ -228,6 +235,7 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         bench.apply(prm)
     if slip is not None:
         slip.apply(prm)
+    fault_set.install(prm, faults, fault_t0_s)
     ts = prm[P.T_SAMPLE]
     period = tool.solver.output_period_s if output_period_s is None else output_period_s
     out_every = max(1, int(round(period / ts)))

@@ -149,6 +149,7 @@ class ParametersMixin:
             self._declare('record_storage', settings.DEFAULT_STORAGE))
         self.bag_path = settings.text('record_bag', self._declare('record_bag', ''))
         self.record_diagnostics = bool(self._declare('record_diagnostics', True))
+        self.faults_enabled = bool(self._declare('faults_enabled', False))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
         self.battery = settings.check_battery(

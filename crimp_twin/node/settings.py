@@ -88,6 +88,8 @@ SPECS = (
          'drives the motor (battery_voltage messages are then not applied)', True),
     Spec('battery_pack', 'pack of battery_source pack: cp2.0, xc5.0 or a pack file, in its '
          'file state', True),
+    Spec('faults_enabled', 'serve ~/inject_fault (docs/faults.md); false: every call is '
+         'refused, as a tool in service', True),
 )
 BATTERY_SOURCES = ('topic', 'pack')
 DEFAULT_BATTERY_SOURCE = 'topic'
