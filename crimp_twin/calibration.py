@@ -110,9 +110,15 @@ class Problem:
         return np.concatenate([r, prior]), info
 
 
-def _eval_job(args):
-    problem, z = args
-    return problem.evaluate_z(z)[0]
+_WORKER_PROBLEM = []  # a pool worker's Problem, given once when the worker starts
+
+
+def _start_worker(problem):
+    _WORKER_PROBLEM[:] = [problem]
+
+
+def _eval_job(z):
+    return _WORKER_PROBLEM[0].evaluate_z(z)[0]
 
 
 @dataclasses.dataclass
@@ -235,8 +241,10 @@ class _Evaluator:
     def _many(self, zs):
         todo = [z for z in zs if tuple(z) not in self.cache]
         if todo:
-            jobs = [(self.problem, z) for z in todo]
-            res = self.pool.map(_eval_job, jobs) if self.pool else [_eval_job(j) for j in jobs]
+            # a worker holds the problem from its start: a task is its z alone (a problem
+            # with a recording of 10**6 samples pickled with every task took 600 MB)
+            res = (self.pool.map(_eval_job, todo) if self.pool
+                   else [self.problem.evaluate_z(z)[0] for z in todo])
             self.evaluations += len(todo)
             for z, r in zip(todo, res):
                 self.cache[tuple(z)] = r
@@ -259,13 +267,13 @@ class _Evaluator:
 
 
 @contextlib.contextmanager
-def _pool(jobs):
-    """Yield a fork pool of ``jobs`` workers (None for one), closed and joined on exit."""
+def _pool(jobs, problem):
+    """Yield a fork pool of ``jobs`` workers holding ``problem`` (None for one job)."""
     if jobs <= 1:
         yield None
         return
     ctx = multiprocessing.get_context('fork' if sys.platform.startswith('linux') else None)
-    pool = ctx.Pool(jobs)
+    pool = ctx.Pool(jobs, initializer=_start_worker, initargs=(problem,))
     try:
         yield pool
     finally:
@@ -286,7 +294,7 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
     z0 = np.array([p.z(p.start) for p in problem.free])
     n_data = len(problem.residual_names)
     started = time.perf_counter()
-    with _pool(jobs) as pool:
+    with _pool(jobs, problem) as pool:
         ev = _Evaluator(problem, pool, step)
 
         def fun(z):
@@ -325,7 +333,7 @@ def linearise(problem: Problem, *, jobs=1, step=0.01) -> FitResult:
     z0 = np.array([p.z(p.start) for p in problem.free])
     n_data = len(problem.residual_names)
     started = time.perf_counter()
-    with _pool(jobs) as pool:
+    with _pool(jobs, problem) as pool:
         ev = _Evaluator(problem, pool, step)
         jac = ev.jac(z0)
     r, info = problem.evaluate_z(z0)

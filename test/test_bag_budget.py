@@ -22,6 +22,7 @@ in one line before inflating (validate, calibrate); recover keeps every good chu
 and after the damage and says what it skipped.
 """
 
+import dataclasses
 import os
 import shutil
 import subprocess
@@ -305,6 +306,91 @@ def test_a_flood_of_tiny_messages_is_read_in_a_few_bytes_each(tiny):
     assert peak < 90 * TINY + (8 << 20), peak / TINY
 
 
+def test_the_comparison_of_a_flood_holds_a_few_arrays_of_it(tiny):
+    # validate's comparison (compare.assess) of the flood's current and its derived energy
+    # against a twin on its 1 kHz grid, memory counted with tracemalloc: what it keeps is
+    # three float64 arrays per signal (times, recorded, twin: 48 bytes a sample for the
+    # two) and the recorded current scaled; every per-sample copy of a mask, a window
+    # and a scale on top took it to 119 bytes a sample (326 MB for 10**6 in validate)
+    import tracemalloc
+    from crimp_twin.bag import compare
+    from crimp_twin.config import load_tool
+    rec = reader.read_bag(tiny, required=['trigger'])
+    pl = compare.plan(rec)
+    t = np.arange(-0.5, 10.5, 1e-3)
+    twin = compare.Twin(series={s.name: (t, np.sin(t)) for s in pl.present}, edge_s=0.5,
+                        model_time_s=11.0, wall_time_s=0.0, cutoff_time_s=float('nan'))
+    tool = load_tool()
+    tracemalloc.start()
+    try:
+        cmp = compare.assess(rec, pl, twin, tool, connector='750mcm_cu_splice')
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert [s.name for s in cmp.signals] == ['motor_current', 'energy']
+    assert [s.samples for s in cmp.signals] == [TINY, TINY]
+    # the same figures as the per-sample arithmetic written out
+    cur = cmp.signals[0]
+    err = np.interp(cur.t_s, t, np.sin(t)) - rec.series['motor_current'].columns['value']
+    assert cur.rms_error == pytest.approx(float(np.sqrt(np.mean(err * err))), rel=1e-12)
+    assert peak < 96 * TINY, peak / TINY
+
+
+def test_a_fit_of_a_flood_has_a_row_per_millisecond_of_the_twin(tiny):
+    # issue 29 item 5: calibrate on a bag whose fitted signal had 10**6 samples ran for
+    # over 20 minutes (a residual row per sample, a 50 ms smoother of 40,000 taps each);
+    # a signal sampled faster than the twin's 1 ms output is averaged onto its bins
+    from crimp_twin.bag import compare, fit
+    from crimp_twin.config import load_tool
+    tool = load_tool()
+    rec = reader.read_bag(tiny, required=['trigger'])
+    pl = compare.plan(rec)
+    t = np.arange(-0.5, 10.5, 1e-3)
+    twin = compare.Twin(series={s.name: (t, np.sin(t)) for s in pl.present}, edge_s=0.5,
+                        model_time_s=11.0, wall_time_s=0.0, cutoff_time_s=float('nan'))
+    cmp = compare.assess(rec, pl, twin, tool, connector='750mcm_cu_splice')
+    period = tool.solver.output_period_s
+    case = fit.Case(rec=rec, connector='750mcm_cu_splice')
+    r, layout, spread = fit.BagObjective(cases=(case,), row_period_s=period).rows([cmp])
+    span = float(cmp.signals[1].t_s[-1] - cmp.signals[1].t_s[0])
+    assert layout == [(tiny, 'energy', layout[0][2])]  # (the current weighs 0)
+    assert span / period - 1 <= layout[0][2] <= span / period + 2
+    assert r.size == spread.size == layout[0][2] and np.all(np.isfinite(r))
+    # a bin's row is the mean of its samples, both sides alike
+    sig = cmp.signals[1]
+    thin, _ = fit.on_twin_grid(sig, np.zeros(sig.t_s.size), period)
+    first = sig.t_s < (np.floor(sig.t_s[0] / period) + 1) * period
+    assert thin.recorded[0] == pytest.approx(sig.recorded[first].mean(), rel=1e-12)
+    assert thin.twin[0] == pytest.approx(sig.twin[first].mean(), rel=1e-12)
+    # a signal at the twin's rate or slower (every packaged bag: 200 Hz) is fitted as is
+    slow = dataclasses.replace(sig, t_s=sig.t_s[::20], recorded=sig.recorded[::20],
+                               twin=sig.twin[::20])
+    spread = np.zeros(slow.t_s.size)
+    same = fit.on_twin_grid(slow, spread, period)
+    assert same[0] is slow and same[1] is spread
+
+
+def test_out_of_order_log_stamps_are_refused_before_any_message_is_decoded(
+        tmp_path, monkeypatch):
+    # issue 29 item 5: a flood whose last message goes back in time was refused only after
+    # decoding every message (13.1 s for 10**6); log stamps are known without decoding
+    bag = attacks.tiny_bag(tmp_path / 'back', 10000, out_of_order=True)
+
+    decoded = []
+
+    def counting(decode, at):
+        def call(*args, **kwargs):
+            decoded.append(len(args[at]))
+            return decode(*args, **kwargs)
+        return call
+    monkeypatch.setattr(reader, '_fixed_values', counting(reader._fixed_values, 1))
+    monkeypatch.setattr(reader, '_decode_each', counting(reader._decode_each, 4))
+    with pytest.raises(BagError) as exc:
+        reader.read_bag(bag, required=['trigger'])
+    assert 'topic /motor_current: log stamps go backwards at message 9999' in str(exc.value)
+    assert decoded and max(decoded) < 10, decoded  # the trigger's few, none of the flood
+
+
 def test_the_numpy_decoding_of_float64_and_bool_is_rosbags_own(tmp_path):
     from crimp_twin.bag import convert
     from crimp_twin.bag.topics import BOOL, FLOAT64
@@ -343,14 +429,34 @@ def test_a_plotted_line_keeps_its_envelope_and_gaps():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('verb', [
-    # reading is 72 MB at its peak now (193 before), but validate's comparison of a million
-    # samples still takes it to 326 MB on a 220 MB baseline: not yet within the budget
-    pytest.param('validate', marks=pytest.mark.xfail(
-        strict=True, reason='the comparison of 10**6 samples: 326 MB (issue 29 item 5)')),
-    'monitor'])
+@pytest.mark.parametrize('verb', ['validate', 'monitor'])
 def test_a_million_tiny_messages_within_300_mb(tmp_path, verb):
     bag = attacks.tiny_bag(tmp_path / 'million', 10 ** 6)
     rc, err, rss = child_rss_mb([verb, bag, '--quiet', '--out', str(tmp_path / 'out')])
     assert rc in (0, 1, 2) and 'Traceback' not in err, err
+    assert rss < RSS_LIMIT_MB, rss
+
+
+@pytest.mark.slow
+def test_calibrate_fits_a_million_samples_on_the_twins_grid(tmp_path):
+    # over 20 minutes before (a row per sample); now a row per millisecond: the fit costs
+    # its model runs, as for any bag (not converged here: the flood is no crimp, exit 1).
+    # Its peak is not within 300 MB yet (374 MB with two workers): issue 29 item 5
+    bag = attacks.tiny_bag(tmp_path / 'million', 10 ** 6)
+    out = tmp_path / 'out'
+    rc, err, _ = child_rss_mb(['calibrate', bag, '--quiet', '--out', str(out)])
+    assert rc in (0, 1) and 'Traceback' not in err, err
+    import json
+    with open(out / 'calibration.json', encoding='utf-8') as fh:
+        doc = json.load(fh)
+    assert doc['before'][0]['signals'][1]['samples'] > 9 * 10 ** 5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('verb', ['validate', 'monitor', 'calibrate'])
+def test_a_million_tiny_messages_out_of_order_are_refused_in_one_line(tmp_path, verb):
+    bag = attacks.tiny_bag(tmp_path / 'back', 10 ** 6, out_of_order=True)
+    rc, err, rss = child_rss_mb([verb, bag, '--quiet', '--out', str(tmp_path / 'out')])
+    assert rc == 2
+    assert 'log stamps go backwards at message 999999' in one_line(err)
     assert rss < RSS_LIMIT_MB, rss

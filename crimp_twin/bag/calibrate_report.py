@@ -127,6 +127,7 @@ def plot(before, after, fh):
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
+    from .report import envelope
     n = max(len(c.signals) for c in after)
     fig = Figure(figsize=(4.2 * n, 3.2 * len(after)), constrained_layout=True)
     axes = fig.subplots(len(after), n, squeeze=False)
@@ -137,10 +138,12 @@ def plot(before, after, fh):
                 ax.set_visible(False)
                 continue
             sb, sa = b.signals[j], a.signals[j]
-            ax.plot(sa.t_s, sa.recorded, lw=0.8, color='0.3', label='recorded')
-            ax.plot(sb.t_s, sb.twin, lw=1.0, color='tab:blue', ls='--',
+            # each line as validate's plot draws it: its min/max envelope (a line of 10**6
+            # points cost matplotlib hundreds of MB, issue 29)
+            ax.plot(*envelope(sa.t_s, sa.recorded), lw=0.8, color='0.3', label='recorded')
+            ax.plot(*envelope(sb.t_s, sb.twin), lw=1.0, color='tab:blue', ls='--',
                     label='twin before (max %.1f%%)' % sb.max_pct)
-            ax.plot(sa.t_s, sa.twin, lw=1.0, color='tab:red',
+            ax.plot(*envelope(sa.t_s, sa.twin), lw=1.0, color='tab:red',
                     label='twin fitted (max %.1f%%)' % sa.max_pct)
             ax.set_title('%s: %s' % (a.bag.rstrip('/').split('/')[-1], sa.label),
                          fontsize='small')

@@ -35,6 +35,7 @@ from .errors import BagError
 LEAD_S = 0.5  # model time before the trigger press, if the recording has it [s]
 # A gap in the twin's samples wider than this many typical spacings is not interpolated.
 TWIN_GAP_FACTOR = 2.5
+BLOCK = 1 << 16  # samples per block of a per-sample temporary (a bag of 10**6: issue 29)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,6 +158,8 @@ def _finite(series, column, rec_path, valid_min=1):
     if ok.sum() < valid_min:
         raise BagError('%s: topic %s: all %d samples are NaN or infinite'
                        % (rec_path, series.topic, v.size))
+    if not n_nan:  # (views: no copy of a million samples, issue 29)
+        return series.t_ns, v, 0
     return series.t_ns[ok], v[ok], n_nan
 
 
@@ -233,10 +236,14 @@ def twin_covers(t_s, t_twin, factor=TWIN_GAP_FACTOR):
     if t_twin.size < 2:
         return np.zeros(t_s.shape, dtype=bool)
     spacing = float(np.median(np.diff(t_twin)))
-    j = np.clip(np.searchsorted(t_twin, t_s), 1, t_twin.size - 1)
-    near = 1e-9 + 1e-9 * np.abs(t_s)
-    on_sample = (np.abs(t_twin[j] - t_s) <= near) | (np.abs(t_twin[j - 1] - t_s) <= near)
-    return on_sample | (t_twin[j] - t_twin[j - 1] <= factor * spacing)
+    out = np.empty(t_s.shape, dtype=bool)
+    for a in range(0, t_s.size, BLOCK):  # in blocks: a few temporaries of BLOCK samples
+        t = t_s[a:a + BLOCK]
+        j = np.clip(np.searchsorted(t_twin, t), 1, t_twin.size - 1)
+        near = 1e-9 + 1e-9 * np.abs(t)
+        on_sample = (np.abs(t_twin[j] - t) <= near) | (np.abs(t_twin[j - 1] - t) <= near)
+        out[a:a + BLOCK] = on_sample | (t_twin[j] - t_twin[j - 1] <= factor * spacing)
+    return out
 
 
 def _held_at_press(t_s, v):
@@ -255,10 +262,17 @@ def _derived_energy(rec, t_ns, current):
     """Integral of recorded voltage x current [J] on the current's sample times."""
     vs = rec.series['battery_voltage']
     ok = np.isfinite(vs.columns['value'])
-    v = _hold(vs.t_ns[ok], vs.columns['value'][ok], t_ns)
-    p = v * current
-    t = t_ns * 1e-9
-    e = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
+    p = _hold(vs.t_ns[ok], vs.columns['value'][ok], t_ns)
+    p *= current  # (in place, the same arithmetic: a bag of 10**6 samples, issue 29)
+    dt = np.diff(t_ns * 1e-9)
+    trap = p[1:] + p[:-1]
+    del p
+    trap *= 0.5
+    trap *= dt
+    del dt
+    e = np.empty(trap.size + 1)
+    e[0] = 0.0
+    np.cumsum(trap, out=e[1:])
     return e
 
 
@@ -451,19 +465,25 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
             raise BagError('%s: topic %s: no samples inside the %s window'
                            % (rec.path, topic, 'simulated' if twin.source == 'offline model'
                               else "twin's"))
-        t_rec, v = t_rec[keep], v[keep]
+        # one selection of what is inside the window and covered by the twin: every
+        # per-sample copy counts in a bag of 10**6 samples (issue 29)
         covered = twin_covers(t_rec, t_twin)
-        gaps = int(np.count_nonzero(~covered))
-        if not covered.any():
+        gaps = int(np.count_nonzero(keep & ~covered))
+        keep &= covered
+        del covered
+        if not keep.any():
             raise BagError('%s: topic %s: the twin has no samples close enough to any '
                            'recorded one to compare' % (rec.path, topic))
-        t_rec, v = t_rec[covered], v[covered]
+        if not keep.all():
+            t_rec, v = t_rec[keep], v[keep]
+        del keep
         w = np.interp(t_rec, t_twin, twin_full)
         if sig.name == 'energy':
             # energy since the press: both zeroed at their trigger edge
             v = v - _held_at_press(t_rec, v)
-            w = w - _held_at_press(t_twin, twin_full)
-        v, w = v * sig.scale, w * sig.scale
+            w -= _held_at_press(t_twin, twin_full)
+        v = v * sig.scale
+        w *= sig.scale
         err = w - v
         if sig.name == 'sensor_pressure':
             # a quantised instrument: readings one count apart (a pressure on a code
@@ -473,7 +493,9 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         k = int(np.argmax(np.abs(err)))
         full = float(np.max(np.abs(v)))
         max_err = float(abs(err[k]))
+        err_k = float(err[k])
         rms = float(np.sqrt(np.mean(err * err)))
+        del err
         pct = 100.0 * max_err / full if full > 0 else math.inf
         rms_pct = 100.0 * rms / full if full > 0 else math.inf
         lim = thresholds.get(sig.name) or {}
@@ -482,7 +504,7 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         results.append(SignalResult(
             name=sig.name, label=sig.label, topic=topic, unit=sig.unit, samples=int(v.size),
             nan_excluded=n_nan, twin_gaps=gaps, full_scale=full, max_error=max_err,
-            max_error_signed=float(err[k]), max_error_time_s=float(t_rec[k]), max_pct=pct,
+            max_error_signed=err_k, max_error_time_s=float(t_rec[k]), max_pct=pct,
             rms_error=rms, rms_pct=rms_pct, derived=derived, limit_max_pct=lmax,
             limit_rms_pct=lrms, passed=passed, t_s=t_rec, recorded=v, twin=w))
     meta = (rec.custom_data.get('synthetic', '') + ' ' + rec.metadata_text()).lower()

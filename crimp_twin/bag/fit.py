@@ -23,9 +23,17 @@ Every compared signal then contributes one residual row per recorded sample:
     r_i = w * (g(twin)_i - g(recorded)_i) / (1 % of the signal's full scale) / sqrt(N)
 
 so a signal's sum of squares is w^2 times its RMS error squared in percent of full
-scale, whatever its sample rate.  ``g`` is a Gaussian smoother (``smooth_s``, default
-50 ms) applied alike to both sides: the pump-stroke ripple of current and pressure
-(one stroke per cam revolution, ~30 Hz) is a pulse train whose phase drifts by whole
+scale, whatever its sample rate.  A signal recorded faster than the twin's output period
+(``row_period_s``, 1 ms) is first averaged, both sides alike, over bins of that period
+(``on_twin_grid``): the twin is interpolated linearly between its own samples, so faster
+rows carry nothing more of it, and the 50 ms smoother below passes nothing near 1 kHz.
+This bounds the rows at one per millisecond of recording (a bag of 10**6 samples over
+10 s had a million rows and a smoother of 40,000 taps each, issue 29); a recording at
+up to 1 kHz, as every packaged bag (200 Hz) and a node's, is fitted sample by sample.
+
+``g`` is a Gaussian smoother (``smooth_s``, default 50 ms) applied alike to both sides:
+the pump-stroke ripple of current and pressure (one stroke per cam revolution, ~30 Hz)
+is a pulse train whose phase drifts by whole
 strokes over a crimp as soon as the motor speed differs by a fraction of a percent;
 compared raw, it makes the least-squares cost multimodal in every parameter that moves
 the motor speed.  Smoothed, the comparison keeps the mean current, flow and pressure
@@ -117,6 +125,28 @@ def smooth(t_s, v, sigma_s):
     return gaussian_filter1d(v, sigma_s / dt, mode='nearest')
 
 
+def on_twin_grid(sig, spread, period_s):
+    """
+    Return (sig, spread) averaged over bins of ``period_s`` if sampled faster (see above).
+
+    A bin is the samples of one ``floor(t / period_s)``; its row is their mean time,
+    recorded and twin value (and systematic spread).  A signal whose median spacing is
+    at least ``period_s`` comes back as it is.
+    """
+    t = sig.t_s
+    if t.size < 2 or not period_s > 0.0 or float(np.median(np.diff(t))) >= period_s:
+        return sig, spread
+    bins = np.floor(t / period_s)
+    starts = np.flatnonzero(np.concatenate([[True], bins[1:] != bins[:-1]]))
+    counts = np.diff(np.append(starts, t.size))
+
+    def mean(a):
+        return np.add.reduceat(np.asarray(a, dtype=float), starts) / counts
+    return (dataclasses.replace(sig, t_s=mean(t), recorded=mean(sig.recorded),
+                                twin=mean(sig.twin), samples=int(starts.size)),
+            mean(spread))
+
+
 def signal_rows(sig, weight=1.0, smooth_s=SMOOTH_S):
     """Residual rows of one SignalResult (see the module docstring)."""
     n = sig.t_s.size
@@ -159,6 +189,7 @@ class BagObjective:
     cases: tuple
     weights: tuple = DEFAULT_WEIGHTS  # ((signal, weight), ...); unnamed signals weigh 1
     smooth_s: float = SMOOTH_S
+    row_period_s: float = 1e-3  # the twin's output period (solver.output_period_s) [s]
 
     def comparisons(self, doc):
         """Run ``validate``'s comparison of every case with the parameters ``doc``."""
@@ -179,6 +210,7 @@ class BagObjective:
                 spread = np.zeros(sig.t_s.size)
                 if sig.derived:
                     sig, spread = derived_alike(case.rec, cmp, sig)
+                sig, spread = on_twin_grid(sig, spread, self.row_period_s)
                 parts.append(signal_rows(sig, weight, self.smooth_s))
                 unit = UNIT_PCT / 100.0 * (sig.full_scale if sig.full_scale > 0 else 1.0)
                 spreads.append(weight * spread / (unit * math.sqrt(spread.size)))

@@ -543,6 +543,8 @@ def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
     if msgtype in ALTERNATIVES.get(key, {}):
         fields = (('value', ALTERNATIVES[key][msgtype]),)
     use_header = stamps == 'header' and msgtype in STAMPED
+    if not use_header:  # log stamps are known before decoding: refused before it (issue 29)
+        _check_order(path, name, 'log', np.frombuffer(msgs.times, dtype=np.int64))
     fast = _fixed_values(msgtype, msgs) if fields == (('value', convert.data),) else None
     if fast is not None:
         cols = {'value': fast}
@@ -551,14 +553,19 @@ def _decode(path, name, key, msgtype, msgs, store, stamps, joint=None):
     else:
         cols, text = _decode_each(path, name, key, msgtype, msgs, store, use_header, joint,
                                   fields, t_ns)
-    if n > 1:
-        back = np.flatnonzero(np.diff(t_ns) < 0)
+    if use_header:
+        _check_order(path, name, 'header', t_ns)
+    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+
+
+def _check_order(path, name, kind, t_ns):
+    """Raise a BagError at the first stamp of ``t_ns`` that goes backwards."""
+    if t_ns.size > 1:
+        back = np.flatnonzero(t_ns[1:] < t_ns[:-1])
         if back.size:
             j = int(back[0]) + 1
             raise BagError('%s: topic %s: %s stamps go backwards at message %d (%.6f s < %.6f s)'
-                           % (path, name, 'header' if use_header else 'log', j,
-                              t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
-    return Series(topic=name, msgtype=msgtype, t_ns=t_ns, columns=cols, text=text)
+                           % (path, name, kind, j, t_ns[j] * 1e-9, t_ns[j - 1] * 1e-9))
 
 
 def _decode_each(path, name, key, msgtype, msgs, store, use_header, joint, fields, t_ns):

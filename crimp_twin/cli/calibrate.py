@@ -132,7 +132,8 @@ def prepare(args):
                                       lead_s=lead, thresholds=limits))
         objective = bag_fit.BagObjective(
             cases=tuple(cases), weights=bag_fit.DEFAULT_WEIGHTS + tuple(args.weights),
-            smooth_s=bag_fit.SMOOTH_S if args.smooth is None else args.smooth)
+            smooth_s=bag_fit.SMOOTH_S if args.smooth is None else args.smooth,
+            row_period_s=tool.solver.output_period_s)
         before = bag_fit.check_usable(objective, doc)
     except BagError as exc:
         raise UsageError(str(exc)) from None

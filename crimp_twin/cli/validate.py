@@ -380,6 +380,7 @@ def body(args):
                                   voltage_v=args.voltage, lead_s=lead, overrides=args.set)
     except BagError as exc:
         raise UsageError(str(exc)) from None
+    del rec  # the report needs only the comparison (a bag of 10**6 samples: issue 29)
     written = write_reports(cmp, args)
     if not args.quiet:
         sys.stdout.write(report.markdown(cmp))
