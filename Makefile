@@ -41,7 +41,7 @@ help:
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores)'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
-	@echo '                + bench/node_bench.py --matrix + bench/bag_kill_bench.py'
+	@echo '                + bench/node_bench.py --matrix and --crimps 3 [--load] + bench/bag_kill_bench.py'
 	@echo '                + scripts/reduced_validity.py (docs/reduced_validity.json, docs/reduced.md)'
 	@echo '                + the tests marked slow (pytest -m slow)'
 	@echo 'make clean      remove build/, install/, log/ and caches (keeps $(VENV))'
@@ -119,6 +119,10 @@ bench: venv build
 	$(VPY) bench/monitor_bench.py
 	$(VPY) bench/node_bench.py --matrix --results-key make_bench \
 	  --basis 'make bench: bench/node_bench.py --matrix, one run (load_average_before per case)'
+	$(VPY) bench/node_bench.py --crimps 3 --results-key crimp_3 \
+	  --basis 'make bench: bench/node_bench.py --crimps 3 (docs/node.md, via make docs)'
+	$(VPY) bench/node_bench.py --crimps 3 --load --results-key crimp_3_load \
+	  --basis 'make bench: bench/node_bench.py --crimps 3 --load (docs/node.md, via make docs)'
 	$(VPY) bench/bag_kill_bench.py --results-key make_bench
 	$(VPY) scripts/reduced_validity.py
 	$(VPY) -m pytest -q -m slow test

@@ -105,6 +105,17 @@ def store_results(key, matrix, basis, path=os.path.join(ROOT, 'bench', 'results.
     write_json(path, results)
 
 
+def store_report(key, report, basis, path=os.path.join(ROOT, 'bench', 'results.json')):
+    """Put a single run's report under results.json's node_bench[key], with ``basis``."""
+    with open(path, encoding='utf-8') as fh:
+        results = json.load(fh)
+    entry = dict(report)
+    entry['basis'] = basis
+    entry['date'] = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+    results.setdefault('node_bench', {})[key] = entry
+    write_json(path, results)
+
+
 def executor_floor(rate=1000.0, ticks=3000):
     """
     CPU per wake-up of rclpy's SingleThreadedExecutor with an empty timer callback [us].
@@ -251,8 +262,10 @@ def parse_args(argv):
                         help='the checkout whose sim runs (default: this one; another one '
                         'gives a before and after on one machine)')
     parser.add_argument('--results-key', default=None, metavar='KEY',
-                        help='with --matrix: store the figures in bench/results.json under '
-                        'node_tick.KEY, with --basis')
+                        help='store the figures in bench/results.json, with --basis: under '
+                        'node_tick.KEY with --matrix or --tick-sections, else the whole '
+                        'report under node_bench.KEY (docs/node.md is written from it by '
+                        'scripts/make_docs.py)')
     parser.add_argument('--only', default=None, metavar='CASE,...',
                         help='with --matrix: only these cases (e.g. 1000_hz_events_load0); '
                         'with --results-key they replace those cases of the key')
@@ -323,6 +336,7 @@ def main(argv=None):
                 '-p', 'connector:=%s' % args.connector,
                 '-p', 'max_lag_s:=%r' % max(0.1, 2.0 * args.real_time_factor / args.rate)]
     n_load = (os.cpu_count() or 2) - 1 if args.load < 0 else args.load
+    load_before = os.getloadavg()[0]
     loads = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
              for _ in range(n_load)]
     own = ['--executor', args.executor] if args.executor else []
@@ -421,10 +435,12 @@ def main(argv=None):
             proc.kill()
             proc.wait()
 
+    load_after = os.getloadavg()[0]
     summary, _ = run_crimp(tool, args.connector, voltage_v=args.voltage,
                            cutoff_pressure_pa=cutoff_bar * 1e5)
     first = results[0]
     report = {
+        'load_average_before': load_before, 'load_average_after': load_after,
         'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
                     'platform': platform.platform()},
         'settings': {'publish_rate_hz': args.rate, 'real_time_factor': args.real_time_factor,
@@ -450,6 +466,8 @@ def main(argv=None):
     if args.out:
         with open(args.out, 'w', encoding='utf-8') as fh:
             fh.write(text + '\n')
+    if args.results_key and sim_rc == 0:
+        store_report(args.results_key, report, args.basis)
     return 0 if sim_rc == 0 else 1
 
 

@@ -857,8 +857,100 @@ def compile_text(results):
             'afterwards)' % first['compile_s'])
 
 
+# docs/node.md's sentence on what the recorder writes each tick, from bag/topics.py
+STREAMS_SENTENCE = re.compile(r'every stream each tick \([^)]*\)')
+# docs/node.md's blocks from bench/node_bench.py's runs (node_bench.KEY of results.json)
+NODE_BENCH_RUNS = (('crimp_3', 'shared machine'),
+                   ('crimp_3_load', 'a busy loop alongside (`--load`)'))
+
+
+def named_markers(name):
+    """Return the BEGIN and END lines of a named generated block (a doc with several)."""
+    return ('<!-- BEGIN GENERATED %s by scripts/make_docs.py -->' % name,
+            '<!-- END GENERATED %s -->' % name)
+
+
+def replace_named(text, name, lines):
+    """Return ``text`` with its block ``name`` holding ``lines``; SystemExit if it has none."""
+    begin, end = named_markers(name)
+    head, found, rest = text.partition(begin)
+    body, found_end, tail = rest.partition(end)
+    if not (found and found_end):
+        raise SystemExit('docs/node.md: no generated block %s' % name)
+    return head + '\n'.join([begin] + lines + [end]) + tail
+
+
+def streams_text():
+    """Return what docs/node.md says the recorder writes each tick (bag/topics.py)."""
+    from crimp_twin.bag.topics import STREAM_QOS, TOPICS
+    import textwrap
+    streams = [t.key for t in TOPICS if t.qos is STREAM_QOS]
+    copies = [t.key for t in TOPICS if t.qos is STREAM_QOS and t.role == 'copy']
+    text = ('every stream each tick (the %d stream topics of `bag/topics.py`: %s; the %d '
+            'with a header, %s, are what the Foxglove and PlotJuggler layouts plot)'
+            % (len(streams), ', '.join('`%s`' % k for k in streams if k not in copies),
+               len(copies), ' and '.join('`%s`' % k for k in copies)))
+    return '\n  '.join(textwrap.wrap(text, 86, break_on_hyphens=False))
+
+
+def _node_run(results, key):
+    try:
+        return results['node_bench'][key]
+    except KeyError:
+        raise SystemExit('bench/results.json has no node_bench.%s: run `bench/node_bench.py '
+                         '--crimps 3 --results-key %s`' % (key, key)) from None
+
+
+def node_bench_lines(results):
+    """Return docs/node.md's table of bench/node_bench.py's real-time crimps."""
+    lines = _wrap([
+        'Generated from bench/results.json (`node_bench.KEY`, written by `bench/node_bench.py '
+        '--crimps 3 [--load] --results-key KEY`). The crimp time and energy are the '
+        "node's latch and the offline `run_crimp`: deterministic model outputs. The ticks "
+        'and lags are figures of the machine during the run named in the row, with the '
+        'date and the load average (on 2 cores) before it.'], 90) + [
+        '',
+        '| Run (`node_bench.KEY`, date, load before) | Late ticks | Lag mean | Lag max | Jumps '
+        '| Crimp time node / offline | Energy node / offline |',
+        '|---|---|---|---|---|---|---|']
+    for key, what in NODE_BENCH_RUNS:
+        run = _node_run(results, key)
+        crimps = run['crimps']
+        ticks = sum(c['ticks'] for c in crimps)
+        late = sum(c['late_ticks'] for c in crimps)
+        first, off = crimps[0], run['offline']
+        lines.append(
+            '| %s (`%s`, %s, %.1f) | %d of %d (%.2f %%) | %.2f ms | %.1f ms | %d '
+            '| %.3f / %.3f s (%+.2f %%) | %.2f / %.2f J (%+.4f %%) |'
+            % (what, key, run['date'], run['load_average_before'], late, ticks,
+               100.0 * late / ticks, run['lag_mean_ms'], run['lag_max_ms'],
+               sum(c['jump_aheads'] for c in crimps), first['crimp_time_s'],
+               off['crimp_time_s'], run['crimp_time_error_percent'], first['energy_j'],
+               off['energy_j'], run['energy_error_percent']))
+    return lines
+
+
+def node_operator_lines(results):
+    """Return docs/node.md's sentences on the operator's figures against the node's."""
+    runs = [_node_run(results, key) for key, _ in NODE_BENCH_RUNS]
+    trail = [1e3 * (c['operator_time_s'] - c['crimp_time_s']) for r in runs
+             for c in r['crimps']]
+    energy = [abs(c['operator_energy_j'] - c['energy_j']) for r in runs for c in r['crimps']]
+    first = runs[0]['crimps'][0]
+    later = runs[0]['crimps'][1:]
+    return _wrap([
+        "The operator's own figures trail the node's latch by %.0f to %.0f ms in these runs: "
+        'the tick, the DDS delivery and its poll. For example, %.3f s against %.3f s '
+        '(`%s`), and the energy within %.1f J. The later crimps take %s, because after only '
+        '2.5 s of retract they do not start from exact rest.'
+        % (min(trail), max(trail), first['operator_time_s'], first['crimp_time_s'],
+           NODE_BENCH_RUNS[0][0], max(energy),
+           ' and '.join('%.3f s and %.2f J' % (c['crimp_time_s'], c['energy_j'])
+                        for c in later))], 90)
+
+
 def node_figures():
-    """Rewrite docs/node.md's figures that bench/results.json holds (the first compile)."""
+    """Rewrite docs/node.md's figures that bench/results.json and bag/topics.py hold."""
     path = os.path.join(ROOT, 'docs', 'node.md')
     with open(BENCH_RESULTS, encoding='utf-8') as fh:
         results = json.load(fh)
@@ -867,6 +959,11 @@ def node_figures():
     new, n = COMPILE_SENTENCE.subn(compile_text(results), text)
     if n != 1:
         raise SystemExit("docs/node.md: expected one sentence on compiling the model's kernels")
+    new, n = STREAMS_SENTENCE.subn(streams_text(), new)
+    if n != 1:
+        raise SystemExit("docs/node.md: expected one sentence on the recorder's streams")
+    new = replace_named(new, 'node_bench', node_bench_lines(results))
+    new = replace_named(new, 'node_operator', node_operator_lines(results))
     _write(path, new)
 
 
@@ -927,7 +1024,7 @@ def main(argv=None):
         readme_doc()
         node_figures()
         print('written the generated paragraph of README.md (docs/readme_figures.json) and '
-              "docs/node.md's compile time (bench/results.json)")
+              "docs/node.md's compile time, node bench and streams (bench/results.json)")
         return 0
     if args == ['--optimize-only']:
         _, seconds = optimize_doc()

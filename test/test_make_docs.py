@@ -134,3 +134,34 @@ def test_docs_node_gives_the_first_compile_that_the_bench_measured(make_docs):
         text = ' '.join(fh.read().split())
     assert make_docs.compile_text(results) in text
     assert '(6 to 10 s' not in text
+
+
+def test_docs_node_gives_the_node_bench_crimps_that_results_json_holds(make_docs):
+    """Issue 29 item 20: node.md said 11.294 s and 2630.33 J; the twin gives 11.378 s."""
+    import json
+    root = os.path.dirname(os.path.dirname(DOC))
+    with open(make_docs.BENCH_RESULTS, encoding='utf-8') as fh:
+        results = json.load(fh)
+    with open(os.path.join(root, 'docs', 'node.md'), encoding='utf-8') as fh:
+        text = fh.read()
+    # the blocks and the recorder's streams are the script's rendering of its sources ...
+    for name, render in (('node_bench', make_docs.node_bench_lines),
+                         ('node_operator', make_docs.node_operator_lines)):
+        assert make_docs.replace_named(text, name, render(results)) == text, name
+    assert make_docs.streams_text() in text
+    flat = ' '.join(text.split())
+    for stale in ('11.294', '2630.33', '11.302', '2632 J', 'seven stream'):
+        assert stale not in flat, stale
+    # ... and the bench's offline crimp is the as-is crimp the other pages give (README,
+    # paper.measure_as_is): its energy and the node's latch agree with it
+    with open(make_docs.README_FIGURES, encoding='utf-8') as fh:
+        as_is = json.load(fh)['as_is_energy_j']
+    for key, _ in make_docs.NODE_BENCH_RUNS:
+        run = results['node_bench'][key]
+        assert round(run['offline']['energy_j'], 1) == as_is, key
+        first = run['crimps'][0]
+        assert abs(first['energy_j'] - run['offline']['energy_j']) < 0.01, key
+        assert abs(first['crimp_time_s'] - run['offline']['crimp_time_s']) < 1.5e-3, key
+    from crimp_twin.bag.topics import STREAM_QOS, TOPICS
+    streams = sum(t.qos is STREAM_QOS for t in TOPICS)
+    assert 'the %d stream topics of `bag/topics.py`' % streams in flat
