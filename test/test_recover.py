@@ -15,6 +15,7 @@
 """A recording survives its recorder being killed: flush, kill -9, ``recover``, read."""
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -128,14 +129,20 @@ def test_a_truncated_bag_is_refused_with_the_way_forward_and_recover_takes_it(
         assert '`python -m crimp_twin recover %s` salvages what reads whole' % bag in err, err
     # recover takes the bag by its own name (it refused anything not named DIR.partial) ...
     assert recover_cli.main([bag]) == 0, capsys.readouterr().err
-    assert 'recovered 1203 messages into %s.recovered' % bag in capsys.readouterr().out
+    said = re.search(r'recovered (\d+) messages into %s\.recovered' % re.escape(bag),
+                     capsys.readouterr().out)
+    # (the count the recovered bag holds, read by rosbags: the writer's topics per sample
+    # times the samples of the whole chunks, and the inputs)
+    from rosbags.rosbag2 import Reader
+    with Reader(bag + '.recovered') as held:
+        assert said and int(said.group(1)) == held.message_count > 0
     got = reader.read_bag(bag + '.recovered', required=['energy'])
     # ... and salvages what it salvages when the bag is renamed DIR.partial: three whole chunks
     renamed = tmp_path / 'renamed.partial'
     shutil.copytree(bag, str(renamed / 'renamed'))
     os.rename(str(renamed / 'renamed' / 'cut.mcap'), str(renamed / 'renamed' / 'renamed.mcap'))
     os.unlink(str(renamed / 'renamed' / 'metadata.yaml'))
-    assert recover(str(renamed)).count == 1203
+    assert recover(str(renamed)).count == int(said.group(1))
     again = reader.read_bag(str(tmp_path / 'renamed'), required=['energy'])
     assert got.series['energy'].columns['value'].tolist() == \
         again.series['energy'].columns['value'].tolist() == [float(i) for i in range(150)]
