@@ -16,3 +16,6 @@
     record_storage: mcap
     battery_source: topic  # topic: the ideal source at battery_voltage; pack: battery_pack
     battery_pack: cp2.0    # the pack of battery_source pack (docs/pack.md)
+    ambient_temperature_c: 25.0        # battery_source pack: the room (node/heat.py)
+    swap_battery_soc: 1.0              # the pack ~/swap_battery puts in
+    swap_battery_temperature_c: 25.0

@@ -77,4 +77,6 @@ def battery_fields(out, battery):
     }
     if 'cell_voltage_v' in out:
         fields['cell_voltage'] = [float(v) for v in out['cell_voltage_v']]
+        fields['cell_temperature'] = [float(v) for v in out.get(
+            'cell_temperature_c', (fields['temperature'],) * len(fields['cell_voltage']))]
     return fields

@@ -55,6 +55,7 @@ RETRACT_LIMIT_S = 10.0
 FEEDBACK_PERIOD_S = 0.1
 
 CUTOFF, STALL, FAULT, CANCELLED, ABORTED = 'cutoff', 'stall', 'fault', 'cancelled', 'aborted'
+UNDERVOLTAGE = 'undervoltage'  # the pack's under-voltage cutoff ended the crimp (a pack)
 # phases of a goal, driven by the tick
 START, PRESS, RETRACT, SETTLE = 'start', 'press', 'retract', 'settle'
 
@@ -294,6 +295,15 @@ class CrimpActionMixin:
                 goal.record = last
             goal.outcome = CUTOFF
             self._crimp_release(goal, t, retract=cancel or not goal.request.hold_closed)
+        elif state == realtime.UNDERVOLTAGE:
+            # the pack's cutoff ended the crimp: no cutoff pressure, the die opens
+            pack = self.stepper.battery.pack
+            goal.outcome = UNDERVOLTAGE
+            goal.reason = ("the pack's under-voltage cutoff ended the crimp at %.1f bar (a cell "
+                           'below %.2f V for %g ms)' % (out['sensor_pa'] / 1e5,
+                                                        pack.cutoff_cell_voltage_v,
+                                                        1e3 * pack.cutoff_debounce_s))
+            self._crimp_release(goal, t, retract=True)
         elif cancel:
             goal.outcome, goal.reason = CANCELLED, 'cancelled before the cutoff'
             self._crimp_release(goal, t, retract=True)

@@ -38,7 +38,7 @@ class DiagnosticsMixin:
         """Return the diagnostics key-value pairs as a dict (also for tests and benches)."""
         total = self.stats.total
         last = self.crimps[-1] if self.crimps else None
-        return {
+        values = {
             'state': self.state,
             'model_time_s': float(self.stepper.t),
             'real_time_factor': self._effective_rtf(),
@@ -74,6 +74,9 @@ class DiagnosticsMixin:
             'duplicate_node_name': self.duplicate_name,
             'crimp_goal': self._goal.phase if self.goal_running() else '',
         }
+        if hasattr(self, 'pack_diagnostic_values'):
+            values.update(self.pack_diagnostic_values())  # with a pack (node/battery.py)
+        return values
 
     def _check_duplicate_name(self):
         """Warn once if the graph holds another node of this name and namespace."""

@@ -106,6 +106,8 @@ class InputsMixin:
             if value and not self._applied_trigger:
                 self._press_energy_j = self.stepper.outputs()['energy_j']
                 self._press_stamp_ns = self.model_clock.clock_ns(self.stepper.t)
+                if self.heat is not None:
+                    self._pack_press()  # the tool at the temperatures now (battery.py)
             self._applied_trigger = value
             self.stepper.set_input(trigger=value)
         elif kind == realtime.RETRACT:

@@ -79,6 +79,7 @@ class ParametersMixin:
         """Declare and check every parameter; refuse the ones not declared; load the tool."""
         self.recorder = None
         self.stepper = None
+        self.heat = None  # the heat with a pack (node/battery.py)
         self._timer = self._diag_timer = None
         self._make_model_lock()
         self._entities = []
@@ -112,6 +113,10 @@ class ParametersMixin:
         self.battery = settings.check_battery(
             self._declare('battery_source', settings.DEFAULT_BATTERY_SOURCE),
             self._declare('battery_pack', settings.DEFAULT_BATTERY_PACK))
+        self.ambient_c = self._declare('ambient_temperature_c', settings.DEFAULT_AMBIENT_C,
+                                        limits)
+        self._declare('swap_battery_soc', settings.SWAP_SOC_DEFAULT, limits)
+        self._declare('swap_battery_temperature_c', settings.DEFAULT_AMBIENT_C, limits)
         self.frame_id = settings.text('frame_id', self._declare(
             'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
         # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored: the

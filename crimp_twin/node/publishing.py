@@ -55,6 +55,7 @@ class PublishingMixin:
                            for topic in SerializedStreams.STAMPED]
         # in the order of SerializedStreams.fill
         self._stream_publish = [p.publish for p in publishers]
+        self._make_temperature_publishers(stream)  # with a pack (node/battery.py)
         # tool_state and /diagnostics exist from the start of loading (loading.py)
 
     def _publisher(self, msg_type, topic, qos):

@@ -28,7 +28,10 @@ ADVANCING = 'ADVANCING'
 CUTOFF = 'CUTOFF'
 RETRACTING = 'RETRACTING'
 FAULT = 'FAULT'
-STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT)
+# the pack's under-voltage cutoff stopped the motor before the pressure cutoff (a pack in
+# the loop): the trigger is held, the crimp is not made
+UNDERVOLTAGE = 'UNDERVOLTAGE'
+STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT, UNDERVOLTAGE)
 # the node's own states while no model steps: loading (and compiling) the model, and
 # configured but not active (sim_managed); never in a bag
 LOADING = 'LOADING'
@@ -48,14 +51,18 @@ def tool_state(outputs, fault=False):
     FAULT after an integration failure (until a reset); RETRACTING while the release
     trigger is held (it wins over the advance trigger: the return valve is open and the
     motor off); CUTOFF while the advance trigger is held and the cutoff has latched;
-    ADVANCING while the advance trigger is held before the cutoff; IDLE otherwise.
+    UNDERVOLTAGE while it is held after the pack's
+    under-voltage cutoff stopped the motor first; ADVANCING while it is held before
+    either cutoff; IDLE otherwise.
     """
     if fault:
         return FAULT
     if outputs['retract']:
         return RETRACTING
     if outputs['trigger']:
-        return CUTOFF if outputs['latched'] else ADVANCING
+        if outputs['latched']:
+            return CUTOFF
+        return UNDERVOLTAGE if outputs.get('uv_latched') else ADVANCING
     return IDLE
 
 

@@ -128,20 +128,23 @@ class SerializedStreams:
                   for name in ('ram', 'motor')]
         scalars = [_Template(convert.float64(d[0]), [('data', 'd', d[0])], stamped=False)
                    for _ in range(2)]
-        f = _float_marks(4 + self._cells)
+        n = self._cells
+        f = _float_marks(4 + 2 * n + (1 if n else 0))
         fake = {'voltage_v': 0.0, 'motor_current_a': 1.0, 'energy_j': 0.0}
         if pack is not None:
             fake.update(battery_capacity_ah=pack.capacity_ah(), battery_charge_ah=0.0,
-                        battery_temperature_c=pack.state.temperature_c,
-                        cell_voltage_v=f[4:])
+                        cell_voltage_v=f[4:4 + n], battery_temperature_c=f[4 + n],
+                        cell_temperature_c=f[5 + n:])
         fields = streams.battery_fields(fake, battery)
         fields.update(voltage=f[0], current=f[1], charge=f[2], percentage=f[3],
                       power_supply_status=0xA5)
         batt = _Template(convert.battery_state(stamp, frame_id, fields),
                          [('voltage', 'f', f[0]), ('current', 'f', f[1]),
                           ('charge', 'f', f[2]), ('percentage', 'f', f[3])]
-                         + [('cell_voltage[%d]' % j, 'f', f[4 + j])
-                            for j in range(self._cells)])
+                         + [('cell_voltage[%d]' % j, 'f', f[4 + j]) for j in range(n)]
+                         + ([('temperature', 'f', f[4 + n])] if n else [])
+                         + [('cell_temperature[%d]' % j, 'f', f[5 + n + j])
+                            for j in range(n)])
         # the status byte (uint8, no alignment) comes right after percentage, the last
         # float32; a search past it could meet 0xA5 in the padding before the cell arrays,
         # which holds whatever rclpy's buffer held (a sim once failed to start so)
@@ -198,6 +201,10 @@ class SerializedStreams:
             capacity = out['battery_capacity_ah']
             charge = out['battery_charge_ah']
             cells = tuple(_f32(v) for v in out['cell_voltage_v'])
+            # the cells' temperatures (node/heat.py), else the pack's in its file
+            t_pack = out['battery_temperature_c']
+            cells += (_f32(t_pack),) + tuple(
+                _f32(v) for v in out.get('cell_temperature_c', (t_pack,) * self._cells))
         else:
             capacity = self._capacity_ah
             charge = max(capacity - out['energy_j'] / self._volts / 3600.0, 0.0)

@@ -88,7 +88,15 @@ SPECS = (
          'drives the motor (battery_voltage messages are then not applied)', True),
     Spec('battery_pack', 'pack of battery_source pack: cp2.0, xc5.0 or a pack file, in its '
          'file state', True),
+    # the heat with the pack in the loop (node/heat.py) and ~/swap_battery's pack
+    Spec('ambient_temperature_c', 'battery_source pack: the room the tool and its pack '
+         'start in and cool to [degC]', True),
+    Spec('swap_battery_soc', 'state of charge of the pack ~/swap_battery puts in [1]', False),
+    Spec('swap_battery_temperature_c', "temperature of the pack ~/swap_battery puts in "
+         '[degC], within the cell data', False),
 )
+SWAP_SOC_DEFAULT = 1.0
+DEFAULT_AMBIENT_C = 25.0
 BATTERY_SOURCES = ('topic', 'pack')
 DEFAULT_BATTERY_SOURCE = 'topic'
 DEFAULT_BATTERY_PACK = 'cp2.0'
@@ -108,6 +116,9 @@ def limits(tool):
         'publish_rate_hz': RATE_RANGE_HZ,
         'real_time_factor': (RTF_MIN, RTF_MAX),
         'max_lag_s': (0.0, MAX_LAG_MAX_S),
+        'ambient_temperature_c': (-40.0, 80.0),
+        'swap_battery_soc': (0.0, 1.0),
+        'swap_battery_temperature_c': (-40.0, 80.0),
     }
 
 

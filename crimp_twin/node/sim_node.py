@@ -41,7 +41,9 @@ from std_srvs.srv import Trigger
 
 from . import realtime, ticker
 from .action import CrimpActionMixin
+from .battery import BatteryMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
+from .heat import PackHeat
 from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
@@ -73,7 +75,7 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa, battery=None):
 
 
 class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, InputsMixin,
-              TickMixin, DiagnosticsMixin, CrimpActionMixin, Node):
+              TickMixin, DiagnosticsMixin, CrimpActionMixin, BatteryMixin, Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
 
     # Count lost input messages (two-argument callbacks with the rmw message info).  The
@@ -122,6 +124,10 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
                                cutoff_pressure_pa=self.cutoff_pressure_pa,
                                battery=getattr(self, 'battery', None))
+        self.heat = None
+        if getattr(self, 'battery', None) is not None:
+            self.heat = PackHeat(self.stepper, self.battery, self.ambient_c)
+            self.heat.press(self.stepper)  # the tool at the room's temperature
         self.sample_period_s = self.stepper.sample_period_s
         self._atm_pa = tool.fluid.atmospheric_pressure_pa
         self._sensor_variance = tool.electronics.sensor_noise_pa ** 2
@@ -162,6 +168,10 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         self._entities.append(self.create_service(Trigger, '~/reset',
                                                   self._locked(self._on_reset),
                                                   qos_profile=SERVICE_QOS))
+        if self.heat is not None:
+            self._entities.append(self.create_service(
+                Trigger, '~/swap_battery', self._locked(self._on_swap_battery),
+                qos_profile=SERVICE_QOS))
 
     def _activate(self):
         """Start stepping and publishing; the model carries on from the state it holds."""

@@ -193,6 +193,8 @@ class TickMixin:
         self.stats.record(lateness_s=lateness_s, period_s=pacing.period_s, reached=reached,
                           lag_s=max(lag, 0.0), backlog_s=max(backlog, 0.0), skipped_s=skipped)
         out = stepper.outputs()
+        if self.heat is not None:
+            self._pack_tick(out)  # the temperatures (node/battery.py)
         self.outputs = out  # the latest outputs, for readers in other threads (tests)
         self._published_t = out['t']
         if self.fault is None:  # the state of a failed integration is no crimp
@@ -200,6 +202,7 @@ class TickMixin:
         state = realtime.tool_state(out, self.fault is not None)
         if self.fault is None:
             self._publish_streams(out)
+            self._publish_temperatures(out)
             if self.recorder is not None:
                 self._record('write_outputs', out['t'], dict(out, tool_state=state))
         self._publish_state(state)

@@ -1,0 +1,175 @@
+# Copyright 2026 crimp_twin contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The heat of the node on a pack (``battery_source: pack``, issue 31, docs/node.md).
+
+The thermal network of ``model.thermal`` (winding, housing, oil, one node per cell) moves
+on every tick, exactly (``Network.advance``), under the heat of that tick taken as a
+constant power over it:
+
+- the cells: the pack's own heat books (R0, the RC pairs, the contacts), split over the
+  cells by ``thermal.cell_heat_shares`` (R0 and the current sharing of each group);
+- the winding: i^2 R of the motor's own resistance at the winding's temperature, from the
+  integral of i^2 the model carries (``S.CHARGE_SQ``), at most the energy at the tool;
+- the rest of the energy at the tool is the shaft's: its gear loss (1 - efficiency) warms
+  the housing, and what enters the pump less the work on the ram (ram force x velocity,
+  negative on the return: the spring's energy is throttled) warms the oil.
+
+Over a crimp and its retract this is the split ``charge._heats`` makes of a crimp's
+budget.  The tool's parameters follow the temperatures per crimp, as ``charge`` does: at
+each press the winding resistance (copper's coefficient), the leakage and damping (the
+oil's viscosity, Walther) and the cells' temperature are set from the temperatures then,
+and held through the crimp (the network's time constants are 20 s and more, a crimp
+about 10 s; docs/charge.md measures the error of holding them).  No ROS here.
+"""
+
+import math
+
+import numpy as np
+
+from ..charge import load_thermal
+from ..model import pack as pack_model
+from ..model import thermal as th
+from ..model.params import ParamError
+from ..model.simulate import packed
+from ..model.states import P, PS, S
+
+
+class PackHeat:
+    """The temperatures of a node's tool and pack, stepped with its stepper."""
+
+    def __init__(self, stepper, battery, ambient_c, thermal=None):
+        """Start every node at ``ambient_c`` [degC] (a tool and pack at rest in the room)."""
+        self.thermal = load_thermal() if thermal is None else thermal
+        self.thermal.oil.check_temperature('ambient_temperature_c', ambient_c)
+        battery.cell.check_temperature('ambient_temperature_c', ambient_c)
+        self.battery = battery
+        self.tool = stepper.tool
+        self.connector = stepper.connector
+        self.ambient_c = float(ambient_c)
+        self.n_cells = battery.pack.n_cells
+        self.net = th.Network(self.thermal, self.n_cells)
+        self.temps = np.full(self.net.n, self.ambient_c)
+        self.share = battery.lumped_share_ohm()
+        self.own_ohm = self.tool.motor.resistance_ohm - self.share
+        self.efficiency = self.tool.gear.efficiency
+        self.cell_limit_c = battery.cell.temperature_max_c
+        self.held = None  # why the last press kept the previous parameters, if it did
+        self._last = self._books(stepper)
+
+    # -- the temperatures ---------------------------------------------------------------
+
+    def _books(self, stepper):
+        x, pst = stepper.x, stepper.pst
+        heat = pst[PS.HEAT_R0_J] + pst[PS.HEAT_RC_J] + pst[PS.HEAT_CONTACT_J]
+        return (stepper.t, float(pst[PS.CHEM_J]), float(heat), float(x[S.CHARGE_SQ]))
+
+    def advance(self, stepper, out):
+        """Move the temperatures to the stepper's time under the heat since the last call."""
+        now = self._books(stepper)
+        last, self._last = self._last, now
+        if last is None:
+            return
+        dt = now[0] - last[0]
+        if dt <= 0.0:
+            return
+        chem, pack_heat = now[1] - last[1], now[2] - last[2]
+        # a ~/reset restarts the model's integrals (the pack's books carry on)
+        sq = now[3] - last[3] if now[3] >= last[3] else now[3]
+        at_tool = max(chem - pack_heat, 0.0)
+        t = self.temps
+        m = self.thermal.motor
+        factor = 1.0 + m.resistance_coefficient_per_k * (t[th.W] - m.calibration_temperature_c)
+        winding = min(self.own_ohm * factor * max(sq, 0.0), at_tool)
+        shaft = at_tool - winding
+        gear = shaft * (1.0 - self.efficiency)
+        ram = out['ram_force_n'] * out['ram_velocity_m_s'] * dt
+        q = np.zeros(self.net.n)
+        q[th.W], q[th.H], q[th.OIL] = winding, gear, max(shaft - gear - ram, 0.0)
+        q[th.CELL0:] = max(pack_heat, 0.0) * self._shares(stepper)
+        self.temps = self.net.advance(t, dt, self.ambient_c, q / dt)
+
+    def _shares(self, stepper):
+        bat, pst = self.battery, stepper.pst
+        t_cell = float(np.clip(self.temps[th.CELL0:].mean(), bat.cell.temperature_min_c,
+                               bat.cell.temperature_max_c))
+        r0 = [bat.cell.r0_at(min(1.0, max(0.0, pst[PS.SOC + j])), t_cell)
+              * bat.pack.resistance_factor[j] for j in range(self.n_cells)]
+        return th.cell_heat_shares(r0, bat.pack.parallel)
+
+    def fields(self):
+        """Return the temperatures as stepper-output keys [degC]."""
+        t = self.temps
+        cells = t[th.CELL0:]
+        return {'winding_temperature_c': float(t[th.W]),
+                'housing_temperature_c': float(t[th.H]),
+                'oil_temperature_c': float(t[th.OIL]),
+                'battery_temperature_c': float(cells.mean()),
+                'cell_temperature_c': tuple(float(v) for v in cells)}
+
+    # -- the tool at its temperatures ---------------------------------------------------
+
+    def _packed(self, temps, soc=None):
+        t_cell = float(temps[th.CELL0:].mean())
+        cells = self.battery.with_state(soc=soc, temperature_c=t_cell)
+        tool = th.adjusted(self.tool, self.thermal, float(temps[th.W]),
+                           float(temps[th.OIL]), self.share, self.own_ohm)
+        return packed(tool, self.connector, battery=cells)
+
+    def press(self, stepper):
+        """
+        Set the stepper's parameters for a crimp starting now (the temperatures now).
+
+        Return None, or why the previous parameters were kept (a temperature outside the
+        cells' or the oil's data: the tool is then simulated at the last valid ones).
+        """
+        try:
+            prm, _ = self._packed(self.temps)
+        except ParamError as exc:
+            self.held = str(exc)
+            return self.held
+        self.held = None
+        cutoff = stepper.prm[P.P_CUT]
+        stepper.prm[:] = prm
+        stepper.prm[P.P_CUT] = cutoff
+        pack_model.refresh(stepper.pst, stepper.prm)
+        return None
+
+    def swap(self, stepper, soc, temperature_c):
+        """
+        Put in a pack of the node's kind at ``soc`` [1] and ``temperature_c`` [degC].
+
+        Its cells take that temperature; the tool's keep theirs.  ParamError (the reason)
+        for a state outside the pack's data.
+        """
+        if not (isinstance(soc, float) and 0.0 <= soc <= 1.0):
+            raise ParamError('swap_battery_soc: must be in [0, 1], got %r' % (soc,))
+        if not math.isfinite(temperature_c):
+            raise ParamError('swap_battery_temperature_c: must be finite, got %r'
+                             % (temperature_c,))
+        self.battery.cell.check_temperature('swap_battery_temperature_c', temperature_c)
+        temps = self.temps.copy()
+        temps[th.CELL0:] = temperature_c
+        prm, pst = self._packed(temps, soc=soc)
+        cutoff = stepper.prm[P.P_CUT]
+        stepper.prm[:] = prm
+        stepper.prm[P.P_CUT] = cutoff
+        stepper.pst[:] = pst
+        self.temps = temps
+        self._last = self._books(stepper)  # the new pack's books start here
+
+
+__all__ = ['PackHeat']
