@@ -22,14 +22,16 @@ constant power over it:
 
 - the cells: the pack's own heat books (R0, the RC pairs, the contacts), split over the
   cells by ``thermal.cell_heat_shares`` (R0 and the current sharing of each group);
-- the winding: i^2 R of the motor's own resistance at the winding's temperature, from the
-  integral of i^2 the model carries (``S.CHARGE_SQ``), at most the energy at the tool;
-- the rest of the energy at the tool is the shaft's: its gear loss (1 - efficiency) warms
-  the housing, and what enters the pump less the work on the ram (ram force x velocity,
-  negative on the return: the spring's energy is throttled) warms the oil.
-
-Over a crimp and its retract this is the split ``charge._heats`` makes of a crimp's
-budget.  The tool's parameters follow the temperatures per crimp, as ``charge`` does: at
+- the tool: the split ``charge._heats`` makes of a crimp's budget, here of the tick's.
+  The winding takes i^2 R of the motor's own resistance at its temperature (the model's
+  integral of i^2, exact) and the drive's own draw; the rotor's damping and the gear's
+  loss (1 - efficiency of the shaft's work) go to the housing; the shaft's work is the
+  energy at the tool (the model's integral of V i, exact) less the winding's and the
+  damping; the oil takes what enters the pump and is not work on the connector.  The
+  damping (``Y.P_MOTOR_LOSS``) is taken at the tick's last sample and held over it; the
+  work on the connector is the trapezoid of its force F_A(x_r) over the ram's advance in
+  the tick (on the return it gives nothing back).  The shaft's and the connector's powers
+  are not sampled: the pump's pistons ripple them faster than a tick.  The tool's parameters follow the temperatures per crimp, as ``charge`` does: at
 each press the winding resistance (copper's coefficient), the leakage and damping (the
 oil's viscosity, Walther) and the cells' temperature are set from the temperatures then,
 and held through the crimp (the network's time constants are 20 s and more, a crimp
@@ -45,7 +47,8 @@ from ..model import pack as pack_model
 from ..model import thermal as th
 from ..model.params import ParamError
 from ..model.simulate import packed
-from ..model.states import P, PS, S
+from ..model.rhs import outputs_into
+from ..model.states import E, N_OUTPUTS, P, PS, S, U, Y
 
 
 class PackHeat:
@@ -66,7 +69,10 @@ class PackHeat:
         self.share = battery.lumped_share_ohm()
         self.own_ohm = self.tool.motor.resistance_ohm - self.share
         self.efficiency = self.tool.gear.efficiency
+        self.drive_a = battery.pack.drive_draw_a
         self.cell_limit_c = battery.cell.temperature_max_c
+        self._oil_owed_j = 0.0
+        self.heat_j = np.zeros(self.net.n)  # heat put into each node so far [J]
         self.held = None  # why the last press kept the previous parameters, if it did
         self._last = self._books(stepper)
 
@@ -75,7 +81,22 @@ class PackHeat:
     def _books(self, stepper):
         x, pst = stepper.x, stepper.pst
         heat = pst[PS.HEAT_R0_J] + pst[PS.HEAT_RC_J] + pst[PS.HEAT_CONTACT_J]
-        return (stepper.t, float(pst[PS.CHEM_J]), float(heat), float(x[S.CHARGE_SQ]))
+        return (stepper.t, float(pst[PS.CHEM_J]), float(heat), float(x[S.ENERGY]),
+                float(x[S.CHARGE_SQ]), float(x[S.X_RAM]), self._ram_force(stepper))
+
+    def _ram_force(self, stepper):
+        return float(self._powers(stepper)[Y.RAM_FORCE])
+
+    @staticmethod
+    def _powers(stepper):
+        # the outputs of the last sample, as the stepper computes them (model/rhs.py)
+        u = np.empty(3)
+        u[U.MOTOR_ON] = stepper.est[E.MOTOR_ON]
+        u[U.VOLTAGE] = stepper.pst[PS.EMF]
+        u[U.RETURN] = stepper._retract
+        y = np.empty(N_OUTPUTS)
+        outputs_into(stepper.x, u, stepper.prm, y)
+        return y
 
     def advance(self, stepper, out):
         """Move the temperatures to the stepper's time under the heat since the last call."""
@@ -86,21 +107,30 @@ class PackHeat:
         dt = now[0] - last[0]
         if dt <= 0.0:
             return
-        chem, pack_heat = now[1] - last[1], now[2] - last[2]
+        pack_heat = now[2] - last[2]
         # a ~/reset restarts the model's integrals (the pack's books carry on)
-        sq = now[3] - last[3] if now[3] >= last[3] else now[3]
-        at_tool = max(chem - pack_heat, 0.0)
-        t = self.temps
+        at_tool, sq = [now[k] - last[k] if now[k] >= last[k] else now[k] for k in (3, 4)]
+        y = self._powers(stepper)
         m = self.thermal.motor
-        factor = 1.0 + m.resistance_coefficient_per_k * (t[th.W] - m.calibration_temperature_c)
-        winding = min(self.own_ohm * factor * max(sq, 0.0), at_tool)
-        shaft = at_tool - winding
+        factor = 1.0 + m.resistance_coefficient_per_k * (self.temps[th.W]
+                                                         - m.calibration_temperature_c)
+        drive = self.drive_a * out['terminal_voltage_v'] * dt if out['motor_on'] else 0.0
+        winding = min(self.own_ohm * factor * sq + drive, at_tool)
+        damping = min(max(y[Y.P_MOTOR_LOSS] * dt, 0.0), at_tool - winding)
+        shaft = at_tool - winding - damping
         gear = shaft * (1.0 - self.efficiency)
-        ram = out['ram_force_n'] * out['ram_velocity_m_s'] * dt
         q = np.zeros(self.net.n)
-        q[th.W], q[th.H], q[th.OIL] = winding, gear, max(shaft - gear - ram, 0.0)
+        q[th.W], q[th.H] = winding, gear + damping
+        advance = now[5] - last[5]
+        work = 0.5 * (now[6] + last[6]) * advance if advance > 0.0 else 0.0
+        # within a tick the pump's strokes store and return energy (the compressed oil,
+        # the spring): a tick's negative balance is carried to the next, not clipped
+        owed = self._oil_owed_j + shaft - gear - work
+        q[th.OIL] = max(owed, 0.0)
+        self._oil_owed_j = min(owed, 0.0)
         q[th.CELL0:] = max(pack_heat, 0.0) * self._shares(stepper)
-        self.temps = self.net.advance(t, dt, self.ambient_c, q / dt)
+        self.heat_j += q
+        self.temps = self.net.advance(self.temps, dt, self.ambient_c, q / dt)
 
     def _shares(self, stepper):
         bat, pst = self.battery, stepper.pst
