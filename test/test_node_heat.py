@@ -163,13 +163,14 @@ def test_swap_battery_and_the_published_temperatures(context):
         with node._model_lock:
             done = node._on_swap_battery(Trigger.Request(), Trigger.Response())
             assert done.success, done.message
+            stepper.step_until(2.2)  # (the new pack counts the charge from the swap on)
             out = stepper.outputs()
             node._pack_tick(out)
             msg = battery_message(node, out)
         # a full pack (the default swap_battery_soc) at 30 degC; the tool keeps its heat
         assert low < 0.31 and msg.percentage == pytest.approx(1.0, abs=1e-6)
         assert msg.charge == pytest.approx(msg.capacity) and msg.capacity == pytest.approx(2.0)
-        assert list(msg.cell_temperature) == pytest.approx([30.0] * 5)
+        assert list(msg.cell_temperature) == pytest.approx([30.0] * 5, abs=0.01)  # (0.1 s on)
         assert out['winding_temperature_c'] > 20.0
     finally:
         node.destroy_node()

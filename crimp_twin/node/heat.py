@@ -197,6 +197,8 @@ class PackHeat:
         cutoff = stepper.prm[P.P_CUT]
         stepper.prm[:] = prm
         stepper.prm[P.P_CUT] = cutoff
+        # the model's charge integrals run on: the new pack counts from where they are
+        pst[PS.LAST_Q], pst[PS.LAST_Q2] = stepper.pst[PS.LAST_Q], stepper.pst[PS.LAST_Q2]
         stepper.pst[:] = pst
         self.temps = temps
         self._last = self._books(stepper)  # the new pack's books start here
