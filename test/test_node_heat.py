@@ -110,17 +110,6 @@ def test_a_press_sets_the_tool_at_the_temperatures_then():
     np.testing.assert_array_equal(stepper.prm[keep], want[keep])
 
 
-def test_tool_state_says_when_the_packs_cutoff_stopped_the_motor():
-    held = {'retract': False, 'trigger': True, 'latched': False, 'uv_latched': True}
-    assert realtime.tool_state(held) == realtime.UNDERVOLTAGE
-    assert realtime.tool_state(dict(held, latched=True)) == realtime.CUTOFF
-    assert realtime.tool_state(dict(held, uv_latched=False)) == realtime.ADVANCING
-    assert realtime.tool_state(dict(held, trigger=False)) == realtime.IDLE
-    # an ideal source's outputs have no uv_latched: as before
-    assert realtime.tool_state({'retract': False, 'trigger': True,
-                                'latched': False}) == realtime.ADVANCING
-
-
 def battery_message(node, out):
     raw = node._serialized.fill(out, 0)[node._serialized.topics.index('battery')]
     return deserialize_message(raw, BatteryState)

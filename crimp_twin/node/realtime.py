@@ -28,9 +28,7 @@ ADVANCING = 'ADVANCING'
 CUTOFF = 'CUTOFF'
 RETRACTING = 'RETRACTING'
 FAULT = 'FAULT'
-# the pack's under-voltage cutoff stopped the motor before the pressure cutoff (a pack in
-# the loop): the trigger is held, the crimp is not made
-UNDERVOLTAGE = 'UNDERVOLTAGE'
+UNDERVOLTAGE = 'UNDERVOLTAGE'  # the pack's under-voltage cutoff latched (docs/pack.md)
 STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT, UNDERVOLTAGE)
 # the node's own states while no model steps: loading (and compiling) the model, and
 # configured but not active (sim_managed); never in a bag
@@ -51,9 +49,9 @@ def tool_state(outputs, fault=False):
     FAULT after an integration failure (until a reset); RETRACTING while the release
     trigger is held (it wins over the advance trigger: the return valve is open and the
     motor off); CUTOFF while the advance trigger is held and the cutoff has latched;
-    UNDERVOLTAGE while it is held after the pack's
-    under-voltage cutoff stopped the motor first; ADVANCING while it is held before
-    either cutoff; IDLE otherwise.
+    UNDERVOLTAGE while it is held and the pack's under-voltage cutoff has latched (a pack
+    in the loop only); ADVANCING while the advance trigger is held before either; IDLE
+    otherwise.
     """
     if fault:
         return FAULT
