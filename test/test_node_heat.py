@@ -177,3 +177,39 @@ def test_a_node_without_a_pack_has_no_heat_and_no_swap(context):
         assert 'battery_soc' not in node.diagnostic_values()
     finally:
         node.destroy_node()
+
+
+def test_a_bag_of_the_node_on_a_pack_holds_its_battery_and_temperatures(tmp_path):
+    from crimp_twin.bag.reader import read_bag
+    from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
+    from crimp_twin.bag.writer import BagRecorder
+    tool, battery = load_tool(None), load_pack('cp2.0')
+    stepper = Stepper(tool, CONNECTOR, battery=battery)
+    heat = PackHeat(stepper, battery, 25.0, load_thermal())
+    heat.press(stepper)
+    stepper.set_input(trigger=True)
+    path = str(tmp_path / 'pack')
+    # the topics the node records on a pack (node/recording.py)
+    keys = [t.key for t in TOPICS if t.role != 'optional'] + [k for k, _ in TEMPERATURE_KEYS]
+    outs = []
+    with BagRecorder(path, atmospheric_pa=tool.fluid.atmospheric_pressure_pa, topics=keys,
+                     battery=tool.battery) as rec:
+        for k in range(1, 31):
+            stepper.step_until(0.1 * k)
+            out = stepper.outputs()
+            heat.advance(stepper, out)
+            out.update(heat.fields())
+            rec.write_outputs(out['t'], dict(out, tool_state='ADVANCING'))
+            outs.append(out)
+    got = read_bag(path, required=['battery', 'winding_temperature', 'oil_temperature'])
+    b = got.series['battery'].columns
+    assert np.allclose(b['temperature'], [o['battery_temperature_c'] for o in outs],
+                       atol=1e-4)
+    assert np.allclose(b['cell_temperature_max'],
+                       [max(o['cell_temperature_c']) for o in outs], atol=1e-4)
+    assert np.all(np.diff(b['percentage']) < 0)  # the pack drains under the press
+    w = got.series['winding_temperature'].columns['value']
+    assert np.allclose(w, [o['winding_temperature_c'] for o in outs])
+    assert w[-1] > w[0]
+    assert np.allclose(got.series['oil_temperature'].columns['value'],
+                       [o['oil_temperature_c'] for o in outs])

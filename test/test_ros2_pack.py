@@ -76,7 +76,7 @@ def test_ros2_battery_falls_a_swap_restores_it_and_the_packs_cutoff_ends_a_crimp
         assert percentage(ros2, env, node) == pytest.approx(0.03, abs=0.002)
         result = crimp(ros2, env, node)
         assert 'success: false' in result and 'outcome: aborted' in result, result
-        assert 'reason: under-voltage cutoff: a cell below 2.50 V' in result, result
+        assert 'under-voltage cutoff: a cell below 2.50 V under load' in result, result
         # a full pack restores it
         assert 'success=True' in swap(ros2, env, node, 1.0)
         assert percentage(ros2, env, node) == pytest.approx(1.0, abs=1e-3)

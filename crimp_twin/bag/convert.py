@@ -69,6 +69,7 @@ class MessageFactory:
         self._fluid = t['sensor_msgs/msg/FluidPressure']
         self._joint = t['sensor_msgs/msg/JointState']
         self._battery = t['sensor_msgs/msg/BatteryState']
+        self._temperature = t['sensor_msgs/msg/Temperature']
         self._header = t['std_msgs/msg/Header']
         self._time = t['builtin_interfaces/msg/Time']
 
@@ -105,10 +106,17 @@ class MessageFactory:
 
     def battery_state(self, t_ns, fields):
         """Return a BatteryState from ``streams.battery_fields``."""
-        empty = np.array([], dtype=np.float32)
-        return self._battery(header=self.header(t_ns), cell_voltage=empty,
-                             cell_temperature=empty, location='', serial_number='',
-                             **fields)
+        fields = dict(fields)
+        # a pack in the loop gives one voltage and one temperature per cell (streams)
+        cells = {k: np.array(fields.pop(k, ()), dtype=np.float32)
+                 for k in ('cell_voltage', 'cell_temperature')}
+        return self._battery(header=self.header(t_ns), location='', serial_number='',
+                             **cells, **fields)
+
+    def temperature(self, t_ns, celsius, variance=0.0):
+        """Return a sensor_msgs/Temperature [degC] (the node's winding and oil)."""
+        return self._temperature(header=self.header(t_ns), temperature=float(celsius),
+                                 variance=float(variance))
 
     def serialize(self, msg, msgtype):
         return self.store.serialize_cdr(msg, msgtype)

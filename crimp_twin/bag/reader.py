@@ -28,7 +28,8 @@ import numpy as np
 
 from . import convert
 from .errors import BagError
-from .topics import BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING
+from .topics import (BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING,
+                     TEMPERATURE, TEMPERATURE_KEYS)
 
 # topic key -> fields read from it, each (field name, extractor)
 FIELDS = {
@@ -44,6 +45,15 @@ FIELDS = {
               ('effort', convert.joint_effort)),
     'motor_current': (('value', convert.data),),
     'energy': (('value', convert.data),),
+    # the node on a pack: the pack's terminal voltage, charge and temperatures (node/heat.py)
+    'battery': (('voltage', lambda msg: float(msg.voltage)),
+                ('percentage', lambda msg: float(msg.percentage)),
+                ('temperature', lambda msg: float(msg.temperature)),
+                ('cell_temperature_max', lambda msg: (float(max(msg.cell_temperature))
+                                                      if len(msg.cell_temperature)
+                                                      else float('nan')))),
+    'winding_temperature': (('value', lambda msg: float(msg.temperature)),),
+    'oil_temperature': (('value', lambda msg: float(msg.temperature)),),
 }
 # other message types a real tool's bag may carry for a topic key: type -> extractor
 ALTERNATIVES = {
@@ -52,7 +62,7 @@ ALTERNATIVES = {
     'motor_current': {BATTERY_STATE: lambda msg: -float(msg.current)},
 }
 TEXT_KEYS = ('tool_state',)
-STAMPED = (FLUID_PRESSURE, JOINT_STATE, BATTERY_STATE)
+STAMPED = (FLUID_PRESSURE, JOINT_STATE, BATTERY_STATE, TEMPERATURE)
 _READ_ERRORS = (Exception,)
 
 
@@ -89,7 +99,10 @@ class Recording:
 
 def default_names():
     """Topic key -> the node's bag topic name."""
-    return {k: t.name for k, t in BY_KEY.items() if t.role != 'optional'}
+    # (the node's temperatures on a pack are read where a bag has them)
+    temperatures = {k for k, _ in TEMPERATURE_KEYS}
+    return {k: t.name for k, t in BY_KEY.items()
+            if t.role != 'optional' or k in temperatures}
 
 
 def _storage_of(path):

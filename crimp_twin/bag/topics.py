@@ -19,6 +19,8 @@ import dataclasses
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
+from ..streams import TEMPERATURES
+
 BOOL = 'std_msgs/msg/Bool'
 FLOAT64 = 'std_msgs/msg/Float64'
 STRING = 'std_msgs/msg/String'
@@ -26,6 +28,7 @@ FLUID_PRESSURE = 'sensor_msgs/msg/FluidPressure'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 BATTERY_STATE = 'sensor_msgs/msg/BatteryState'
 DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
+TEMPERATURE = 'sensor_msgs/msg/Temperature'
 
 _ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
 
@@ -71,7 +74,12 @@ TOPICS = (
     Topic('joint_states', '/joint_states', JOINT_STATE, STREAM_QOS, 'output'),
     Topic('tool_state', '/tool_state', STRING, LATCHED_QOS, 'output'),
     Topic('diagnostics', '/diagnostics', DIAGNOSTIC_ARRAY, DIAGNOSTICS_QOS, 'optional'),
+    # the node on a pack (battery_source pack, node/heat.py): recorded when it publishes them
+    Topic('winding_temperature', '/winding_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
+    Topic('oil_temperature', '/oil_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
 )
+# the optional topics of the node's temperatures, and their stepper-output keys
+TEMPERATURE_KEYS = TEMPERATURES
 
 BY_KEY = {t.key: t for t in TOPICS}
 INPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'input')

@@ -42,7 +42,7 @@ import numpy as np
 
 from . import convert, rosbag2
 from .errors import BagError
-from .topics import BY_KEY, TOPICS
+from .topics import BY_KEY, TEMPERATURE_KEYS, TOPICS
 from ..streams import battery_fields, joint_fields
 
 PARTIAL_SUFFIX = '.partial'
@@ -498,6 +498,9 @@ class BagRecorder:
             self.write('battery', t_s, f.battery_state(t_ns, battery_fields(out, self.battery)))
         if 'joint_states' in c:
             self.write('joint_states', t_s, f.joint_states(t_ns, joint_fields(out)))
+        for key, name in TEMPERATURE_KEYS:
+            if key in c and name in out:
+                self.write(key, t_s, f.temperature(t_ns, out[name]))
         if 'tool_state' in c:
             self.write_state(t_s, out.get('tool_state') or convert.tool_state(
                 out.get('motor_on', False), out.get('latched', False), out.get('retract', False)))

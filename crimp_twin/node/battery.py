@@ -30,10 +30,10 @@ reach it as they are.
 from sensor_msgs.msg import Temperature
 
 from .interface import STREAM_QOS
+from .. import streams
 from ..model.params import ParamError
 
-TEMPERATURE_TOPICS = (('winding_temperature', 'winding_temperature_c'),
-                      ('oil_temperature', 'oil_temperature_c'))
+TEMPERATURE_TOPICS = streams.TEMPERATURES
 
 
 class BatteryMixin:

@@ -38,7 +38,7 @@ class RecordingMixin:
     def _open_bag(self, path, storage, voltage):
         try:
             from ..bag.errors import BagError
-            from ..bag.topics import TOPICS
+            from ..bag.topics import TEMPERATURE_KEYS, TOPICS
             from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
         except ImportError as exc:
             raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
@@ -53,6 +53,8 @@ class RecordingMixin:
         topics = [t.key for t in TOPICS if t.role != 'optional']
         if getattr(self, 'record_diagnostics', False):
             topics.append('diagnostics')
+        if getattr(self, 'heat', None) is not None:  # the node on a pack (battery.py)
+            topics += [key for key, _ in TEMPERATURE_KEYS]
         metadata = {
             'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
             'tool': tool.name, 'connector': self.connector,
