@@ -25,11 +25,19 @@ import re
 import subprocess
 
 import pytest
-from test_ros2_cli import env, NO_DAEMON, ros2_until, Started  # noqa: F401  (env: fixture)
+from test_ros2_cli import NO_DAEMON, ros2_until, Started
 
 NODE = '/pk/crimp_twin'
 GOAL = ['action', 'send_goal', NODE + '/crimp', 'crimp_twin_interfaces/action/Crimp',
         '{connector: 750mcm_cu_splice}']
+
+
+@pytest.fixture(scope='module')
+def env(ros_env):
+    # (send_goal needs the action verb)
+    if importlib.util.find_spec('ros2action') is None:
+        pytest.skip('the ros2 command here lacks the action verb (ros2action)')
+    return dict(ros_env)
 
 
 def percentage(ros2, env, log):
@@ -55,8 +63,6 @@ def swap(ros2, env, log, soc):
 
 def test_ros2_battery_falls_a_swap_restores_it_and_the_packs_cutoff_ends_a_crimp(
         ros2, env, tmp_path):
-    if importlib.util.find_spec('ros2action') is None:
-        pytest.skip('the ros2 command here lacks the action verb (ros2action)')
     node = Started([ros2, 'run', 'crimp_twin', 'sim', '--ros-args', '-r', '__ns:=/pk',
                     '-p', 'battery_source:=pack', '-p', 'battery_pack:=cp2.0'], env,
                    str(tmp_path / 'sim.out'))

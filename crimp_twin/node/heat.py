@@ -31,10 +31,12 @@ constant power over it:
   damping (``Y.P_MOTOR_LOSS``) is taken at the tick's last sample and held over it; the
   work on the connector is the trapezoid of its force F_A(x_r) over the ram's advance in
   the tick (on the return it gives nothing back).  The shaft's and the connector's powers
-  are not sampled: the pump's pistons ripple them faster than a tick.  The tool's parameters follow the temperatures per crimp, as ``charge`` does: at
-each press the winding resistance (copper's coefficient), the leakage and damping (the
-oil's viscosity, Walther) and the cells' temperature are set from the temperatures then,
-and held through the crimp (the network's time constants are 20 s and more, a crimp
+  are not sampled: the pump's pistons ripple them faster than a tick.
+
+The tool's parameters follow the temperatures per crimp, as ``charge`` does: at each press
+the winding resistance (copper's coefficient), the leakage and damping (the oil's
+viscosity, Walther) and the cells' temperature are set from the temperatures then, and
+held through the crimp (the network's time constants are 20 s and more, a crimp
 about 10 s; docs/charge.md measures the error of holding them).  No ROS here.
 """
 
@@ -46,8 +48,8 @@ from ..charge import load_thermal
 from ..model import pack as pack_model
 from ..model import thermal as th
 from ..model.params import ParamError
-from ..model.simulate import packed
 from ..model.rhs import outputs_into
+from ..model.simulate import packed
 from ..model.states import E, N_OUTPUTS, P, PS, S, U, Y
 
 
