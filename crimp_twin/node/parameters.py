@@ -114,7 +114,7 @@ class ParametersMixin:
             self._declare('battery_source', settings.DEFAULT_BATTERY_SOURCE),
             self._declare('battery_pack', settings.DEFAULT_BATTERY_PACK))
         self.ambient_c = self._declare('ambient_temperature_c', settings.DEFAULT_AMBIENT_C,
-                                        limits)
+                                       limits)
         self._declare('swap_battery_soc', settings.SWAP_SOC_DEFAULT, limits)
         self._declare('swap_battery_temperature_c', settings.DEFAULT_AMBIENT_C, limits)
         self.frame_id = settings.text('frame_id', self._declare(

@@ -92,7 +92,7 @@ SPECS = (
     Spec('ambient_temperature_c', 'battery_source pack: the room the tool and its pack '
          'start in and cool to [degC]', True),
     Spec('swap_battery_soc', 'state of charge of the pack ~/swap_battery puts in [1]', False),
-    Spec('swap_battery_temperature_c', "temperature of the pack ~/swap_battery puts in "
+    Spec('swap_battery_temperature_c', 'temperature of the pack ~/swap_battery puts in '
          '[degC], within the cell data', False),
 )
 SWAP_SOC_DEFAULT = 1.0
