@@ -19,6 +19,8 @@ import dataclasses
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
+from ..streams import TEMPERATURES
+
 BOOL = 'std_msgs/msg/Bool'
 FLOAT64 = 'std_msgs/msg/Float64'
 STRING = 'std_msgs/msg/String'
@@ -30,6 +32,7 @@ DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 # got it (rosbags': the bag writer registers it; test_layouts checks it against the .msg)
 FLOAT64_STAMPED = 'crimp_twin_interfaces/msg/Float64Stamped'
 FLOAT64_STAMPED_DEFINITION = 'std_msgs/Header header\nfloat64 data\n'
+TEMPERATURE = 'sensor_msgs/msg/Temperature'
 
 _ZERO = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the middleware default (infinite)
 
@@ -83,7 +86,12 @@ TOPICS = (
     # ground truth of injected faults (model/faults.py), JSON in a String: what was
     # injected, not what the tool can know, so never on /diagnostics (docs/faults.md)
     Topic('fault_truth', '/fault_truth', STRING, LATCHED_QOS, 'optional'),
+    # the node on a pack (battery_source pack, node/heat.py): recorded when it publishes them
+    Topic('winding_temperature', '/winding_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
+    Topic('oil_temperature', '/oil_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
 )
+# the optional topics of the node's temperatures, and their stepper-output keys
+TEMPERATURE_KEYS = TEMPERATURES
 
 BY_KEY = {t.key: t for t in TOPICS}
 INPUT_KEYS = tuple(t.key for t in TOPICS if t.role == 'input')

@@ -34,7 +34,7 @@ class DiagnosticsMixin:
         """Return the diagnostics key-value pairs as a dict (also for tests and benches)."""
         total = self.stats.total
         last = self.crimps[-1] if self.crimps else None
-        return {
+        values = {
             'state': self.state,
             'model_time_s': float(self.stepper.t),
             'real_time_factor': self._effective_rtf(),
@@ -73,6 +73,9 @@ class DiagnosticsMixin:
             'faults_enabled': self.faults_enabled,
             'injected_faults': ' '.join(self.injected_faults()),
         }
+        if hasattr(self, 'pack_diagnostic_values'):
+            values.update(self.pack_diagnostic_values())  # with a pack (node/battery.py)
+        return values
 
     def _check_duplicate_name(self):
         """

@@ -38,7 +38,7 @@ class RecordingMixin:
     def _open_bag(self, path, storage, voltage):
         try:
             from ..bag.errors import BagError
-            from ..bag.topics import RECORDED_KEYS, TOPICS
+            from ..bag.topics import RECORDED_KEYS, TEMPERATURE_KEYS, TOPICS
             from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
         except ImportError as exc:
             raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
@@ -56,6 +56,8 @@ class RecordingMixin:
             topics.append('diagnostics')
         if getattr(self, 'faults_enabled', False):
             topics.append('fault_truth')    # what ~/inject_fault injected (docs/faults.md)
+        if getattr(self, 'heat', None) is not None:  # the node on a pack (battery.py)
+            topics += [key for key, _ in TEMPERATURE_KEYS]
         metadata = {
             'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
             'tool': tool.name, 'connector': self.connector,
