@@ -43,7 +43,7 @@ import numpy as np
 
 from . import convert, rosbag2
 from .errors import BagError
-from .topics import BY_KEY, RECORDED_KEYS, TEMPERATURE_KEYS, TOPICS
+from .topics import BY_KEY, RECORDED_KEYS, TEMPERATURE_KEYS
 from ..streams import battery_fields, joint_fields
 
 PARTIAL_SUFFIX = '.partial'
@@ -597,8 +597,7 @@ def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
 
     """
     if fault_truth is not None:
-        keys = [t.key for t in TOPICS if t.role != 'optional'] if topics is None \
-            else list(topics)
+        keys = list(RECORDED_KEYS) if topics is None else list(topics)
         topics = keys + ([] if 'fault_truth' in keys else ['fault_truth'])
     meta = {'source': 'crimp_twin offline simulation'}
     meta.update(metadata or {})
