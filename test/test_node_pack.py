@@ -80,3 +80,13 @@ def test_tool_state_says_undervoltage_when_the_pack_cut_the_drive():
     assert realtime.tool_state({'retract': False, 'trigger': True,
                                 'latched': False}) == realtime.ADVANCING
     assert realtime.UNDERVOLTAGE in realtime.STATES
+
+
+def test_destroying_an_active_node_thaws_the_heap_it_froze(context):
+    """The process-wide gc.freeze of an active node ends with the node (issue 28 item 3)."""
+    import gc
+    gc.unfreeze()
+    node = SimNode(node_name='crimp_twin_thaw', context=context)
+    assert gc.get_freeze_count() > 0  # active from the start: frozen while it ticks
+    node.destroy_node()
+    assert gc.get_freeze_count() == 0

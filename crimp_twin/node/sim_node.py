@@ -226,6 +226,11 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
         """Stop ticking, close the recording (if any) and the action server, destroy the node."""
         if getattr(self, '_ticker', None) is not None:
             self._stop_ticking()
+        if getattr(self, '_active', False):
+            # the heap frozen at activation (ticker.freeze_heap) is the process's: give it
+            # back, or every later collection of the process skips what was alive then
+            self._active = False
+            ticker.thaw_heap()
         self.stop_recording()
         self._destroy_action()
         return super().destroy_node()
