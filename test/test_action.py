@@ -140,10 +140,17 @@ def configured(cell):
 
 
 @pytest.fixture
-def managed(interfaces):
-    """Yield a ManagedSimNode's cell, configured (its action server exists), not active."""
+def managed(interfaces, request):
+    """
+    Yield a ManagedSimNode's cell, configured (its action server exists), not active.
+
+    Each test's node in a namespace of its own: the node refuses goals while another of
+    its name is on the graph (issue 29.6), and the last test's, just destroyed, can still
+    be in this process's graph for a moment.
+    """
     from crimp_twin.node.managed import ManagedSimNode
-    yield from opened(interfaces, configured, node_class=ManagedSimNode, namespace=MANAGED_NS)
+    namespace = '%s_%s' % (MANAGED_NS, request.node.name.rpartition('_')[2])
+    yield from opened(interfaces, configured, node_class=ManagedSimNode, namespace=namespace)
 
 
 def idle_and_home(cell):
