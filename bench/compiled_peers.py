@@ -48,13 +48,14 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from crimp_twin.model import cylinder as cylinder_mod  # noqa: E402
 from crimp_twin.model import integrator  # noqa: E402
 from crimp_twin.model import load as load_mod  # noqa: E402
 from crimp_twin.model.check_valve import AT_STOP, FREE, SEATED  # noqa: E402
 from crimp_twin.model.params import pack  # noqa: E402
 from crimp_twin.model.rhs import rhs_jac, valve_regions  # noqa: E402
 from crimp_twin.model.simulate import initial_state, tolerances  # noqa: E402
-from crimp_twin.model.states import N_STATES, P, S, V  # noqa: E402
+from crimp_twin.model.states import F, N_STATES, P, S, V  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -408,6 +409,29 @@ def _application_force_jax(x_r, prm):
     return prm[P.LD_F] * rn, 0.0     # the slope is not needed without the Jacobian
 
 
+def _relief_valve_area_jax(p_c, prm):
+    """
+    cylinder.relief_valve_area of a tool whose relief valve stays shut (JAX).
+
+    The peers solve the healthy crimp, whose cylinder peaks at the 690 bar cutoff, below
+    the valve's cracking pressure (750 bar): its area is then its leak, a parameter, so
+    the right-hand side's branch on it is taken at trace time.  A run that reaches the
+    cracking pressure is refused (``check_relief_shut``), not solved without the valve.
+    """
+    if prm[F.REL_STUCK] > 0.5:
+        raise NotImplementedError('the JAX right-hand side has a working relief valve only')
+    return prm[F.REL_LEAK], 0.0
+
+
+def check_relief_shut(x, prm):
+    """Raise if a peer's run reached the relief valve's cracking pressure (see above)."""
+    peak = float(np.nanmax(x[:, S.P_CYL]))
+    if peak >= prm[F.REL_CRACK]:
+        raise RuntimeError('the cylinder reached %.0f bar, the relief valve cracks at %.0f '
+                           'bar: the JAX right-hand side has it shut' %
+                           (peak / 1e5, prm[F.REL_CRACK] / 1e5))
+
+
 def jaxify(dispatcher, memo=None):
     """
     Return the Python source of numba kernel ``dispatcher`` as a function JAX can trace.
@@ -419,9 +443,11 @@ def jaxify(dispatcher, memo=None):
     memo = {} if memo is None else memo
     if dispatcher in memo:
         return memo[dispatcher]
-    if dispatcher is load_mod.application_force:
-        memo[dispatcher] = _application_force_jax
-        return _application_force_jax
+    for kernel_fn, jax_fn in ((load_mod.application_force, _application_force_jax),
+                              (cylinder_mod.relief_valve_area, _relief_valve_area_jax)):
+        if dispatcher is kernel_fn:
+            memo[dispatcher] = jax_fn
+            return jax_fn
     fn = getattr(dispatcher, 'py_func', dispatcher)
     env = dict(fn.__globals__)
     out = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__, fn.__closure__)
@@ -609,6 +635,7 @@ class DiffraxPeer:
         cpu = time.process_time() - c0
         wall = time.perf_counter() - w0
         samples[-1] = x
+        check_relief_shut(samples, self.prm)
         return {'t': grid, 'x': samples, 'final_state': x, 'cpu_s': cpu, 'wall_s': wall,
                 'success': ok and t >= t_end, 'rhs_evaluations': None,
                 'steps': count['accepted'], 'attempts': count['steps'],

@@ -132,7 +132,7 @@ def test_the_jax_right_hand_side_is_the_kernels(cpeers, tool):
     """The kernels traced by JAX give the numba kernels' dx/dt in every region pair."""
     if cpeers.diffrax_missing():
         pytest.skip(cpeers.diffrax_missing())
-    import jax.numpy as jnp
+    jnp = pytest.importorskip('jax.numpy')  # (a bench library: requirements-bench.txt)
     from crimp_twin.model.rhs import rhs_jac
     from crimp_twin.model.simulate import InputSchedule, simulate
     f, _, prm = cpeers.jax_rhs(tool)
