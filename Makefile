@@ -25,6 +25,9 @@ COLCON_ENV = PATH=$(abspath $(VENV))/bin:$$PATH \
 # (make test ROS_DOMAIN_ID=7), else the tests and the demo pick one no participant on this
 # host uses (crimp_twin.rosenv.free_domain_id).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# PyBaMM (the cell model's test oracle) sends nothing: its telemetry stays off in every
+# process started from here, whatever a user's PyBaMM config says
+export PYBAMM_DISABLE_TELEMETRY := true
 # Numba keeps its default cache location (next to the sources, else the user cache).
 unexport NUMBA_CACHE_DIR
 
