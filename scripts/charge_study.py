@@ -46,6 +46,8 @@ from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.params import ToolParams  # noqa: E402
 from crimp_twin.paper import PUBLISHED  # noqa: E402
 from crimp_twin.sweep import table2  # noqa: E402
+sys.path.insert(0, os.path.join(REPO, 'scripts'))
+from docblock import write_study_doc  # noqa: E402, I100
 
 DOC_MD = os.path.join(REPO, 'docs', 'charge.md')
 DOC_JSON = os.path.join(REPO, 'docs', 'charge.json')
@@ -355,14 +357,9 @@ def study_lines(st):
 
 
 def write_doc(figs):
-    with open(DOC_JSON, 'w', encoding='utf-8') as fh:
-        fh.write(json.dumps(figs, indent=1, sort_keys=True) + '\n')
-    with open(DOC_MD, encoding='utf-8') as fh:
-        text = fh.read()
-    head, _, rest = text.partition(BEGIN)
-    _, _, tail = rest.partition(END)
-    with open(DOC_MD, 'w', encoding='utf-8') as fh:
-        fh.write(head + '\n'.join([BEGIN, ''] + doc_lines(figs) + ['', END]) + tail)
+    """Write docs/charge.json and the generated section of docs/charge.md."""
+    write_study_doc(figs, doc_lines(figs), doc_json=DOC_JSON, doc_md=DOC_MD, begin=BEGIN,
+                    end=END)
 
 
 def main(argv=None):

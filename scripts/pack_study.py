@@ -48,6 +48,8 @@ from crimp_twin.model import pack as pk  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.simulate import packed  # noqa: E402
 from crimp_twin.model.states import PS, S, Y  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, 'scripts'))
+from docblock import write_study_doc  # noqa: E402, I100
 
 CONNECTOR = '750mcm_cu_splice'
 PAPER_ENERGY_J = 2625.0
@@ -302,14 +304,8 @@ def doc_lines(figs):
 
 def write_doc(figs):
     """Write docs/pack.json and the generated section of docs/pack.md."""
-    with open(DOC_JSON, 'w', encoding='utf-8') as fh:
-        fh.write(json.dumps(figs, indent=1, sort_keys=True) + '\n')
-    with open(DOC_MD, encoding='utf-8') as fh:
-        text = fh.read()
-    head, _, rest = text.partition(BEGIN)
-    _, _, tail = rest.partition(END)
-    with open(DOC_MD, 'w', encoding='utf-8') as fh:
-        fh.write(head + '\n'.join([BEGIN, ''] + doc_lines(figs) + ['', END]) + tail)
+    write_study_doc(figs, doc_lines(figs), doc_json=DOC_JSON, doc_md=DOC_MD, begin=BEGIN,
+                    end=END)
 
 
 def main(argv=None):
