@@ -49,9 +49,10 @@ def good_bag(path, *, chunks=5, per_chunk=50, storage='mcap'):
     return str(path)
 
 
-def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap'):
+def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap',
+             span_s=10.0):
     """
-    Write a bag of ``n`` tiny Float64 messages on ``key`` over 10 s, beside a trigger press.
+    Write a bag of ``n`` tiny Float64 messages on ``key`` over ``span_s``, beside a press.
 
     What a flooding publisher leaves (issue 29 item 5: 10**6 of them).  ``out_of_order``:
     the last message goes back in time (a bag refused for it, at its end).
@@ -59,7 +60,7 @@ def tiny_bag(path, n, *, key='motor_current', out_of_order=False, storage='mcap'
     from crimp_twin.bag.writer import BagRecorder
     import struct
     rec = BagRecorder(str(path), storage=storage, flush_period_s=3600.0)
-    step = 10.0 / n
+    step = span_s / n
     with rec:
         rec.write_inputs(0.0, trigger=True, voltage_v=18.0)
         head = b'\x00\x01\x00\x00'  # (CDR little endian)

@@ -437,19 +437,40 @@ def test_a_million_tiny_messages_within_300_mb(tmp_path, verb):
     assert rss < RSS_LIMIT_MB, rss
 
 
+def test_calibrate_refuses_a_fitted_signal_sampled_above_ten_per_step_of_the_twin(
+        tiny, tmp_path, capsys):
+    # issue 29 item 5: a fitted signal at 100 kHz (the energy, derived from the current)
+    # was fitted: 10**6 samples took 22.6 s and 374 MB.  Its rows are averaged to the twin's
+    # 1 ms grid, so above 10 samples per step it is refused before any replay
+    bag = attacks.tiny_bag(tmp_path / 'fast', 2000, span_s=0.02)  # 10 us apart: 100 kHz
+    out = tmp_path / 'out'
+    assert calibrate.main([bag, '--quiet', '--out', str(out)]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert 'energy (from motor_current /motor_current) is sampled at 100 kHz' in line
+    assert 'above the 10 kHz calibrate fits' in line and 'resample it to 1 kHz' in line
+    assert not out.exists()
+    from crimp_twin.bag import fit
+    # at the bound (10**5 samples over 10 s: 10 kHz, ten per 1 ms) a signal is fitted ...
+    rec = reader.read_bag(tiny, required=['trigger'])
+    fit.check_rate(rec, fit.DEFAULT_WEIGHTS, 1e-3)
+    # ... and refused against a twin of twice the step
+    with pytest.raises(BagError, match='at 10 kHz, above the 5 kHz'):
+        fit.check_rate(rec, fit.DEFAULT_WEIGHTS, 2e-3)
+    # a signal the fit does not read (energy and current weigh 0) is not held to it
+    fit.check_rate(rec, fit.DEFAULT_WEIGHTS + (('energy', 0.0),), 2e-3)
+
+
 @pytest.mark.slow
-def test_calibrate_fits_a_million_samples_on_the_twins_grid(tmp_path):
-    # over 20 minutes before (a row per sample); now a row per millisecond: the fit costs
-    # its model runs, as for any bag (not converged here: the flood is no crimp, exit 1).
-    # Its peak is not within 300 MB yet (374 MB with two workers): issue 29 item 5
+def test_calibrate_refuses_a_million_samples_at_100_khz_within_300_mb(tmp_path):
+    # issue 29 item 5: fitted on the twin's grid it took 22.6 s and 374 MB (over 20 minutes
+    # before that); refused now once read, before any replay
     bag = attacks.tiny_bag(tmp_path / 'million', 10 ** 6)
     out = tmp_path / 'out'
-    rc, err, _ = child_rss_mb(['calibrate', bag, '--quiet', '--out', str(out)])
-    assert rc in (0, 1) and 'Traceback' not in err, err
-    import json
-    with open(out / 'calibration.json', encoding='utf-8') as fh:
-        doc = json.load(fh)
-    assert doc['before'][0]['signals'][1]['samples'] > 9 * 10 ** 5
+    rc, err, rss = child_rss_mb(['calibrate', bag, '--quiet', '--out', str(out)])
+    assert rc == 2
+    assert 'is sampled at 100 kHz, above the 10 kHz calibrate fits' in one_line(err)
+    assert rss < RSS_LIMIT_MB, rss
+    assert not out.exists()
 
 
 @pytest.mark.slow

@@ -147,6 +147,51 @@ def on_twin_grid(sig, spread, period_s):
             mean(spread))
 
 
+# calibrate refuses a fitted signal sampled faster than this many samples per step of the
+# twin's output grid (10 kHz at its 1 ms): the rows are averaged to that grid anyway, and a
+# 50 ms smoother already averages 50 or more of them, so faster samples add nothing but
+# their cost (a 100 kHz flood of 10**6 samples: 22.6 s and 374 MB, issue 29 item 5).
+MAX_SAMPLES_PER_STEP = 10
+
+
+def fitted_sources(weights, recorded):
+    """Return [(signal name, recorded key)] that a fit with ``weights`` reads from a bag."""
+    w = dict(weights)
+    out = []
+    for sig in compare.SIGNALS:
+        if w.get(sig.name, 1.0) == 0.0:
+            continue
+        if sig.key in recorded:
+            out.append((sig.name, sig.key))
+        elif sig.name == 'energy' and 'motor_current' in recorded:
+            out.append((sig.name, 'motor_current'))  # derived from the current samples
+    return out
+
+
+def check_rate(rec, weights, period_s, per_step=MAX_SAMPLES_PER_STEP):
+    """
+    Refuse (BagError) a fitted signal sampled above ``per_step / period_s`` (see above).
+
+    Its rate is one over its median spacing of log (or header) stamps.
+    """
+    limit_hz = per_step / period_s
+    for name, key in fitted_sources(weights, rec.series):
+        s = rec.series[key]
+        if s.t_ns.size < 2:
+            continue
+        dt_s = float(np.median(np.diff(s.t_ns))) * 1e-9
+        if dt_s > 0.0 and 1.0 / dt_s <= limit_hz:
+            continue
+        rate = 'at %.3g kHz' % (1e-3 / dt_s) if dt_s > 0.0 else 'with repeated stamps'
+        what = s.topic if key == name else 'from %s %s' % (key, s.topic)
+        raise BagError(
+            '%s: %s (%s) is sampled %s, above the %.3g kHz calibrate fits (%d samples per '
+            "%.3g ms step of the twin's output, solver.output_period_s): resample it to "
+            '%.3g kHz or below to calibrate (validate and monitor take it as it is)'
+            % (rec.path, name, what, rate, 1e-3 * limit_hz, per_step, 1e3 * period_s,
+               1e-3 / period_s))
+
+
 def signal_rows(sig, weight=1.0, smooth_s=SMOOTH_S):
     """Residual rows of one SignalResult (see the module docstring)."""
     n = sig.t_s.size

@@ -124,14 +124,16 @@ def prepare(args):
     path, doc, tool = _start_document(args)
     connectors = _connectors(args, len(args.bags), tool)
     maps = mappings(args)
+    weights = bag_fit.DEFAULT_WEIGHTS + tuple(args.weights)
     cases = []
     try:
         for bag, connector in zip(args.bags, connectors):
             rec = open_recording(bag, args, maps, tool.fluid.atmospheric_pressure_pa)
+            bag_fit.check_rate(rec, weights, tool.solver.output_period_s)
             cases.append(bag_fit.Case(rec=rec, connector=connector, voltage_v=args.voltage,
                                       lead_s=lead, thresholds=limits))
         objective = bag_fit.BagObjective(
-            cases=tuple(cases), weights=bag_fit.DEFAULT_WEIGHTS + tuple(args.weights),
+            cases=tuple(cases), weights=weights,
             smooth_s=bag_fit.SMOOTH_S if args.smooth is None else args.smooth,
             row_period_s=tool.solver.output_period_s)
         before = bag_fit.check_usable(objective, doc)
