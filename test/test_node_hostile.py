@@ -62,7 +62,10 @@ def test_every_runtime_value_the_node_accepts_it_runs_with(context):
         spin_ticks(node, executor)
         extremes = numeric_extremes(node)
         assert set(extremes) == {'cutoff_pressure_bar', 'initial_voltage_v', 'max_lag_s',
-                                 'publish_rate_hz', 'real_time_factor'}
+                                 'publish_rate_hz', 'real_time_factor',
+                                 # the pack's (issue 31): read-only, and ~/swap_battery's
+                                 'ambient_temperature_c', 'swap_battery_soc',
+                                 'swap_battery_temperature_c'}
         tried = accepted = 0
         # alone, and beside the other pacing settings at their ends (max_lag_s at its top
         # lets the real-time factor reach its own)
