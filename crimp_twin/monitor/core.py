@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from . import crimps as cr
-from .estimator import critical_theta, ReducedFeatures, TrendFilter, WEAR, Z95
+from .estimator import critical_theta, Known, ReducedFeatures, TrendFilter, WEAR, Z95
 
 LEAD_S = 0.5
 CLEARED, OK, ALARM = 'cleared', 'ok', 'alarm'
@@ -112,6 +112,8 @@ class Record:
     peak_pressure_bar: float
     ram_at_cutoff_mm: float
     voltage_v: float
+    winding_c: float        # recorded at the press, None if the bag has no such topic
+    oil_c: float
     features: dict
     used: bool
     outlier: bool
@@ -145,8 +147,9 @@ class Monitor:
     """Follow one tool: see the module docstring."""
 
     def __init__(self, tool, connector, *, voltage_v=None, params=WEAR, baseline_label='',
-                 feature_sigma=None):
+                 feature_sigma=None, thermal=None):
         self.tool, self.connector = tool, connector
+        self._thermal = thermal       # model.thermal.ThermalParams, loaded at need
         self.params = tuple(params)
         self.baseline_label = baseline_label
         v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
@@ -186,9 +189,36 @@ class Monitor:
         self.first_credible = [None] * len(self.params)
         self.records = []
 
-    def h(self, theta, voltage_v):
+    def h(self, theta, known):
         """Return the features the twin expects of a tool at ln multipliers ``theta``."""
-        return self.model(theta, voltage_v) + self.offset
+        return self.model(theta, known) + self.offset
+
+    @property
+    def thermal(self):
+        """Return the thermal laws the recorded temperatures act by (the packaged file)."""
+        if self._thermal is None:
+            from ..charge import load_thermal
+            self._thermal = load_thermal()
+        return self._thermal
+
+    def known(self, crimp, voltage_v):
+        """Return what this crimp's model takes as known (a Known), or a reason it cannot.
+
+        The recorded winding and oil temperatures, where the crimp has them; outside the
+        thermal data the crimp is judged but not used for the wear state.
+        """
+        if crimp.winding_c is None and crimp.oil_c is None:
+            return Known(voltage_v), ''
+        from ..model.params import ParamError
+        th = self.thermal
+        try:
+            if crimp.oil_c is not None:
+                th.oil.check_temperature('oil temperature', crimp.oil_c)
+            if crimp.winding_c is not None and not math.isfinite(crimp.winding_c):
+                raise ParamError('winding temperature: not a number')
+        except ParamError as exc:
+            return None, str(exc)
+        return Known(voltage_v, crimp.winding_c, crimp.oil_c, th), ''
 
     def _parameter_states(self):
         out = []
@@ -218,16 +248,20 @@ class Monitor:
         before = [a is not None for a in self.first_credible]
         self.filter.predict()
         upd = None
-        if j.passed:
-            upd = self.filter.update(j.features, self.h, j.voltage_v)
+        known, why = self.known(crimp, j.voltage_v)
+        detail = j.detail if known is not None else '%s; not used for the wear: %s' % (
+            j.detail, why)
+        if j.passed and known is not None:
+            upd = self.filter.update(j.features, self.h, known)
         params = self._parameter_states()
         alarms = [p.label for p in params if p.status == ALARM]
         new = [p.label for p, was in zip(params, before) if p.status == ALARM and not was]
         rec = Record(
             crimp=self.count, source=crimp.source, press_ns=int(crimp.press_ns),
-            verdict=j.verdict, reason=j.reason, detail=j.detail, cutoff_s=j.cutoff_s,
+            verdict=j.verdict, reason=j.reason, detail=detail, cutoff_s=j.cutoff_s,
             release_s=j.release_s, peak_pressure_bar=j.peak_pressure_pa / 1e5,
             ram_at_cutoff_mm=j.ram_at_cutoff_m * 1e3, voltage_v=j.voltage_v,
+            winding_c=crimp.winding_c, oil_c=crimp.oil_c,
             features=dict(j.features), used=bool(upd and upd.used),
             outlier=bool(upd and upd.outlier), restarted=bool(upd and upd.restarted),
             mahalanobis2=upd.mahalanobis2 if upd else math.nan,

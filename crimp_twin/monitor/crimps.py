@@ -75,6 +75,8 @@ class Crimp:
     current: tuple = None         # (t_s, A)
     constant_voltage_v: float = None
     pressure_topic: str = ''
+    winding_c: float = None       # recorded winding temperature at the press [degC]
+    oil_c: float = None           # recorded oil temperature at the press [degC]
 
     @property
     def end_s(self):
@@ -322,6 +324,22 @@ def presses(rec):
 
 
 PRESSURE_KEYS = ('cylinder_pressure', 'pressure_sensor')
+TEMPERATURE_KEYS = {'winding_c': 'winding_temperature', 'oil_c': 'oil_temperature'}
+
+
+def at_press(rec, key, edge):
+    """Return the last finite sample of ``key`` at or before the press (else the first), or None.
+
+    The twin holds a crimp's temperatures at their values at the press (model/thermal.py:
+    a crimp warms the winding by about 1 K); a bag without the topic gives None.
+    """
+    if key not in rec.series:
+        return None
+    t, v = _finite(rec.series[key], 'value')
+    if not t.size:
+        return None
+    i = int(np.searchsorted(t, edge, side='right')) - 1
+    return float(v[max(i, 0)])
 
 
 def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
@@ -365,5 +383,6 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
             ram=cut(rec.series['ram'], 'position') if 'ram' in rec.series else None,
             current=(cut(rec.series['motor_current'], 'value')
                      if 'motor_current' in rec.series else None),
-            pressure_topic=rec.series[key].topic))
+            pressure_topic=rec.series[key].topic,
+            **{f: at_press(rec, k, edge) for f, k in TEMPERATURE_KEYS.items()}))
     return out

@@ -112,6 +112,22 @@ def baseline_values(tool, keys):
     return out
 
 
+@dataclasses.dataclass(frozen=True)
+class Known:
+    """What a crimp's model takes as known: the voltage and, where recorded, temperatures.
+
+    ``float(known)`` is the voltage, so a bare voltage serves wherever a Known does.
+    """
+
+    voltage_v: float
+    winding_c: float = None
+    oil_c: float = None
+    thermal: object = None        # model.thermal.ThermalParams, None: no temperatures
+
+    def __float__(self):
+        return float(self.voltage_v)
+
+
 class ReducedFeatures:
     """h_reduced(theta, V): the features of a crimp from the reduced model."""
 
@@ -120,9 +136,30 @@ class ReducedFeatures:
         self.pulse_from_pa = float(pulse_from_pa)
         self.evaluations = 0
 
-    def __call__(self, theta, voltage_v):
-        from ..model.reduced import run_crimp_reduced
+    def at(self, theta, known):
+        """Return the tool at ln multipliers ``theta`` and the ``known`` temperatures.
+
+        ``known`` is a Known (or a bare voltage: the tool at its calibration
+        temperatures).  The multipliers are wear at the calibration's temperatures;
+        the recorded winding and oil temperatures then act on that tool by the laws of
+        the charge (``thermal.adjusted``: copper on the motor's own resistance, Walther's
+        viscosity on the leakage and the piston's damping).
+        """
         tool = with_multipliers(self.tool, self.keys, np.exp(theta))
+        if isinstance(known, Known) and known.thermal is not None:
+            from ..model.thermal import adjusted
+            th = known.thermal
+            tool = adjusted(tool, th,
+                            th.motor.calibration_temperature_c if known.winding_c is None
+                            else known.winding_c,
+                            th.oil.calibration_temperature_c if known.oil_c is None
+                            else known.oil_c)
+        return tool
+
+    def __call__(self, theta, known):
+        from ..model.reduced import run_crimp_reduced
+        tool = self.at(theta, known)
+        voltage_v = float(known)
         full = run_crimp_reduced(tool, self.connector, voltage_v=voltage_v)
         early = run_crimp_reduced(tool, self.connector, voltage_v=voltage_v,
                                   cutoff_pressure_pa=self.pulse_from_pa)
@@ -134,12 +171,12 @@ class ReducedFeatures:
                  - early.mean_motor_speed_rad_s * early.crimp_time_s)
         return np.array([span, turns / span / tool.gear.ratio / (2.0 * math.pi)])
 
-    def completes(self, theta, voltage_v):
+    def completes(self, theta, known):
         """Tell if the reduced model reaches the cutoff within the tool's time limit."""
         from ..model.reduced import run_crimp_reduced
-        tool = with_multipliers(self.tool, self.keys, np.exp(theta))
+        tool = self.at(theta, known)
         self.evaluations += 1
-        return run_crimp_reduced(tool, self.connector, voltage_v=voltage_v).completed
+        return run_crimp_reduced(tool, self.connector, voltage_v=float(known)).completed
 
 
 def critical_theta(model, i, voltage_v, hi=math.log(1000.0), iterations=14):
