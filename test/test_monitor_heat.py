@@ -17,7 +17,8 @@ The monitor takes the recorded winding and oil temperatures as known (issue 31 i
 
 A healthy tool, warm: its true parameters are the packaged calibration moved by the
 thermal laws (``model.thermal.adjusted``) to a winding 25.45 K above its calibration
-temperature (copper: +10 % resistance) or to oil at 60 degC (Walther: the leakage about
+temperature (copper: +10 % on the motor's own resistance, the lumped fit less the
+pack's share) or to oil at 60 degC (Walther: the leakage about
 twice, the damping about half).  Its crimps come from the full model through the emulated
 instruments (scripts/make_reference_bag.py), with the temperatures recorded as a node on a
 pack records them.  Read with the temperatures, the wear estimate is the calibration's
@@ -25,16 +26,15 @@ pack records them.  Read with the temperatures, the wear estimate is the calibra
 crimps read as wear (the check that the test can fail).
 """
 
-import numpy as np
-import pytest
-
 from crimp_twin.charge import load_thermal
-from crimp_twin.config import load_tool
+from crimp_twin.config import load_pack, load_tool
 from crimp_twin.model import thermal as th
 from crimp_twin.monitor import crimps as cr
 from crimp_twin.monitor.core import Monitor
 from crimp_twin.monitor.estimator import Known, ReducedFeatures, WEAR
 from helpers import script_module
+import numpy as np
+import pytest
 
 CONNECTOR = '750mcm_cu_splice'
 N = 6
@@ -61,7 +61,8 @@ def monitor(tool, thermal):
 
 def _warm(tool, thermal, winding_c, oil_c):
     """Return the drifts (constant multipliers) that make the packaged tool warm."""
-    hot = th.adjusted(tool, thermal, winding_c, oil_c)
+    share = load_pack('cp2.0').lumped_share_ohm()   # the Monitor's default: not copper
+    hot = th.adjusted(tool, thermal, winding_c, oil_c, share)
     out = []
     for key in (RES, LEAK, DAMP):
         section, field = key.split('.', 1)
@@ -93,7 +94,7 @@ def _run(monitor, crimps):
 
 
 def _blind(crimp):
-    """The same crimp with no temperatures (a bag without the topics)."""
+    """Return the same crimp with no temperatures (a bag without the topics)."""
     import dataclasses
     return dataclasses.replace(crimp, winding_c=None, oil_c=None)
 
@@ -103,7 +104,7 @@ def _estimates(records):
 
 
 @pytest.mark.parametrize('label, winding_dk, oil_c', [
-    ('resistance', 25.45, None),     # +10 % by copper's 0.393 %/K
+    ('resistance', 25.45, None),     # the motor's own part +10 % (copper's 0.393 %/K)
     ('leakage', 0.0, 60.0),          # 40 -> 60 degC: the leakage about twice
 ])
 def test_a_warm_healthy_tool_reads_as_healthy(monitor, tool, thermal, label, winding_dk,
@@ -111,9 +112,11 @@ def test_a_warm_healthy_tool_reads_as_healthy(monitor, tool, thermal, label, win
     winding_c = thermal.motor.calibration_temperature_c + winding_dk
     oil_c = thermal.oil.calibration_temperature_c if oil_c is None else oil_c
     drifts = _warm(tool, thermal, winding_c, oil_c)
-    truth = dict((k, s[1]) for k, s in drifts)
+    truth = {k: s[1] for k, s in drifts}
+    share = load_pack('cp2.0').lumped_share_ohm()
+    own = 1.0 - share / tool.motor.resistance_ohm
     assert truth[RES if label == 'resistance' else LEAK] == pytest.approx(
-        1.1 if label == 'resistance' else 2.0, rel=0.1)
+        1.0 + 0.1 * own if label == 'resistance' else 2.1, rel=0.01)
     crimps = _crimps(tool, drifts, winding_c, oil_c)
     assert crimps[0].winding_c == pytest.approx(winding_c)
     assert crimps[0].oil_c == pytest.approx(oil_c)
@@ -127,12 +130,12 @@ def test_a_warm_healthy_tool_reads_as_healthy(monitor, tool, thermal, label, win
     blind = _run(monitor, [_blind(c) for c in crimps])
     p = _estimates(blind)[label]
     assert p.ci95[0] > 1.0, p          # without the temperatures: read as wear
-    assert p.multiplier == pytest.approx(truth[RES if label == 'resistance' else LEAK],
-                                         rel=0.1)
+    true = truth[RES if label == 'resistance' else LEAK]
+    assert p.multiplier - 1.0 == pytest.approx(true - 1.0, rel=0.3)
 
 
-def test_the_model_at_the_calibration_temperatures_is_the_model_without_them(tool,
-                                                                               thermal):
+def test_the_model_at_the_calibration_temperatures_is_the_model_without_them(
+        tool, thermal):
     model = ReducedFeatures(tool, CONNECTOR, [p.key for p in WEAR], cr.PULSE_FROM_PA)
     theta = np.array([0.1, -0.05])
     cal = Known(18.0, thermal.motor.calibration_temperature_c,
@@ -148,3 +151,27 @@ def test_an_oil_temperature_outside_the_data_is_judged_but_not_used(monitor, too
     rec = monitor.process(crimp)
     assert rec.verdict == 'pass' and not rec.used
     assert 'oil temperature' in rec.detail and 'outside the oil data' in rec.detail
+
+
+def test_a_pack_bag_takes_the_terminal_voltage_without_the_packs_share_again(tool, thermal):
+    """
+    A node on a pack records its terminal voltage: the sag is the pack's resistance.
+
+    The crimps are those simulate(terminal_of=pack) gives at a stiff terminal: the motor
+    with motor.resistance_ohm less Pack.lumped_share_ohm.  Told the pack, the monitor
+    reads that tool as healthy; not told, it reads the share as a lower resistance.
+    """
+    share = load_pack('cp2.0').lumped_share_ohm()
+    m = (tool.motor.resistance_ohm - share) / tool.motor.resistance_ohm
+    assert 0.2 < m < 0.99
+    crimps = _crimps(tool, ((RES, ('linear', m, m)),), thermal.motor.calibration_temperature_c,
+                     thermal.oil.calibration_temperature_c)
+    on_pack = Monitor(tool, CONNECTOR, thermal=thermal, pack_share_ohm=share,
+                      terminal=True)
+    assert on_pack.tool.motor.resistance_ohm == pytest.approx(tool.motor.resistance_ohm - share)
+    for p in _estimates(_run(on_pack, crimps)).values():
+        assert p.ci95[0] < 1.0 < p.ci95[1], p
+    p = _estimates(_run(Monitor(tool, CONNECTOR, thermal=thermal), crimps))['resistance']
+    assert p.ci95[1] < 1.0, p
+    with pytest.raises(ValueError, match='the pack takes all'):
+        Monitor(tool, CONNECTOR, pack_share_ohm=tool.motor.resistance_ohm, terminal=True)

@@ -192,3 +192,23 @@ def test_the_buffers_stay_bounded_while_the_tool_idles(context):
         assert node.buffers['battery_voltage'][1] == [18.0]  # the value in force is kept
     finally:
         node.destroy_node()
+
+
+def test_the_live_monitor_takes_the_recorded_temperatures(context):
+    """Issue 31 item 5: winding and oil temperatures, where the tool publishes them."""
+    from crimp_twin.monitor import crimps as cr
+    from sensor_msgs.msg import Temperature
+    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_heat',
+                       context=context)
+    try:
+        for key, value in (('winding_temperature', 50.5), ('oil_temperature', 33.0)):
+            for k, t_c in enumerate((value - 1.0, value)):
+                msg = Temperature(temperature=t_c)
+                msg.header.stamp.sec = 1 + k
+                node._on_input(key, msg)
+        rec = node.recording()
+        assert cr.at_press(rec, 'winding_temperature', 2 * 10**9 + 1) == 50.5
+        assert cr.at_press(rec, 'oil_temperature', 10**9 + 1) == 32.0
+        assert rec.series['oil_temperature'].msgtype == 'sensor_msgs/msg/Temperature'
+    finally:
+        node.destroy_node()

@@ -59,6 +59,11 @@ def add_monitor_arguments(parser):
     parser.add_argument('--reference-voltage', type=positive_float, default=None, metavar='V',
                         help='battery voltage of the baseline full-model crimp (default: the '
                              "pack's nominal voltage)")
+    parser.add_argument('--pack', default=None, metavar='NAME',
+                        help='the bags come from a node on this pack (a name such as cp2.0, '
+                             "or a file): their voltage is the pack's terminal voltage, so "
+                             "the pack's share of motor.resistance_ohm is left out of the "
+                             "monitor's model (default: the voltage is the source's)")
     parser.add_argument('--wear-sigma', action='append', type=key_value, default=[],
                         metavar='PARAM=S',
                         help='random-walk wear per crimp of a parameter (leakage, '
@@ -105,9 +110,18 @@ def build_monitor(args, baseline=None):
     tool = load_tool(baseline, args.set)
     check_connector(tool, args.connector)
     check_voltage(tool, args.reference_voltage, '--reference-voltage')
+    share = None
+    if getattr(args, 'pack', None):
+        from ..config import load_pack
+        from ..model.params import ParamError
+        try:
+            share = load_pack(args.pack).lumped_share_ohm()
+        except (ParamError, OSError, ValueError) as exc:
+            raise UsageError('--pack %s: %s' % (args.pack, str(exc).splitlines()[0])) from None
     try:
         return Monitor(tool, args.connector, voltage_v=args.reference_voltage, params=params,
-                       baseline_label=baseline or 'packaged M18 parameters')
+                       baseline_label=baseline or 'packaged M18 parameters',
+                       pack_share_ohm=share, terminal=share is not None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

@@ -147,7 +147,25 @@ class Monitor:
     """Follow one tool: see the module docstring."""
 
     def __init__(self, tool, connector, *, voltage_v=None, params=WEAR, baseline_label='',
-                 feature_sigma=None, thermal=None):
+                 feature_sigma=None, thermal=None, pack_share_ohm=None, terminal=False):
+        # motor.resistance_ohm is a lumped fit: the motor's own resistance and a pack's
+        # share (pack_share_ohm, Pack.lumped_share_ohm; default the packaged CP2.0's, the
+        # pack of the paper's 18 V).  Copper's coefficient acts on the motor's own part.
+        # With ``terminal`` the bags' voltage is that pack's terminal voltage (a node on
+        # a pack): its sag is the pack's resistance at work, which the model must not
+        # apply again (simulate(terminal_of=...) does the same), so the share is left out.
+        if pack_share_ohm is None:
+            from ..config import load_pack
+            pack_share_ohm = load_pack('cp2.0').lumped_share_ohm()
+        pack_share_ohm = float(pack_share_ohm)
+        if not 0.0 <= pack_share_ohm < tool.motor.resistance_ohm:
+            raise ValueError('the pack takes all of motor.resistance_ohm (%g of %g ohm)'
+                             % (pack_share_ohm, tool.motor.resistance_ohm))
+        if terminal:
+            tool = dataclasses.replace(tool, motor=dataclasses.replace(
+                tool.motor, resistance_ohm=tool.motor.resistance_ohm - pack_share_ohm))
+        self.pack_share_ohm, self.terminal = pack_share_ohm, bool(terminal)
+        self.copper_share_ohm = 0.0 if terminal else pack_share_ohm   # not copper
         self.tool, self.connector = tool, connector
         self._thermal = thermal       # model.thermal.ThermalParams, loaded at need
         self.params = tuple(params)
@@ -202,7 +220,8 @@ class Monitor:
         return self._thermal
 
     def known(self, crimp, voltage_v):
-        """Return what this crimp's model takes as known (a Known), or a reason it cannot.
+        """
+        Return (Known, '') for this crimp's model, or (None, why it cannot be had).
 
         The recorded winding and oil temperatures, where the crimp has them; outside the
         thermal data the crimp is judged but not used for the wear state.
@@ -211,14 +230,20 @@ class Monitor:
             return Known(voltage_v), ''
         from ..model.params import ParamError
         th = self.thermal
+        from ..model.thermal import adjusted
         try:
-            if crimp.oil_c is not None:
-                th.oil.check_temperature('oil temperature', crimp.oil_c)
-            if crimp.winding_c is not None and not math.isfinite(crimp.winding_c):
-                raise ParamError('winding temperature: not a number')
+            if any(t is not None and not math.isfinite(t)
+                   for t in (crimp.winding_c, crimp.oil_c)):
+                raise ParamError('temperature: not a number')
+            # the laws at the baseline: an oil outside its data, a winding whose
+            # resistance would not be positive, refused here, not in the filter
+            adjusted(self.tool, th, th.motor.calibration_temperature_c
+                     if crimp.winding_c is None else crimp.winding_c,
+                     th.oil.calibration_temperature_c if crimp.oil_c is None else crimp.oil_c,
+                     self.copper_share_ohm)
         except ParamError as exc:
             return None, str(exc)
-        return Known(voltage_v, crimp.winding_c, crimp.oil_c, th), ''
+        return Known(voltage_v, crimp.winding_c, crimp.oil_c, th, self.copper_share_ohm), ''
 
     def _parameter_states(self):
         out = []
@@ -275,6 +300,7 @@ class Monitor:
         ref = self.reference
         return _clean({
             'connector': self.connector, 'baseline': self.baseline_label,
+            'pack_share_ohm': self.pack_share_ohm, 'terminal_voltage': self.terminal,
             'reference': {'voltage_v': ref.voltage_v, 'cutoff_s': ref.cutoff_s,
                           'features': ref.features,
                           'ram_at_cutoff_mm': ref.expectation.ram_at_cutoff_m * 1e3,

@@ -328,7 +328,8 @@ TEMPERATURE_KEYS = {'winding_c': 'winding_temperature', 'oil_c': 'oil_temperatur
 
 
 def at_press(rec, key, edge):
-    """Return the last finite sample of ``key`` at or before the press (else the first), or None.
+    """
+    Return the last finite sample of ``key`` at or before the press (else the first), or None.
 
     The twin holds a crimp's temperatures at their values at the press (model/thermal.py:
     a crimp warms the winding by about 1 K); a bag without the topic gives None.

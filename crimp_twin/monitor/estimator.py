@@ -114,7 +114,8 @@ def baseline_values(tool, keys):
 
 @dataclasses.dataclass(frozen=True)
 class Known:
-    """What a crimp's model takes as known: the voltage and, where recorded, temperatures.
+    """
+    What a crimp's model takes as known: the voltage and, where recorded, temperatures.
 
     ``float(known)`` is the voltage, so a bare voltage serves wherever a Known does.
     """
@@ -123,6 +124,7 @@ class Known:
     winding_c: float = None
     oil_c: float = None
     thermal: object = None        # model.thermal.ThermalParams, None: no temperatures
+    share_ohm: float = 0.0        # the part of motor.resistance_ohm that is not copper
 
     def __float__(self):
         return float(self.voltage_v)
@@ -137,7 +139,8 @@ class ReducedFeatures:
         self.evaluations = 0
 
     def at(self, theta, known):
-        """Return the tool at ln multipliers ``theta`` and the ``known`` temperatures.
+        """
+        Return the tool at ln multipliers ``theta`` and the ``known`` temperatures.
 
         ``known`` is a Known (or a bare voltage: the tool at its calibration
         temperatures).  The multipliers are wear at the calibration's temperatures;
@@ -153,7 +156,7 @@ class ReducedFeatures:
                             th.motor.calibration_temperature_c if known.winding_c is None
                             else known.winding_c,
                             th.oil.calibration_temperature_c if known.oil_c is None
-                            else known.oil_c)
+                            else known.oil_c, known.share_ohm)
         return tool
 
     def __call__(self, theta, known):

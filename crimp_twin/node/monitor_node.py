@@ -16,7 +16,8 @@
 The live monitor: ``ros2 run crimp_twin monitor`` follows a tool over DDS, crimp by crimp.
 
 It subscribes to a tool's trigger, battery voltage, cylinder pressure, ram and motor
-current (the node's names and types; ``--map``, ``--joint``, ``--unit`` and ``--map-file``
+current, and its winding and oil temperatures where it publishes them (the node's names
+and types; ``--map``, ``--joint``, ``--unit`` and ``--map-file``
 as for ``validate``, and a BatteryState is accepted for the voltage and the current, as in
 a bag), buffers them, and hands each crimp to the same ``monitor.core.Monitor`` as the
 offline ``monitor``: a Recording built from the buffers, cut and judged by the same code.
@@ -52,7 +53,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import BatteryState, FluidPressure, JointState
+from sensor_msgs.msg import BatteryState, FluidPressure, JointState, Temperature
 from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
@@ -62,11 +63,12 @@ from ..bag.topics import BY_KEY
 from ..monitor import crimps as cr
 
 KEYS = ('trigger', 'battery_voltage', 'cylinder_pressure', 'pressure_sensor', 'ram',
-        'motor_current')
+        'motor_current', 'winding_temperature', 'oil_temperature')
 TYPES = {'std_msgs/msg/Bool': Bool, 'std_msgs/msg/Float64': Float64,
          'sensor_msgs/msg/FluidPressure': FluidPressure,
          'sensor_msgs/msg/JointState': JointState,
-         'sensor_msgs/msg/BatteryState': BatteryState}
+         'sensor_msgs/msg/BatteryState': BatteryState,
+         'sensor_msgs/msg/Temperature': Temperature}
 ACCEPTED = {k: [BY_KEY[k].msgtype] for k in KEYS}
 ACCEPTED['battery_voltage'].append('sensor_msgs/msg/BatteryState')
 ACCEPTED['motor_current'].append('sensor_msgs/msg/BatteryState')
@@ -235,6 +237,8 @@ class MonitorNode(Node):
             return _stamp_ns(msg), value
         if isinstance(msg, FluidPressure):
             return _stamp_ns(msg), float(msg.fluid_pressure)
+        if isinstance(msg, Temperature):
+            return _stamp_ns(msg), float(msg.temperature)
         if isinstance(msg, JointState):
             joint = self.joints.get(key, 'ram')
             names = list(msg.name)
