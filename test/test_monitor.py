@@ -313,6 +313,7 @@ def _args(**kw):
     (['BAG', '--out', 'o', '--band', 'seal=2'], '--band seal=2: unknown parameter'),
     (['BAG', '--out', 'o', '--wear-sigma', 'leakage=-1'], 'expected a number > 0'),
     (['BAG', '--out', 'o', '--connector', 'nope'], "unknown connector 'nope'"),
+    (['BAG', '--out', 'o', '--pack', 'nosuch.yaml'], '--pack nosuch.yaml: '),
 ])
 def test_user_errors_are_one_line_and_exit_2(argv, message, released_bag, tmp_path, capsys):
     argv = [released_bag if a == 'BAG' else str(tmp_path / a) if a == 'o' else a
@@ -371,3 +372,12 @@ def test_the_monitor_core_runs_without_ros():
                          text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == 'ok []'
+
+
+def test_pack_reads_the_voltage_as_terminal_and_leaves_the_share_out(tool):
+    from crimp_twin.config import load_pack
+    share = load_pack('xc5.0').lumped_share_ohm()
+    mon = cli.build_monitor(_args(pack='xc5.0'))
+    assert mon.terminal and mon.pack_share_ohm == pytest.approx(share)
+    assert mon.tool.motor.resistance_ohm == pytest.approx(tool.motor.resistance_ohm - share)
+    assert mon.summary()['terminal_voltage'] is True
