@@ -379,5 +379,5 @@ def test_pack_reads_the_voltage_as_terminal_and_leaves_the_share_out(tool):
     share = load_pack('xc5.0').lumped_share_ohm()
     mon = cli.build_monitor(_args(pack='xc5.0'))
     assert mon.terminal and mon.pack_share_ohm == pytest.approx(share)
-    assert mon.tool.motor.resistance_ohm == pytest.approx(tool.motor.resistance_ohm - share)
+    assert mon.tool.motor.resistance_ohm == tool.motor.resistance_ohm   # the fit, whole
     assert mon.summary()['terminal_voltage'] is True

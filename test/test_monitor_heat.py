@@ -153,23 +153,68 @@ def test_an_oil_temperature_outside_the_data_is_judged_but_not_used(monitor, too
     assert 'oil temperature' in rec.detail and 'outside the oil data' in rec.detail
 
 
-def test_a_pack_bag_takes_the_terminal_voltage_without_the_packs_share_again(tool, thermal):
-    """
-    A node on a pack records its terminal voltage: the sag is the pack's resistance.
+def _pack_bag(path, tool, n):
+    """Write ``n`` crimps of the node's stepper on the CP2.0 with its heat, as it records."""
+    from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
+    from crimp_twin.bag.writer import BagRecorder
+    from crimp_twin.model.stepper import Stepper
+    from crimp_twin.node.heat import PackHeat
+    battery = load_pack('cp2.0')
+    stepper = Stepper(tool, CONNECTOR, battery=battery)
+    heat = PackHeat(stepper, battery, 25.0, load_thermal())
+    keys = [t.key for t in TOPICS if t.role != 'optional'] + [k for k, _ in TEMPERATURE_KEYS]
+    with BagRecorder(path, atmospheric_pa=tool.fluid.atmospheric_pressure_pa, topics=keys,
+                     battery=tool.battery) as rec:
 
-    The crimps are those simulate(terminal_of=pack) gives at a stiff terminal: the motor
-    with motor.resistance_ohm less Pack.lumped_share_ohm.  Told the pack, the monitor
-    reads that tool as healthy; not told, it reads the share as a lower resistance.
+        def run(seconds, state, stop=False):
+            end = stepper.t + seconds
+            while stepper.t < end - 1e-12:
+                stepper.step_until(stepper.t + 1e-3)
+                out = stepper.outputs()
+                heat.advance(stepper, out)
+                out.update(heat.fields())
+                rec.write_outputs(out['t'], dict(out, tool_state=state))
+                if stop and (out['latched'] or out['uv_latched']):
+                    return
+
+        rec.write_inputs(0.0, trigger=False, retract=False)
+        for _ in range(n):
+            run(0.5, 'IDLE')
+            heat.press(stepper)
+            stepper.set_input(trigger=True)
+            rec.write_inputs(stepper.t, trigger=True)
+            run(tool.solver.time_limit_s, 'ADVANCING', stop=True)
+            run(0.3, 'HOLD')
+            stepper.set_input(trigger=False, retract=True)
+            rec.write_inputs(stepper.t, trigger=False, retract=True)
+            run(3.0, 'RETRACT')
+            stepper.set_input(retract=False)
+            rec.write_inputs(stepper.t, retract=False)
+    return heat.fields()
+
+
+def test_a_bag_of_the_node_on_a_pack_reads_as_healthy_with_its_pack(tool, thermal, tmp_path):
     """
+    The node on a pack records the terminal voltage (BatteryState) and its temperatures.
+
+    Its tool is the packaged calibration, warming (the winding by several kelvin a crimp,
+    the oil from 25 degC, 15 K below its calibration temperature).  Told the pack, the
+    monitor reads the voltage as the source behind the lumped fit (V + share x I) and the
+    temperatures as known: healthy.  Not told, the lumped fit's pack resistance acts on a
+    voltage that has already sagged by it, and the tool reads as a low resistance.
+    """
+    from crimp_twin.bag.reader import read_bag
+    path = str(tmp_path / 'pack')
+    end = _pack_bag(path, tool, 3)
+    assert end['winding_temperature_c'] > 30.0
+    rec = read_bag(path, {'battery_voltage': '/battery'})
+    crimps = cr.crimps_of(rec, tool.fluid.atmospheric_pressure_pa)
+    assert len(crimps) == 3 and crimps[-1].winding_c > crimps[0].winding_c
     share = load_pack('cp2.0').lumped_share_ohm()
-    m = (tool.motor.resistance_ohm - share) / tool.motor.resistance_ohm
-    assert 0.2 < m < 0.99
-    crimps = _crimps(tool, ((RES, ('linear', m, m)),), thermal.motor.calibration_temperature_c,
-                     thermal.oil.calibration_temperature_c)
-    on_pack = Monitor(tool, CONNECTOR, thermal=thermal, pack_share_ohm=share,
-                      terminal=True)
-    assert on_pack.tool.motor.resistance_ohm == pytest.approx(tool.motor.resistance_ohm - share)
-    for p in _estimates(_run(on_pack, crimps)).values():
+    on_pack = Monitor(tool, CONNECTOR, thermal=thermal, pack_share_ohm=share, terminal=True)
+    told = _run(on_pack, crimps)
+    assert not any(r.alarms for r in told) and all(r.verdict == 'pass' for r in told)
+    for p in _estimates(told).values():
         assert p.ci95[0] < 1.0 < p.ci95[1], p
     p = _estimates(_run(Monitor(tool, CONNECTOR, thermal=thermal), crimps))['resistance']
     assert p.ci95[1] < 1.0, p

@@ -152,8 +152,10 @@ class Monitor:
         # share (pack_share_ohm, Pack.lumped_share_ohm; default the packaged CP2.0's, the
         # pack of the paper's 18 V).  Copper's coefficient acts on the motor's own part.
         # With ``terminal`` the bags' voltage is that pack's terminal voltage (a node on
-        # a pack): its sag is the pack's resistance at work, which the model must not
-        # apply again (simulate(terminal_of=...) does the same), so the share is left out.
+        # a pack): its sag is the pack's resistance already at work, so the crimp's
+        # voltage is taken as the source behind the fit, V + share x I (I the recorded
+        # motor current), and the lumped resistance is not applied to a sagged voltage
+        # a second time (simulate(terminal_of=...) reads it the same way).
         if pack_share_ohm is None:
             from ..config import load_pack
             pack_share_ohm = load_pack('cp2.0').lumped_share_ohm()
@@ -161,11 +163,8 @@ class Monitor:
         if not 0.0 <= pack_share_ohm < tool.motor.resistance_ohm:
             raise ValueError('the pack takes all of motor.resistance_ohm (%g of %g ohm)'
                              % (pack_share_ohm, tool.motor.resistance_ohm))
-        if terminal:
-            tool = dataclasses.replace(tool, motor=dataclasses.replace(
-                tool.motor, resistance_ohm=tool.motor.resistance_ohm - pack_share_ohm))
         self.pack_share_ohm, self.terminal = pack_share_ohm, bool(terminal)
-        self.copper_share_ohm = 0.0 if terminal else pack_share_ohm   # not copper
+        self.copper_share_ohm = pack_share_ohm   # the part of the fit that is not copper
         self.tool, self.connector = tool, connector
         self._thermal = thermal       # model.thermal.ThermalParams, loaded at need
         self.params = tuple(params)
@@ -265,15 +264,35 @@ class Monitor:
                 band=tuple(p.band)))
         return out
 
+    def behind_the_pack(self, crimp):
+        """
+        Return ``crimp`` with a terminal voltage read as the source behind the fit.
+
+        V_source(t) = V_terminal(t) + pack_share_ohm x I(t), I the recorded motor current
+        (the drive's own draw left out); None if the crimp has no current to do it with.
+        """
+        if not self.terminal or crimp.voltage is None:
+            return crimp
+        if crimp.current is None or not crimp.current[0].size:
+            return None
+        t, v = crimp.voltage
+        current = np.interp(t, crimp.current[0], crimp.current[1])
+        return dataclasses.replace(crimp, voltage=(t, v + self.pack_share_ohm * current))
+
     def process(self, crimp):
         """Judge one crimp, update the wear state; return its Record."""
         started = time.perf_counter()
+        source = self.behind_the_pack(crimp)
+        crimp = crimp if source is None else source
         j = cr.judge(crimp, self.reference.expectation)
         self.count += 1
         before = [a is not None for a in self.first_credible]
         self.filter.predict()
         upd = None
         known, why = self.known(crimp, j.voltage_v)
+        if source is None:
+            known, why = None, ('a terminal voltage (--pack) is read with the motor '
+                                'current, and this crimp has none')
         detail = j.detail if known is not None else '%s; not used for the wear: %s' % (
             j.detail, why)
         if j.passed and known is not None:
