@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from . import crimps as cr
-from .estimator import critical_theta, ReducedFeatures, TrendFilter, WEAR, Z95
+from .estimator import critical_theta, Known, ReducedFeatures, TrendFilter, WEAR, Z95
 
 LEAD_S = 0.5
 CLEARED, OK, ALARM = 'cleared', 'ok', 'alarm'
@@ -112,6 +112,8 @@ class Record:
     peak_pressure_bar: float
     ram_at_cutoff_mm: float
     voltage_v: float
+    winding_c: float        # recorded at the press, None if the bag has no such topic
+    oil_c: float
     features: dict
     used: bool
     outlier: bool
@@ -145,8 +147,26 @@ class Monitor:
     """Follow one tool: see the module docstring."""
 
     def __init__(self, tool, connector, *, voltage_v=None, params=WEAR, baseline_label='',
-                 feature_sigma=None):
+                 feature_sigma=None, thermal=None, pack_share_ohm=None, terminal=False):
+        # motor.resistance_ohm is a lumped fit: the motor's own resistance and a pack's
+        # share (pack_share_ohm, Pack.lumped_share_ohm; default the packaged CP2.0's, the
+        # pack of the paper's 18 V).  Copper's coefficient acts on the motor's own part.
+        # With ``terminal`` the bags' voltage is that pack's terminal voltage (a node on
+        # a pack): its sag is the pack's resistance already at work, so the crimp's
+        # voltage is taken as the source behind the fit, V + share x I (I the recorded
+        # motor current), and the lumped resistance is not applied to a sagged voltage
+        # a second time (simulate(terminal_of=...) reads it the same way).
+        if pack_share_ohm is None:
+            from ..config import load_pack
+            pack_share_ohm = load_pack('cp2.0').lumped_share_ohm()
+        pack_share_ohm = float(pack_share_ohm)
+        if not 0.0 <= pack_share_ohm < tool.motor.resistance_ohm:
+            raise ValueError('the pack takes all of motor.resistance_ohm (%g of %g ohm)'
+                             % (pack_share_ohm, tool.motor.resistance_ohm))
+        self.pack_share_ohm, self.terminal = pack_share_ohm, bool(terminal)
+        self.copper_share_ohm = pack_share_ohm   # the part of the fit that is not copper
         self.tool, self.connector = tool, connector
+        self._thermal = thermal       # model.thermal.ThermalParams, loaded at need
         self.params = tuple(params)
         self.baseline_label = baseline_label
         v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
@@ -186,9 +206,43 @@ class Monitor:
         self.first_credible = [None] * len(self.params)
         self.records = []
 
-    def h(self, theta, voltage_v):
+    def h(self, theta, known):
         """Return the features the twin expects of a tool at ln multipliers ``theta``."""
-        return self.model(theta, voltage_v) + self.offset
+        return self.model(theta, known) + self.offset
+
+    @property
+    def thermal(self):
+        """Return the thermal laws the recorded temperatures act by (the packaged file)."""
+        if self._thermal is None:
+            from ..charge import load_thermal
+            self._thermal = load_thermal()
+        return self._thermal
+
+    def known(self, crimp, voltage_v):
+        """
+        Return (Known, '') for this crimp's model, or (None, why it cannot be had).
+
+        The recorded winding and oil temperatures, where the crimp has them; outside the
+        thermal data the crimp is judged but not used for the wear state.
+        """
+        if crimp.winding_c is None and crimp.oil_c is None:
+            return Known(voltage_v), ''
+        from ..model.params import ParamError
+        th = self.thermal
+        from ..model.thermal import adjusted
+        try:
+            if any(t is not None and not math.isfinite(t)
+                   for t in (crimp.winding_c, crimp.oil_c)):
+                raise ParamError('temperature: not a number')
+            # the laws at the baseline: an oil outside its data, a winding whose
+            # resistance would not be positive, refused here, not in the filter
+            adjusted(self.tool, th, th.motor.calibration_temperature_c
+                     if crimp.winding_c is None else crimp.winding_c,
+                     th.oil.calibration_temperature_c if crimp.oil_c is None else crimp.oil_c,
+                     self.copper_share_ohm)
+        except ParamError as exc:
+            return None, str(exc)
+        return Known(voltage_v, crimp.winding_c, crimp.oil_c, th, self.copper_share_ohm), ''
 
     def _parameter_states(self):
         out = []
@@ -210,24 +264,48 @@ class Monitor:
                 band=tuple(p.band)))
         return out
 
+    def behind_the_pack(self, crimp):
+        """
+        Return ``crimp`` with a terminal voltage read as the source behind the fit.
+
+        V_source(t) = V_terminal(t) + pack_share_ohm x I(t), I the recorded motor current
+        (the drive's own draw left out); None if the crimp has no current to do it with.
+        """
+        if not self.terminal or crimp.voltage is None:
+            return crimp
+        if crimp.current is None or not crimp.current[0].size:
+            return None
+        t, v = crimp.voltage
+        current = np.interp(t, crimp.current[0], crimp.current[1])
+        return dataclasses.replace(crimp, voltage=(t, v + self.pack_share_ohm * current))
+
     def process(self, crimp):
         """Judge one crimp, update the wear state; return its Record."""
         started = time.perf_counter()
+        source = self.behind_the_pack(crimp)
+        crimp = crimp if source is None else source
         j = cr.judge(crimp, self.reference.expectation)
         self.count += 1
         before = [a is not None for a in self.first_credible]
         self.filter.predict()
         upd = None
-        if j.passed:
-            upd = self.filter.update(j.features, self.h, j.voltage_v)
+        known, why = self.known(crimp, j.voltage_v)
+        if source is None:
+            known, why = None, ('a terminal voltage (--pack) is read with the motor '
+                                'current, and this crimp has none')
+        detail = j.detail if known is not None else '%s; not used for the wear: %s' % (
+            j.detail, why)
+        if j.passed and known is not None:
+            upd = self.filter.update(j.features, self.h, known)
         params = self._parameter_states()
         alarms = [p.label for p in params if p.status == ALARM]
         new = [p.label for p, was in zip(params, before) if p.status == ALARM and not was]
         rec = Record(
             crimp=self.count, source=crimp.source, press_ns=int(crimp.press_ns),
-            verdict=j.verdict, reason=j.reason, detail=j.detail, cutoff_s=j.cutoff_s,
+            verdict=j.verdict, reason=j.reason, detail=detail, cutoff_s=j.cutoff_s,
             release_s=j.release_s, peak_pressure_bar=j.peak_pressure_pa / 1e5,
             ram_at_cutoff_mm=j.ram_at_cutoff_m * 1e3, voltage_v=j.voltage_v,
+            winding_c=crimp.winding_c, oil_c=crimp.oil_c,
             features=dict(j.features), used=bool(upd and upd.used),
             outlier=bool(upd and upd.outlier), restarted=bool(upd and upd.restarted),
             mahalanobis2=upd.mahalanobis2 if upd else math.nan,
@@ -241,6 +319,7 @@ class Monitor:
         ref = self.reference
         return _clean({
             'connector': self.connector, 'baseline': self.baseline_label,
+            'pack_share_ohm': self.pack_share_ohm, 'terminal_voltage': self.terminal,
             'reference': {'voltage_v': ref.voltage_v, 'cutoff_s': ref.cutoff_s,
                           'features': ref.features,
                           'ram_at_cutoff_mm': ref.expectation.ram_at_cutoff_m * 1e3,
