@@ -306,13 +306,8 @@ def main(argv=None):
     res = run(args.quick, log=lambda m: print(m, file=sys.stderr, flush=True))
     out = args.out or (None if args.quick else os.path.join(ROOT, 'bench', 'results.json'))
     if out:
-        import install_bench
-        from run import merge_results
-        merged = {}
-        if os.path.isfile(out):
-            with open(out, encoding='utf-8') as fh:
-                merged = json.load(fh)
-        install_bench.write_json(out, merge_results(merged, {'compiled_peers': res}))
+        from run import merge_into_file
+        merge_into_file(out, {'compiled_peers': res})
         print('written %s' % out, file=sys.stderr)
     if not args.quick and not args.no_docs:
         import perf_doc

@@ -146,6 +146,16 @@ def _cold_crimp():
         return _py(CRIMP, env_extra=env_extra, root=tree)
 
 
+def merge_into_file(path, new):
+    """Merge ``new`` into the results file ``path`` (``merge_results``), written atomically."""
+    import install_bench
+    merged = {}
+    if os.path.isfile(path):
+        with open(path, encoding='utf-8') as fh:
+            merged = json.load(fh)
+    install_bench.write_json(path, merge_results(merged, new))
+
+
 def merge_results(old, new):
     """
     Return the results file ``old`` with this run's ``new`` figures in it.

@@ -213,13 +213,8 @@ def main(argv=None):
     res = run(args.cache, args.quick)
     out = args.out or (None if args.quick else os.path.join(ROOT, 'bench', 'results.json'))
     if out:
-        import install_bench
-        from run import merge_results
-        merged = {}
-        if os.path.isfile(out):
-            with open(out, encoding='utf-8') as fh:
-                merged = json.load(fh)
-        install_bench.write_json(out, merge_results(merged, {'cost_against_work': res}))
+        from run import merge_into_file
+        merge_into_file(out, {'cost_against_work': res})
         print('written %s' % out, file=sys.stderr)
     print(json.dumps(res, indent=1))
     return 0
