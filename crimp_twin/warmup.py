@@ -87,6 +87,24 @@ def compile_all(tool=None, progress=None):
     return _jit.compile_counts()[1] - before
 
 
+def _announce_compile(prog, progress):
+    """
+    Return whether the kernels must compile now, and say why through ``progress``.
+
+    False when the cache fits (silently) or when there is no writable cache folder (said:
+    the kernels then compile in memory when first called, as numba does).
+    """
+    fits, why = _jit.cache_status()
+    if fits:
+        return False
+    if _jit.cache_folder() is None:
+        progress('%s: %s' % (prog, why))
+        return False
+    progress('%s: %s: compiling the model once for this machine (tens of seconds; '
+             '`crimp-twin compile` does it ahead)' % (prog, why))
+    return True
+
+
 def ensure_compiled(prog, tool=None, progress=None):
     """
     Compile every kernel now if the cache holds none for this machine; else nothing.
@@ -98,14 +116,8 @@ def ensure_compiled(prog, tool=None, progress=None):
     if progress is None:
         def progress(line):
             print(line, file=sys.stderr, flush=True)
-    fits, why = _jit.cache_status()
-    if fits:
+    if not _announce_compile(prog, progress):
         return False
-    if _jit.cache_folder() is None:
-        progress('%s: %s' % (prog, why))
-        return False
-    progress('%s: %s: compiling the model once for this machine (tens of seconds; '
-             '`crimp-twin compile` does it ahead)' % (prog, why))
     try:
         compile_all(tool, progress)
     except Exception as exc:  # noqa: B902  (a warm-up failure must not stop the tool)
@@ -135,14 +147,8 @@ def compile_in_child(prog, *, progress, alive, poll_s=0.05):
     """
     import os
     import subprocess
-    fits, why = _jit.cache_status()
-    if fits:
+    if not _announce_compile(prog, progress):
         return False
-    if _jit.cache_folder() is None:
-        progress('%s: %s' % (prog, why))
-        return False
-    progress('%s: %s: compiling the model once for this machine (tens of seconds; '
-             '`crimp-twin compile` does it ahead)' % (prog, why))
     env = dict(os.environ)
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # this crimp_twin's
     env['PYTHONPATH'] = here + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH')
