@@ -93,3 +93,45 @@ def module_at(rel, name):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def write_pack_bag(path, tool, n, connector=CONNECTOR):
+    """Write ``n`` crimps of the node's stepper on the CP2.0 with its heat, as it records."""
+    from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
+    from crimp_twin.bag.writer import BagRecorder
+    from crimp_twin.charge import load_thermal
+    from crimp_twin.config import load_pack
+    from crimp_twin.model.stepper import Stepper
+    from crimp_twin.node.heat import PackHeat
+    battery = load_pack('cp2.0')
+    stepper = Stepper(tool, connector, battery=battery)
+    heat = PackHeat(stepper, battery, 25.0, load_thermal())
+    keys = [t.key for t in TOPICS if t.role != 'optional'] + [k for k, _ in TEMPERATURE_KEYS]
+    with BagRecorder(path, atmospheric_pa=tool.fluid.atmospheric_pressure_pa, topics=keys,
+                     battery=tool.battery) as rec:
+
+        def run(seconds, state, stop=False):
+            end = stepper.t + seconds
+            while stepper.t < end - 1e-12:
+                stepper.step_until(stepper.t + 1e-3)
+                out = stepper.outputs()
+                heat.advance(stepper, out)
+                out.update(heat.fields())
+                rec.write_outputs(out['t'], dict(out, tool_state=state))
+                if stop and (out['latched'] or out['uv_latched']):
+                    return
+
+        rec.write_inputs(0.0, trigger=False, retract=False)
+        for _ in range(n):
+            run(0.5, 'IDLE')
+            heat.press(stepper)
+            stepper.set_input(trigger=True)
+            rec.write_inputs(stepper.t, trigger=True)
+            run(tool.solver.time_limit_s, 'ADVANCING', stop=True)
+            run(0.3, 'HOLD')
+            stepper.set_input(trigger=False, retract=True)
+            rec.write_inputs(stepper.t, trigger=False, retract=True)
+            run(3.0, 'RETRACT')
+            stepper.set_input(retract=False)
+            rec.write_inputs(stepper.t, retract=False)
+    return heat.fields()

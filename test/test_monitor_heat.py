@@ -32,7 +32,7 @@ from crimp_twin.model import thermal as th
 from crimp_twin.monitor import crimps as cr
 from crimp_twin.monitor.core import Monitor
 from crimp_twin.monitor.estimator import Known, ReducedFeatures, WEAR
-from helpers import script_module
+from helpers import script_module, write_pack_bag
 import numpy as np
 import pytest
 
@@ -153,47 +153,14 @@ def test_an_oil_temperature_outside_the_data_is_judged_but_not_used(monitor, too
     assert 'oil temperature' in rec.detail and 'outside the oil data' in rec.detail
 
 
-def _pack_bag(path, tool, n):
-    """Write ``n`` crimps of the node's stepper on the CP2.0 with its heat, as it records."""
-    from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
-    from crimp_twin.bag.writer import BagRecorder
-    from crimp_twin.model.stepper import Stepper
-    from crimp_twin.node.heat import PackHeat
-    battery = load_pack('cp2.0')
-    stepper = Stepper(tool, CONNECTOR, battery=battery)
-    heat = PackHeat(stepper, battery, 25.0, load_thermal())
-    keys = [t.key for t in TOPICS if t.role != 'optional'] + [k for k, _ in TEMPERATURE_KEYS]
-    with BagRecorder(path, atmospheric_pa=tool.fluid.atmospheric_pressure_pa, topics=keys,
-                     battery=tool.battery) as rec:
-
-        def run(seconds, state, stop=False):
-            end = stepper.t + seconds
-            while stepper.t < end - 1e-12:
-                stepper.step_until(stepper.t + 1e-3)
-                out = stepper.outputs()
-                heat.advance(stepper, out)
-                out.update(heat.fields())
-                rec.write_outputs(out['t'], dict(out, tool_state=state))
-                if stop and (out['latched'] or out['uv_latched']):
-                    return
-
-        rec.write_inputs(0.0, trigger=False, retract=False)
-        for _ in range(n):
-            run(0.5, 'IDLE')
-            heat.press(stepper)
-            stepper.set_input(trigger=True)
-            rec.write_inputs(stepper.t, trigger=True)
-            run(tool.solver.time_limit_s, 'ADVANCING', stop=True)
-            run(0.3, 'HOLD')
-            stepper.set_input(trigger=False, retract=True)
-            rec.write_inputs(stepper.t, trigger=False, retract=True)
-            run(3.0, 'RETRACT')
-            stepper.set_input(retract=False)
-            rec.write_inputs(stepper.t, retract=False)
-    return heat.fields()
+@pytest.fixture(scope='module')
+def pack_bag(tool, tmp_path_factory):
+    """Three crimps of the node on the CP2.0, warming: (bag folder, the heat at its end)."""
+    path = str(tmp_path_factory.mktemp('pack') / 'pack')
+    return path, write_pack_bag(path, tool, 3)
 
 
-def test_a_bag_of_the_node_on_a_pack_reads_as_healthy_with_its_pack(tool, thermal, tmp_path):
+def test_a_bag_of_the_node_on_a_pack_reads_as_healthy_with_its_pack(tool, thermal, pack_bag):
     """
     The node on a pack records the terminal voltage (BatteryState) and its temperatures.
 
@@ -204,8 +171,7 @@ def test_a_bag_of_the_node_on_a_pack_reads_as_healthy_with_its_pack(tool, therma
     voltage that has already sagged by it, and the tool reads as a low resistance.
     """
     from crimp_twin.bag.reader import read_bag
-    path = str(tmp_path / 'pack')
-    end = _pack_bag(path, tool, 3)
+    path, end = pack_bag
     assert end['winding_temperature_c'] > 30.0
     rec = read_bag(path, {'battery_voltage': '/battery'})
     crimps = cr.crimps_of(rec, tool.fluid.atmospheric_pressure_pa)
@@ -220,3 +186,90 @@ def test_a_bag_of_the_node_on_a_pack_reads_as_healthy_with_its_pack(tool, therma
     assert p.ci95[1] < 1.0, p
     with pytest.raises(ValueError, match='the pack takes all'):
         Monitor(tool, CONNECTOR, pack_share_ohm=tool.motor.resistance_ohm, terminal=True)
+
+
+def _replay(path, tool, conditions):
+    from crimp_twin.bag import compare
+    from crimp_twin.cli.validate import open_recording
+    from crimp_twin.cli.validate import add_arguments
+    import argparse
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    rec = open_recording(path, parser.parse_args([path]), ({}, {}, {}),
+                         tool.fluid.atmospheric_pressure_pa)
+    cmp = compare.compare(rec, tool, CONNECTOR, conditions=conditions, signals=(
+        'ram_position', 'cylinder_pressure', 'energy'))
+    return rec, {s.name: s.rms_pct for s in cmp.signals}, cmp
+
+
+def test_validate_replays_a_pack_bag_at_its_terminal_voltage_and_temperatures(
+        tool, thermal, pack_bag):
+    """
+    Validate reads the pack node's BatteryState as the voltage and runs at its temperatures.
+
+    The bag's own path (the node's Stepper with the pack in the loop and PackHeat) is the
+    reference; the replay is the offline model driven by the recorded terminal voltage.
+    Each thing validate now takes from the recording must shrink the error: leaving out
+    the recorded temperatures (the oil 15 K below the calibration's: leakage and damping
+    off by Walther) or applying the pack's resistance a second time (the lumped fit on a
+    voltage that has sagged by it already) each make it larger.
+    """
+    from crimp_twin.bag.compare import Conditions
+    from crimp_twin.bag.topics import BATTERY_STATE
+    path, _ = pack_bag
+    pack = load_pack('cp2.0')
+    share = pack.lumped_share_ohm()
+    rec, full, cmp = _replay(path, tool, Conditions(thermal, share, pack, 'cp2.0'))
+    assert rec.substituted == {'battery_voltage': ('/battery_voltage', '/battery')}
+    assert rec.series['battery_voltage'].msgtype == BATTERY_STATE
+    assert 'winding 25.0 degC, oil 25.0 degC' in cmp.conditions
+    assert 'terminal voltage of pack cp2.0' in cmp.conditions
+    _, cold, _ = _replay(path, tool, Conditions(None, share, pack, 'cp2.0'))
+    _, twice, _ = _replay(path, tool, Conditions(thermal, share, None))
+    for name, err in full.items():
+        assert err < cold[name] and err < twice[name], (name, full, cold, twice)
+
+
+def test_validate_and_monitor_cli_on_a_pack_bag(tool, pack_bag, tmp_path, capsys):
+    """Without --map or --pack: the conditions in the report, the temperatures in monitor.csv."""
+    import csv
+    import json
+    from crimp_twin.cli import monitor, validate
+    path, end = pack_bag
+    validate.main([path, '--out', str(tmp_path / 'v'), '--quiet'])
+    with open(tmp_path / 'v' / 'validate.json', encoding='utf-8') as fh:
+        doc = json.load(fh)
+    assert '/battery' in doc['voltage_source']
+    assert 'terminal voltage of pack cp2.0' in doc['conditions'], doc['conditions']
+    assert 'recorded temperatures' in doc['conditions']
+    validate.main([path, '--out', str(tmp_path / 'c'), '--quiet', '--temperatures',
+                   'calibration'])
+    with open(tmp_path / 'c' / 'validate.json', encoding='utf-8') as fh:
+        assert 'temperatures' not in json.load(fh)['conditions']
+    capsys.readouterr()
+    monitor.main([path, '--out', str(tmp_path / 'm')])
+    assert 'terminal voltage of pack cp2.0' in capsys.readouterr().out
+    with open(tmp_path / 'm' / 'monitor.csv', encoding='utf-8') as fh:
+        rows = list(csv.DictReader(fh))
+    winding = [float(r['winding_c']) for r in rows]
+    assert len(rows) == 3 and winding[0] < winding[1] < winding[2] < end[
+        'winding_temperature_c']
+    assert all(float(r['oil_c']) >= 25.0 for r in rows)
+
+
+def test_a_recorded_temperature_outside_the_thermal_data_makes_the_bag_unusable(tool, thermal):
+    from crimp_twin.bag.compare import conditioned, Conditions
+    from crimp_twin.bag.errors import BagError
+    from crimp_twin.bag.reader import Recording, Series
+    t = np.array([0, 10**9], dtype=np.int64)
+    rec = Recording(path='bag', storage='mcap', topics={}, custom_data={}, start_ns=0, series={
+        'oil_temperature': Series('/oil_temperature', 'sensor_msgs/msg/Temperature', t,
+                                  {'value': np.array([30.0, 500.0])})})
+    warm, _, text = conditioned(rec, tool, 0, Conditions(thermal, 0.0))
+    cal = thermal.motor.calibration_temperature_c
+    assert text.endswith("winding %.1f degC (not recorded: the calibration's), oil 30.0 degC"
+                         % cal), text
+    assert warm.pump.leakage_conductance_per_circumference_m2_per_pa_s != \
+        tool.pump.leakage_conductance_per_circumference_m2_per_pa_s
+    with pytest.raises(BagError, match='/oil_temperature: oil temperature'):
+        conditioned(rec, tool, 2 * 10**9, Conditions(thermal, 0.0))

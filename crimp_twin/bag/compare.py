@@ -31,6 +31,8 @@ import math
 import numpy as np
 
 from .errors import BagError
+from ..model.params import ParamError
+from ..model.thermal import adjusted
 
 LEAD_S = 0.5  # model time before the trigger press, if the recording has it [s]
 # A gap in the twin's samples wider than this many typical spacings is not interpolated.
@@ -61,6 +63,84 @@ SIGNALS = (
     Signal('energy', 'Energy', 'energy', 'value', 'J', 1.0),
 )
 SIGNAL_NAMES = tuple(s.name for s in SIGNALS)
+
+
+@dataclasses.dataclass(frozen=True)
+class Conditions:
+    """
+    What a recording tells the twin besides its inputs: its temperatures, whose voltage.
+
+    ``thermal`` (model.thermal.ThermalParams): the twin runs at the winding and oil
+    temperatures recorded at the press (``thermal.adjusted``; None: at the calibration's);
+    ``share_ohm``: the part of ``motor.resistance_ohm`` that is not copper (the pack's share
+    of the lumped fit, pack.Pack.lumped_share_ohm); ``terminal_of`` (pack.Pack): the
+    recorded voltage is that pack's terminal voltage, so the twin drives the motor with it
+    and leaves the pack's share out (it is in the recorded voltage already).
+    """
+
+    thermal: object = None
+    share_ohm: float = 0.0
+    terminal_of: object = None
+    pack_label: str = ''     # the pack's name for the report (``--pack``)
+
+
+TEMPERATURE_TOPICS = (('winding', 'winding_temperature'), ('oil', 'oil_temperature'))
+
+
+def at_press(rec, key, edge_ns):
+    """
+    Return the last finite sample of ``key`` at or before ``edge_ns`` (else the first), or None.
+
+    The twin holds a crimp's temperatures at their values at the press (model/thermal.py:
+    a crimp warms the winding by about 1 K); a bag without the topic gives None.
+    """
+    if key not in rec.series:
+        return None
+    t, v, _ = _finite(rec.series[key], 'value', rec.path, valid_min=0)
+    if not t.size:
+        return None
+    i = int(np.searchsorted(t, edge_ns, side='right')) - 1
+    return float(v[max(i, 0)])
+
+
+def conditioned(rec, tool, edge_ns, conditions):
+    """
+    Return (the tool at the recorded temperatures, the terminal pack or None, report text).
+
+    A recorded temperature outside the thermal data makes the bag unusable (BagError
+    naming the topic); without ``conditions`` the tool is returned as it is.
+    """
+    if conditions is None:
+        return tool, None, ''
+    notes = []
+    th = conditions.thermal
+    if th is not None:
+        temps = {name: at_press(rec, key, edge_ns) for name, key in TEMPERATURE_TOPICS}
+        if any(v is not None for v in temps.values()):
+            cal = {'winding': th.motor.calibration_temperature_c,
+                   'oil': th.oil.calibration_temperature_c}
+            at = {k: cal[k] if v is None else v for k, v in temps.items()}
+            try:
+                tool = adjusted(tool, th, at['winding'], at['oil'], conditions.share_ohm)
+            except ParamError as exc:
+                topics = ', '.join(rec.series[k].topic for _, k in TEMPERATURE_TOPICS
+                                   if k in rec.series)
+                raise BagError('%s: topic %s: %s' % (rec.path, topics, exc)) from None
+            notes.append('twin at the recorded temperatures at the press: %s' % ', '.join(
+                '%s %.1f degC%s' % (k, at[k], '' if temps[k] is not None
+                                    else " (not recorded: the calibration's)")
+                for k in ('winding', 'oil')))
+        else:
+            notes.append("no temperatures recorded: twin at the calibration's (winding %.0f, "
+                         'oil %.0f degC)' % (th.motor.calibration_temperature_c,
+                                             th.oil.calibration_temperature_c))
+    pack = conditions.terminal_of
+    if pack is not None:
+        label = conditions.pack_label or '%dS%dP' % (pack.pack.series, pack.pack.parallel)
+        notes.append("voltage read as the terminal voltage of pack %s: the motor's own "
+                     "resistance only (the pack's %.4f ohm is in the recorded voltage)"
+                     % (label, pack.lumped_share_ohm()))
+    return tool, pack, '; '.join(notes)
 
 
 def twin_series(result, name):
@@ -137,6 +217,7 @@ class Comparison:
     cutoff_time_s: float     # twin cutoff after its press, nan if none
     input_nan: dict
     twin_source: str = 'offline model'
+    conditions: str = ''     # temperatures and terminal voltage taken from the recording
 
     @property
     def passed(self):
@@ -358,7 +439,7 @@ def plan(rec, *, lead_s=LEAD_S, signals=None):
 
 
 def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEAD_S,
-            cutoff_pressure_pa=None, overrides=(), signals=None):
+            cutoff_pressure_pa=None, overrides=(), signals=None, conditions=None):
     """
     Drive the model with a Recording's inputs and compare the outputs it recorded.
 
@@ -383,6 +464,8 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
         The ``--set`` overrides, for the report.
     signals : iterable of str, optional
         Compare only these signals.
+    conditions : Conditions, optional
+        The recorded temperatures and whose voltage it is (default: neither).
 
     Returns
     -------
@@ -392,8 +475,10 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
     from ..model.simulate import simulate
     pl = plan(rec, lead_s=lead_s, signals=signals)
     sched, vsource, input_nan = build_schedule(rec, pl.t0_ns, tool=tool, voltage_v=voltage_v)
+    model_tool, terminal_of, notes = conditioned(rec, tool, pl.edge_ns, conditions)
     t_end = (pl.out_end_ns - pl.t0_ns) * 1e-9 + 2e-3
-    res = simulate(tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa)
+    res = simulate(model_tool, connector, sched, t_end, cutoff_pressure_pa=cutoff_pressure_pa,
+                   terminal_of=terminal_of)
     on = res.trigger > 0.5
     if not on.any():
         raise BagError('%s: topic %s: the twin never saw the trigger press'
@@ -405,11 +490,12 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
                 edge_s=twin_edge, model_time_s=float(res.t_end), wall_time_s=res.wall_time_s,
                 cutoff_time_s=cut)
     return assess(rec, pl, twin, tool, connector=connector, thresholds=thresholds,
-                  overrides=overrides, voltage_source=vsource, input_nan=input_nan)
+                  overrides=overrides, voltage_source=vsource, input_nan=input_nan,
+                  conditions=notes)
 
 
 def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
-           voltage_source='', input_nan=None):
+           voltage_source='', input_nan=None, conditions=''):
     """
     Compare a twin's outputs with the recorded ones, signal by signal (Table 1).
 
@@ -433,6 +519,8 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         For the report.
     input_nan : dict, optional
         Topic -> NaN input samples excluded, for the report.
+    conditions : str
+        What the twin took from the recording besides its inputs, for the report.
 
     Returns
     -------
@@ -517,4 +605,4 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         twin_edge_s=twin.edge_s, lead_s=pl.lead_ns * 1e-9, model_time_s=twin.model_time_s,
         wall_time_s=twin.wall_time_s, voltage_source=voltage_source,
         cutoff_time_s=twin.cutoff_time_s, input_nan=dict(input_nan or {}),
-        twin_source=twin.source)
+        twin_source=twin.source, conditions=conditions)

@@ -107,6 +107,7 @@ class Case:
     voltage_v: float = None     # constant voltage instead of the recorded one [V]
     lead_s: float = compare.LEAD_S
     thresholds: dict = None
+    conditions: object = None   # compare.Conditions: the recorded temperatures, whose voltage
 
     @property
     def label(self):
@@ -241,7 +242,8 @@ class BagObjective:
         from ..model.params import ToolParams
         tool = ToolParams.from_mapping(at_fit_tolerance(doc))
         return [compare.compare(c.rec, tool, c.connector, thresholds=c.thresholds,
-                                voltage_v=c.voltage_v, lead_s=c.lead_s) for c in self.cases]
+                                voltage_v=c.voltage_v, lead_s=c.lead_s,
+                                conditions=c.conditions) for c in self.cases]
 
     def rows(self, comparisons):
         """Return (residual rows, [(bag, signal, n rows)], their systematic uncertainty)."""

@@ -94,6 +94,8 @@ class Recording:
     series: dict            # topic key -> Series
     custom_data: dict
     start_ns: int
+    # key -> (its own topic, the topic read instead): read_bag's ``fallbacks``
+    substituted: dict = dataclasses.field(default_factory=dict)
 
     def metadata_text(self):
         """Return the bag's custom_data as 'key: value' lines."""
@@ -150,7 +152,7 @@ def _one_line(exc):
 
 
 def read_bag(path, names=None, *, required=(), optional=None, stamps='header', joints=None,
-             budget=None):
+             budget=None, fallbacks=None):
     """
     Read topics of a bag; return a Recording.
 
@@ -171,6 +173,11 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
         joint of a one-joint message); a missing joint is a BagError naming the joints.
     budget : mcapio.Budget, optional
         Decompression budget of an MCAP bag (default: ``mcapio.Budget()``).
+    fallbacks : dict, optional
+        Key -> a bag topic read for it when its own topic has no messages, if that topic
+        is of one of the key's alternative types (``ALTERNATIVES``): the node on a pack
+        publishes no ``battery_voltage`` but the pack's BatteryState on ``/battery``.
+        Recording.substituted says which were read so.
 
     Returns
     -------
@@ -190,7 +197,8 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
     first = wanted[required[0]] if required else ', '.join(sorted(wanted.values()))
     try:
         try:
-            source = open_source(path, budget, set(wanted.values()))
+            source = open_source(path, budget,
+                                 set(wanted.values()) | set((fallbacks or {}).values()))
         except BagError as exc:
             text = str(exc)
             text = text[len(path) + 2:] if text.startswith(path + ': ') else text
@@ -199,7 +207,8 @@ def read_bag(path, names=None, *, required=(), optional=None, stamps='header', j
             raise DamagedBagError('%s: topic %s: cannot read the bag, truncated or corrupt (%s)'
                                   % (path, first, _one_line(exc))) from None
         try:
-            return _read(source, path, wanted, required, stamps, joints or {})
+            return _read(source, path, wanted, required, stamps, joints or {},
+                         fallbacks or {})
         finally:
             source.close()
     except DamagedBagError as exc:
@@ -445,11 +454,32 @@ def open_source(path, budget=None, topics=None):
                                or 'no .mcap or .db3 storage file (not a rosbag2 bag)'))
 
 
-def _read(reader, path, wanted, required, stamps, joints):
+def _substitute(reader, wanted, fallbacks):
+    """Point each key with a fallback at it where its own topic has no messages."""
+    raw = getattr(reader, 'raw', {})  # (an MCAP file without metadata.yaml lists no counts)
+
+    def count(c):
+        return c.msgcount or (len(raw[c.id]) if c.id in raw else 0)
+    substituted = {}
+    for key, alt in fallbacks.items():
+        if key not in wanted:
+            continue
+        if sum(count(c) for c in reader.connections if c.topic == wanted[key]):
+            continue
+        if any(c.topic == alt and count(c) and c.msgtype in ALTERNATIVES.get(key, {})
+               for c in reader.connections):
+            substituted[key] = (wanted[key], alt)
+            wanted[key] = alt
+    return substituted
+
+
+def _read(reader, path, wanted, required, stamps, joints, fallbacks):
     topics = {c.topic: c.msgtype for c in reader.connections}
     if reader.message_count == 0:
         first = wanted[required[0]] if required else 'any topic'
         raise BagError('%s: topic %s: empty bag (no messages on any topic)' % (path, first))
+    wanted = dict(wanted)
+    substituted = _substitute(reader, wanted, fallbacks)
     conns = {}
     for key, name in wanted.items():
         found = [c for c in reader.connections if c.topic == name]
@@ -504,7 +534,8 @@ def _read(reader, path, wanted, required, stamps, joints):
                               joints.get(key))
     start = min((int(s.t_ns[0]) for s in series.values() if s.size), default=0)
     return Recording(path=path, storage=reader.storage, topics=topics, series=series,
-                     custom_data=dict(reader.custom_data), start_ns=start)
+                     custom_data=dict(reader.custom_data), start_ns=start,
+                     substituted=substituted)
 
 
 def _joint_index(path, name, key, names, joint, chosen):

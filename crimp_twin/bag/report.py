@@ -81,6 +81,8 @@ def markdown(cmp, title=None):
         "relative to the recorded signal's peak |value| over the compared window (full "
         'scale column); the twin is interpolated onto the recorded sample times.',
     ]
+    if cmp.conditions:
+        out.append('- Conditions: %s' % cmp.conditions)
     if any(cmp.input_nan.values()):
         out.append('- NaN input samples excluded: %s' % ', '.join(
             '`%s` %d' % kv for kv in sorted(cmp.input_nan.items()) if kv[1]))

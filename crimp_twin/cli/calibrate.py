@@ -22,7 +22,7 @@ import sys
 from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_float, positive_int,
                      run_main, UsageError)
 from .validate import (add_mapping_arguments, add_replay_arguments, check_connector,
-                       key_value, limits_and_lead, mappings, open_recording)
+                       conditions_of, key_value, limits_and_lead, mappings, open_recording)
 
 DESCRIPTION = ("Fit the twin to recorded crimps: drive it with each bag's recorded inputs "
                'exactly as `validate` does and minimise the error of the recorded outputs '
@@ -131,7 +131,8 @@ def prepare(args):
             rec = open_recording(bag, args, maps, tool.fluid.atmospheric_pressure_pa)
             bag_fit.check_rate(rec, weights, tool.solver.output_period_s)
             cases.append(bag_fit.Case(rec=rec, connector=connector, voltage_v=args.voltage,
-                                      lead_s=lead, thresholds=limits))
+                                      lead_s=lead, thresholds=limits,
+                                      conditions=conditions_of(rec, args)))
         objective = bag_fit.BagObjective(
             cases=tuple(cases), weights=weights,
             smooth_s=bag_fit.SMOOTH_S if args.smooth is None else args.smooth,

@@ -180,18 +180,25 @@ def expand_bags(paths):
 
 
 def load_crimps(paths, args, atmospheric_pa):
-    """Every crimp of the bags, in the order they were pressed."""
+    """
+    Every crimp of the bags, in the order they were pressed, and the bags of a pack node.
+
+    Returns (crimps, [path of each bag of the node on a pack: its voltage is the pack's
+    BatteryState on /battery]).
+    """
     from ..bag import BagError
     from ..monitor import crimps as cr
     maps = mappings(args)
-    crimps = []
+    crimps, terminal = [], []
     try:
         for path in paths:
             rec = open_recording(path, args, maps, atmospheric_pa)
+            if 'battery_voltage' in rec.substituted:  # (validate.conditions_of's rule)
+                terminal.append(path)
             crimps += cr.crimps_of(rec, atmospheric_pa, voltage_v=args.voltage)
     except BagError as exc:
         raise UsageError(str(exc)) from None
-    return sorted(crimps, key=lambda c: c.press_ns)
+    return sorted(crimps, key=lambda c: c.press_ns), terminal
 
 
 def line(rec):
@@ -213,7 +220,20 @@ def body(args):
             check_output(os.path.join(args.out, name), '--out')
     paths = expand_bags(args.bags)
     monitor = build_monitor(args)
-    crimps = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
+    crimps, terminal = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
+    if terminal and args.pack is None:
+        # the node on a pack: its BatteryState is the terminal voltage (validate's rule)
+        from .validate import DEFAULT_PACK
+        if len(terminal) < len(paths):
+            raise UsageError("%s: the voltage is a pack's terminal voltage (BatteryState), "
+                             'in %s not: monitor the two kinds of bag apart, or say with '
+                             '--pack NAME that all are' % (terminal[0], next(
+                                 p for p in paths if p not in terminal)))
+        args.pack = DEFAULT_PACK
+        monitor = build_monitor(args)
+        if not args.quiet:
+            print("voltage read as the terminal voltage of pack %s (the bags' BatteryState; "
+                  '--pack NAME for another)' % args.pack)
     if not crimps:
         raise UsageError('%s: no crimp with pressure samples in the bags' % args.bags[0])
     records = [monitor.process(c) for c in crimps]

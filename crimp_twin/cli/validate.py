@@ -32,6 +32,8 @@ PRESSURE_UNITS = {'pa': (1.0, False), 'pa_gauge': (1.0, True), 'bar': (1e5, Fals
 LENGTH_UNITS = {'m': 1.0, 'mm': 1e-3}
 PRESSURE_KEYS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
+TEMPERATURE_CHOICES = ('recorded', 'calibration')
+DEFAULT_PACK = 'cp2.0'  # the monitor's too: the lumped fit's non-copper share is this pack's
 
 
 def key_value(text):
@@ -109,6 +111,18 @@ def add_replay_arguments(parser):
     parser.add_argument('--lead', type=positive_float, default=None, metavar='S',
                         help='model time before the trigger press (default: from the '
                              'limits file, 0.5 s)')
+    parser.add_argument('--pack', default=None, metavar='NAME',
+                        help="the recorded voltage is this pack's terminal voltage (a name "
+                             'such as cp2.0, or a file): the twin drives the motor with it '
+                             "and leaves the pack's share of motor.resistance_ohm out "
+                             '(default: cp2.0 for a bag of the node on a pack, whose '
+                             "voltage is its pack's BatteryState on /battery; else the "
+                             'source voltage behind the lumped fit)')
+    parser.add_argument('--temperatures', choices=TEMPERATURE_CHOICES, default='recorded',
+                        help='recorded: the twin at the winding and oil temperatures the bag '
+                             'records at the press (thermal laws of the packaged '
+                             "config/thermal_m18.yaml); calibration: at the calibration's "
+                             "(default: %(default)s; a bag without them: the calibration's)")
 
 
 def load_limits(path):
@@ -348,8 +362,12 @@ def open_recording(path, args, maps, atmospheric_pa):
     ns = given if given is not None else reader.recorded_namespace(path)
     ns = '/' + ns.strip('/') if ns.strip('/') else ''
     names = {k: ns + name for k, name in reader.default_names().items()}
+    # the node on a pack records no /battery_voltage: its pack's BatteryState on /battery
+    # (the terminal voltage) is read instead, unless a voltage topic or --voltage is given
+    fallbacks = ({} if 'battery_voltage' in mapped or args.voltage is not None
+                 else {'battery_voltage': names['battery']})
     rec = reader.read_bag(path, dict(names, **mapped), required=required, stamps=args.stamps,
-                          joints=joints)
+                          joints=joints, fallbacks=fallbacks)
     to_si(rec, units, atmospheric_pa)
     factor = rec.custom_data.get('real_time_factor', '1')
     if factor != '1':
@@ -357,6 +375,33 @@ def open_recording(path, args, maps, atmospheric_pa):
                          'clock time, not model time; record at factor 1 to validate'
                          % (path, factor))
     return rec
+
+
+def conditions_of(rec, args):
+    """
+    Return the compare.Conditions of a recording: its temperatures, whose voltage it is.
+
+    The voltage is a pack's terminal voltage where ``--pack`` says so or where the node on
+    a pack recorded it (no /battery_voltage, its BatteryState on /battery read instead:
+    ``open_recording``): then ``--pack``'s pack, default ``DEFAULT_PACK``.  A voltage topic
+    given with --map is the source voltage behind the lumped fit unless ``--pack`` says
+    otherwise.  The part of motor.resistance_ohm that is not copper is the pack's share
+    of the lumped fit (``DEFAULT_PACK``'s without a pack), as the monitor takes it.
+    """
+    from ..bag.compare import Conditions
+    from ..charge import load_thermal
+    from ..config import load_pack
+    from ..model.params import ParamError
+    terminal = args.voltage is None and (
+        args.pack is not None or 'battery_voltage' in rec.substituted)
+    name = args.pack or DEFAULT_PACK
+    try:
+        pack = load_pack(name)
+        thermal = load_thermal() if args.temperatures == 'recorded' else None
+    except (ParamError, OSError, ValueError) as exc:
+        raise UsageError('--pack %s: %s' % (name, str(exc).splitlines()[0])) from None
+    return Conditions(thermal=thermal, share_ohm=pack.lumped_share_ohm(),
+                      terminal_of=pack if terminal else None, pack_label=name)
 
 
 def body(args):
@@ -377,7 +422,8 @@ def body(args):
             cmp = compare_live(rec, tool, args, limits=limits, lead_s=lead)
         else:
             cmp = cmp_mod.compare(rec, tool, args.connector, thresholds=limits,
-                                  voltage_v=args.voltage, lead_s=lead, overrides=args.set)
+                                  voltage_v=args.voltage, lead_s=lead, overrides=args.set,
+                                  conditions=conditions_of(rec, args))
     except BagError as exc:
         raise UsageError(str(exc)) from None
     del rec  # the report needs only the comparison (a bag of 10**6 samples: issue 29)

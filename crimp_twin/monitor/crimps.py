@@ -38,6 +38,8 @@ import math
 
 import numpy as np
 
+from ..bag.compare import at_press
+
 PULSE_FROM_PA = 100e5      # the counted window starts at this pressure [Pa gauge]
 CUTOFF_MARGIN_PA = 5e5     # the cutoff is reached at the set point less this [Pa]
 STALL_WINDOW_S = 2.0       # a stall: the pressure rose less than STALL_RISE_PA over this
@@ -325,22 +327,6 @@ def presses(rec):
 
 PRESSURE_KEYS = ('cylinder_pressure', 'pressure_sensor')
 TEMPERATURE_KEYS = {'winding_c': 'winding_temperature', 'oil_c': 'oil_temperature'}
-
-
-def at_press(rec, key, edge):
-    """
-    Return the last finite sample of ``key`` at or before the press (else the first), or None.
-
-    The twin holds a crimp's temperatures at their values at the press (model/thermal.py:
-    a crimp warms the winding by about 1 K); a bag without the topic gives None.
-    """
-    if key not in rec.series:
-        return None
-    t, v = _finite(rec.series[key], 'value')
-    if not t.size:
-        return None
-    i = int(np.searchsorted(t, edge, side='right')) - 1
-    return float(v[max(i, 0)])
 
 
 def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):

@@ -39,7 +39,8 @@ def csv_text(records):
     w = csv.writer(buf, lineterminator='\n')
     labels = [p.label for p in records[0].parameters] if records else []
     head = ['crimp', 'source', 'press_time', 'verdict', 'reason', 'cutoff_s', 'press_s',
-            'stroke_hz', 'voltage_v', 'ram_at_cutoff_mm', 'used', 'outlier']
+            'stroke_hz', 'voltage_v', 'winding_c', 'oil_c', 'ram_at_cutoff_mm', 'used',
+            'outlier']
     for lab in labels:
         head += ['%s_x' % lab, '%s_ci95_low' % lab, '%s_ci95_high' % lab, '%s_status' % lab,
                  '%s_crimps_left' % lab]
@@ -49,6 +50,7 @@ def csv_text(records):
         row = [r.crimp, r.source, _iso(r.press_ns) if r.press_ns > 0 else '', r.verdict,
                r.reason, _num(r.cutoff_s), _num(r.features.get('press_s')),
                _num(r.features.get('stroke_hz')), _num(r.voltage_v, '%.3f'),
+               _num(r.winding_c, '%.2f'), _num(r.oil_c, '%.2f'),
                _num(r.ram_at_cutoff_mm, '%.3f'), int(r.used), int(r.outlier)]
         for p in r.parameters:
             row += [_num(p.multiplier, '%.4f'), _num(p.ci95[0], '%.4f'),
