@@ -39,8 +39,7 @@ sys.path.insert(0, ROOT)
 
 from crimp_twin.cli import calibrate  # noqa: E402, I100
 from crimp_twin.config import bounded_parameters, default_params_file, read_yaml  # noqa: E402
-
-C = '750mcm_cu_splice'
+from crimp_twin.config import DEFAULT_CONNECTOR as C  # noqa: E402
 
 
 def perturbations():

@@ -48,6 +48,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
 from crimp_twin.model import cylinder as cylinder_mod  # noqa: E402
 from crimp_twin.model import integrator  # noqa: E402
 from crimp_twin.model import load as load_mod  # noqa: E402
@@ -64,7 +65,6 @@ try:
 except Exception:       # reported by numbalsoda_missing; the driver is then never compiled
     lsoda = None
 
-CONNECTOR = '750mcm_cu_splice'
 SAMPLE_S = 1e-3          # the common output grid of every solver (the twin's 1 kHz)
 GRID_S = SAMPLE_S / 8    # numbalsoda's event-detection grid
 CHUNK_MIN_S = 0.5e-3     # numbalsoda's chunk between restarts, bounds

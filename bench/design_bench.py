@@ -31,12 +31,13 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
+
 GRID = ['gear.ratio=' + ','.join('%.4g' % (8.0 + 22.0 * i / 9) for i in range(10)),
         'pump.piston_diameter_m=' + ','.join('%.4g' % (5.6e-3 + 5.7e-3 * i / 9)
                                              for i in range(10)),
         'pump.eccentric_m=' + ','.join('%.4g' % (2.0e-3 + 1.0e-3 * i / 9) for i in range(10))]
 TIME_LIMIT_S = 30.0
-CONNECTOR = '750mcm_cu_splice'
 
 
 def reduced_real_time_factor(repeat=7):

@@ -43,6 +43,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from crimp_twin.config import DEFAULT_CONNECTOR  # noqa: E402
 from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
 
 
@@ -251,7 +252,7 @@ def parse_args(argv):
     parser.add_argument('--rate', type=float, default=100.0, help='publish_rate_hz')
     parser.add_argument('--cutoff-bar', type=float, default=None)
     parser.add_argument('--voltage', type=float, default=18.0)
-    parser.add_argument('--connector', default='750mcm_cu_splice')
+    parser.add_argument('--connector', default=DEFAULT_CONNECTOR)
     parser.add_argument('--retract-s', type=float, default=2.5)
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a free one)')

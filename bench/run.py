@@ -52,10 +52,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CRIMP = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.model.crimp import run_crimp
 tool = load_tool()
-s, r = run_crimp(tool, '750mcm_cu_splice')
+s, r = run_crimp(tool, DEFAULT_CONNECTOR)
 print(json.dumps({'wall_s': s.wall_time_s, 'sim_s': s.simulated_time_s,
                   'crimp_time_s': s.crimp_time_s, 'energy_j': s.energy_j,
                   'steps': s.steps, 'rows': int(r.t.size),
@@ -83,13 +83,13 @@ LSODA = r"""
 import json, sys, time
 import numpy as np
 from scipy.integrate import solve_ivp
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.model import rhs
 from crimp_twin.model.params import pack
 from crimp_twin.model.simulate import initial_state, tolerances
 seg = float(sys.argv[1])
 tool = load_tool()
-prm = pack(tool, '750mcm_cu_splice')
+prm = pack(tool, DEFAULT_CONNECTOR)
 rtol, atol = tolerances(tool)
 u = np.array([1.0, tool.battery.nominal_voltage_v, 0.0])
 calls = [0]
@@ -106,12 +106,12 @@ print(json.dumps({'segment_s': seg, 'wall_s': wall, 'success': bool(sol.success)
 
 SEGMENT = r"""
 import json, sys
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.model.simulate import InputSchedule, simulate
 seg = float(sys.argv[1])
 tool = load_tool()
-simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), 0.01)
-r = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), seg)
+simulate(tool, DEFAULT_CONNECTOR, InputSchedule.constant(), 0.01)
+r = simulate(tool, DEFAULT_CONNECTOR, InputSchedule.constant(), seg)
 print(json.dumps({'segment_s': seg, 'wall_s': r.wall_time_s, 'energy_j': float(r.x[-1, 11])}))
 """
 

@@ -56,7 +56,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.config import load_tool  # noqa: E402
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_tool  # noqa: E402
 from crimp_twin.model import integrator  # noqa: E402
 from crimp_twin.model.check_valve import AT_STOP, FREE, SEATED  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
@@ -68,7 +68,6 @@ from crimp_twin.model.states import N_STATES, P, S, U, V  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-CONNECTOR = '750mcm_cu_splice'
 TIGHT = 1e-9
 TOLERANCES = (1e-4, 2e-4, 3e-4, 5e-4, 7e-4, 1e-3, 2e-3, 3e-3, 5e-3, 1e-2, 2e-2)
 FIXED_TIMES_S = (2.0, 6.0, 11.0)
@@ -272,12 +271,12 @@ def tolerance(tool, designs=False):
 
 SPEED = """
 import json, sys, time
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.model.crimp import run_crimp
 tool = load_tool()
-run_crimp(tool, '750mcm_cu_splice', time_limit_s=0.01)
+run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=0.01)
 c0 = time.thread_time()
-s, r = run_crimp(tool, '750mcm_cu_splice')
+s, r = run_crimp(tool, DEFAULT_CONNECTOR)
 cpu = time.thread_time() - c0
 json.dump({'wall_s': r.wall_time_s, 'cpu_s': cpu, 'sim_s': r.t_end,
            'steps': r.stats['steps'],

@@ -42,6 +42,7 @@ from typing import Optional
 
 import numpy as np
 
+from .config import DEFAULT_CONNECTOR
 from .model import pack as pack_model
 from .model import thermal as th
 from .model.params import ParamError
@@ -114,7 +115,7 @@ class Condition:
     tool: object                 # model.params.ToolParams
     battery: object              # model.pack.Pack, in its start state
     thermal: object              # model.thermal.ThermalParams
-    connector: str = '750mcm_cu_splice'
+    connector: str = DEFAULT_CONNECTOR
     ambient_c: float = 25.0
     winding_c: Optional[float] = None   # start temperatures (default: the ambient)
     oil_c: Optional[float] = None

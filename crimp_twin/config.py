@@ -26,8 +26,12 @@ from .model.params import ParamError, ToolParams
 from .yamlbounds import clip, MAX_MESSAGE_VALUE, MAX_YAML_BYTES, problem, safe_load
 
 DEFAULT_TOOL_FILE = 'm18_force_logic_12t.yaml'
+# the connector every verb, the node and the studies crimp when none is named: the paper's
+# validation crimp, a key of the packaged tool file's connectors
+DEFAULT_CONNECTOR = '750mcm_cu_splice'
 # battery packs (model/pack.py), by the name the CLI and the node take
 PACK_FILES = {'cp2.0': 'pack_m18_cp2_0.yaml', 'xc5.0': 'pack_m18_xc5_0.yaml'}
+DEFAULT_PACK = 'cp2.0'  # the pack of the paper's tool: the one a verb or the node takes unnamed
 
 
 def config_dir():

@@ -27,12 +27,11 @@ import dataclasses
 import math
 from typing import Optional
 
-from .config import apply_overrides
+from .config import apply_overrides, DEFAULT_CONNECTOR as CONNECTOR
 from .model import rigs
 from .model.crimp import run_crimp
 from .model.params import ToolParams
 
-CONNECTOR = '750mcm_cu_splice'
 AS_IS = {'gear.ratio': 10.587, 'gear.efficiency': 0.96, 'pump.piston_diameter_m': 6.693e-3}
 RECOMMENDED = {'gear.ratio': 25.0, 'gear.efficiency': 0.90, 'pump.piston_diameter_m': 10.287e-3}
 SIMULATION_8 = {'gear.ratio': 20.0, 'gear.efficiency': 0.92, 'pump.piston_diameter_m': 9.195e-3}

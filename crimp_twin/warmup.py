@@ -27,9 +27,9 @@ import sys
 import threading
 import time
 
+from .config import DEFAULT_CONNECTOR, DEFAULT_PACK
 from .model import _jit
 
-CONNECTOR = '750mcm_cu_splice'
 # Model time of each warm-up run [s]: enough for every kernel to be called once.
 RUN_S = 0.02
 
@@ -38,15 +38,15 @@ def _full_model(tool):
     """Run the full model: crimp, rig, validate, calibrate, sweep and optimize; a pack."""
     from .config import load_pack
     from .model.crimp import run_crimp
-    run_crimp(tool, CONNECTOR, time_limit_s=RUN_S)
+    run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=RUN_S)
     # the pack in the loop (crimp --battery, the node's battery_source pack)
-    run_crimp(tool, CONNECTOR, time_limit_s=RUN_S, battery=load_pack('cp2.0'))
+    run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=RUN_S, battery=load_pack(DEFAULT_PACK))
 
 
 def _stepper(tool):
     """Drive the stepper as the node does: sim and sim_managed."""
     from .model.stepper import Stepper
-    stepper = Stepper(tool, CONNECTOR)
+    stepper = Stepper(tool, DEFAULT_CONNECTOR)
     stepper.set_input(trigger=True)
     stepper.step_until(RUN_S / 2)
     stepper.set_input(trigger=False, retract=True)
@@ -58,7 +58,7 @@ def _reduced_model(tool):
     """Run the reduced model: crimp, sweep and optimize with --model reduced."""
     from .model import reduced
     from .model.params import pack
-    reduced._compile(pack(tool, CONNECTOR))
+    reduced._compile(pack(tool, DEFAULT_CONNECTOR))
 
 
 # (name, what it covers) in the order they run; the full model is most of the cost.

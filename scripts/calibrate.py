@@ -41,10 +41,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from crimp_twin.calibration import cost, fit, free_parameters, Problem  # noqa: E402, I100
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, DEFAULT_TOOL_FILE  # noqa: E402
 from crimp_twin.config import read_yaml  # noqa: E402
 from crimp_twin.paper import CALIBRATION_KEYS, calibration_residuals  # noqa: E402
 
-PARAMS_FILE = os.path.join(ROOT, 'config', 'm18_force_logic_12t.yaml')
+PARAMS_FILE = os.path.join(ROOT, 'config', DEFAULT_TOOL_FILE)
 FIT = (
     'motor.resistance_ohm',
     'motor.back_emf_v_s_per_rad',
@@ -57,9 +58,9 @@ FIT = (
     'pump.leakage_conductance_per_circumference_m2_per_pa_s',
     'fluid.air_fraction',
     'cylinder.stroke_m',
-    'connectors.750mcm_cu_splice.contact_position_m',
-    'connectors.750mcm_cu_splice.travel_to_rated_m',
-    'connectors.750mcm_cu_splice.exponent',
+    'connectors.%s.contact_position_m' % CONNECTOR,
+    'connectors.%s.travel_to_rated_m' % CONNECTOR,
+    'connectors.%s.exponent' % CONNECTOR,
 )
 TIES = (('motor.torque_constant_n_m_per_a', 'motor.back_emf_v_s_per_rad'),)
 NOTE = 'scripts/calibrate.py, to the paper as-is crimp, closed-volume and cylinder tests'

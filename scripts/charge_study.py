@@ -41,7 +41,7 @@ sys.path.insert(0, REPO)
 
 from crimp_twin import charge as ch  # noqa: E402
 from crimp_twin.config import apply_overrides, default_params_file, load_pack  # noqa: E402
-from crimp_twin.config import read_yaml  # noqa: E402
+from crimp_twin.config import DEFAULT_CONNECTOR, read_yaml  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.params import ToolParams  # noqa: E402
 from crimp_twin.paper import PUBLISHED  # noqa: E402
@@ -77,7 +77,7 @@ def condition(tool, name, pack, ambient, model, age='new', **kw):
 
 def headline(tool, packs=PACKS):
     """Run the as-is charge at 25 degC on each pack, full and reduced; the divisions."""
-    ideal, _ = run_crimp(tool, '750mcm_cu_splice')   # the paper's reading: ideal 18 V
+    ideal, _ = run_crimp(tool, DEFAULT_CONNECTOR)   # the paper's reading: ideal 18 V
     out = {'ideal_crimp_j': ideal.energy_j,
            'paper_crimps_per_charge': paper('as_is_crimps_per_charge')}
     for pack in packs:
@@ -113,7 +113,7 @@ def hold_error(tool):
     for key in ('start', 'end'):
         t = out[key]
         tk = adjusted(tool, thermal, t['winding_c'], t['oil_c'], share)
-        summ, _ = run_crimp(tk, '750mcm_cu_splice', battery=battery)
+        summ, _ = run_crimp(tk, DEFAULT_CONNECTOR, battery=battery)
         t.update({'energy_tool_j': summ.energy_j, 'crimp_time_s': summ.crimp_time_s,
                   'energy_cells_j': summ.pack['chemical_j']})
     s, e = out['start'], out['end']
@@ -129,7 +129,7 @@ def readings(doc):
         _, rows, _ = table2(None, doc=doc, reading=reading)
         rec = next(d for d in rows if abs(dict(d['overrides'])['gear.ratio'] - 25.0) < 1e-9)
         tool = ToolParams.from_mapping(apply_overrides(doc, rec['overrides']))
-        ideal, _ = run_crimp(tool, '750mcm_cu_splice')
+        ideal, _ = run_crimp(tool, DEFAULT_CONNECTOR)
         for pack in PACKS:
             res = ch.run_charge(condition(tool, rec['name'], pack, 25.0, 'reduced'))
             t = res['totals']

@@ -51,12 +51,12 @@ sys.path.insert(0, ROOT)
 
 from crimp_twin.bag.fit import at_fit_tolerance  # noqa: E402, I100
 from crimp_twin.calibration import cost, fit  # noqa: E402
-from crimp_twin.config import apply_overrides, read_yaml  # noqa: E402
+from crimp_twin.config import apply_overrides, DEFAULT_CONNECTOR, read_yaml  # noqa: E402
 
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 import calibrate  # noqa: E402, I100
 
-EXPONENT_KEY = 'connectors.750mcm_cu_splice.exponent'
+EXPONENT_KEY = 'connectors.%s.exponent' % DEFAULT_CONNECTOR
 EXPONENTS = (1.0, 2.0, 3.0)
 OUT = os.path.join(ROOT, 'docs', 'exponent_study.json')            # the fits
 STUDY_OUT = os.path.join(ROOT, 'docs', 'exponent_study_designs.json')  # their design studies

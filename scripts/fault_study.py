@@ -34,12 +34,12 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.config import load_pack, load_tool  # noqa: E402, I100
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402, I100
+from crimp_twin.config import load_pack, load_tool  # noqa: E402
 from crimp_twin.model import faults  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.states import F  # noqa: E402
 
-CONNECTOR = '750mcm_cu_splice'
 TIME_LIMIT_S = 20.0
 DOC = os.path.join(ROOT, 'docs', 'faults.md')
 JSON = os.path.join(ROOT, 'docs', 'faults.json')

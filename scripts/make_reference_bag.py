@@ -55,7 +55,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 from crimp_twin.bag import convert  # noqa: E402
 from crimp_twin.bag.writer import BagRecorder, write_result_bag  # noqa: E402
 from crimp_twin.cli.common import add_fault_argument  # noqa: E402
-from crimp_twin.config import load_tool  # noqa: E402
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_tool  # noqa: E402
 from crimp_twin.model.faults import (check_set, FaultError, install,  # noqa: E402
                                      sensor_view, truth)
 from crimp_twin.model.params import pack  # noqa: E402
@@ -63,7 +63,6 @@ from crimp_twin.model.simulate import InputSchedule, simulate  # noqa: E402
 from crimp_twin.model.states import S, Y  # noqa: E402
 import numpy as np  # noqa: E402
 
-CONNECTOR = '750mcm_cu_splice'
 VOLTAGE_V = 18.0
 PRESS_S = 0.5            # trigger press after the logger started [s]
 AFTER_CUTOFF_S = 0.5     # logging continues after the cutoff [s]
@@ -82,10 +81,10 @@ VOLTAGE_NOISE_V = 0.02
 VOLTAGE_STEP_V = 0.01
 
 DESCRIPTION = ('SYNTHETIC recording, not measured data: a tight-tolerance (rtol 1e-8) offline '
-               'solve of the as-is M18 model crimping 750mcm_cu_splice at 18 V, through '
+               'solve of the as-is M18 model crimping %s at 18 V, through '
                'emulated instruments (700 bar 12-bit transducer with noise, string pot noise, '
                '200 Hz current clamp with noise), 1 kHz sampling stored at 200 Hz, logger '
-               'started 0.5 s before the trigger press; scripts/make_reference_bag.py')
+               'started 0.5 s before the trigger press; scripts/make_reference_bag.py') % CONNECTOR
 
 
 def reference_solve(tool, *, connector=CONNECTOR, voltage_v=VOLTAGE_V, duration_s=None,

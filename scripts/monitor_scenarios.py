@@ -36,13 +36,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
 import make_reference_bag as fleet  # noqa: E402
 import numpy as np  # noqa: E402
 
 LEAK = 'pump.leakage_conductance_per_circumference_m2_per_pa_s'
 N = 60
 SCENARIOS = {'leakage_1x_to_3x': ((LEAK, ('linear', 1.0, 3.0)),), 'unchanged': ()}
-CONNECTOR = '750mcm_cu_splice'
 # The fleets' true tool: the full model at this relative (and absolute-scale) tolerance,
 # as test_monitor's fleets and the committed figures (docs/monitor.md,
 # bench/monitor_results.json).  Tighter is not needed: at 3e-3 the as-is crimp time is

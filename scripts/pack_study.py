@@ -43,7 +43,8 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.config import load_pack, load_tool  # noqa: E402, I100
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402, I100
+from crimp_twin.config import DEFAULT_PACK, load_pack, load_tool  # noqa: E402
 from crimp_twin.model import pack as pk  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.simulate import packed  # noqa: E402
@@ -51,7 +52,6 @@ from crimp_twin.model.states import PS, S, Y  # noqa: E402
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 from docblock import write_study_doc  # noqa: E402, I100
 
-CONNECTOR = '750mcm_cu_splice'
 PAPER_ENERGY_J = 2625.0
 PAPER_TIME_S = 11.4
 STARTUP_S = 0.2          # the start-up inrush, left out of the 'after start-up' peak
@@ -310,7 +310,7 @@ def write_doc(figs):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    ap.add_argument('--pack', default='cp2.0', help='pack name or file (default cp2.0)')
+    ap.add_argument('--pack', default=DEFAULT_PACK, help='pack name or file (default %(default)s)')
     ap.add_argument('--no-pybamm', action='store_true', help='leave the PyBaMM oracle out')
     ap.add_argument('--bench', type=int, default=0, metavar='N',
                     help='time N crimps with and without the pack')

@@ -33,11 +33,11 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
 from crimp_twin.config import apply_overrides, default_params_file, read_yaml  # noqa: E402
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
 from crimp_twin.model import reduced  # noqa: E402
 from crimp_twin.model.params import ToolParams  # noqa: E402
 from crimp_twin.sweep import random_designs, run_sweep, STUDY_RANGES  # noqa: E402
 
-CONNECTOR = '750mcm_cu_splice'
 JSON_PATH = os.path.join(ROOT, 'docs', 'reduced_validity.json')
 COUNT = 120
 SEED = 32

@@ -103,10 +103,11 @@ def tool():
 def short_run(tool):
     """Run one second of the as-is tool, trigger pressed at 0.1 s."""
     import numpy as np
+    from crimp_twin.config import DEFAULT_CONNECTOR
     from crimp_twin.model.simulate import InputSchedule, simulate
     sched = InputSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0]), np.array([18.0, 18.0]),
                           np.array([0.0, 0.0]))
-    return simulate(tool, '750mcm_cu_splice', sched, 1.0)
+    return simulate(tool, DEFAULT_CONNECTOR, sched, 1.0)
 
 
 @pytest.fixture(scope='module')

@@ -17,11 +17,9 @@
 import functools
 import os
 
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_tool
 from crimp_twin.model.params import pack
 import numpy as np
-
-CONNECTOR = '750mcm_cu_splice'
 
 
 @functools.lru_cache(maxsize=None)

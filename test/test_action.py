@@ -28,6 +28,7 @@ import gc
 import threading
 import time
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import action
@@ -162,10 +163,10 @@ def idle_and_home(cell):
 def crimps_as_offline(cell):
     """Send a goal with its own set point (40 bar); check it against the offline crimp."""
     cell.sensor_abs_pa[:] = [0.0]  # (what this goal publishes)
-    handle, feedback = cell.send(connector='750mcm_cu_splice', cutoff_pressure_pa=40e5)
+    handle, feedback = cell.send(connector=DEFAULT_CONNECTOR, cutoff_pressure_pa=40e5)
     assert handle.accepted
     result = cell.result_of(handle.get_result_async(), 'the result').result
-    ref, _ = run_crimp(cell.node.tool, '750mcm_cu_splice', voltage_v=18.0,
+    ref, _ = run_crimp(cell.node.tool, DEFAULT_CONNECTOR, voltage_v=18.0,
                        cutoff_pressure_pa=40e5)
     assert result.success and result.outcome == 'cutoff' and result.reason == ''
     assert result.energy_j == pytest.approx(ref.energy_j, rel=0.01)
@@ -388,11 +389,11 @@ def test_the_cutoff_floor_is_the_return_spring_at_the_die_contact(cell):
     import math
     from crimp_twin.node import settings
     tool = cell.node.tool
-    cyl, load = tool.cylinder, tool.connectors['750mcm_cu_splice']
+    cyl, load = tool.cylinder, tool.connectors[DEFAULT_CONNECTOR]
     force_n = cyl.spring_rate_n_per_m * (cyl.spring_preload_m + load.contact_position_m)
     floor = force_n / (math.pi / 4 * cyl.ram_diameter_m ** 2)
     assert floor == pytest.approx(1.857e5, rel=1e-3)  # 295 N on a 45 mm bore
-    assert settings.cutoff_floor_pa(tool, '750mcm_cu_splice') == pytest.approx(floor)
+    assert settings.cutoff_floor_pa(tool, DEFAULT_CONNECTOR) == pytest.approx(floor)
     described = cell.node.describe_parameter('cutoff_pressure_bar')
     assert described.floating_point_range[0].from_value == pytest.approx(floor / 1e5)
     assert not cell.node.set_parameters(
@@ -405,7 +406,7 @@ def test_a_cutoff_before_the_die_reaches_the_connector_is_no_success(cell):
     handle, _ = cell.send(cutoff_pressure_pa=2.0e5)
     assert handle.accepted
     result = cell.result_of(handle.get_result_async(), 'the result').result
-    contact = cell.node.tool.connectors['750mcm_cu_splice'].contact_position_m
+    contact = cell.node.tool.connectors[DEFAULT_CONNECTOR].contact_position_m
     assert result.outcome == 'cutoff' and not result.success
     assert 'short of the connector' in result.reason
     assert 0.0 < result.cutoff_ram_position_m < contact - action.CLOSED_TOLERANCE_M
@@ -421,7 +422,7 @@ def test_a_goal_voltage_applies_to_that_goal_only(cell):
     handle, _ = cell.send(voltage_v=15.0, cutoff_pressure_pa=40e5)
     assert handle.accepted
     result = cell.result_of(handle.get_result_async(), 'the result').result
-    at = {v: run_crimp(node.tool, '750mcm_cu_splice', voltage_v=v, cutoff_pressure_pa=40e5)[0]
+    at = {v: run_crimp(node.tool, DEFAULT_CONNECTOR, voltage_v=v, cutoff_pressure_pa=40e5)[0]
           for v in (15.0, 18.0)}
     assert result.success
     # the crimp at 15 V (2.68 s offline; at 18 V 2.27 s): within the 3 % the state a goal

@@ -34,6 +34,7 @@ from crimp_twin.bag.errors import BagError
 from crimp_twin.bag.recover import recover, RECOVERING_SUFFIX
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.cli import recover as recover_cli
+from crimp_twin.config import DEFAULT_CONNECTOR
 import helpers_bag_attacks as attacks
 import numpy as np
 import pytest
@@ -323,7 +324,7 @@ def test_the_comparison_of_a_flood_holds_a_few_arrays_of_it(tiny):
     tool = load_tool()
     tracemalloc.start()
     try:
-        cmp = compare.assess(rec, pl, twin, tool, connector='750mcm_cu_splice')
+        cmp = compare.assess(rec, pl, twin, tool, connector=DEFAULT_CONNECTOR)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -348,9 +349,9 @@ def test_a_fit_of_a_flood_has_a_row_per_millisecond_of_the_twin(tiny):
     t = np.arange(-0.5, 10.5, 1e-3)
     twin = compare.Twin(series={s.name: (t, np.sin(t)) for s in pl.present}, edge_s=0.5,
                         model_time_s=11.0, wall_time_s=0.0, cutoff_time_s=float('nan'))
-    cmp = compare.assess(rec, pl, twin, tool, connector='750mcm_cu_splice')
+    cmp = compare.assess(rec, pl, twin, tool, connector=DEFAULT_CONNECTOR)
     period = tool.solver.output_period_s
-    case = fit.Case(rec=rec, connector='750mcm_cu_splice')
+    case = fit.Case(rec=rec, connector=DEFAULT_CONNECTOR)
     r, layout, spread = fit.BagObjective(cases=(case,), row_period_s=period).rows([cmp])
     span = float(cmp.signals[1].t_s[-1] - cmp.signals[1].t_s[0])
     assert layout == [(tiny, 'energy', layout[0][2])]  # (the current weighs 0)

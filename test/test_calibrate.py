@@ -28,12 +28,12 @@ from crimp_twin.calibration import autocorrelation_time
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.config import (bounded_parameters, default_params_file, load_tool,
                                read_yaml)
+from crimp_twin.config import DEFAULT_CONNECTOR as C
 from helpers import script_module
 import numpy as np
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-C = '750mcm_cu_splice'
 BASE = {k: v[0] for k, v in bounded_parameters(read_yaml(default_params_file())).items()}
 DURATION_S = 4.0
 # the seal friction and the resistance act with the pressure (the load torque): they need

@@ -22,6 +22,7 @@ import math
 from crimp_twin import charge as ch
 from crimp_twin.cli import charge as charge_cli
 from crimp_twin.config import config_dir, load_pack, load_tool, PACK_FILES, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR
 from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
@@ -32,7 +33,6 @@ import pytest
 from scipy.integrate import trapezoid
 import yaml
 
-CONNECTOR = '750mcm_cu_splice'
 CELL_V = 3.6     # the ideal cell: flat within 1 mV at 3.6 V, 18.0 V for five
 
 

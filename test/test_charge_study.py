@@ -17,7 +17,7 @@
 import json
 
 from crimp_twin.charge import load_thermal
-from crimp_twin.config import load_pack, load_tool, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR, load_pack, load_tool, read_yaml
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.thermal import adjusted
 from helpers import script_module
@@ -57,7 +57,7 @@ def test_the_docs_hold_crimp_is_the_crimp_of_today(study):
         hold = json.load(fh)['hold']
     tool, thermal, battery = load_tool(), load_thermal(), load_pack('cp2.0', soc=1.0)
     tk = adjusted(tool, thermal, 25.0, 25.0, battery.lumped_share_ohm())
-    summ, _ = run_crimp(tk, '750mcm_cu_splice', battery=battery)
+    summ, _ = run_crimp(tk, DEFAULT_CONNECTOR, battery=battery)
     assert hold['start']['energy_tool_j'] == pytest.approx(summ.energy_j, rel=1e-9)
     assert hold['start']['crimp_time_s'] == pytest.approx(summ.crimp_time_s, abs=1e-9)
 

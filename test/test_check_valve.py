@@ -16,6 +16,7 @@
 
 import math
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model import check_valve, fluid
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import P, S, V, Y
@@ -113,10 +114,10 @@ def test_ball_acceleration_derivatives_match_finite_difference():
 def test_pressurised_cylinder_holds_behind_the_closed_outlet_valve():
     """Motor off, cylinder at 300 bar: the outlet valve stays shut, only leakage flows."""
     t = tool()
-    res0 = simulate(t, '750mcm_cu_splice', InputSchedule.constant(trigger=True), 20.0,
+    res0 = simulate(t, DEFAULT_CONNECTOR, InputSchedule.constant(trigger=True), 20.0,
                     stop_after_cutoff=0.0, cutoff_pressure_pa=300e5)
     x0 = res0.final_state.copy()
-    res = simulate(t, '750mcm_cu_splice', InputSchedule.constant(trigger=False), 1.0, x0=x0)
+    res = simulate(t, DEFAULT_CONNECTOR, InputSchedule.constant(trigger=False), 1.0, x0=x0)
     prm = packed()
     leak = prm[P.VALVE_OUT + V.A_LEAK]
     q_leak_max = abs(fluid.orifice(leak, -310e5, prm)[0])

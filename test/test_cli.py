@@ -21,7 +21,7 @@ import sys
 
 from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.cli import sweep as sweep_cli
-from crimp_twin.config import apply_overrides, default_params_file, load_tool
+from crimp_twin.config import apply_overrides, DEFAULT_CONNECTOR, default_params_file, load_tool
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ToolParams
 from crimp_twin.sweep import monotonic_decrease
@@ -132,7 +132,7 @@ def test_sweep_table2_monotonic_and_outputs(tmp_path):
     assert data['energy_decreasing'] == monotonic_decrease(data['designs'], 'energy_j')
     assert data['time_decreasing'] == monotonic_decrease(data['designs'], 'crimp_time_s')
     asis = [r for r in data['designs'] if r['name'] == 'tool as is'][0]
-    summary, _ = run_crimp(load_tool(), '750mcm_cu_splice')
+    summary, _ = run_crimp(load_tool(), DEFAULT_CONNECTOR)
     assert asis['energy_j'] == pytest.approx(summary.energy_j, rel=1e-9)
     assert asis['crimp_time_s'] == pytest.approx(summary.crimp_time_s, rel=1e-9)
     assert csv_path.read_text().count('\n') == 12

@@ -69,3 +69,24 @@ def test_long_values_are_clipped_in_messages(tmp_path):
 def test_overrides_refuse_aliases():
     with pytest.raises(ParamError, match='not a number or YAML scalar'):
         config.parse_override('gear.ratio=*x')
+
+
+def test_the_defaults_named_once_are_in_the_packaged_files():
+    """Issue 28 item 6: the default connector, pack and bag storage are each written once."""
+    import os
+    import yaml
+    from crimp_twin.bag import storage
+    from crimp_twin.node import settings
+    assert config.DEFAULT_CONNECTOR in config.load_tool().connectors
+    assert config.DEFAULT_PACK in config.PACK_FILES
+    assert storage.DEFAULT_STORAGE in storage.STORAGES
+    # config/sim.yaml holds the node's defaults (its own comment says so): the same names
+    with open(os.path.join(config.config_dir(), 'sim.yaml'), encoding='utf-8') as fh:
+        node = yaml.safe_load(fh)['/**']['ros__parameters']
+    assert (node['connector'], node['battery_pack'], node['record_storage']) == (
+        settings.DEFAULT_CONNECTOR, settings.DEFAULT_BATTERY_PACK, settings.DEFAULT_STORAGE)
+    assert settings.STORAGES == storage.STORAGES
+    # a storage file is known by its suffix, and only by one of the listed ones
+    for name, ext in storage.EXTENSIONS.items():
+        assert storage.storage_of_file('/bags/run/run_0' + ext) == name
+    assert storage.storage_of_file('run.bag') is None

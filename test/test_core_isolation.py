@@ -35,8 +35,8 @@ sys.meta_path.insert(0, Block())
 import crimp_twin.model
 import crimp_twin.model.crimp, crimp_twin.model.stepper, crimp_twin.config
 from crimp_twin.model.crimp import run_crimp
-from crimp_twin.config import load_tool
-s, _ = run_crimp(load_tool(), '750mcm_cu_splice', cutoff_pressure_pa=20e5)
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
+s, _ = run_crimp(load_tool(), DEFAULT_CONNECTOR, cutoff_pressure_pa=20e5)
 assert s.completed
 print('ok', sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags')))
 """

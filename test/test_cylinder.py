@@ -14,6 +14,7 @@
 
 """Cylinder and ram: static balance p A_r = spring + load (Eq. 16), end stops."""
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model import load
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import P, S, Y
@@ -23,9 +24,9 @@ import pytest
 
 def test_ram_static_balance_after_the_motor_stops():
     t = tool()
-    res = simulate(t, '750mcm_cu_splice', InputSchedule.constant(trigger=True), 20.0,
+    res = simulate(t, DEFAULT_CONNECTOR, InputSchedule.constant(trigger=True), 20.0,
                    stop_after_cutoff=0.0, cutoff_pressure_pa=400e5)
-    hold = simulate(t, '750mcm_cu_splice', InputSchedule.constant(trigger=False), 0.5,
+    hold = simulate(t, DEFAULT_CONNECTOR, InputSchedule.constant(trigger=False), 0.5,
                     x0=res.final_state)
     prm = packed()
     x = hold.final_state

@@ -20,6 +20,7 @@ import xml.etree.ElementTree as ET
 
 from crimp_twin import layouts, streams
 from crimp_twin.bag.topics import TOPICS
+from crimp_twin.config import DEFAULT_CONNECTOR
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # every topic the node publishes (relative names, here in the root namespace)
@@ -141,7 +142,7 @@ def test_urdf_limits_cover_what_the_node_publishes_and_every_link_has_an_inertia
             'motor_speed_rad_s': [], 'motor_torque_nm': []}
     # the fastest ram (no load: a free advance to the stroke end) and the hardest crimp
     # (the sensor's full scale as the cutoff), each pressed, released and retracted
-    for connector, cutoff in (('no_load', None), ('750mcm_cu_splice',
+    for connector, cutoff in (('no_load', None), (DEFAULT_CONNECTOR,
                                                   tool.electronics.sensor_range_pa)):
         stepper = Stepper(tool, connector, voltage_v=tool.battery.max_voltage_v,
                           cutoff_pressure_pa=cutoff)

@@ -17,6 +17,7 @@
 import dataclasses
 import os
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.paper import PUBLISHED
 from helpers import script_module
 import pytest
@@ -39,7 +40,7 @@ def _row(energy, time, ratio, diameter_mm, violates=(), torque=0.5):
 
 def _result(reading, paper_violates, front):
     return {
-        'connector': '750mcm_cu_splice', 'reading': reading,
+        'connector': DEFAULT_CONNECTOR, 'reading': reading,
         'vary': [{'key': 'gear.ratio', 'lo': 7.5, 'hi': 30.0},
                  {'key': 'pump.piston_diameter_m', 'lo': 5.6e-3, 'hi': 11.3e-3}],
         'constraints': {'motor_torque_nm': 0.5025},

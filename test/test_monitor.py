@@ -30,7 +30,7 @@ import os
 import re
 
 from crimp_twin.cli import monitor as cli
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_tool
 from crimp_twin.monitor import crimps as cr
 from crimp_twin.monitor.core import Monitor
 from helpers import script_module
@@ -39,7 +39,6 @@ import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 LEAK = 'pump.leakage_conductance_per_circumference_m2_per_pa_s'
-CONNECTOR = '750mcm_cu_splice'
 N = 60
 RTOL = 3e-3   # the fleets' true tool: looser than the reference bags, same physics
 DRIFT = ((LEAK, ('linear', 1.0, 3.0)),)

@@ -27,7 +27,7 @@ crimps read as wear (the check that the test can fail).
 """
 
 from crimp_twin.charge import load_thermal
-from crimp_twin.config import load_pack, load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_pack, load_tool
 from crimp_twin.model import thermal as th
 from crimp_twin.monitor import crimps as cr
 from crimp_twin.monitor.core import Monitor
@@ -36,7 +36,6 @@ from helpers import script_module
 import numpy as np
 import pytest
 
-CONNECTOR = '750mcm_cu_splice'
 N = 6
 RTOL = 3e-3
 RES = 'motor.resistance_ohm'

@@ -27,7 +27,7 @@ import time
 
 from crimp_twin.bag.reader import read_bag
 from crimp_twin.cli import monitor as cli
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.monitor.core import Monitor
 from crimp_twin.node.monitor_node import MonitorNode
 from crimp_twin.node.monitor_replay import replay_stepped
@@ -72,10 +72,10 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
     serviced = str(tmp_path / 'serviced.yaml')
     with open(serviced, 'w') as fh:
         yaml.safe_dump(doc, fh)
-    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_test',
+    node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='mon_test',
                        context=context,
                        parameter_overrides=[Parameter('use_sim_time', value=True)],
-                       reload=lambda path: Monitor(load_tool(path or None), '750mcm_cu_splice',
+                       reload=lambda path: Monitor(load_tool(path or None), DEFAULT_CONNECTOR,
                                                    baseline_label=path))
     driver = Node('mon_driver', namespace='mon_test', context=context)
     got = {'verdict': [], 'wear': [], 'record': [], 'diagnostics': []}
@@ -142,7 +142,7 @@ def test_a_clock_that_steps_back_starts_a_new_crimp_and_says_so(bags, context):
     """Issue 29.7: the same bag played twice (a loop) gave no verdict the second time."""
     import os
     rec = read_bag(os.path.join(bags, 'crimp_%03d' % INDICES[0]), required=['trigger'])
-    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_loop',
+    node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='mon_loop',
                        context=context,
                        parameter_overrides=[Parameter('use_sim_time', value=True)])
     driver = Node('mon_loop_driver', namespace='mon_loop', context=context)
@@ -172,7 +172,7 @@ def test_the_buffers_stay_bounded_while_the_tool_idles(context):
     from crimp_twin.node import monitor_node
     from sensor_msgs.msg import FluidPressure
     from std_msgs.msg import Float64
-    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_idle',
+    node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='mon_idle',
                        context=context)
     try:
         rate_hz, span_s = 100, 30.0
@@ -198,7 +198,7 @@ def test_the_live_monitor_takes_the_recorded_temperatures(context):
     """Issue 31 item 5: winding and oil temperatures, where the tool publishes them."""
     from crimp_twin.monitor import crimps as cr
     from sensor_msgs.msg import Temperature
-    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='mon_heat',
+    node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='mon_heat',
                        context=context)
     try:
         for key, value in (('winding_temperature', 50.5), ('oil_temperature', 33.0)):

@@ -14,6 +14,7 @@
 
 """Motor and gear train: no-load speed, current model (Eqs. 3-7)."""
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model import gear, motor
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import P, S, Y
@@ -57,7 +58,7 @@ def test_battery_current_is_never_below_the_offset(tl):
 
 def test_battery_current_of_a_crimp_is_never_negative():
     from crimp_twin.model.crimp import run_crimp
-    _, res = run_crimp(tool(), '750mcm_cu_splice')
+    _, res = run_crimp(tool(), DEFAULT_CONNECTOR)
     on = res.motor_on > 0.5
     assert res.y[on, Y.CURRENT].min() >= packed()[P.I_O]
     assert res.y[~on, Y.CURRENT].max() == 0.0

@@ -23,6 +23,7 @@ where it happens instead of silently ending a background executor.
 import math
 import time
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model.params import ParamError
 from crimp_twin.node import realtime, settings
 from crimp_twin.node.sim_node import SimNode
@@ -363,7 +364,7 @@ def test_a_clock_message_of_negative_seconds_does_not_end_the_live_monitor(conte
     from crimp_twin.config import load_tool
     from crimp_twin.monitor.core import Monitor
     from crimp_twin.node.monitor_node import MonitorNode
-    node = MonitorNode(Monitor(load_tool(), '750mcm_cu_splice'), namespace='clock_mon',
+    node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='clock_mon',
                        context=context,
                        parameter_overrides=[Parameter('use_sim_time', value=True)])
     executor = SingleThreadedExecutor(context=context)

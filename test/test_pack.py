@@ -18,14 +18,13 @@ import copy
 import math
 
 from crimp_twin.config import config_dir, load_pack, load_tool, PACK_FILES, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR
 from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
 from crimp_twin.model.states import N_STATES, P, PS, S, Y
 import numpy as np
 import pytest
-
-CONNECTOR = '750mcm_cu_splice'
 
 
 def doc(name='cp2.0'):

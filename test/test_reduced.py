@@ -19,14 +19,13 @@ import math
 
 from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.config import apply_overrides, default_params_file, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR
 from crimp_twin.model import reduced, rigs
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack, ToolParams
 from crimp_twin.sweep import design_overrides, run_sweep
 import numpy as np
 import pytest
-
-CONNECTOR = '750mcm_cu_splice'
 
 
 def _doc():

@@ -19,6 +19,7 @@ import os
 
 from crimp_twin.cli import crimp as crimp_cli
 from crimp_twin.config import apply_overrides, default_params_file, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR
 from crimp_twin.model import reduced
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ToolParams
@@ -27,7 +28,6 @@ from crimp_twin.sweep import random_designs, run_sweep
 from helpers import script_module
 import pytest
 
-CONNECTOR = '750mcm_cu_splice'
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDY = os.path.join(ROOT, 'docs', 'reduced_validity.json')
 # a stiff-winding tool on a nearly flat pack: the peak torque of each stroke stalls it

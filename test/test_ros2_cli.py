@@ -29,6 +29,7 @@ import signal
 import subprocess
 import time
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 import pytest
 
 START_TIMEOUT_S = 240.0
@@ -260,7 +261,7 @@ def test_ros2_action_send_goal_crimps_under_a_namespace_and_a_cancel_retracts(
     launch = Started([ros2, 'launch', 'crimp_twin', 'sim.launch.py', 'namespace:=t1',
                       'robot_state_publisher:=true'], env, str(tmp_path / 'launch.out'))
     goal = [ros2, 'action', 'send_goal', '--feedback', '/t1/crimp_twin/crimp',
-            'crimp_twin_interfaces/action/Crimp', '{connector: 750mcm_cu_splice}']
+            'crimp_twin_interfaces/action/Crimp', '{connector: %s}' % DEFAULT_CONNECTOR]
     try:
         launch.wait_for('ready: ')
         if 'robot_state_publisher is not installed' not in launch.output():
@@ -271,7 +272,7 @@ def test_ros2_action_send_goal_crimps_under_a_namespace_and_a_cancel_retracts(
         assert 'state: ADVANCING' in out and 'outcome: cutoff' in out, out
         result = out[out.index('Result:'):]
         energy = float(result.split('energy_j:')[1].split()[0])
-        ref, _ = run_crimp(load_tool(), '750mcm_cu_splice')
+        ref, _ = run_crimp(load_tool(), DEFAULT_CONNECTOR)
         assert energy == pytest.approx(ref.energy_j, rel=0.01)
         # a cancelled goal leaves the tool retracted and IDLE. The cancel goes through the
         # action's own cancel service (as a cell's client sends it); Ctrl-C of send_goal is

@@ -24,12 +24,13 @@ import importlib.util
 import re
 import subprocess
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 import pytest
 from test_ros2_cli import NO_DAEMON, ros2_until, Started
 
 NODE = '/pk/crimp_twin'
 GOAL = ['action', 'send_goal', NODE + '/crimp', 'crimp_twin_interfaces/action/Crimp',
-        '{connector: 750mcm_cu_splice}']
+        '{connector: %s}' % DEFAULT_CONNECTOR]
 
 
 @pytest.fixture(scope='module')

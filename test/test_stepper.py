@@ -20,6 +20,7 @@ per call makes every sample a tick end, so this also covers the samples where th
 switches on at the press and off at the cutoff, and the release.
 """
 
+from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model.simulate import InputSchedule, simulate
 from crimp_twin.model.states import S, Y
 from crimp_twin.model.stepper import Stepper
@@ -34,7 +35,7 @@ RELEASE_S = 0.100  # after the cutoff
 @pytest.fixture(scope='module')
 def both(tool):
     ts = tool.electronics.sample_period_s
-    stepper = Stepper(tool, '750mcm_cu_splice', voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
+    stepper = Stepper(tool, DEFAULT_CONNECTOR, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
     rows = []
     release = None
     while release is None or stepper.t < release + RELEASE_S:
@@ -51,7 +52,7 @@ def both(tool):
         assert stepper.t < 30.0, 'no cutoff'
     schedule = InputSchedule(np.array([0.0, PRESS_S, release]), np.array([0.0, 1.0, 0.0]),
                              np.array([18.0] * 3), np.zeros(3))
-    offline = simulate(tool, '750mcm_cu_splice', schedule, rows[-1]['t'] + ts,
+    offline = simulate(tool, DEFAULT_CONNECTOR, schedule, rows[-1]['t'] + ts,
                        cutoff_pressure_pa=CUTOFF_PA, output_period_s=ts)
     return rows, offline, release
 
@@ -86,7 +87,7 @@ def test_stepper_outputs_are_the_offline_rows(both):
 
 
 def test_outputs_do_not_advance_the_stepper(tool):
-    stepper = Stepper(tool, '750mcm_cu_splice', voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
+    stepper = Stepper(tool, DEFAULT_CONNECTOR, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
     stepper.set_input(trigger=True)
     before = stepper.est.copy(), stepper.x.copy(), stepper.t
     first, second = stepper.outputs(), stepper.outputs()
@@ -98,7 +99,7 @@ def test_outputs_do_not_advance_the_stepper(tool):
 
 def test_set_cutoff_is_the_offline_set_point(tool):
     ts = tool.electronics.sample_period_s
-    stepper = Stepper(tool, '750mcm_cu_splice', voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
+    stepper = Stepper(tool, DEFAULT_CONNECTOR, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA)
     low = 0.5 * CUTOFF_PA
     stepper.set_cutoff(low)
     assert stepper.cutoff_pressure_pa == low
@@ -108,14 +109,14 @@ def test_set_cutoff_is_the_offline_set_point(tool):
         assert stepper.t < 30.0, 'no cutoff'
     out = stepper.outputs()
     assert low <= out['sensor_pa'] < CUTOFF_PA
-    offline = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(voltage_v=18.0),
+    offline = simulate(tool, DEFAULT_CONNECTOR, InputSchedule.constant(voltage_v=18.0),
                        out['t'] + 0.1, cutoff_pressure_pa=low, output_period_s=ts)
     assert out['cutoff_time_s'] == pytest.approx(offline.cutoff_time_s, abs=1e-12)
 
 
 @pytest.mark.parametrize('bad', [0.0, -1e5, float('nan'), float('inf')])
 def test_set_cutoff_refuses_a_non_physical_set_point(tool, bad):
-    stepper = Stepper(tool, '750mcm_cu_splice')
+    stepper = Stepper(tool, DEFAULT_CONNECTOR)
     with pytest.raises(ValueError, match='cutoff set point'):
         stepper.set_cutoff(bad)
     assert stepper.cutoff_pressure_pa == tool.electronics.cutoff_pressure_pa

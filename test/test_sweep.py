@@ -18,12 +18,11 @@ import json
 import math
 
 from crimp_twin.cli import sweep as sweep_cli
-from crimp_twin.config import default_params_file, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, default_params_file, read_yaml
 from crimp_twin.model.params import ParamError
 from crimp_twin.sweep import choose_path, grid, local_cluster, run_sweep
 import pytest
 
-CONNECTOR = '750mcm_cu_splice'
 # short crimps (cut at the time limit) keep the grid fast; the figures are still exact
 GRID = ['gear.ratio=8,10.587,14', 'gear.efficiency=0.96,1.5']
 

@@ -33,23 +33,23 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # crimp, sim (the stepper), rig and sweep/optimize --model reduced, each a few samples
 FIRST_RUN = r"""
 import json, sys
-from crimp_twin.config import load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.model import _jit, rigs
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.reduced import run_crimp_reduced
 from crimp_twin.model.stepper import Stepper
 tool = load_tool()
 counts = {}
-run_crimp(tool, '750mcm_cu_splice', time_limit_s=0.05)
+run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=0.05)
 counts['crimp'] = _jit.compile_counts()
-stepper = Stepper(tool, '750mcm_cu_splice', record_rows=10)
+stepper = Stepper(tool, DEFAULT_CONNECTOR, record_rows=10)
 stepper.set_input(trigger=True)
 stepper.step_until(0.05)
 stepper.outputs()
 counts['sim'] = _jit.compile_counts()
 rigs.motor_dynamic(tool, run_s=0.05, stop_s=0.05)
 counts['rig'] = _jit.compile_counts()
-run_crimp_reduced(tool, '750mcm_cu_splice', time_limit_s=0.05)
+run_crimp_reduced(tool, DEFAULT_CONNECTOR, time_limit_s=0.05)
 counts['sweep --model reduced'] = _jit.compile_counts()
 print(json.dumps({'counts': counts, 'folder': _jit.cache_folder(),
                   'module': _jit.__file__}))

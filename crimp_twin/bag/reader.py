@@ -31,6 +31,7 @@ import numpy as np
 
 from . import convert
 from .errors import BagError, DamagedBagError
+from .storage import PARTIAL_SUFFIX, storage_of_file
 from .topics import (BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING,
                      TEMPERATURE, TEMPERATURE_KEYS)
 
@@ -136,12 +137,10 @@ def recorded_namespace(path):
 def _storage_of(path):
     if os.path.isdir(path):
         for name in os.listdir(path):
-            if name.endswith('.mcap'):
-                return 'mcap'
-            if name.endswith('.db3'):
-                return 'sqlite3'
+            if storage_of_file(name):
+                return storage_of_file(name)
         return 'unknown'
-    return {'.mcap': 'mcap', '.db3': 'sqlite3'}.get(os.path.splitext(path)[1], 'unknown')
+    return storage_of_file(path) or 'unknown'
 
 
 def _one_line(exc):
@@ -221,7 +220,7 @@ def interrupted_recording(path):
     """
     path = os.fspath(path)
     partial = [p for p in (path.rstrip('/'), os.path.dirname(path.rstrip('/')))
-               if p.endswith('.partial')]
+               if p.endswith(PARTIAL_SUFFIX)]
     if partial and os.path.isdir(path) and not os.path.isfile(
             os.path.join(path, 'metadata.yaml')):
         return ('%s: an interrupted recording (no metadata.yaml): make it a bag with '

@@ -40,7 +40,8 @@ import sqlite3
 from . import convert, rosbag2
 from .errors import BagError
 from .reader import check_sqlite_tables
-from .writer import BagWriter, PARTIAL_SUFFIX
+from .storage import EXTENSIONS, PARTIAL_SUFFIX
+from .writer import BagWriter
 
 RECOVERING_SUFFIX = '.recovering'
 RECOVERED_SUFFIX = '.recovered'  # (the default output of a damaged bag not named DIR.partial)
@@ -107,7 +108,7 @@ def _inner_files(partial):
     folders = [f for f in folders if os.path.isdir(f)]
     for folder in folders:
         names = sorted(os.listdir(folder))
-        for storage, ext in (('mcap', '.mcap'), ('sqlite3', '.db3')):
+        for storage, ext in EXTENSIONS.items():
             found = [os.path.join(folder, n) for n in names
                      if n.endswith(ext) and os.path.isfile(os.path.join(folder, n))]
             if found:

@@ -43,15 +43,13 @@ import numpy as np
 
 from . import convert, rosbag2
 from .errors import BagError
+from .storage import DEFAULT_STORAGE, EXTENSIONS, PARTIAL_SUFFIX, STORAGES
 from .topics import BY_KEY, RECORDED_KEYS, TEMPERATURE_KEYS
 from ..streams import battery_fields, joint_fields
 
-PARTIAL_SUFFIX = '.partial'
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
 # the frame of the offline bags: the node's default in the root namespace
 DEFAULT_FRAME_ID = 'crimp_twin'
-STORAGES = ('mcap', 'sqlite3')
-EXTENSIONS = {'mcap': '.mcap', 'sqlite3': '.db3'}
 # Wall time between two flushes of a streaming recording [s]: a kill loses at most this
 # much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
 FLUSH_PERIOD_S = 0.5
@@ -152,8 +150,8 @@ class BagWriter:
     def __init__(self, folder, storage, *, distro, custom_data=None, compress=False,
                  chunk_bytes=CHUNK_BYTES):
         if storage not in STORAGES:
-            raise BagError('%s: unknown storage %r (expected mcap or sqlite3)'
-                           % (folder, storage))
+            raise BagError('%s: unknown storage %r (expected %s)'
+                           % (folder, storage, ' or '.join(STORAGES)))
         self.folder = os.fspath(folder).rstrip('/')
         self.storage = storage
         self.distro = distro
@@ -243,7 +241,7 @@ class BagRecorder:
     header stamps and the bag's log times.
     """
 
-    def __init__(self, path, *, storage='mcap', distro=None,
+    def __init__(self, path, *, storage=DEFAULT_STORAGE, distro=None,
                  atmospheric_pa=101325.0, epoch_offset_s=0.0, metadata=None, topics=None,
                  compress=False, names=None, frame_id=DEFAULT_FRAME_ID, battery=None,
                  flush_period_s=None, chunk_bytes=CHUNK_BYTES):
@@ -284,7 +282,8 @@ class BagRecorder:
 
         """
         if storage not in STORAGES:
-            raise BagError('%s: unknown storage %r (expected mcap or sqlite3)' % (path, storage))
+            raise BagError('%s: unknown storage %r (expected %s)'
+                           % (path, storage, ' or '.join(STORAGES)))
         self.path = os.fspath(path).rstrip('/')
         self.partial = partial_path(self.path)
         self.inner = os.path.join(self.partial, os.path.basename(self.path))
@@ -556,7 +555,7 @@ def result_outputs(result, i):
     }
 
 
-def write_result_bag(result, tool, path, *, storage='mcap', rate_hz=None,
+def write_result_bag(result, tool, path, *, storage=DEFAULT_STORAGE, rate_hz=None,
                      distro=None, epoch_offset_s=0.0, metadata=None,
                      topics=None, compress=False, names=None,
                      fault_truth=None):

@@ -23,6 +23,7 @@ from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_float, positive_
                      run_main, UsageError)
 from .validate import (add_mapping_arguments, add_replay_arguments, check_connector,
                        key_value, limits_and_lead, mappings, open_recording)
+from ..config import DEFAULT_CONNECTOR
 
 DESCRIPTION = ("Fit the twin to recorded crimps: drive it with each bag's recorded inputs "
                'exactly as `validate` does and minimise the error of the recorded outputs '
@@ -64,7 +65,7 @@ def add_arguments(parser):
                         help='starting parameter file (default: the packaged M18 file)')
     parser.add_argument('--connector', action='append', default=[], metavar='NAME',
                         help='application load: one for every bag, or one per bag in order '
-                             '(default: 750mcm_cu_splice)')
+                             '(default: %s)' % DEFAULT_CONNECTOR)
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a starting parameter by its dotted YAML path')
     add_mapping_arguments(parser)
@@ -99,7 +100,7 @@ def _start_document(args):
 
 
 def _connectors(args, n_bags, tool):
-    names = args.connector or ['750mcm_cu_splice']
+    names = args.connector or [DEFAULT_CONNECTOR]
     if len(names) == 1:
         names = names * n_bags
     elif len(names) != n_bags:

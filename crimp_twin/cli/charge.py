@@ -23,6 +23,7 @@ import sys
 from .common import (add_params_arguments, atomic_write, check_output, EXIT_OK,
                      load_tool_args, nonneg_float, positive_float, positive_int, run_main,
                      UsageError)
+from ..config import DEFAULT_PACK, PACK_FILES
 
 DESCRIPTION = ('Simulate a whole charge offline: crimp after crimp (retract, rest with the '
                "tool's idle draw) from a pack state until the pack's cutoff stops the tool; "
@@ -46,9 +47,9 @@ def _floats(text):
 
 def add_arguments(parser):
     add_params_arguments(parser)
-    parser.add_argument('--pack', default='cp2.0',
-                        help='battery pack: cp2.0, xc5.0 or a pack file; a comma list runs '
-                             'each (default: %(default)s)')
+    parser.add_argument('--pack', default=DEFAULT_PACK,
+                        help='battery pack: %s or a pack file; a comma list runs '
+                             'each (default: %%(default)s)' % ', '.join(PACK_FILES))
     parser.add_argument('--soc', type=float, default=1.0,
                         help='state of charge at the start, 0 to 1 (default: %(default)s)')
     parser.add_argument('--ambient', type=_floats, default=[25.0], metavar='DEGC[,DEGC...]',

@@ -21,9 +21,10 @@ import os
 import sys
 import tempfile
 
-from ..config import clip
+from ..config import clip, DEFAULT_CONNECTOR
 from ..model.params import ParamError
 from ..model.simulate import IntegrationError
+from ..sweep import READINGS
 
 EXIT_OK = 0
 EXIT_FAIL = 1
@@ -260,14 +261,11 @@ def add_params_arguments(parser):
     """Add ``--params``, ``--connector`` and ``--set`` to a parser."""
     parser.add_argument('--params', metavar='FILE',
                         help='tool parameter file (default: the packaged M18 file)')
-    parser.add_argument('--connector', default='750mcm_cu_splice',
+    parser.add_argument('--connector', default=DEFAULT_CONNECTOR,
                         help='application load by name (default: %(default)s)')
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a parameter by its dotted YAML path, repeatable, '
                              'e.g. --set gear.ratio=25')
-
-
-READINGS = ('physical', 'paper', 'as-computed')  # crimp_twin.sweep.READINGS (no import)
 
 
 def add_reading_argument(parser, default):

@@ -21,6 +21,7 @@ import time
 from .common import (add_fault_argument, add_params_arguments, atomic_write, check_output,
                      check_voltage, EXIT_OK,
                      load_tool_args, positive_float, run_main, UsageError, voltage)
+from ..bag.storage import DEFAULT_STORAGE, STORAGES
 
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
 
@@ -64,7 +65,7 @@ def add_arguments(parser):
     parser.add_argument('--json', metavar='PATH', help="write the summary as JSON ('-': stdout)")
     parser.add_argument('--plot', metavar='PNG', help='write a figure of the crimp')
     parser.add_argument('--bag', metavar='DIR', help='write the run as a rosbag2 bag')
-    parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+    parser.add_argument('--storage', choices=STORAGES, default=DEFAULT_STORAGE,
                         help='bag storage format (default: %(default)s)')
     parser.add_argument('--model', choices=('full', 'reduced'), default='full',
                         help='full model (Eq. 17) or the per-revolution reduced model, '

@@ -21,6 +21,8 @@ import sys
 from .common import (check_output, check_voltage, EXIT_FAIL, EXIT_OK, positive_float,
                      run_main, UsageError, voltage)
 from .validate import add_mapping_arguments, check_connector, key_value, mappings, open_recording
+from ..bag.storage import storage_of_file
+from ..config import DEFAULT_CONNECTOR
 
 DESCRIPTION = ('Follow one tool through its recorded crimps, in the order they were pressed: '
                'a verdict per crimp (pass, or fail with the reason), the wear state (leakage '
@@ -52,7 +54,7 @@ def add_monitor_arguments(parser):
                         help='parameter file of the tool as calibrated or serviced (e.g. '
                              "calibrate's params.yaml); the wear state starts cleared there "
                              '(default: the packaged M18 file)')
-    parser.add_argument('--connector', default='750mcm_cu_splice',
+    parser.add_argument('--connector', default=DEFAULT_CONNECTOR,
                         help='application load by name (default: %(default)s)')
     parser.add_argument('--set', action='append', metavar='KEY=VALUE', default=[],
                         help='override a baseline parameter by its dotted YAML path')
@@ -153,7 +155,7 @@ def service_reset(monitor, reload=None, baseline=None):
 
 def is_bag(path):
     if os.path.isfile(path):
-        return path.endswith(('.mcap', '.db3'))
+        return storage_of_file(path) is not None
     return os.path.isfile(os.path.join(path, 'metadata.yaml'))
 
 

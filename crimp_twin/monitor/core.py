@@ -157,8 +157,8 @@ class Monitor:
         # motor current), and the lumped resistance is not applied to a sagged voltage
         # a second time (simulate(terminal_of=...) reads it the same way).
         if pack_share_ohm is None:
-            from ..config import load_pack
-            pack_share_ohm = load_pack('cp2.0').lumped_share_ohm()
+            from ..config import DEFAULT_PACK, load_pack
+            pack_share_ohm = load_pack(DEFAULT_PACK).lumped_share_ohm()
         pack_share_ohm = float(pack_share_ohm)
         if not 0.0 <= pack_share_ohm < tool.motor.resistance_ohm:
             raise ValueError('the pack takes all of motor.resistance_ohm (%g of %g ohm)'

@@ -23,14 +23,13 @@ is the reason of an unsuccessful SetParametersResult).
 import dataclasses
 import math
 
-from ..config import load_pack
+from ..bag.storage import DEFAULT_STORAGE, STORAGES  # noqa: F401  (the node's default)
+from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack  # noqa: F401  (the node's)
 from ..model.params import ParamError
 
-DEFAULT_CONNECTOR = '750mcm_cu_splice'
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
 DEFAULT_MAX_LAG_S = 0.1
-DEFAULT_STORAGE = 'mcap'
 
 # A timer faster than the 1 kHz electronics sample clock would tick without a sample to
 # run; slower than 1 Hz the streams are no longer a live view.
@@ -44,7 +43,6 @@ MAX_LAG_MAX_S = 10.0
 # from now).  At 1e-6 that is 1e7 s (four months): a margin of 700 on the int64 range.
 # Slower than a millionth of real time a crimp would take some 300 years of clock.
 RTF_MIN = 1e-6
-STORAGES = ('mcap', 'sqlite3')  # crimp_twin.bag.writer.STORAGES, without importing rosbags
 # REP 2003: a driver offers reliable streams (SystemDefaultsQoS) and the consumer chooses;
 # best_effort is the sensor-data profile, for consumers that want it on a lossy link.
 RELIABILITIES = ('reliable', 'best_effort')
@@ -101,7 +99,7 @@ SWAP_SOC_DEFAULT = 1.0
 DEFAULT_AMBIENT_C = 25.0
 BATTERY_SOURCES = ('topic', 'pack')
 DEFAULT_BATTERY_SOURCE = 'topic'
-DEFAULT_BATTERY_PACK = 'cp2.0'
+DEFAULT_BATTERY_PACK = DEFAULT_PACK
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
 
