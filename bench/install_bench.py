@@ -20,7 +20,7 @@ First starts by install route (``make bench``; also alone): what a new user wait
   ``crimp`` process (empty HOME), and the installed ``sim`` from its start to its
   "ready" log line;
 * after ``pip install`` of the wheel into a fresh prefix: the first ``crimp-twin crimp``
-  (which compiles, saying so) and the second; and in another fresh prefix the README's
+  (which compiles, saying so) and the second; and in another fresh prefix docs/install.md's
   route, ``crimp-twin compile`` and then the first ``crimp-twin crimp``.
 
 Each figure is one fresh process, timed from outside.  Writes the key ``first_start`` of
@@ -153,7 +153,7 @@ def after_pip(tmp):
     crimp = [os.path.join(prefix, 'bin', 'crimp-twin')] + CRIMP_ARGS
     first = _timed(crimp, run_env, tmp)
     second = _timed(crimp, run_env, tmp)
-    # the README's pip route: `crimp-twin compile` once, then the tools (a fresh prefix)
+    # docs/install.md's pip route: `crimp-twin compile` once, then the tools (a fresh prefix)
     prefix = os.path.join(tmp, 'prefix_compiled')
     _timed(pip + ['install', '--no-deps', '--no-index', '-q', '--prefix', prefix, wheel],
            env, tmp)

@@ -1,5 +1,6 @@
 # Parameters of the Milwaukee M18 FORCE LOGIC 12-ton utility crimper, the tool of the
-# paper (shared/seed/000_baf4be442da15a55.txt). Every value is SI; each carries its unit and
+# paper ("Modeling, validation, and investigation of an electrohydraulic crimping hand
+# tool"; docs/model.md). Every value is SI; each carries its unit and
 # provenance: "paper" (a number the paper prints), "derived" (computed from which number),
 # "fitted" (by scripts/calibrate.py, to which targets) or "assumed" (not in the paper: why
 # the value is plausible). Loaded by crimp_twin.config, which rejects missing, unknown,

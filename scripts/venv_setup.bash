@@ -21,7 +21,7 @@
 # keep their ament index there: `ros2 interface`, `ros2 launch` and `ros2 run` find their
 # packages by it) and, when the checkout beside the venv has a colcon install/ (make
 # build), sources install/setup.bash, which keeps the venv prefix behind the workspace.
-# Discovery settings stay yours (README, "Network and security").
+# Discovery settings stay yours (docs/install.md, "Network and security").
 
 _crimp_twin_venv="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck disable=SC1091

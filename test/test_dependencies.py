@@ -37,6 +37,8 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # the synthetic reference recording, which setup.py installs into share/crimp_twin/bags
 REFERENCE = os.path.join('test', 'data', 'reference_750mcm')
+# the install routes (the README links it)
+INSTALL_DOC = os.path.join('docs', 'install.md')
 # import name: (rosdep key, pip name)
 PYTHON_LIBS = {
     'numpy': ('python3-numpy', 'numpy'),
@@ -284,18 +286,18 @@ def test_without_rclpy_the_ros_verbs_print_their_help(monkeypatch, capsys, verb)
     assert 'needs ROS 2 (rclpy)' in capsys.readouterr().err
 
 
-def test_readme_lists_the_executables_of_ros2_run():
+def test_install_doc_lists_the_executables_of_ros2_run():
     colcon = setup_kwargs('egg_info', 'build', 'install')['entry_points']['console_scripts']
     installed = {s.split('=')[0].strip() for s in colcon}
-    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+    with open(os.path.join(REPO, INSTALL_DOC), 'r', encoding='utf-8') as fh:
         text = fh.read()
     start = text.index('The executables installed in `lib/crimp_twin`')
     listed = re.findall(r'`([a-z_-]+)`', text[start:text.index('\n* ', start)])
     assert sorted(listed) == sorted(installed)
 
 
-def test_readme_names_what_pip_install_installs():
-    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+def test_install_doc_names_what_pip_install_installs():
+    with open(os.path.join(REPO, INSTALL_DOC), 'r', encoding='utf-8') as fh:
         text = ' '.join(fh.read().split())
     start = text.index('`pip install .` installs ') + len('`pip install .` installs ')
     named = re.split(r', | and ', text[start:text.index(' (`install_requires`)', start)])

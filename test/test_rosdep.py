@@ -19,7 +19,7 @@ Checked against a copy of the ros/rosdistro entries (test/data/rosdep/kilted.yam
 the commit it came from; scripts/rosdep_snapshot.py refreshes it): a key is a package of
 this repository (--ignore-src), a ROS package released in Kilted, or a rule of
 rosdep/base.yaml or python.yaml that installs something on every Ubuntu release of Kilted.
-The real rosdep then runs the README's command against the same snapshot (its rules as
+The real rosdep then runs docs/install.md's command against the same snapshot (its rules as
 rosdep sources, its packages as a rosdistro index), since no ROS archive is reachable here.
 """
 
@@ -103,12 +103,12 @@ def test_resolution_reads_the_rule_shapes_of_rosdistro():
     assert resolution({'debian': ['a']}, 'ubuntu', 'noble') is None
 
 
-def _readme_command(prefix):
-    """Return the words of the README's command lines that start with ``prefix`` (all alike)."""
-    with open(os.path.join(REPO, 'README.md'), 'r', encoding='utf-8') as fh:
+def _install_doc_command(prefix):
+    """Return the words of docs/install.md's command lines starting with ``prefix`` (all alike)."""
+    with open(os.path.join(REPO, 'docs', 'install.md'), 'r', encoding='utf-8') as fh:
         lines = {tuple(line.split('#')[0].split()) for line in fh
                  if line.strip().startswith(prefix)}
-    assert len(lines) == 1, 'README: one form of %r expected, found %s' % (prefix, lines)
+    assert len(lines) == 1, 'docs/install.md: one form of %r expected, found %s' % (prefix, lines)
     return list(lines.pop())
 
 
@@ -120,30 +120,31 @@ def _paths_after(words, option):
 
 @pytest.fixture
 def workspace(tmp_path):
-    """Make a ROS workspace as the README's rosdep route has it (this repository in src/)."""
+    """Make a ROS workspace as docs/install.md's rosdep route has it (this repository in src/)."""
     (tmp_path / 'src').mkdir()
     os.symlink(REPO, tmp_path / 'src' / 'crimp_twin')
     return tmp_path
 
 
-def test_readme_rosdep_paths_find_every_package_of_the_repository(workspace):
+def test_install_doc_rosdep_paths_find_every_package_of_the_repository(workspace):
     # rosdep finds the --ignore-src packages with catkin_pkg, which stops descending at a
     # folder's first package.xml: `--from-paths src` alone would leave crimp_twin_interfaces
     # a key with no rule ("Cannot locate rosdep definition")
     packages = pytest.importorskip('catkin_pkg.packages', reason='catkin_pkg (rosdep) absent')
-    words = _readme_command('rosdep install')
+    words = _install_doc_command('rosdep install')
     assert '--ignore-src' in words
     found = set()
     for path in _paths_after(words, '--from-paths'):
         found |= {pkg.name for pkg in packages.find_packages(str(workspace / path)).values()}
-    assert found == OWN, 'the README rosdep line finds %s of %s' % (sorted(found), sorted(OWN))
+    assert found == OWN, 'the docs/install.md rosdep line finds %s of %s' % (sorted(found),
+                                                                             sorted(OWN))
 
 
-def test_readme_colcon_line_builds_every_package_of_the_repository(workspace):
+def test_install_doc_colcon_line_builds_every_package_of_the_repository(workspace):
     colcon = shutil.which('colcon') or os.path.join(os.path.dirname(sys.executable), 'colcon')
     if not os.access(colcon, os.X_OK):
         pytest.skip('colcon is not installed')
-    words = _readme_command('colcon build --base-paths src')
+    words = _install_doc_command('colcon build --base-paths src')
     cmd = [colcon, 'list', '--names-only', '--base-paths'] + _paths_after(words, '--base-paths')
     cmd += ['--packages-up-to'] + _paths_after(words, '--packages-up-to')
     proc = subprocess.run(cmd, cwd=workspace, capture_output=True, text=True, timeout=120)
@@ -222,7 +223,7 @@ def rosdep(snapshot, tmp_path_factory):
 
 
 def _simulate(snapshot, rosdep, words, workspace):
-    """Run a README ``rosdep install`` line as a dry run for the snapshot's Ubuntu release."""
+    """Run docs/install.md's ``rosdep install`` line as a dry run for the snapshot's Ubuntu."""
     cmd, env = rosdep
     assert words[:2] == ['rosdep', 'install'], words
     # --os: this machine need not be Ubuntu; --reinstall: name every package, not only
@@ -246,9 +247,9 @@ def _installs(stdout):
     return found
 
 
-def test_readme_rosdep_line_resolves_every_key_with_the_real_rosdep(
+def test_install_doc_rosdep_line_resolves_every_key_with_the_real_rosdep(
         snapshot, rosdep, workspace):
-    proc = _simulate(snapshot, rosdep, _readme_command('rosdep install'), workspace)
+    proc = _simulate(snapshot, rosdep, _install_doc_command('rosdep install'), workspace)
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out
     assert 'Cannot locate rosdep definition' not in out, out
@@ -265,10 +266,10 @@ def test_readme_rosdep_line_resolves_every_key_with_the_real_rosdep(
     assert installs['pip'] == {'rosbags', 'mcap-ros2-support'}, out
 
 
-def test_readme_rosdep_line_without_the_interfaces_path_fails_with_the_real_rosdep(
+def test_install_doc_rosdep_line_without_the_interfaces_path_fails_with_the_real_rosdep(
         snapshot, rosdep, workspace):
-    # the form the README had before: crimp_twin_interfaces is then a key with no rule
-    words = _readme_command('rosdep install')
+    # the form the install route had before: crimp_twin_interfaces is then a key with no rule
+    words = _install_doc_command('rosdep install')
     paths = _paths_after(words, '--from-paths')
     start = words.index('--from-paths') + 1
     old = words[:start] + ['src'] + words[start + len(paths):]
