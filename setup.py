@@ -12,6 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
+"""Packaging of crimp_twin: ament_python for colcon, and pip (the `crimp-twin` command)."""
+
 from glob import glob
 import os
 import subprocess

@@ -1,3 +1,4 @@
+# crimp_twin_interfaces: the Crimp action, Float64Stamped and InjectFault, built by rosidl.
 cmake_minimum_required(VERSION 3.20)
 project(crimp_twin_interfaces NONE)
 

@@ -12,6 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
+"""ament_flake8 on the repository: style, imports, 99 columns (ament's linter test)."""
+
 import os
 import subprocess
 import sys

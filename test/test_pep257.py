@@ -12,6 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
+"""ament_pep257 on the package: the docstring conventions (as ros2 pkg create makes it)."""
+
 from ament_pep257.main import main
 import pytest
 
