@@ -31,7 +31,6 @@ import xml.etree.ElementTree as ET
 
 from . import streams
 
-NODE_NAME = 'crimp_twin'
 PRESSURES = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 FOXGLOVE = 'foxglove.json'
 PLOTJUGGLER = 'plotjuggler.xml'
@@ -83,7 +82,7 @@ def namespace_prefix(namespace):
 def frame_for(namespace, frame_id=None):
     """Return the frame of the twin in ``namespace``: ``frame_id``, or the node's default."""
     return frame_id or streams.default_frame_id(namespace_prefix(namespace) or '/',
-                                                NODE_NAME)
+                                                streams.NODE_NAME)
 
 
 def topics(namespace):

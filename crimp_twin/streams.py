@@ -21,6 +21,7 @@ joints, for robot_state_publisher, Foxglove and PlotJuggler) beside the per-sign
 
 import math
 
+NODE_NAME = 'crimp_twin'  # the sim node's name, and its frame in the root namespace
 JOINTS = ('ram', 'motor')  # the joint names, as in urdf/crimp_twin.urdf
 # sensor_msgs/BatteryState constants (the message's own values)
 POWER_SUPPLY_STATUS_DISCHARGING = 2

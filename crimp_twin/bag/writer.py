@@ -45,11 +45,11 @@ from . import convert, rosbag2
 from .errors import BagError
 from .storage import DEFAULT_STORAGE, EXTENSIONS, PARTIAL_SUFFIX, STORAGES
 from .topics import BY_KEY, RECORDED_KEYS, TEMPERATURE_KEYS
-from ..streams import battery_fields, joint_fields
+from ..streams import battery_fields, default_frame_id, joint_fields, NODE_NAME
 
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
 # the frame of the offline bags: the node's default in the root namespace
-DEFAULT_FRAME_ID = 'crimp_twin'
+DEFAULT_FRAME_ID = default_frame_id('/', NODE_NAME)
 # Wall time between two flushes of a streaming recording [s]: a kill loses at most this
 # much (plus the flush itself), well inside the one second rosbag2's resilient preset keeps.
 FLUSH_PERIOD_S = 0.5

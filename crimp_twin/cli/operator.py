@@ -20,11 +20,12 @@ import time
 
 from .common import (EXIT_FAIL, EXIT_OK, EXIT_USAGE, parse_ros_cli, positive_float,
                      positive_int, voltage)
+from ..streams import NODE_NAME
 
 DESCRIPTION = ('Drive the crimp_twin node as a robot cell does: send its ~/crimp action '
                'a goal per crimp (press, cutoff, release, retract to home) and print each '
                "crimp's time (press to cutoff, model time) and energy, from the result.")
-SIM_NODE = 'crimp_twin'  # the sim's node name: its action is <namespace>/crimp_twin/crimp
+SIM_NODE = NODE_NAME  # the sim's node name: its action is <namespace>/crimp_twin/crimp
 
 
 class OperatorTimeout(Exception):

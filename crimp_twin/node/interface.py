@@ -21,7 +21,7 @@ The node's clients (``operator``, ``live``, the tests and benches) use the same 
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-NODE_NAME = 'crimp_twin'
+from ..streams import NODE_NAME  # noqa: F401  (the parts of the node take it from here)
 # Diagnostics stay at WARN this long after a rejected input or a jump ahead [s].
 WARN_HOLD_S = 5.0
 # Rate limit of the warnings about rejected inputs and jumps ahead [s].
