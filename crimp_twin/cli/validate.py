@@ -20,6 +20,7 @@ import sys
 
 from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_FAIL,
                      EXIT_OK, load_tool_args, positive_float, run_main, UsageError, voltage)
+from ..config import DEFAULT_PACK
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max % error and '
@@ -33,7 +34,6 @@ LENGTH_UNITS = {'m': 1.0, 'mm': 1e-3}
 PRESSURE_KEYS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
 TEMPERATURE_CHOICES = ('recorded', 'calibration')
-DEFAULT_PACK = 'cp2.0'  # the monitor's too: the lumped fit's non-copper share is this pack's
 
 
 def key_value(text):
