@@ -31,7 +31,7 @@ export PYBAMM_DISABLE_TELEMETRY := true
 # Numba keeps its default cache location (next to the sources, else the user cache).
 unexport NUMBA_CACHE_DIR
 
-.PHONY: help venv build test demo bench reference docs exponent-study clean distclean
+.PHONY: help venv build test demo bench reference docs refit-pack exponent-study clean distclean
 
 help:
 	@echo 'make venv       create $(VENV) and install requirements-ros.txt + requirements.txt'
@@ -41,7 +41,8 @@ help:
 	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
-	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores), and docs/charge.md (scripts/charge_study.py --doc: the per-charge design study, a few minutes)'
+	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores), and docs/charge.md (scripts/charge_study.py --doc: the per-charge design study, a few minutes), and the refit and bounds block of docs/calibration.md (scripts/refit_study.py --doc, a minute or two)'
+	@echo 'make refit-pack refit the calibration with the CP2.0 in the loop (scripts/calibrate.py --battery cp2.0 --write: config/m18_force_logic_12t_pack.yaml, docs/calibration_pack.json; long); then make docs'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix and --crimps 3 [--load] + bench/bag_kill_bench.py'
@@ -114,6 +115,10 @@ reference: venv
 docs: venv
 	$(VPY) scripts/make_docs.py
 	$(VPY) scripts/charge_study.py --doc
+	$(VPY) scripts/refit_study.py --doc
+
+refit-pack: venv
+	$(VPY) scripts/calibrate.py --battery cp2.0 --max-evals 40 --write
 
 exponent-study: venv
 	$(VPY) scripts/exponent_study.py

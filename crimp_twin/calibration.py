@@ -35,7 +35,7 @@ import dataclasses
 import multiprocessing
 import sys
 import time
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -76,7 +76,13 @@ def free_parameters(doc, keys: Sequence[str]) -> List[FreeParameter]:
 
 @dataclasses.dataclass(frozen=True)
 class Problem:
-    """What to fit: free parameters, ties, and ``residual_fn(doc) -> (r, info)``."""
+    """
+    What to fit: free parameters, ties, and ``residual_fn(doc) -> (r, info)``.
+
+    ``battery`` (pack.Pack, optional): the pack in the loop of every model run, passed
+    on as ``residual_fn(doc, battery=battery)``; None (the default) calls
+    ``residual_fn(doc)``, the ideal source.
+    """
 
     doc: dict
     free: Tuple[FreeParameter, ...]
@@ -84,6 +90,7 @@ class Problem:
     residual_names: Tuple[str, ...]
     ties: Tuple[Tuple[str, str], ...] = ()
     prior_weight: float = 1.0
+    battery: Optional[object] = None
 
     def overrides(self, values):
         over = [(p.key, float(v)) for p, v in zip(self.free, values)]
@@ -98,7 +105,9 @@ class Problem:
         """Residuals (data rows, then prior rows) and the info dict at normalised z."""
         values = [p.value(zi) for p, zi in zip(self.free, z)]
         try:
-            r, info = self.residual_fn(self.document(values))
+            doc = self.document(values)
+            r, info = (self.residual_fn(doc) if self.battery is None
+                       else self.residual_fn(doc, battery=self.battery))
             r = np.asarray(r, dtype=float)
             if not np.all(np.isfinite(r)):
                 raise ValueError('non-finite residual')
@@ -282,16 +291,21 @@ def _pool(jobs, problem):
 
 
 def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
-        progress=None, x_scale=1.0, ftol=1e-8, xtol=1e-8) -> FitResult:
+        progress=None, x_scale=1.0, ftol=1e-8, xtol=1e-8, resume=None) -> FitResult:
     """
     Fit ``problem`` within its bounds (see the module docstring).
 
     ``loss`` is least_squares' loss: the default 'soft_l1' (quadratic within one
     tolerance, linear beyond) keeps a published number that no parameter set inside the
     bounds can meet from dominating every other; 'linear' is plain least squares.
+    ``resume`` (one value per free parameter): start the search there, the prior still
+    centred on the parameters' ``start`` (a fit continued from an earlier one's result);
+    the "start" figures of the result are then those of ``resume``.
     """
     from scipy.optimize import least_squares
     z0 = np.array([p.z(p.start) for p in problem.free])
+    if resume is not None:
+        z0 = np.clip([p.z(v) for p, v in zip(problem.free, resume)], 0.0, 1.0)
     n_data = len(problem.residual_names)
     started = time.perf_counter()
     with _pool(jobs, problem) as pool:
@@ -380,3 +394,18 @@ def cost(residuals):
     """Half the sum of squared residuals (what least squares minimises)."""
     r = np.asarray(residuals, dtype=float)
     return 0.5 * float(r @ r) if r.size else 0.0
+
+
+def objective(residuals, loss='soft_l1'):
+    """
+    Return what ``fit`` minimises over ``residuals`` (data and prior rows).
+
+    0.5 sum rho(r^2), rho(s) = 2 (sqrt(1 + s) - 1) for 'soft_l1' (f_scale 1), s for
+    'linear' (then it is ``cost``).
+    """
+    r = np.asarray(residuals, dtype=float)
+    if loss == 'linear':
+        return cost(r)
+    if loss != 'soft_l1':
+        raise ValueError('loss: soft_l1 or linear, got %r' % (loss,))
+    return float(np.sum(np.sqrt(1.0 + r * r) - 1.0))

@@ -26,6 +26,8 @@ from .model.params import ParamError, ToolParams
 from .yamlbounds import clip, MAX_MESSAGE_VALUE, MAX_YAML_BYTES, problem, safe_load
 
 DEFAULT_TOOL_FILE = 'm18_force_logic_12t.yaml'
+# the same tool calibrated with a pack in the loop (scripts/calibrate.py --battery), by pack
+PACK_CALIBRATION_FILES = {'cp2.0': 'm18_force_logic_12t_pack.yaml'}
 # battery packs (model/pack.py), by the name the CLI and the node take
 PACK_FILES = {'cp2.0': 'pack_m18_cp2_0.yaml', 'xc5.0': 'pack_m18_xc5_0.yaml'}
 
@@ -81,6 +83,14 @@ def reference_bag():
 
 def default_params_file():
     return os.path.join(config_dir(), DEFAULT_TOOL_FILE)
+
+
+def pack_calibration_file(name='cp2.0'):
+    """Return the tool file calibrated with pack ``name`` in the loop (PACK_CALIBRATION_FILES)."""
+    if name not in PACK_CALIBRATION_FILES:
+        raise ParamError('%s: no tool file is calibrated with this pack in the loop (there '
+                         'is one for %s)' % (name, ', '.join(sorted(PACK_CALIBRATION_FILES))))
+    return os.path.join(config_dir(), PACK_CALIBRATION_FILES[name])
 
 
 def read_yaml(path):

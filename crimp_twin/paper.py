@@ -103,15 +103,24 @@ def _tool(doc, overrides=()):
     return ToolParams.from_mapping(apply_overrides(doc, list(overrides)) if overrides else doc)
 
 
-def measure_as_is(doc):
-    """Return the twin's value of every 'fitted' quantity (the tool as it is)."""
+def measure_as_is(doc, battery=None):
+    """
+    Return the twin's value of every 'fitted' quantity (the tool as it is).
+
+    ``battery`` (pack.Pack): the crimp and the rigs draw from that pack in the loop (its
+    own state) with the physical current, instead of the ideal source with Eq. 5.  The
+    paper's energy per crimp is then the energy the cells give up (the 18 V read as the
+    pack's EMF, as its 129.6 kJ = 18 V x 2.0 Ah per charge), and crimps per charge the
+    pack's capacity over the crimp's charge.
+    """
     tool = _tool(doc)
-    a, _ = run_crimp(tool, CONNECTOR)
-    cyl = rigs.cylinder(tool).summary
-    c140 = rigs.pump_closed(tool, 140e5).summary
-    c420 = rigs.pump_closed(tool, 420e5).summary
+    a, _ = run_crimp(tool, CONNECTOR, battery=battery)
+    cyl = rigs.cylinder(tool, battery=battery).summary
+    c140 = rigs.pump_closed(tool, 140e5, battery=battery).summary
+    c420 = rigs.pump_closed(tool, 420e5, battery=battery).summary
+    energy = a.energy_j if battery is None else a.pack['chemical_j']
     return {
-        'as_is_energy_j': a.energy_j, 'as_is_crimp_time_s': a.crimp_time_s,
+        'as_is_energy_j': energy, 'as_is_crimp_time_s': a.crimp_time_s,
         'as_is_ram_force_kn': a.ram_force_at_cutoff_n / 1e3,
         'as_is_ram_travel_mm': a.ram_travel_m * 1e3,
         'as_is_mean_motor_torque_nm': a.mean_motor_torque_nm,
@@ -452,9 +461,9 @@ def verdicts(measured):
 CALIBRATION_KEYS = tuple(k for k in FITTED_KEYS if k != 'as_is_crimps_per_charge')
 
 
-def calibration_residuals(doc):
+def calibration_residuals(doc, battery=None):
     """Residuals (in tolerances) of the 'fitted' numbers for ``doc``, and the figures."""
-    measured = measure_as_is(doc)
+    measured = measure_as_is(doc, battery=battery)
     by_key = {p.key: p for p in PUBLISHED}
     r = [residual(by_key[k], measured[k]) for k in CALIBRATION_KEYS]
     return r, measured

@@ -208,7 +208,8 @@ def _check_pressure(tool, pressure_pa, what):
     return p
 
 
-def _run_revolutions(tool, bench, x0, voltage_v, cam_speed, settle_rev, measure_rev):
+def _run_revolutions(tool, bench, x0, voltage_v, cam_speed, settle_rev, measure_rev,
+                     battery=None):
     """Run ``settle_rev + measure_rev`` cam revolutions; return (res, revolution marks)."""
     # the rigs resolve a pump stroke: sample (and record) at 10 kHz; the bench bypasses
     # the electronics, so the sample clock only sets the recording
@@ -220,7 +221,7 @@ def _run_revolutions(tool, bench, x0, voltage_v, cam_speed, settle_rev, measure_
     # driven by the motor the cam turns slower than at no load: run until enough marks
     for _ in range(6):
         res = simulate(tool, _no_connector(tool), _on_schedule(voltage_v), t_end, x0=x0,
-                       bench=bench, output_period_s=RIG_SAMPLE_S)
+                       bench=bench, output_period_s=RIG_SAMPLE_S, battery=battery)
         marks = _revolution_marks(res.x[:, S.THETA_M] / tool.gear.ratio)
         if marks.size >= revs + 1:
             return res, marks[settle_rev:revs + 1]
@@ -232,7 +233,7 @@ def _run_revolutions(tool, bench, x0, voltage_v, cam_speed, settle_rev, measure_
 
 def pump_closed(tool: ToolParams, pressure_pa, *, cam_speed_rad_s=None, voltage_v=None,
                 test_volume_m3=DEFAULT_TEST_VOLUME_M3, settle_rev=2,
-                measure_rev=3) -> RigResult:
+                measure_rev=3, battery=None) -> RigResult:
     """
     Cycle the piston in a closed volume pre-charged to ``pressure_pa`` (Fig. 9).
 
@@ -243,7 +244,8 @@ def pump_closed(tool: ToolParams, pressure_pa, *, cam_speed_rad_s=None, voltage_
     +- e A_p p (Eq. 10).  The cam is driven by the motor and gear train, or held at
     ``cam_speed_rad_s`` by a speed-controlled drive.  Per measured revolution: the
     peak-to-peak pressure (``pressure_ripple_bar``) and cam torque, and the torque peak;
-    the figures are means over the measured revolutions.
+    the figures are means over the measured revolutions.  ``battery`` (pack.Pack) drives
+    the motor from that pack in the loop instead of the ideal source.
     """
     p = _check_pressure(tool, pressure_pa, 'pre-charge pressure')
     v = _check_voltage(tool, voltage_v)
@@ -255,7 +257,7 @@ def pump_closed(tool: ToolParams, pressure_pa, *, cam_speed_rad_s=None, voltage_
     bench = Bench(valves_blocked=True, lock_ram=True, hold_motor_speed=w_m is not None,
                   cutoff_enabled=False)
     res, marks = _run_revolutions(closed, bench, _precharged(closed, p, w_m or 0.0), v, w_m,
-                                  settle_rev, measure_rev)
+                                  settle_rev, measure_rev, battery)
     pp, ts = res.x[:, S.P_PUMP], res.y[:, Y.CAM_TORQUE]
     ripple, t_pp, t_peak, speed = [], [], [], []
     for a, b in zip(marks[:-1], marks[1:]):
@@ -319,7 +321,8 @@ def pump_open(tool: ToolParams, pressures_pa, *, cam_speed_rad_s=None, voltage_v
         rows, series)
 
 
-def cylinder(tool: ToolParams, *, voltage_v=None, time_limit_s=None) -> RigResult:
+def cylinder(tool: ToolParams, *, voltage_v=None, time_limit_s=None,
+             battery=None) -> RigResult:
     """
     Extend the ram from fully retracted to full pressure with no load (Fig. 11).
 
@@ -329,10 +332,11 @@ def cylinder(tool: ToolParams, *, voltage_v=None, time_limit_s=None) -> RigResul
     ``free_speed_m_s`` is the mean ram speed between 10 % and 90 % of the travel, and
     ``free_speed_flow_m_s`` the mean outlet flow over the same span divided by A_r;
     ``free_travel_pressure_bar`` the mean cylinder pressure over that span (the paper's
-    "no load" pressure).
+    "no load" pressure).  ``battery`` (pack.Pack): the pack in the loop (run_crimp).
     """
     v = _check_voltage(tool, voltage_v)
-    summary, res = run_crimp(tool, _no_connector(tool), voltage_v=v, time_limit_s=time_limit_s)
+    summary, res = run_crimp(tool, _no_connector(tool), voltage_v=v, time_limit_s=time_limit_s,
+                             battery=battery)
     t, xr = res.t, res.x[:, S.X_RAM]
     travel = float(xr.max())
     t10 = _first_crossing(t, xr, 0.1 * travel)
