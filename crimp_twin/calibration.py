@@ -306,7 +306,6 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
     z0 = np.array([p.z(p.start) for p in problem.free])
     if resume is not None:
         z0 = np.clip([p.z(v) for p, v in zip(problem.free, resume)], 0.0, 1.0)
-    n_data = len(problem.residual_names)
     started = time.perf_counter()
     with _pool(jobs, problem) as pool:
         ev = _Evaluator(problem, pool, step)
@@ -324,17 +323,130 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
                             ftol=ftol, xtol=xtol)
         z = np.clip(sol.x, 0.0, 1.0)
         jac_full = ev.jac(z)
+    return _result(problem, z, jac_full, ev, str(sol.message), started, (r0, info0),
+                   bool(sol.status > 0))
+
+
+def _restore(ev, z, limit, n_data, eps, progress=None, trust=0.1, rounds=8):
+    """
+    Return a point where every data residual is within ``limit``, or the closest found.
+
+    Sequential linear programming: at each round the smallest worst excess
+    max_i (|r_i + J_i dz| - limit_i) over steps within ``trust`` of the range and inside
+    the bounds (scipy's linprog), taken if the model agrees that it is smaller, else the
+    trust region is halved.  SLSQP starts from an infeasible point poorly.
+    """
+    from scipy.optimize import linprog
+
+    def excess(zz):
+        r = ev.fun(zz)[:n_data]
+        return float(np.max(np.sqrt(r * r + eps * eps) - limit))
+
+    best = excess(z)
+    for _ in range(rounds):
+        if best <= 0.0 or trust < 1e-3:
+            break
+        r, jac = ev.fun(z)[:n_data], ev.jac(z)[:n_data]
+        n = z.size
+        a_ub = np.vstack([np.hstack([jac, -np.ones((n_data, 1))]),
+                          np.hstack([-jac, -np.ones((n_data, 1))])])
+        b_ub = np.concatenate([limit - r, limit + r])
+        bounds = [(max(-trust, -z[j]), min(trust, 1.0 - z[j])) for j in range(n)]
+        c = np.zeros(n + 1)
+        c[-1] = 1.0
+        sol = linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=bounds + [(None, None)],
+                      method='highs')
+        if not sol.success:
+            break
+        trial = np.clip(z + sol.x[:n], 0.0, 1.0)
+        got = excess(trial)
+        if progress:
+            progress.write('  restoring: worst excess %.4g (linear %.4g) at trust %g\n'
+                           % (got, sol.x[-1], trust))
+        if got < best:
+            z, best = trial, got
+        else:
+            trust *= 0.5
+    return z
+
+
+def _result(problem, z, jac_full, ev, status, started, start, converged):
+    """Return the FitResult at ``z`` (``start``: residuals and info where it began)."""
+    n_data = len(problem.residual_names)
     r, info = problem.evaluate_z(z)
     cov = _inverse(jac_full.T @ jac_full)
     values = np.array([p.value(zi) for p, zi in zip(problem.free, z)])
-    res = FitResult(free=problem.free, values=values, residuals=r[:n_data],
-                    residual_names=problem.residual_names, info=info,
-                    jacobian=jac_full[:n_data], covariance_z=cov,
-                    evaluations=ev.evaluations + 2, status=str(sol.message),
-                    wall_time_s=time.perf_counter() - started,
-                    start_residuals=r0[:n_data], start_info=info0,
-                    prior_weight=problem.prior_weight, converged=bool(sol.status > 0))
-    return res
+    return FitResult(free=problem.free, values=values, residuals=r[:n_data],
+                     residual_names=problem.residual_names, info=info,
+                     jacobian=jac_full[:n_data], covariance_z=cov,
+                     evaluations=ev.evaluations + 2, status=status,
+                     wall_time_s=time.perf_counter() - started,
+                     start_residuals=start[0][:n_data], start_info=start[1],
+                     prior_weight=problem.prior_weight, converged=converged)
+
+
+def fit_no_worse(problem: Problem, today, *, jobs=1, max_iter=30, step=0.01,
+                 loss='soft_l1', progress=None, resume=None, ftol=1e-6,
+                 eps=1e-3) -> FitResult:
+    """
+    Minimise ``fit``'s objective with no data residual farther from 0 than in ``today``.
+
+    ``today`` (one value per data row): the residuals of the calibration to improve on;
+    constraint i is sqrt(today_i^2 + eps^2) - sqrt(r_i^2 + eps^2) >= 0 (a smooth |r_i| <=
+    |today_i|, in tolerances).  Sequential least squares programming (scipy's SLSQP) on
+    the normalised parameters in [0, 1], with the forward-difference Jacobian of ``fit``
+    (cached, in parallel).  If no parameter set inside the bounds meets every
+    constraint, the result says so in its ``status`` (``converged`` False) and is the
+    point where the search stopped.  ``resume`` as for ``fit``.
+    """
+    from scipy.optimize import minimize
+    z0 = np.array([p.z(p.start) for p in problem.free])
+    if resume is not None:
+        z0 = np.clip([p.z(v) for p, v in zip(problem.free, resume)], 0.0, 1.0)
+    n_data = len(problem.residual_names)
+    limit = np.sqrt(np.asarray(today, dtype=float) ** 2 + eps * eps)
+    started = time.perf_counter()
+    with _pool(jobs, problem) as pool:
+        ev = _Evaluator(problem, pool, step)
+
+        def at(z):
+            return np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
+
+        def obj(z):
+            r = ev.fun(at(z))
+            if progress:
+                progress.write('  objective %.6g, worst excess %.3g after %d evaluations\n'
+                               % (objective(r, loss), float(np.max(cons(z) * -1.0)),
+                                  ev.evaluations))
+            return objective(r, loss)
+
+        def obj_grad(z):
+            r, jac = ev.fun(at(z)), ev.jac(at(z))
+            w = 1.0 / np.sqrt(1.0 + r * r) if loss == 'soft_l1' else np.ones_like(r)
+            return jac.T @ (w * r)
+
+        def cons(z):
+            r = ev.fun(at(z))[:n_data]
+            return limit - np.sqrt(r * r + eps * eps)
+
+        def cons_jac(z):
+            r, jac = ev.fun(at(z))[:n_data], ev.jac(at(z))[:n_data]
+            return -(r / np.sqrt(r * r + eps * eps))[:, None] * jac
+
+        r0, info0 = problem.evaluate_z(z0)
+        z1 = _restore(ev, z0, limit, n_data, eps, progress)
+        sol = minimize(obj, z1, jac=obj_grad, method='SLSQP', bounds=[(0.0, 1.0)] * z0.size,
+                       constraints=[{'type': 'ineq', 'fun': cons, 'jac': cons_jac}],
+                       options={'maxiter': max_iter, 'ftol': ftol})
+        z = at(sol.x)
+        if np.min(cons(z)) < min(-1e-6, np.min(cons(z1))):
+            z = z1      # SLSQP ended farther from feasible than it started: keep the start
+        feasible = bool(np.all(cons(z) >= -1e-6))
+        jac_full = ev.jac(z)
+    met = 'yes' if feasible else 'no'
+    status = '%s (SLSQP; every constraint met: %s)' % (sol.message, met)
+    return _result(problem, z, jac_full, ev, status, started, (r0, info0),
+                   bool(sol.success and feasible))
 
 
 def linearise(problem: Problem, *, jobs=1, step=0.01) -> FitResult:

@@ -43,12 +43,11 @@ import os
 import re
 import sys
 
-import numpy as np
-
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from crimp_twin.calibration import cost, fit, free_parameters, Problem  # noqa: E402, I100
+from crimp_twin.calibration import (cost, fit, fit_no_worse,  # noqa: E402, I100
+                                    free_parameters, Problem)
 from crimp_twin.config import (load_pack, PACK_CALIBRATION_FILES,  # noqa: E402
                                read_yaml)
 from crimp_twin.model.params import ParamError  # noqa: E402
@@ -132,44 +131,13 @@ def _write_yaml(path, fitted, note, kind='fitted'):
     os.replace(tmp, path)
 
 
-GUARD_WEIGHT = 20.0   # a guard row: this many times the excess over today's |residual|
-
-
-class NoWorse:
-    """
-    ``calibration_residuals`` plus one guard row per published number.
-
-    Guard row i is GUARD_WEIGHT max(0, |r_i| - |today_i|): zero while the number is at
-    least as close to the paper as in ``today`` (a record's residuals), steep beyond, so
-    that the fit buys no row's improvement with another's loss against today.
-    """
-
-    def __init__(self, today):
-        self.today = np.array([abs(float(today[k])) for k in CALIBRATION_KEYS])
-
-    def __call__(self, doc, battery=None):
-        r, info = calibration_residuals(doc, battery=battery)
-        r = np.asarray(r, dtype=float)
-        guard = GUARD_WEIGHT * np.maximum(0.0, np.abs(r) - self.today)
-        return np.concatenate([r, guard]), info
-
-
-GUARD_NAMES = tuple('no worse than today: %s' % k for k in CALIBRATION_KEYS)
-
-
-def problem(doc, keys=None, battery=None, today=None):
-    """
-    Return the paper calibration of ``doc``; ``battery`` (pack.Pack) puts it in the loop.
-
-    ``today`` (a record's residuals by key): add the guard rows of ``NoWorse``.
-    """
+def problem(doc, keys=None, battery=None):
+    """Return the paper calibration of ``doc``; ``battery`` (pack.Pack) puts it in the loop."""
     if keys is None:
         keys = FIT if battery is None else FIT_PACK
-    fn, names = calibration_residuals, CALIBRATION_KEYS
-    if today is not None:
-        fn, names = NoWorse(today), CALIBRATION_KEYS + GUARD_NAMES
-    return Problem(doc=doc, free=tuple(free_parameters(doc, keys)), residual_fn=fn,
-                   residual_names=names, ties=TIES, battery=battery)
+    return Problem(doc=doc, free=tuple(free_parameters(doc, keys)),
+                   residual_fn=calibration_residuals, residual_names=CALIBRATION_KEYS,
+                   ties=TIES, battery=battery)
 
 
 def _prior_on_packaged(prob, doc):
@@ -191,30 +159,33 @@ def main(argv=None):
     ap.add_argument('--battery', metavar='NAME', default=None,
                     help='fit with this pack in the loop at its paper_state (cp2.0); '
                     'writes config/m18_force_logic_12t_pack.yaml, docs/calibration_pack.json')
-    ap.add_argument('--unguarded', action='store_true',
-                    help='with --battery: no guard rows (by default no published number may '
+    ap.add_argument('--unconstrained', action='store_true',
+                    help='with --battery: the plain fit (by default no published number may '
                     'end farther from the paper than in docs/calibration.json)')
     args = ap.parse_args(argv)
     try:
+        path = PARAMS_FILE if args.battery is None else pack_params_file(args.battery)
         battery = None if args.battery is None else paper_pack(args.battery)
-        path = PARAMS_FILE if battery is None else pack_params_file(args.battery)
     except ParamError as exc:
         ap.exit(2, 'calibrate.py: %s\n' % exc)
     doc = read_yaml(path)
+    prob = problem(doc, battery=battery)
     today = None
-    if battery is not None and not args.unguarded:
-        with open(RECORD, encoding='utf-8') as fh:
-            today = json.load(fh)['residuals']
-    prob = problem(doc, battery=battery, today=today)
-    resume = None
-    if battery is not None:
+    if battery is None:
+        res = fit(prob, jobs=args.jobs, max_nfev=args.max_evals, progress=sys.stderr)
+    else:
         # the prior stays on the packaged calibration's values; a second run continues
         # from the file's (the last refit's) values
         prob, resume = _prior_on_packaged(prob, doc)
-    res = fit(prob, jobs=args.jobs, max_nfev=args.max_evals, progress=sys.stderr,
-              resume=resume)
+        if args.unconstrained:
+            res = fit(prob, jobs=args.jobs, max_nfev=args.max_evals, progress=sys.stderr,
+                      resume=resume)
+        else:
+            with open(RECORD, encoding='utf-8') as fh:
+                today = json.load(fh)['residuals']
+            res = fit_no_worse(prob, [today[k] for k in CALIBRATION_KEYS], jobs=args.jobs,
+                               max_iter=args.max_evals, progress=sys.stderr, resume=resume)
     table = res.parameter_table()
-    n_data = len(CALIBRATION_KEYS)
     record = {
         'residual_unit': 'tolerances of the published value (crimp_twin.paper)',
         'prior_weight': prob.prior_weight,
@@ -222,11 +193,9 @@ def main(argv=None):
         'ties': dict(TIES),
         'residuals_start': dict(zip(CALIBRATION_KEYS, map(float, res.start_residuals))),
         'residuals': dict(zip(CALIBRATION_KEYS, map(float, res.residuals))),
-        'residuals_all': dict(zip(prob.residual_names, map(float, res.residuals))),
         'figures_start': {k: v for k, v in res.start_info.items() if isinstance(v, float)},
         'figures': {k: v for k, v in res.info.items() if isinstance(v, float)},
-        'cost_start': cost(res.start_residuals[:n_data]),
-        'cost': cost(res.residuals[:n_data]),
+        'cost_start': cost(res.start_residuals), 'cost': cost(res.residuals),
         'sensitivities': res.sensitivities(),
         'correlated_pairs': res.correlations(0.7),
         'evaluations': res.evaluations, 'status': res.status,
@@ -234,9 +203,8 @@ def main(argv=None):
     }
     if battery is not None:
         record['battery'] = pack_record(battery)
-        record['guard'] = None if today is None else {
-            'weight': GUARD_WEIGHT, 'today': 'docs/calibration.json',
-            'cost_with_guard': cost(res.residuals)}
+        record['constraint'] = None if today is None else {
+            'no_worse_than': 'docs/calibration.json', 'method': 'calibration.fit_no_worse'}
         record['residuals_final_check'] = None  # filled below: the written file, re-run
         record['max_evals'] = args.max_evals
     print(json.dumps(record, indent=1, default=float))
