@@ -118,7 +118,7 @@ docs: venv
 	$(VPY) scripts/refit_study.py --doc
 
 refit-pack: venv
-	$(VPY) scripts/calibrate.py --battery cp2.0 --max-evals 40 --write
+	$(VPY) scripts/calibrate.py --battery cp2.0 --max-evals 20 --write
 
 exponent-study: venv
 	$(VPY) scripts/exponent_study.py
