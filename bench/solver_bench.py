@@ -17,8 +17,8 @@ The twin's integrator profiled, and side by side with LSODA and SUNDIALS CVODE.
 
 * ``profile``: the as-is crimp's step statistics (steps and attempts per pump
   revolution, rejected share, dense-LU fallbacks), the cost of one right-hand side, one
-  right-hand side with the Jacobian, one factorisation and one solve (the unrolled sparse
-  LU the steps use; the general sparse and the dense LU for comparison), the share of a
+  right-hand side with the Jacobian, one factorisation and one solve (the sparse LU
+  the steps use, unrolled on rhs.JAC_PATTERN; the dense LU for comparison), the share of a
   step each takes, the cost of recording outputs at 1 kHz, and the attempts of the same
   crimp sampled at 2 ms (what the step ends at the samples cost);
 * ``accuracy``: crimp time and energy of the default tolerances against the
@@ -87,13 +87,13 @@ def _loop_rhs(x, u, prm, f, jac, n, want_jac):
 
 @numba.njit(cache=True)
 def _loop_sparse(work, n, solves):
-    b = np.empty(work[1].shape[0])
+    b = np.empty(work.jac.shape[0])
     acc = 0.0
     how = integrator.factor_g(work, 1e4)
     for i in range(n):
         if solves == 0:
             how = integrator.factor_g(work, 1e4 * (1.0 + 1e-6 * i))
-            acc += work[2][3, 3]
+            acc += work.lu[3, 3]
         else:
             b[:] = 1.0 + 1e-6 * i
             integrator.solve_g(work, how, b)
@@ -162,18 +162,13 @@ def profile(tool):
     jac = np.empty((N_STATES, N_STATES))
     rhs_jac(x, u, prm, f, jac, True)
     work = integrator.make_work(N_STATES)
-    work[1][:, :] = jac
-    general = integrator.make_work(N_STATES)    # the general sparse LU, for comparison
-    general[1][:, :] = jac
-    general[8][integrator.M_GENERIC] = 1.0
+    work.jac[:, :] = jac
     n = 100000
     cost = {
         'rhs_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, False), n),
         'rhs_and_jacobian_us': _best_us(lambda m: _loop_rhs(x, u, prm, f, jac, m, True), n),
         'sparse_factor_us': _best_us(lambda m: _loop_sparse(work, m, 0), n),
         'sparse_solve_us': _best_us(lambda m: _loop_sparse(work, m, 1), n),
-        'general_sparse_factor_us': _best_us(lambda m: _loop_sparse(general, m, 0), n),
-        'general_sparse_solve_us': _best_us(lambda m: _loop_sparse(general, m, 1), n),
         'dense_factor_us': _best_us(lambda m: _loop_dense(jac, m, 0), n),
         'dense_solve_us': _best_us(lambda m: _loop_dense(jac, m, 1), n),
     }

@@ -17,12 +17,12 @@ Write crimp_twin/model/static_lu.py: the unpivoted LU of G on rhs.JAC_PATTERN, u
 
     python scripts/make_static_lu.py [--check]
 
-The integrator's sparse LU (integrator.sparse_factor / sparse_solve) walks index lists;
-on the twin's 12 x 12 G those loops cost more than the arithmetic (issue 22).  This
-writes the same elimination, in the same order, as straight-line code over the fill
-pattern of ``rhs.JAC_PATTERN`` plus the diagonal: each entry a local variable, every
-index a constant.  ``--check`` exits 1 if the file on disk differs from what would be
-written (test_integrator runs it), so the kernels cannot drift from the pattern.
+On the twin's 14 x 14 G a sparse LU that walks index lists costs more in its loops than
+in its arithmetic (issue 22).  This writes the unpivoted elimination, in the natural
+state order, as straight-line code over the fill pattern of ``rhs.JAC_PATTERN`` plus the
+diagonal: each entry a local variable, every index a constant.  ``--check`` exits 1 if
+the file on disk differs from what would be written (test_integrator runs it), so the
+kernels cannot drift from the pattern.
 """
 
 import argparse
@@ -57,12 +57,12 @@ HEADER = '''# Copyright 2026 crimp_twin contributors
 Unrolled unpivoted LU of G = shift I - J on rhs.JAC_PATTERN (generated: do not edit).
 
 Written by scripts/make_static_lu.py from rhs.JAC_PATTERN; test_integrator checks that
-it is current.  ``factor`` builds G from J and performs the operations of
-integrator.sparse_factor, in the same order, on the %d entries of the pattern's fill
-(diagonal included), with the same pivot test; ``solve`` is integrator.sparse_solve on
-those factors; ``outside`` tells whether J has a nonzero the pattern lacks.  The
-integrator uses them while every nonzero of J lies in the pattern, and its general sparse
-LU otherwise.
+it is current.  ``factor`` builds G from J and eliminates, without pivoting and in the
+natural state order, on the %d entries of the pattern's fill (diagonal included),
+refusing a pivot tiny against its row; ``solve`` solves with those factors; ``outside``
+tells whether J has a nonzero the pattern lacks.  The integrator (``factor_g``) uses
+them while every nonzero of J lies in the pattern and the pivots pass, and the dense LU
+with partial pivoting otherwise.
 """
 
 import math

@@ -20,9 +20,12 @@ Integrator: the compiled fast path against references.
 * an independent integrator (scipy Radau at rtol 1e-10) on the same right-hand side;
 * the plain-Python reference path (the same kernels interpreted, NUMBA_DISABLE_JIT=1,
   in a subprocess) across a cutoff, a trigger release and a retraction;
-* the sparse, unpivoted LU of the steps (unrolled on rhs.JAC_PATTERN, and the general
-  one) against the dense LU with partial pivoting, on the Jacobians of a crimp; the
-  unrolled LU current with its pattern, the pattern holding every entry rhs_jac writes.
+* the plain-Python reference path step for step: the same steps, to the last bit, as
+  the compiled one on a crimp (the whole as-is crimp in the slow suite);
+* the LU of the steps (unrolled on rhs.JAC_PATTERN) is the path taken on a crimp's
+  Jacobians and agrees with the dense LU with partial pivoting, which takes a tiny pivot
+  or an entry off the pattern; the unrolled LU current with its pattern, the pattern
+  holding every entry rhs_jac writes.
 """
 
 import ast
@@ -78,6 +81,47 @@ def test_plain_python_reference_path_agrees_with_compiled_path(battery):
     assert np.allclose(np.array(fast['y']), np.array(ref['y']), rtol=1e-2, atol=1e-3)
 
 
+STEPS = """
+import json, sys
+from crimp_twin.config import load_tool
+from crimp_twin.model.crimp import run_crimp
+from crimp_twin.model.simulate import InputSchedule, simulate
+span = SPAN   # seconds of the crimp, or None: the whole as-is crimp
+tool = load_tool()
+if span is None:
+    summary, r = run_crimp(tool, '750mcm_cu_splice')
+    extra = {'crimp_time_s': summary.crimp_time_s, 'energy_j': summary.energy_j}
+else:
+    r, extra = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), span), {}
+json.dump(dict(extra, stats=r.stats, t=r.t.tolist(), x=r.x.tolist(), jit=__import__(
+    'crimp_twin.model._jit', fromlist=['DISABLED']).DISABLED), sys.stdout)
+"""
+
+
+def _same_steps(span):
+    """Run the crimp (or its first ``span`` seconds) compiled and as plain Python."""
+    code = STEPS.replace('SPAN', repr(span))
+    fast, ref = run_python(code, pure=False), run_python(code, pure=True)
+    assert ref.pop('jit') is True and fast.pop('jit') is False
+    # JSON keeps every double exactly (repr round-trips): equal means equal to the bit
+    assert fast['stats'] == ref['stats']
+    assert np.array_equal(np.array(fast.pop('x')), np.array(ref.pop('x')))
+    assert fast == ref
+    return fast
+
+
+def test_plain_python_reference_path_takes_the_same_steps_to_the_bit():
+    """The interpreted kernels are the reference: the compiled ones take the same steps."""
+    out = _same_steps(0.5)
+    assert out['stats']['valve_events'] > 0 and out['stats']['rejected'] > 0
+
+
+@pytest.mark.slow
+def test_plain_python_reference_path_takes_the_same_steps_on_the_as_is_crimp():
+    out = _same_steps(None)
+    assert out['stats']['dense_lu'] > 0         # the dense LU's fallbacks among them
+
+
 def test_tight_tolerance_reference_agrees_on_crimp_time_and_energy():
     t = tool()
     default, _ = run_crimp(t, CONNECTOR)
@@ -119,28 +163,30 @@ def test_independent_integrator_agrees_on_free_running_segment():
         assert xf[s] == pytest.approx(xr[s], rel=tol), S(s).name
 
 
-def _sparse_solve(work, jac, shift, b, how=None):
-    """Factor shift I - jac as ``advance`` does and solve; None unless a sparse LU did."""
-    work[1][:, :] = jac
-    got = integrator.factor_g(work, shift)
-    if got not in (integrator.SPARSE, integrator.STATIC) or how not in (None, got):
-        return None
+def _factor_solve(work, jac, shift, b):
+    """Factor shift I - jac as ``advance`` does and solve G x = b: (how, x or None)."""
+    work.jac[:, :] = jac
+    how = integrator.factor_g(work, shift)
+    if how == integrator.SINGULAR:
+        return how, None
     x = b.copy()
-    integrator.solve_g(work, got, x)
+    integrator.solve_g(work, how, x)
+    return how, x
+
+
+def _dense_reference(g, b):
+    """Solve G x = b with the dense LU with partial pivoting (the reference)."""
+    lu = g.copy()
+    piv = np.empty(b.size, np.int64)
+    assert integrator.lu_factor(lu, piv)
+    x = b.copy()
+    integrator.lu_solve(lu, piv, x)
     return x
 
 
-def _generic_work():
-    """Work arrays of the model whose steps take the general sparse LU."""
-    work = integrator.make_work(N_STATES)
-    work[8][integrator.M_GENERIC] = 1.0
-    return work
-
-
 @pytest.mark.parametrize('battery', [False, True], ids=['ideal', 'pack'])
-@pytest.mark.parametrize('generic', [False, True], ids=['unrolled', 'general'])
-def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians(generic, battery):
-    """The steps' sparse LU solves G x = b as the dense LU does, on a crimp's Jacobians."""
+def test_pattern_lu_is_the_path_taken_and_agrees_with_the_dense_lu_on_crimp_jacobians(battery):
+    """On a crimp's Jacobians G is factored on rhs.JAC_PATTERN and solves as the dense LU."""
     t = tool()
     prm = packed()
     cells = None
@@ -149,74 +195,52 @@ def test_sparse_lu_agrees_with_dense_pivoting_lu_on_crimp_jacobians(generic, bat
         prm = simulate_packed(t, CONNECTOR, battery=cells)[0]
     res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.1, output_period_s=0.005,
                    battery=cells)
-    work = _generic_work() if generic else integrator.make_work(N_STATES)
-    how = integrator.SPARSE if generic else integrator.STATIC
+    work = integrator.make_work(N_STATES)
     rng = np.random.default_rng(1)
     u = np.array([1.0, 18.0, 0.0])
     solved = 0
     for x in res.x:
         jac = rhs.jacobian(0.0, x, u, prm)
+        assert not static_lu.outside(jac.view(np.int64))
         for h in (1e-7, 1e-5, 1e-3):
             shift = 1.0 / (h * integrator.GAMMA)
             b = rng.standard_normal(x.size)
             g = shift * np.eye(x.size) - jac
-            lu = g.copy()
-            piv = np.empty(x.size, np.int64)
-            assert integrator.lu_factor(lu, piv)
-            ref = b.copy()
-            integrator.lu_solve(lu, piv, ref)
-            got = _sparse_solve(work, jac, shift, b, how)
-            assert got is not None
+            ref = _dense_reference(g, b)
+            how, got = _factor_solve(work, jac, shift, b)
+            assert how == integrator.STATIC
             assert np.allclose(got, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
             # backward stable: a residual of round-off size against |G| |x|
             assert np.all(np.abs(g @ got - b) <= 1e-12 * (np.abs(g) @ np.abs(got) + np.abs(b)))
             solved += 1
     assert solved > 50
-    pat = work[7][0]
-    assert np.all(pat[np.abs(rhs.jacobian(0.0, res.x[-1], u, prm)) > 0] == 1)
-    assert pat.sum() < pat.size // 2        # the Jacobian is sparse: the pattern stays so
 
 
-def test_sparse_lu_grows_its_pattern_and_refuses_a_zero_pivot():
-    work = integrator.make_work(3)
-    jac = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    b = np.array([1.0, 2.0, 3.0])
-    x = _sparse_solve(work, jac, 2.0, b)
-    assert np.allclose((2.0 * np.eye(3) - jac) @ x, b)
-    jac[2, 0] = 5.0                          # a new entry: the pattern grows, none dropped
-    x = _sparse_solve(work, jac, 2.0, b)
-    assert work[7][0][2, 0] == 1
-    assert np.allclose((2.0 * np.eye(3) - jac) @ x, b)
-    jac[0, 0] = 2.0                          # G[0, 0] = 0: the dense, pivoting LU's turn
-    assert _sparse_solve(work, jac, 2.0, b) is None
+def test_a_tiny_pivot_takes_the_dense_lu_and_a_non_finite_g_is_singular():
+    rng = np.random.default_rng(4)
+    work = integrator.make_work(N_STATES)
+    jac = rng.standard_normal((N_STATES, N_STATES)) * rhs.JAC_MASK
+    b = rng.standard_normal(N_STATES)
+    shift = 10.0
+    jac[0, 0] = shift                        # G[0, 0] = 0: the unpivoted LU cannot start
+    how, x = _factor_solve(work, jac, shift, b)
+    assert how == integrator.DENSE
+    g = shift * np.eye(N_STATES) - jac
+    assert np.allclose(g @ x, b)
+    assert np.array_equal(x, _dense_reference(g, b))    # the same LU, the same solve
     jac[0, 0] = np.nan
-    assert _sparse_solve(work, jac, 2.0, b) is None
+    assert _factor_solve(work, jac, shift, b) == (integrator.SINGULAR, None)
+
+
+def test_work_is_for_the_model_states_only():
+    with pytest.raises(ValueError, match='N_STATES'):
+        integrator.make_work(3)
 
 
 def test_a_crimp_needs_the_dense_lu_on_few_steps():
-    """The fallback is rare: the sparse path is the one the crimp takes."""
+    """The fallback is rare: the pattern LU is the path the crimp takes."""
     res = simulate(tool(), CONNECTOR, InputSchedule.constant(), 0.2)
     assert res.stats['dense_lu'] <= 0.01 * res.stats['steps']
-
-
-def test_unrolled_lu_is_the_general_sparse_lu_on_crimp_jacobians():
-    """Same elimination, same order: the unrolled and general solves agree to round-off."""
-    t = tool()
-    prm = packed()
-    res = simulate(t, CONNECTOR, InputSchedule.constant(), 0.3, output_period_s=0.01)
-    static, generic = integrator.make_work(N_STATES), _generic_work()
-    rng = np.random.default_rng(2)
-    u = np.array([1.0, 18.0, 0.0])
-    for x in res.x:
-        jac = rhs.jacobian(0.0, x, u, prm)
-        for h in (1e-7, 1e-4):
-            shift = 1.0 / (h * integrator.GAMMA)
-            b = rng.standard_normal(x.size)
-            a = _sparse_solve(static, jac, shift, b, integrator.STATIC)
-            g = _sparse_solve(generic, jac, shift, b, integrator.SPARSE)
-            assert a is not None and g is not None
-            assert np.allclose(a, g, rtol=1e-13, atol=1e-15 * np.abs(g).max())
-    assert static[8][integrator.M_GENERIC] == 0.0       # the crimp stays in the pattern
 
 
 def test_unrolled_lu_is_current_with_the_jacobian_pattern():
@@ -239,19 +263,17 @@ def test_jacobian_pattern_holds_every_entry_rhs_jac_writes():
     assert written == pattern
 
 
-def test_a_jacobian_entry_outside_the_pattern_leaves_the_unrolled_lu():
-    """A nonzero rhs.JAC_PATTERN lacks is not dropped: the general sparse LU takes over."""
+def test_a_jacobian_entry_outside_the_pattern_takes_the_dense_lu():
+    """A nonzero rhs.JAC_PATTERN lacks is not dropped: the dense LU solves that step."""
     work = integrator.make_work(N_STATES)
     rng = np.random.default_rng(3)
     jac = rng.standard_normal((N_STATES, N_STATES)) * rhs.JAC_MASK
     b = rng.standard_normal(N_STATES)
-    assert _sparse_solve(work, jac, 10.0, b, integrator.STATIC) is not None
-    assert not static_lu.outside(jac.view(np.int64))
+    assert _factor_solve(work, jac, 10.0, b)[0] == integrator.STATIC
     jac[S.I_F, S.ENERGY] = 0.5                       # not in row 1 of the pattern
     assert static_lu.outside(jac.view(np.int64))
-    x = _sparse_solve(work, jac, 10.0, b, integrator.SPARSE)
-    assert work[8][integrator.M_GENERIC] == 1.0
-    assert work[7][0][S.I_F, S.ENERGY] == 1
+    how, x = _factor_solve(work, jac, 10.0, b)
+    assert how == integrator.DENSE
     assert np.allclose((10.0 * np.eye(N_STATES) - jac) @ x, b)
 
 

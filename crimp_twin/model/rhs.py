@@ -29,9 +29,8 @@ from .states import N_INPUTS, N_STATES, P, S, U, Y
 
 # The nonzeros ``rhs_jac`` can write, row by row (the columns of each row of df/dx):
 # the static pattern of the unrolled LU (static_lu.py, scripts/make_static_lu.py).  A
-# term added to the Jacobian outside it is not lost: the integrator then grows its
-# pattern and leaves the unrolled LU for its general sparse one (test_integrator keeps
-# the two in step).
+# term added to the Jacobian outside it is not lost: the integrator then factors those
+# steps with its dense LU (test_integrator checks that no entry lies outside today).
 JAC_PATTERN = (
     (S.I_F, S.OMEGA_M),                                          # row 1
     (S.OMEGA_M,),                                                # row 2

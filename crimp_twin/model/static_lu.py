@@ -16,12 +16,12 @@
 Unrolled unpivoted LU of G = shift I - J on rhs.JAC_PATTERN (generated: do not edit).
 
 Written by scripts/make_static_lu.py from rhs.JAC_PATTERN; test_integrator checks that
-it is current.  ``factor`` builds G from J and performs the operations of
-integrator.sparse_factor, in the same order, on the 76 entries of the pattern's fill
-(diagonal included), with the same pivot test; ``solve`` is integrator.sparse_solve on
-those factors; ``outside`` tells whether J has a nonzero the pattern lacks.  The
-integrator uses them while every nonzero of J lies in the pattern, and its general sparse
-LU otherwise.
+it is current.  ``factor`` builds G from J and eliminates, without pivoting and in the
+natural state order, on the 76 entries of the pattern's fill (diagonal included),
+refusing a pivot tiny against its row; ``solve`` solves with those factors; ``outside``
+tells whether J has a nonzero the pattern lacks.  The integrator (``factor_g``) uses
+them while every nonzero of J lies in the pattern and the pivots pass, and the dense LU
+with partial pivoting otherwise.
 """
 
 import math
