@@ -234,24 +234,30 @@ def factor_g(w, shift):
     The LU unrolled on rhs.JAC_PATTERN while J stays in it and its pivots are not tiny,
     else the dense LU with partial pivoting; ``solve_g`` then solves with the factors.
     """
-    if not static_lu.outside(w.jbits) and static_lu.factor(w.jac, shift, PIVOT_TOL, w.lu,
-                                                           w.dinv):
+    jac, lu = w.jac, w.lu
+    if not static_lu.outside(w.jbits) and static_lu.factor(jac, shift, PIVOT_TOL, lu, w.dinv):
         return STATIC
-    n = w.jac.shape[0]
+    n = jac.shape[0]
     for i in range(n):
         for j in range(n):
-            w.lu[i, j] = -w.jac[i, j]
-        w.lu[i, i] += shift
-    return DENSE if lu_factor(w.lu, w.piv) else SINGULAR
+            lu[i, j] = -jac[i, j]
+        lu[i, i] += shift
+    return DENSE if lu_factor(lu, w.piv) else SINGULAR
 
 
 @kernel
 def solve_g(w, how, b):
     """Solve G x = b in place with the factors ``factor_g`` left (``how``: its result)."""
+    _solve(how, w.lu, w.piv, w.dinv, b)
+
+
+@kernel
+def _solve(how, lu, piv, dinv, b):
+    """Solve G x = b in place: ``solve_g`` on the arrays of the factors."""
     if how == STATIC:
-        static_lu.solve(w.lu, w.dinv, b)
+        static_lu.solve(lu, dinv, b)
     else:
-        lu_solve(w.lu, w.piv, b)
+        lu_solve(lu, piv, b)
 
 
 @kernel
@@ -424,47 +430,51 @@ def _aim_at_event(x, t, hs, prm, w, ev_t, ev_j, ev_kind, ev_g, tol_t):
 def _stages(x, prm, w, how, ih):
     """Solve the six stages of Rodas4 into ``w.k`` (ih = 1 / h); ``w.y`` ends at y6."""
     n = x.shape[0]
-    k, y, ul = w.k, w.y, w.ul
+    # the arrays out of the Work once, and on to the solves by themselves: a Work handed
+    # to a kernel costs a reference count per array it holds (with the six solves taking
+    # the Work a step of the as-is crimp took about a fifth longer)
+    f, jac, k, y, ul = w.f, w.jac, w.k, w.y, w.ul
+    lu, piv, dinv = w.lu, w.piv, w.dinv
     # stage 1
     for i in range(n):
-        k[0, i] = w.f[i]
-    solve_g(w, how, k[0])
+        k[0, i] = f[i]
+    _solve(how, lu, piv, dinv, k[0])
     # stage 2
     for i in range(n):
         y[i] = x[i] + A21 * k[0, i]
-    rhs_jac(y, ul, prm, k[1], w.jac, False)
+    rhs_jac(y, ul, prm, k[1], jac, False)
     for i in range(n):
         k[1, i] += C21 * ih * k[0, i]
-    solve_g(w, how, k[1])
+    _solve(how, lu, piv, dinv, k[1])
     # stage 3
     for i in range(n):
         y[i] = x[i] + A31 * k[0, i] + A32 * k[1, i]
-    rhs_jac(y, ul, prm, k[2], w.jac, False)
+    rhs_jac(y, ul, prm, k[2], jac, False)
     for i in range(n):
         k[2, i] += ih * (C31 * k[0, i] + C32 * k[1, i])
-    solve_g(w, how, k[2])
+    _solve(how, lu, piv, dinv, k[2])
     # stage 4
     for i in range(n):
         y[i] = x[i] + A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i]
-    rhs_jac(y, ul, prm, k[3], w.jac, False)
+    rhs_jac(y, ul, prm, k[3], jac, False)
     for i in range(n):
         k[3, i] += ih * (C41 * k[0, i] + C42 * k[1, i] + C43 * k[2, i])
-    solve_g(w, how, k[3])
+    _solve(how, lu, piv, dinv, k[3])
     # stage 5
     for i in range(n):
         y[i] = x[i] + A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i]
-    rhs_jac(y, ul, prm, k[4], w.jac, False)
+    rhs_jac(y, ul, prm, k[4], jac, False)
     for i in range(n):
         k[4, i] += ih * (C51 * k[0, i] + C52 * k[1, i] + C53 * k[2, i] + C54 * k[3, i])
-    solve_g(w, how, k[4])
+    _solve(how, lu, piv, dinv, k[4])
     # stage 6 (stiffly accurate: y6 = y5 + k5)
     for i in range(n):
         y[i] = y[i] + k[4, i]
-    rhs_jac(y, ul, prm, k[5], w.jac, False)
+    rhs_jac(y, ul, prm, k[5], jac, False)
     for i in range(n):
         k[5, i] += ih * (C61 * k[0, i] + C62 * k[1, i] + C63 * k[2, i] + C64 * k[3, i]
                          + C65 * k[4, i])
-    solve_g(w, how, k[5])
+    _solve(how, lu, piv, dinv, k[5])
 
 
 @kernel
@@ -474,14 +484,15 @@ def _error_norm(x, rtol, atol, n_err, w):
 
     Infinite if x_new is not finite.
     """
+    xnew, y, k = w.xnew, w.y, w.k
     err = 0.0
     finite = True
     for i in range(x.shape[0]):
-        w.xnew[i] = w.y[i] + w.k[5, i]
-        sc = atol[i] + rtol * max(abs(x[i]), abs(w.xnew[i]))
-        e = w.k[5, i] / sc
+        xnew[i] = y[i] + k[5, i]
+        sc = atol[i] + rtol * max(abs(x[i]), abs(xnew[i]))
+        e = k[5, i] / sc
         err += e * e
-        if not math.isfinite(w.xnew[i]):
+        if not math.isfinite(xnew[i]):
             finite = False
     return math.sqrt(err / n_err) if finite else math.inf
 
@@ -572,7 +583,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, w):
         Step proposal for the next call [s].
 
     """
-    memory = w.memory
+    f, xnew, ul, memory = w.f, w.xnew, w.ul, w.memory
     # the error norm is the RMS over the error-controlled states: a state with an infinite
     # absolute tolerance (the pack's charge integrals while they do not move,
     # simulate.tolerances) adds nothing to it and is not counted
@@ -583,7 +594,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, w):
     h = min(h, hmax)
     need_jac = True
     for i in range(N_INPUTS):
-        w.ul[i] = u[i]
+        ul[i] = u[i]
     # (at least a thousand times the step floor below, so that aiming past the event by
     # half of it always gives a step)
     tol_t = max(EVENT_TIME_PER_RTOL * rtol, 1e-11 * max(1.0, abs(t_end)))
@@ -635,8 +646,8 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, w):
             # x is unchanged: f and the Jacobian at x stay valid for the retry
             h = _rejected_step(max(FAC_MIN, SAFETY * err ** -0.25), hs, stats, memory)
             continue
-        j, kind, th, g1 = first_event(x, w.f, w.xnew, hs, prm, int(w.ul[U.REGION_IN]),
-                                      int(w.ul[U.REGION_OUT]))
+        j, kind, th, g1 = first_event(x, f, xnew, hs, prm, int(ul[U.REGION_IN]),
+                                      int(ul[U.REGION_OUT]))
         if _passes_event(j, kind, th, g1, hs, tol_t, prm, rtol, atol):
             # repeat shorter, from the same x (f and J valid), aimed at the event
             if h_nat == 0.0:
@@ -651,10 +662,10 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, w):
         if j >= 0:
             stats[ST_EVENTS] += 1
             ev_j = -1
-            landed = land_balls(w.xnew, prm) > 0
+            landed = land_balls(xnew, prm) > 0
         # accepted
         for i in range(x.shape[0]):
-            x[i] = w.xnew[i]
+            x[i] = xnew[i]
         t = t + hs if not last else t_end
         tries = 0
         stats[ST_STEPS] += 1
