@@ -124,10 +124,12 @@ class Record:
     alarms: list            # labels of the parameters in alarm
     new_alarms: list        # those that became credible at this crimp
     update_wall_s: float
+    diagnosis: object = None  # diagnosis.Diagnosis after this crimp, with a Diagnoser
 
     def as_dict(self):
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d['parameters'] = [p.as_dict() for p in self.parameters]
+        d['diagnosis'] = None if self.diagnosis is None else self.diagnosis.as_dict()
         return _clean(d)
 
 
@@ -147,7 +149,8 @@ class Monitor:
     """Follow one tool: see the module docstring."""
 
     def __init__(self, tool, connector, *, voltage_v=None, params=WEAR, baseline_label='',
-                 feature_sigma=None, thermal=None, pack_share_ohm=None, terminal=False):
+                 feature_sigma=None, thermal=None, pack_share_ohm=None, terminal=False,
+                 diagnoser=None):
         # motor.resistance_ohm is a lumped fit: the motor's own resistance and a pack's
         # share (pack_share_ohm, Pack.lumped_share_ohm; default the packaged CP2.0's, the
         # pack of the paper's 18 V).  Copper's coefficient acts on the motor's own part.
@@ -189,6 +192,7 @@ class Monitor:
         self.baselines = [float(getattr(getattr(tool, k.split('.', 1)[0]), k.split('.', 1)[1]))
                           for k in keys]
         self.filter = TrendFilter(self.params, feature_sigma)
+        self.diagnoser = diagnoser    # diagnosis.Diagnoser: which part (issue 32), or None
         self.reset_baseline()
 
     @property
@@ -205,6 +209,8 @@ class Monitor:
         self.count = 0
         self.first_credible = [None] * len(self.params)
         self.records = []
+        if getattr(self, 'diagnoser', None) is not None:
+            self.diagnoser.reset()
 
     def h(self, theta, known):
         """Return the features the twin expects of a tool at ln multipliers ``theta``."""
@@ -282,6 +288,7 @@ class Monitor:
     def process(self, crimp):
         """Judge one crimp, update the wear state; return its Record."""
         started = time.perf_counter()
+        raw = crimp    # the diagnosis reads the recorded (terminal) voltage as it is
         source = self.behind_the_pack(crimp)
         crimp = crimp if source is None else source
         j = cr.judge(crimp, self.reference.expectation)
@@ -310,7 +317,9 @@ class Monitor:
             outlier=bool(upd and upd.outlier), restarted=bool(upd and upd.restarted),
             mahalanobis2=upd.mahalanobis2 if upd else math.nan,
             state=ALARM if alarms else OK, parameters=params, alarms=alarms, new_alarms=new,
-            update_wall_s=time.perf_counter() - started)
+            update_wall_s=time.perf_counter() - started,
+            diagnosis=(None if self.diagnoser is None
+                       else self.diagnoser.process(raw, j.voltage_v)))
         self.records.append(rec)
         return rec
 
