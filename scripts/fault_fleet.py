@@ -295,7 +295,7 @@ def confounders(fl, followers, n=24):
     def air_truth(r, key):
         return air_true[r.crimp - 1] if key == 'air' else healthy_value(key)
 
-    recs = run('air_1_to_3_pct', cs, air_truth, 'oil:air 1 % -> 3 % over %d crimps' % n)
+    recs = run('air_1_to_3_pct', cs, air_truth, 'oil:air 1 %% -> 3 %% over %d crimps' % n)
     out['air_1_to_3_pct']['air_coverage'] = coverage(recs, air_truth, ['air'])
     # the battery voltage 16-20 V between crimps (a healthy tool)
     rng = np.random.default_rng(SEED_EVAL + 8_000_000)
@@ -469,13 +469,19 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--doc', action='store_true',
                         help='write docs/fault_fleet.json and the block of docs/monitor.md')
-    parser.add_argument('--small', action='store_true', help='the tests\' small fleet')
+    parser.add_argument('--small', action='store_true', help="the tests' small fleet")
     parser.add_argument('--design', action='store_true',
-                        help='the design crimps\' feature scatter (FEATURE_SIGMA), only')
+                        help="the design crimps' feature scatter (NOISE, SYSTEMATIC), only")
+    parser.add_argument('--doc-from', metavar='JSON',
+                        help='write the doc from a saved --json result (no run)')
     parser.add_argument('--json', metavar='PATH')
     args = parser.parse_args(argv)
     if args.design:
         print(json.dumps(design(Fleet()), indent=1))
+        return 0
+    if args.doc_from:
+        with open(args.doc_from) as fh:
+            write_doc(json.load(fh))
         return 0
     result = study(args.small)
     print('\n'.join(lines(result)))

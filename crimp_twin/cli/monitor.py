@@ -44,6 +44,11 @@ def add_arguments(parser):
                         help='time of stamped messages: header stamp or bag log time '
                              '(default: %(default)s)')
     parser.add_argument('--quiet', action='store_true', help='no table on stdout')
+    parser.add_argument('--diagnose', action='store_true',
+                        help='also name the failing part (leakage, check valve, air, motor '
+                             'resistance, pressure sensor, weak cell with --pack) or the '
+                             'connector, from full-model curves of each cause '
+                             '(docs/monitor.md, diagnosis); some seconds more to start')
 
 
 def add_monitor_arguments(parser):
@@ -213,6 +218,9 @@ def body(args):
             check_output(os.path.join(args.out, name), '--out')
     paths = expand_bags(args.bags)
     monitor = build_monitor(args)
+    if args.diagnose:
+        from ..monitor.diagnosis import diagnoser_for
+        monitor.diagnoser = diagnoser_for(monitor, args.pack)
     crimps = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
     if not crimps:
         raise UsageError('%s: no crimp with pressure samples in the bags' % args.bags[0])
@@ -236,6 +244,10 @@ def body(args):
                 print('      ALARM %s: %.3fx baseline, 95 %% interval [%.3f, %.3f] above '
                       'the %.2fx band; %s' % (label, p.multiplier, p.ci95[0], p.ci95[1],
                                               p.band[1], left))
+            d = rec.diagnosis
+            if d is not None and d.status in ('alarm', 'notice') and (
+                    rec.crimp == 1 or records[rec.crimp - 2].diagnosis.message != d.message):
+                print('      DIAGNOSIS %s' % d.message)
         for path in written:
             print('wrote %s' % path)
     return EXIT_FAIL if last.alarms else EXIT_OK

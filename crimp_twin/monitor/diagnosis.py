@@ -81,6 +81,8 @@ SEPARABLE_CHI2 = 6.63      # chi-square (1 dof, 99 %): causes that fit as well a
 DETECT_CHI2 = 10.83        # a cause improves on 'healthy' by this much (1 dof, 99.9 %)
 CONNECTOR_BAND_MM = 0.3
 SCAN = 801                 # magnitudes scanned per cause (the chi-square profile)
+CONNECTOR_SCAN_MM = 2.0    # the connector's shift is scanned over +- this
+CONNECTOR_POINTS = 81
 MODEL_ERROR = 0.1          # the curves' own error, a fraction of the change they predict
 FEATURES = ('t100_s', 'lo_s', 'hi_s', 'stroke_hz', 'gain', 'offset_bar', 'x_cut_mm',
             'i_slope', 'i_at_500', 'zero_bar', 'sag_ohm')
@@ -144,8 +146,8 @@ CAUSES = (
           (0.98, 1.02), 'sensor:scale'),
     Cause('weak_cell', 'weak cell', 'x', 1.0, (1.0, 1.5, 2.0, 2.5), (None, 1.5),
           'cell1:resistance', pack_only=True),
-    Cause('connector', 'connector', 'mm', 0.0, (0.0, 0.5), (-CONNECTOR_BAND_MM,
-                                                         CONNECTOR_BAND_MM), wear=False),
+    Cause('connector', 'connector', 'mm', 0.0, (0.0, 0.5, 1.0, -0.5, -1.0),
+          (-CONNECTOR_BAND_MM, CONNECTOR_BAND_MM), wear=False),
 )
 BY_KEY = {c.key: c for c in CAUSES}
 
@@ -450,16 +452,20 @@ class Diagnoser:
         self.residuals = self.residuals[-self.window:]
         return self._decide(feats)
 
-    def _fit(self, keys, r, ok, n):
-        """Weighted least squares of the window mean r on the columns ``keys``."""
-        w = 1.0 / np.hypot(self.noise[ok] / math.sqrt(n), self.systematic[ok])
-        A = np.column_stack([self.columns[k][ok] for k in keys]) * w[:, None]
-        b = r[ok] * w
-        theta, *_ = np.linalg.lstsq(A, b, rcond=None)
-        res = b - A @ theta
-        chi2 = float(res @ res)
-        cov = np.linalg.pinv(A.T @ A)
-        return theta, cov, chi2
+    def _profile(self, key, r, ok, base2):
+        """Fit cause ``key`` alone: (estimate, chi-square, (low, high) distances at 95 %)."""
+        ms = self.curves[key][0]
+        span = ms.max() - ms.min()
+        m = np.linspace(ms.min() - 0.5 * span, ms.max() + 0.5 * span, SCAN)
+        change = self.curve(key, m)[:, ok]
+        w = 1.0 / np.sqrt(base2[None, :] + (MODEL_ERROR * change) ** 2)
+        d = (r[ok][None, :] - change) * w
+        prof = np.einsum('ij,ij->i', d, d)
+        i = int(np.argmin(prof))
+        chi2 = float(prof[i])
+        birge2 = max(1.0, chi2 / max(int(ok.sum()) - 1, 1))
+        inside = np.flatnonzero(prof <= chi2 + Z95 ** 2 * birge2)
+        return float(m[i]), chi2, (float(m[i] - m[inside[0]]), float(m[inside[-1]] - m[i]))
 
     def _decide(self, feats):
         R = np.array(self.residuals)
@@ -469,26 +475,34 @@ class Diagnoser:
             ok &= np.isfinite(self.columns[k])
         r = R.mean(axis=0)
         dof = int(ok.sum())
-        theta_c, ccov, chi2_0 = self._fit(['connector'], r, ok, n)
-        ests, shifts = [], {}
         base2 = self.noise[ok] ** 2 / n + self.systematic[ok] ** 2
-        col = self.columns['connector'][ok]
+        # the connector is not small (a different connector is millimetres): on its own
+        # curve, scanned on a grid with a linear correction about each grid point
+        dc = np.linspace(-CONNECTOR_SCAN_MM, CONNECTOR_SCAN_MM, CONNECTOR_POINTS)
+        cg = self.curve('connector', dc)[:, ok]                    # (G, F)
+        slope = np.gradient(cg, dc, axis=0)
+        conn0, chi2_0, sd0 = self._profile('connector', r, ok, base2)
+        ests, shifts = [], {}
         for c in self.causes:
             if c.key == 'connector':
                 continue
             ms = self.curves[c.key][0]
             span = ms[-1] - ms[0]
             m = np.linspace(ms[0] - 0.5 * span, ms[-1] + 0.5 * span, SCAN)
-            change = self.curve(c.key, m)[:, ok]
-            # chi-square profile; the model's own error grows with the change it predicts,
-            # and at each magnitude the connector's shift is fitted (linear)
-            w = 1.0 / np.sqrt(base2[None, :] + (MODEL_ERROR * change) ** 2)
-            d = (r[ok][None, :] - change) * w
-            sc = col[None, :] * w
-            ss = np.einsum('ij,ij->i', sc, sc)
-            shift = np.einsum('ij,ij->i', d, sc) / ss
-            d -= shift[:, None] * sc
-            prof = np.einsum('ij,ij->i', d, d)
+            change = self.curve(c.key, m)[:, ok]                   # (M, F)
+            # chi-square over (connector, magnitude); the model's own error grows with
+            # the change it predicts
+            w = 1.0 / np.sqrt(base2[None, None, :] + (MODEL_ERROR * change[None]) ** 2
+                              + (MODEL_ERROR * cg[:, None, :]) ** 2)   # (G, M, F)
+            d = (r[ok][None, None, :] - change[None] - cg[:, None, :]) * w
+            sc = slope[:, None, :] * w
+            ss = np.einsum('gmf,gmf->gm', sc, sc)
+            ds = np.einsum('gmf,gmf->gm', d, sc)
+            step = dc[1] - dc[0]
+            t = np.clip(ds / ss, -step, step)
+            prof2 = np.einsum('gmf,gmf->gm', d, d) - 2.0 * t * ds + t * t * ss
+            g = np.argmin(prof2, axis=0)
+            prof = prof2[g, np.arange(m.size)]
             i = int(np.argmin(prof))
             chi2 = float(prof[i])
             birge2 = max(1.0, chi2 / max(dof - 2, 1))
@@ -498,19 +512,15 @@ class Diagnoser:
             outside = (high is not None and lo > high) or (low is not None and hi < low)
             ests.append(Estimate(c.key, c.label, c.unit, float(m[i]), (lo, hi), chi2,
                                  bool(outside)))
-            sd = math.sqrt(birge2 / ss[i])
-            shifts[c.key] = (float(shift[i]), float(shift[i] - Z95 * sd),
-                             float(shift[i] + Z95 * sd))
+            shift = dc + t[:, i]
+            near = np.flatnonzero(prof2[:, i] <= chi2 + Z95 ** 2 * birge2)
+            shifts[c.key] = (float(shift[g[i]]), float(shift[near].min()),
+                             float(shift[near].max()))
         best = min(ests, key=lambda e: e.chi2)
         from scipy.stats import chi2 as chi2_dist
         bad_fit = best.chi2 > chi2_dist.ppf(0.999, max(dof - 2, 1))
         detected = chi2_0 - best.chi2 > DETECT_CHI2
-        if detected:
-            conn = shifts[best.key]
-        else:       # healthy: the connector alone
-            sd_c = math.sqrt(max(ccov[0, 0], 0.0) * max(1.0, chi2_0 / max(dof - 1, 1)))
-            conn = (float(theta_c[0]), float(theta_c[0] - Z95 * sd_c),
-                    float(theta_c[0] + Z95 * sd_c))
+        conn = shifts[best.key] if detected else (conn0, conn0 - sd0[0], conn0 + sd0[1])
         same = [e for e in ests if e.chi2 <= best.chi2 + SEPARABLE_CHI2]
         status, causes, message = 'ok', [], 'healthy: no cause credibly outside its band'
         if best.outside_band and detected and bad_fit:
@@ -546,3 +556,19 @@ def _interval(e):
     if e.unit == 'fraction':
         return '%.1f %% [%.1f, %.1f]' % (100 * e.value, 100 * e.ci95[0], 100 * e.ci95[1])
     return '%.3g %s [%.3g, %.3g]' % (e.value, e.unit, e.ci95[0], e.ci95[1])
+
+
+def diagnoser_for(monitor, pack=None):
+    """
+    Return a Diagnoser for ``monitor``'s tool, connector and reference voltage.
+
+    ``pack`` (a pack name or file, as ``--pack``): the bags' voltage is that pack's
+    terminal voltage, and the weak cell is among the causes.
+    """
+    battery = None
+    if pack:
+        from ..config import load_pack
+        battery = load_pack(pack)
+    return Diagnoser(monitor.tool, monitor.connector, voltage_v=monitor.reference_voltage_v,
+                     battery=battery, thermal=monitor._thermal,
+                     share_ohm=monitor.copper_share_ohm)

@@ -43,7 +43,7 @@ def csv_text(records):
     for lab in labels:
         head += ['%s_x' % lab, '%s_ci95_low' % lab, '%s_ci95_high' % lab, '%s_status' % lab,
                  '%s_crimps_left' % lab]
-    head += ['state', 'alarms']
+    head += ['state', 'alarms', 'diagnosis']
     w.writerow(head)
     for r in records:
         row = [r.crimp, r.source, _iso(r.press_ns) if r.press_ns > 0 else '', r.verdict,
@@ -54,7 +54,8 @@ def csv_text(records):
             row += [_num(p.multiplier, '%.4f'), _num(p.ci95[0], '%.4f'),
                     _num(p.ci95[1], '%.4f'), p.status,
                     _num(p.crimps_left, '%.1f') if math.isfinite(p.crimps_left) else '']
-        row += [r.state, ';'.join(r.alarms)]
+        row += [r.state, ';'.join(r.alarms),
+                '' if r.diagnosis is None else r.diagnosis.message]
         w.writerow(row)
     return buf.getvalue()
 
