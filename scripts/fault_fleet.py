@@ -72,7 +72,7 @@ FAULTS = (
     ('resistance', 'motor:winding', (1.4, 1.7, 2.2), False),
     ('sensor_offset', 'sensor:offset', (-15.0, 10.0, 25.0), False),
     ('sensor_scale', 'sensor:scale', (0.97, 1.04, 1.08), False),
-    ('weak_cell', 'cell1:resistance', (1.8, 2.2, 2.6), True),
+    ('weak_cell', 'cell1:resistance', (1.6, 1.8, 2.0), True),
 )
 SMALL_FAULTS = (('leakage', 'piston_seal:blowby', (3.0,), False),
                 ('air', 'oil:air', (0.05,), False))
@@ -200,7 +200,7 @@ def coverage(records, truths, keys):
 
 
 def kf_coverage(records):
-    """The wear filter's (leakage, resistance) intervals holding 1 (a healthy tool)."""
+    """Return the share of the wear filter's intervals holding 1 (a healthy tool)."""
     hit = tot = 0
     for r in records:
         for p in r.parameters:
@@ -210,7 +210,7 @@ def kf_coverage(records):
 
 
 def tool_seed(key, magnitude, s):
-    """The first noise seed of a faulty tool: fixed by its fault, magnitude and seed index."""
+    """Return a faulty tool's first noise seed: fixed by its fault, magnitude and index."""
     i = [f[0] for f in FAULTS].index(key)
     j = FAULTS[i][2].index(magnitude)
     return SEED_EVAL + 1000 * (1 + 10 * i + 3 * j + s)
@@ -251,7 +251,7 @@ def healthy(fl, followers, tools, crimps, battery=False):
 
 
 def confounders(fl, followers, n=24):
-    """The issue's done-when cases, each n crimps of the ideal source (stuck: fewer)."""
+    """Run the issue's done-when cases, each n crimps of the ideal source (stuck: fewer)."""
     import dataclasses
     from crimp_twin.charge import load_thermal
     from crimp_twin.model import thermal as th
@@ -378,7 +378,7 @@ def _upper(rows):
 
 
 def lines(result):
-    """The generated block of docs/monitor.md from a study's result."""
+    """Return the generated block of docs/monitor.md from a study's result."""
     from crimp_twin.monitor.diagnosis import CAUSES
     labels = [c.label for c in CAUSES if c.wear]
     out = ['Each faulty tool: %d healthy crimps, then %d with the fault in effect; the '

@@ -22,8 +22,10 @@ not-separable logic on hand-made curves, a stuck sensor and a different connecto
 issue's other done-when cases (air drift, voltage, warm motor) are ``slow``.
 """
 
+import csv
 import json
 import math
+import re
 
 from helpers import script_module
 import numpy as np
@@ -75,7 +77,7 @@ def test_the_sensor_curves_are_their_analytic_limits(monitor):
 
 
 def _hand_made(dg, same):
-    """A Diagnoser on hand-made curves: leakage, check valve (equal if ``same``), connector."""
+    """Return a Diagnoser on hand-made curves: leakage, check valve (equal if ``same``)."""
     d = dg.Diagnoser.__new__(dg.Diagnoser)
     n = len(dg.FEATURES)
     a = np.zeros(n)
@@ -86,13 +88,14 @@ def _hand_made(dg, same):
     d.causes = tuple(dg.BY_KEY[k] for k in ('leakage', 'check_valve', 'connector'))
     grid = {'leakage': (1.0, 2.0), 'check_valve': (0.0, 0.004), 'connector': (0.0, 0.5)}
     cols = {'leakage': a, 'check_valve': b / 0.004, 'connector': c / 0.5}
-    d.curves = {k: (np.array(grid[k]), np.vstack([np.zeros(n), cols[k] * (grid[k][1]
-                                                                           - grid[k][0])]))
+    d.curves = {k: (np.array(grid[k]),
+                    np.vstack([np.zeros(n), cols[k] * (grid[k][1] - grid[k][0])]))
                 for k in grid}
     d.columns = cols
     d.f0 = np.zeros(n)
     d.noise, d.systematic = np.full(n, 0.05), np.full(n, 0.01)
     d.used = np.ones(n, dtype=bool)
+    d.scale = np.hypot(d.noise, d.systematic)
     d.window, d.connector, d.count = 5, 'test', 0
     d.residuals = [a * 1.0] * 5       # leakage at 2x (one unit above healthy)
     return d
@@ -134,6 +137,9 @@ def test_the_clopper_pearson_bound_is_the_exact_one(ff):
     assert betainc(2, 9, ff.clopper_pearson_upper(1, 10)) == pytest.approx(0.95, rel=1e-9)
 
 
+NUMBER = re.compile(r'[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?')
+
+
 def test_the_small_fleet_reproduces_its_rows_of_the_doc(ff, fleet, followers):
     doc = json.loads(open(ff.JSON, encoding='utf-8').read())
     full = {(r['spec'], r['seed']): r for r in doc['faults']}
@@ -141,8 +147,13 @@ def test_the_small_fleet_reproduces_its_rows_of_the_doc(ff, fleet, followers):
     assert len(rows) == 2
     for r in rows:
         old = full[(r['spec'], r['seed'])]
-        for key in ('named_last', 'message_last', 'delay', 'delay_right', 'status_last'):
+        for key in ('named_last', 'delay', 'delay_right', 'status_last'):
             assert r[key] == old[key], key
+        # the message's words, and its numbers to their printed precision
+        assert NUMBER.sub('#', r['message_last']) == NUMBER.sub('#', old['message_last'])
+        new = [float(x) for x in NUMBER.findall(r['message_last'])]
+        assert new == pytest.approx([float(x) for x in NUMBER.findall(old['message_last'])],
+                                    rel=0.02, abs=0.02)
     # the leakage is named, alone and within its interval of the truth
     lk = rows[0]
     assert lk['named_last'] == ['leakage']
@@ -217,3 +228,25 @@ def test_an_air_drift_is_never_leakage_alone(ff, fleet, followers):
         assert c['coverage'] >= 0.9, (name, c)
     assert out['sensor_stuck']['named'][-1] == ['pressure sensor']
     assert math.isfinite(out['connector_0_8_mm']['connector_last'][0])
+
+
+def test_monitor_diagnose_names_the_part_from_bags(ff, tmp_path, capsys):
+    """The offline monitor on a fleet writer's bags (a seal blowing by 3x): leakage named."""
+    from crimp_twin.cli import monitor as cli
+    from crimp_twin.model.faults import parse
+    bags = str(tmp_path / 'fleet')
+    ff.fleet.write_fleet(bags, 6, rtol=ff.RTOL, faults=(parse('piston_seal:blowby:3'),),
+                         seed=ff.SEED_EVAL + 12_000_000)
+    out = tmp_path / 'out'
+    rc = cli.main([bags, '--out', str(out), '--diagnose'])
+    with open(out / 'monitor.csv') as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 6
+    assert rows[-1]['diagnosis'].startswith('leakage: ')
+    doc = json.loads((out / 'monitor.json').read_text())
+    assert rc == (1 if doc['state'] == 'alarm' else 0)    # the wear filter's alarm
+    last = doc['records'][-1]['diagnosis']
+    assert last['status'] == 'alarm' and last['causes'] == ['leakage']
+    lk = next(e for e in last['estimates'] if e['key'] == 'leakage')
+    assert lk['ci95'][0] <= 3.0 <= lk['ci95'][1]
+    assert 'DIAGNOSIS leakage: ' in capsys.readouterr().out

@@ -45,8 +45,9 @@ along those two columns).
 
 Likelihood.  The residual of a window of the last ``window`` crimps, r = mean(f -
 f_expected), weighted by each feature's uncertainty (``NOISE`` / sqrt(n) and
-``SYSTEMATIC``, from healthy design crimps), is fitted by each single cause together with the connector (a
-nuisance, always fitted): weighted least squares gives the cause's magnitude, its
+``SYSTEMATIC``, from healthy design crimps, and MODEL_ERROR of the change a curve
+predicts), is fitted by each single cause together with the connector (a nuisance,
+always fitted, on its own curve): weighted least squares gives the cause's magnitude, its
 95 % interval (widened by the fit's Birge ratio when above 1) and the fit's chi-square.
 The best cause is the one with the lowest chi-square; every cause within
 ``SEPARABLE_CHI2`` of it fits as well, and the alarm names them together: "leakage or
@@ -127,7 +128,7 @@ class Cause:
 
     @property
     def secant(self):
-        """The first grid point above healthy: the column is the secant to it."""
+        """Return the first grid point past healthy: the column is the secant to it."""
         return self.grid[1]
 
 
@@ -144,7 +145,7 @@ CAUSES = (
           (-5.0, 5.0), 'sensor:offset'),
     Cause('sensor_scale', 'pressure-sensor scale', 'x', 1.0, (1.0, 1.04, 1.08, 1.12, 0.95),
           (0.98, 1.02), 'sensor:scale'),
-    Cause('weak_cell', 'weak cell', 'x', 1.0, (1.0, 1.5, 2.0, 2.5), (None, 1.5),
+    Cause('weak_cell', 'weak cell', 'x', 1.0, (1.0, 1.3, 1.6, 2.0), (None, 1.4),
           'cell1:resistance', pack_only=True),
     Cause('connector', 'connector', 'mm', 0.0, (0.0, 0.5, 1.0, -0.5, -1.0),
           (-CONNECTOR_BAND_MM, CONNECTOR_BAND_MM), wear=False),
@@ -153,7 +154,7 @@ BY_KEY = {c.key: c for c in CAUSES}
 
 
 def _smooth(t, v, width_s):
-    """Moving average over ``width_s`` of a uniformly sampled series."""
+    """Return the moving average over ``width_s`` of a uniformly sampled series."""
     if t.size < 3:
         return v
     dt = float(np.median(np.diff(t)))
@@ -303,10 +304,18 @@ class Diagnoser:
             h = self._healthy(c)
             pts = {h: self.f0}
             for m in c.grid[1:]:
-                pts[m] = self._features(self._run(*self._perturbed(c, m))[1])
+                f = self._features(self._run(*self._perturbed(c, m))[1])
+                # a magnitude at which the twin does not reach its cutoff gives no
+                # signature: the curve ends before it
+                if np.all(np.isfinite(f[np.isfinite(self.f0)])):
+                    pts[m] = f
+            if len(pts) < 2:
+                raise ValueError('%s: the twin reaches no cutoff at any magnitude of the '
+                                 'grid %s' % (c.label, c.grid))
             ms = np.array(sorted(pts))
             self.curves[c.key] = (ms, np.array([pts[m] for m in ms]))
-            self.columns[c.key] = (pts[c.secant] - self.f0) / (c.secant - h)
+            first = ms[ms != h][np.argmin(np.abs(ms[ms != h] - h))]
+            self.columns[c.key] = (pts[first] - self.f0) / (first - h)
         # the voltage, a known input with an ideal source: f0 as a quadratic in it
         self.dv = 1.5
         if battery is None:
@@ -353,7 +362,8 @@ class Diagnoser:
         return self.tool, (parse('%s:%.10g' % (cause.fault, magnitude)),)
 
     def curve(self, key, m):
-        """Return the change of the features with cause ``key`` at magnitudes ``m``.
+        """
+        Return the change of the features with cause ``key`` at magnitudes ``m``.
 
         Piecewise linear between the full model's grid points, extended linearly
         beyond its ends; shape (len(m), len(FEATURES)).
@@ -394,7 +404,7 @@ class Diagnoser:
         return res, crimp
 
     def _features(self, crimp):
-        """The twin's features; its zero is exact (not censored: 0 when at rest)."""
+        """Return the twin's features; its zero is exact (not censored: 0 at rest)."""
         f = signature(crimp, self.curve_x, self.curve_p, self.cutoff_pa)
         if math.isnan(f['zero_bar']):
             t, p = crimp.pressure
@@ -536,9 +546,8 @@ class Diagnoser:
             else:
                 message = '%s: not separable from these crimps (%s)' % (
                     ' or '.join(e.label for e in same), parts)
-        if not (conn[1] <= 0.0 <= conn[2]) and (conn[1] > CONNECTOR_BAND_MM
-                                                 or conn[2] < -CONNECTOR_BAND_MM):
-            note = ('connector: dies touch %+.2f mm [%+.2f, %+.2f] from %s\'s: a different '
+        if conn[1] > CONNECTOR_BAND_MM or conn[2] < -CONNECTOR_BAND_MM:
+            note = ("connector: dies touch %+.2f mm [%+.2f, %+.2f] from %s's: a different "
                     'connector, not wear' % (conn[0], conn[1], conn[2], self.connector))
             if status == 'ok':
                 status, message = 'notice', note
@@ -548,7 +557,7 @@ class Diagnoser:
 
 
 def cr_lead():
-    """The lead of a twin run before its press [s] (the monitor's)."""
+    """Return the lead of a twin run before its press [s] (the monitor's)."""
     return 0.5
 
 
