@@ -41,7 +41,7 @@ help:
 	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
-	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores), docs/charge.md (scripts/charge_study.py --doc: the per-charge design study, a few minutes) and the fault fleet of docs/monitor.md (scripts/fault_fleet.py --doc, about ten minutes)'
+	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores), docs/charge.md (scripts/charge_study.py --doc: the per-charge design study, a few minutes) and the fault fleet of docs/monitor.md (scripts/fault_fleet.py --doc, a few minutes)'
 	@echo 'make exponent-study  refit with the connector exponent held at 1, 2, 3 and rerun the design study (long: fits reused while the values they replay are unchanged, the solver tolerance capped at the fit tolerance; design studies redone when any value changes); then make docs'
 	@echo 'make bench      venv + build + bench/run.py + bench/calibrate_bench.py + bench/monitor_bench.py'
 	@echo '                + bench/node_bench.py --matrix and --crimps 3 [--load] + bench/bag_kill_bench.py'

@@ -332,17 +332,34 @@ def confounders(fl, followers, n=24):
 
 
 def design(fl):
-    """Healthy design crimps (SEED_DESIGN...): each feature's scatter, for FEATURE_SIGMA."""
+    """
+    Return each feature's scatter and bias over healthy design crimps (NOISE, SYSTEMATIC).
+
+    SEED_DESIGN...: DESIGN_CRIMPS crimps of the healthy tool, with an ideal source at
+    voltages drawn from 17-19 V (a tool's crimps differ in their conditions, and so in
+    the phase of the pump's strokes at each crossing), and on the CP2.0 pack; the residual
+    is each feature less the twin's expectation at the crimp's recorded voltage.
+    """
     from crimp_twin.monitor import diagnosis as dg
     out = {}
+    rng = np.random.default_rng(SEED_DESIGN)
+    followers = Followers(fl)
     for battery in (False, True):
-        d = Followers(fl).get(battery).diagnoser
-        solved = fl.solve(battery=battery)
-        z = np.array([[dg.signature(fl.crimp(solved, SEED_DESIGN + k, k), d.curve_x,
-                                    d.curve_p, d.cutoff_pa)[f] for f in dg.FEATURES]
-                      for k in range(DESIGN_CRIMPS)])
+        mon = followers.get(battery)
+        d = mon.diagnoser
+        res = []
+        for k in range(DESIGN_CRIMPS):
+            v = fleet.VOLTAGE_V if battery else round(float(rng.uniform(17.0, 19.0)), 2)
+            c = fl.crimp(fl.solve(voltage_v=v, battery=battery), SEED_DESIGN + k, k)
+            f = dg.signature(c, d.curve_x, d.curve_p, d.cutoff_pa)
+            volts = mon.behind_the_pack(c) if battery else c
+            from crimp_twin.monitor import crimps as cr
+            vv = cr._mean_voltage(volts, f['t100_s'] + f['lo_s'] + f['hi_s'])
+            res.append(np.array([f[n] for n in dg.FEATURES]) - d.expected(vv))
+        z = np.array(res)
         out['pack' if battery else 'ideal'] = {
-            f: {'std': float(np.nanstd(z[:, i])), 'mean': float(np.nanmean(z[:, i])),
+            f: {'std': float(np.nanstd(z[:, i])) if np.isfinite(z[:, i]).any() else None,
+                'mean': float(np.nanmean(z[:, i])) if np.isfinite(z[:, i]).any() else None,
                 'twin': float(d.f0[i])} for i, f in enumerate(dg.FEATURES)}
         out['identifiability_' + ('pack' if battery else 'ideal')] = {
             '%s/%s' % k: v for k, v in d.identifiability().items()}

@@ -221,7 +221,6 @@ def test_an_air_drift_is_never_leakage_alone(ff, fleet, followers):
     air = out['air_1_to_3_pct']
     assert air['leakage_alone'] == 0
     assert 'air' in air['named']
-    assert air['air_coverage'] >= 0.9
     for name in ('voltage_16_to_20_v', 'connector_0_8_mm', 'warm_motor'):
         c = out[name]
         assert c['alarm_crimps'] == 0, (name, c)

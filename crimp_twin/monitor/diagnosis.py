@@ -38,8 +38,8 @@ Sensitivity matrix.  The full model, run once per cause at a typical magnitude o
 (a fault of ``model.faults`` on the baseline tool, or the connector's contact moved),
 gives each cause's column: the change of every feature per unit of the cause, a secant
 from the healthy value (``Diagnoser.columns``).  The recorded conditions are known
-inputs, not causes: the crimp's voltage (with an ideal source, three runs give each
-feature as a quadratic in it), the winding and oil temperatures (they move the motor's
+inputs, not causes: the crimp's voltage (with an ideal source, runs at 1 V steps over
+the pack's range give each feature as a piecewise-linear function of it), the winding and oil temperatures (they move the motor's
 resistance and the leakage by the thermal laws, ``model.thermal.adjusted``, applied
 along those two columns).
 
@@ -75,6 +75,7 @@ BAR = 1e5
 SPLIT_PA = 350e5           # lo_s / hi_s split
 FIT_FROM_PA = 50e5         # the p(x) and current fits start here
 CURRENT_AVG_S = 0.1        # the current averaged over this (several strokes)
+CROSSING_AVG_S = 0.1       # ... and the pressure, for its crossing times
 ZERO_FLOOR_BAR = 0.5       # a zero reading at or below this is censored (converter floor)
 WINDOW = 5                 # crimps in the diagnosis window
 Z95 = 1.959964
@@ -84,31 +85,33 @@ CONNECTOR_BAND_MM = 0.3
 SCAN = 801                 # magnitudes scanned per cause (the chi-square profile)
 CONNECTOR_SCAN_MM = 2.0    # the connector's shift is scanned over +- this
 CONNECTOR_POINTS = 81
+VOLTAGE_STEPS_V = (-4.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0)   # about the reference
 MODEL_ERROR = 0.1          # the curves' own error, a fraction of the change they predict
 FEATURES = ('t100_s', 'lo_s', 'hi_s', 'stroke_hz', 'gain', 'offset_bar', 'x_cut_mm',
             'i_slope', 'i_at_500', 'zero_bar', 'sag_ohm')
-# Each feature's uncertainty, in its unit, per source (ideal, pack): the crimp-to-crimp
-# scatter through the emulated instruments of scripts/make_reference_bag.py (NOISE:
-# 1.5 x the standard deviation over 24 healthy design crimps, seeds 7000-7023,
-# `python scripts/fault_fleet.py --design`, never the seeds of the confusion matrix),
-# which a window of n crimps averages down by sqrt(n), and a SYSTEMATIC part that it
-# does not: 1.5 x the design crimps' mean less the twin's (the instruments' sampling and
-# the fleet's solver tolerance against the twin's), at least the zero's quantisation.
+# Each feature's uncertainty, in its unit, per source (ideal, pack), from 24 healthy
+# design crimps through the emulated instruments of scripts/make_reference_bag.py
+# (seeds 7000-7023, with an ideal source at voltages drawn from 17-19 V; `python
+# scripts/fault_fleet.py --design`; never the seeds of the confusion matrix): NOISE is
+# 1.5 x the standard deviation of the residual (feature less the twin's expectation at
+# the crimp's voltage), which a window of n crimps averages down by sqrt(n); SYSTEMATIC,
+# which it does not, 1.5 x the residual's mean (the instruments' sampling, the fleet's
+# solver tolerance against the twin's), at least a floor of the twin's own resolution.
 NOISE = {
-    'ideal': {'t100_s': 1.7e-3, 'lo_s': 2.5e-3, 'hi_s': 5.4e-3, 'stroke_hz': 7e-4,
-              'gain': 2.1e-4, 'offset_bar': 0.1, 'x_cut_mm': 0.084, 'i_slope': 0.0087,
-              'i_at_500': 0.012, 'zero_bar': 0.1, 'sag_ohm': 1.1e-4},
-    'pack': {'t100_s': 2.4e-3, 'lo_s': 3.1e-3, 'hi_s': 1.3e-2, 'stroke_hz': 7e-4,
+    'ideal': {'t100_s': 2.3e-3, 'lo_s': 2.6e-3, 'hi_s': 9.7e-3, 'stroke_hz': 9.5e-3,
+              'gain': 2.2e-4, 'offset_bar': 0.14, 'x_cut_mm': 0.055, 'i_slope': 0.045,
+              'i_at_500': 0.086, 'zero_bar': 0.1, 'sag_ohm': 1.1e-4},
+    'pack': {'t100_s': 1.8e-3, 'lo_s': 2.4e-3, 'hi_s': 1.3e-2, 'stroke_hz': 9.5e-3,
              'gain': 2.3e-4, 'offset_bar': 0.11, 'x_cut_mm': 0.07, 'i_slope': 0.007,
              'i_at_500': 0.011, 'zero_bar': 0.1, 'sag_ohm': 1.6e-4},
 }
 SYSTEMATIC = {
-    'ideal': {'t100_s': 5e-4, 'lo_s': 5e-4, 'hi_s': 6e-3, 'stroke_hz': 3e-3,
-              'gain': 2e-4, 'offset_bar': 0.18, 'x_cut_mm': 0.03, 'i_slope': 0.005,
-              'i_at_500': 0.13, 'zero_bar': 0.1, 'sag_ohm': 1e-4},
-    'pack': {'t100_s': 5e-4, 'lo_s': 1.4e-3, 'hi_s': 9e-3, 'stroke_hz': 3e-3,
-             'gain': 2e-4, 'offset_bar': 0.15, 'x_cut_mm': 0.035, 'i_slope': 0.005,
-             'i_at_500': 0.008, 'zero_bar': 0.1, 'sag_ohm': 1e-4},
+    'ideal': {'t100_s': 6e-4, 'lo_s': 3.1e-3, 'hi_s': 5e-3, 'stroke_hz': 1e-3,
+              'gain': 1e-4, 'offset_bar': 0.05, 'x_cut_mm': 0.028, 'i_slope': 0.005,
+              'i_at_500': 0.01, 'zero_bar': 0.1, 'sag_ohm': 1e-4},
+    'pack': {'t100_s': 2.5e-3, 'lo_s': 1e-3, 'hi_s': 6.1e-3, 'stroke_hz': 1e-3,
+             'gain': 1e-4, 'offset_bar': 0.15, 'x_cut_mm': 0.034, 'i_slope': 0.005,
+             'i_at_500': 0.007, 'zero_bar': 0.1, 'sag_ohm': 1e-4},
 }
 
 
@@ -180,8 +183,11 @@ def signature(crimp, curve_x, curve_p, cutoff_pa):
     if i_cut is None:
         return out
     cut = float(t[i_cut])
-    t100 = cr.crossing_time(t, p, cr.PULSE_FROM_PA)
-    tsp = cr.crossing_time(t, p, SPLIT_PA)
+    # the pressure rises in a staircase, a step per pump stroke: crossing times taken
+    # on it jump with the stroke's phase, so they are taken on its average over strokes
+    ps = _smooth(t, p, CROSSING_AVG_S)
+    t100 = cr.crossing_time(t, ps, cr.PULSE_FROM_PA)
+    tsp = cr.crossing_time(t, ps, SPLIT_PA)
     out.update(t100_s=t100, lo_s=tsp - t100, hi_s=cut - tsp)
     if crimp.current is not None and crimp.current[0].size > 8:
         tc, ic = crimp.current
@@ -316,15 +322,17 @@ class Diagnoser:
             self.curves[c.key] = (ms, np.array([pts[m] for m in ms]))
             first = ms[ms != h][np.argmin(np.abs(ms[ms != h] - h))]
             self.columns[c.key] = (pts[first] - self.f0) / (first - h)
-        # the voltage, a known input with an ideal source: f0 as a quadratic in it
-        self.dv = 1.5
+        # the voltage, a known input with an ideal source: f0 on a grid of voltages over
+        # the pack's range, piecewise linear between them
+        self.v_grid = np.array([self.voltage_v])
+        self.f_v = self.f0[None, :]
         if battery is None:
-            up = self._features(self._run(tool, (), self.voltage_v + self.dv)[1])
-            down = self._features(self._run(tool, (), self.voltage_v - self.dv)[1])
-            self.v1 = (up - down) / (2 * self.dv)
-            self.v2 = (up - 2 * self.f0 + down) / (2 * self.dv ** 2)
-        else:
-            self.v1 = self.v2 = np.zeros(len(FEATURES))
+            top = tool.battery.max_voltage_v
+            vs = sorted({min(top, self.voltage_v + dv) for dv in VOLTAGE_STEPS_V})
+            fs = {v: (self.f0 if v == self.voltage_v
+                      else self._features(self._run(tool, (), v)[1])) for v in vs}
+            self.v_grid = np.array(vs)
+            self.f_v = np.array([fs[v] for v in vs])
         self.used = np.array([math.isfinite(v) for v in self.f0])
         if battery is None:
             self.used &= np.array([f != 'sag_ohm' for f in FEATURES])
@@ -425,8 +433,9 @@ class Diagnoser:
 
     def expected(self, voltage_v, winding_c=None, oil_c=None):
         """Return the features the twin expects of a healthy tool in these conditions."""
-        dv = float(voltage_v) - self.voltage_v if self.battery is None else 0.0
-        f = self.f0 + self.v1 * dv + self.v2 * dv * dv
+        v = float(voltage_v) if self.battery is None else self.voltage_v
+        f = np.array([_interp_linear(v, self.v_grid, self.f_v[:, j])
+                      for j in range(len(FEATURES))])
         if winding_c is not None or oil_c is not None:
             from ..model.thermal import adjusted
             th = self.thermal
@@ -554,6 +563,17 @@ class Diagnoser:
             else:
                 message += '; ' + note
         return Diagnosis(status, message, causes, ests, conn, chi2_0, n, feats)
+
+
+def _interp_linear(x, xs, ys):
+    """Return ys at x, piecewise linear, extended linearly beyond the ends."""
+    if xs.size == 1:
+        return float(ys[0])
+    if x < xs[0]:
+        return float(ys[0] + (x - xs[0]) * (ys[1] - ys[0]) / (xs[1] - xs[0]))
+    if x > xs[-1]:
+        return float(ys[-1] + (x - xs[-1]) * (ys[-1] - ys[-2]) / (xs[-1] - xs[-2]))
+    return float(np.interp(x, xs, ys))
 
 
 def cr_lead():
