@@ -17,5 +17,6 @@ Condition monitoring: the twin follows one tool crimp after crimp (docs/monitor.
 
 Free of ROS: ``crimps`` cuts crimps out of a recording and judges each, ``estimator``
 carries the wear state, ``diagnosis`` names the failing part, ``core.Monitor`` composes
-them, ``report`` writes what a person reads.  The offline shell is ``cli/monitor.py``; the live node ``node/monitor_node.py``.
+them, ``report`` writes what a person reads.  The offline shell is ``cli/monitor.py``;
+the live node ``node/monitor_node.py``.
 """

@@ -34,21 +34,24 @@ reading of one part of the tool:
 - ``sag_ohm``: with a pack in the loop, minus the slope of the terminal voltage against
   the current (the pack's resistance: a weak cell).
 
-Sensitivity matrix.  The full model, run once per cause at a typical magnitude of it
-(a fault of ``model.faults`` on the baseline tool, or the connector's contact moved),
-gives each cause's column: the change of every feature per unit of the cause, a secant
-from the healthy value (``Diagnoser.columns``).  The recorded conditions are known
+Sensitivity matrix and curves.  The full model, run at the baseline with each cause at
+the magnitudes of its grid (a fault of ``model.faults`` on the baseline tool, or the
+connector's contact moved), gives each cause's curve: the change of every feature
+against its magnitude, piecewise linear and extended linearly (``Diagnoser.curve``);
+the secant to its first grid point is the cause's column of the sensitivity matrix
+(``Diagnoser.columns``, ``identifiability``).  The recorded conditions are known
 inputs, not causes: the crimp's voltage (with an ideal source, runs at 1 V steps over
-the pack's range give each feature as a piecewise-linear function of it), the winding and oil temperatures (they move the motor's
-resistance and the leakage by the thermal laws, ``model.thermal.adjusted``, applied
-along those two columns).
+the pack's range give each feature as a piecewise-linear function of it), the winding
+and oil temperatures (they move the motor's resistance and the leakage by the thermal
+laws, ``model.thermal.adjusted``, applied along those two columns).
 
 Likelihood.  The residual of a window of the last ``window`` crimps, r = mean(f -
 f_expected), weighted by each feature's uncertainty (``NOISE`` / sqrt(n) and
 ``SYSTEMATIC``, from healthy design crimps, and MODEL_ERROR of the change a curve
 predicts), is fitted by each single cause together with the connector (a nuisance,
-always fitted, on its own curve): weighted least squares gives the cause's magnitude, its
-95 % interval (widened by the fit's Birge ratio when above 1) and the fit's chi-square.
+always fitted, on its own curve): the chi-square profile over the cause's magnitude
+gives its estimate, its 95 % interval (widened by the fit's Birge ratio when above 1)
+and the fit's chi-square.
 The best cause is the one with the lowest chi-square; every cause within
 ``SEPARABLE_CHI2`` of it fits as well, and the alarm names them together: "leakage or
 air: not separable from these crimps".  So two causes whose columns are near-collinear
