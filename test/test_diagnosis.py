@@ -212,6 +212,9 @@ def test_a_different_connector_is_recognised_not_read_as_wear(ff, fleet, monitor
     assert last.status == 'notice' and 'different connector' in last.message
     lo, hi = last.connector_mm[1:]
     assert lo <= 0.8 <= hi
+    # the wear filter does not take a crimp the diagnosis reads as another connector
+    assert not recs[-1].used and 'different connector' in recs[-1].detail
+    assert all(r.used == (not r.diagnosis.connector_differs) for r in recs)
     assert _coverage(recs, monitor.diagnoser.healthy_value) >= 0.9
 
 

@@ -300,6 +300,9 @@ class Monitor:
         if source is None:
             known, why = None, ('a terminal voltage (--pack) is read with the motor '
                                 'current, and this crimp has none')
+        diag = None if self.diagnoser is None else self.diagnoser.process(raw, j.voltage_v)
+        if known is not None and diag is not None and diag.connector_differs:
+            known, why = None, 'the diagnosis reads a different connector'
         detail = j.detail if known is not None else '%s; not used for the wear: %s' % (
             j.detail, why)
         if j.passed and known is not None:
@@ -318,8 +321,7 @@ class Monitor:
             mahalanobis2=upd.mahalanobis2 if upd else math.nan,
             state=ALARM if alarms else OK, parameters=params, alarms=alarms, new_alarms=new,
             update_wall_s=time.perf_counter() - started,
-            diagnosis=(None if self.diagnoser is None
-                       else self.diagnoser.process(raw, j.voltage_v)))
+            diagnosis=diag)
         self.records.append(rec)
         return rec
 

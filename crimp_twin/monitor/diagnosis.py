@@ -275,9 +275,14 @@ class Diagnosis:
     crimps_in_window: int
     features: dict
 
+    @property
+    def connector_differs(self):
+        """Tell if the connector's shift is credibly beyond +-CONNECTOR_BAND_MM."""
+        c = self.connector_mm
+        return c is not None and (c[1] > CONNECTOR_BAND_MM or c[2] < -CONNECTOR_BAND_MM)
+
     def as_dict(self):
-        d = dataclasses.asdict(self)
-        return d
+        return dataclasses.asdict(self)
 
 
 class Diagnoser:
@@ -558,7 +563,8 @@ class Diagnoser:
             else:
                 message = '%s: not separable from these crimps (%s)' % (
                     ' or '.join(e.label for e in same), parts)
-        if conn[1] > CONNECTOR_BAND_MM or conn[2] < -CONNECTOR_BAND_MM:
+        out = Diagnosis(status, message, causes, ests, conn, chi2_0, n, feats)
+        if out.connector_differs:
             note = ("connector: dies touch %+.2f mm [%+.2f, %+.2f] from %s's: a different "
                     'connector, not wear' % (conn[0], conn[1], conn[2], self.connector))
             if status == 'ok':
