@@ -424,7 +424,7 @@ def lines(result):
             ' | '.join(str(c) for c in counts), none, unexpl, alone, group, wrong))
     out += ['', 'Detection delay, crimps from the onset to the first alarm (1: the first '
             'faulty crimp), per magnitude over its seeds (median; "-": no alarm in %d '
-            'crimps); in brackets, to the first alarm that names the true part:'
+            'crimps); and to the first alarm that names the true part:'
             % result['faulty'], '']
     out += ['| true fault | magnitude | delay | to the true part | alarms before the '
             'onset |', '|---|---:|---:|---:|---:|']
