@@ -16,10 +16,10 @@
 The monitor's diagnosis (crimp_twin/monitor/diagnosis.py) and the labelled fault fleet.
 
 Fleets from scripts/fault_fleet.py (the fleet writer's full model through the emulated
-instruments).  The normal suite runs the small fleet and checks it reproduces its tools'
-rows of docs/fault_fleet.json, the sensor's curves against their analytic limits, the
-not-separable logic on hand-made curves, a stuck sensor and a different connector; the
-issue's other done-when cases (air drift, voltage, warm motor) are ``slow``.
+instruments).  The small fleet reproduces its tools' rows of docs/fault_fleet.json; the sensor's
+curves meet their analytic limits; the not-separable logic on hand-made curves; the
+issue's done-when cases (air drift, voltage, connector, warm motor, stuck sensor) run
+whole (24 crimps each, about half a minute).
 """
 
 import csv
@@ -218,7 +218,6 @@ def test_a_different_connector_is_recognised_not_read_as_wear(ff, fleet, monitor
     assert _coverage(recs, monitor.diagnoser.healthy_value) >= 0.9
 
 
-@pytest.mark.slow
 def test_an_air_drift_is_never_leakage_alone(ff, fleet, followers):
     out = ff.confounders(fleet, followers)
     air = out['air_1_to_3_pct']
