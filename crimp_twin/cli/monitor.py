@@ -48,7 +48,8 @@ def add_arguments(parser):
                         help='also name the failing part (leakage, check valve, air, motor '
                              'resistance, pressure sensor, weak cell with --pack) or the '
                              'connector, from full-model curves of each cause '
-                             '(docs/monitor.md, diagnosis); some seconds more to start')
+                             '(docs/monitor.md, diagnosis); about 40 full-model runs more '
+                             'to start')
 
 
 def add_monitor_arguments(parser):
