@@ -36,19 +36,18 @@ the pressure): a lowest cell below the cutoff there ends the crimp, not counted.
 
 import dataclasses
 import math
-import os
 import time
 from typing import Optional
 
 import numpy as np
 
-from .config import DEFAULT_CONNECTOR
+# load_thermal's home is config (the tools and node/heat.py take it from here too)
+from .config import DEFAULT_CONNECTOR, DEFAULT_THERMAL_FILE, load_thermal  # noqa: F401
 from .model import pack as pack_model
 from .model import thermal as th
 from .model.params import ParamError
 from .model.states import PS, S, Y
 
-DEFAULT_THERMAL_FILE = 'thermal_m18.yaml'
 MODELS = ('full', 'reduced')
 # Bounds on what one charge may be asked to run: an XC5.0 gives about 120 crimps, a
 # 12 Ah pack would give 300; a day's work.
@@ -168,17 +167,6 @@ def aged(battery, tool, resistance_factor=2.0, capacity_factor=0.8):
                                                capacity_factor)
     own = tool.motor.resistance_ohm - battery.lumped_share_ohm()
     return dataclasses.replace(battery, pack=old, name=name), own
-
-
-def load_thermal(path=None):
-    """Load and validate a thermal file (default: the packaged one)."""
-    from .config import clip, config_dir, read_yaml
-    path = path or os.path.join(config_dir(), DEFAULT_THERMAL_FILE)
-    doc = read_yaml(path)
-    try:
-        return th.ThermalParams.from_mapping(doc)
-    except ParamError as exc:
-        raise ParamError('%s: %s' % (path, clip(exc, 400))) from None
 
 
 # -- the pack carried from crimp to crimp ------------------------------------------------

@@ -20,8 +20,10 @@ import sys
 
 import yaml
 
+from .files import UsageError
 from .model.pack import Pack
-from .model.params import ParamError, ToolParams
+from .model.params import ParamError, ToolParams, voltage_problem
+from .model.thermal import ThermalParams
 # the bounds of every YAML read (parameter files here, a bag's in bag.rosbag2)
 from .yamlbounds import clip, MAX_MESSAGE_VALUE, MAX_YAML_BYTES, problem, safe_load
 
@@ -34,6 +36,7 @@ PACK_CALIBRATION_FILES = {'cp2.0': 'm18_force_logic_12t_pack.yaml'}
 # battery packs (model/pack.py), by the name the CLI and the node take
 PACK_FILES = {'cp2.0': 'pack_m18_cp2_0.yaml', 'xc5.0': 'pack_m18_xc5_0.yaml'}
 DEFAULT_PACK = 'cp2.0'  # the pack of the paper's tool: the one a verb or the node takes unnamed
+DEFAULT_THERMAL_FILE = 'thermal_m18.yaml'   # the tool's heat (model/thermal.py)
 
 
 def config_dir():
@@ -207,6 +210,16 @@ def load_pack(name_or_path, *, soc=None, temperature_c=None):
         raise ParamError('%s: %s' % (path, clip(exc, 4 * MAX_MESSAGE_VALUE))) from None
 
 
+def load_thermal(path=None):
+    """Load and validate a thermal file (default: the packaged one)."""
+    path = path or os.path.join(config_dir(), DEFAULT_THERMAL_FILE)
+    doc = read_yaml(path)
+    try:
+        return ThermalParams.from_mapping(doc)
+    except ParamError as exc:
+        raise ParamError('%s: %s' % (path, clip(exc, 400))) from None
+
+
 def bounded_parameters(doc):
     """
     Return ``{dotted.key: (value, lo, hi, basis)}`` for every entry that declares bounds.
@@ -230,3 +243,19 @@ def bounded_parameters(doc):
 
     walk(doc, '')
     return found
+
+
+def check_connector(tool, name):
+    """Return ``name`` if the tool has that application load; UsageError otherwise."""
+    if name not in tool.connectors:
+        raise UsageError('unknown connector %r (known: %s)'
+                         % (name, ', '.join(sorted(tool.connectors))))
+    return name
+
+
+def check_voltage(tool, value, option='--voltage'):
+    """Return ``value`` (None passes) if the tool's pack can have it; UsageError otherwise."""
+    problem = None if value is None else voltage_problem(tool, value)
+    if problem is not None:
+        raise UsageError('%s: %s' % (option, problem))
+    return value

@@ -20,7 +20,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from crimp_twin.cli.common import atomic_write  # noqa: E402, I100
+from crimp_twin.files import atomic_write  # noqa: E402, I100
 
 
 def write_study_doc(figs, lines, *, doc_json, doc_md, begin, end):

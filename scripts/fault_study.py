@@ -166,7 +166,7 @@ def replace_block(text, name, lines):
 
 
 def write_doc(doc):
-    from crimp_twin.cli.common import atomic_write
+    from crimp_twin.files import atomic_write
     with atomic_write(JSON) as fh:
         json.dump(doc, fh, indent=1, sort_keys=True)
         fh.write('\n')

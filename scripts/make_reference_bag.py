@@ -328,7 +328,7 @@ def write_fleet(out, n, drifts=(), *, seed=SEED, interval_s=15.0, connector=CONN
     on ``fault_truth`` too, an empty list for a healthy tool); returns the bag paths.
     """
     import json
-    from crimp_twin.cli.common import atomic_write
+    from crimp_twin.files import atomic_write
     os.makedirs(out, exist_ok=True)
     paths, crimps = [], []
     for c in fleet_crimps(n, drifts, seed=seed, connector=connector, voltage_v=voltage_v,

@@ -181,7 +181,7 @@ def markdown(result):
 
 
 def write_docs(result, records, truth, monitor):
-    from crimp_twin.cli.common import atomic_write
+    from crimp_twin.files import atomic_write
     from crimp_twin.monitor import report
     docs = os.path.join(ROOT, 'docs')
     with atomic_write(os.path.join(docs, 'monitor_leakage.png'), 'wb') as fh:

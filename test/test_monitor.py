@@ -32,6 +32,7 @@ import re
 from crimp_twin.cli import monitor as cli
 from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_tool
 from crimp_twin.monitor import crimps as cr
+from crimp_twin.monitor import service
 from crimp_twin.monitor.core import Monitor
 from helpers import script_module
 import numpy as np
@@ -135,7 +136,7 @@ def test_a_step_in_the_leakage_is_taken_after_the_gate_run(monitor, unchanged, f
     assert records[-1].parameters[0].multiplier == pytest.approx(2.5, rel=0.06)
     assert records[-1].alarms == ['leakage']
     monitor.reset_baseline()   # the service: cleared
-    assert monitor._parameter_states()[0].status == 'cleared'
+    assert monitor.parameter_states()[0].status == 'cleared'
     after = monitor.process(unchanged[0][1])
     assert after.alarms == [] and after.crimp == 1
 
@@ -253,7 +254,7 @@ def test_a_baseline_file_moves_the_reference(tool, tmp_path, drifting, fleet):
     doc['pump'][LEAK.split('.')[1]]['value'] *= 1.6
     path = tmp_path / 'serviced.yaml'
     path.write_text(yaml.safe_dump(doc))
-    mon = cli.build_monitor(_args(baseline=str(path)))
+    mon = service.build_monitor(_args(baseline=str(path)))
     records = [mon.process(c) for _, c in drifting[15:]]
     assert not any(r.alarms for r in records)
     assert records[0].parameters[0].status == 'ok'
@@ -263,7 +264,7 @@ def test_a_baseline_file_moves_the_reference(tool, tmp_path, drifting, fleet):
 
 
 def test_the_service_reset_reads_the_baseline_again(tool, tmp_path, fleet):
-    """~/reset_baseline (cli.monitor.service_reset): a serviced file, a bad one, no reload."""
+    """~/reset_baseline (monitor.service.service_reset): a serviced file, a bad one, no reload."""
     from crimp_twin.config import read_yaml
     import yaml
     doc = read_yaml(os.path.join(os.path.dirname(HERE), 'config', 'm18_force_logic_12t.yaml'))
@@ -271,29 +272,29 @@ def test_the_service_reset_reads_the_baseline_again(tool, tmp_path, fleet):
     serviced = tmp_path / 'serviced.yaml'
     serviced.write_text(yaml.safe_dump(doc))
     (crimp,) = [c for _, c in _crimps(fleet, tool, N, indices=[0])]
-    mon = cli.build_monitor(_args())
+    mon = service.build_monitor(_args())
     mon.process(crimp)
     assert [p.status for p in mon.records[-1].parameters] == ['ok', 'ok']
 
     def reload(path):
-        return cli.build_monitor(_args(), baseline=path)
+        return service.build_monitor(_args(), baseline=path)
 
-    kept, ok, message = cli.service_reset(mon, reload, str(tmp_path / 'missing.yaml'))
+    kept, ok, message = service.service_reset(mon, reload, str(tmp_path / 'missing.yaml'))
     assert kept is mon and not ok and len(mon.records) == 1
     assert 'missing.yaml' in message and 'kept' in message and '\n' not in message
-    new, ok, message = cli.service_reset(mon, reload, str(serviced))
+    new, ok, message = service.service_reset(mon, reload, str(serviced))
     assert ok and new is not mon and new.baseline_label == str(serviced) in message
-    assert new.records == [] and [p.status for p in new._parameter_states()] == \
+    assert new.records == [] and [p.status for p in new.parameter_states()] == \
         ['cleared', 'cleared']
     assert new.baselines[0] == pytest.approx(1.6 * mon.baselines[0], rel=1e-12)
     assert new.reference.cutoff_s > mon.reference.cutoff_s   # more leakage: a slower press
     after = new.process(crimp)   # the packaged tool's crimp against the serviced baseline
     assert after.crimp == 1 and after.verdict == 'pass'
     assert after.features['press_s'] < new.reference.features['press_s']
-    back, ok, message = cli.service_reset(new, reload, '')   # '': the packaged file
+    back, ok, message = service.service_reset(new, reload, '')   # '': the packaged file
     assert ok and back.baseline_label == 'packaged M18 parameters'
     assert back.baselines == mon.baselines
-    same, ok, message = cli.service_reset(new)   # no reload: its own baseline, cleared
+    same, ok, message = service.service_reset(new)   # no reload: its own baseline, cleared
     assert same is new and ok and new.records == [] and str(serviced) in message
 
 
@@ -376,7 +377,21 @@ def test_the_monitor_core_runs_without_ros():
 def test_pack_reads_the_voltage_as_terminal_and_leaves_the_share_out(tool):
     from crimp_twin.config import load_pack
     share = load_pack('xc5.0').lumped_share_ohm()
-    mon = cli.build_monitor(_args(pack='xc5.0'))
+    mon = service.build_monitor(_args(pack='xc5.0'))
     assert mon.terminal and mon.pack_share_ohm == pytest.approx(share)
     assert mon.tool.motor.resistance_ohm == tool.motor.resistance_ohm   # the fit, whole
     assert mon.summary()['terminal_voltage'] is True
+
+
+@pytest.mark.parametrize('argv, offline', [
+    (['--out', 'DIR'], False),   # the live node writing into DIR (it was taken for a bag)
+    (['--out=DIR', '--baseline', 'serviced.yaml', '--band', 'leakage=2'], False),
+    (['--map', 'trigger=/t', '--voltage', '18'], False),
+    ([], False),
+    (['BAG', '--out', 'DIR'], True),
+    (['--out', 'DIR', 'BAG'], True),
+    (['--out', 'DIR', '--voltage', 'abc'], True),   # unparsable: the offline verb says why
+])
+def test_option_values_are_not_bags(argv, offline):
+    """``monitor --out DIR`` runs the live node; bags, however placed, the offline verb."""
+    assert cli.names_bags(argv) == offline

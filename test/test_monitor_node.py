@@ -30,7 +30,7 @@ from crimp_twin.cli import monitor as cli
 from crimp_twin.config import DEFAULT_CONNECTOR, load_tool
 from crimp_twin.monitor.core import Monitor
 from crimp_twin.node.monitor_node import MonitorNode
-from crimp_twin.node.monitor_replay import replay_stepped
+from crimp_twin.node.monitor_replay import replay_realtime, replay_stepped
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from helpers import script_module
 import pytest
@@ -108,7 +108,7 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
         assert answer.result().success and 'cleared' in answer.result().message
         assert serviced in answer.result().message and node.monitor is not first
         assert node.monitor.baselines[0] == pytest.approx(1.6 * first.baselines[0])
-        cleared = node.monitor._parameter_states()
+        cleared = node.monitor.parameter_states()
     finally:
         ex.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
@@ -212,3 +212,41 @@ def test_the_live_monitor_takes_the_recorded_temperatures(context):
         assert rec.series['oil_temperature'].msgtype == 'sensor_msgs/msg/Temperature'
     finally:
         node.destroy_node()
+
+
+def test_ros2_run_monitor_out_dir_writes_the_outputs_into_dir(bags, context, tmp_path):
+    """The live monitor's ``--out DIR`` (no bags): DIR was taken for a bag (issue 28)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    rec = read_bag(os.path.join(bags, 'crimp_%03d' % INDICES[0]), required=['trigger'])
+    out = tmp_path / 'live'   # created by the monitor
+    topics = ['--map=%s=/mon_out/%s' % (k, k) for k in
+              ('trigger', 'battery_voltage', 'cylinder_pressure', 'ram', 'motor_current')]
+    # the option values (DIR, KEY=TOPIC) are no bags: the live node, not the offline verb
+    proc = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'monitor', '--out', str(out)]
+                            + [a for t in topics for a in t.split('=', 1)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    driver = Node('mon_out_driver', namespace='mon_out', context=context)
+    try:
+        deadline = time.monotonic() + 120.0   # the monitor's reference crimp runs first
+        while driver.count_subscribers('/mon_out/trigger') == 0:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, 'the live monitor did not subscribe'
+            time.sleep(0.1)
+        replay_realtime([rec], driver)
+        deadline = time.monotonic() + 60.0
+        while not (out / 'monitor.json').exists():
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, 'no outputs written into %s' % out
+            time.sleep(0.1)
+    finally:
+        driver.destroy_node()
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr
+    assert sorted(os.listdir(out)) == ['monitor.csv', 'monitor.json', 'trend.png']
+    with open(out / 'monitor.json') as fh:
+        records = json.load(fh)['records']
+    assert [r['crimp'] for r in records] == [1]

@@ -263,12 +263,12 @@ def build_schedule(rec, t0_ns, *, tool, voltage_v=None):
     """
     Build the InputSchedule of the recorded inputs, model time 0 at ``t0_ns``.
 
-    A recorded voltage the node would reject (``settings.voltage_problem``: negative or
+    A recorded voltage the node would reject (``model.params.voltage_problem``: negative or
     above ``tool.battery.max_voltage_v``) makes the bag unusable.  Returns (schedule,
     voltage source text, {topic: NaN count}).
     """
     from ..model.simulate import InputSchedule
-    from ..node.settings import voltage_problem
+    from ..model.params import voltage_problem
     nan = {}
     events = []
     trig = rec.series['trigger']

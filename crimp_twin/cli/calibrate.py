@@ -19,11 +19,12 @@ import math
 import os
 import sys
 
-from .common import (atomic_write, EXIT_FAIL, EXIT_OK, positive_float, positive_int,
-                     run_main, UsageError)
-from .validate import (add_mapping_arguments, add_replay_arguments, check_connector,
-                       conditions_of, key_value, limits_and_lead, mappings, open_recording)
-from ..config import DEFAULT_CONNECTOR
+from .common import EXIT_FAIL, EXIT_OK, positive_float, positive_int, run_main, UsageError
+from .validate import (add_mapping_arguments, add_replay_arguments, conditions_of, key_value,
+                       limits_and_lead, open_recording)
+from ..bag.mapping import mappings
+from ..config import check_connector, DEFAULT_CONNECTOR
+from ..files import atomic_write
 
 DESCRIPTION = ("Fit the twin to recorded crimps: drive it with each bag's recorded inputs "
                'exactly as `validate` does and minimise the error of the recorded outputs '

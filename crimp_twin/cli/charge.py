@@ -20,10 +20,10 @@ import json
 import math
 import sys
 
-from .common import (add_params_arguments, atomic_write, check_output, EXIT_OK,
-                     load_tool_args, nonneg_float, positive_float, positive_int, run_main,
-                     UsageError)
+from .common import (add_params_arguments, EXIT_OK, load_tool_args, nonneg_float, positive_float,
+                     positive_int, run_main, UsageError)
 from ..config import DEFAULT_PACK, PACK_FILES
+from ..files import atomic_write, check_output
 
 DESCRIPTION = ('Simulate a whole charge offline: crimp after crimp (retract, rest with the '
                "tool's idle draw) from a pack state until the pack's cutoff stops the tool; "

@@ -15,13 +15,11 @@
 """Shared helpers of the command-line tools: validators, error handling, safe writes."""
 
 import argparse
-import contextlib
 import math
-import os
 import sys
-import tempfile
 
 from ..config import clip, DEFAULT_CONNECTOR
+from ..files import UsageError
 from ..model.params import ParamError
 from ..model.simulate import IntegrationError
 from ..sweep import READINGS
@@ -29,10 +27,6 @@ from ..sweep import READINGS
 EXIT_OK = 0
 EXIT_FAIL = 1
 EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """A user's mistake: reported as one line, exit status 2."""
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -68,8 +62,8 @@ def voltage(text):
     ``type=`` validator: a finite battery voltage >= 0 [V].
 
     The upper limit is the pack's ``battery.max_voltage_v`` of the tool in use, known only
-    once its parameter file is loaded: ``check_voltage`` applies it (the rule of
-    ``crimp_twin.node.settings.voltage_problem``, which the node applies to its inputs).
+    once its parameter file is loaded: ``config.check_voltage`` applies it (the rule of
+    ``model.params.voltage_problem``, which the node applies to its inputs).
     """
     try:
         value = float(text)
@@ -77,15 +71,6 @@ def voltage(text):
         raise argparse.ArgumentTypeError('expected a voltage in volts, got %r' % text) from None
     if not math.isfinite(value) or value < 0.0:
         raise argparse.ArgumentTypeError('expected a finite voltage >= 0 V, got %r' % text)
-    return value
-
-
-def check_voltage(tool, value, option='--voltage'):
-    """Return ``value`` (None passes) if the tool's pack can have it; UsageError otherwise."""
-    from ..node.settings import voltage_problem
-    problem = None if value is None else voltage_problem(tool, value)
-    if problem is not None:
-        raise UsageError('%s: %s' % (option, problem))
     return value
 
 
@@ -190,65 +175,6 @@ def parse_ros_cli(prog, argv, add_arguments, description=None):
         return parser.parse_args(own)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-
-
-def check_output(path, option=None):
-    """
-    Refuse an output path before any work: return it if a regular file can go there.
-
-    '-' (standard output) and a new file in an existing, writable folder are fine; an
-    existing target must be a regular file (it is replaced, keeping its mode).  A
-    directory, a symlink, a FIFO or a device is refused rather than replaced.
-    """
-    if path is None or path == '-':
-        return path
-    what = '%s %s' % (option, path) if option else path
-    if os.path.islink(path):
-        raise UsageError('%s: is a symbolic link, not replaced (give the file it names)' % what)
-    if os.path.isdir(path):
-        raise UsageError('%s: is a folder, expected a file name' % what)
-    if os.path.exists(path) and not os.path.isfile(path):
-        raise UsageError('%s: not a regular file (a FIFO or device?), not replaced' % what)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError('%s: folder %s does not exist' % (what, folder))
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise UsageError('%s: folder %s is not writable' % (what, folder))
-    return path
-
-
-@contextlib.contextmanager
-def atomic_write(path, mode='w'):
-    """
-    Open a temporary file beside ``path`` and rename it into place on success.
-
-    A failure or interruption leaves no half-written file under the final name.  The file
-    gets the mode of the one it replaces (else the umask's default for a new file).
-    ``path`` '-' writes to standard output.
-    """
-    if path == '-':
-        yield sys.stdout
-        sys.stdout.flush()
-        return
-    check_output(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.', suffix='.part',
-                               dir=folder)
-    try:
-        if os.path.isfile(path):
-            file_mode = os.stat(path).st_mode & 0o7777
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            file_mode = 0o666 & ~umask
-        os.chmod(tmp, file_mode)
-        with os.fdopen(fd, mode, encoding=None if 'b' in mode else 'utf-8') as fh:
-            yield fh
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 def load_tool_args(args):

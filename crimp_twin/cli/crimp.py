@@ -18,10 +18,11 @@ import json
 import sys
 import time
 
-from .common import (add_fault_argument, add_params_arguments, atomic_write, check_output,
-                     check_voltage, EXIT_OK,
-                     load_tool_args, positive_float, run_main, UsageError, voltage)
+from .common import (add_fault_argument, add_params_arguments, EXIT_OK, load_tool_args,
+                     positive_float, run_main, UsageError, voltage)
 from ..bag.storage import DEFAULT_STORAGE, STORAGES
+from ..config import check_voltage
+from ..files import atomic_write, check_output
 
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
 

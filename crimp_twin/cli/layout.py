@@ -16,7 +16,8 @@
 
 import os
 
-from .common import atomic_write, EXIT_OK, load_tool_args, run_main, UsageError
+from .common import EXIT_OK, load_tool_args, run_main, UsageError
+from ..files import atomic_write
 
 DESCRIPTION = ('Write the views of the twin in a namespace into a folder: crimp_twin.urdf '
                '(frames under the frame_id of the node there), foxglove.json (3D panel with '

@@ -16,13 +16,22 @@
 
 import math
 import os
+import signal
 import sys
 
-from .common import (check_output, check_voltage, EXIT_FAIL, EXIT_OK, positive_float,
-                     run_main, UsageError, voltage)
-from .validate import add_mapping_arguments, check_connector, key_value, mappings, open_recording
+from .common import (ArgumentParser, EXIT_FAIL, EXIT_OK, EXIT_USAGE, have_rclpy, parse_ros_cli,
+                     positive_float, rcl_message, run_main, UsageError, voltage)
+from .validate import add_mapping_arguments, key_value, open_recording
+from ..bag import BagError
+from ..bag.mapping import mappings
+from ..bag.reader import interrupted_recording
 from ..bag.storage import storage_of_file
-from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK
+from ..config import clip, DEFAULT_CONNECTOR, DEFAULT_PACK
+from ..files import check_output
+from ..model.params import ParamError
+from ..monitor import crimps as cr
+from ..monitor import report
+from ..monitor.service import build_monitor
 
 DESCRIPTION = ('Follow one tool through its recorded crimps, in the order they were pressed: '
                'a verdict per crimp (pass, or fail with the reason), the wear state (leakage '
@@ -33,10 +42,10 @@ DESCRIPTION = ('Follow one tool through its recorded crimps, in the order they w
                'Exit 0: no alarm at the last crimp, 1: an alarm, 2: unusable input.')
 
 
-def add_arguments(parser):
-    parser.add_argument('bags', nargs='+', metavar='BAG',
+def add_arguments(parser, *, bags_required=True):
+    parser.add_argument('bags', nargs='+' if bags_required else '*', metavar='BAG',
                         help='bag folders, .mcap / .db3 files, or folders of bags, of one tool')
-    parser.add_argument('--out', required=True, metavar='DIR',
+    parser.add_argument('--out', required=bags_required, metavar='DIR',
                         help='write DIR/monitor.csv, monitor.json and trend.png (created)')
     add_monitor_arguments(parser)
     add_mapping_arguments(parser)
@@ -76,83 +85,6 @@ def add_monitor_arguments(parser):
                              '(default: leakage 1.5, resistance 1.3)')
 
 
-def wear_parameters(args):
-    """Return the tracked parameters with --wear-sigma and --band applied."""
-    import dataclasses
-    from ..monitor.estimator import WEAR
-    params = {p.label: p for p in WEAR}
-    for option, pairs in (('--wear-sigma', args.wear_sigma), ('--band', args.band)):
-        for label, text in pairs:
-            if label not in params:
-                raise UsageError('%s %s=%s: unknown parameter (parameters: %s)'
-                                 % (option, label, text, ', '.join(params)))
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value) or value <= 0.0:
-                raise UsageError('%s %s=%s: expected a number > 0' % (option, label, text))
-            p = params[label]
-            params[label] = (dataclasses.replace(p, level_sigma=value)
-                             if option == '--wear-sigma'
-                             else dataclasses.replace(p, band=(p.band[0], value)))
-    return tuple(params.values())
-
-
-def build_monitor(args, baseline=None):
-    """
-    Load the baseline and run the reference crimp; UsageError on bad input.
-
-    ``baseline`` (a parameter file) replaces ``--baseline``: the live service reset.
-    """
-    from ..config import load_tool
-    from ..monitor.core import Monitor
-    baseline = args.baseline if baseline is None else (baseline or None)
-    params = wear_parameters(args)
-    tool = load_tool(baseline, args.set)
-    check_connector(tool, args.connector)
-    check_voltage(tool, args.reference_voltage, '--reference-voltage')
-    share = None
-    if getattr(args, 'pack', None):
-        from ..config import load_pack
-        from ..model.params import ParamError
-        try:
-            share = load_pack(args.pack).lumped_share_ohm()
-        except (ParamError, OSError, ValueError) as exc:
-            raise UsageError('--pack %s: %s' % (args.pack, str(exc).splitlines()[0])) from None
-    try:
-        return Monitor(tool, args.connector, voltage_v=args.reference_voltage, params=params,
-                       baseline_label=baseline or 'packaged M18 parameters',
-                       pack_share_ohm=share, terminal=share is not None)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-
-
-def service_reset(monitor, reload=None, baseline=None):
-    """
-    Return (the monitor to follow the tool with, success, message): the service reset.
-
-    With ``reload`` (``baseline`` -> a new Monitor, e.g. ``build_monitor``'s) the baseline
-    is read again from the parameter file ``baseline`` ('' or None: the packaged file) and
-    the wear state starts cleared against it; a file that does not load keeps ``monitor``,
-    its baseline and its wear state.  Without ``reload`` the wear state of ``monitor`` is
-    cleared at its own baseline.
-    """
-    from ..config import clip
-    from ..model.params import ParamError
-    if reload is not None:
-        try:
-            monitor = reload(baseline)
-        except (UsageError, ParamError, OSError) as exc:
-            return monitor, False, ('baseline %s not loaded, the baseline and the wear state '
-                                    'kept: %s' % (baseline or 'packaged M18 parameters',
-                                                  clip(exc, 300)))
-    else:
-        monitor.reset_baseline()
-    return monitor, True, 'wear state reset to the baseline (%s): cleared' % (
-        monitor.baseline_label)
-
-
 def is_bag(path):
     if os.path.isfile(path):
         return storage_of_file(path) is not None
@@ -161,7 +93,6 @@ def is_bag(path):
 
 def expand_bags(paths):
     """Bags named, and the bags inside named folders (sorted); UsageError for the rest."""
-    from ..bag.reader import interrupted_recording
     out = []
     for path in paths:
         if not os.path.exists(path):
@@ -188,8 +119,6 @@ def load_crimps(paths, args, atmospheric_pa):
     Returns (crimps, [path of each bag of the node on a pack: its voltage is the pack's
     BatteryState on /battery]).
     """
-    from ..bag import BagError
-    from ..monitor import crimps as cr
     maps = mappings(args)
     crimps, terminal = [], []
     try:
@@ -212,7 +141,6 @@ def line(rec):
 
 
 def body(args):
-    from ..monitor import report
     if os.path.lexists(args.out) and not os.path.isdir(args.out):
         raise UsageError('--out %s: exists and is not a folder' % args.out)
     if not os.path.isdir(args.out):
@@ -262,14 +190,90 @@ def body(args):
     return EXIT_FAIL if last.alarms else EXIT_OK
 
 
+def add_live_arguments(parser):
+    """Add the options of the live monitor (``ros2 run crimp_twin monitor``)."""
+    add_monitor_arguments(parser)
+    add_mapping_arguments(parser)
+    parser.add_argument('--voltage', type=voltage, default=None,
+                        help='constant battery voltage in V when the tool publishes none')
+    parser.add_argument('--out', metavar='DIR',
+                        help='rewrite DIR/monitor.csv, .json and trend.png after each crimp '
+                             '(DIR is created)')
+
+
+LIVE_DESCRIPTION = ('Follow a tool over DDS crimp by crimp: verdict, wear state and alarms '
+                    '(docs/monitor.md). Topics: trigger, battery_voltage, cylinder_pressure, '
+                    'ram, motor_current (relative names; --map or ROS remapping).')
+
+
+def live_main(argv):
+    """``ros2 run crimp_twin monitor [options] [--ros-args ...]``: the live node."""
+    args = parse_ros_cli('monitor', argv, add_live_arguments, LIVE_DESCRIPTION)
+    if isinstance(args, int):
+        return args
+    try:
+        names, joints, units = mappings(args)
+        if args.out:
+            os.makedirs(args.out, exist_ok=True)
+        monitor = build_monitor(args)
+    except (UsageError, ParamError, OSError) as exc:
+        print('monitor: error: %s' % clip(exc, 1000), file=sys.stderr)
+        return EXIT_USAGE
+    # rclpy in this verb only: the offline monitor runs without ROS (parse_ros_cli checked)
+    import rclpy
+    from ..node.monitor_node import MonitorNode
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
+    try:
+        rclpy.init(args=['monitor'] + argv)
+    except Exception as exc:  # noqa: B902
+        print('monitor: error: %s' % rcl_message(exc), file=sys.stderr)
+        return EXIT_USAGE
+    node = None
+    try:
+        node = MonitorNode(monitor, names=names, joints=joints, units=units,
+                           voltage_v=args.voltage, out_dir=args.out,
+                           reload=lambda path: build_monitor(args, baseline=path),
+                           baseline=args.baseline)
+        rclpy.spin(node)
+    except Exception:  # noqa: B902  (SIGINT/SIGTERM shut the context down)
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return EXIT_OK
+
+
+class _Probe(ArgumentParser):
+    """The offline verb's parser, bags optional, that raises on a bad command line."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+def names_bags(argv):
+    """
+    Tell if a command line names bags (the offline verb) rather than the live node's inputs.
+
+    The values of options (``--out DIR``, ``--baseline FILE``) are not bags; a command line
+    that does not parse names bags, so that the offline verb says what is wrong in it.
+    """
+    probe = _Probe(prog='monitor', add_help=False)
+    add_arguments(probe, bags_required=False)
+    try:
+        args, _ = probe.parse_known_args(argv)
+    except UsageError:
+        return True
+    return bool(args.bags)
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
-    bags = [a for a in argv if not a.startswith('-')]
-    if '--ros-args' in argv or not (bags or {'-h', '--help'} & set(argv)):
-        from .common import EXIT_USAGE, have_rclpy
+    own = argv[:argv.index('--ros-args')] if '--ros-args' in argv else argv
+    if '--ros-args' in argv or not ({'-h', '--help'} & set(own) or names_bags(own)):
         if not have_rclpy('monitor'):
             return EXIT_USAGE   # the live node needs ROS; said in one line
-        from ..node.monitor_node import main as live_main
         return live_main(argv)
     return run_main('monitor', add_arguments, body, argv, DESCRIPTION)
 

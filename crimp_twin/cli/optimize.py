@@ -19,8 +19,9 @@ import json
 import os
 import sys
 
-from .common import (add_params_arguments, add_reading_argument, atomic_write, EXIT_FAIL,
-                     EXIT_OK, positive_float, positive_int, run_main, UsageError)
+from .common import (add_params_arguments, add_reading_argument, EXIT_FAIL, EXIT_OK,
+                     positive_float, positive_int, run_main, UsageError)
+from ..files import atomic_write
 
 DESCRIPTION = ('Optimise the design: screen a grid of --vary parameters with the reduced '
                'model, confirm the Pareto front of energy against crimp time with the full '

@@ -19,8 +19,8 @@ import json
 import math
 import sys
 
-from .common import (add_reading_argument, atomic_write, EXIT_OK, load_tool_args,
-                     positive_int, READINGS, run_main)
+from .common import add_reading_argument, EXIT_OK, load_tool_args, positive_int, READINGS, run_main
+from ..files import atomic_write
 
 DESCRIPTION = ('Reproduce every published number of the paper (as-is crimp, rigs, '
                'recommended design, Table 2 trend): paper, twin under each reading of the '

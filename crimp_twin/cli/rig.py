@@ -21,8 +21,10 @@ import json
 import math
 import sys
 
-from .common import (ArgumentParser, atomic_write, check_output, check_voltage, EXIT_OK,
-                     load_tool_args, nonneg_float, positive_float, run_main, voltage)
+from .common import (ArgumentParser, EXIT_OK, load_tool_args, nonneg_float, positive_float,
+                     run_main, voltage)
+from ..config import check_voltage
+from ..files import atomic_write, check_output
 
 DESCRIPTION = ("Run one of the paper's subsystem experiments on the twin: motor (Figs. 7-8), "
                'pump (Figs. 9-10) or cylinder (Fig. 11).')

@@ -19,8 +19,8 @@ import json
 import sys
 import time
 
-from .common import (add_reading_argument, atomic_write, check_output, EXIT_FAIL, EXIT_OK,
-                     positive_int, run_main)
+from .common import add_reading_argument, EXIT_FAIL, EXIT_OK, positive_int, run_main
+from ..files import atomic_write, check_output
 
 DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
                'connector, in parallel on dask; report energy, crimp time, mean torque and crimps '

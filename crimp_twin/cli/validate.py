@@ -18,20 +18,17 @@ import math
 import os
 import sys
 
-from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_FAIL,
-                     EXIT_OK, load_tool_args, positive_float, run_main, UsageError, voltage)
-from ..config import DEFAULT_PACK
+from .common import (add_params_arguments, EXIT_FAIL, EXIT_OK, load_tool_args, positive_float,
+                     run_main, UsageError, voltage)
+from ..bag.mapping import mappings, PRESSURE_UNITS, to_si
+from ..config import check_connector, check_voltage, DEFAULT_PACK
+from ..files import atomic_write, check_output
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max % error and '
                "RMS error per signal (the paper's Table 1). Exit 0: all within the limits, "
                '1: a limit exceeded, 2: unusable input.')
 THRESHOLDS_FILE = 'validate.yaml'
-# recorded unit -> (scale to Pa, gauge: add the atmosphere)
-PRESSURE_UNITS = {'pa': (1.0, False), 'pa_gauge': (1.0, True), 'bar': (1e5, False),
-                  'bar_gauge': (1e5, True)}
-LENGTH_UNITS = {'m': 1.0, 'mm': 1e-3}
-PRESSURE_KEYS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
 TEMPERATURE_CHOICES = ('recorded', 'calibration')
 
@@ -179,62 +176,6 @@ def apply_limit_options(limits, args):
     return limits
 
 
-def topic_names(pairs):
-    from ..bag.topics import READ_KEYS
-    names = {}
-    for key, topic in pairs:
-        if key not in READ_KEYS:
-            raise UsageError('--map %s=%s: unknown topic key %r (keys: %s)' % (
-                key, topic, key, ', '.join(READ_KEYS)))
-        names[key] = topic if topic.startswith('/') else '/' + topic
-    return names
-
-
-def mappings(args):
-    """Return (topics, joints, units) from --map-file, then --map, --joint and --unit."""
-    doc = {}
-    if args.map_file:
-        from ..config import read_yaml
-        doc = read_yaml(args.map_file) or {}
-        unknown = sorted(set(doc) - {'topics', 'joints', 'units'}) if isinstance(doc, dict) \
-            else ['(not a mapping)']
-        if unknown:
-            raise UsageError('%s: unknown section(s) %s (expected topics, joints, units)'
-                             % (args.map_file, ', '.join(unknown)))
-    merged = []
-    for section, pairs in (('topics', args.map), ('joints', args.joint), ('units', args.unit)):
-        table = doc.get(section) or {}
-        if not isinstance(table, dict):
-            raise UsageError('%s: %s: expected KEY: value pairs' % (args.map_file, section))
-        table = {str(k): str(v) for k, v in table.items()}
-        table.update(dict(pairs))
-        merged.append(table)
-    topics, joints, units = merged
-    for key, unit in units.items():
-        allowed = (PRESSURE_UNITS if key in PRESSURE_KEYS
-                   else LENGTH_UNITS if key == 'ram' else None)
-        if allowed is None or unit not in allowed:
-            raise UsageError('--unit %s=%s: %s' % (
-                key, unit, 'units are for %s and ram' % ', '.join(PRESSURE_KEYS)
-                if allowed is None else 'expected one of %s' % ', '.join(allowed)))
-    return topic_names(topics.items()), joints, units
-
-
-def to_si(rec, units, atmospheric_pa):
-    """Convert the recorded series given in other units to the node's (absolute Pa, m)."""
-    for key, unit in units.items():
-        series = rec.series.get(key)
-        if series is None:
-            continue
-        if key == 'ram':
-            for col in ('position', 'velocity'):
-                series.columns[col] = series.columns[col] * LENGTH_UNITS[unit]
-        else:
-            scale, gauge = PRESSURE_UNITS[unit]
-            series.columns['value'] = (series.columns['value'] * scale
-                                       + (atmospheric_pa if gauge else 0.0))
-
-
 REPORT_EXTENSIONS = ('.md', '.json', '.png')
 
 
@@ -337,12 +278,6 @@ def limits_and_lead(args):
     lead, limits = load_limits(args.thresholds)
     limits = apply_limit_options(limits, args)
     return (lead if args.lead is None else args.lead), limits
-
-
-def check_connector(tool, name):
-    if name not in tool.connectors:
-        raise UsageError('unknown connector %r (known: %s)'
-                         % (name, ', '.join(sorted(tool.connectors))))
 
 
 def open_recording(path, args, maps, atmospheric_pa):

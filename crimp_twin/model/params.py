@@ -379,6 +379,22 @@ class BatteryParams(_Validated):
     section: str = dataclasses.field(default='battery', repr=False, compare=False)
 
 
+def voltage_problem(tool, value):
+    """
+    Return why a battery voltage [V] is not one the tool's pack can have, or None.
+
+    The rule of every voltage the tool is given: the node's battery_voltage input and
+    Crimp goals, a bag's recorded voltage, the tools' --voltage.
+    """
+    if not math.isfinite(value):
+        return 'not finite (%r)' % value
+    if value < 0.0:
+        return 'negative (%g V)' % value
+    if value > tool.battery.max_voltage_v:
+        return 'above the pack maximum %g V, got %r V' % (tool.battery.max_voltage_v, value)
+    return None
+
+
 @dataclasses.dataclass(frozen=True)
 class SolverParams(_Validated):
     """Integrator settings (Rodas4 with error control)."""

@@ -214,7 +214,7 @@ class Monitor:
     def thermal(self):
         """Return the thermal laws the recorded temperatures act by (the packaged file)."""
         if self._thermal is None:
-            from ..charge import load_thermal
+            from ..config import load_thermal
             self._thermal = load_thermal()
         return self._thermal
 
@@ -244,7 +244,8 @@ class Monitor:
             return None, str(exc)
         return Known(voltage_v, crimp.winding_c, crimp.oil_c, th, self.copper_share_ohm), ''
 
-    def _parameter_states(self):
+    def parameter_states(self):
+        """Return the state of each tracked parameter now (multiplier, interval, status)."""
         out = []
         for i, p in enumerate(self.params):
             m, lo, hi, rate, rate_sd = self.filter.estimate(i)
@@ -297,7 +298,7 @@ class Monitor:
             j.detail, why)
         if j.passed and known is not None:
             upd = self.filter.update(j.features, self.h, known)
-        params = self._parameter_states()
+        params = self.parameter_states()
         alarms = [p.label for p in params if p.status == ALARM]
         new = [p.label for p, was in zip(params, before) if p.status == ALARM and not was]
         rec = Record(

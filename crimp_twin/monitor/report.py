@@ -121,7 +121,7 @@ def plot(records, fh, title=None, truth=None):
 
 def write_outputs(out, monitor, records, *, title=None, truth=None, extra=None):
     """Write OUTPUTS into the folder ``out``, each atomically; return their paths."""
-    from ..cli.common import atomic_write
+    from ..files import atomic_write
     paths = [os.path.join(out, name) for name in OUTPUTS]
     with atomic_write(paths[0]) as fh:
         fh.write(csv_text(records))

@@ -44,13 +44,14 @@ wear state starts cleared against it.  ``--out DIR`` rewrites monitor.csv, .json
 trend.png after each crimp, atomically.
 """
 
+import json
 import math
-import sys
 import time
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, FluidPressure, JointState, Temperature
@@ -58,9 +59,12 @@ from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
 from . import clock_guard
+from ..bag.mapping import PRESSURE_UNITS, to_si
 from ..bag.reader import Recording, Series
 from ..bag.topics import BY_KEY
 from ..monitor import crimps as cr
+from ..monitor import report
+from ..monitor.service import service_reset
 
 KEYS = ('trigger', 'battery_voltage', 'cylinder_pressure', 'pressure_sensor', 'ram',
         'motor_current', 'winding_temperature', 'oil_temperature')
@@ -95,7 +99,6 @@ def _stamp_ns(msg):
 
 
 def _time_msg(ns):
-    from builtin_interfaces.msg import Time
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
@@ -114,7 +117,7 @@ class MonitorNode(Node):
         super().__init__(node_name, **kwargs)
         self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         self.monitor = monitor
-        self.reload = reload    # baseline file -> Monitor (cli.monitor.service_reset)
+        self.reload = reload    # baseline file -> Monitor (monitor.service.service_reset)
         if reload is not None:
             self.declare_parameter('baseline', baseline or '')
         self.names = {k: (names or {}).get(k, BY_KEY[k].name.lstrip('/')) for k in KEYS}
@@ -142,7 +145,6 @@ class MonitorNode(Node):
         self.create_service(Trigger, '~/reset_baseline', self._on_reset)
         self._subscribe_known()
         # wall-clock timers: they must run while a /clock stands
-        from rclpy.clock import Clock, ClockType
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.5, self._subscribe_known, clock=steady)
         self.create_timer(0.05, self._check_due, clock=steady)
@@ -271,7 +273,6 @@ class MonitorNode(Node):
             self._due(t_ns + int(SETTLE_S * 1e9))
 
     def _to_gauge(self, key, value):
-        from ..cli.validate import PRESSURE_UNITS
         scale, gauge = PRESSURE_UNITS.get(self.units.get(key, 'pa'), (1.0, False))
         atm = self.monitor.tool.fluid.atmospheric_pressure_pa
         return value * scale - (0.0 if gauge else atm)
@@ -308,7 +309,6 @@ class MonitorNode(Node):
 
     def recording(self):
         """Return the buffers as a bag Recording in the node's units (validate's units)."""
-        from ..cli.validate import to_si
         series = {}
         for key, (ts, vs) in self.buffers.items():
             if not ts:
@@ -345,7 +345,6 @@ class MonitorNode(Node):
         record = self.monitor.process(crimps[0])
         self.records.append(record)
         if self.out_dir:
-            from ..monitor import report
             try:
                 report.write_outputs(self.out_dir, self.monitor, self.monitor.records)
             except Exception as exc:  # noqa: B902
@@ -411,81 +410,18 @@ class MonitorNode(Node):
         wear = self._wear_statuses(record.parameters)
         self.pub_wear.publish(self._array(stamp, wear))
         self.pub_diag.publish(self._array(stamp, wear))
-        import json
         doc = dict(record.as_dict(), node_wall_s=wall_s)   # buffers to outputs written
         self.pub_record.publish(String(data=json.dumps(doc, default=float)))
 
     def _publish_diagnostics(self):
         params = self.monitor.records[-1].parameters if self.monitor.records else \
-            self.monitor._parameter_states()
+            self.monitor.parameter_states()
         self.pub_diag.publish(self._array(self.get_clock().now().nanoseconds,
                                           self._wear_statuses(params)))
 
     def _on_reset(self, request, response):
-        from ..cli.monitor import service_reset
         baseline = self.get_parameter('baseline').value if self.reload is not None else None
         self.monitor, response.success, response.message = service_reset(
             self.monitor, self.reload, baseline)
         self._publish_diagnostics()
         return response
-
-
-def add_arguments(parser):
-    from ..cli.monitor import add_monitor_arguments
-    from ..cli.validate import add_mapping_arguments
-    from ..cli.common import voltage
-    add_monitor_arguments(parser)
-    add_mapping_arguments(parser)
-    parser.add_argument('--voltage', type=voltage, default=None,
-                        help='constant battery voltage in V when the tool publishes none')
-    parser.add_argument('--out', metavar='DIR',
-                        help='rewrite DIR/monitor.csv, .json and trend.png after each crimp')
-
-
-DESCRIPTION = ('Follow a tool over DDS crimp by crimp: verdict, wear state and alarms '
-               '(docs/monitor.md). Topics: trigger, battery_voltage, cylinder_pressure, '
-               'ram, motor_current (relative names; --map or ROS remapping).')
-
-
-def main(argv=None):
-    """``ros2 run crimp_twin monitor [options] [--ros-args ...]``."""
-    import os
-    import signal
-    from ..cli.common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message, UsageError
-    from ..cli.monitor import build_monitor
-    from ..cli.validate import mappings
-    from ..config import clip
-    from ..model.params import ParamError
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = parse_ros_cli('monitor', argv, add_arguments, DESCRIPTION)
-    if isinstance(args, int):
-        return args
-    try:
-        names, joints, units = mappings(args)
-        if args.out:
-            os.makedirs(args.out, exist_ok=True)
-        monitor = build_monitor(args)
-    except (UsageError, ParamError, OSError) as exc:
-        print('monitor: error: %s' % clip(exc, 1000), file=sys.stderr)
-        return EXIT_USAGE
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
-    try:
-        rclpy.init(args=['monitor'] + argv)
-    except Exception as exc:  # noqa: B902
-        print('monitor: error: %s' % rcl_message(exc), file=sys.stderr)
-        return EXIT_USAGE
-    node = None
-    try:
-        node = MonitorNode(monitor, names=names, joints=joints, units=units,
-                           voltage_v=args.voltage, out_dir=args.out,
-                           reload=lambda path: build_monitor(args, baseline=path),
-                           baseline=args.baseline)
-        rclpy.spin(node)
-    except Exception:  # noqa: B902  (SIGINT/SIGTERM shut the context down)
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return EXIT_OK

@@ -25,7 +25,7 @@ import math
 
 from ..bag.storage import DEFAULT_STORAGE, STORAGES  # noqa: F401  (the node's default)
 from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack  # noqa: F401  (the node's)
-from ..model.params import ParamError
+from ..model.params import ParamError, voltage_problem
 
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -316,14 +316,3 @@ def check_battery(source, pack):
         return load_pack(name)
     except ParamError as exc:
         raise ParamError('%s: %s' % (_where('battery_pack'), exc)) from None
-
-
-def voltage_problem(tool, value):
-    """Return why a battery_voltage reading is rejected, or None if it is usable."""
-    if not math.isfinite(value):
-        return 'not finite (%r)' % value
-    if value < 0.0:
-        return 'negative (%g V)' % value
-    if value > tool.battery.max_voltage_v:
-        return 'above the pack maximum %g V, got %r V' % (tool.battery.max_voltage_v, value)
-    return None
