@@ -302,6 +302,7 @@ def fit(problem: Problem, *, jobs=1, max_nfev=30, step=0.01, loss='soft_l1',
     centred on the parameters' ``start`` (a fit continued from an earlier one's result);
     the "start" figures of the result are then those of ``resume``.
     """
+    # scipy (slow to import) only when it is needed
     from scipy.optimize import least_squares
     z0 = np.array([p.z(p.start) for p in problem.free])
     if resume is not None:
@@ -336,6 +337,7 @@ def _restore(ev, z, limit, n_data, eps, progress=None, trust=0.1, rounds=8):
     the bounds (scipy's linprog), taken if the model agrees that it is smaller, else the
     trust region is halved.  SLSQP starts from an infeasible point poorly.
     """
+    # scipy (slow to import) only when it is needed
     from scipy.optimize import linprog
 
     def excess(zz):
@@ -399,6 +401,7 @@ def fit_no_worse(problem: Problem, today, *, jobs=1, max_iter=30, step=0.01,
     constraint, the result says so in its ``status`` (``converged`` False) and is the
     point where the search stopped.  ``resume`` as for ``fit``.
     """
+    # scipy (slow to import) only when it is needed
     from scipy.optimize import minimize
     z0 = np.array([p.z(p.start) for p in problem.free])
     if resume is not None:

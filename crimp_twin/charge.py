@@ -40,13 +40,20 @@ import time
 from typing import Optional
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
+from .cluster import connect_scheduler
 # load_thermal's home is config (the tools and node/heat.py take it from here too)
 from .config import DEFAULT_CONNECTOR, DEFAULT_THERMAL_FILE, load_thermal  # noqa: F401
 from .model import pack as pack_model
 from .model import thermal as th
+from .model.crimp import run_crimp
 from .model.params import ParamError
+from .model.reduced import reduced_crimp
+from .model.simulate import packed
 from .model.states import PS, S, Y
+from .plotting import pyplot
+from .sweep import local_cluster
 
 MODELS = ('full', 'reduced')
 # Bounds on what one charge may be asked to run: an XC5.0 gives about 120 crimps, a
@@ -233,7 +240,6 @@ def sustained_minimum(v, window):
         return math.nan
     if v.size <= window:
         return float(v.max())
-    from numpy.lib.stride_tricks import sliding_window_view
     return float(sliding_window_view(v, window).max(axis=1).min())
 
 
@@ -254,7 +260,6 @@ def energy_left_j(battery, pst, n_cells, t_c):
 # -- one crimp ---------------------------------------------------------------------------
 
 def _full_crimp(tool_k, cond, battery, pst):
-    from .model.crimp import run_crimp
     summ, res = run_crimp(tool_k, cond.connector, battery=_Carried(battery, pst))
     pb = summ.pack
     on = res.motor_on > 0.5
@@ -268,9 +273,6 @@ def _full_crimp(tool_k, cond, battery, pst):
 
 
 def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
-    import dataclasses as dc
-
-    from .model.reduced import reduced_crimp
     i_d = battery.pack.drive_draw_a
     own = tool_k.motor.resistance_ohm - battery.lumped_share_ohm()
     start = time.perf_counter()
@@ -284,7 +286,8 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
             p = pst.copy()
             _move_pack(p, prm, 0.5 * guess[0], 0.5 * guess[1], 0.5 * guess[2], guess[3])
         emf, r_p = p[PS.EMF], p[PS.R_EFF]
-        tool_r = dc.replace(tool_k, motor=dc.replace(tool_k.motor, resistance_ohm=own + r_p))
+        motor = dataclasses.replace(tool_k.motor, resistance_ohm=own + r_p)
+        tool_r = dataclasses.replace(tool_k, motor=motor)
         summ, check, cur = reduced_crimp(tool_r, cond.connector, voltage_v=emf - r_p * i_d,
                                          table=table, currents=True)
         table = cur['table']
@@ -309,7 +312,7 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
         completed = False
         reason = ("outside the reduced model's validity (%s): the rest of this charge "
                   'needs --model full' % check.reason)
-    summ = dc.replace(summ, completed=completed, reason=reason)
+    summ = dataclasses.replace(summ, completed=completed, reason=reason)
     books['guess'] = guess
     return summ, books
 
@@ -341,7 +344,6 @@ def run_charge(cond: Condition, progress=None):
     ``progress`` (callable) receives each row as it is done.  Ctrl-C ends the charge
     where it is: the result says ``complete: false`` and ``ended_by: interrupted``.
     """
-    from .model.simulate import packed
     cond.check()
     battery = cond.battery
     thermal = cond.thermal
@@ -528,14 +530,13 @@ def run_charges(conditions, *, jobs=1, scheduler=None, progress=None):
 
 
 def _run_dask(conditions, out, jobs, scheduler, progress):
+    # dask only for a parallel run (the optional extra crimp_twin[dask])
     from distributed import as_completed, Client
 
-    from .sweep import local_cluster
     if scheduler is None:
         cluster = local_cluster(min(jobs, len(conditions)))
         client = Client(cluster)
     else:
-        from .cluster import connect_scheduler
         cluster = None
         client = connect_scheduler(scheduler)
     try:
@@ -553,8 +554,7 @@ def _run_dask(conditions, out, jobs, scheduler, progress):
 
 def plot_charge(results, path_or_file):
     """Write the series against crimp number: time, energy, voltage, temperatures."""
-    from .plotting import _pyplot
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
     for res in results:
         rows = res['rows']

@@ -82,6 +82,7 @@ def probe_greeting(address, deadline):
     Returns the decoded handshake (a dict).  SchedulerError when nothing answers in
     time, the declared frame is larger than HANDSHAKE_MAX_BYTES, or it does not decode.
     """
+    # dask only for a parallel run (the optional extra crimp_twin[dask])
     from distributed.comm.addressing import get_address_host_port
     from distributed.protocol import loads
     from distributed.protocol.utils import unpack_frames
@@ -149,6 +150,7 @@ def environment_problem(reports, version=__version__):
 
 
 def _open(address, deadline, result):
+    # dask only for a parallel run (the optional extra crimp_twin[dask])
     from distributed import Client
     client = None
     try:

@@ -22,7 +22,7 @@ import yaml
 
 from .files import UsageError
 from .model.pack import Pack
-from .model.params import ParamError, ToolParams, voltage_problem
+from .model.params import ParamError, parse_bounds, ToolParams, voltage_problem
 from .model.thermal import ThermalParams
 # the bounds of every YAML read (parameter files here, a bag's in bag.rosbag2)
 from .yamlbounds import clip, MAX_MESSAGE_VALUE, MAX_YAML_BYTES, problem, safe_load
@@ -48,7 +48,7 @@ def config_dir():
     or the prefix the package was installed into).
     """
     candidates = []
-    try:
+    try:  # an optional ROS package (ament), present in a ROS install
         from ament_index_python.packages import get_package_share_directory
         candidates.append(os.path.join(get_package_share_directory('crimp_twin'), 'config'))
     except Exception:  # noqa: B902  (no ament index, or package not in it)
@@ -227,7 +227,6 @@ def bounded_parameters(doc):
     ``doc`` is a raw parameter document (``read_yaml``); the keys are the ``--set`` paths,
     e.g. ``pump.eccentric_m`` or ``connectors.750mcm_cu_splice.exponent``.
     """
-    from .model.params import parse_bounds
     found = {}
 
     def walk(node, path):

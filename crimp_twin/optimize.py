@@ -35,7 +35,7 @@ import numpy as np
 
 from .config import apply_overrides
 from .model.params import ParamError, ToolParams
-from .sweep import (_value, check_design_count, design_overrides,  # noqa: F401
+from .sweep import (check_design_count, design_overrides, doc_value,  # noqa: F401
                     efficiency_of_ratio, run_sweep, table2)
 
 DEFAULT_VARY = (('gear.ratio', 7.5, 30.0), ('pump.piston_diameter_m', 5.6e-3, 11.3e-3))
@@ -239,7 +239,7 @@ def optimize(doc, connector, *, vary=None, points=21, reading='physical', jobs=N
     budget = Budget(base.gear.ratio, base.pump.piston_diameter_m)
     limits = {'extra_length_mm': float(max_extra_length_mm),
               'extra_mass_kg': float(max_extra_mass_kg)}
-    as_is = _design(doc, {k: _value(doc, k) for k, _, _ in vary}, reading, 'tool as is')
+    as_is = _design(doc, {k: doc_value(doc, k) for k, _, _ in vary}, reading, 'tool as is')
     as_is['overrides'] = []
     paper = _design(doc, dict(PAPER_DESIGN), reading, "paper's recommended design")
     screen = screening_designs(doc, vary, points, reading, motor_torque_nm(base))

@@ -27,10 +27,13 @@ import dataclasses
 import math
 from typing import Optional
 
-from .config import apply_overrides, DEFAULT_CONNECTOR as CONNECTOR
-from .model import rigs
+from .config import apply_overrides, bounded_parameters, DEFAULT_CONNECTOR as CONNECTOR
+from .model import fluid, rigs
 from .model.crimp import run_crimp
-from .model.params import ToolParams
+from .model.params import pack, ToolParams
+from .model.states import P
+from .sweep import (check_reading, design_overrides, monotonic_decrease, nonphysical, reading_slip,
+                    READINGS, run_sweep, table2)
 
 AS_IS = {'gear.ratio': 10.587, 'gear.efficiency': 0.96, 'pump.piston_diameter_m': 6.693e-3}
 RECOMMENDED = {'gear.ratio': 25.0, 'gear.efficiency': 0.90, 'pump.piston_diameter_m': 10.287e-3}
@@ -163,16 +166,12 @@ def _published(key):
 
 
 def _bounds(doc, key):
-    from .config import bounded_parameters
     found = bounded_parameters(doc).get(key)
     return [found[1], found[2]] if found else None
 
 
 def _beta_ratio(tool, p_lo, p_hi, air_fraction=None):
     """beta(p_hi) / beta(p_lo) of the oil (Eq. 11), optionally at another air fraction."""
-    from .model import fluid
-    from .model.params import pack
-    from .model.states import P
     prm = pack(tool, CONNECTOR)
     if air_fraction is not None:
         prm[P.ALPHA] = air_fraction
@@ -198,8 +197,6 @@ def measure_design_study(doc, reading, *, jobs=1, as_is_energy_j=None):
     sweep; ``as_is_energy_j`` (default: a crimp of ``doc``) is the base of the saving.
     No parameter of ``doc`` moves with the reading: 'as-computed' adds only its slip.
     """
-    from .sweep import (design_overrides, monotonic_decrease, nonphysical, reading_slip,
-                        run_sweep, table2)
     rec, _ = run_crimp(_tool(doc, design_overrides(doc, RECOMMENDED, reading)), CONNECTOR,
                        slip=reading_slip(doc, reading))
     if as_is_energy_j is None:
@@ -256,7 +253,6 @@ def measure(doc, *, reading='paper', jobs=1, readings=None):
     ``readings`` (default: all of crimp_twin.sweep.READINGS) are run and kept under
     ``'readings'``; ``reading`` (one of them) gives the top-level predicted values.
     """
-    from .sweep import check_reading, READINGS
     readings = tuple(readings or READINGS)
     for r in readings + (reading,):
         check_reading(r)

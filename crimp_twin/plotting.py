@@ -18,10 +18,13 @@ import math
 
 import numpy as np
 
+from .model.crimp import BUDGET_ITEMS
 from .model.states import S, Y
+from .paper import PUBLISHED
 
 
-def _pyplot():
+def pyplot():
+    # matplotlib (slow to import) only when a figure is drawn
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -30,7 +33,7 @@ def _pyplot():
 
 def plot_crimp(result, summary, path_or_file, title=None):
     """Write the crimp figure: ram position and energy (Fig. 14), pressures, current."""
-    plt = _pyplot()
+    plt = pyplot()
     t = result.t
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     ax = axes[0]
@@ -73,7 +76,7 @@ def plot_sweep(rows, path_or_file, paper_points=()):
     budget (crimp_twin.model.crimp.BUDGET_ITEMS), marks its physical lower bound and the
     paper's energy points (the recommended design's 1850 J against its bound).
     """
-    plt = _pyplot()
+    plt = pyplot()
     ok = [r for r in rows if r.get('completed')]
     budgets = [r for r in ok if r.get('energy_budget')]
     fig, axes = plt.subplots(1, 3 if budgets else 2, figsize=(19 if budgets else 11, 5.2),
@@ -104,9 +107,8 @@ def plot_sweep(rows, path_or_file, paper_points=()):
 
 def plot_budgets(ax, rows, paper_points=()):
     """Stacked energy budget per design, its lower bound and the paper's energy points."""
-    from .model.crimp import BUDGET_ITEMS
     x = np.arange(len(rows))
-    cmap = _pyplot().get_cmap('tab20')
+    cmap = pyplot().get_cmap('tab20')
     bottom = np.zeros(len(rows))
     for i, (key, label) in enumerate(BUDGET_ITEMS):
         vals = np.array([r['energy_budget'][key] for r in rows])
@@ -152,7 +154,7 @@ def _twin_axes(ax, x, left, right, llabel, rlabel, xlabel, styles=('-', '-'), rl
 
 def plot_rig(result, path_or_file):
     """Write a rig's figure in the layout of the paper's Fig. 7, 8, 9, 10 or 11."""
-    plt = _pyplot()
+    plt = pyplot()
     s, d = result.series, result.summary
     fig, ax = plt.subplots(1, 1, figsize=(8, 4.8))
     if result.rig == 'motor-dynamic':
@@ -190,7 +192,7 @@ def plot_rig(result, path_or_file):
 
 def plot_front(res, path_or_file):
     """Energy against crimp time: screened designs, the confirmed front, as is, the paper's."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.5))
     scr = [r for r in res['screened'] if r.get('completed') and not r.get('error')]
     ok = [r for r in scr if not r.get('violates')]
@@ -212,7 +214,6 @@ def plot_front(res, path_or_file):
     p = res['paper_design']
     ax.plot(p['crimp_time_s'], p['energy_j'], '*', ms=16, color='tab:orange',
             label="paper's recommended design (R_GT 25, d_pp 10.287 mm), full model")
-    from .paper import PUBLISHED
     printed = {p.key: p.paper for p in PUBLISHED}
     t_pub, e_pub = printed['recommended_crimp_time_s'], printed['recommended_energy_j']
     ax.plot(t_pub, e_pub, '*', ms=14, mfc='none', mew=1.5, color='tab:orange',

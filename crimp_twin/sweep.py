@@ -16,13 +16,19 @@
 
 import importlib.util
 import itertools
+import logging
 import math
 import os
 import time
 
-from .config import apply_overrides, config_dir, read_yaml
+import numpy as np
+
+from .cluster import connect_scheduler
+from .config import apply_overrides, bounded_parameters, config_dir, read_yaml
 from .model.crimp import run_crimp
 from .model.params import ParamError, ToolParams
+from .model.reading import Slip
+from .model.reduced import reduced_crimp, run_crimp_reduced
 
 TABLE2_FILE = 'table2_sweep.yaml'
 # The most designs one sweep (and one optimisation's screening grid) runs.  10^4 reduced
@@ -72,11 +78,10 @@ def reading_slip(doc, reading):
     """Return the model flag of ``reading`` for designs of the tool ``doc`` (Slip or None)."""
     if reading != 'as-computed':
         return None
-    from .model.reading import Slip
-    return Slip.as_computed(_value(doc, 'pump.piston_diameter_m'))
+    return Slip.as_computed(doc_value(doc, 'pump.piston_diameter_m'))
 
 
-def _value(doc, key):
+def doc_value(doc, key):
     node = doc
     for part in key.split('.'):
         node = node[part]
@@ -94,11 +99,11 @@ def design_overrides(doc, design, reading):
     over = [(k, float(v)) for k, v in design.items()]
     if 'pump.piston_diameter_m' not in design:
         return over
-    ratio = float(design['pump.piston_diameter_m']) / _value(doc, 'pump.piston_diameter_m')
+    ratio = float(design['pump.piston_diameter_m']) / doc_value(doc, 'pump.piston_diameter_m')
     if reading in ('paper', 'as-computed'):
-        over += [(k, _value(doc, k) / ratio) for k in PER_CIRCUMFERENCE]
+        over += [(k, doc_value(doc, k) / ratio) for k in PER_CIRCUMFERENCE]
     else:
-        over += [(k, _value(doc, k) * ratio * ratio) for k in PER_AREA]
+        over += [(k, doc_value(doc, k) * ratio * ratio) for k in PER_AREA]
     return over
 
 
@@ -233,7 +238,6 @@ def model_summary(tool, connector, model='full', slip=None):
     """
     if model != 'reduced':
         return crimp_summary(tool, connector, model, slip), model, None
-    from .model.reduced import reduced_crimp
     summary, check = reduced_crimp(tool, connector, slip=slip)
     if check.valid:
         return summary, 'reduced', None
@@ -249,7 +253,6 @@ def crimp_summary(tool, connector, model='full', slip=None):
     budget is the full model's (the reduced model's summary has none).
     """
     if model == 'reduced':
-        from .model.reduced import run_crimp_reduced
         return run_crimp_reduced(tool, connector, slip=slip)
     if model != 'full':
         raise ParamError('model must be one of %s, got %r' % ('/'.join(MODELS), model))
@@ -277,8 +280,7 @@ def local_cluster(jobs):
     that one on a free port so that two sweeps on one host do not collide.  Returns the
     cluster (a context manager).
     """
-    import logging
-
+    # dask only for a parallel run (the optional extra crimp_twin[dask])
     from distributed import LocalCluster
     return LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                         host='127.0.0.1', dashboard_address=None,
@@ -460,7 +462,6 @@ def _run_dask(doc, connector, designs, rows, *, jobs, progress, scheduler, model
         cluster = local_cluster(min(jobs, len(designs)))
         client = Client(cluster)
     else:
-        from .cluster import connect_scheduler
         cluster = None
         client = connect_scheduler(scheduler)  # deadline, greeting and worker check
     try:
@@ -547,7 +548,7 @@ def accuracy_designs(doc):
                                 group='table2-%s' % scaling))
     for keys, steps in PERTURBED:
         for step in steps:
-            over = [(k, _value(doc, k) * (1.0 + step)) for k in keys]
+            over = [(k, doc_value(doc, k) * (1.0 + step)) for k in keys]
             designs.append({'name': '%s %+d %%' % (keys[0], round(100 * step)),
                             'overrides': over, 'group': 'perturbed'})
     return designs
@@ -562,7 +563,6 @@ STUDY_RANGES = (('gear.ratio', 7.5, 30.0), ('pump.piston_diameter_m', 5.6e-3, 11
 
 def efficiency_of_ratio(ratio, table=None):
     """Gear-train efficiency at ``ratio``, interpolated in Table 2 (clamped at its ends)."""
-    import numpy as np
     table = table or table2()[1]
     pts = sorted({(dict(d['overrides'])['gear.ratio'], dict(d['overrides'])['gear.efficiency'])
                   for d in table})
@@ -578,9 +578,6 @@ def random_designs(doc, count, seed):
     constant (SI), the gear efficiency the gear ratio as Table 2 has it.  A draw the
     parameter checks refuse (c_is K_b < 1) is drawn again.
     """
-    import numpy as np
-
-    from .config import bounded_parameters
     rng = np.random.default_rng(seed)
     bounds = [(k, lo, hi) for k, (_, lo, hi, _) in bounded_parameters(doc).items()]
     designs = []

@@ -23,12 +23,17 @@ kernels for this machine (a pip install, another CPU, another numba) runs it onc
 saying why, before its own work.
 """
 
+import os
+import subprocess
 import sys
 import threading
 import time
 
-from .config import DEFAULT_CONNECTOR, DEFAULT_PACK
-from .model import _jit
+from .config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack, load_tool
+from .model import _jit, reduced
+from .model.crimp import run_crimp
+from .model.params import pack
+from .model.stepper import Stepper
 
 # Model time of each warm-up run [s]: enough for every kernel to be called once.
 RUN_S = 0.02
@@ -36,8 +41,6 @@ RUN_S = 0.02
 
 def _full_model(tool):
     """Run the full model: crimp, rig, validate, calibrate, sweep and optimize; a pack."""
-    from .config import load_pack
-    from .model.crimp import run_crimp
     run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=RUN_S)
     # the pack in the loop (crimp --battery, the node's battery_source pack)
     run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=RUN_S, battery=load_pack(DEFAULT_PACK))
@@ -45,7 +48,6 @@ def _full_model(tool):
 
 def _stepper(tool):
     """Drive the stepper as the node does: sim and sim_managed."""
-    from .model.stepper import Stepper
     stepper = Stepper(tool, DEFAULT_CONNECTOR)
     stepper.set_input(trigger=True)
     stepper.step_until(RUN_S / 2)
@@ -56,9 +58,7 @@ def _stepper(tool):
 
 def _reduced_model(tool):
     """Run the reduced model: crimp, sweep and optimize with --model reduced."""
-    from .model import reduced
-    from .model.params import pack
-    reduced._compile(pack(tool, DEFAULT_CONNECTOR))
+    reduced.compile_kernels(pack(tool, DEFAULT_CONNECTOR))
 
 
 # (name, what it covers) in the order they run; the full model is most of the cost.
@@ -74,7 +74,6 @@ def compile_all(tool=None, progress=None):
     signatures compiled (0: everything came from the cache).
     """
     if tool is None:
-        from .config import load_tool
         tool = load_tool()
     _, before = _jit.compile_counts()
     for k, (name, run) in enumerate(TARGETS, 1):
@@ -145,8 +144,6 @@ def compile_in_child(prog, *, progress, alive, poll_s=0.05):
     (or a warm-up failure, said: the kernels then compile when first called), None if
     ``alive()`` turned false first.
     """
-    import os
-    import subprocess
     if not _announce_compile(prog, progress):
         return False
     env = dict(os.environ)
@@ -193,7 +190,6 @@ def _preload():
     try:
         fits, _ = _jit.cache_status()
         if fits:  # else the node compiles, saying so, while it shows LOADING
-            from .config import load_tool
             _stepper(load_tool())
     except Exception:  # noqa: B902  (the node's own warm-up reports what fails)
         pass

@@ -106,12 +106,11 @@ def test_outputs_keep_their_mode_and_fifos_are_refused(tmp_path, capsys, monkeyp
     os.mkfifo(str(fifo))
     link = tmp_path / 'link.json'
     link.symlink_to(js)
-    from crimp_twin.model import crimp as crimp_model
 
     def no_run(*args, **kwargs):
         raise AssertionError('the run started before the output path was checked')
 
-    monkeypatch.setattr(crimp_model, 'run_crimp', no_run)
+    monkeypatch.setattr(crimp_cli, 'run_crimp', no_run)   # the name the verb calls
     for target, words in ((fifo, 'not a regular file'), (link, 'symbolic link'),
                           (tmp_path, 'is a folder')):
         assert crimp_cli.main(['--json', str(target)]) == 2

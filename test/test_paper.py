@@ -76,12 +76,14 @@ SHORT_TABLE2 = ('simulation 2', 'simulation 8', 'simulation 9')
 def test_paper_command_json_rows(tmp_path, monkeypatch, full):
     """Every design-study row under the three readings; every miss with its verdict."""
     if not full:
+        import crimp_twin.paper
         import crimp_twin.sweep
 
         def short(*args, **kwargs):
             connector, designs, rest = table2(*args, **kwargs)
             return connector, [d for d in designs if d['name'] in SHORT_TABLE2], rest
         monkeypatch.setattr(crimp_twin.sweep, 'table2', short)
+        monkeypatch.setattr(crimp_twin.paper, 'table2', short)   # the study's own name
     out = tmp_path / 'paper.json'
     assert paper_cli.main(['--json', str(out), '--quiet', '--jobs', '2']) == 0
     data = json.loads(out.read_text())

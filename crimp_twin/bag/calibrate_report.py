@@ -14,9 +14,12 @@
 
 """Outputs of ``calibrate``: the fitted parameter file, the Markdown report, the overlay."""
 
+import copy
 import math
 
-from .report import _num, _pct
+import yaml
+
+from .report import envelope, pct_text
 
 
 def _entry(doc, key):
@@ -28,8 +31,6 @@ def _entry(doc, key):
 
 def params_yaml(doc, table, ties, bags, source):
     """Return the complete parameter file: fitted entries with provenance and interval."""
-    import copy
-    import yaml
     doc = copy.deepcopy(doc)
     where = ', '.join(bags)
     for key, row in table.items():
@@ -92,8 +93,8 @@ def markdown(record):
             lim = '%s / %s' % tuple('-' if v is None else '%g%%' % v
                                     for v in (sa['limit_max_pct'], sa['limit_rms_pct']))
             out.append('| `%s` | %s | %s | %s | %s | %s | %s | %s |' % (
-                a['bag'], sa['label'], _pct(_f(sb['max_pct'])), _pct(_f(sa['max_pct'])),
-                _pct(_f(sb['rms_pct'])), _pct(_f(sa['rms_pct'])), lim,
+                a['bag'], sa['label'], pct_text(_f(sb['max_pct'])), pct_text(_f(sa['max_pct'])),
+                pct_text(_f(sb['rms_pct'])), pct_text(_f(sa['rms_pct'])), lim,
                 'within' if sa['passed'] else '**EXCEEDED**'))
     out += ['', 'Fit error (RMS of the smoothed error, %% of full scale, weighted): %s' % (
         '; '.join('`%s` %s' % (bag, ', '.join('%s %.3f -> %.3f' % (
@@ -124,10 +125,10 @@ def _f(v):
 
 def plot(before, after, fh):
     """Plot recorded, twin before and twin after the fit per bag and signal (Fig. 14)."""
+    # matplotlib (slow to import) only when a figure is drawn
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
-    from .report import envelope
     n = max(len(c.signals) for c in after)
     fig = Figure(figsize=(4.2 * n, 3.2 * len(after)), constrained_layout=True)
     axes = fig.subplots(len(after), n, squeeze=False)
@@ -154,4 +155,4 @@ def plot(before, after, fh):
     fig.savefig(fh, format='png', dpi=80)
 
 
-__all__ = ['markdown', 'params_yaml', 'plot', '_num']
+__all__ = ['markdown', 'params_yaml', 'plot']

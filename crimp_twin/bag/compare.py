@@ -31,7 +31,9 @@ import math
 import numpy as np
 
 from .errors import BagError
-from ..model.params import ParamError
+from ..model.params import ParamError, voltage_problem
+from ..model.simulate import InputSchedule, MAX_T_END_S, simulate
+from ..model.states import S, Y
 from ..model.thermal import adjusted
 
 LEAD_S = 0.5  # model time before the trigger press, if the recording has it [s]
@@ -145,7 +147,6 @@ def conditioned(rec, tool, edge_ns, conditions):
 
 def twin_series(result, name):
     """Model counterpart [SI, gauge pressures] of signal ``name``, shape (n,)."""
-    from ..model.states import S, Y
     if name == 'ram_position':
         return result.x[:, S.X_RAM]
     if name == 'cylinder_pressure':
@@ -244,7 +245,7 @@ def _finite(series, column, rec_path, valid_min=1):
     return series.t_ns[ok], v[ok], n_nan
 
 
-def _hold(t_events, values, t_query):
+def sample_hold(t_events, values, t_query):
     """Sample-and-hold of an event series at t_query (before the first event: first value)."""
     idx = np.searchsorted(t_events, t_query, side='right') - 1
     return values[np.clip(idx, 0, values.size - 1)]
@@ -267,8 +268,6 @@ def build_schedule(rec, t0_ns, *, tool, voltage_v=None):
     above ``tool.battery.max_voltage_v``) makes the bag unusable.  Returns (schedule,
     voltage source text, {topic: NaN count}).
     """
-    from ..model.simulate import InputSchedule
-    from ..model.params import voltage_problem
     nan = {}
     events = []
     trig = rec.series['trigger']
@@ -291,7 +290,7 @@ def build_schedule(rec, t0_ns, *, tool, voltage_v=None):
     else:
         source = 'constant %.2f V (--voltage)' % voltage_v
     times = np.unique(np.concatenate([np.maximum(e[1], t0_ns) for e in events]))
-    cols = {name: _hold(t, v, times) for name, t, v in events}
+    cols = {name: sample_hold(t, v, times) for name, t, v in events}
     t_s = (times - t0_ns) * 1e-9
     t_s[0] = 0.0
     n = t_s.size
@@ -327,7 +326,7 @@ def twin_covers(t_s, t_twin, factor=TWIN_GAP_FACTOR):
     return out
 
 
-def _held_at_press(t_s, v):
+def held_at_press(t_s, v):
     """
     Return the energy at the press (t = 0): the last sample at or before it.
 
@@ -343,7 +342,7 @@ def _derived_energy(rec, t_ns, current):
     """Integral of recorded voltage x current [J] on the current's sample times."""
     vs = rec.series['battery_voltage']
     ok = np.isfinite(vs.columns['value'])
-    p = _hold(vs.t_ns[ok], vs.columns['value'][ok], t_ns)
+    p = sample_hold(vs.t_ns[ok], vs.columns['value'][ok], t_ns)
     p *= current  # (in place, the same arithmetic: a bag of 10**6 samples, issue 29)
     dt = np.diff(t_ns * 1e-9)
     trap = p[1:] + p[:-1]
@@ -428,7 +427,6 @@ def plan(rec, *, lead_s=LEAD_S, signals=None):
     if out_end <= edge_ns:
         raise BagError('%s: topic %s: the recorded outputs end before the trigger press'
                        % (rec.path, present[0].key))
-    from ..model.simulate import MAX_T_END_S
     span_s = (out_end - (int(edge_ns) - lead_ns)) * 1e-9
     if span_s > MAX_T_END_S:
         raise BagError('%s: topic %s: the recorded outputs run %.6g s past the trigger press, '
@@ -472,7 +470,6 @@ def compare(rec, tool, connector, *, thresholds=None, voltage_v=None, lead_s=LEA
     Comparison
 
     """
-    from ..model.simulate import simulate
     pl = plan(rec, lead_s=lead_s, signals=signals)
     sched, vsource, input_nan = build_schedule(rec, pl.t0_ns, tool=tool, voltage_v=voltage_v)
     model_tool, terminal_of, notes = conditioned(rec, tool, pl.edge_ns, conditions)
@@ -568,8 +565,8 @@ def assess(rec, pl, twin, tool, *, connector, thresholds=None, overrides=(),
         w = np.interp(t_rec, t_twin, twin_full)
         if sig.name == 'energy':
             # energy since the press: both zeroed at their trigger edge
-            v = v - _held_at_press(t_rec, v)
-            w -= _held_at_press(t_twin, twin_full)
+            v = v - held_at_press(t_rec, v)
+            w -= held_at_press(t_twin, twin_full)
         v = v * sig.scale
         w *= sig.scale
         err = w - v

@@ -47,6 +47,8 @@ import numpy as np
 
 from . import compare
 from .errors import BagError
+from ..config import apply_overrides
+from ..model.params import ToolParams
 
 SMOOTH_S = 0.05  # Gaussian smoother of both sides of the fit's comparison [s]
 UNIT_PCT = 1.0   # residual unit: this percentage of the signal's full scale
@@ -90,7 +92,6 @@ JACOBIAN_STEP = 0.03
 
 def at_fit_tolerance(doc):
     """``doc`` with the solver's rtol and atol scale at most FIT_TOLERANCE (see there)."""
-    from ..config import apply_overrides
     solver = doc.get('solver', {})
     tighter = [('solver.' + k, FIT_TOLERANCE) for k in ('rtol', 'atol_scale')
                if isinstance(solver.get(k), dict)
@@ -116,6 +117,7 @@ class Case:
 
 def smooth(t_s, v, sigma_s):
     """Gaussian smoothing over ``sigma_s`` seconds of a series on (nearly) uniform times."""
+    # scipy (slow to import) only when it is needed
     from scipy.ndimage import gaussian_filter1d
     v = np.asarray(v, dtype=float)
     if sigma_s <= 0.0 or v.size < 3:
@@ -220,10 +222,10 @@ def derived_alike(rec, cmp, energy):
     vs = rec.series['battery_voltage']
     ok = np.isfinite(vs.columns['value'])
     edge_ns = rec.start_ns + cmp.trigger_edge_s * 1e9
-    volts = compare._hold(vs.t_ns[ok], vs.columns['value'][ok], edge_ns + energy.t_s * 1e9)
+    volts = compare.sample_hold(vs.t_ns[ok], vs.columns['value'][ok], edge_ns + energy.t_s * 1e9)
     p = volts * cur.twin  # V x A, both in SI display units (scale 1)
     e = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(energy.t_s))])
-    e = e - compare._held_at_press(energy.t_s, e)
+    e = e - compare.held_at_press(energy.t_s, e)
     return (dataclasses.replace(energy, twin=0.5 * (e + energy.twin)),
             0.5 * (energy.twin - e))
 
@@ -239,7 +241,6 @@ class BagObjective:
 
     def comparisons(self, doc):
         """Run ``validate``'s comparison of every case with the parameters ``doc``."""
-        from ..model.params import ToolParams
         tool = ToolParams.from_mapping(at_fit_tolerance(doc))
         return [compare.compare(c.rec, tool, c.connector, thresholds=c.thresholds,
                                 voltage_v=c.voltage_v, lead_s=c.lead_s,

@@ -40,11 +40,13 @@ import os
 import struct
 import zlib
 
+import lz4.frame
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, IndexType, MCAP0_MAGIC, Writer
+import zstandard
 
 from .errors import BagError, DamagedBagError
 
@@ -177,7 +179,6 @@ def _inflate(chunk):
     if chunk.compression == '':
         data = chunk.data
     elif chunk.compression == 'zstd':
-        import zstandard
         try:
             reader = zstandard.ZstdDecompressor().stream_reader(
                 io.BytesIO(chunk.data), read_across_frames=True)
@@ -185,7 +186,6 @@ def _inflate(chunk):
         except zstandard.ZstdError as exc:
             raise Damage('zstd data does not inflate (%s)' % exc) from None
     elif chunk.compression == 'lz4':
-        import lz4.frame
         try:
             dec = lz4.frame.LZ4FrameDecompressor()
             data = dec.decompress(chunk.data, max_length=declared + 1)

@@ -26,10 +26,12 @@ import contextlib
 import dataclasses
 import os
 import re
+import sqlite3
 
 import numpy as np
+from rosbags.rosbag2 import Reader
 
-from . import convert
+from . import convert, mcapio, rosbag2
 from .errors import BagError, DamagedBagError
 from .storage import PARTIAL_SUFFIX, storage_of_file
 from .topics import (BATTERY_STATE, BOOL, BY_KEY, FLOAT64, FLUID_PRESSURE, JOINT_STATE, STRING,
@@ -126,7 +128,6 @@ def recorded_namespace(path):
     folder = os.fspath(path)
     if not os.path.isdir(folder):
         return ''
-    from . import rosbag2
     try:
         info = rosbag2.read_metadata_yaml(folder) or {}
     except BagError:
@@ -297,7 +298,6 @@ class McapSource:
     storage = 'mcap'
 
     def __init__(self, files, info, budget=None, topics=None):
-        from . import mcapio
         budget = budget or mcapio.Budget()
         counts = {}
         custom = {}
@@ -350,7 +350,6 @@ class McapSource:
 
 
 def _custom_of_record(rec):
-    from . import rosbag2
     try:
         doc = rosbag2.load_yaml(rec.metadata.get('serialized_metadata') or '',
                                 'the rosbag2 metadata record') or {}
@@ -365,7 +364,6 @@ class Sqlite3Source:
     storage = 'sqlite3'
 
     def __init__(self, path, info):
-        from rosbags.rosbag2 import Reader
         if info is not None and (info.get('compression_mode') or ''):
             raise BagError('%s: a compressed sqlite3 bag (compression_mode %s) is not read: '
                            'decompress it first (ros2 bag convert)'
@@ -402,7 +400,6 @@ SQLITE_TABLES = {'topics': ('id', 'name', 'type', 'serialization_format'),
 
 def check_sqlite_tables(db):
     """Raise a BagError naming the table or column of rosbag2's schema ``db`` lacks."""
-    import sqlite3
     try:
         with contextlib.closing(sqlite3.connect('file:%s?mode=ro' % db, uri=True)) as con:
             tables = {r[0] for r in con.execute(
@@ -428,7 +425,6 @@ def open_source(path, budget=None, topics=None):
 
     ``topics``: the names whose messages an MCAP bag keeps (None: all).
     """
-    from . import rosbag2
     storage = _storage_of(path)
     folder = path if os.path.isdir(path) else None
     try:

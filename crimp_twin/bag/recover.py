@@ -37,7 +37,7 @@ import os
 import shutil
 import sqlite3
 
-from . import convert, rosbag2
+from . import convert, mcapio, rosbag2
 from .errors import BagError
 from .reader import check_sqlite_tables
 from .storage import EXTENSIONS, PARTIAL_SUFFIX
@@ -152,7 +152,6 @@ class _Found:
 
 def _mcap_messages(files, report, found, topics):
     """Yield (topic key, log ns, bytes) of every good chunk; fill ``topics`` as they come."""
-    from . import mcapio
     budget = mcapio.Budget()
     for path in files:
         scan = mcapio.Scan(path, budget, salvage=True)

@@ -27,7 +27,7 @@ PAPER_TABLE_1 = (
 )
 
 
-def _num(v, unit=''):
+def num_text(v, unit=''):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return '-'
     mag = abs(v)
@@ -35,7 +35,7 @@ def _num(v, unit=''):
     return ('%.*f %s' % (digits, v, unit)).strip()
 
 
-def _pct(v):
+def pct_text(v):
     return '-' if v is None or not math.isfinite(v) else '%.2f%%' % v
 
 
@@ -52,8 +52,8 @@ def table(cmp):
         lines.append('| %s%s | `%s` | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |' % (
             s.label, ' (derived)' if s.derived else '', s.topic, s.samples, s.nan_excluded,
             s.twin_gaps,
-            _num(s.max_error, s.unit), _pct(s.max_pct), _num(s.rms_error, s.unit),
-            _pct(s.rms_pct), _num(s.full_scale, s.unit), _limit(s.limit_max_pct),
+            num_text(s.max_error, s.unit), pct_text(s.max_pct), num_text(s.rms_error, s.unit),
+            pct_text(s.rms_pct), num_text(s.full_scale, s.unit), _limit(s.limit_max_pct),
             _limit(s.limit_rms_pct), 'within' if s.passed else '**EXCEEDED**'))
     return lines
 
@@ -144,6 +144,7 @@ def envelope(t, y, buckets=PLOT_BUCKETS):
 
 def plot(cmp, fh):
     """Overlay (top) and difference (bottom) per signal, like the paper's Figs. 14-15."""
+    # matplotlib (slow to import) only when a figure is drawn
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
@@ -162,7 +163,7 @@ def plot(cmp, fh):
         bot.axhline(0.0, color='0.5', lw=0.5)
         bot.set_ylabel('twin - recorded [%s]' % s.unit)
         bot.set_xlabel('time since trigger press [s]')
-        bot.set_title('max %.2f%%, RMS %s' % (s.max_pct, _num(s.rms_error, s.unit)),
+        bot.set_title('max %.2f%%, RMS %s' % (s.max_pct, num_text(s.rms_error, s.unit)),
                       fontsize='small', color='black' if s.passed else 'tab:red')
         bot.grid(alpha=0.3)
     fig.suptitle('%s%s' % (cmp.bag, ' (synthetic recording)' if cmp.synthetic else ''),

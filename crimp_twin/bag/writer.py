@@ -33,6 +33,7 @@ committed), so a killed process leaves everything written until about then on di
 """
 
 import contextlib
+import importlib.metadata
 import json
 import math
 import os
@@ -40,11 +41,14 @@ import sys
 import time
 
 import numpy as np
+from rosbags.rosbag2 import StoragePlugin, Writer
 
 from . import convert, rosbag2
 from .errors import BagError
+from .mcapio import McapWriter
 from .storage import DEFAULT_STORAGE, EXTENSIONS, PARTIAL_SUFFIX, STORAGES
 from .topics import BY_KEY, RECORDED_KEYS, TEMPERATURE_KEYS
+from ..model.states import S, Y
 from ..streams import battery_fields, default_frame_id, joint_fields, NODE_NAME
 
 INCOMPLETE_NOTE = 'INCOMPLETE.txt'
@@ -77,7 +81,6 @@ class _McapStorage:
     """MCAP through the mcap library; the rosbag2 metadata record at open and at close."""
 
     def __init__(self, path, *, compress, chunk_bytes, custom_data, distro, version):
-        from .mcapio import McapWriter
         self.file = McapWriter(path, chunk_bytes=chunk_bytes, compress=compress,
                                library=_library_id())
         self.version = version
@@ -111,7 +114,6 @@ class _Sqlite3Storage:
     """sqlite3 through rosbags' Writer; rosbag2's distro and metadata set after closing."""
 
     def __init__(self, folder, *, version):
-        from rosbags.rosbag2 import StoragePlugin, Writer
         self.writer = Writer(folder, version=min(version, 9), storage_plugin=StoragePlugin.SQLITE3)
         try:
             self.writer.open()
@@ -225,7 +227,6 @@ class BagWriter:
 
 
 def _library_id():
-    import importlib.metadata
     try:
         mcap_version = importlib.metadata.version('mcap')
     except importlib.metadata.PackageNotFoundError:  # pragma: no cover
@@ -541,7 +542,6 @@ def result_rows(result, tool, rate_hz=None):
 
 def result_outputs(result, i):
     """Row ``i`` of a SimResult as a ``Stepper.outputs()``-like dict."""
-    from ..model.states import S, Y
     x, y = result.x[i], result.y[i]
     return {
         'pump_pressure_pa': x[S.P_PUMP], 'cylinder_pressure_pa': x[S.P_CYL],

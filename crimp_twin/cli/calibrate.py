@@ -14,17 +14,23 @@
 
 """``calibrate BAG [BAG ...]``: fit the twin to a tool from its recorded crimps."""
 
+import argparse
 import json
 import math
 import os
 import sys
+import time
 
 from .common import EXIT_FAIL, EXIT_OK, positive_float, positive_int, run_main, UsageError
 from .validate import (add_mapping_arguments, add_replay_arguments, conditions_of, key_value,
                        limits_and_lead, open_recording)
+from ..bag import BagError, calibrate_report as rep, compare as cmp_mod, fit as bag_fit
 from ..bag.mapping import mappings
-from ..config import check_connector, DEFAULT_CONNECTOR
+from ..calibration import fit, free_parameters, Problem
+from ..config import (apply_overrides, check_connector, DEFAULT_CONNECTOR, default_params_file,
+                      parse_override, read_yaml)
 from ..files import atomic_write
+from ..model.params import ParamError, ToolParams
 
 DESCRIPTION = ("Fit the twin to recorded crimps: drive it with each bag's recorded inputs "
                'exactly as `validate` does and minimise the error of the recorded outputs '
@@ -41,7 +47,6 @@ PINNED_FRACTION = 0.25  # pinned by the data: 95 % interval under this fraction 
 
 def weight_value(text):
     """``type=`` validator: SIGNAL=W with W a finite number >= 0."""
-    import argparse
     name, value = key_value(text)
     try:
         w = float(value)
@@ -87,8 +92,6 @@ def add_arguments(parser):
 
 
 def _start_document(args):
-    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
-    from ..model.params import ParamError, ToolParams
     path = args.params or default_params_file()
     doc = read_yaml(path)
     if args.set:
@@ -114,10 +117,6 @@ def _connectors(args, n_bags, tool):
 
 def prepare(args):
     """Read and check everything (exit 2 on any problem): start doc, objective, keys."""
-    from ..bag import BagError
-    from ..bag import compare as cmp_mod
-    from ..bag import fit as bag_fit
-    from ..calibration import free_parameters
     lead, limits = limits_and_lead(args)
     for name, _ in args.weights:
         if name not in cmp_mod.SIGNAL_NAMES:
@@ -166,9 +165,6 @@ def metrics(cmp):
 
 
 def body(args):
-    import time
-    from ..bag import fit as bag_fit
-    from ..calibration import fit, Problem
     started = time.perf_counter()
     params_path, doc, objective, free, before = prepare(args)
     try:
@@ -196,7 +192,6 @@ def body(args):
     improved = cost1 < cost0 or cost0 == 0.0
     passed = all(c.passed for c in after)
     wall = time.perf_counter() - started
-    from ..bag import calibrate_report as rep
     record = {
         'bags': list(args.bags), 'connectors': [c.connector for c in objective.cases],
         'params_file': params_path, 'overrides': list(args.set),

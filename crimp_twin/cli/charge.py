@@ -14,6 +14,7 @@
 
 """``charge``: crimps per charge by simulated discharge, crimp after crimp, with heat."""
 
+import argparse
 import csv
 import itertools
 import json
@@ -22,7 +23,9 @@ import sys
 
 from .common import (add_params_arguments, EXIT_OK, load_tool_args, nonneg_float, positive_float,
                      positive_int, run_main, UsageError)
-from ..config import DEFAULT_PACK, PACK_FILES
+from ..charge import (Cadence, Condition, load_thermal, plot_charge, ROW_FIELDS, run_charge,
+                      run_charges)
+from ..config import DEFAULT_PACK, load_pack, PACK_FILES
 from ..files import atomic_write, check_output
 
 DESCRIPTION = ('Simulate a whole charge offline: crimp after crimp (retract, rest with the '
@@ -34,7 +37,6 @@ EXIT_INTERRUPTED = 130
 
 def _floats(text):
     """``type=``: one number or a comma-separated list of numbers."""
-    import argparse
     try:
         values = [float(v) for v in text.split(',')]
     except ValueError:
@@ -96,8 +98,6 @@ def add_arguments(parser):
 
 def conditions(args):
     """Return the Conditions the arguments ask for, each checked (bad input refused)."""
-    from ..charge import Cadence, Condition, load_thermal
-    from ..config import load_pack
     tool = load_tool_args(args)
     thermal = load_thermal(args.thermal)
     cadence = Cadence(rest_s=args.rest, retract_s=args.retract, idle_draw_a=args.idle_draw,
@@ -155,7 +155,6 @@ def _progress_line(stream):
 
 def write_outputs(results, args):
     """Write --json, --csv and --plot (atomically)."""
-    from ..charge import plot_charge, ROW_FIELDS
     if args.json:
         with atomic_write(args.json) as fh:
             json.dump({'charges': results}, fh, indent=2)
@@ -173,7 +172,6 @@ def write_outputs(results, args):
 
 
 def _body(args):
-    from ..charge import run_charge, run_charges
     for option, path in (('--json', args.json), ('--csv', args.csv), ('--plot', args.plot)):
         check_output(path, option)
     conds = conditions(args)

@@ -18,11 +18,13 @@ import argparse
 import math
 import sys
 
-from ..config import clip, DEFAULT_CONNECTOR
+from ..config import clip, DEFAULT_CONNECTOR, load_tool
 from ..files import UsageError
+from ..model.faults import FaultError, parse
 from ..model.params import ParamError
 from ..model.simulate import IntegrationError
 from ..sweep import READINGS
+from ..warmup import ensure_compiled
 
 EXIT_OK = 0
 EXIT_FAIL = 1
@@ -87,7 +89,6 @@ def positive_int(text):
 
 def fault(text):
     """``type=`` validator: one ``UNIT:MODE[:MAGNITUDE[:ONSET_S[:RAMP_S]]]`` (faults.py)."""
-    from ..model.faults import FaultError, parse
     try:
         return parse(text)
     except FaultError as exc:
@@ -118,7 +119,6 @@ def run_main(prog, add_arguments, body, argv=None, description=None, kernels=Tru
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     try:
         if kernels:
-            from ..warmup import ensure_compiled
             ensure_compiled(prog)
         return body(args)
     except (UsageError, ParamError) as exc:
@@ -165,6 +165,7 @@ def parse_ros_cli(prog, argv, add_arguments, description=None):
         return EXIT_OK
     if not have_rclpy(prog):
         return EXIT_USAGE
+    # rclpy only here: the offline tools run without ROS
     from rclpy.utilities import remove_ros_args
     try:
         own = remove_ros_args([prog] + argv)[1:]
@@ -179,7 +180,6 @@ def parse_ros_cli(prog, argv, add_arguments, description=None):
 
 def load_tool_args(args):
     """Load the parameter file named by ``--params`` with the ``--set`` overrides."""
-    from ..config import load_tool
     return load_tool(getattr(args, 'params', None), getattr(args, 'set', None) or ())
 
 

@@ -18,6 +18,8 @@ import sys
 import time
 
 from .common import EXIT_FAIL, EXIT_OK, run_main
+from .. import warmup
+from ..model import _jit
 
 DESCRIPTION = ('Compile every numba kernel the tools use into the cache (the package '
                "folder's __pycache__, else ~/.cache/crimp_twin, or NUMBA_CACHE_DIR). A colcon "
@@ -37,8 +39,6 @@ def _say(line):
 
 
 def body(args):
-    from .. import warmup
-    from ..model import _jit
     fits, why = _jit.cache_status()
     if args.check:
         print('compile: %s' % why)

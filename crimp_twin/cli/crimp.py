@@ -14,23 +14,29 @@
 
 """``crimp``: one crimp, trigger pressed at t = 0 until the cutoff, as a summary."""
 
+import argparse
+import datetime
 import json
 import sys
 import time
 
 from .common import (add_fault_argument, add_params_arguments, EXIT_OK, load_tool_args,
                      positive_float, run_main, UsageError, voltage)
+from ..bag.errors import BagError
 from ..bag.storage import DEFAULT_STORAGE, STORAGES
-from ..config import check_voltage
+from ..bag.writer import write_result_bag
+from ..config import check_voltage, load_pack
 from ..files import atomic_write, check_output
+from ..model.crimp import run_crimp
+from ..model.faults import check_set, truth
+from ..model.reduced import reduced_crimp
+from ..plotting import plot_crimp
 
 DESCRIPTION = 'Run one crimp offline (trigger held from t = 0 to the cutoff) and summarise it.'
 
 
 def epoch(text):
     """``type=`` validator: seconds since 1970, or an ISO 8601 date and time (UTC)."""
-    import argparse
-    import datetime
     try:
         return float(text)
     except ValueError:
@@ -117,7 +123,6 @@ def format_summary(s):
 
 
 def _body(args):
-    from ..model.crimp import run_crimp
     started = time.perf_counter()
     started_s = float(int(time.time()))  # the default bag epoch: a real date, whole seconds
     check_output(args.json, '--json')
@@ -127,7 +132,6 @@ def _body(args):
     check_voltage(tool, args.voltage)
     battery = None
     if args.battery != 'ideal':
-        from ..config import load_pack
         if args.voltage is not None:
             raise UsageError('--voltage sets the ideal source: a pack gives its own voltage '
                              '(set its --soc and --temperature)')
@@ -136,7 +140,6 @@ def _body(args):
         raise UsageError('--soc and --temperature set a pack: give --battery cp2.0 (or '
                          'another pack)')
     ran, fallback = args.model, None
-    from ..model.faults import check_set, truth
     faults = check_set(args.fault)
     if args.model == 'reduced':
         if faults:
@@ -146,7 +149,6 @@ def _body(args):
             raise UsageError('the reduced model has the ideal source and Eq. 5 only')
         if args.plot or args.bag:
             raise UsageError('--plot and --bag need time series: use --model full')
-        from ..model.reduced import reduced_crimp
         summary, check = reduced_crimp(tool, args.connector, voltage_v=args.voltage,
                                        time_limit_s=args.time_limit)
         if not check.valid:
@@ -173,12 +175,9 @@ def _body(args):
             json.dump(data, fh, indent=2, sort_keys=True)
             fh.write('\n')
     if args.plot:
-        from ..plotting import plot_crimp
         with atomic_write(args.plot, 'wb') as fh:
             plot_crimp(result, summary, fh)
     if args.bag:
-        from ..bag.errors import BagError
-        from ..bag.writer import write_result_bag
         try:
             write_result_bag(result, tool, args.bag, storage=args.storage,
                              epoch_offset_s=started_s if args.epoch is None else args.epoch,

@@ -17,6 +17,7 @@
 import os
 
 from .common import EXIT_OK, load_tool_args, run_main, UsageError
+from .. import layouts
 from ..files import atomic_write
 
 DESCRIPTION = ('Write the views of the twin in a namespace into a folder: crimp_twin.urdf '
@@ -39,7 +40,6 @@ def add_arguments(parser):
 
 
 def body(args):
-    from .. import layouts
     if os.path.lexists(args.out) and not os.path.isdir(args.out):
         raise UsageError('--out %s: exists and is not a folder' % args.out)
     try:

@@ -61,6 +61,7 @@ def add_arguments(parser):
 
 def make_operator_node(context=None, namespace=None):
     """Return the operator node: the Crimp action client, state and diagnostics readers."""
+    # rclpy only here: the offline tools run without ROS
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.action import ActionClient
     from rclpy.node import Node
@@ -224,6 +225,7 @@ def main(argv=None):
     args = parse_ros_cli(prog, argv, add_arguments, DESCRIPTION)
     if isinstance(args, int):
         return args  # --help, a usage error, or no rclpy
+    # rclpy only here: the offline tools run without ROS
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 

@@ -21,7 +21,11 @@ import sys
 
 from .common import (add_params_arguments, add_reading_argument, EXIT_FAIL, EXIT_OK,
                      positive_float, positive_int, run_main, UsageError)
+from ..config import apply_overrides, default_params_file, parse_override, read_yaml
 from ..files import atomic_write
+from ..model.params import ToolParams
+from ..optimize import optimize, parse_vary
+from ..plotting import plot_front
 
 DESCRIPTION = ('Optimise the design: screen a grid of --vary parameters with the reduced '
                'model, confirm the Pareto front of energy against crimp time with the full '
@@ -102,9 +106,6 @@ def format_result(res):
 
 
 def _body(args):
-    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
-    from ..model.params import ToolParams
-    from ..optimize import optimize, parse_vary
     doc = read_yaml(args.params or default_params_file())
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
@@ -131,7 +132,6 @@ def _body(args):
             for r in res['front']:
                 w.writerow(csv_row(r))
     if args.plot:
-        from ..plotting import plot_front
         with atomic_write(args.plot, 'wb') as fh:
             plot_front(res, fh)
     if not args.quiet and args.json != '-':

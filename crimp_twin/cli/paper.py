@@ -20,7 +20,9 @@ import math
 import sys
 
 from .common import add_reading_argument, EXIT_OK, load_tool_args, positive_int, READINGS, run_main
+from ..config import apply_overrides, default_params_file, parse_override, read_yaml
 from ..files import atomic_write
+from ..paper import measure, nonphysical_line, rows
 
 DESCRIPTION = ('Reproduce every published number of the paper (as-is crimp, rigs, '
                'recommended design, Table 2 trend): paper, twin under each reading of the '
@@ -69,8 +71,6 @@ def format_rows(rows, readings=READINGS):
 
 
 def _body(args):
-    from ..config import apply_overrides, default_params_file, parse_override, read_yaml
-    from ..paper import measure, nonphysical_line, rows
     load_tool_args(args)  # validates the file and the overrides: one-line errors
     doc = read_yaml(args.params or default_params_file())
     if args.set:

@@ -17,6 +17,8 @@
 import sys
 
 from .common import EXIT_OK, run_main, UsageError
+from ..bag.errors import BagError
+from ..bag.recover import recover
 
 DESCRIPTION = ('Recover a recording that was killed, failed or damaged (DIR.partial, left by '
                'sim -p record_bag:=DIR): every MCAP chunk that reads whole (before and after '
@@ -34,8 +36,6 @@ def add_arguments(parser):
 
 
 def body(args):
-    from ..bag.errors import BagError
-    from ..bag.recover import recover
     try:
         report = recover(args.partial, args.output)
     except BagError as exc:

@@ -25,6 +25,8 @@ from .common import (ArgumentParser, EXIT_OK, load_tool_args, nonneg_float, posi
                      run_main, voltage)
 from ..config import check_voltage
 from ..files import atomic_write, check_output
+from ..model import rigs
+from ..plotting import plot_rig
 
 DESCRIPTION = ("Run one of the paper's subsystem experiments on the twin: motor (Figs. 7-8), "
                'pump (Figs. 9-10) or cylinder (Fig. 11).')
@@ -101,7 +103,6 @@ def add_arguments(parser):
 
 def run_rig(tool, args):
     """Run the rig named by ``args.rig``; return a rigs.RigResult."""
-    from ..model import rigs
     v = args.voltage
     if args.rig == 'motor-dynamic':
         return rigs.motor_dynamic(tool, voltage_v=v, run_s=args.run_time, coast=args.coast)
@@ -167,7 +168,6 @@ def _body(args):
         with atomic_write(args.csv) as fh:
             write_csv(result, fh)
     if args.plot:
-        from ..plotting import plot_rig
         with atomic_write(args.plot, 'wb') as fh:
             plot_rig(result, fh)
     if not args.quiet and args.json != '-':

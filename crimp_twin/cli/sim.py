@@ -20,6 +20,7 @@ import sys
 from .common import EXIT_OK, EXIT_USAGE, parse_ros_cli, rcl_message
 from ..config import clip
 from ..model.params import ParamError
+from ..warmup import preload_stepper
 
 EXECUTORS = ('events', 'single')
 DESCRIPTION = ('Run the crimper twin as the ROS node crimp_twin. Parameters come from '
@@ -41,6 +42,7 @@ def add_arguments(parser):
 
 def make_executor(kind):
     """Return the executor ``kind`` ('events' falls back to 'single' on an older rclpy)."""
+    # rclpy only here: the offline tools run without ROS
     from rclpy.executors import SingleThreadedExecutor
     if kind == 'events':
         try:
@@ -53,6 +55,7 @@ def make_executor(kind):
 
 def spin(executor):
     """Spin until shutdown (SIGINT or SIGTERM shut the context down)."""
+    # rclpy only here: the offline tools run without ROS
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     if isinstance(executor, SingleThreadedExecutor):
@@ -83,8 +86,8 @@ def run(prog, argv, description, managed=False):
     args = parse_ros_cli(prog, argv, add_arguments, description)
     if isinstance(args, int):
         return args  # --help, a usage error, or no rclpy
-    from ..warmup import preload_stepper
     preload_stepper()  # the kernels load while rclpy does
+    # rclpy only here: the offline tools run without ROS
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -98,7 +101,7 @@ def run(prog, argv, description, managed=False):
         return EXIT_USAGE
     node = None
     try:
-        if managed:
+        if managed:  # the node (rclpy) once rclpy is known to import
             from ..node.managed import ManagedSimNode as SimNode
         else:
             from ..node.sim_node import SimNode

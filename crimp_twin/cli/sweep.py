@@ -20,7 +20,12 @@ import sys
 import time
 
 from .common import add_reading_argument, EXIT_FAIL, EXIT_OK, positive_int, run_main
+from ..config import apply_overrides, clip, default_params_file, parse_override, read_yaml
 from ..files import atomic_write, check_output
+from ..model.crimp import BUDGET_ITEMS  # the budget: 'budget_' + item
+from ..model.params import ToolParams
+from ..plotting import plot_sweep
+from ..sweep import grid, monotonic_decrease, run_sweep, table2
 
 DESCRIPTION = ('Run the Table 2 design sweep (default) or a --grid of parameters on one '
                'connector, in parallel on dask; report energy, crimp time, mean torque and crimps '
@@ -84,9 +89,6 @@ def format_table(rows):
 
 
 def _body(args):
-    from ..config import apply_overrides, clip, default_params_file, parse_override, read_yaml
-    from ..model.params import ToolParams
-    from ..sweep import grid, monotonic_decrease, run_sweep, table2
     doc = read_yaml(args.params or default_params_file())
     if args.set:
         doc = apply_overrides(doc, [parse_override(s) for s in args.set])
@@ -126,7 +128,6 @@ def _body(args):
             fh.write('\n')
     if args.csv:
         with atomic_write(args.csv) as fh:
-            from ..model.crimp import BUDGET_ITEMS  # the budget: 'budget_' + item
             budget = ['budget_' + k for k, _ in BUDGET_ITEMS] + [
                 'budget_electrical_j', 'budget_closure_pct', 'budget_delivered_at_cylinder_j']
             w = csv.DictWriter(fh, fieldnames=CSV_FIELDS + budget, extrasaction='ignore')
@@ -136,7 +137,6 @@ def _body(args):
                                       (r.get('energy_budget') or {}).items()
                                       if not isinstance(v, dict)}))
     if args.plot:
-        from ..plotting import plot_sweep
         with atomic_write(args.plot, 'wb') as fh:
             plot_sweep(rows, fh, points)
     if not args.quiet and args.json != '-':

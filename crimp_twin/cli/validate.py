@@ -14,15 +14,21 @@
 
 """``validate BAG``: replay a recording's inputs through the twin and compare (Table 1)."""
 
+import argparse
 import math
 import os
 import sys
 
 from .common import (add_params_arguments, EXIT_FAIL, EXIT_OK, load_tool_args, positive_float,
                      run_main, UsageError, voltage)
+from ..bag import BagError, compare as cmp_mod, reader, report
+from ..bag.compare import Conditions, SIGNAL_NAMES
 from ..bag.mapping import mappings, PRESSURE_UNITS, to_si
-from ..config import check_connector, check_voltage, DEFAULT_PACK
+from ..charge import load_thermal
+from ..config import (check_connector, check_voltage, config_dir, DEFAULT_PACK, load_pack,
+                      read_yaml, reference_bag)
 from ..files import atomic_write, check_output
+from ..model.params import ParamError
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max % error and '
@@ -35,7 +41,6 @@ TEMPERATURE_CHOICES = ('recorded', 'calibration')
 
 def key_value(text):
     """``type=`` validator: KEY=VALUE."""
-    import argparse
     if '=' not in text or not text.split('=', 1)[0].strip() or not text.split('=', 1)[1]:
         raise argparse.ArgumentTypeError('expected KEY=VALUE, got %r' % text)
     key, value = text.split('=', 1)
@@ -43,7 +48,6 @@ def key_value(text):
 
 
 def add_arguments(parser):
-    from ..config import reference_bag
     example = reference_bag()
     if example:
         parser.epilog = 'example: %%(prog)s %s (the synthetic reference recording)' % example
@@ -124,8 +128,6 @@ def add_replay_arguments(parser):
 
 def load_limits(path):
     """Read a limits file: {'lead_s': float, 'thresholds': {signal: {max_pct, rms_pct}}}."""
-    from ..bag.compare import SIGNAL_NAMES
-    from ..config import config_dir, read_yaml
     path = path or os.path.join(config_dir(), THRESHOLDS_FILE)
     doc = read_yaml(path)
     if not isinstance(doc, dict) or not isinstance(doc.get('thresholds'), dict):
@@ -165,7 +167,6 @@ def _limit_value(value, where):
 
 
 def apply_limit_options(limits, args):
-    from ..bag.compare import SIGNAL_NAMES
     for field, pairs in (('max_pct', args.max_pct), ('rms_pct', args.rms_pct)):
         for name, value in pairs:
             if name not in SIGNAL_NAMES:
@@ -196,7 +197,6 @@ def report_prefix(args):
 
 
 def write_reports(cmp, args):
-    from ..bag import report
     prefix = report_prefix(args)
     if args.out:
         try:
@@ -232,7 +232,6 @@ def schedule_events(sched):
 
 def compare_live(rec, tool, args, *, limits, lead_s):
     """Feed the recording's inputs to a running sim node and compare what it published."""
-    from ..bag import compare as cmp_mod
     # on this host unless the caller chose otherwise; ROS_DOMAIN_ID is the caller's
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     try:
@@ -286,7 +285,6 @@ def open_recording(path, args, maps, atmospheric_pa):
 
     ``maps`` is ``mappings(args)``: (topics, joints, units).
     """
-    from ..bag import reader
     mapped, joints, units = maps
     required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
     required += [k for k in mapped if k not in required]
@@ -323,10 +321,6 @@ def conditions_of(rec, args):
     otherwise.  The part of motor.resistance_ohm that is not copper is the pack's share
     of the lumped fit (``DEFAULT_PACK``'s without a pack), as the monitor takes it.
     """
-    from ..bag.compare import Conditions
-    from ..charge import load_thermal
-    from ..config import load_pack
-    from ..model.params import ParamError
     terminal = args.voltage is None and (
         args.pack is not None or 'battery_voltage' in rec.substituted)
     name = args.pack or DEFAULT_PACK
@@ -340,9 +334,6 @@ def conditions_of(rec, args):
 
 
 def body(args):
-    from ..bag import BagError
-    from ..bag import compare as cmp_mod
-    from ..bag import report
     if args.live and args.set:
         raise UsageError('--set changes the offline model; with --live the running node '
                          'is the twin: set its parameters instead')

@@ -37,6 +37,7 @@ import sys
 import tempfile
 
 import numba
+from numba.core.registry import cpu_target
 
 # Written into every cache folder this module makes: the pruner removes only folders that
 # hold it, never a user's folder that happens to be named crimp_twin-* (issue 11).
@@ -178,7 +179,6 @@ def compile_counts():
 
 def fingerprint():
     """Return what a cached kernel must match: numba, Python, target CPU and the sources."""
-    from numba.core.registry import cpu_target
     triple, cpu, features = cpu_target.target_context.codegen().magic_tuple()
     return {'numba': numba.__version__,
             'python': '%d.%d%s' % (sys.version_info[0], sys.version_info[1],

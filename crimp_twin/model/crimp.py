@@ -20,9 +20,10 @@ from typing import Optional
 
 import numpy as np
 
+from .pack import stored_rc
 from .params import ToolParams
 from .simulate import InputSchedule, simulate
-from .states import P, S, Y
+from .states import K, P, PS, S, Y
 
 # Pressure that ends the low-pressure (free travel) phase, as a fraction of the cutoff.
 TRANSITION_FRACTION = 0.05
@@ -179,7 +180,6 @@ def pack_budget(res, tool=None):
     of the tool's ``energy_budget`` (up to the sampling of its powers).  Returns None
     without a pack.
     """
-    from .states import PS
     p, p0 = res.pack_state, res.pack_state0
     if p is None:
         return None
@@ -204,7 +204,6 @@ def pack_budget(res, tool=None):
 
 
 def _rc_stored(res):
-    from .pack import stored_rc
     return stored_rc(res.pack_state, res.prm)
 
 
@@ -216,7 +215,6 @@ def _crimps_per_charge(tool, res, energy):
     crimp's charge, by coulomb counting.
     """
     if res.pack_state is not None:
-        from .states import K
         q = float(res.final_state[S.CHARGE] - res.x[0, S.CHARGE])
         n_ser, n_par = int(res.prm[P.PK + K.N_SER]), int(res.prm[P.PK + K.N_PAR])
         cap = min(sum(res.prm[P.PK + K.CAP + g * n_par + j] for j in range(n_par))

@@ -54,7 +54,7 @@ from typing import Tuple
 import numpy as np
 
 from ._jit import kernel
-from .params import _f, _Validated, check_number, ParamError, parse_entry
+from .params import check_number, param_field, ParamError, parse_entry, Validated
 from .states import K, MAX_CELLS, MAX_OCV, N_PACK_STATE, P, PS, S
 
 KELVIN = 273.15
@@ -268,22 +268,22 @@ def _numbers(where, value, check):
 
 
 @dataclasses.dataclass(frozen=True)
-class CellParams(_Validated):
+class CellParams(Validated):
     """One cell type: capacity, OCV and R0 tables over SoC, one RC pair, Arrhenius law."""
 
-    capacity_ah: float = _f('A h', 'pos')
+    capacity_ah: float = param_field('A h', 'pos')
     soc_grid: Tuple[float, ...] = dataclasses.field(metadata={'unit': 'list 1'})
     ocv_v: Tuple[float, ...] = dataclasses.field(metadata={'unit': 'list V'})
     r0_ohm: Tuple[float, ...] = dataclasses.field(metadata={'unit': 'list ohm'})
-    r1_ohm: float = _f('ohm', 'pos')
-    tau1_s: float = _f('s', 'pos')
-    reference_temperature_c: float = _f('degC', 'any')
-    temperature_min_c: float = _f('degC', 'any')
-    temperature_max_c: float = _f('degC', 'any')
-    activation_temperature_r0_k: float = _f('K', 'nonneg')
-    activation_temperature_r1_k: float = _f('K', 'nonneg')
-    ocv_temperature_coefficient_v_per_k: float = _f('V/K', 'any')
-    discharge_cutoff_v: float = _f('V', 'pos')
+    r1_ohm: float = param_field('ohm', 'pos')
+    tau1_s: float = param_field('s', 'pos')
+    reference_temperature_c: float = param_field('degC', 'any')
+    temperature_min_c: float = param_field('degC', 'any')
+    temperature_max_c: float = param_field('degC', 'any')
+    activation_temperature_r0_k: float = param_field('K', 'nonneg')
+    activation_temperature_r1_k: float = param_field('K', 'nonneg')
+    ocv_temperature_coefficient_v_per_k: float = param_field('V/K', 'any')
+    discharge_cutoff_v: float = param_field('V', 'pos')
     section: str = dataclasses.field(default='cell', repr=False, compare=False)
 
     def _check_relations(self):
@@ -358,15 +358,15 @@ class CellParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class PackParams(_Validated):
+class PackParams(Validated):
     """An M18 pack: 5 cells in series, P in parallel, contacts, its electronics."""
 
-    series: float = _f('1', 'pos')
-    parallel: float = _f('1', 'pos')
-    contact_resistance_ohm: float = _f('ohm', 'nonneg')
-    drive_draw_a: float = _f('A', 'nonneg')
-    cutoff_cell_voltage_v: float = _f('V', 'pos')
-    cutoff_debounce_s: float = _f('s', 'pos')
+    series: float = param_field('1', 'pos')
+    parallel: float = param_field('1', 'pos')
+    contact_resistance_ohm: float = param_field('ohm', 'nonneg')
+    drive_draw_a: float = param_field('A', 'nonneg')
+    cutoff_cell_voltage_v: float = param_field('V', 'pos')
+    cutoff_debounce_s: float = param_field('s', 'pos')
     capacity_factor: Tuple[float, ...] = dataclasses.field(
                                                            metadata={'unit': 'list 1'})
     resistance_factor: Tuple[float, ...] = dataclasses.field(

@@ -38,7 +38,7 @@ class ParamError(ValueError):
     """A parameter file or value is unusable; the message names the key and value."""
 
 
-def _f(unit, check):
+def param_field(unit, check):
     return dataclasses.field(metadata={'unit': unit, 'check': check})
 
 
@@ -75,7 +75,7 @@ def check_number(where, value, check):
     return value
 
 
-class _Validated:
+class Validated:
     """Mixin: type, finiteness and range checks of every float field."""
 
     def __post_init__(self):
@@ -189,18 +189,18 @@ def parse_entry(entry, where, unit):
 
 
 @dataclasses.dataclass(frozen=True)
-class MotorParams(_Validated):
+class MotorParams(Validated):
     """Field-controlled DC motor (Eqs. 3-4) and linear current model (Eq. 5)."""
 
-    inductance_h: float = _f('H', 'pos')
-    resistance_ohm: float = _f('ohm', 'pos')
-    back_emf_v_s_per_rad: float = _f('V s/rad', 'pos')
-    torque_constant_n_m_per_a: float = _f('N m/A', 'pos')
-    inertia_kg_m2: float = _f('kg m^2', 'pos')
-    damping_n_m_s_per_rad: float = _f('N m s/rad', 'nonneg')
-    current_slope_a_per_n_m: float = _f('A/(N m)', 'pos')
-    current_offset_a: float = _f('A', 'nonneg')
-    current_torque_smoothing_n_m: float = _f('N m', 'pos')
+    inductance_h: float = param_field('H', 'pos')
+    resistance_ohm: float = param_field('ohm', 'pos')
+    back_emf_v_s_per_rad: float = param_field('V s/rad', 'pos')
+    torque_constant_n_m_per_a: float = param_field('N m/A', 'pos')
+    inertia_kg_m2: float = param_field('kg m^2', 'pos')
+    damping_n_m_s_per_rad: float = param_field('N m s/rad', 'nonneg')
+    current_slope_a_per_n_m: float = param_field('A/(N m)', 'pos')
+    current_offset_a: float = param_field('A', 'nonneg')
+    current_torque_smoothing_n_m: float = param_field('N m', 'pos')
     section: str = dataclasses.field(default='motor', repr=False, compare=False)
 
     def _check_relations(self):
@@ -214,28 +214,28 @@ class MotorParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class GearParams(_Validated):
+class GearParams(Validated):
     """Gear train (Eqs. 6-7)."""
 
-    ratio: float = _f('1', 'pos')
-    efficiency: float = _f('1', 'eff')
-    torque_smoothing_n_m: float = _f('N m', 'pos')
+    ratio: float = param_field('1', 'pos')
+    efficiency: float = param_field('1', 'eff')
+    torque_smoothing_n_m: float = param_field('N m', 'pos')
     section: str = dataclasses.field(default='gear', repr=False, compare=False)
 
 
 @dataclasses.dataclass(frozen=True)
-class PumpParams(_Validated):
+class PumpParams(Validated):
     """Radial piston pump (Eqs. 8-10)."""
 
-    piston_diameter_m: float = _f('m', 'pos')
-    eccentric_m: float = _f('m', 'pos')
-    piston_mass_kg: float = _f('kg', 'pos')
-    piston_damping_per_circumference_n_s_per_m2: float = _f('N s/m^2', 'nonneg')
-    seal_coulomb_friction_per_circumference_n_per_m: float = _f('N/m', 'nonneg')
-    seal_pressure_friction_per_circumference_m: float = _f('m', 'nonneg')
-    seal_friction_velocity_m_s: float = _f('m/s', 'pos')
-    leakage_conductance_per_circumference_m2_per_pa_s: float = _f('m^2/(Pa s)', 'nonneg')
-    dead_volume_m3: float = _f('m^3', 'pos')
+    piston_diameter_m: float = param_field('m', 'pos')
+    eccentric_m: float = param_field('m', 'pos')
+    piston_mass_kg: float = param_field('kg', 'pos')
+    piston_damping_per_circumference_n_s_per_m2: float = param_field('N s/m^2', 'nonneg')
+    seal_coulomb_friction_per_circumference_n_per_m: float = param_field('N/m', 'nonneg')
+    seal_pressure_friction_per_circumference_m: float = param_field('m', 'nonneg')
+    seal_friction_velocity_m_s: float = param_field('m/s', 'pos')
+    leakage_conductance_per_circumference_m2_per_pa_s: float = param_field('m^2/(Pa s)', 'nonneg')
+    dead_volume_m3: float = param_field('m^3', 'pos')
     section: str = dataclasses.field(default='pump', repr=False, compare=False)
 
     @property
@@ -269,17 +269,17 @@ class PumpParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class CheckValveParams(_Validated):
+class CheckValveParams(Validated):
     """Spring-loaded ball check valve (Eqs. 12-14)."""
 
-    ball_diameter_m: float = _f('m', 'pos')
-    seat_diameter_m: float = _f('m', 'pos')
-    ball_mass_kg: float = _f('kg', 'pos')
-    damping_n_s_per_m: float = _f('N s/m', 'nonneg')
-    spring_rate_n_per_m: float = _f('N/m', 'pos')
-    spring_preload_m: float = _f('m', 'nonneg')
-    lift_max_m: float = _f('m', 'pos')
-    leakage_area_m2: float = _f('m^2', 'nonneg')
+    ball_diameter_m: float = param_field('m', 'pos')
+    seat_diameter_m: float = param_field('m', 'pos')
+    ball_mass_kg: float = param_field('kg', 'pos')
+    damping_n_s_per_m: float = param_field('N s/m', 'nonneg')
+    spring_rate_n_per_m: float = param_field('N/m', 'pos')
+    spring_preload_m: float = param_field('m', 'nonneg')
+    lift_max_m: float = param_field('m', 'pos')
+    leakage_area_m2: float = param_field('m^2', 'nonneg')
     section: str = dataclasses.field(default='check_valve', repr=False, compare=False)
     # keys of earlier parameter files, refused with the reason
     RETIRED = dict.fromkeys(
@@ -295,18 +295,18 @@ class CheckValveParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class FluidParams(_Validated):
+class FluidParams(Validated):
     """Hydraulic oil with entrained air (Eq. 11) and orifice law (Eq. 2)."""
 
-    density_kg_per_m3: float = _f('kg/m^3', 'pos')
-    liquid_bulk_modulus_pa: float = _f('Pa', 'pos')
-    air_fraction: float = _f('1', 'frac')
-    polytropic_index: float = _f('1', 'poly')
-    atmospheric_pressure_pa: float = _f('Pa', 'pos')
-    discharge_coefficient: float = _f('1', 'eff')
-    transition_pressure_pa: float = _f('Pa', 'pos')
-    min_absolute_pressure_pa: float = _f('Pa', 'pos')
-    reservoir_pressure_pa: float = _f('Pa', 'nonneg')
+    density_kg_per_m3: float = param_field('kg/m^3', 'pos')
+    liquid_bulk_modulus_pa: float = param_field('Pa', 'pos')
+    air_fraction: float = param_field('1', 'frac')
+    polytropic_index: float = param_field('1', 'poly')
+    atmospheric_pressure_pa: float = param_field('Pa', 'pos')
+    discharge_coefficient: float = param_field('1', 'eff')
+    transition_pressure_pa: float = param_field('Pa', 'pos')
+    min_absolute_pressure_pa: float = param_field('Pa', 'pos')
+    reservoir_pressure_pa: float = param_field('Pa', 'nonneg')
     section: str = dataclasses.field(default='fluid', repr=False, compare=False)
 
     def _check_relations(self):
@@ -316,23 +316,23 @@ class FluidParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class CylinderParams(_Validated):
+class CylinderParams(Validated):
     """Single-acting spring-return cylinder (Eqs. 15-16) and return valve."""
 
-    ram_diameter_m: float = _f('m', 'pos')
-    ram_mass_kg: float = _f('kg', 'pos')
-    ram_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
-    spring_rate_n_per_m: float = _f('N/m', 'nonneg')
-    spring_preload_m: float = _f('m', 'nonneg')
-    dead_volume_m3: float = _f('m^3', 'pos')
-    stroke_m: float = _f('m', 'pos')
-    end_stop_stiffness_n_per_m: float = _f('N/m', 'pos')
-    end_stop_damping_n_s_per_m: float = _f('N s/m', 'nonneg')
-    end_stop_smoothing_m: float = _f('m', 'pos')
-    return_valve_area_m2: float = _f('m^2', 'pos')
-    relief_cracking_pressure_pa: float = _f('Pa', 'pos')
-    relief_full_open_pressure_pa: float = _f('Pa', 'pos')
-    relief_valve_area_m2: float = _f('m^2', 'pos')
+    ram_diameter_m: float = param_field('m', 'pos')
+    ram_mass_kg: float = param_field('kg', 'pos')
+    ram_damping_n_s_per_m: float = param_field('N s/m', 'nonneg')
+    spring_rate_n_per_m: float = param_field('N/m', 'nonneg')
+    spring_preload_m: float = param_field('m', 'nonneg')
+    dead_volume_m3: float = param_field('m^3', 'pos')
+    stroke_m: float = param_field('m', 'pos')
+    end_stop_stiffness_n_per_m: float = param_field('N/m', 'pos')
+    end_stop_damping_n_s_per_m: float = param_field('N s/m', 'nonneg')
+    end_stop_smoothing_m: float = param_field('m', 'pos')
+    return_valve_area_m2: float = param_field('m^2', 'pos')
+    relief_cracking_pressure_pa: float = param_field('Pa', 'pos')
+    relief_full_open_pressure_pa: float = param_field('Pa', 'pos')
+    relief_valve_area_m2: float = param_field('m^2', 'pos')
     section: str = dataclasses.field(default='cylinder', repr=False, compare=False)
 
     def _check_relations(self):
@@ -348,15 +348,15 @@ class CylinderParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class ElectronicsParams(_Validated):
+class ElectronicsParams(Validated):
     """Pressure sensor and motor cutoff of the tool electronics."""
 
-    sensor_range_pa: float = _f('Pa', 'pos')
-    sensor_resolution_pa: float = _f('Pa', 'nonneg')
-    sensor_noise_pa: float = _f('Pa', 'nonneg')
-    sensor_seed: float = _f('1', 'nonneg')
-    sample_period_s: float = _f('s', 'pos')
-    cutoff_pressure_pa: float = _f('Pa', 'pos')
+    sensor_range_pa: float = param_field('Pa', 'pos')
+    sensor_resolution_pa: float = param_field('Pa', 'nonneg')
+    sensor_noise_pa: float = param_field('Pa', 'nonneg')
+    sensor_seed: float = param_field('1', 'nonneg')
+    sample_period_s: float = param_field('s', 'pos')
+    cutoff_pressure_pa: float = param_field('Pa', 'pos')
     section: str = dataclasses.field(default='electronics', repr=False, compare=False)
 
     def _check_relations(self):
@@ -370,12 +370,12 @@ class ElectronicsParams(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class BatteryParams(_Validated):
+class BatteryParams(Validated):
     """Battery pack: nominal voltage and usable energy."""
 
-    nominal_voltage_v: float = _f('V', 'pos')
-    pack_energy_j: float = _f('J', 'pos')
-    max_voltage_v: float = _f('V', 'pos')
+    nominal_voltage_v: float = param_field('V', 'pos')
+    pack_energy_j: float = param_field('J', 'pos')
+    max_voltage_v: float = param_field('V', 'pos')
     section: str = dataclasses.field(default='battery', repr=False, compare=False)
 
 
@@ -396,14 +396,14 @@ def voltage_problem(tool, value):
 
 
 @dataclasses.dataclass(frozen=True)
-class SolverParams(_Validated):
+class SolverParams(Validated):
     """Integrator settings (Rodas4 with error control)."""
 
-    rtol: float = _f('1', 'pos')
-    atol_scale: float = _f('1', 'pos')
-    max_step_s: float = _f('s', 'pos')
-    time_limit_s: float = _f('s', 'pos')
-    output_period_s: float = _f('s', 'pos')
+    rtol: float = param_field('1', 'pos')
+    atol_scale: float = param_field('1', 'pos')
+    max_step_s: float = param_field('s', 'pos')
+    time_limit_s: float = param_field('s', 'pos')
+    output_period_s: float = param_field('s', 'pos')
     section: str = dataclasses.field(default='solver', repr=False, compare=False)
 
 

@@ -65,7 +65,7 @@ from . import check_valve, cylinder, electronics, fluid, gear, load, motor, pump
 from ._jit import kernel
 from .crimp import CrimpSummary
 from .params import pack, ToolParams
-from .simulate import check_horizon
+from .simulate import check_horizon, contact_rest
 from .smooth import contact
 from .states import P, V
 
@@ -707,7 +707,7 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
     prm = pack(tool, connector, cutoff_pressure_pa)
     if slip is not None:
         slip.apply(prm)
-    _compile(prm)
+    compile_kernels(prm)
     start = time.perf_counter()
     tabs = tables(tool, prm) if table is None else table
     p_hi, w_hi, _, _, avg = tabs
@@ -761,12 +761,11 @@ def reduced_crimp(tool: ToolParams, connector: str, *, voltage_v=None, time_limi
 
 def _rest_penetration(cy):
     """Ram at rest on its rear stop under the spring preload (as simulate.initial_state)."""
-    from .simulate import _contact_rest
-    return _contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
-                         cy.spring_rate_n_per_m * cy.spring_preload_m)
+    return contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
+                        cy.spring_rate_n_per_m * cy.spring_preload_m)
 
 
-def _compile(prm):
+def compile_kernels(prm):
     """Compile (or load from the cache) every kernel before the timed section."""
     cracking_pressure(prm, int(P.VALVE_IN))
     pg = np.empty(N_INT)

@@ -37,7 +37,8 @@ import numpy as np
 
 from .bench import Bench
 from .crimp import run_crimp
-from .params import ParamError, ToolParams
+from .fluid import bulk_modulus
+from .params import pack, ParamError, ToolParams
 from .simulate import initial_state, InputSchedule, simulate
 from .states import S, Y
 
@@ -366,8 +367,6 @@ def expected_closed_volume_ripple(tool: ToolParams, pressure_pa,
     A closed volume V = V_po + V_test + A_p (2 e - x_p) swept by A_p 2 e at mean pressure
     p swings by beta(p) A_p 2 e / V_mean (Eq. 1 with Q = 0, Eq. 11 for beta).
     """
-    from .fluid import bulk_modulus
-    from .params import pack
     prm = pack(tool, _no_connector(tool))
     swept = displacement_m3(tool)
     v_mean = tool.pump.dead_volume_m3 + test_volume_m3 + 0.5 * swept

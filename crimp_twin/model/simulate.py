@@ -132,7 +132,7 @@ def tolerances(tool: ToolParams, rtol=None, atol_scale=None, physical_current=Fa
     return rtol, atol
 
 
-def _contact_rest(k_contact, d, force):
+def contact_rest(k_contact, d, force):
     """Penetration at which a penalty contact k pos(pen, d) carries ``force``."""
     # k * 0.5 * (pen + sqrt(pen^2 + d^2)) = force  ->  solve for pen in closed form
     a = force / k_contact
@@ -143,8 +143,8 @@ def initial_state(tool: ToolParams):
     """Tool at rest: balls held on their seats, ram on its rear stop, no pressure."""
     x = np.zeros(N_STATES)    # a ball on its seat is at x_b = 0 (check_valve)
     cy = tool.cylinder
-    pen = _contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
-                        cy.spring_rate_n_per_m * cy.spring_preload_m)
+    pen = contact_rest(cy.end_stop_stiffness_n_per_m, cy.end_stop_smoothing_m,
+                       cy.spring_rate_n_per_m * cy.spring_preload_m)
     x[S.X_RAM] = -pen
     return x
 

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from . import driver, electronics
+from . import driver, electronics, faults as fault_set
 from .integrator import make_work, N_STATS, reset_memory
 from .params import ToolParams
 from .rhs import outputs_into
@@ -145,14 +145,12 @@ class Stepper:
         fault "in 2 s"; a fault already in effect is replaced by its new set, each target
         restored first (faults.install).  Returns the faults as installed.
         """
-        from . import faults as fault_set
         self._faults = fault_set.install(self.prm, faults, t0_s=-self.t)
         self._faults_t0 = self.t
         return self._faults
 
     def active_faults(self):
         """Return the injected faults' ground truth now (faults.truth, onsets from injection)."""
-        from . import faults as fault_set
         faults = getattr(self, '_faults', ())
         return fault_set.truth(faults, self.t - getattr(self, '_faults_t0', 0.0))
 

@@ -49,37 +49,37 @@ from typing import Tuple
 
 import numpy as np
 
-from .params import _f, _Validated, check_number, ParamError
+from .params import check_number, param_field, ParamError, Validated
 
 KELVIN = 273.15
 WALTHER_SHIFT_CST = 0.7   # ASTM D341: log log (nu + 0.7), nu in mm^2/s (cSt)
 
 
 @dataclasses.dataclass(frozen=True)
-class MotorThermal(_Validated):
+class MotorThermal(Validated):
     """Winding and housing: two nodes, the winding's resistance by copper's coefficient."""
 
-    winding_heat_capacity_j_per_k: float = _f('J/K', 'pos')
-    housing_heat_capacity_j_per_k: float = _f('J/K', 'pos')
-    winding_to_housing_w_per_k: float = _f('W/K', 'pos')
-    housing_to_ambient_w_per_k: float = _f('W/K', 'pos')
-    resistance_coefficient_per_k: float = _f('1/K', 'nonneg')
-    calibration_temperature_c: float = _f('degC', 'any')
+    winding_heat_capacity_j_per_k: float = param_field('J/K', 'pos')
+    housing_heat_capacity_j_per_k: float = param_field('J/K', 'pos')
+    winding_to_housing_w_per_k: float = param_field('W/K', 'pos')
+    housing_to_ambient_w_per_k: float = param_field('W/K', 'pos')
+    resistance_coefficient_per_k: float = param_field('1/K', 'nonneg')
+    calibration_temperature_c: float = param_field('degC', 'any')
     section: str = dataclasses.field(default='motor', repr=False, compare=False)
 
 
 @dataclasses.dataclass(frozen=True)
-class OilThermal(_Validated):
+class OilThermal(Validated):
     """The oil as one node; its viscosity by Walther's equation over the grade's table."""
 
-    heat_capacity_j_per_k: float = _f('J/K', 'pos')
-    to_ambient_w_per_k: float = _f('W/K', 'pos')
-    density_kg_per_m3: float = _f('kg/m^3', 'pos')
+    heat_capacity_j_per_k: float = param_field('J/K', 'pos')
+    to_ambient_w_per_k: float = param_field('W/K', 'pos')
+    density_kg_per_m3: float = param_field('kg/m^3', 'pos')
     table_temperature_c: Tuple[float, ...] = dataclasses.field(metadata={'unit': 'list degC'})
     table_viscosity_cst: Tuple[float, ...] = dataclasses.field(metadata={'unit': 'list cSt'})
-    temperature_min_c: float = _f('degC', 'any')
-    temperature_max_c: float = _f('degC', 'any')
-    calibration_temperature_c: float = _f('degC', 'any')
+    temperature_min_c: float = param_field('degC', 'any')
+    temperature_max_c: float = param_field('degC', 'any')
+    calibration_temperature_c: float = param_field('degC', 'any')
     section: str = dataclasses.field(default='oil', repr=False, compare=False)
     # (A, B) of log10 log10(nu + 0.7) = A - B log10(T_K), fitted to the table at load
     walther: Tuple[float, float] = dataclasses.field(default=(0.0, 0.0), init=False,
@@ -133,11 +133,11 @@ class OilThermal(_Validated):
 
 
 @dataclasses.dataclass(frozen=True)
-class CellThermal(_Validated):
+class CellThermal(Validated):
     """Each cell one node, heated by its own losses, cooled through the pack to ambient."""
 
-    heat_capacity_j_per_k: float = _f('J/K', 'pos')
-    to_ambient_w_per_k: float = _f('W/K', 'pos')
+    heat_capacity_j_per_k: float = param_field('J/K', 'pos')
+    to_ambient_w_per_k: float = param_field('W/K', 'pos')
     section: str = dataclasses.field(default='cell', repr=False, compare=False)
 
 

@@ -30,6 +30,12 @@ import numpy as np
 
 from . import crimps as cr
 from .estimator import critical_theta, Known, ReducedFeatures, TrendFilter, WEAR, Z95
+from ..config import DEFAULT_PACK, load_pack, load_thermal
+from ..model.params import ParamError
+from ..model.reduced import reduced_crimp
+from ..model.simulate import InputSchedule, simulate
+from ..model.states import S, Y
+from ..model.thermal import adjusted
 
 LEAD_S = 0.5
 CLEARED, OK, ALARM = 'cleared', 'ok', 'alarm'
@@ -48,8 +54,6 @@ class Reference:
 
 def reference_crimp(tool, connector, voltage_v):
     """Run the full model once (press at LEAD_S, held to the cutoff) as a monitored crimp."""
-    from ..model.simulate import InputSchedule, simulate
-    from ..model.states import S, Y
     started = time.perf_counter()
     sched = InputSchedule(np.array([0.0, LEAD_S]), np.array([0.0, 1.0]),
                           np.array([voltage_v, voltage_v]), np.zeros(2))
@@ -61,7 +65,7 @@ def reference_crimp(tool, connector, voltage_v):
                      pressure=(t, p), ram=(t, res.x[:, S.X_RAM]),
                      current=(t, res.y[:, Y.CURRENT]), constant_voltage_v=voltage_v)
     cut_pa = tool.electronics.cutoff_pressure_pa
-    i = cr._first_at_or_above(t, p, cut_pa - cr.CUTOFF_MARGIN_PA, 0.0)
+    i = cr.first_at_or_above(t, p, cut_pa - cr.CUTOFF_MARGIN_PA, 0.0)
     if i is None:
         raise ValueError('the baseline twin never reaches the %.0f bar cutoff (%s at %g V): '
                          'no healthy crimp to compare with' % (cut_pa / 1e5, connector,
@@ -157,7 +161,6 @@ class Monitor:
         # motor current), and the lumped resistance is not applied to a sagged voltage
         # a second time (simulate(terminal_of=...) reads it the same way).
         if pack_share_ohm is None:
-            from ..config import DEFAULT_PACK, load_pack
             pack_share_ohm = load_pack(DEFAULT_PACK).lumped_share_ohm()
         pack_share_ohm = float(pack_share_ohm)
         if not 0.0 <= pack_share_ohm < tool.motor.resistance_ohm:
@@ -171,7 +174,6 @@ class Monitor:
         self.baseline_label = baseline_label
         v = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
         self.reference = reference_crimp(tool, connector, v)
-        from ..model.reduced import reduced_crimp
         check = reduced_crimp(tool, connector, voltage_v=v)[1]
         if not check.valid:
             # its features are the reduced model's: outside its validity they are wrong
@@ -214,7 +216,6 @@ class Monitor:
     def thermal(self):
         """Return the thermal laws the recorded temperatures act by (the packaged file)."""
         if self._thermal is None:
-            from ..config import load_thermal
             self._thermal = load_thermal()
         return self._thermal
 
@@ -227,9 +228,7 @@ class Monitor:
         """
         if crimp.winding_c is None and crimp.oil_c is None:
             return Known(voltage_v), ''
-        from ..model.params import ParamError
         th = self.thermal
-        from ..model.thermal import adjusted
         try:
             if any(t is not None and not math.isfinite(t)
                    for t in (crimp.winding_c, crimp.oil_c)):

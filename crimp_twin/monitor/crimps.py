@@ -39,6 +39,8 @@ import math
 import numpy as np
 
 from ..bag.compare import at_press
+from ..bag.errors import BagError
+from ..bag.topics import BY_KEY
 
 PULSE_FROM_PA = 100e5      # the counted window starts at this pressure [Pa gauge]
 CUTOFF_MARGIN_PA = 5e5     # the cutoff is reached at the set point less this [Pa]
@@ -106,7 +108,7 @@ class Judgement:
         return self.verdict == PASS
 
 
-def _first_at_or_above(t, v, level, start=0.0, run=2):
+def first_at_or_above(t, v, level, start=0.0, run=2):
     """Return the first index at t >= start of ``run`` samples in a row >= level, or None."""
     ok = (v >= level) & (t >= start)
     if run > 1 and ok.size >= run:
@@ -120,7 +122,7 @@ def _first_at_or_above(t, v, level, start=0.0, run=2):
 
 def crossing_time(t, v, level, start=0.0):
     """Return the time ``v`` first rises through ``level`` (linear between samples), or nan."""
-    i = _first_at_or_above(t, v, level, start)
+    i = first_at_or_above(t, v, level, start)
     if i is None:
         return math.nan
     if i == 0 or v[i - 1] >= level or t[i - 1] < start:
@@ -154,6 +156,7 @@ def stroke_rate(t, current, t_from, t_to):
         return math.nan, 0
     dt = float(np.median(np.diff(ts)))
     half = max(1, int(round(0.5 * ENVELOPE_S / dt)))
+    # scipy (slow to import) only when it is needed
     from scipy.ndimage import maximum_filter1d
     env = np.maximum(maximum_filter1d(cs, 2 * half + 1, mode='nearest'), PULSE_MIN_A)
     on_lvl, off_lvl = PULSE_ON * env, PULSE_OFF * env
@@ -242,7 +245,7 @@ def judge(crimp, exp):
     held = t_p >= 0.0
     peak = float(np.max(p[held])) if held.any() else math.nan
     release = release_time(crimp.trigger)
-    i_cut = _first_at_or_above(t_p, p, exp.cutoff_pa - CUTOFF_MARGIN_PA, 0.0)
+    i_cut = first_at_or_above(t_p, p, exp.cutoff_pa - CUTOFF_MARGIN_PA, 0.0)
     cutoff = float(t_p[i_cut]) if i_cut is not None else math.nan
     if math.isfinite(release) and math.isfinite(cutoff) and release < cutoff:
         cutoff = math.nan   # the pressure came after the release: not the tool's cutoff
@@ -310,8 +313,6 @@ def _finite(series, column):
 def _needed(rec, key, why):
     """Return the Series ``key`` of ``rec``; a BagError naming its topic and ``why`` if none."""
     if key not in rec.series:  # (it was a bare KeyError: "not judged: 'battery_voltage'")
-        from ..bag.errors import BagError
-        from ..bag.topics import BY_KEY
         raise BagError('%s: topic %s: no samples (%s)' % (rec.path, BY_KEY[key].name, why))
     return rec.series[key]
 
@@ -337,7 +338,6 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
     Each crimp's series start ``lead_s`` before its press; the pressure is the cylinder
     pressure, else the tool's pressure sensor.  Returns a list of Crimp.
     """
-    from ..bag.errors import BagError
     key = next((k for k in PRESSURE_KEYS if k in rec.series), None)
     if key is None:
         raise BagError('%s: topic /cylinder_pressure: not in the bag (the monitor needs the '

@@ -54,6 +54,9 @@ import math
 
 import numpy as np
 
+from ..model.reduced import run_crimp_reduced
+from ..model.thermal import adjusted
+
 Z95 = 1.959964
 GATE = {1: 10.83, 2: 13.82}   # chi-square 99.9 % for 1 and 2 features
 GATE_RUN = 3
@@ -150,7 +153,6 @@ class ReducedFeatures:
         """
         tool = with_multipliers(self.tool, self.keys, np.exp(theta))
         if isinstance(known, Known) and known.thermal is not None:
-            from ..model.thermal import adjusted
             th = known.thermal
             tool = adjusted(tool, th,
                             th.motor.calibration_temperature_c if known.winding_c is None
@@ -160,7 +162,6 @@ class ReducedFeatures:
         return tool
 
     def __call__(self, theta, known):
-        from ..model.reduced import run_crimp_reduced
         tool = self.at(theta, known)
         voltage_v = float(known)
         full = run_crimp_reduced(tool, self.connector, voltage_v=voltage_v)
@@ -176,7 +177,6 @@ class ReducedFeatures:
 
     def completes(self, theta, known):
         """Tell if the reduced model reaches the cutoff within the tool's time limit."""
-        from ..model.reduced import run_crimp_reduced
         tool = self.at(theta, known)
         self.evaluations += 1
         return run_crimp_reduced(tool, self.connector, voltage_v=float(known)).completed

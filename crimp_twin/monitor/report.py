@@ -21,6 +21,9 @@ import json
 import math
 import os
 
+from ..files import atomic_write
+from ..plotting import pyplot
+
 OUTPUTS = ('monitor.csv', 'monitor.json', 'trend.png')
 
 
@@ -83,8 +86,7 @@ def json_text(monitor, records, extra=None):
 
 def plot(records, fh, title=None, truth=None):
     """Each parameter against crimp number: estimate, 95 % interval, band, alarms, fails."""
-    from ..plotting import _pyplot
-    plt = _pyplot()
+    plt = pyplot()
     labels = [p.label for p in records[0].parameters] if records else []
     fig, axes = plt.subplots(len(labels) or 1, 1, figsize=(8, 2.6 * max(len(labels), 1) + 0.6),
                              sharex=True, squeeze=False)
@@ -121,7 +123,6 @@ def plot(records, fh, title=None, truth=None):
 
 def write_outputs(out, monitor, records, *, title=None, truth=None, extra=None):
     """Write OUTPUTS into the folder ``out``, each atomically; return their paths."""
-    from ..files import atomic_write
     paths = [os.path.join(out, name) for name in OUTPUTS]
     with atomic_write(paths[0]) as fh:
         fh.write(csv_text(records))
