@@ -43,7 +43,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from .cluster import connect_scheduler
-# load_thermal's home is config (the tools and node/heat.py take it from here too)
+# load_thermal is config's (node/heat.py, test_node_heat and scripts/charge_study.py take it
+# from here: their owners may import it from config)
 from .config import DEFAULT_CONNECTOR, DEFAULT_THERMAL_FILE, load_thermal  # noqa: F401
 from .model import pack as pack_model
 from .model import thermal as th

@@ -97,7 +97,7 @@ def write_pack_bag(path, tool, n, connector=CONNECTOR):
     """Write ``n`` crimps of the node's stepper on the CP2.0 with its heat, as it records."""
     from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
     from crimp_twin.bag.writer import BagRecorder
-    from crimp_twin.charge import load_thermal
+    from crimp_twin.config import load_thermal
     from crimp_twin.config import load_pack
     from crimp_twin.model.stepper import Stepper
     from crimp_twin.node.heat import PackHeat

@@ -16,8 +16,7 @@
 
 import json
 
-from crimp_twin.charge import load_thermal
-from crimp_twin.config import DEFAULT_CONNECTOR, load_pack, load_tool, read_yaml
+from crimp_twin.config import DEFAULT_CONNECTOR, load_pack, load_thermal, load_tool, read_yaml
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.thermal import adjusted
 from helpers import script_module

@@ -26,8 +26,7 @@ pack records them.  Read with the temperatures, the wear estimate is the calibra
 crimps read as wear (the check that the test can fail).
 """
 
-from crimp_twin.charge import load_thermal
-from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_pack, load_tool
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR, load_pack, load_thermal, load_tool
 from crimp_twin.model import thermal as th
 from crimp_twin.monitor import crimps as cr
 from crimp_twin.monitor.core import Monitor

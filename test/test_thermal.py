@@ -17,8 +17,8 @@
 import copy
 import math
 
-from crimp_twin.charge import DEFAULT_THERMAL_FILE, load_thermal
-from crimp_twin.config import config_dir, load_pack, load_tool, read_yaml
+from crimp_twin.config import (config_dir, DEFAULT_THERMAL_FILE, load_pack, load_thermal,
+                               load_tool, read_yaml)
 from crimp_twin.model import thermal as th
 from crimp_twin.model.params import ParamError
 import numpy as np

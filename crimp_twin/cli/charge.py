@@ -23,9 +23,8 @@ import sys
 
 from .common import (add_params_arguments, EXIT_OK, load_tool_args, nonneg_float, positive_float,
                      positive_int, run_main, UsageError)
-from ..charge import (Cadence, Condition, load_thermal, plot_charge, ROW_FIELDS, run_charge,
-                      run_charges)
-from ..config import DEFAULT_PACK, load_pack, PACK_FILES
+from ..charge import Cadence, Condition, plot_charge, ROW_FIELDS, run_charge, run_charges
+from ..config import DEFAULT_PACK, load_pack, load_thermal, PACK_FILES
 from ..files import atomic_write, check_output
 
 DESCRIPTION = ('Simulate a whole charge offline: crimp after crimp (retract, rest with the '

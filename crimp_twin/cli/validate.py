@@ -24,9 +24,8 @@ from .common import (add_params_arguments, EXIT_FAIL, EXIT_OK, load_tool_args, p
 from ..bag import BagError, compare as cmp_mod, reader, report
 from ..bag.compare import Conditions, SIGNAL_NAMES
 from ..bag.mapping import mappings, PRESSURE_UNITS, to_si
-from ..charge import load_thermal
 from ..config import (check_connector, check_voltage, config_dir, DEFAULT_PACK, load_pack,
-                      read_yaml, reference_bag)
+                      load_thermal, read_yaml, reference_bag)
 from ..files import atomic_write, check_output
 from ..model.params import ParamError
 
