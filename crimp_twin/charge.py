@@ -36,19 +36,26 @@ the pressure): a lowest cell below the cutoff there ends the crimp, not counted.
 
 import dataclasses
 import math
-import os
 import time
 from typing import Optional
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
-from .config import DEFAULT_CONNECTOR
+from .cluster import connect_scheduler
+# load_thermal is config's (node/heat.py, test_node_heat and scripts/charge_study.py take it
+# from here: their owners may import it from config)
+from .config import DEFAULT_CONNECTOR, DEFAULT_THERMAL_FILE, load_thermal  # noqa: F401
 from .model import pack as pack_model
 from .model import thermal as th
+from .model.crimp import run_crimp
 from .model.params import ParamError
+from .model.reduced import reduced_crimp
+from .model.simulate import packed
 from .model.states import PS, S, Y
+from .plotting import pyplot
+from .sweep import local_cluster
 
-DEFAULT_THERMAL_FILE = 'thermal_m18.yaml'
 MODELS = ('full', 'reduced')
 # Bounds on what one charge may be asked to run: an XC5.0 gives about 120 crimps, a
 # 12 Ah pack would give 300; a day's work.
@@ -170,17 +177,6 @@ def aged(battery, tool, resistance_factor=2.0, capacity_factor=0.8):
     return dataclasses.replace(battery, pack=old, name=name), own
 
 
-def load_thermal(path=None):
-    """Load and validate a thermal file (default: the packaged one)."""
-    from .config import clip, config_dir, read_yaml
-    path = path or os.path.join(config_dir(), DEFAULT_THERMAL_FILE)
-    doc = read_yaml(path)
-    try:
-        return th.ThermalParams.from_mapping(doc)
-    except ParamError as exc:
-        raise ParamError('%s: %s' % (path, clip(exc, 400))) from None
-
-
 # -- the pack carried from crimp to crimp ------------------------------------------------
 
 class _Carried:
@@ -245,7 +241,6 @@ def sustained_minimum(v, window):
         return math.nan
     if v.size <= window:
         return float(v.max())
-    from numpy.lib.stride_tricks import sliding_window_view
     return float(sliding_window_view(v, window).max(axis=1).min())
 
 
@@ -266,7 +261,6 @@ def energy_left_j(battery, pst, n_cells, t_c):
 # -- one crimp ---------------------------------------------------------------------------
 
 def _full_crimp(tool_k, cond, battery, pst):
-    from .model.crimp import run_crimp
     summ, res = run_crimp(tool_k, cond.connector, battery=_Carried(battery, pst))
     pb = summ.pack
     on = res.motor_on > 0.5
@@ -280,9 +274,6 @@ def _full_crimp(tool_k, cond, battery, pst):
 
 
 def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
-    import dataclasses as dc
-
-    from .model.reduced import reduced_crimp
     i_d = battery.pack.drive_draw_a
     own = tool_k.motor.resistance_ohm - battery.lumped_share_ohm()
     start = time.perf_counter()
@@ -296,7 +287,8 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
             p = pst.copy()
             _move_pack(p, prm, 0.5 * guess[0], 0.5 * guess[1], 0.5 * guess[2], guess[3])
         emf, r_p = p[PS.EMF], p[PS.R_EFF]
-        tool_r = dc.replace(tool_k, motor=dc.replace(tool_k.motor, resistance_ohm=own + r_p))
+        motor = dataclasses.replace(tool_k.motor, resistance_ohm=own + r_p)
+        tool_r = dataclasses.replace(tool_k, motor=motor)
         summ, check, cur = reduced_crimp(tool_r, cond.connector, voltage_v=emf - r_p * i_d,
                                          table=table, currents=True)
         table = cur['table']
@@ -321,7 +313,7 @@ def _reduced_crimp(tool_k, cond, battery, pst, prm, guess=None):
         completed = False
         reason = ("outside the reduced model's validity (%s): the rest of this charge "
                   'needs --model full' % check.reason)
-    summ = dc.replace(summ, completed=completed, reason=reason)
+    summ = dataclasses.replace(summ, completed=completed, reason=reason)
     books['guess'] = guess
     return summ, books
 
@@ -353,7 +345,6 @@ def run_charge(cond: Condition, progress=None):
     ``progress`` (callable) receives each row as it is done.  Ctrl-C ends the charge
     where it is: the result says ``complete: false`` and ``ended_by: interrupted``.
     """
-    from .model.simulate import packed
     cond.check()
     battery = cond.battery
     thermal = cond.thermal
@@ -540,14 +531,13 @@ def run_charges(conditions, *, jobs=1, scheduler=None, progress=None):
 
 
 def _run_dask(conditions, out, jobs, scheduler, progress):
+    # dask only for a parallel run (the optional extra crimp_twin[dask])
     from distributed import as_completed, Client
 
-    from .sweep import local_cluster
     if scheduler is None:
         cluster = local_cluster(min(jobs, len(conditions)))
         client = Client(cluster)
     else:
-        from .cluster import connect_scheduler
         cluster = None
         client = connect_scheduler(scheduler)
     try:
@@ -565,8 +555,7 @@ def _run_dask(conditions, out, jobs, scheduler, progress):
 
 def plot_charge(results, path_or_file):
     """Write the series against crimp number: time, energy, voltage, temperatures."""
-    from .plotting import _pyplot
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
     for res in results:
         rows = res['rows']

@@ -16,7 +16,9 @@
 
 import os
 
-from .common import atomic_write, EXIT_OK, load_tool_args, run_main, UsageError
+from .common import EXIT_OK, load_tool_args, run_main, UsageError
+from .. import layouts
+from ..files import atomic_write
 
 DESCRIPTION = ('Write the views of the twin in a namespace into a folder: crimp_twin.urdf '
                '(frames under the frame_id of the node there), foxglove.json (3D panel with '
@@ -38,7 +40,6 @@ def add_arguments(parser):
 
 
 def body(args):
-    from .. import layouts
     if os.path.lexists(args.out) and not os.path.isdir(args.out):
         raise UsageError('--out %s: exists and is not a folder' % args.out)
     try:

@@ -14,31 +14,32 @@
 
 """``validate BAG``: replay a recording's inputs through the twin and compare (Table 1)."""
 
+import argparse
 import math
 import os
 import sys
 
-from .common import (add_params_arguments, atomic_write, check_output, check_voltage, EXIT_FAIL,
-                     EXIT_OK, load_tool_args, positive_float, run_main, UsageError, voltage)
-from ..config import DEFAULT_PACK
+from .common import (add_params_arguments, EXIT_FAIL, EXIT_OK, load_tool_args, positive_float,
+                     run_main, UsageError, voltage)
+from ..bag import BagError, compare as cmp_mod, reader, report
+from ..bag.compare import Conditions, SIGNAL_NAMES
+from ..bag.mapping import mappings, PRESSURE_UNITS, to_si
+from ..config import (check_connector, check_voltage, config_dir, DEFAULT_PACK, load_pack,
+                      load_thermal, read_yaml, reference_bag)
+from ..files import atomic_write, check_output
+from ..model.params import ParamError
 
 DESCRIPTION = ('Drive the twin offline with the trigger and voltage recorded in a rosbag2 bag '
                'and compare its outputs with the recorded ones: max error, max % error and '
                "RMS error per signal (the paper's Table 1). Exit 0: all within the limits, "
                '1: a limit exceeded, 2: unusable input.')
 THRESHOLDS_FILE = 'validate.yaml'
-# recorded unit -> (scale to Pa, gauge: add the atmosphere)
-PRESSURE_UNITS = {'pa': (1.0, False), 'pa_gauge': (1.0, True), 'bar': (1e5, False),
-                  'bar_gauge': (1e5, True)}
-LENGTH_UNITS = {'m': 1.0, 'mm': 1e-3}
-PRESSURE_KEYS = ('pump_pressure', 'cylinder_pressure', 'pressure_sensor')
 LIMIT_FIELDS = ('max_pct', 'rms_pct')
 TEMPERATURE_CHOICES = ('recorded', 'calibration')
 
 
 def key_value(text):
     """``type=`` validator: KEY=VALUE."""
-    import argparse
     if '=' not in text or not text.split('=', 1)[0].strip() or not text.split('=', 1)[1]:
         raise argparse.ArgumentTypeError('expected KEY=VALUE, got %r' % text)
     key, value = text.split('=', 1)
@@ -46,7 +47,6 @@ def key_value(text):
 
 
 def add_arguments(parser):
-    from ..config import reference_bag
     example = reference_bag()
     if example:
         parser.epilog = 'example: %%(prog)s %s (the synthetic reference recording)' % example
@@ -127,8 +127,6 @@ def add_replay_arguments(parser):
 
 def load_limits(path):
     """Read a limits file: {'lead_s': float, 'thresholds': {signal: {max_pct, rms_pct}}}."""
-    from ..bag.compare import SIGNAL_NAMES
-    from ..config import config_dir, read_yaml
     path = path or os.path.join(config_dir(), THRESHOLDS_FILE)
     doc = read_yaml(path)
     if not isinstance(doc, dict) or not isinstance(doc.get('thresholds'), dict):
@@ -168,7 +166,6 @@ def _limit_value(value, where):
 
 
 def apply_limit_options(limits, args):
-    from ..bag.compare import SIGNAL_NAMES
     for field, pairs in (('max_pct', args.max_pct), ('rms_pct', args.rms_pct)):
         for name, value in pairs:
             if name not in SIGNAL_NAMES:
@@ -177,62 +174,6 @@ def apply_limit_options(limits, args):
             limits.setdefault(name, {'max_pct': None, 'rms_pct': None})[field] = \
                 _limit_value(value, '--%s %s' % (field.replace('_', '-'), name))
     return limits
-
-
-def topic_names(pairs):
-    from ..bag.topics import READ_KEYS
-    names = {}
-    for key, topic in pairs:
-        if key not in READ_KEYS:
-            raise UsageError('--map %s=%s: unknown topic key %r (keys: %s)' % (
-                key, topic, key, ', '.join(READ_KEYS)))
-        names[key] = topic if topic.startswith('/') else '/' + topic
-    return names
-
-
-def mappings(args):
-    """Return (topics, joints, units) from --map-file, then --map, --joint and --unit."""
-    doc = {}
-    if args.map_file:
-        from ..config import read_yaml
-        doc = read_yaml(args.map_file) or {}
-        unknown = sorted(set(doc) - {'topics', 'joints', 'units'}) if isinstance(doc, dict) \
-            else ['(not a mapping)']
-        if unknown:
-            raise UsageError('%s: unknown section(s) %s (expected topics, joints, units)'
-                             % (args.map_file, ', '.join(unknown)))
-    merged = []
-    for section, pairs in (('topics', args.map), ('joints', args.joint), ('units', args.unit)):
-        table = doc.get(section) or {}
-        if not isinstance(table, dict):
-            raise UsageError('%s: %s: expected KEY: value pairs' % (args.map_file, section))
-        table = {str(k): str(v) for k, v in table.items()}
-        table.update(dict(pairs))
-        merged.append(table)
-    topics, joints, units = merged
-    for key, unit in units.items():
-        allowed = (PRESSURE_UNITS if key in PRESSURE_KEYS
-                   else LENGTH_UNITS if key == 'ram' else None)
-        if allowed is None or unit not in allowed:
-            raise UsageError('--unit %s=%s: %s' % (
-                key, unit, 'units are for %s and ram' % ', '.join(PRESSURE_KEYS)
-                if allowed is None else 'expected one of %s' % ', '.join(allowed)))
-    return topic_names(topics.items()), joints, units
-
-
-def to_si(rec, units, atmospheric_pa):
-    """Convert the recorded series given in other units to the node's (absolute Pa, m)."""
-    for key, unit in units.items():
-        series = rec.series.get(key)
-        if series is None:
-            continue
-        if key == 'ram':
-            for col in ('position', 'velocity'):
-                series.columns[col] = series.columns[col] * LENGTH_UNITS[unit]
-        else:
-            scale, gauge = PRESSURE_UNITS[unit]
-            series.columns['value'] = (series.columns['value'] * scale
-                                       + (atmospheric_pa if gauge else 0.0))
 
 
 REPORT_EXTENSIONS = ('.md', '.json', '.png')
@@ -255,7 +196,6 @@ def report_prefix(args):
 
 
 def write_reports(cmp, args):
-    from ..bag import report
     prefix = report_prefix(args)
     if args.out:
         try:
@@ -291,7 +231,6 @@ def schedule_events(sched):
 
 def compare_live(rec, tool, args, *, limits, lead_s):
     """Feed the recording's inputs to a running sim node and compare what it published."""
-    from ..bag import compare as cmp_mod
     # on this host unless the caller chose otherwise; ROS_DOMAIN_ID is the caller's
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     try:
@@ -339,19 +278,12 @@ def limits_and_lead(args):
     return (lead if args.lead is None else args.lead), limits
 
 
-def check_connector(tool, name):
-    if name not in tool.connectors:
-        raise UsageError('unknown connector %r (known: %s)'
-                         % (name, ', '.join(sorted(tool.connectors))))
-
-
 def open_recording(path, args, maps, atmospheric_pa):
     """
     Read a bag with the topics validate needs, in SI; BagError or UsageError if unusable.
 
     ``maps`` is ``mappings(args)``: (topics, joints, units).
     """
-    from ..bag import reader
     mapped, joints, units = maps
     required = ['trigger'] + ([] if args.voltage is not None else ['battery_voltage'])
     required += [k for k in mapped if k not in required]
@@ -388,10 +320,6 @@ def conditions_of(rec, args):
     otherwise.  The part of motor.resistance_ohm that is not copper is the pack's share
     of the lumped fit (``DEFAULT_PACK``'s without a pack), as the monitor takes it.
     """
-    from ..bag.compare import Conditions
-    from ..charge import load_thermal
-    from ..config import load_pack
-    from ..model.params import ParamError
     terminal = args.voltage is None and (
         args.pack is not None or 'battery_voltage' in rec.substituted)
     name = args.pack or DEFAULT_PACK
@@ -405,9 +333,6 @@ def conditions_of(rec, args):
 
 
 def body(args):
-    from ..bag import BagError
-    from ..bag import compare as cmp_mod
-    from ..bag import report
     if args.live and args.set:
         raise UsageError('--set changes the offline model; with --live the running node '
                          'is the twin: set its parameters instead')
