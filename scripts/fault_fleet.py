@@ -354,7 +354,7 @@ def design(fl):
             f = dg.signature(c, d.curve_x, d.curve_p, d.cutoff_pa)
             volts = mon.behind_the_pack(c) if battery else c
             from crimp_twin.monitor import crimps as cr
-            vv = cr._mean_voltage(volts, f['t100_s'] + f['lo_s'] + f['hi_s'])
+            vv = cr.mean_voltage(volts, f['t100_s'] + f['lo_s'] + f['hi_s'])
             res.append(np.array([f[n] for n in dg.FEATURES]) - d.expected(vv))
         z = np.array(res)
         out['pack' if battery else 'ideal'] = {

@@ -229,7 +229,7 @@ def _band(crimp, exp, cutoff_s):
     return float(np.sqrt(np.mean(err * err))), float(np.max(err))
 
 
-def _mean_voltage(crimp, until_s):
+def mean_voltage(crimp, until_s):
     if crimp.voltage is None:
         return float(crimp.constant_voltage_v)
     t, v = crimp.voltage
@@ -251,7 +251,7 @@ def judge(crimp, exp):
         cutoff = math.nan   # the pressure came after the release: not the tool's cutoff
     end = cutoff if math.isfinite(cutoff) else (release if math.isfinite(release)
                                                 else crimp.end_s)
-    volts = _mean_voltage(crimp, end)
+    volts = mean_voltage(crimp, end)
     ram_cut = math.nan
     if crimp.ram is not None and math.isfinite(cutoff):
         ram_cut = float(np.interp(cutoff, crimp.ram[0], crimp.ram[1]))

@@ -73,6 +73,10 @@ import math
 import numpy as np
 
 from . import crimps as cr
+from ..config import load_pack, load_thermal
+from ..model.faults import parse, sensor_view
+from ..model.simulate import InputSchedule, simulate
+from ..model.states import S, Y
 
 BAR = 1e5
 SPLIT_PA = 350e5           # lo_s / hi_s split
@@ -182,7 +186,7 @@ def signature(crimp, curve_x, curve_p, cutoff_pa):
     if np.any(rest):
         z = float(np.median(p[rest])) / BAR
         out['zero_bar'] = z if z > ZERO_FLOOR_BAR else math.nan
-    i_cut = cr._first_at_or_above(t, p, cutoff_pa - cr.CUTOFF_MARGIN_PA, 0.0)
+    i_cut = cr.first_at_or_above(t, p, cutoff_pa - cr.CUTOFF_MARGIN_PA, 0.0)
     if i_cut is None:
         return out
     cut = float(t[i_cut])
@@ -232,7 +236,7 @@ def stuck_sensor(crimp, cutoff_pa):
     held = t >= 0.0
     if np.count_nonzero(held) < 10:
         return ''
-    if cr._first_at_or_above(t, p, cutoff_pa - cr.CUTOFF_MARGIN_PA, 0.0) is not None:
+    if cr.first_at_or_above(t, p, cutoff_pa - cr.CUTOFF_MARGIN_PA, 0.0) is not None:
         return ''
     if crimp.current is None or not crimp.current[0].size:
         return ''
@@ -290,7 +294,6 @@ class Diagnoser:
 
     def __init__(self, tool, connector, *, voltage_v=None, battery=None, thermal=None,
                  share_ohm=0.0, window=WINDOW, rtol=None):
-        from ..model.simulate import InputSchedule, simulate
         self.tool, self.connector, self.battery = tool, connector, battery
         self.window, self.rtol = int(window), rtol
         self.share_ohm = float(share_ohm)
@@ -303,9 +306,8 @@ class Diagnoser:
         self._simulate, self._schedule = simulate, InputSchedule
         self.cutoff_pa = tool.electronics.cutoff_pressure_pa
         res, crimp = self._run(tool, ())
-        from ..model.states import S
         t = res.t - cr_lead()
-        i = cr._first_at_or_above(t, crimp.pressure[1], self.cutoff_pa - cr.CUTOFF_MARGIN_PA)
+        i = cr.first_at_or_above(t, crimp.pressure[1], self.cutoff_pa - cr.CUTOFF_MARGIN_PA)
         if i is None:
             raise ValueError('the baseline twin never reaches its cutoff: nothing to '
                              'diagnose against')
@@ -355,7 +357,6 @@ class Diagnoser:
     @property
     def thermal(self):
         if self._thermal is None:
-            from ..charge import load_thermal
             self._thermal = load_thermal()
         return self._thermal
 
@@ -368,7 +369,6 @@ class Diagnoser:
 
     def _perturbed(self, cause, magnitude):
         """Return (tool, faults) of the baseline with ``cause`` at ``magnitude``."""
-        from ..model.faults import parse
         if cause.key == 'connector':
             ld = self.tool.connectors[self.connector]
             moved = dataclasses.replace(ld, contact_position_m=ld.contact_position_m
@@ -398,8 +398,6 @@ class Diagnoser:
 
     def _run(self, tool, faults, voltage_v=None):
         """Run the full model (press at the lead, held to the cutoff): (result, Crimp)."""
-        from ..model.faults import sensor_view
-        from ..model.states import S, Y
         v = self.voltage_v if voltage_v is None else voltage_v
         lead = cr_lead()
         sched = self._schedule(np.array([0.0, lead]), np.array([0.0, 1.0]),
@@ -544,7 +542,7 @@ class Diagnoser:
             shifts[c.key] = (float(shift[g[i]]), float(shift[near].min()),
                              float(shift[near].max()))
         best = min(ests, key=lambda e: e.chi2)
-        from scipy.stats import chi2 as chi2_dist
+        from scipy.stats import chi2 as chi2_dist  # (deferred: scipy.stats takes seconds)
         bad_fit = best.chi2 > chi2_dist.ppf(0.999, max(dof - 2, 1))
         detected = chi2_0 - best.chi2 > DETECT_CHI2
         conn = shifts[best.key] if detected else (conn0, conn0 - sd0[0], conn0 + sd0[1])
@@ -605,7 +603,6 @@ def diagnoser_for(monitor, pack=None):
     """
     battery = None
     if pack:
-        from ..config import load_pack
         battery = load_pack(pack)
     return Diagnoser(monitor.tool, monitor.connector, voltage_v=monitor.reference_voltage_v,
                      battery=battery, thermal=monitor._thermal,
