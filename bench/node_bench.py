@@ -44,6 +44,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
+from crimp_twin.streams import ToolState  # noqa: E402
 
 
 MATRIX = [(rate, executor, load) for rate in (100.0, 1000.0) for executor in ('single', 'events')
@@ -166,7 +167,7 @@ def tick_sections(rate=1000.0, ticks=2000):
     """
     import rclpy
     from rclpy.parameter import Parameter
-    from crimp_twin.node import realtime
+    from crimp_twin.twin import realtime
     from crimp_twin.node.sim_node import SimNode
     load_before = os.getloadavg()[0]
     rclpy.init()
@@ -381,7 +382,7 @@ def main(argv=None):
 
     results = []
     try:
-        spin_until(lambda: seen['state'] == 'IDLE' and trigger.get_subscription_count() > 0
+        spin_until(lambda: seen['state'] == ToolState.IDLE and trigger.get_subscription_count() > 0
                    and retract.get_subscription_count() > 0, 'the sim')
         next_diag()
         for _ in range(args.crimps):
@@ -391,7 +392,7 @@ def main(argv=None):
             e0 = seen['energy']
             t0 = time.monotonic()
             trigger.publish(Bool(data=True))
-            spin_until(lambda: seen['state'] == 'CUTOFF', 'CUTOFF')
+            spin_until(lambda: seen['state'] == ToolState.CUTOFF, 'CUTOFF')
             wall = time.monotonic() - t0
             n = seen['energy_n']
             spin_until(lambda: seen['energy_n'] > n, 'energy')
@@ -419,11 +420,11 @@ def main(argv=None):
                 'energy_j': float(after['last_crimp_energy_j']),
                 'operator_time_s': wall, 'operator_energy_j': e1 - e0})
             retract.publish(Bool(data=True))
-            spin_until(lambda: seen['state'] == 'RETRACTING', 'RETRACTING')
+            spin_until(lambda: seen['state'] == ToolState.RETRACTING, 'RETRACTING')
             end = time.monotonic() + args.retract_s
             spin_until(lambda: time.monotonic() > end, 'the retract')
             retract.publish(Bool(data=False))
-            spin_until(lambda: seen['state'] == 'IDLE', 'IDLE')
+            spin_until(lambda: seen['state'] == ToolState.IDLE, 'IDLE')
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -19,7 +19,32 @@ What the stamped outputs carry, free of ROS: the node and the bag writer share i
 joints, for robot_state_publisher, Foxglove and PlotJuggler) beside the per-signal topics.
 """
 
+import enum
 import math
+
+
+class ToolState(str, enum.Enum):
+    """
+    The tool states the node publishes on ``tool_state`` (and a bag records), one meaning.
+
+    A ``str``: each member is its published word (``ToolState.IDLE == 'IDLE'``, and
+    ``str()`` and ``%s`` give the word), so messages, bags and logs read as before.
+    """
+
+    IDLE = 'IDLE'
+    ADVANCING = 'ADVANCING'
+    CUTOFF = 'CUTOFF'
+    RETRACTING = 'RETRACTING'
+    FAULT = 'FAULT'
+    UNDERVOLTAGE = 'UNDERVOLTAGE'  # the pack's under-voltage cutoff latched (docs/pack.md)
+    # the node's own states while no model steps: loading (and compiling) the model, and
+    # configured but not active (sim_managed); never in a bag
+    LOADING = 'LOADING'
+    INACTIVE = 'INACTIVE'
+
+    __str__ = str.__str__
+    __format__ = str.__format__
+
 
 JOINTS = ('ram', 'motor')  # the joint names, as in urdf/crimp_twin.urdf
 # sensor_msgs/BatteryState constants (the message's own values)

@@ -414,7 +414,7 @@ def test_a_cutoff_before_the_die_reaches_the_connector_is_no_success(cell):
 
 def test_a_goal_voltage_applies_to_that_goal_only(cell):
     """Issue 29.2: a goal's voltage_v stayed in force after the goal."""
-    from crimp_twin.node import realtime
+    from crimp_twin.twin import realtime
     idle_and_home(cell)
     node = cell.node
     before = node.inputs.latest[realtime.VOLTAGE]

@@ -158,7 +158,7 @@ def _pack_bag(path, tool, n):
     from crimp_twin.bag.topics import TEMPERATURE_KEYS, TOPICS
     from crimp_twin.bag.writer import BagRecorder
     from crimp_twin.model.stepper import Stepper
-    from crimp_twin.node.heat import PackHeat
+    from crimp_twin.twin.heat import PackHeat
     battery = load_pack('cp2.0')
     stepper = Stepper(tool, CONNECTOR, battery=battery)
     heat = PackHeat(stepper, battery, 25.0, load_thermal())

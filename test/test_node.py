@@ -37,8 +37,9 @@ from crimp_twin.config import load_tool
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import ParamError
 from crimp_twin.model.simulate import IntegrationError
-from crimp_twin.node import realtime, settings
+from crimp_twin.node import settings
 from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS, WITH_MESSAGE_INFO
+from crimp_twin.twin import realtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import pytest
 from rclpy.executors import SingleThreadedExecutor

@@ -21,10 +21,11 @@ from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import packed
 from crimp_twin.model.states import P
 from crimp_twin.model.stepper import Stepper
-from crimp_twin.node import realtime, settings
+from crimp_twin.node import settings
 from crimp_twin.node.convert import BatteryState
-from crimp_twin.node.heat import PackHeat
 from crimp_twin.node.sim_node import SimNode
+from crimp_twin.twin import realtime
+from crimp_twin.twin.heat import PackHeat
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter

@@ -24,8 +24,9 @@ import math
 import time
 
 from crimp_twin.model.params import ParamError
-from crimp_twin.node import realtime, settings
+from crimp_twin.node import settings
 from crimp_twin.node.sim_node import SimNode
+from crimp_twin.twin import realtime
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter

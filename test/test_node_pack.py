@@ -71,7 +71,7 @@ def test_a_node_with_the_pack_in_the_loop(context):
 
 
 def test_tool_state_says_undervoltage_when_the_pack_cut_the_drive():
-    from crimp_twin.node import realtime
+    from crimp_twin.twin import realtime
     out = {'retract': False, 'trigger': True, 'latched': False, 'uv_latched': True}
     assert realtime.tool_state(out) == realtime.UNDERVOLTAGE
     assert realtime.tool_state(dict(out, latched=True)) == realtime.CUTOFF

@@ -19,8 +19,9 @@ import os
 import threading
 import time
 
-from crimp_twin.node import realtime, ticker
+from crimp_twin.node import ticker
 from crimp_twin.node.ticker import SYSTEM_CLOCKS, TickThread
+from crimp_twin.twin import realtime
 import pytest
 
 MS = 1_000_000

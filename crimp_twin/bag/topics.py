@@ -19,7 +19,7 @@ import dataclasses
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-from ..streams import TEMPERATURES
+from ..streams import TEMPERATURES, ToolState
 
 BOOL = 'std_msgs/msg/Bool'
 FLOAT64 = 'std_msgs/msg/Float64'
@@ -100,4 +100,5 @@ READ_KEYS = INPUT_KEYS + OUTPUT_KEYS  # what the tools read from a bag
 RECORDED_KEYS = tuple(t.key for t in TOPICS if t.role != 'optional')  # a bag's default
 
 # the tool states the node publishes on tool_state
-IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT = 'IDLE', 'ADVANCING', 'CUTOFF', 'RETRACTING', 'FAULT'
+IDLE, ADVANCING, CUTOFF = ToolState.IDLE, ToolState.ADVANCING, ToolState.CUTOFF
+RETRACTING, FAULT = ToolState.RETRACTING, ToolState.FAULT

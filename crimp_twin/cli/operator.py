@@ -20,6 +20,7 @@ import time
 
 from .common import (EXIT_FAIL, EXIT_OK, EXIT_USAGE, parse_ros_cli, positive_float,
                      positive_int, voltage)
+from ..streams import ToolState
 
 DESCRIPTION = ('Drive the crimp_twin node as a robot cell does: send its ~/crimp action '
                'a goal per crimp (press, cutoff, release, retract to home) and print each '
@@ -41,7 +42,7 @@ class Terminated(Exception):
 
 DIAGNOSTICS_SUFFIX = ': real-time model'  # the sim's status name: '<node fqn>: real-time model'
 # tool_state while the sim loads its model, and of a configured sim_managed not active
-NOT_READY = ('LOADING', 'INACTIVE')
+NOT_READY = (ToolState.LOADING, ToolState.INACTIVE)
 # Seconds between two progress lines while the sim loads.
 PROGRESS_PERIOD_S = 10.0
 
@@ -147,7 +148,7 @@ class Script:
         self.wait_ready('the sim (tool_state, diagnostics and the %s/crimp action)'
                         % SIM_NODE, lambda: node.state not in NOT_READY
                         and node.diag is not None and node.client.server_is_ready())
-        if node.state == 'FAULT':
+        if node.state == ToolState.FAULT:
             raise OperatorTimeout('the sim is in FAULT; call its ~/reset service')
 
     def wait_ready(self, what, predicate):
@@ -165,7 +166,7 @@ class Script:
             if node.state in NOT_READY and now >= next_line:
                 loading = (node.diag or {}).get('loading', '')
                 print('operator: waiting for the sim: %s%s (%.0f s)'
-                      % (node.state, ', ' + loading if loading and node.state == 'LOADING'
+                      % (node.state, ', ' + loading if loading and node.state == ToolState.LOADING
                          else '', now - start), file=sys.stderr, flush=True)
                 next_line = now + PROGRESS_PERIOD_S
             if now > deadline:

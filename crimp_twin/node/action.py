@@ -38,8 +38,9 @@ import importlib.util
 import os
 import threading
 
-from . import realtime, settings
+from . import settings
 from ..model.params import ParamError
+from ..twin import realtime
 
 # the ram is home within this distance of its rear stop [m]
 HOME_TOLERANCE_M = 0.2e-3

@@ -29,8 +29,8 @@ import time
 
 from rosgraph_msgs.msg import Clock
 
-from . import realtime
 from .interface import LOG_BURST, LOG_PERIOD_S
+from ..twin import realtime
 
 CLOCK_TOPIC = '/clock'
 

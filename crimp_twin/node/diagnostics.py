@@ -20,7 +20,8 @@ A mixin of ``SimNode``.
 
 import time
 
-from . import convert, realtime
+from . import convert
+from ..twin import realtime
 
 DIAGNOSTICS_PERIOD_S = 1.0
 # Late ticks in one diagnostics window above this share make the status WARN [%].

@@ -22,8 +22,9 @@ import time
 
 from std_msgs.msg import Bool, Float64
 
-from . import realtime, settings
+from . import settings
 from .interface import COMMAND_QOS, WARN_HOLD_S, WARN_THROTTLE_S
+from ..twin import realtime
 
 
 class InputsMixin:

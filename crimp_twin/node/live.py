@@ -46,6 +46,7 @@ from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 
 from .sim_node import COMMAND_QOS, DIAGNOSTICS_QOS, NODE_NAME, STATE_QOS
+from ..streams import ToolState
 
 # signal name -> (node topic, message type); what the comparison can use
 STREAMS = {
@@ -88,7 +89,7 @@ class LiveRun:
     def cutoff_after_press_s(self):
         """Model time from the press to the arrival of CUTOFF, nan if none arrived."""
         for t_ns, state in self.states:
-            if state == 'CUTOFF' and t_ns > self.press_ns:
+            if state == ToolState.CUTOFF and t_ns > self.press_ns:
                 return float(self.model_seconds(t_ns))
         return math.nan
 
@@ -286,7 +287,7 @@ def run_live(events, *, end_s, context, namespace='/', node_name=NODE_NAME,
         initial = [(key, value) for t, key, value in events if t <= 0.0]
         for key, value in initial:
             client.publish(key, value)
-        if not _wait(lambda: client.states[-1][1] == 'IDLE', timeout_s):
+        if not _wait(lambda: client.states[-1][1] == ToolState.IDLE, timeout_s):
             raise LiveError('%s: tool_state is %s, not IDLE, with the triggers released'
                             % (client.target, client.states[-1][1]))
         if not client.reset_client.wait_for_service(timeout_sec=timeout_s):

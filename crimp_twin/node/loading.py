@@ -27,10 +27,11 @@ import contextlib
 import threading
 import time
 
-from . import convert, realtime
+from . import convert
 from .diagnostics import DIAGNOSTICS_PERIOD_S
 from .interface import DIAGNOSTICS_QOS, STATE_QOS
 from ..model import _jit
+from ..twin import realtime
 
 
 class LoadingMixin:

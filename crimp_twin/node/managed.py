@@ -30,11 +30,12 @@ The same parameters, topics and service as ``sim``, taken through the lifecycle 
 from lifecycle_msgs.srv import ChangeState, GetAvailableStates, GetAvailableTransitions, GetState
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from . import clock_guard, convert, realtime
+from . import clock_guard, convert
 from .interface import SERVICE_QOS
 from .parameters import NODE_OPTIONS, override_errors, ros_arguments
 from .sim_node import NODE_NAME, SimNode
 from ..model.params import ParamError
+from ..twin import realtime
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
 FAILURE = TransitionCallbackReturn.FAILURE

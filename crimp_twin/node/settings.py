@@ -25,6 +25,7 @@ import math
 
 from ..config import load_pack
 from ..model.params import ParamError
+from ..twin.core import contact_position_m
 
 DEFAULT_CONNECTOR = '750mcm_cu_splice'
 DEFAULT_PUBLISH_RATE_HZ = 100.0
@@ -204,22 +205,6 @@ def check_connector(tool, value):
 def check_voltage(tool, value):
     """Return the initial battery voltage [V], within 0 and the pack's maximum."""
     return number('initial_voltage_v', value, 0.0, tool.battery.max_voltage_v)
-
-
-def contact_position_m(tool, connector):
-    """
-    Return the ram position where the die closes on ``connector`` [m].
-
-    The load's contact position (power law), the first position of a tabulated force above
-    zero, or (no connector) the ram's stroke end.
-    """
-    load = tool.connectors[connector]
-    if load.model == 'power_law':
-        return float(load.contact_position_m)
-    if load.model == 'table':
-        return float(next((x for x, f in zip(load.position_m, load.force_n) if f > 0.0),
-                          load.position_m[-1] if load.position_m else 0.0))
-    return float(tool.cylinder.stroke_m)
 
 
 def cutoff_floor_pa(tool, connector):

@@ -38,12 +38,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from . import clock_guard, realtime, ticker
+from . import clock_guard, ticker
 from .action import CrimpActionMixin
 from .battery import BatteryMixin
 from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
 from .faults import FaultInjectionMixin
-from .heat import PackHeat
 from .inputs import InputsMixin
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
@@ -56,6 +55,8 @@ from .tick import TickMixin
 from ..config import clip, default_params_file
 from ..model.params import ParamError
 from ..model.stepper import Stepper
+from ..twin import realtime
+from ..twin.heat import PackHeat
 
 # the node's names, as before the split into modules (importers use them from here)
 __all__ = ['COMMAND_QOS', 'DIAGNOSTICS_PERIOD_S', 'DIAGNOSTICS_QOS', 'LATE_WARN_PERCENT',

@@ -36,10 +36,11 @@ import traceback
 
 from rclpy.timer import TimerInfo
 
-from . import realtime, ticker
+from . import ticker
 from .interface import WARN_HOLD_S, WARN_THROTTLE_S
 from ..config import clip
 from ..model.simulate import IntegrationError
+from ..twin import realtime
 
 
 class TickMixin:

@@ -17,24 +17,20 @@ Real-time pacing of the model, free of ROS: clock mapping, input queue, tick sta
 
 The node's timer only calls into these helpers and the stepper; everything here works
 on plain numbers (clock times as integer nanoseconds, model times as float seconds), so
-it is tested without rclpy.
+it is tested without rclpy.  (Moved here from ``node/``: the ``Twin`` steps by it.)
 """
 
 import dataclasses
 import math
 
-IDLE = 'IDLE'
-ADVANCING = 'ADVANCING'
-CUTOFF = 'CUTOFF'
-RETRACTING = 'RETRACTING'
-FAULT = 'FAULT'
-UNDERVOLTAGE = 'UNDERVOLTAGE'  # the pack's under-voltage cutoff latched (docs/pack.md)
+from ..streams import ToolState
+
+# the tool states (one enum, streams.ToolState) under their names of before
+IDLE, ADVANCING, CUTOFF = ToolState.IDLE, ToolState.ADVANCING, ToolState.CUTOFF
+RETRACTING, FAULT, UNDERVOLTAGE = ToolState.RETRACTING, ToolState.FAULT, ToolState.UNDERVOLTAGE
+LOADING, INACTIVE = ToolState.LOADING, ToolState.INACTIVE
 STATES = (IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT, UNDERVOLTAGE)
-# the node's own states while no model steps: loading (and compiling) the model, and
-# configured but not active (sim_managed); never in a bag
-LOADING = 'LOADING'
-INACTIVE = 'INACTIVE'
-NODE_STATES = (LOADING, INACTIVE)
+NODE_STATES = (LOADING, INACTIVE)  # the node's own, while no model steps; never in a bag
 
 TRIGGER = 'trigger'
 RETRACT = 'retract'
