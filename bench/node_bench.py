@@ -203,15 +203,15 @@ def tick_sections(rate=1000.0, ticks=2000):
     wrapper_ns = max((t2 - t1 - (t1 - t0)) / n, 0.0)
     read_ns = (clock() - t2) / n
     try:
-        node._stop_ticking()
-        node._ticker = True  # (the thread path's clock: the system clock)
+        node.ticking.stop()
+        node.ticking.thread = True  # (the thread path's clock: the system clock)
         stepper = node.stepper
         stepper.step_until = timed('step', stepper.step_until)
         stepper.outputs = timed('outputs', stepper.outputs)
-        node._serialized.fill = timed('fill', node._serialized.fill)
-        node._stream_publish = [timed('publish', p) for p in node._stream_publish]
-        with node._model_lock:
-            node._apply(realtime.TRIGGER, True)
+        node.streams.serialized.fill = timed('fill', node.streams.serialized.fill)
+        node.streams.stream_publish = [timed('publish', p) for p in node.streams.stream_publish]
+        with node.lock:
+            node.twin.put(realtime.TRIGGER, True)
         total, period = 0, 1.0 / rate
         for k in range(ticks + 200):
             if k == 200:  # (the first ticks warm the caches up)
@@ -220,17 +220,17 @@ def tick_sections(rate=1000.0, ticks=2000):
                 total = 0
             time.sleep(0.8 * period)
             t0 = clock()
-            with node._model_lock:
-                node._on_thread_tick(0.0)
+            with node.lock:
+                node.ticking.on_thread_tick(0.0)
             total += clock() - t0
     finally:
-        node._ticker = None
+        node.ticking.thread = None
         node.destroy_node()
         rclpy.try_shutdown()
     res = {key: (spent[key] - calls[key] * read_ns) / ticks / 1e3 for key in keys}
     res['tick'] = (total - sum(calls.values()) * wrapper_ns) / ticks / 1e3
     res['rest'] = res['tick'] - sum(res[key] for key in keys)
-    res.update(rate_hz=rate, ticks=ticks, publishes_per_tick=len(node._stream_publish),
+    res.update(rate_hz=rate, ticks=ticks, publishes_per_tick=len(node.streams.stream_publish),
                timing_wrapper_us=wrapper_ns / 1e3, load_average_before=load_before)
     return res
 

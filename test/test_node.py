@@ -907,16 +907,17 @@ def test_reset_applies_the_inputs_queued_before_it(context):
     # act before the reset: the next tick must not replay them on the reset model
     node = SimNode(node_name='crimp_twin_queued', context=context)  # not spun: driven here
     try:
-        node._stop_ticking()  # no tick thread either: this test calls the tick itself
-        node._on_tick()
+        node.ticking.stop()  # no tick thread either: this test calls the tick itself
+        node.ticking.on_timer()
         t0 = node.stepper.t
-        assert node.inputs.put(realtime.TRIGGER, True, t0 + 0.002)
-        assert node.inputs.put(realtime.TRIGGER, False, t0 + 0.004)
-        response = node._on_reset(Trigger.Request(), Trigger.Response())
+        with node.lock:
+            assert node.inputs.put(realtime.TRIGGER, True, t0 + 0.002)
+            assert node.inputs.put(realtime.TRIGGER, False, t0 + 0.004)
+            response = node._reset(Trigger.Request(), Trigger.Response())
         assert response.success
         assert len(node.inputs) == 0
         time.sleep(0.05)
-        node._on_tick()
+        node.ticking.on_timer()
         out = node.outputs
         assert out['t'] > t0 + 0.004
         assert not out['trigger']
@@ -1156,22 +1157,22 @@ def test_the_tick_thread_publishes_what_the_executor_timer_publishes(context):
                                 parameter_overrides=overrides)
     timed = SimNode(node_name='crimp_twin', namespace='by_timer', context=context,
                     parameter_overrides=overrides + [Parameter('use_sim_time', value=True)])
-    assert threaded._ticker is not None and threaded._timer is None
-    assert timed._ticker is None and timed._timer is not None
+    assert threaded.ticking.thread is not None and threaded.ticking.timer is None
+    assert timed.ticking.thread is None and timed.ticking.timer is not None
     sent = {}
     for node in (threaded, timed):
         sent[node] = []
-        topics = node._serialized.topics
+        topics = node.streams.serialized.topics
 
         def keeper(publish, topic, log):
             def keep(data):
                 log.append((topic, data))
                 publish(data)
             return keep
-        node._stream_publish = [keeper(p, topic, sent[node])
-                                for p, topic in zip(node._stream_publish, topics)]
-        node._pub_state = types.SimpleNamespace(publish=keeper(node._pub_state.publish,
-                                                               'tool_state', sent[node]))
+        node.streams.stream_publish = [keeper(p, topic, sent[node]) for p, topic
+                                       in zip(node.streams.stream_publish, topics)]
+        node.streams.pub_state = types.SimpleNamespace(publish=keeper(
+            node.streams.pub_state.publish, 'tool_state', sent[node]))
     driver = Node('tick_paths_driver', context=context)
     clock_pub = driver.create_publisher(Clock, '/clock', 10)
     inputs = {ns: {topic: driver.create_publisher(kind, '/%s/%s' % (ns, topic), COMMAND_QOS)
@@ -1217,14 +1218,14 @@ def test_the_tick_thread_publishes_what_the_executor_timer_publishes(context):
         driver.destroy_node()
         threaded.destroy_node()
         timed.destroy_node()
-    assert threaded._ticker is None  # destroy_node stopped the thread
+    assert threaded.ticking.thread is None  # destroy_node stopped the thread
     a, b = sent[threaded], sent[timed]
     assert [topic for topic, _ in a] == [topic for topic, _ in b]
     topic_types = dict(TYPES)
     if threaded.interfaces is not None:
         topic_types.update(motor_current_stamped=threaded.interfaces[1],
                            energy_stamped=threaded.interfaces[1])
-    assert set(threaded._serialized.topics) <= set(topic_types)
+    assert set(threaded.streams.serialized.topics) <= set(topic_types)
     states = []
     for (topic, got), (_, want) in zip(a, b):
         if topic == 'tool_state':
@@ -1247,7 +1248,7 @@ def test_a_crash_in_the_tick_thread_is_a_fault_and_the_ticking_goes_on(context):
         tick_clocks = clocks
 
     node = SteppedThreadSim(node_name='crimp_twin_crash', context=context)
-    real = node._publish_streams
+    real = node.streams.publish_streams
     calls = []
 
     def broken(out):
@@ -1255,11 +1256,11 @@ def test_a_crash_in_the_tick_thread_is_a_fault_and_the_ticking_goes_on(context):
         if len(calls) == 3:
             raise KeyError('a bug in publishing')
         real(out)
-    node._publish_streams = broken
+    node.streams.publish_streams = broken
     try:
         for _ in range(6):
             clocks.step()
-        assert node._ticker.alive
+        assert node.ticking.thread.alive
         assert node.fault.startswith('the tick failed (KeyError')
         assert node.tick_errors == 1
         assert node.state == realtime.FAULT
@@ -1268,29 +1269,25 @@ def test_a_crash_in_the_tick_thread_is_a_fault_and_the_ticking_goes_on(context):
         clocks.step()
         assert node.stats.total.ticks == ticks + 1  # in FAULT: ticking, not publishing
         assert len(calls) == 3
-        response = node._locked(node._on_reset)(Trigger.Request(), Trigger.Response())
+        response = node.locked(node._reset)(Trigger.Request(), Trigger.Response())
         assert response.success and node.fault is None
         clocks.step()
         assert node.state == realtime.IDLE and len(calls) == 4
     finally:
         node.destroy_node()
-    assert node._ticker is None
+    assert node.ticking.thread is None
 
 
 def test_lost_inputs_are_named_by_their_topic():
     """Issue 29 item 9: the warning said 'voltage_v message(s) lost' for battery_voltage."""
-    from crimp_twin.node.inputs import InputsMixin
+    from crimp_twin.node.inputs import Inputs
 
-    class Inputs(InputsMixin):
+    class Node:
+        """The little of a node the input part uses here."""
 
         def __init__(self):
-            self.input_gaps = {k: realtime.SequenceGaps() for k in realtime.INPUTS}
             self.taken, self.logged = [], []
-
-        def _on_trigger(self, msg):
-            self.taken.append(msg)
-
-        _on_retract = _on_voltage = _on_trigger
+            self.diagnostics = types.SimpleNamespace(warn=lambda: None)
 
         def get_logger(self):
             return types.SimpleNamespace(
@@ -1299,12 +1296,13 @@ def test_lost_inputs_are_named_by_their_topic():
         def resolve_topic_name(self, topic):
             return '/tool/' + topic
 
-    inputs = Inputs()
-    take = inputs._counting(inputs._on_voltage, 'battery_voltage')
+    node = Node()
+    inputs = Inputs(node)
+    take = inputs.counting(node.taken.append, 'battery_voltage', realtime.VOLTAGE)
     for seq in (1, 5):
         take(Float64(data=18.0), {'publisher_gid': {'data': b'p'},
                                   'publication_sequence_number': seq})
-    assert len(inputs.taken) == 2 and inputs.input_gaps[realtime.VOLTAGE].lost == 3
-    assert inputs.logged == ['3 message(s) on /tool/battery_voltage lost before this one '
-                             '(3 in total): the input queue overflowed or the network '
-                             'dropped them']
+    assert len(node.taken) == 2 and inputs.gaps[realtime.VOLTAGE].lost == 3
+    assert node.logged == ['3 message(s) on /tool/battery_voltage lost before this one '
+                           '(3 in total): the input queue overflowed or the network '
+                           'dropped them']

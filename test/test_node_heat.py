@@ -112,8 +112,14 @@ def test_a_press_sets_the_tool_at_the_temperatures_then():
 
 
 def battery_message(node, out):
-    raw = node._serialized.fill(out, 0)[node._serialized.topics.index('battery')]
+    raw = node.streams.serialized.fill(out, 0)[node.streams.serialized.topics.index('battery')]
     return deserialize_message(raw, BatteryState)
+
+
+def step_to(node, t):
+    """Step the node's twin to model time ``t`` [s] (under its lock); return the outputs."""
+    twin = node.twin
+    return twin.advance(twin.clock.clock_ns(t + twin.sample_period_s), 10.0).out
 
 
 def test_swap_battery_and_the_published_temperatures(context):
@@ -123,14 +129,12 @@ def test_swap_battery_and_the_published_temperatures(context):
         # the node's own ticks move its model by a microsecond a second: this test steps it
         Parameter('real_time_factor', value=settings.RTF_MIN)])
     try:
-        stepper, heat = node.stepper, node.heat
+        heat = node.heat
         assert node.describe_parameter('ambient_temperature_c').read_only
         assert heat.fields()['oil_temperature_c'] == 20.0
-        with node._model_lock:
-            node._apply(realtime.TRIGGER, True)
-            stepper.step_until(2.0)
-            out = stepper.outputs()
-            node._pack_tick(out)
+        with node.lock:
+            node.twin.put(realtime.TRIGGER, True)
+            out = step_to(node, 2.0)
             msg = battery_message(node, out)
             # the cells warmed under the crimp's current, each one reported
             assert len(msg.cell_temperature) == 5
@@ -141,21 +145,19 @@ def test_swap_battery_and_the_published_temperatures(context):
             assert values['battery_soc'] == pytest.approx(msg.percentage, rel=1e-6)
             assert values['winding_temperature_c'] == out['winding_temperature_c']
             low = msg.percentage
-            refused = node._on_swap_battery(Trigger.Request(), Trigger.Response())
+            refused = node.battery_swap.on_request(Trigger.Request(), Trigger.Response())
             assert not refused.success and 'trigger is held' in refused.message
-            node._apply(realtime.TRIGGER, False)
-            stepper.step_until(2.1)
+            node.twin.put(realtime.TRIGGER, False)
+            step_to(node, 2.1)
         node.set_parameters([Parameter('swap_battery_temperature_c', value=70.0)])
-        with node._model_lock:
-            refused = node._on_swap_battery(Trigger.Request(), Trigger.Response())
+        with node.lock:
+            refused = node.battery_swap.on_request(Trigger.Request(), Trigger.Response())
         assert not refused.success and 'outside the cell data' in refused.message
         node.set_parameters([Parameter('swap_battery_temperature_c', value=30.0)])
-        with node._model_lock:
-            done = node._on_swap_battery(Trigger.Request(), Trigger.Response())
+        with node.lock:
+            done = node.battery_swap.on_request(Trigger.Request(), Trigger.Response())
             assert done.success, done.message
-            stepper.step_until(2.2)  # (the new pack counts the charge from the swap on)
-            out = stepper.outputs()
-            node._pack_tick(out)
+            out = step_to(node, 2.2)  # (the new pack counts the charge from the swap on)
             msg = battery_message(node, out)
         # a full pack (the default swap_battery_soc) at 30 degC; the tool keeps its heat
         assert low < 0.31 and msg.percentage == pytest.approx(1.0, abs=1e-6)

@@ -50,7 +50,7 @@ def test_a_node_with_the_pack_in_the_loop(context):
         stepper = node.stepper
         assert stepper.battery is not None and stepper.battery.pack.n_cells == 5
         assert node.describe_parameter('battery_source').read_only
-        with node._model_lock:
+        with node.lock:
             stepper.set_input(trigger=True)
             stepper.step_until(0.5)
             out = stepper.outputs()
@@ -61,7 +61,7 @@ def test_a_node_with_the_pack_in_the_loop(context):
         assert later['terminal_voltage_v'] > 10.0
         assert out['terminal_voltage_v'] < stepper.battery.open_circuit_v()
         # the published BatteryState: five cells, the charge by coulomb counting
-        raw = node._serialized.fill(later, 0)[7]
+        raw = node.streams.serialized.fill(later, 0)[7]
         msg = deserialize_message(raw, BatteryState)
         assert len(msg.cell_voltage) == 5
         assert msg.voltage == pytest.approx(later['terminal_voltage_v'], rel=1e-6)

@@ -16,6 +16,7 @@
 
 import gc
 import os
+import sys
 import threading
 import time
 
@@ -123,21 +124,26 @@ def test_stop_wakes_a_thread_waiting_for_a_distant_deadline():
     assert ticker.stop()  # stopping twice is harmless
 
 
-def test_the_heap_is_frozen_while_any_node_of_the_process_ticks():
+def test_the_process_settings_are_held_while_any_node_ticks_and_given_back_by_the_last():
     # (a full collection of the loaded heap took 30 ms: thirty 1 kHz periods)
     gc.unfreeze()
+    settings = ticker.ProcessSettings()
+    before = sys.getswitchinterval()
     try:
-        ticker.freeze_heap()  # a first node activates
+        settings.hold(0.001)  # a first node activates at 1 kHz
         assert gc.get_freeze_count() > 0
-        ticker.freeze_heap()  # a second one
-        ticker.thaw_heap()  # the first deactivates: the second still ticks
-        assert gc.get_freeze_count() > 0
-        ticker.thaw_heap()
-        assert gc.get_freeze_count() == 0
-        ticker.thaw_heap()  # one call too many thaws nothing it did not freeze
-        assert gc.get_freeze_count() == 0
+        assert sys.getswitchinterval() == pytest.approx(ticker.SWITCH_SHARE * 0.001)
+        settings.hold(0.01)  # a second one, at 100 Hz: the interval stays the lower one
+        assert sys.getswitchinterval() == pytest.approx(ticker.SWITCH_SHARE * 0.001)
+        settings.release()  # the first deactivates: the second still ticks
+        assert gc.get_freeze_count() > 0 and sys.getswitchinterval() < before
+        settings.release()  # the last: all given back
+        assert gc.get_freeze_count() == 0 and sys.getswitchinterval() == before
+        settings.release()  # one call too many gives back nothing it did not take
+        assert gc.get_freeze_count() == 0 and sys.getswitchinterval() == before
     finally:
         gc.unfreeze()
+        sys.setswitchinterval(before)
 
 
 @pytest.mark.parametrize('value, says', [('0', 'normal priority (CRIMP_TWIN_TICK_PRIORITY=0)'),

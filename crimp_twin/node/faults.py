@@ -15,7 +15,7 @@
 """
 ``~/inject_fault``: faults into the running twin, as a test bench would inject them.
 
-A mixin of ``SimNode``.  The service (crimp_twin_interfaces/srv/InjectFault) takes the
+The node's ``FaultInjection`` part.  The service (crimp_twin_interfaces/srv/InjectFault) takes the
 faults of docs/faults.md in their text form, onsets from the call in model time, and
 replaces the faults in effect (an empty list: healthy again).  It is refused unless the
 read-only parameter ``faults_enabled`` is true: a tool in service must not be made to
@@ -23,6 +23,7 @@ fail by a stray call.  A bad request is refused with its reason and the node tic
 An accepted request goes into the node's bag (``record_bag``) on ``fault_truth``.
 """
 
+from .action import load_interfaces
 from .interface import SERVICE_QOS
 from ..model.faults import check_set, FaultError, parse
 
@@ -32,7 +33,6 @@ DISABLED = ('faults are disabled on this node: start it with -p faults_enabled:=
 
 def load_service():
     """Return the InjectFault service type of crimp_twin_interfaces, or None."""
-    from .action import load_interfaces
     if load_interfaces() is None:    # (loads the type support libraries first)
         return None
     try:
@@ -42,44 +42,42 @@ def load_service():
     return InjectFault
 
 
-class FaultInjectionMixin:
-    """Serve ``~/inject_fault`` and keep the faults in effect for the diagnostics."""
+class FaultInjection:
+    """Serve ``~/inject_fault``: the faults go into the twin, which keeps them."""
 
-    def _make_fault_service(self):
+    def __init__(self, node):
+        self.node = node
+
+    def make(self):
         """Create the service where crimp_twin_interfaces has it."""
+        node = self.node
         srv = load_service()
         if srv is None:
-            self.get_logger().warning('crimp_twin_interfaces has no InjectFault service: no '
+            node.get_logger().warning('crimp_twin_interfaces has no InjectFault service: no '
                                       '~/inject_fault (rebuild it: make build)')
             return
-        self._entities.append(self.create_service(
-            srv, '~/inject_fault', self._locked(self._on_inject_fault),
-            qos_profile=SERVICE_QOS))
+        node.entities.append(node.create_service(
+            srv, '~/inject_fault', node.locked(self.on_request), qos_profile=SERVICE_QOS))
 
-    def injected_faults(self):
-        """Return the faults in effect, each as its spec."""
-        return [f['spec'] for f in self.stepper.active_faults()['faults']]
-
-    def _on_inject_fault(self, request, response):
-        if not self.faults_enabled:
+    def on_request(self, request, response):
+        node, twin = self.node, self.node.twin
+        if not node.params.faults_enabled:
             response.accepted, response.message = False, DISABLED
         else:
             try:
                 faults = check_set([parse(text) for text in request.faults])
-                self.stepper.inject_faults(faults)
+                twin.inject_faults(faults)  # (and into the node's bag, if it records one)
             except FaultError as exc:
                 response.accepted, response.message = False, str(exc)
             else:
                 response.accepted = True
-                # the ground truth into the node's bag, if it records one
-                self._record('write_fault_truth', self.stepper.t, self.stepper.active_faults())
                 response.message = ('injected at model time %.3f s: %s'
-                                    % (self.stepper.t, ' '.join(f.spec() for f in faults)
+                                    % (twin.t, ' '.join(f.spec() for f in faults)
                                        or 'none (healthy)'))
-        response.active = self.injected_faults()
+        response.active = twin.injected_faults()
         # (rclpy refuses two severities from one call site: two calls)
         if response.accepted:
-            self.get_logger().info('~/inject_fault: %s' % response.message)
+            node.get_logger().info('~/inject_fault: %s' % response.message)
         else:
-            self.get_logger().warning('~/inject_fault refused: %s' % response.message)
+            node.get_logger().warning('~/inject_fault refused: %s' % response.message)
         return response

@@ -13,43 +13,57 @@
 # limitations under the License.
 
 """
-The node's inputs: trigger, retract and battery voltage, queued to act at model times.
+The node's inputs: trigger, retract and battery voltage, handed to the twin's queue.
 
-A mixin of ``SimNode``: the queue itself is ``realtime.InputQueue``.
+``Inputs`` owns the subscriptions and the input counters (received, lost, rejected); the
+twin queues each change at its model time (``Twin.put``) and refuses a trigger while a
+``~/crimp`` goal holds the triggers.
 """
-
-import time
 
 from std_msgs.msg import Bool, Float64
 
 from . import settings
-from .interface import COMMAND_QOS, WARN_HOLD_S, WARN_THROTTLE_S
+from .interface import COMMAND_QOS, WARN_THROTTLE_S
 from ..twin import realtime
+from ..twin.realtime import RETRACT, TRIGGER, VOLTAGE
 
 
-class InputsMixin:
-    """Receive, check, count and apply the node's input messages."""
+class Inputs:
+    """Receive, check, count and hand on the node's input messages."""
 
-    def _make_subscriptions(self):
+    def __init__(self, node):
+        self.node = node
+        self.configure()
+
+    def configure(self):
+        """Start the counters afresh (a new twin)."""
+        self.received = 0
+        self.rejected = 0
+        self.last_rejection = ''
+        self.gaps = {kind: realtime.SequenceGaps() for kind in realtime.INPUTS}
+
+    def make(self):
         """Subscribe to the input topics (counting lost messages where rclpy can)."""
-        for msg_type, topic, callback in ((Bool, 'trigger', self._on_trigger),
-                                          (Bool, 'retract', self._on_retract),
-                                          (Float64, 'battery_voltage', self._on_voltage)):
-            if self.count_lost_inputs:
-                callback = self._counting(callback, topic)
-            self._entities.append(self.create_subscription(
-                msg_type, topic, self._locked(callback), COMMAND_QOS))
+        node = self.node
+        for msg_type, topic, kind, callback in (
+                (Bool, 'trigger', TRIGGER, self.on_trigger),
+                (Bool, 'retract', RETRACT, self.on_retract),
+                (Float64, 'battery_voltage', VOLTAGE, self.on_voltage)):
+            if node.count_lost_inputs:
+                callback = self.counting(callback, topic, kind)
+            node.entities.append(node.create_subscription(
+                msg_type, topic, node.locked(callback), COMMAND_QOS))
 
-    def _model_now(self):
-        if not self._active:
-            return self.stepper.t  # held: applies from the first sample after activation
-        return self.model_clock.model_time(self._clock_now_ns())
+    def model_now(self):
+        twin = self.node.twin
+        if not self.node.active:
+            return twin.t  # held: applies from the first sample after activation
+        return twin.clock.model_time(self.node.ticking.clock_now_ns())
 
-    def _counting(self, callback, topic):
+    def counting(self, callback, topic, kind):
         """Wrap an input callback to count the messages lost before each one on ``topic``."""
-        kind = {self._on_trigger: realtime.TRIGGER, self._on_retract: realtime.RETRACT,
-                self._on_voltage: realtime.VOLTAGE}[callback]
-        gaps = self.input_gaps[kind]
+        gaps = self.gaps[kind]
+        node = self.node
 
         def with_info(msg, info):
             gid = info.get('publisher_gid') if isinstance(info, dict) else None
@@ -57,67 +71,42 @@ class InputsMixin:
             if gid is not None and seq and seq < 2**63:  # (0 or 2**64-1: unsupported)
                 lost = gaps.see(bytes(gid.get('data', b'')), seq)
                 if lost:
-                    self._warn_until = time.monotonic() + WARN_HOLD_S
+                    node.diagnostics.warn()
                     # (named by its topic: the kind, 'voltage_v', is no name a user sees)
-                    self.get_logger().warning(
+                    node.get_logger().warning(
                         '%d message(s) on %s lost before this one (%d in total): the input '
                         'queue overflowed or the network dropped them'
-                        % (lost, self.resolve_topic_name(topic), gaps.lost),
+                        % (lost, node.resolve_topic_name(topic), gaps.lost),
                         throttle_duration_sec=WARN_THROTTLE_S)
             callback(msg)
 
         return with_info
 
-    def _on_trigger(self, msg):
-        self.inputs_received += 1
-        if not self._refused_in_goal('trigger', msg.data):
-            self.inputs.put(realtime.TRIGGER, msg.data, self._model_now())
+    def on_trigger(self, msg):
+        self._put(TRIGGER, msg.data)
 
-    def _on_retract(self, msg):
-        self.inputs_received += 1
-        if not self._refused_in_goal('retract', msg.data):
-            self.inputs.put(realtime.RETRACT, msg.data, self._model_now())
+    def on_retract(self, msg):
+        self._put(RETRACT, msg.data)
 
-    def _refused_in_goal(self, topic, value):
-        """Refuse a trigger message while a ~/crimp goal holds the triggers (node/action.py)."""
-        if not self.goal_running():
-            return False
-        self._reject('%s %s: a ~/crimp goal holds the triggers (cancel it first)'
-                     % (topic, str(bool(value)).lower()))
-        return True
-
-    def _on_voltage(self, msg):
-        self.inputs_received += 1
-        problem = settings.voltage_problem(self.tool, msg.data)
+    def on_voltage(self, msg):
+        twin = self.node.twin
+        problem = settings.voltage_problem(self.node.params.tool, msg.data)
         if problem is not None:
-            self._reject('battery_voltage %s: kept %g V'
-                         % (problem, self.inputs.latest[realtime.VOLTAGE]))
+            self.received += 1
+            self.reject('battery_voltage %s: kept %g V' % (problem, twin.inputs.latest[VOLTAGE]))
             return
-        self.inputs.put(realtime.VOLTAGE, msg.data, self._model_now())
-        goal = self._goal
-        if goal is not None and goal.voltage_after is not None:
-            goal.voltage_after = float(msg.data)  # the topic's voltage, after the goal
+        self._put(VOLTAGE, float(msg.data))
 
-    def _reject(self, why):
-        self.rejected_inputs += 1
+    def _put(self, kind, value):
+        self.received += 1
+        refused = self.node.twin.put(kind, value, self.model_now())
+        if refused is not None:
+            self.reject(refused)
+
+    def reject(self, why):
+        self.rejected += 1
         self.last_rejection = why
-        self._warn_until = time.monotonic() + WARN_HOLD_S
-        self.get_logger().warning('rejected %s (%d rejected so far)'
-                                  % (why, self.rejected_inputs),
-                                  throttle_duration_sec=WARN_THROTTLE_S)
-
-    def _apply(self, kind, value):
-        if kind == realtime.TRIGGER:
-            if value and not self._applied_trigger:
-                self._press_energy_j = self.stepper.outputs()['energy_j']
-                self._press_stamp_ns = self.model_clock.clock_ns(self.stepper.t)
-                if self.heat is not None:
-                    self._pack_press()  # the tool at the temperatures now (battery.py)
-            self._applied_trigger = value
-            self.stepper.set_input(trigger=value)
-        elif kind == realtime.RETRACT:
-            self.stepper.set_input(retract=value)
-        else:
-            self.stepper.set_input(voltage_v=value)
-        # the input kinds are write_inputs' keywords; it applies from the next sample on
-        self._record('write_inputs', self.stepper.t, **{kind: value})
+        self.node.diagnostics.warn()
+        self.node.get_logger().warning('rejected %s (%d rejected so far)'
+                                       % (why, self.rejected),
+                                       throttle_duration_sec=WARN_THROTTLE_S)

@@ -30,7 +30,6 @@ The same parameters, topics and service as ``sim``, taken through the lifecycle 
 from lifecycle_msgs.srv import ChangeState, GetAvailableStates, GetAvailableTransitions, GetState
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from . import clock_guard, convert
 from .interface import SERVICE_QOS
 from .parameters import NODE_OPTIONS, override_errors, ros_arguments
 from .sim_node import NODE_NAME, SimNode
@@ -59,13 +58,12 @@ class ManagedSimNode(SimNode, LifecycleNode):
         with override_errors():
             LifecycleNode.__init__(self, node_name, enable_communication_interface=not own,
                                    **NODE_OPTIONS, **kwargs)
-        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         if own:
             for name, srv_type in LIFECYCLE_SERVICES:
                 self.create_service(srv_type, '~/' + name, getattr(self, _MIXIN + name),
                                     qos_profile=SERVICE_QOS)
         try:
-            self._declare_parameters()
+            self._make_parts()
         except BaseException:
             self.destroy_node()
             raise
@@ -78,8 +76,7 @@ class ManagedSimNode(SimNode, LifecycleNode):
             self._cleanup()
             return FAILURE
         # loaded, not stepping: INACTIVE replaces the latched LOADING until activate
-        self.state = realtime.INACTIVE
-        self._pub_state.publish(convert.string(realtime.INACTIVE))
+        self.streams.say(realtime.INACTIVE)
         return SUCCESS
 
     def on_activate(self, state):
@@ -88,7 +85,7 @@ class ManagedSimNode(SimNode, LifecycleNode):
 
     def on_deactivate(self, state):
         self._deactivate()
-        self.get_logger().info('inactive: model held at %.3f s' % self.stepper.t)
+        self.get_logger().info('inactive: model held at %.3f s' % self.twin.t)
         return super().on_deactivate(state)
 
     def on_cleanup(self, state):

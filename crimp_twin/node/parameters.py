@@ -15,7 +15,8 @@
 """
 The node's parameters: declaration with types and ranges, and checked changes at run time.
 
-A mixin of ``SimNode``: the ranges and checks themselves live in ``settings``.
+``Parameters`` owns the settings they give (the tool, connector, set points, pacing,
+...); the ranges and checks themselves live in ``settings``.
 """
 
 import contextlib
@@ -113,19 +114,16 @@ RCLPY_PARAMETERS = {
 }
 
 
-class ParametersMixin:
-    """Declare, check and apply the node's parameters."""
+class Parameters:
+    """Declare, check and apply the node's parameters; hold the settings they give."""
 
-    def _declare_parameters(self):
+    def __init__(self, node):
+        self.node = node
+
+    def declare(self):
         """Declare and check every parameter; refuse the ones not declared; load the tool."""
-        self.recorder = None
-        self.stepper = None
-        self.heat = None  # the heat with a pack (node/battery.py)
-        self._timer = self._diag_timer = None
-        self._make_model_lock()
-        self._entities = []
-        self._active = False
-        self.add_pre_set_parameters_callback(self._coerce_parameters)
+        node = self.node
+        node.add_pre_set_parameters_callback(self._coerce_parameters)
         self._declare_rclpy_parameters()
         path = settings.text('params_file', self._declare('params_file', default_params_file()))
         try:
@@ -161,17 +159,17 @@ class ParametersMixin:
         self._declare('swap_battery_soc', settings.SWAP_SOC_DEFAULT, limits)
         self._declare('swap_battery_temperature_c', settings.DEFAULT_AMBIENT_C, limits)
         self.frame_id = settings.text('frame_id', self._declare(
-            'frame_id', streams.default_frame_id(self.get_namespace(), self.get_name())))
+            'frame_id', streams.default_frame_id(node.get_namespace(), node.get_name())))
         # a misspelt -p NAME:=VALUE (or file key) would otherwise be silently ignored: the
         # overrides rclpy declared (NODE_OPTIONS) that are neither ours nor rclpy's own
-        declared = set(self.list_parameters([], 0).names)
+        declared = set(node.list_parameters([], 0).names)
         unknown = sorted(declared - {s.name for s in settings.SPECS} - set(RCLPY_PARAMETERS))
-        shared = shared_file_keys(getattr(self, '_ros_arguments', []))
+        shared = shared_file_keys(getattr(node, '_ros_arguments', []))
         self.ignored_parameters = [name for name in unknown if name in shared]
         for name in self.ignored_parameters:
-            self.undeclare_parameter(name)
+            node.undeclare_parameter(name)
         if self.ignored_parameters:
-            self.get_logger().warning(
+            node.get_logger().warning(
                 'ignored %s of a shared (/**) section of the parameter file: not parameters '
                 'of this node (as rclpy ignores them)'
                 % ', '.join(map(repr, self.ignored_parameters)))
@@ -180,8 +178,8 @@ class ParametersMixin:
             raise ParamError('unknown parameter%s %s (declared: %s)'
                              % ('s' if len(unknown) > 1 else '', ', '.join(map(repr, unknown)),
                                 ', '.join(sorted(declared - set(unknown)))))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters_locked)
+        node.add_on_set_parameters_callback(self._check_parameters)
+        node.add_post_set_parameters_callback(self._apply_parameters_locked)
 
     def _declare(self, name, default, limits=None):
         """Declare a parameter of a fixed type (the default's), with its range if it has one."""
@@ -203,7 +201,7 @@ class ParametersMixin:
             raise ParamError('parameter %r: expected a %s, got %r'
                              % (name, TYPE_WORDS[kind], given))
         try:  # declared with the override's value: rclpy checks the range
-            return self.declare_parameter(name, value, descriptor, ignore_override=True).value
+            return self.node.declare_parameter(name, value, descriptor, ignore_override=True).value
         except InvalidParameterValueException:
             low, high = limits[name]
             raise ParamError('parameter %r: must be a number in [%g, %g], got %r'
@@ -211,29 +209,30 @@ class ParametersMixin:
 
     def _take_override(self, name, default):
         """Return the override of ``name`` (declared by NODE_OPTIONS), undeclared; or default."""
-        if not self.has_parameter(name):
+        if not self.node.has_parameter(name):
             return default
-        value = self.get_parameter(name).value
-        self.undeclare_parameter(name)
+        value = self.node.get_parameter(name).value
+        self.node.undeclare_parameter(name)
         return value
 
     def _declare_rclpy_parameters(self):
         """Give an override of rclpy's own parameters rclpy's descriptor and type check."""
+        node = self.node
         for name, descriptor in RCLPY_PARAMETERS.items():
-            if not self.has_parameter(name) or self.describe_parameter(name) == descriptor:
+            if not node.has_parameter(name) or node.describe_parameter(name) == descriptor:
                 continue
             value = self._take_override(name, None)
             if Parameter.Type.from_parameter_value(value).value != descriptor.type:
                 raise ParamError('parameter %r: expected a %s, got %r'
                                  % (name, TYPE_WORDS[Parameter.Type(descriptor.type)], value))
-            self.declare_parameter(name, value, copy.deepcopy(descriptor), ignore_override=True)
+            node.declare_parameter(name, value, copy.deepcopy(descriptor), ignore_override=True)
 
     def _coerce_parameters(self, params):
         """``ros2 param set NODE real_time_factor 2`` sets the double 2.0, not an integer."""
         out = []
         for param in params:
-            if (param.type_ == Parameter.Type.INTEGER and self.has_parameter(param.name)
-                    and self.describe_parameter(param.name).type == DOUBLE):
+            if (param.type_ == Parameter.Type.INTEGER and self.node.has_parameter(param.name)
+                    and self.node.describe_parameter(param.name).type == DOUBLE):
                 param = Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
             out.append(param)
         return out
@@ -247,19 +246,20 @@ class ParametersMixin:
             if 'cutoff_pressure_bar' in changes:
                 settings.check_cutoff_bar(self.tool, changes['cutoff_pressure_bar'],
                                           self.connector)
-                if self.recorder is not None:
+                recorder = self.node.recording.recorder
+                if recorder is not None:
                     raise ParamError('parameter %r: not while recording to %s (its metadata '
                                      'holds the set point)'
-                                     % ('cutoff_pressure_bar', self.recorder.path))
+                                     % ('cutoff_pressure_bar', recorder.path))
         except ParamError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply_parameters_locked(self, params):
-        with self._model_lock:
+        with self.node.lock:
             restart = self._apply_parameters(params)
         if restart:  # (the tick thread stops and starts without the model lock)
-            self._retime_ticking()
+            self.node.ticking.retime()
 
     def _apply_parameters(self, params):
         """Apply the changes; return True if the ticking is to restart (rate, clock)."""
@@ -267,25 +267,29 @@ class ParametersMixin:
         restart = False
         if 'cutoff_pressure_bar' in names:
             self.cutoff_pressure_pa = settings.check_cutoff_bar(
-                self.tool, self.get_parameter('cutoff_pressure_bar').value, self.connector)
-            if self.stepper is not None:  # else configure builds the stepper with it
-                self.stepper.set_cutoff(self.cutoff_pressure_pa)
-            self.get_logger().info('cutoff set point %.1f bar from the next sample on'
-                                   % (self.cutoff_pressure_pa / 1e5))
+                self.tool, self.node.get_parameter('cutoff_pressure_bar').value, self.connector)
+            twin = self.node.twin
+            if twin is not None:  # else configure builds the twin with it
+                twin.set_cutoff(self.cutoff_pressure_pa)
+            self.node.get_logger().info('cutoff set point %.1f bar from the next sample on'
+                                        % (self.cutoff_pressure_pa / 1e5))
         if names & set(settings.PACING):
             old = self.pacing
             self.pacing = settings.check_pacing(
-                **{n: self.get_parameter(n).value for n in settings.PACING})
+                **{n: self.node.get_parameter(n).value for n in settings.PACING})
             restart = self.pacing.publish_rate_hz != old.publish_rate_hz
-            if self.pacing.real_time_factor != old.real_time_factor and self.stepper is not None:
-                self.model_clock.rebase(self._clock_now_ns(), self._effective_rtf())
+            twin = self.node.twin
+            if self.pacing.real_time_factor != old.real_time_factor and twin is not None:
+                twin.clock.rebase(self.node.ticking.clock_now_ns(), self.effective_rtf())
         if 'use_sim_time' in names:
-            self._anchor_stale = True
+            self.node.ticking.anchor_stale = True
             restart = True  # the executor's timer under use_sim_time, else the tick thread
         return restart
 
-    def _sim_time(self):
-        return bool(self.get_parameter('use_sim_time').value)
+    def sim_time(self):
+        """Return True under use_sim_time."""
+        return bool(self.node.get_parameter('use_sim_time').value)
 
-    def _effective_rtf(self):
-        return 1.0 if self._sim_time() else self.pacing.real_time_factor
+    def effective_rtf(self):
+        """Return the real-time factor in force (1 under use_sim_time)."""
+        return 1.0 if self.sim_time() else self.pacing.real_time_factor

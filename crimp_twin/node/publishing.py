@@ -15,77 +15,128 @@
 """
 The node's output streams and tool state: publishers, pre-serialized messages, publishing.
 
-A mixin of ``SimNode``: the message conversions live in ``convert``, the streams' CDR
-buffers in ``serialized``.
+``Streams`` owns the publishers (``tool_state`` and ``/diagnostics`` from the start of
+loading, the streams and, with a pack, the temperatures from configure), the published
+state and the log throttles.  The message conversions live in ``convert``, the streams'
+CDR buffers in ``serialized``.  With a pack (``battery_source: pack``) the temperatures go
+out as sensor_msgs/Temperature in degC (``winding_temperature``, ``oil_temperature``),
+stamped as the streams.
 """
 
 import time
 
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Temperature
 from std_msgs.msg import Float64
 
 from . import convert
-from .interface import STREAM_QOS
+from .interface import DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, STATE_QOS, STREAM_QOS
 from .serialized import SerializedStreams
+from .. import streams
+from ..twin import realtime
+
+TEMPERATURE_TOPICS = streams.TEMPERATURES
 
 
-class PublishingMixin:
-    """Publish the model's outputs as the node's streams."""
+class Streams:
+    """Publish the twin's outputs as the node's streams, and its state."""
 
-    def _make_publishers(self):
+    def __init__(self, node):
+        self.node = node
+        self.state = None  # the state published last
+        self.pub_state = self.pub_diag = None
+        self.serialized = None
+        self.stream_publish = []  # in the order of SerializedStreams.fill
+        self.temperatures = []
+        self.log_state = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
+        self.log_reset = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
+
+    def make_status(self):
+        """Create the tool_state and diagnostics publishers (before the model loads)."""
+        self.pub_state = self.publisher(convert.String, 'tool_state', STATE_QOS)
+        self.pub_diag = self.publisher(convert.DiagnosticArray, '/diagnostics',
+                                       DIAGNOSTICS_QOS)
+
+    def make(self):
         """Create the stream publishers (messages made once)."""
-        self._make_stream_messages()
-        stream = STREAM_QOS if self.reliability == 'reliable' else qos_profile_sensor_data
-        pub = self._publisher
-        self._pub_pump = pub(convert.FluidPressure, 'pump_pressure', stream)
-        self._pub_cyl = pub(convert.FluidPressure, 'cylinder_pressure', stream)
-        self._pub_sensor = pub(convert.FluidPressure, 'pressure_sensor', stream)
-        self._pub_ram = pub(convert.JointState, 'ram', stream)
-        self._pub_motor = pub(convert.JointState, 'motor', stream)
-        self._pub_current = pub(Float64, 'motor_current', stream)
-        self._pub_energy = pub(Float64, 'energy', stream)
-        self._pub_battery = pub(convert.BatteryState, 'battery', stream)
-        self._pub_joints = pub(convert.JointState, 'joint_states', stream)
-        publishers = [self._pub_pump, self._pub_cyl, self._pub_sensor, self._pub_ram,
-                      self._pub_motor, self._pub_current, self._pub_energy, self._pub_battery,
-                      self._pub_joints]
+        node = self.node
+        params, twin, interfaces = node.params, node.twin, node.action.interfaces
+        tool = params.tool
+        self.serialized = SerializedStreams(
+            params.frame_id, atmospheric_pa=tool.fluid.atmospheric_pressure_pa,
+            sensor_variance=tool.electronics.sensor_noise_pa ** 2, battery=tool.battery,
+            pack=params.battery, stamped_type=None if interfaces is None else interfaces[1])
+        stream = STREAM_QOS if params.reliability == 'reliable' else qos_profile_sensor_data
+        pub = self.publisher
+        publishers = [pub(convert.FluidPressure, 'pump_pressure', stream),
+                      pub(convert.FluidPressure, 'cylinder_pressure', stream),
+                      pub(convert.FluidPressure, 'pressure_sensor', stream),
+                      pub(convert.JointState, 'ram', stream),
+                      pub(convert.JointState, 'motor', stream),
+                      pub(Float64, 'motor_current', stream), pub(Float64, 'energy', stream),
+                      pub(convert.BatteryState, 'battery', stream),
+                      pub(convert.JointState, 'joint_states', stream)]
         # the same two with a header (crimp_twin_interfaces/msg/Float64Stamped), if installed
-        if self.interfaces is not None:
-            publishers += [pub(self.interfaces[1], topic, stream)
+        if interfaces is not None:
+            publishers += [pub(interfaces[1], topic, stream)
                            for topic in SerializedStreams.STAMPED]
-        # in the order of SerializedStreams.fill
-        self._stream_publish = [p.publish for p in publishers]
-        self._make_temperature_publishers(stream)  # with a pack (node/battery.py)
-        # tool_state and /diagnostics exist from the start of loading (loading.py)
+        self.stream_publish = [p.publish for p in publishers]
+        self.temperatures = []
+        if twin.heat is not None:  # with a pack
+            for topic, key in TEMPERATURE_TOPICS:
+                msg = Temperature()
+                msg.header.frame_id = params.frame_id
+                msg.variance = 0.0  # (a model's, not a sensor's)
+                self.temperatures.append((pub(Temperature, topic, stream), msg, key))
 
-    def _publisher(self, msg_type, topic, qos):
-        publisher = self.create_publisher(msg_type, topic, qos)
-        self._entities.append(publisher)
+    def publisher(self, msg_type, topic, qos):
+        publisher = self.node.create_publisher(msg_type, topic, qos)
+        self.node.entities.append(publisher)
         return publisher
 
-    def _make_stream_messages(self):
-        self._serialized = SerializedStreams(
-            self.frame_id, atmospheric_pa=self._atm_pa, sensor_variance=self._sensor_variance,
-            battery=self.tool.battery, pack=getattr(self, 'battery', None),
-            stamped_type=None if self.interfaces is None else self.interfaces[1])
+    def publish_tick(self, tick):
+        """Publish what a tick of the twin gave: the streams (unless FAULT) and the state."""
+        out, node = tick.out, self.node
+        if node.twin.fault is None:
+            self.publish_streams(out)
+            if self.temperatures:
+                self.publish_temperatures(out)
+            if node.recording.recorder is not None:
+                node.recording.record('write_outputs', out['t'],
+                                      dict(out, tool_state=str(tick.state)))
+        self.publish_state(tick.state)
 
-    def _publish_streams(self, out):
+    def publish_streams(self, out):
         # the 1 kHz path: CDR buffers made once and patched (serialized.py), one stamp
-        stamp_ns = self.model_clock.clock_ns(out['t'])
-        for publish, data in zip(self._stream_publish, self._serialized.fill(out, stamp_ns)):
+        stamp_ns = self.node.twin.clock.clock_ns(out['t'])
+        for publish, data in zip(self.stream_publish, self.serialized.fill(out, stamp_ns)):
             publish(data)
 
-    def _log_limited(self, throttle, text):
+    def publish_temperatures(self, out):
+        sec, nsec = divmod(int(self.node.twin.clock.clock_ns(out['t'])), 1_000_000_000)
+        for publisher, msg, key in self.temperatures:
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+            msg.temperature = out[key]
+            publisher.publish(msg)
+
+    def log_limited(self, throttle, text):
         held = throttle.allow(time.monotonic())
         if held is not None:
-            self.get_logger().info(text + (' (%d similar lines held back)' % held
-                                           if held else ''))
+            self.node.get_logger().info(text + (' (%d similar lines held back)' % held
+                                                if held else ''))
 
-    def _publish_state(self, state):
+    def say(self, state):
+        """Publish ``state`` on tool_state (LOADING, INACTIVE: no model steps)."""
+        self.state = state
+        self.pub_state.publish(convert.string(state))
+
+    def publish_state(self, state):
         if state == self.state:
             return
         if self.state is not None:
-            self._log_limited(self._log_state, '%s -> %s' % (self.state, state))
-        self.state = state
-        self._pub_state.publish(convert.string(state))
-        self._record('write_state', self.stepper.t, state)
+            self.log_limited(self.log_state, '%s -> %s' % (self.state, state))
+        self.say(state)
+        self.node.recording.record('write_state', self.node.twin.t, str(state))
+
+
+__all__ = ['Streams', 'TEMPERATURE_TOPICS']

@@ -15,57 +15,72 @@
 """
 The node's optional recording (``record_bag``): open the bag, write to it, close it.
 
-A mixin of ``SimNode``; a failure to write stops the recording, never the node.
+``Recording`` owns the recorder, the bag thread and the bag's epoch; a failure to write
+stops the recording, never the node.
 
 The bag is opened, written and closed in one thread of its own, whatever thread asks:
 the tick thread (node/ticker.py) writes the outputs, the executor's callbacks the inputs,
 states and diagnostics, and an sqlite3 connection may only be used in the thread that made
 it.  The writes are queued in order (a write never waits for the disk in the tick); a
-close waits for the queue.  A failed write is logged once and stops the recording.
+close waits for the queue.  A failed write is logged once and stops the recording: the
+bag thread detaches the recorder under the node's model lock (the tick reads it under
+that lock), then marks the bag incomplete.  Nothing waits for the bag thread while it
+holds the model lock, so the bag thread may always take it.
 """
 
 from concurrent.futures import ThreadPoolExecutor
 import sys
 import threading
 
+from rclpy.serialization import serialize_message
+
 from ..config import default_params_file
 from ..model.params import ParamError
 
 
-class RecordingMixin:
+class Recording:
     """Record the node's inputs, outputs and states to a bag (``crimp_twin.bag``)."""
 
-    def _open_bag(self, path, storage, voltage):
-        try:
+    def __init__(self, node):
+        self.node = node
+        self.recorder = None
+        self._writer = None
+        self._bag_thread_id = None
+        self._epoch_ns = 0
+
+    def start(self, path, storage, voltage):
+        """Open the bag at ``path`` in its own thread; ParamError (one line) if it cannot."""
+        try:  # (rosbags: an optional dependency, only for record_bag)
             from ..bag.errors import BagError
             from ..bag.topics import RECORDED_KEYS, TEMPERATURE_KEYS, TOPICS
             from ..bag.writer import BagRecorder, FLUSH_PERIOD_S
         except ImportError as exc:
             raise ParamError("parameter 'record_bag': needs the rosbags package (%s)"
                              % exc) from None
-        tool = self.tool
+        node, params = self.node, self.node.params
+        tool = params.tool
         # bag times are seconds since a whole second of the clock, which converts to and
         # from nanoseconds exactly: the header stamps in the bag are the published ones
-        epoch_s = self.get_clock().now().nanoseconds // 10**9
-        self._bag_epoch_ns = epoch_s * 10**9
-        names = {t.key: self.resolve_topic_name(t.key) for t in TOPICS}
+        epoch_s = node.get_clock().now().nanoseconds // 10**9
+        self._epoch_ns = epoch_s * 10**9
+        names = {t.key: node.resolve_topic_name(t.key) for t in TOPICS}
         names['diagnostics'] = '/diagnostics'  # (absolute, as the node publishes it)
         # every output, the stamped current and energy too (the layouts plot those)
         topics = list(RECORDED_KEYS)
-        if getattr(self, 'record_diagnostics', False):
+        if params.record_diagnostics:
             topics.append('diagnostics')
-        if getattr(self, 'faults_enabled', False):
+        if params.faults_enabled:
             topics.append('fault_truth')    # what ~/inject_fault injected (docs/faults.md)
-        if getattr(self, 'heat', None) is not None:  # the node on a pack (battery.py)
+        if params.battery is not None:  # the node on a pack: its temperatures
             topics += [key for key, _ in TEMPERATURE_KEYS]
         metadata = {
-            'source': 'crimp_twin sim node %s' % self.get_fully_qualified_name(),
-            'tool': tool.name, 'connector': self.connector,
-            'params_file': self.get_parameter('params_file').value or default_params_file(),
-            'cutoff_pressure_bar': '%g' % (self.cutoff_pressure_pa / 1e5),
+            'source': 'crimp_twin sim node %s' % node.get_fully_qualified_name(),
+            'tool': tool.name, 'connector': params.connector,
+            'params_file': node.get_parameter('params_file').value or default_params_file(),
+            'cutoff_pressure_bar': '%g' % (params.cutoff_pressure_pa / 1e5),
             'initial_voltage_v': '%g' % voltage,
-            'real_time_factor': '%g' % self._effective_rtf(),
-            'use_sim_time': str(self._sim_time()).lower(),
+            'real_time_factor': '%g' % params.effective_rtf(),
+            'use_sim_time': str(params.sim_time()).lower(),
             'stamps': 'node clock of the model state; log time = header stamp',
         }
         writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='crimp_twin-bag')
@@ -77,7 +92,7 @@ class RecordingMixin:
                                    epoch_offset_s=float(epoch_s), metadata=metadata,
                                    names=names, topics=topics,
                                    flush_period_s=FLUSH_PERIOD_S,
-                                   frame_id=self.frame_id, battery=tool.battery)
+                                   frame_id=params.frame_id, battery=tool.battery)
             recorder.open()
             return recorder
         try:
@@ -88,59 +103,82 @@ class RecordingMixin:
         except BaseException:
             writer.shutdown()
             raise
-        self._bag_writer = writer
-        self.get_logger().info('recording to %s (%s)' % (recorder.path, storage))
-        return recorder
+        self.recorder, self._writer = recorder, writer
+        node.get_logger().info('recording to %s (%s)' % (recorder.path, storage))
 
-    def _record(self, method, model_s, *args, **kwargs):
+    def record(self, method, model_s, *args, **kwargs):
         """Write to the bag at the clock time of model time ``model_s``, if recording."""
-        recorder = self.recorder  # (once: a failed write in the bag thread clears it)
+        recorder = self.recorder
         if recorder is None:
             return
-        t_s = (self.model_clock.clock_ns(model_s) - self._bag_epoch_ns) * 1e-9
-        self._record_call(getattr(recorder, method), t_s, *args, **kwargs)
+        t_s = (self.node.twin.clock.clock_ns(model_s) - self._epoch_ns) * 1e-9
+        self._call(getattr(recorder, method), t_s, *args, **kwargs)
 
-    def _record_message(self, key, msg):
+    def record_message(self, key, msg):
         """Write an rclpy message (e.g. the diagnostics just published) at the clock's now."""
-        recorder = self.recorder
-        if recorder is None or key not in recorder.keys:
-            return
-        from rclpy.serialization import serialize_message
-        t_s = (self.get_clock().now().nanoseconds - self._bag_epoch_ns) * 1e-9
-        self._record_call(recorder.write_serialized, key, t_s, serialize_message(msg))
+        with self.node.lock:
+            recorder = self.recorder
+            if recorder is None or key not in recorder.keys:
+                return
+            t_s = (self.node.get_clock().now().nanoseconds - self._epoch_ns) * 1e-9
+            self._call(recorder.write_serialized, key, t_s, serialize_message(msg))
 
-    def _record_call(self, func, *args, **kwargs):
+    def flush(self):
+        """Queue a flush of what the bag holds (each diagnostics period)."""
+        if self.recorder is not None:
+            self._call(self.recorder.flush)
+
+    def _call(self, func, *args, **kwargs):
         """Queue ``func(*args, **kwargs)`` (a method of the recorder) in the bag thread."""
-        writer = getattr(self, '_bag_writer', None)
+        writer = self._writer
         if writer is None:
             return
         try:
             future = writer.submit(func, *args, **kwargs)
         except RuntimeError:  # the writer has been shut down: the recording is over
             return
-        future.add_done_callback(self._record_done)
+        future.add_done_callback(self._done)
 
-    def _record_done(self, future):
+    def _done(self, future):
+        # in the bag thread (or, for a write done at once, the thread that queued it)
         exc = future.exception()
-        recorder = self.recorder
-        if exc is None or recorder is None:
+        if exc is None:
+            return
+        with self.node.lock:
+            recorder, writer = self._detach()
+        if recorder is None:
             return  # (a write queued before a failure that stopped the recording)
-        self.get_logger().error('recording to %s failed, stopped: %s' % (recorder.path, exc))
-        self.stop_recording('failed: %s' % exc)
+        self.node.get_logger().error('recording to %s failed, stopped: %s'
+                                     % (recorder.path, exc))
+        # after the writes queued before it, without waiting here: this may be the bag
+        # thread itself, or a thread that holds the model lock
+        writer.submit(recorder.abort, 'failed: %s' % exc)
+        writer.shutdown(wait=False)
+
+    def _detach(self):
+        """Take the recorder and the bag thread from the node (under the model lock)."""
+        recorder, writer = self.recorder, self._writer
+        self.recorder = self._writer = None
+        if recorder is None or recorder.closed or writer is None:
+            return None, None
+        return recorder, writer
 
     def _in_bag_thread(self, writer, func, *args):
         """Run ``func(*args)`` in the bag thread after the writes queued before it."""
-        if threading.get_ident() == getattr(self, '_bag_thread_id', None):
+        if threading.get_ident() == self._bag_thread_id:
             return func(*args)
         return writer.submit(func, *args).result()
 
-    def stop_recording(self, failure=None):
+    def stop(self, failure=None):
         """Close the bag under its name, or after ``failure`` leave it marked incomplete."""
-        recorder, self.recorder = getattr(self, 'recorder', None), None
-        writer, self._bag_writer = getattr(self, '_bag_writer', None), None
-        if recorder is None or recorder.closed or writer is None:
+        node = self.node
+        if node.lock.held():
+            raise RuntimeError('the recording stops without the model lock held: its close '
+                               'waits for the bag thread, which may wait for the lock')
+        with node.lock:
+            recorder, writer = self._detach()
+        if recorder is None:
             return
-        in_writer = threading.get_ident() == getattr(self, '_bag_thread_id', None)
         try:
             if failure is not None:
                 self._in_bag_thread(writer, recorder.abort, failure)
@@ -151,9 +189,9 @@ class RecordingMixin:
                 self._in_bag_thread(writer, recorder.abort, 'failed to close: %s' % exc)
                 return
         finally:
-            writer.shutdown(wait=not in_writer)
+            writer.shutdown(wait=threading.get_ident() != self._bag_thread_id)
         message = 'recorded %d messages into %s' % (recorder.count, recorder.path)
-        if self.context.ok():
-            self.get_logger().info(message)
+        if node.context.ok():
+            node.get_logger().info(message)
         else:  # after SIGINT: /rosout went with the context
-            print('[%s] %s' % (self.get_fully_qualified_name(), message), file=sys.stderr)
+            print('[%s] %s' % (node.get_fully_qualified_name(), message), file=sys.stderr)

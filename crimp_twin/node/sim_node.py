@@ -13,23 +13,26 @@
 # limitations under the License.
 
 """
-The ``crimp_twin`` node: the crimper model as a live ROS component.
+The ``crimp_twin`` node: a shell that wires ROS to the ROS-free ``Twin``.
 
-The class only composes its parts and takes the three wiring steps; each part is a mixin
-in a module of its own: ``parameters`` (declaration and checked changes), ``recording``
-(the optional bag), ``loading`` (LOADING and diagnostics while the model loads),
-``publishing`` (the output streams and the tool state), ``inputs`` (trigger, retract,
-voltage), ``tick`` (the real-time loop, faults and ``~/reset``), ``diagnostics`` and
-``action`` (the ``~/crimp`` action, driven from the tick).  The pacing arithmetic lives in
-``realtime``, the tick thread in ``ticker``, the checks in ``settings`` and the message
-conversions in ``convert``.  On the system clock the tick runs in a thread of its own,
-under ``use_sim_time`` on the executor's timer; either way the tick and every callback
-that touches the model hold the node's model lock, so the model is never stepped from two
-threads at once, whatever executor spins the node.
+The twin (``crimp_twin.twin``) owns the model, its inputs, faults, heat and the crimp
+goal's state machine.  The node owns the rclpy entities and the one model lock and
+composes named parts, each in a module of its own and each the one owner of its state:
+``Parameters`` (declaration and checked changes), ``Recording`` (the optional bag),
+``Streams`` (the output streams and the tool state), ``Inputs`` (trigger, retract,
+voltage), ``Ticking`` (the real-time loop), ``Diagnostics``, ``CrimpActionServer``
+(``~/crimp``), ``FaultInjection`` (``~/inject_fault``) and ``BatterySwap``
+(``~/swap_battery``); ``loading`` says LOADING while the model loads.  The pacing
+arithmetic lives in ``twin.realtime``, the tick thread in ``ticker``, the checks in
+``settings`` and the message conversions in ``convert``.  On the system clock the tick
+runs in a thread of its own, under ``use_sim_time`` on the executor's timer; either way
+the tick and every callback, transition and teardown that touches the twin hold the
+node's model lock (an ``OwnedLock``: the twin refuses a caller without it), so the model
+is never stepped from two threads at once, whatever executor spins the node.
 """
 
 import contextlib
-import math
+import functools
 import threading
 
 import rclpy
@@ -38,25 +41,23 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from . import clock_guard, ticker
-from .action import CrimpActionMixin
-from .battery import BatteryMixin
-from .diagnostics import DIAGNOSTICS_PERIOD_S, DiagnosticsMixin, LATE_WARN_PERCENT
-from .faults import FaultInjectionMixin
-from .inputs import InputsMixin
+from . import clock_guard, loading, ticker
+from .action import CrimpActionServer
+from .battery import BatterySwap
+from .diagnostics import Diagnostics, DIAGNOSTICS_PERIOD_S, LATE_WARN_PERCENT
+from .faults import FaultInjection
+from .inputs import Inputs
 from .interface import (COMMAND_QOS, DIAGNOSTICS_QOS, LOG_BURST, LOG_PERIOD_S, NODE_NAME,
                         SERVICE_QOS, STATE_QOS, STREAM_QOS, WARN_HOLD_S, WARN_THROTTLE_S,
                         WITH_MESSAGE_INFO)
-from .loading import LoadingMixin
-from .parameters import NODE_OPTIONS, override_errors, ParametersMixin, ros_arguments
-from .publishing import PublishingMixin
-from .recording import RecordingMixin
-from .tick import TickMixin
+from .parameters import NODE_OPTIONS, override_errors, Parameters, ros_arguments
+from .publishing import Streams
+from .recording import Recording
+from .tick import Ticking
 from ..config import clip, default_params_file
 from ..model.params import ParamError
 from ..model.stepper import Stepper
-from ..twin import realtime
-from ..twin.heat import PackHeat
+from ..twin import core, OwnedLock, Twin
 
 # the node's names, as before the split into modules (importers use them from here)
 __all__ = ['COMMAND_QOS', 'DIAGNOSTICS_PERIOD_S', 'DIAGNOSTICS_QOS', 'LATE_WARN_PERCENT',
@@ -75,27 +76,55 @@ def warm_up(tool, connector, voltage_v, cutoff_pressure_pa, battery=None):
     stepper.outputs()
 
 
-class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, InputsMixin,
-              TickMixin, DiagnosticsMixin, CrimpActionMixin, FaultInjectionMixin,
-              BatteryMixin, Node):
+def view(part, name):
+    """Return a read-only attribute of the node: ``name`` of its part ``part`` (its owner)."""
+    return property(lambda node: getattr(getattr(node, part, None), name, None),
+                    doc='%s.%s (read only)' % (part, name))
+
+
+class SimNode(Node):
     """The crimper twin: inputs in, the model stepped on a timer, the streams out."""
 
     # Count lost input messages (two-argument callbacks with the rmw message info).  The
     # EventsExecutor of the Kilted wheels cannot call such callbacks (SystemError), so a
     # process spinning the node with it turns this off (cli/sim.py --executor events).
     count_lost_inputs = WITH_MESSAGE_INFO
+    # the tick thread's clocks (a test steps its own)
+    tick_clocks = ticker.SYSTEM_CLOCKS
+    # the goal's stall rule, which the twin reads here (a test may set its own)
+    stall_window_s = core.STALL_WINDOW_S
+    stall_pressure_pa = core.STALL_PRESSURE_PA
+    stall_travel_m = core.STALL_TRAVEL_M
+
+    # what tests, benches and clients read, each from the part that owns it
+    stepper, inputs, fault, crimps = (view('twin', n) for n in ('stepper', 'inputs', 'fault',
+                                                                'crimps'))
+    outputs, heat, sample_period_s = (view('twin', n) for n in ('outputs', 'heat',
+                                                                'sample_period_s'))
+    model_clock = view('twin', 'clock')
+    tool, connector, pacing = (view('params', n) for n in ('tool', 'connector', 'pacing'))
+    cutoff_pressure_pa, faults_enabled = view('params', 'cutoff_pressure_pa'), view(
+        'params', 'faults_enabled')
+    ignored_parameters = view('params', 'ignored_parameters')
+    stats, tick_errors = view('ticking', 'stats'), view('ticking', 'errors')
+    inputs_received, rejected_inputs = view('input_topics', 'received'), view(
+        'input_topics', 'rejected')
+    last_rejection, input_gaps = view('input_topics', 'last_rejection'), view(
+        'input_topics', 'gaps')
+    state, interfaces = view('streams', 'state'), view('action', 'interfaces')
+    duplicate_name = view('diagnostics', 'duplicate_name')
 
     def __init__(self, node_name=NODE_NAME, **kwargs):
         self._ros_arguments = ros_arguments(kwargs)  # its parameter files
         with override_errors():
             super().__init__(node_name, **NODE_OPTIONS, **kwargs)
-        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
         try:
-            self._declare_parameters()
+            self._make_parts()
             self._configure()
             self._activate()
         except BaseException:
-            self.stop_recording('the node failed to start')
+            if getattr(self, 'recording', None) is not None:
+                self.recording.stop('the node failed to start')
             self.destroy_node()
             raise
 
@@ -103,143 +132,156 @@ class SimNode(ParametersMixin, RecordingMixin, LoadingMixin, PublishingMixin, In
     # Three steps, which the managed node (node/managed.py) takes as lifecycle transitions:
     # parameters (node creation), model and interfaces (configure), timers (activate).
 
-    def _configure(self):
-        """Open the bag, load and compile the model, create the topics and the service."""
-        tool = self.tool
-        voltage = self.initial_voltage_v
-        # opened before the slow warm-up, so that a bad path is refused at once
-        if self.bag_path:
-            self.recorder = self._open_bag(self.bag_path, self.storage, voltage)
+    def _make_parts(self):
+        """Create the parts; declare and check the parameters, load the tool."""
+        self.lock = OwnedLock()  # the one model lock
+        self.twin = None
+        self.entities = []  # the rclpy entities of configure (cleanup destroys them)
+        self.active = False
+        self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)  # (the diagnostics')
+        self.clock_guard = clock_guard.guard(self)  # no /clock message ends the node
+        self.recording = Recording(self)
+        self.ticking = Ticking(self)
+        self.streams = Streams(self)
+        self.input_topics = Inputs(self)
+        self.diagnostics = Diagnostics(self)
+        self.action = CrimpActionServer(self)
+        self.fault_injection = FaultInjection(self)
+        self.battery_swap = BatterySwap(self)
+        self.params = Parameters(self)
+        self.params.declare()
 
-        self._make_status_publishers()  # LOADING and diagnostics at once, while it loads
+    def _configure(self):
+        """Open the bag, load and compile the model, create the topics and the services."""
+        p = self.params
+        tool, voltage = p.tool, p.initial_voltage_v
+        # opened before the slow warm-up, so that a bad path is refused at once
+        if p.bag_path:
+            self.recording.start(p.bag_path, p.storage, voltage)
+        self.streams.make_status()  # LOADING and diagnostics at once, while it loads
         self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
-                               % (tool.name, self.connector, voltage,
-                                  self.cutoff_pressure_pa / 1e5))
-        with self._loading():
+                               % (tool.name, p.connector, voltage, p.cutoff_pressure_pa / 1e5))
+        with loading.loading(self):
             try:
-                warm_up(tool, self.connector, voltage, self.cutoff_pressure_pa,
-                        getattr(self, 'battery', None))
+                warm_up(tool, p.connector, voltage, p.cutoff_pressure_pa, p.battery)
             except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
                 raise ParamError("parameter 'params_file': %s: the model fails in its first "
                                  '20 ms (%s: %s)'
                                  % (self.get_parameter('params_file').value
                                     or default_params_file(), type(exc).__name__,
                                     clip(exc))) from None
-        self.stepper = Stepper(tool, self.connector, voltage_v=voltage,
-                               cutoff_pressure_pa=self.cutoff_pressure_pa,
-                               battery=getattr(self, 'battery', None))
-        self.heat = None
-        if getattr(self, 'battery', None) is not None:
-            self.heat = PackHeat(self.stepper, self.battery, self.ambient_c)
-            self.heat.press(self.stepper)  # the tool at the room's temperature
-        self.sample_period_s = self.stepper.sample_period_s
-        self._atm_pa = tool.fluid.atmospheric_pressure_pa
-        self._sensor_variance = tool.electronics.sensor_noise_pa ** 2
-
-        self.inputs = realtime.InputQueue(self.sample_period_s, voltage_v=voltage)
-        self.stats = realtime.TickStats()
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.fault = None
-        self.tick_errors = 0  # ticks that raised (the tick thread carries on, in FAULT)
-        self.state = None
-        self.inputs_received = 0
-        self.input_gaps = {kind: realtime.SequenceGaps() for kind in realtime.INPUTS}
-        self.rejected_inputs = 0
-        self.last_rejection = ''
-        self.crimps = []
-        self.outputs = self.stepper.outputs()
-        self._published_t = -math.inf  # model time of the last published sample [s]
-        self._applied_trigger = False
-        self._press_energy_j = 0.0
-        self._press_stamp_ns = None
-        self._last_cutoff_s = None
-        self._warn_until = 0.0
-        self._log_state = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
-        self._log_reset = realtime.LogThrottle(LOG_PERIOD_S, LOG_BURST)
-        self._diag_steady_ns = self._steady_now_ns()
-        self.duplicate_name = False
-        self._last_clock_ns = 0
-        self._last_steady_ns = self._diag_steady_ns
-        self._anchor_stale = True
-        self.model_clock = realtime.ModelClock(self.get_clock().now().nanoseconds,
-                                               self.stepper.t, self._effective_rtf())
-        self._record('write_inputs', self.stepper.t, trigger=False, retract=False,
-                     voltage_v=voltage)
-
-        self._make_action()  # first: the stamped streams need its interface package
-        self._make_publishers()
-        self._make_subscriptions()
-        self._entities.append(self.create_service(Trigger, '~/reset',
-                                                  self._locked(self._on_reset),
-                                                  qos_profile=SERVICE_QOS))
-        self._make_fault_service()
-        if self.heat is not None:
-            self._entities.append(self.create_service(
-                Trigger, '~/swap_battery', self._locked(self._on_swap_battery),
-                qos_profile=SERVICE_QOS))
+        with self.lock:
+            self.twin = Twin(tool, p.connector, voltage_v=voltage,
+                             cutoff_pressure_pa=p.cutoff_pressure_pa, battery=p.battery,
+                             ambient_c=p.ambient_c, clock_ns=self.get_clock().now().nanoseconds,
+                             rtf=p.effective_rtf(), stall=self, log=self.get_logger(),
+                             record=self.recording.record, lock=self.lock)
+            self.ticking.configure()
+            self.input_topics.configure()
+            self.diagnostics.configure()
+            self.recording.record('write_inputs', self.twin.t, trigger=False, retract=False,
+                                  voltage_v=voltage)
+        self.action.make()  # first: the stamped streams need its interface package
+        self.streams.make()
+        self.input_topics.make()
+        self.entities.append(self.create_service(Trigger, '~/reset', self.locked(self._reset),
+                                                 qos_profile=SERVICE_QOS))
+        self.fault_injection.make()
+        self.battery_swap.make()
 
     def _activate(self):
         """Start stepping and publishing; the model carries on from the state it holds."""
-        self._active = True
-        self._anchor_stale = True  # the model clock restarts at the held model time
-        self._diag_steady_ns = self._steady_now_ns()
-        self._publish_state(realtime.tool_state(self.stepper.outputs(), self.fault is not None))
-        # diagnostics on the steady clock: reported even while a simulated clock stands
-        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
-                                             clock=self._steady)
-        ticker.freeze_heap()  # no 30 ms full collection while it ticks
-        self._start_ticking()
+        with self.lock:
+            self.active = True
+            self.ticking.anchor_stale = True  # the model clock restarts at the held time
+            self.streams.publish_state(self.twin.state)
+            self.diagnostics.start()
+        # the process-wide settings of a ticking node, given back by the last one (ticker)
+        ticker.PROCESS.hold(self.params.pacing.period_s)
+        self.ticking.start()
+        sim_time = self.params.sim_time()
+        pacing = self.params.pacing
         self.get_logger().info('ready: %g Hz, real-time factor %g%s, %s streams, %s'
-                               % (self.pacing.publish_rate_hz, self.pacing.real_time_factor,
-                                  ' (ignored: use_sim_time)' if self._sim_time() else '',
-                                  self.reliability, 'ticking on the node clock (executor '
-                                  'timer)' if self._sim_time() else 'tick thread at %s'
-                                  % self._ticker.priority))
+                               % (pacing.publish_rate_hz, pacing.real_time_factor,
+                                  ' (ignored: use_sim_time)' if sim_time else '',
+                                  self.params.reliability, 'ticking on the node clock '
+                                  '(executor timer)' if sim_time else 'tick thread at %s'
+                                  % self.ticking.thread.priority))
 
     def _deactivate(self):
         """Stop ticking: the model holds its state, inputs wait for the next activation."""
-        self._stop_ticking()  # (first, and without the model lock: the tick takes it)
-        with self._model_lock:
-            self._crimp_abort('the node was deactivated')
-            self.destroy_timer(self._diag_timer)
-            self._diag_timer = None
-            self._active = False
-        ticker.thaw_heap()
+        self.ticking.stop()  # (first, and without the model lock: the tick takes it)
+        with self.lock:
+            self.action.abort('the node was deactivated')
+            self.diagnostics.stop()
+            self.active = False
+        ticker.PROCESS.release()
 
     def _cleanup(self):
-        """Deactivate, close the bag and drop the model, the topics and the service."""
-        if self._active:
+        """Deactivate, close the bag and drop the model, the topics and the services."""
+        if self.active:
             self._deactivate()
-        self.stop_recording()
-        self._destroy_action()
-        for entity in self._entities:
+        self.recording.stop()
+        with self.lock:
+            self.action.destroy('the node is shutting down')
+        for entity in self.entities:
             if hasattr(entity, 'srv_type'):
                 self.destroy_service(entity)
             elif hasattr(entity, 'callback'):
                 self.destroy_subscription(entity)
             else:
                 self.destroy_publisher(entity)
-        self._entities = []
-        self.stepper = None
-        self.state = None
+        self.entities = []
+        with self.lock:
+            self.twin = None
+            self.streams.state = None
 
     def destroy_node(self):
-        """Stop ticking, close the recording (if any) and the action server, destroy the node."""
-        if getattr(self, '_ticker', None) is not None:
-            self._stop_ticking()
-        if getattr(self, '_active', False):
-            # the heap frozen at activation (ticker.freeze_heap) is the process's: give it
-            # back, or every later collection of the process skips what was alive then
-            self._active = False
-            ticker.thaw_heap()
-        self.stop_recording()
-        self._destroy_action()
+        """Stop ticking, end a goal, close the recording and the action server; destroy."""
+        if getattr(self, 'ticking', None) is not None:
+            self.ticking.stop()
+        if getattr(self, 'active', False):
+            self.active = False
+            ticker.PROCESS.release()  # (the last node of the process restores its settings)
+        if getattr(self, 'action', None) is not None:
+            with self.lock:  # (the goal's end touches the twin: under the lock, as all do)
+                self.action.destroy('the node is shutting down')
+        if getattr(self, 'recording', None) is not None:
+            self.recording.stop()  # (detached under the lock, closed without it)
         return super().destroy_node()
 
-    def _steady_now_ns(self):
-        # the steady clock's reading without an rclpy Time per call (a tick reads it at
-        # 1 kHz): rcl's steady time and time.monotonic_ns are both CLOCK_MONOTONIC
-        return self.tick_clocks.steady_ns()
+    # -- what the parts share -----------------------------------------------------------
+
+    def locked(self, callback):
+        """Wrap an executor callback to run under the model lock."""
+        lock = self.lock
+
+        @functools.wraps(callback)  # (rclpy reads its signature: with the message info?)
+        def with_lock(*args):
+            with lock:
+                return callback(*args)
+        return with_lock
+
+    def goal_running(self):
+        """Return True while a ``~/crimp`` goal holds the tool."""
+        return self.twin is not None and self.twin.goal is not None
+
+    def diagnostic_values(self):
+        """Return the diagnostics key-value pairs as a dict (also for tests and benches)."""
+        with self.lock:
+            return self.diagnostics.values()
+
+    def _reset(self, request, response):
+        """``~/reset``: the model from rest, FAULT cleared, a running goal ended."""
+        twin = self.twin
+        result = twin.reset()
+        self.streams.publish_state(twin.state)
+        if result is not None:
+            self.action.deliver(result)
+        response.success = True
+        response.message = 'model reset at model time %.3f s' % twin.t
+        self.streams.log_limited(self.streams.log_reset, response.message)
+        return response
 
 
 @contextlib.contextmanager

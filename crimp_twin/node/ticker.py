@@ -88,38 +88,53 @@ def request_realtime(environ=os.environ):
     return 'SCHED_FIFO priority %d' % priority
 
 
-# Nodes of this process that are ticking with the heap frozen (a process may hold several)
-_FROZEN = {'count': 0, 'lock': threading.Lock()}
-
-
-def freeze_heap():
-    """
-    Take every object alive now out of the garbage collector's reach (``gc.freeze``).
-
-    A full collection walks every tracked object: with the model, numba and rclpy loaded
-    that is about 120,000 objects and 30 ms, thirty 1 kHz periods in which no tick runs,
-    whenever the ticks' own garbage triggers one (issue 22).  What the node holds while it
-    ticks lives as long as it does, so the collector need only walk what is made after.
-    Counted: the heap thaws when the last ticking node of the process calls ``thaw_heap``.
-    """
-    with _FROZEN['lock']:
-        _FROZEN['count'] += 1
-        gc.collect()
-        gc.freeze()
-
-
-def thaw_heap():
-    """Give the frozen objects back to the collector once no node of the process ticks."""
-    with _FROZEN['lock']:
-        if _FROZEN['count'] > 0:
-            _FROZEN['count'] -= 1
-            if _FROZEN['count'] == 0:
-                gc.unfreeze()
-
-
 # A thread waiting for the GIL gets it after at most this share of a tick period (the
 # interpreter's switch interval, 5 ms by default, is five 1 kHz periods); only lowered.
 SWITCH_SHARE = 0.25
+
+
+class ProcessSettings:
+    """
+    What a ticking node changes for its whole process, given back by the last one.
+
+    ``hold(period_s)`` at each activation: the heap is frozen (``gc.freeze``) and the
+    interpreter's switch interval lowered to SWITCH_SHARE of the tick period.  A full
+    collection walks every tracked object: with the model, numba and rclpy loaded that is
+    about 120,000 objects and 30 ms, thirty 1 kHz periods in which no tick runs, whenever
+    the ticks' own garbage triggers one (issue 22); what the node holds while it ticks
+    lives as long as it does, so the collector need only walk what is made after.
+    ``release()`` at each deactivation or destruction: when no node of the process holds
+    them any more, the heap thaws and the switch interval is the one found at the first
+    hold.  (The tick thread's SCHED_FIFO priority is that thread's own and ends with it.)
+    """
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self.count = 0
+        self._switch_s = None  # the interval found at the first hold
+
+    def hold(self, period_s):
+        with self._lock:
+            if self.count == 0:
+                self._switch_s = sys.getswitchinterval()
+            self.count += 1
+            switch_s = SWITCH_SHARE * float(period_s)
+            if switch_s < sys.getswitchinterval():
+                sys.setswitchinterval(switch_s)
+            gc.collect()
+            gc.freeze()
+
+    def release(self):
+        with self._lock:
+            if self.count == 0:
+                return  # (one call too many gives back nothing it did not take)
+            self.count -= 1
+            if self.count == 0:
+                gc.unfreeze()
+                sys.setswitchinterval(self._switch_s)
+
+
+PROCESS = ProcessSettings()  # the process's one
 
 
 class TickThread:
@@ -157,9 +172,6 @@ class TickThread:
 
     def start(self):
         """Start ticking: the first tick is one period from now."""
-        switch_s = SWITCH_SHARE * self.period_ns * 1e-9
-        if switch_s < sys.getswitchinterval():
-            sys.setswitchinterval(switch_s)
         self._thread.start()
         self._scheduled.wait(1.0)   # ``priority`` is set once the thread has asked
 
