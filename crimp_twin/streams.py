@@ -66,7 +66,7 @@ def joint_fields(out):
             [out['ram_force_n'], out['motor_torque_nm']])
 
 
-# the node's temperatures with a pack in the loop (node/heat.py): topic, stepper-output key
+# the node's temperatures with a pack in the loop (twin/heat.py): topic, stepper-output key
 TEMPERATURES = (('winding_temperature', 'winding_temperature_c'),
                 ('oil_temperature', 'oil_temperature_c'))
 

@@ -48,7 +48,7 @@ FIELDS = {
               ('effort', convert.joint_effort)),
     'motor_current': (('value', convert.data),),
     'energy': (('value', convert.data),),
-    # the node on a pack: the pack's terminal voltage, charge and temperatures (node/heat.py)
+    # the node on a pack: the pack's terminal voltage, charge and temperatures (twin/heat.py)
     'battery': (('voltage', lambda msg: float(msg.voltage)),
                 ('percentage', lambda msg: float(msg.percentage)),
                 ('temperature', lambda msg: float(msg.temperature)),

@@ -86,7 +86,7 @@ TOPICS = (
     # ground truth of injected faults (model/faults.py), JSON in a String: what was
     # injected, not what the tool can know, so never on /diagnostics (docs/faults.md)
     Topic('fault_truth', '/fault_truth', STRING, LATCHED_QOS, 'optional'),
-    # the node on a pack (battery_source pack, node/heat.py): recorded when it publishes them
+    # the node on a pack (battery_source pack, twin/heat.py): recorded when it publishes them
     Topic('winding_temperature', '/winding_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
     Topic('oil_temperature', '/oil_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
 )

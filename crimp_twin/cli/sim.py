@@ -116,7 +116,7 @@ def run(prog, argv, description, managed=False):
     except Exception as exc:  # noqa: B902
         if rclpy.ok():
             if node is not None:
-                node.stop_recording('failed: %s' % (str(exc).splitlines() or [repr(exc)])[0])
+                node.recording.stop('failed: %s' % (str(exc).splitlines() or [repr(exc)])[0])
             raise
         # else SIGINT or SIGTERM shut the context down while spin() was building its
         # wait set, and rclpy raised RCLError instead of ExternalShutdownException

@@ -13,9 +13,14 @@
 # limitations under the License.
 
 """
-The rclpy shell of the model: the ``crimp_twin`` node (``sim``) and its helpers.
+The rclpy shell of the twin: the ``crimp_twin`` node (``sim``) and its helpers.
 
-``realtime`` and ``settings`` are plain Python; ``convert``, ``sim_node`` and its parts
-(``interface``, ``parameters``, ``recording``, ``publishing``, ``inputs``, ``tick``,
-``diagnostics``) need rclpy.
+``sim_node.SimNode`` wires ROS to the ROS-free ``crimp_twin.twin.Twin`` and composes its
+parts, one module each: ``parameters``, ``recording``, ``publishing``, ``inputs``,
+``tick`` (with the tick thread, ``ticker``), ``diagnostics``, ``action``, ``faults``,
+``battery`` and ``loading``; ``managed`` is the lifecycle node, ``interface`` the names and
+QoS profiles the parts and the clients share, ``convert`` and ``serialized`` the message
+conversions, ``settings`` the parameters' checks (plain Python), ``clock_guard`` the
+``/clock`` guard.  Clients: ``live`` (``validate --live``), ``monitor_node`` and
+``monitor_replay`` (the live monitor).
 """

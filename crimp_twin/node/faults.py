@@ -15,8 +15,8 @@
 """
 ``~/inject_fault``: faults into the running twin, as a test bench would inject them.
 
-The node's ``FaultInjection`` part.  The service (crimp_twin_interfaces/srv/InjectFault) takes the
-faults of docs/faults.md in their text form, onsets from the call in model time, and
+The node's ``FaultInjection`` part.  The service (crimp_twin_interfaces/srv/InjectFault)
+takes the faults of docs/faults.md in their text form, onsets from the call in model time, and
 replaces the faults in effect (an empty list: healthy again).  It is refused unless the
 read-only parameter ``faults_enabled`` is true: a tool in service must not be made to
 fail by a stray call.  A bad request is refused with its reason and the node ticks on.
@@ -35,7 +35,7 @@ def load_service():
     """Return the InjectFault service type of crimp_twin_interfaces, or None."""
     if load_interfaces() is None:    # (loads the type support libraries first)
         return None
-    try:
+    try:  # (a package of its own, built by colcon: optional, found where it is installed)
         from crimp_twin_interfaces.srv import InjectFault
     except ImportError:
         return None

@@ -201,7 +201,7 @@ class SerializedStreams:
             capacity = out['battery_capacity_ah']
             charge = out['battery_charge_ah']
             cells = tuple(_f32(v) for v in out['cell_voltage_v'])
-            # the cells' temperatures (node/heat.py), else the pack's in its file
+            # the cells' temperatures (twin/heat.py), else the pack's in its file
             t_pack = out['battery_temperature_c']
             cells += (_f32(t_pack),) + tuple(
                 _f32(v) for v in out.get('cell_temperature_c', (t_pack,) * self._cells))

@@ -91,7 +91,7 @@ SPECS = (
          'file state', True),
     Spec('faults_enabled', 'serve ~/inject_fault (docs/faults.md); false: every call is '
          'refused, as a tool in service', True),
-    # the heat with the pack in the loop (node/heat.py) and ~/swap_battery's pack
+    # the heat with the pack in the loop (twin/heat.py) and ~/swap_battery's pack
     Spec('ambient_temperature_c', 'battery_source pack: the room the tool and its pack '
          'start in and cool to [degC]', True),
     Spec('swap_battery_soc', 'state of charge of the pack ~/swap_battery puts in [1]', False),
