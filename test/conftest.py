@@ -47,8 +47,8 @@ SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 DDS_MODULES = frozenset((
     'test_action', 'test_calibrate', 'test_dependencies', 'test_live', 'test_monitor_node',
     'test_node', 'test_node_faults', 'test_node_heat', 'test_node_hostile',
-    'test_node_loading', 'test_node_pack', 'test_node_subprocess', 'test_recover',
-    'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup', 'test_warmup'))
+    'test_node_loading', 'test_node_locks', 'test_node_pack', 'test_node_subprocess',
+    'test_recover', 'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup', 'test_warmup'))
 
 
 def pytest_collection_modifyitems(config, items):
