@@ -45,6 +45,7 @@ sys.path.insert(0, ROOT)
 
 from crimp_twin.config import DEFAULT_CONNECTOR  # noqa: E402
 from crimp_twin.rosenv import pin_to_localhost  # noqa: E402
+from crimp_twin.streams import ToolState  # noqa: E402
 
 
 MATRIX = [(rate, executor, load) for rate in (100.0, 1000.0) for executor in ('single', 'events')
@@ -167,7 +168,7 @@ def tick_sections(rate=1000.0, ticks=2000):
     """
     import rclpy
     from rclpy.parameter import Parameter
-    from crimp_twin.node import realtime
+    from crimp_twin.twin import realtime
     from crimp_twin.node.sim_node import SimNode
     load_before = os.getloadavg()[0]
     rclpy.init()
@@ -203,15 +204,15 @@ def tick_sections(rate=1000.0, ticks=2000):
     wrapper_ns = max((t2 - t1 - (t1 - t0)) / n, 0.0)
     read_ns = (clock() - t2) / n
     try:
-        node._stop_ticking()
-        node._ticker = True  # (the thread path's clock: the system clock)
+        node.ticking.stop()
+        node.ticking.thread = True  # (the thread path's clock: the system clock)
         stepper = node.stepper
         stepper.step_until = timed('step', stepper.step_until)
         stepper.outputs = timed('outputs', stepper.outputs)
-        node._serialized.fill = timed('fill', node._serialized.fill)
-        node._stream_publish = [timed('publish', p) for p in node._stream_publish]
-        with node._model_lock:
-            node._apply(realtime.TRIGGER, True)
+        node.streams.serialized.fill = timed('fill', node.streams.serialized.fill)
+        node.streams.stream_publish = [timed('publish', p) for p in node.streams.stream_publish]
+        with node.lock:
+            node.twin.put(realtime.TRIGGER, True)
         total, period = 0, 1.0 / rate
         for k in range(ticks + 200):
             if k == 200:  # (the first ticks warm the caches up)
@@ -220,17 +221,17 @@ def tick_sections(rate=1000.0, ticks=2000):
                 total = 0
             time.sleep(0.8 * period)
             t0 = clock()
-            with node._model_lock:
-                node._on_thread_tick(0.0)
+            with node.lock:
+                node.ticking.on_thread_tick(0.0)
             total += clock() - t0
     finally:
-        node._ticker = None
+        node.ticking.thread = None
         node.destroy_node()
         rclpy.try_shutdown()
     res = {key: (spent[key] - calls[key] * read_ns) / ticks / 1e3 for key in keys}
     res['tick'] = (total - sum(calls.values()) * wrapper_ns) / ticks / 1e3
     res['rest'] = res['tick'] - sum(res[key] for key in keys)
-    res.update(rate_hz=rate, ticks=ticks, publishes_per_tick=len(node._stream_publish),
+    res.update(rate_hz=rate, ticks=ticks, publishes_per_tick=len(node.streams.stream_publish),
                timing_wrapper_us=wrapper_ns / 1e3, load_average_before=load_before)
     return res
 
@@ -382,7 +383,7 @@ def main(argv=None):
 
     results = []
     try:
-        spin_until(lambda: seen['state'] == 'IDLE' and trigger.get_subscription_count() > 0
+        spin_until(lambda: seen['state'] == ToolState.IDLE and trigger.get_subscription_count() > 0
                    and retract.get_subscription_count() > 0, 'the sim')
         next_diag()
         for _ in range(args.crimps):
@@ -392,7 +393,7 @@ def main(argv=None):
             e0 = seen['energy']
             t0 = time.monotonic()
             trigger.publish(Bool(data=True))
-            spin_until(lambda: seen['state'] == 'CUTOFF', 'CUTOFF')
+            spin_until(lambda: seen['state'] == ToolState.CUTOFF, 'CUTOFF')
             wall = time.monotonic() - t0
             n = seen['energy_n']
             spin_until(lambda: seen['energy_n'] > n, 'energy')
@@ -420,11 +421,11 @@ def main(argv=None):
                 'energy_j': float(after['last_crimp_energy_j']),
                 'operator_time_s': wall, 'operator_energy_j': e1 - e0})
             retract.publish(Bool(data=True))
-            spin_until(lambda: seen['state'] == 'RETRACTING', 'RETRACTING')
+            spin_until(lambda: seen['state'] == ToolState.RETRACTING, 'RETRACTING')
             end = time.monotonic() + args.retract_s
             spin_until(lambda: time.monotonic() > end, 'the retract')
             retract.publish(Bool(data=False))
-            spin_until(lambda: seen['state'] == 'IDLE', 'IDLE')
+            spin_until(lambda: seen['state'] == ToolState.IDLE, 'IDLE')
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -19,9 +19,35 @@ What the stamped outputs carry, free of ROS: the node and the bag writer share i
 joints, for robot_state_publisher, Foxglove and PlotJuggler) beside the per-signal topics.
 """
 
+import enum
 import math
 
 NODE_NAME = 'crimp_twin'  # the sim node's name, and its frame in the root namespace
+
+
+class ToolState(str, enum.Enum):
+    """
+    The tool states the node publishes on ``tool_state`` (and a bag records), one meaning.
+
+    A ``str``: each member is its published word (``ToolState.IDLE == 'IDLE'``, and
+    ``str()`` and ``%s`` give the word), so messages, bags and logs read as before.
+    """
+
+    IDLE = 'IDLE'
+    ADVANCING = 'ADVANCING'
+    CUTOFF = 'CUTOFF'
+    RETRACTING = 'RETRACTING'
+    FAULT = 'FAULT'
+    UNDERVOLTAGE = 'UNDERVOLTAGE'  # the pack's under-voltage cutoff latched (docs/pack.md)
+    # the node's own states while no model steps: loading (and compiling) the model, and
+    # configured but not active (sim_managed); never in a bag
+    LOADING = 'LOADING'
+    INACTIVE = 'INACTIVE'
+
+    __str__ = str.__str__
+    __format__ = str.__format__
+
+
 JOINTS = ('ram', 'motor')  # the joint names, as in urdf/crimp_twin.urdf
 # sensor_msgs/BatteryState constants (the message's own values)
 POWER_SUPPLY_STATUS_DISCHARGING = 2
@@ -42,7 +68,7 @@ def joint_fields(out):
             [out['ram_force_n'], out['motor_torque_nm']])
 
 
-# the node's temperatures with a pack in the loop (node/heat.py): topic, stepper-output key
+# the node's temperatures with a pack in the loop (twin/heat.py): topic, stepper-output key
 TEMPERATURES = (('winding_temperature', 'winding_temperature_c'),
                 ('oil_temperature', 'oil_temperature_c'))
 

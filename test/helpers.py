@@ -100,7 +100,7 @@ def write_pack_bag(path, tool, n, connector=CONNECTOR):
     from crimp_twin.config import load_thermal
     from crimp_twin.config import load_pack
     from crimp_twin.model.stepper import Stepper
-    from crimp_twin.node.heat import PackHeat
+    from crimp_twin.twin.heat import PackHeat
     battery = load_pack('cp2.0')
     stepper = Stepper(tool, connector, battery=battery)
     heat = PackHeat(stepper, battery, 25.0, load_thermal())

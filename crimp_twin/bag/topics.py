@@ -19,7 +19,7 @@ import dataclasses
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 
-from ..streams import TEMPERATURES
+from ..streams import TEMPERATURES, ToolState
 
 BOOL = 'std_msgs/msg/Bool'
 FLOAT64 = 'std_msgs/msg/Float64'
@@ -86,7 +86,7 @@ TOPICS = (
     # ground truth of injected faults (model/faults.py), JSON in a String: what was
     # injected, not what the tool can know, so never on /diagnostics (docs/faults.md)
     Topic('fault_truth', '/fault_truth', STRING, LATCHED_QOS, 'optional'),
-    # the node on a pack (battery_source pack, node/heat.py): recorded when it publishes them
+    # the node on a pack (battery_source pack, twin/heat.py): recorded when it publishes them
     Topic('winding_temperature', '/winding_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
     Topic('oil_temperature', '/oil_temperature', TEMPERATURE, STREAM_QOS, 'optional'),
 )
@@ -100,4 +100,5 @@ READ_KEYS = INPUT_KEYS + OUTPUT_KEYS  # what the tools read from a bag
 RECORDED_KEYS = tuple(t.key for t in TOPICS if t.role != 'optional')  # a bag's default
 
 # the tool states the node publishes on tool_state
-IDLE, ADVANCING, CUTOFF, RETRACTING, FAULT = 'IDLE', 'ADVANCING', 'CUTOFF', 'RETRACTING', 'FAULT'
+IDLE, ADVANCING, CUTOFF = ToolState.IDLE, ToolState.ADVANCING, ToolState.CUTOFF
+RETRACTING, FAULT = ToolState.RETRACTING, ToolState.FAULT

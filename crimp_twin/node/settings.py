@@ -26,6 +26,7 @@ import math
 from ..bag.storage import DEFAULT_STORAGE, STORAGES  # noqa: F401  (the node's default)
 from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack  # noqa: F401  (the node's)
 from ..model.params import ParamError, voltage_problem
+from ..twin.core import contact_position_m
 
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -88,7 +89,7 @@ SPECS = (
          'file state', True),
     Spec('faults_enabled', 'serve ~/inject_fault (docs/faults.md); false: every call is '
          'refused, as a tool in service', True),
-    # the heat with the pack in the loop (node/heat.py) and ~/swap_battery's pack
+    # the heat with the pack in the loop (twin/heat.py) and ~/swap_battery's pack
     Spec('ambient_temperature_c', 'battery_source pack: the room the tool and its pack '
          'start in and cool to [degC]', True),
     Spec('swap_battery_soc', 'state of charge of the pack ~/swap_battery puts in [1]', False),
@@ -202,22 +203,6 @@ def check_connector(tool, value):
 def check_voltage(tool, value):
     """Return the initial battery voltage [V], within 0 and the pack's maximum."""
     return number('initial_voltage_v', value, 0.0, tool.battery.max_voltage_v)
-
-
-def contact_position_m(tool, connector):
-    """
-    Return the ram position where the die closes on ``connector`` [m].
-
-    The load's contact position (power law), the first position of a tabulated force above
-    zero, or (no connector) the ram's stroke end.
-    """
-    load = tool.connectors[connector]
-    if load.model == 'power_law':
-        return float(load.contact_position_m)
-    if load.model == 'table':
-        return float(next((x for x, f in zip(load.position_m, load.force_n) if f > 0.0),
-                          load.position_m[-1] if load.position_m else 0.0))
-    return float(tool.cylinder.stroke_m)
 
 
 def cutoff_floor_pa(tool, connector):
