@@ -69,6 +69,8 @@ PLANTS = {
                          'crimp_twin.config -> crimp_twin.bag.topics', 1),
     'a cycle of node and cli': ('node/settings.py', 'from ..cli import common  # noqa',
                                 'crimp_twin.node.settings -> crimp_twin.cli.common', 1),
+    'the Twin up to its shell': ('twin/core.py', 'from ..node import settings  # noqa',
+                                 'crimp_twin.twin.core -> crimp_twin.node.settings', 1),
 }
 
 
