@@ -34,6 +34,25 @@ def packed(*overrides, connector=CONNECTOR):
     return pack(tool(*overrides), connector)
 
 
+@functools.lru_cache(maxsize=None)
+def as_is_crimp():
+    """
+    Return (CrimpSummary, SimResult) of the as-is crimp: the packaged tool, defaults.
+
+    The reference a test compares another path with (a study's row, a document's figure),
+    instead of the figures written into the test; run once per process.
+    """
+    from crimp_twin.model.crimp import run_crimp
+    return run_crimp(tool(), CONNECTOR)
+
+
+def within_paper(key, value):
+    """Assert ``value`` meets the paper's figure ``key`` (crimp_twin.paper.PUBLISHED)."""
+    from crimp_twin.paper import PUBLISHED, within
+    published = {p.key: p for p in PUBLISHED}[key]
+    assert within(published, value), (key, value, published.paper, published.tolerance_pct)
+
+
 def fd_jacobian(fun, x, rel=1e-6):
     """Central-difference Jacobian of fun at x (for checking the analytic one)."""
     from crimp_twin.model.simulate import tolerances

@@ -31,6 +31,7 @@ import time
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import action
+from helpers import within_paper
 import pytest
 import rclpy
 from rclpy.action import ActionClient
@@ -390,8 +391,12 @@ def test_the_cutoff_floor_is_the_return_spring_at_the_die_contact(cell):
     tool = cell.node.tool
     cyl, load = tool.cylinder, tool.connectors['750mcm_cu_splice']
     force_n = cyl.spring_rate_n_per_m * (cyl.spring_preload_m + load.contact_position_m)
-    floor = force_n / (math.pi / 4 * cyl.ram_diameter_m ** 2)
-    assert floor == pytest.approx(1.857e5, rel=1e-3)  # 295 N on a 45 mm bore
+    area_m2 = math.pi / 4 * cyl.ram_diameter_m ** 2
+    floor = force_n / area_m2
+    # above the preload's pressure (the spring compressed on to the contact) and, the
+    # whole no-load stroke, under the paper's 1 % of the 700 bar sensor
+    assert cyl.spring_rate_n_per_m * cyl.spring_preload_m / area_m2 < floor
+    within_paper('cylinder_no_load_pressure_bar', floor / 1e5)
     assert settings.cutoff_floor_pa(tool, '750mcm_cu_splice') == pytest.approx(floor)
     described = cell.node.describe_parameter('cutoff_pressure_bar')
     assert described.floating_point_range[0].from_value == pytest.approx(floor / 1e5)

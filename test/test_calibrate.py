@@ -136,16 +136,22 @@ def run_validate(capsys, *argv):
 
 
 def test_a_parameter_pushed_to_its_bound_is_reported(bags, tmp_path, capsys):
+    import yaml
     key, truth = PERTURBED['eccentric']
-    text = open(default_params_file(), encoding='utf-8').read()
-    text = text.replace('bounds: [0.002, 0.003]', 'bounds: [0.00255, 0.003]')
+    # the lower bound raised to halfway between the truth and the packaged value: the fit
+    # that the recording pulls below it ends on it
+    doc = read_yaml(default_params_file())
+    entry = doc['pump']['eccentric_m']
+    low = 0.5 * (truth + entry['value'])
+    assert entry['bounds'][0] < truth < low < entry['bounds'][1]
+    entry['bounds'] = [low, entry['bounds'][1]]
     params = tmp_path / 'narrow.yaml'
-    params.write_text(text, encoding='utf-8')
+    params.write_text(yaml.safe_dump(doc), encoding='utf-8')
     rc, out, _ = run(capsys, bags['eccentric'], '--out', tmp_path, '--fit', key, '--params',
                      params, '--max-evals', '6')
     p = result(tmp_path)['parameters'][key]
     assert rc == 1
-    assert p['at_bound'] and p['value'] == pytest.approx(0.00255, rel=1e-3)
+    assert p['at_bound'] and p['value'] == pytest.approx(low, rel=1e-3)
     assert 'at a bound' in out and key in out
 
 

@@ -23,7 +23,7 @@ from crimp_twin.model import cylinder, electronics, faults
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.faults import FaultError, parse
 from crimp_twin.model.states import E, F, P, S, Y
-from helpers import CONNECTOR, packed, tool
+from helpers import as_is_crimp, CONNECTOR, packed, tool, within_paper
 import numpy as np
 import pytest
 
@@ -362,9 +362,15 @@ def test_faults_doc_json_and_a_fresh_run_agree(study):
         assert fresh['completed'] == old['completed']
         for key in ('crimp_time_s', 'energy_j', 'peak_cylinder_bar', 'relief_volume_cm3'):
             assert fresh[key] == pytest.approx(old[key], rel=1e-6, abs=1e-9), key
-    # the healthy row is the as-is crimp; the two leaks are one orifice from the cylinder
+    # the healthy row is the as-is crimp (run without the study, and the paper's figures);
+    # the two leaks are one orifice from the cylinder
     healthy = by_faults[((), 'ideal')]
-    assert (round(healthy['energy_j'], 1), round(healthy['crimp_time_s'], 3)) == (2623.1, 11.378)
+    as_is = as_is_crimp()[0]
+    assert healthy['energy_j'] == pytest.approx(as_is.energy_j, rel=1e-9)
+    assert healthy['crimp_time_s'] == pytest.approx(as_is.crimp_time_s, rel=1e-9)
+    assert healthy['steps'] == as_is.steps
+    within_paper('as_is_energy_j', healthy['energy_j'])
+    within_paper('as_is_crimp_time_s', healthy['crimp_time_s'])
     relief = by_faults[(('relief_valve:leaking:0.01:0:0',), 'ideal')]
     ret = by_faults[(('return_valve:leaking:0.01:0:0',), 'ideal')]
     assert relief['energy_j'] == pytest.approx(ret['energy_j'], rel=1e-9)

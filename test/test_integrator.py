@@ -34,7 +34,8 @@ from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
 from crimp_twin.model.simulate import tolerances
 from crimp_twin.model.states import N_STATES, S
-from helpers import CONNECTOR, packed, run_python, script_module, tool
+from helpers import (as_is_crimp, CONNECTOR, packed, run_python, script_module, tool,
+                     within_paper)
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -311,7 +312,11 @@ def test_a_crimp_keeps_every_ball_between_its_seat_and_stop_and_held_balls_still
 
 def test_loose_tolerances_end_on_the_valve_events_and_complete():
     """At rtol 2e-2 a predicted event once kept a rejected step at its length: a hang."""
+    reference = as_is_crimp()[0]  # the packaged tolerances (rtol 5e-4)
     for rtol in (2e-2, 1e-2):
         summary, res = run_crimp(tool(), CONNECTOR, rtol=rtol, atol_scale=rtol)
         assert summary.completed and res.stats['valve_events'] > 1000
-        assert summary.crimp_time_s == pytest.approx(11.378, abs=0.01)
+        assert summary.steps < reference.steps
+        # the crimp time is the tight solve's to 0.1 % and the paper's 11.4 s
+        assert summary.crimp_time_s == pytest.approx(reference.crimp_time_s, rel=1e-3)
+        within_paper('as_is_crimp_time_s', summary.crimp_time_s)

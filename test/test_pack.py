@@ -22,6 +22,7 @@ from crimp_twin.model import pack as pk
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.params import pack as pack_params, ParamError
 from crimp_twin.model.states import N_STATES, P, PS, S, Y
+from helpers import as_is_crimp
 import numpy as np
 import pytest
 
@@ -304,7 +305,11 @@ def test_docs_pack_is_the_study_of_today(cp_crimp):
     assert p['energy_from_cells_j'] == pytest.approx(summary.pack['chemical_j'], rel=1e-9)
     assert p['pack_heat_j'] == pytest.approx(summary.pack['pack_heat_j'], rel=1e-9)
     assert p['steps'] == summary.steps
-    assert figs['ideal']['steps'] == 40766
+    # its ideal-source crimp is today's as-is crimp
+    as_is = as_is_crimp()[0]
+    assert figs['ideal']['steps'] == as_is.steps
+    assert figs['ideal']['energy_j'] == pytest.approx(as_is.energy_j, rel=1e-9)
+    assert figs['ideal']['crimp_time_s'] == pytest.approx(as_is.crimp_time_s, abs=1e-9)
 
 
 def test_a_recorded_terminal_voltage_drives_the_motor_without_the_pack_twice(cp_crimp):

@@ -178,10 +178,14 @@ def test_the_as_computed_reading_moves_no_parameter_only_its_slip(name):
     differ = np.flatnonzero(packed['as-computed'] != packed['paper'])
     assert differ.tolist() == [P.SLIP_CAM_AREA]
     assert packed['paper'][P.SLIP_CAM_AREA] == 0.0
-    # the cam torque keeps the piston of the tool as it is (area 1.89 and 2.36 times smaller)
+    # the cam torque keeps the piston of the tool as it is: the design's piston area is
+    # (d / 6.693 mm)^2 times it (Table 2: 9.195 mm for simulation 8, 10.287 mm recommended)
     assert packed['as-computed'][P.SLIP_CAM_AREA] == pytest.approx(
         ToolParams.from_mapping(DOC).pump.piston_area_m2, rel=1e-12)
-    assert packed['as-computed'][P.A_P] > 1.8 * packed['as-computed'][P.SLIP_CAM_AREA]
+    diameter_m = dict(over['as-computed'])['pump.piston_diameter_m']
+    assert diameter_m == {'recommended': 10.287e-3, 'simulation 8': 9.195e-3}[name]
+    assert packed['as-computed'][P.A_P] == pytest.approx(
+        (diameter_m / 6.693e-3) ** 2 * packed['as-computed'][P.SLIP_CAM_AREA], rel=1e-12)
     # the physical reading moves the losses: more than the flag apart
     assert np.count_nonzero(packed['physical'] != packed['paper']) > 1
 

@@ -43,7 +43,9 @@ _DELETE = object()
 
 def test_packaged_file_loads_and_every_entry_has_provenance():
     tool = load_tool()
-    assert tool.gear.ratio == 10.587
+    # the paper's Table 2, row "Tool As Is": gear ratio, gear-train efficiency, piston mm
+    assert (tool.gear.ratio, tool.gear.efficiency, tool.pump.piston_diameter_m * 1e3) == (
+        10.587, 0.96, pytest.approx(6.693, abs=5e-4))
     for sec, body in DOC.items():
         if sec in ('tool', 'connectors'):
             continue
@@ -122,8 +124,10 @@ def test_table_connector_is_usable():
     prm = pack(ToolParams.from_mapping(doc), 'tab')
     assert load.application_force(0.0, prm) == (0.0, 0.0)
     f, df = load.application_force(0.015, prm)
-    assert f == pytest.approx(3000.0) and df == pytest.approx(4e5)
-    assert load.application_force(0.03, prm)[0] == pytest.approx(9000.0)
+    # linear between the points: 1000 N + (5000 - 1000) N / 0.01 m x 0.005 m, slope 4e5 N/m
+    assert f == pytest.approx(1000.0 + 4e5 * 0.005) and df == pytest.approx(4e5)
+    # and on along the last segment's slope beyond the table
+    assert load.application_force(0.03, prm)[0] == pytest.approx(5000.0 + 4e5 * 0.01)
 
 
 def test_unreadable_and_malformed_files(tmp_path):
