@@ -53,6 +53,21 @@ def within_paper(key, value):
     assert within(published, value), (key, value, published.paper, published.tolerance_pct)
 
 
+def wait_for(predicate, what, timeout=30.0, poll_s=0.005):
+    """
+    Wait until ``predicate()`` is true; fail naming ``what`` after ``timeout`` seconds.
+
+    The tests' one way to wait for another thread or process (no sleep that hopes it is
+    done by then): the deadline only ends a wait on something that never happens.
+    """
+    import time
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+        time.sleep(poll_s)
+
+
 def fd_jacobian(fun, x, rel=1e-6):
     """Central-difference Jacobian of fun at x (for checking the analytic one)."""
     from crimp_twin.model.simulate import tolerances

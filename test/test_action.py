@@ -31,7 +31,7 @@ import time
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import action
-from helpers import within_paper
+import helpers
 import pytest
 import rclpy
 from rclpy.action import ActionClient
@@ -49,10 +49,7 @@ SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
-        time.sleep(0.005)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Cell:
@@ -396,7 +393,7 @@ def test_the_cutoff_floor_is_the_return_spring_at_the_die_contact(cell):
     # above the preload's pressure (the spring compressed on to the contact) and, the
     # whole no-load stroke, under the paper's 1 % of the 700 bar sensor
     assert cyl.spring_rate_n_per_m * cyl.spring_preload_m / area_m2 < floor
-    within_paper('cylinder_no_load_pressure_bar', floor / 1e5)
+    helpers.within_paper('cylinder_no_load_pressure_bar', floor / 1e5)
     assert settings.cutoff_floor_pa(tool, '750mcm_cu_splice') == pytest.approx(floor)
     described = cell.node.describe_parameter('cutoff_pressure_bar')
     assert described.floating_point_range[0].from_value == pytest.approx(floor / 1e5)

@@ -28,7 +28,7 @@ from crimp_twin.calibration import autocorrelation_time
 from crimp_twin.cli import calibrate, validate
 from crimp_twin.config import (bounded_parameters, default_params_file, load_tool,
                                read_yaml)
-from helpers import script_module
+from helpers import script_module, wait_for
 import numpy as np
 import pytest
 
@@ -305,7 +305,6 @@ def test_a_bag_recorded_by_the_node(tmp_path, capsys):
     # loaded machine the node's ticks run late against the clock its stamps come from, so
     # the recording is a slightly slower tool: only a loose agreement is asserted.
     rclpy = pytest.importorskip('rclpy')
-    import time
     from crimp_twin.node.sim_node import COMMAND_QOS, running
     from rclpy.parameter import Parameter
     from std_msgs.msg import Bool
@@ -317,18 +316,20 @@ def test_a_bag_recorded_by_the_node(tmp_path, capsys):
         probe = rclpy.create_node('calibrate_probe', context=node.context)
         try:
             pub = probe.create_publisher(Bool, 'trigger', COMMAND_QOS)
-            deadline = time.monotonic() + 10.0
-            while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-                time.sleep(0.05)
-            time.sleep(0.3)
+            wait_for(lambda: pub.get_subscription_count() > 0, 'the twin on /trigger')
+            # the model at rest for 0.3 s (recorded before the press), then pressed
+            t0 = node.stepper.t
+            wait_for(lambda: node.stepper.t > t0 + 0.3, '0.3 s of the model at rest')
             pub.publish(Bool(data=True))
-            deadline = time.monotonic() + 20.0
-            while not node.crimps and time.monotonic() < deadline:
-                time.sleep(0.05)
-            assert node.crimps, 'the node never cut off'
-            time.sleep(0.3)
+            wait_for(lambda: node.outputs['trigger'], 'the twin to take the press')
+            wait_for(lambda: node.crimps, 'the cutoff', timeout=60.0)
+            # the cutoff held for 0.3 s, then released; 0.3 s of the release recorded
+            t_cut = node.stepper.t
+            wait_for(lambda: node.stepper.t > t_cut + 0.3, '0.3 s of the model at cutoff')
             pub.publish(Bool(data=False))
-            time.sleep(0.3)
+            wait_for(lambda: not node.outputs['trigger'], 'the twin to take the release')
+            t_off = node.stepper.t
+            wait_for(lambda: node.stepper.t > t_off + 0.3, '0.3 s of the model released')
         finally:
             probe.destroy_node()
     key, truth = 'pump.eccentric_m', BASE['pump.eccentric_m']

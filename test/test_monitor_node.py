@@ -23,7 +23,6 @@ estimates.
 
 import json
 import threading
-import time
 
 from crimp_twin.bag.reader import read_bag
 from crimp_twin.cli import monitor as cli
@@ -32,7 +31,7 @@ from crimp_twin.monitor.core import Monitor
 from crimp_twin.node.monitor_node import MonitorNode
 from crimp_twin.node.monitor_replay import replay_stepped
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from helpers import script_module
+from helpers import script_module, wait_for
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -95,16 +94,13 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
     thread.start()
     try:
         records = replay_stepped(recordings, node, driver, timeout_s=20.0)
-        deadline = time.monotonic() + 10.0
-        while len(got['record']) < len(INDICES) and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_for(lambda: len(got['record']) >= len(INDICES), 'a record per crimp', 10.0)
         assert reset.wait_for_service(timeout_sec=10.0)
         first = node.monitor
         node.set_parameters([Parameter('baseline', value=serviced)])
         answer = reset.call_async(Trigger.Request())
         # the reset runs the serviced baseline's reference crimp before it answers
-        while not answer.done() and time.monotonic() < deadline + 40.0:
-            time.sleep(0.05)
+        wait_for(answer.done, "the reset's answer", 60.0)
         assert answer.result().success and 'cleared' in answer.result().message
         assert serviced in answer.result().message and node.monitor is not first
         assert node.monitor.baselines[0] == pytest.approx(1.6 * first.baselines[0])

@@ -40,6 +40,7 @@ from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import realtime, settings
 from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS, WITH_MESSAGE_INFO
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import helpers
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -57,11 +58,7 @@ QUIET_S = 0.5  # [s] of no input arriving: the probe's messages have all landed
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > end:
-            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
-        time.sleep(0.005)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Probe(Node):
@@ -249,7 +246,8 @@ def test_crimp_rises_cuts_off_and_matches_offline(rig):
     rising = list(probe.cylinder)
     assert rising[-1] > rising[0] + CUTOFF_BAR * 1e5 * 0.9
     # motor off after the cutoff: the winding current has decayed to zero
-    time.sleep(0.1)
+    wait_for(lambda: abs(probe.value('motor_current')) <= 1e-6,
+             'the winding current to decay after the cutoff')
     assert probe.fresh('motor_current') == pytest.approx(0.0, abs=1e-6)
     energy_topic = probe.fresh('energy')
     rig.press(trigger=False)
@@ -732,7 +730,8 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
         wait_for(lambda: probe.state == 'CUTOFF', 'CUTOFF')
         probe.pub_trigger.publish(Bool(data=False))
         wait_for(lambda: probe.state == 'IDLE' and node.outputs['trigger'] is False, 'IDLE')
-        time.sleep(0.1)
+        t_idle = node.stepper.t
+        wait_for(lambda: node.stepper.t > t_idle + 0.1, '0.1 s of the model after IDLE')
     finally:
         ex.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
@@ -914,7 +913,9 @@ def test_reset_applies_the_inputs_queued_before_it(context):
         response = node._on_reset(Trigger.Request(), Trigger.Response())
         assert response.success
         assert len(node.inputs) == 0
-        time.sleep(0.05)
+        # the node's clock past the queued inputs by two samples: the tick steps beyond them
+        wait_for(lambda: node.model_clock.model_time(node.get_clock().now().nanoseconds)
+                 > t0 + 0.004 + 2 * node.sample_period_s, 'the clock past the inputs')
         node._on_tick()
         out = node.outputs
         assert out['t'] > t0 + 0.004
@@ -948,10 +949,18 @@ def test_under_use_sim_time_the_model_follows_clock(context):
                  and 'no /clock received' in reports[-1].message, 'a WARN without /clock')
         assert node.stats.total.ticks == 0  # no /clock yet: no ticks
         start_ns = 1000 * 10**9
+
+        def taken(stamp):
+            # each /clock taken before the next (rclpy's /clock is best effort, depth 1:
+            # one not taken yet is sent again)
+            if node.get_clock().now().nanoseconds == stamp:
+                return True
+            clock_pub.publish(Clock(clock=TimeMsg(sec=stamp // 10**9, nanosec=stamp % 10**9)))
+            return False
+
         for i in range(151):  # 1.5 s of simulated time in 10 ms steps
             stamp = start_ns + i * 10**7
-            clock_pub.publish(Clock(clock=TimeMsg(sec=stamp // 10**9, nanosec=stamp % 10**9)))
-            time.sleep(0.004)
+            wait_for(lambda: taken(stamp), 'the /clock of %d ns' % stamp)
         wait_for(lambda: node.get_clock().now().nanoseconds == start_ns + 150 * 10**7,
                  'the last /clock')
         assert node.model_clock.rtf == 1.0  # real_time_factor ignored under use_sim_time

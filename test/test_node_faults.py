@@ -22,9 +22,9 @@ the published cylinder pressure in its band, and the diagnostics name the fault.
 
 import gc
 import threading
-import time
 
 from crimp_twin.model.states import F
+import helpers
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -37,10 +37,7 @@ WAIT_S = 60.0
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
-        time.sleep(0.005)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Bench:

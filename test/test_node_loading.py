@@ -28,6 +28,7 @@ from crimp_twin.cli.operator import OperatorTimeout, Script
 from crimp_twin.node import sim_node
 from crimp_twin.node.interface import STATE_QOS
 from diagnostic_msgs.msg import DiagnosticArray
+import helpers
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -40,10 +41,7 @@ NAMESPACE = 'loading'
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
-        time.sleep(0.01)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Listener(Node):

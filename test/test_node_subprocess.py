@@ -33,12 +33,13 @@ import sys
 import time
 
 from crimp_twin.bag.reader import read_bag
+from crimp_twin.node.action import HOME_TOLERANCE_M
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import FluidPressure
+from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Bool, String
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -121,6 +122,9 @@ class Driver(Node):
         self.create_subscription(FluidPressure, 'cylinder_pressure', self._on_pressure,
                                  qos_profile_sensor_data)
         self.peak = 0.0
+        self.ram_m = None
+        self.create_subscription(JointState, 'ram', lambda m: setattr(
+            self, 'ram_m', m.position[0]), qos_profile_sensor_data)
 
     def _on_pressure(self, msg):
         self.pressure = msg.fluid_pressure
@@ -169,7 +173,8 @@ def test_installed_sim_crimps_over_dds_and_stops_on_sigint(env, workspace):
                    WATCHDOG_S, proc)
         spin_until(executor, lambda: driver.pressure < ATM + 0.1e5, 'the pressure to fall',
                    WATCHDOG_S, proc)
-        time.sleep(1.0)  # (the ram returns in well under a second of model time)
+        spin_until(executor, lambda: driver.ram_m is not None
+                   and driver.ram_m <= HOME_TOLERANCE_M, 'the ram home', WATCHDOG_S, proc)
         driver.retract.publish(Bool(data=False))
         spin_until(executor, lambda: driver.states[-1] == 'IDLE', 'IDLE', WATCHDOG_S, proc)
 

@@ -17,10 +17,10 @@
 import gc
 import os
 import threading
-import time
 
 from crimp_twin.node import realtime, ticker
 from crimp_twin.node.ticker import SYSTEM_CLOCKS, TickThread
+from helpers import wait_for
 import pytest
 
 MS = 1_000_000
@@ -163,9 +163,7 @@ def test_the_tick_thread_runs_under_sched_fifo_where_allowed_and_says_which():
     th.start()
     try:
         assert th.priority is not None
-        deadline = time.monotonic() + 5.0
-        while not seen and time.monotonic() < deadline:
-            time.sleep(0.01)
+        wait_for(lambda: seen, 'the first tick', 5.0)
     finally:
         assert th.stop()
     assert seen
