@@ -15,6 +15,7 @@
 """Bounded calibration: declared bounds, recovery of a known parameter, bounds never left."""
 
 import copy
+import functools
 
 from crimp_twin.calibration import fit, free_parameters, Problem
 from crimp_twin.config import (apply_overrides, bounded_parameters, default_params_file,
@@ -33,19 +34,22 @@ def _torque(doc):
                             measure_rev=1).summary['cam_torque_pp_nm']
 
 
-TRUTH = _torque(apply_overrides(DOC, [(KEY, 2.4e-3)]))
+@functools.lru_cache(maxsize=None)
+def truth():
+    """Return the closed-volume torque at e = 2.4 mm (a rig run: on first use, not import)."""
+    return _torque(apply_overrides(DOC, [(KEY, 2.4e-3)]))
 
 
 def torque_residual(doc):
     """Residual of the closed-volume torque against the twin's own value at e = 2.4 mm."""
     t = _torque(doc)
-    return [(t - TRUTH) / (0.01 * TRUTH)], {'torque': t}
+    return [(t - truth()) / (0.01 * truth())], {'torque': t}
 
 
 def far_residual(doc):
     """Return the residual of a target no eccentric inside the bounds can meet."""
     t = _torque(doc)
-    return [(t - 0.5 * TRUTH) / (0.01 * TRUTH)], {'torque': t}
+    return [(t - 0.5 * truth()) / (0.01 * truth())], {'torque': t}
 
 
 def test_every_fitted_entry_declares_bounds_and_lies_within_them():

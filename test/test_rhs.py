@@ -23,42 +23,44 @@ import numpy as np
 import pytest
 
 
-def _states():
+N_PICKS = 6  # the states() fixture's picks
+
+
+@pytest.fixture(scope='module')
+def states():
     """States along a crimp and a retraction: rest, free travel, high pressure, return."""
     t = tool()
     res = simulate(t, '750mcm_cu_splice', InputSchedule.constant(trigger=True), 20.0,
                    stop_after_cutoff=0.05)
     picks = [0, 50, 700, res.t.size // 2, res.t.size - 120, res.t.size - 1]
+    assert len(picks) == N_PICKS
     return [res.x[k].copy() for k in picks]
 
 
-STATES = _states()
-
-
-@pytest.mark.parametrize('k', range(len(STATES)))
+@pytest.mark.parametrize('k', range(N_PICKS))
 @pytest.mark.parametrize('u', [(1.0, 18.0, 0.0), (0.0, 0.0, 1.0)])
-def test_analytic_jacobian_matches_finite_differences(k, u):
-    assert_jacobian_matches(packed(), STATES[k], np.array(u))
+def test_analytic_jacobian_matches_finite_differences(k, u, states):
+    assert_jacobian_matches(packed(), states[k], np.array(u))
 
 
 @pytest.mark.parametrize('k', [2, 3, 4])
-def test_as_computed_slip_jacobian_matches_finite_differences(k):
+def test_as_computed_slip_jacobian_matches_finite_differences(k, states):
     """The as-computed flag (reading.py): its rows of the Jacobian, as the bench flags'."""
     prm = Slip.as_computed(0.6 * tool().pump.piston_diameter_m).apply(packed())
-    assert_jacobian_matches(prm, STATES[k], np.array([1.0, 18.0, 0.0]))
+    assert_jacobian_matches(prm, states[k], np.array([1.0, 18.0, 0.0]))
     # the flag reaches the cam torque: the speed row's pressure term shrinks with the area
-    plain = rhs.jacobian(0.0, STATES[k], np.array([1.0, 18.0, 0.0]), packed())
-    slipped = rhs.jacobian(0.0, STATES[k], np.array([1.0, 18.0, 0.0]), prm)
+    plain = rhs.jacobian(0.0, states[k], np.array([1.0, 18.0, 0.0]), packed())
+    slipped = rhs.jacobian(0.0, states[k], np.array([1.0, 18.0, 0.0]), prm)
     assert abs(slipped[S.OMEGA_M, S.P_PUMP]) < 0.5 * abs(plain[S.OMEGA_M, S.P_PUMP])
 
 
-def test_the_slip_is_zero_for_the_tool_and_its_own_area_changes_nothing():
+def test_the_slip_is_zero_for_the_tool_and_its_own_area_changes_nothing(states):
     prm = packed()
     assert prm[P.SLIP_CAM_AREA] == 0.0
     assert np.array_equal(NONE.apply(prm.copy()), prm)
     own = Slip.as_computed(tool().pump.piston_diameter_m).apply(prm.copy())
     u = np.array([1.0, 18.0, 0.0])
-    for x in STATES:
+    for x in states:
         assert np.array_equal(rhs.rhs(0.0, x, u, own), rhs.rhs(0.0, x, u, prm))
     with pytest.raises(ValueError, match='piston area'):
         Slip(-1.0)
@@ -66,12 +68,12 @@ def test_the_slip_is_zero_for_the_tool_and_its_own_area_changes_nothing():
         Slip.as_computed(0.0)
 
 
-def test_rhs_checks_its_arguments():
+def test_rhs_checks_its_arguments(states):
     prm = packed()
     with pytest.raises(ValueError, match='state must have shape'):
         rhs.rhs(0.0, np.zeros(3), np.zeros(3), prm)
     with pytest.raises(ValueError, match='input must have shape'):
-        rhs.rhs(0.0, STATES[0], np.zeros(2), prm)
+        rhs.rhs(0.0, states[0], np.zeros(2), prm)
 
 
 def test_no_nan_from_random_reachable_states():
