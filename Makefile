@@ -38,7 +38,8 @@ help:
 	@echo '                (and the ros2 CLI wheels of $(ROS_TOOLS), if that folder exists);'
 	@echo '                `source $(VENV)/setup.bash` then gives the environment of a ROS install'
 	@echo 'make build      colcon build of this package into build/ and install/'
-	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests)'
+	@echo 'make test       venv + build + pytest (including the ament linters; not the slow tests),'
+	@echo '                the tests in a random order (make test RANDOMLY_SEED=N replays one)'
 	@echo 'make demo       venv + build + one crimp offline (out/) and one through the node'
 	@echo 'make reference  regenerate the synthetic reference bags in test/data'
 	@echo 'make docs       regenerate docs/validation.md, the calibration tables, the optimize table and the bag reports (runs a live node and two optimize runs; about 80 s on 2 cores), and docs/charge.md (scripts/charge_study.py --doc: the per-charge design study, a few minutes)'
@@ -94,8 +95,13 @@ build: venv
 
 # The suite, in two processes (the DDS tests all in one: test/conftest.py), with its 20
 # longest tests listed; the long runs marked `slow` (pytest.ini) are left to `make bench`.
+# The tests run in a random order (pytest-randomly), its seed said before the run and in
+# its summary: `make test RANDOMLY_SEED=N` replays the order of a run (CONTRIBUTING.md).
 test: venv build
-	$(VPY) -m pytest -q -m 'not slow' -n 2 --dist loadgroup --durations 20 test
+	seed=$(or $(RANDOMLY_SEED),$$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')); \
+	echo "make test: the tests in random order, --randomly-seed=$$seed (make test RANDOMLY_SEED=$$seed replays it)"; \
+	$(VPY) -m pytest -q -m 'not slow' -n 2 --dist loadgroup --durations 20 \
+	  -p randomly --randomly-seed=$$seed test
 
 # The main job: one as-is 750 MCM crimp offline (summary, JSON and plot in out/), then the
 # same crimp through the ROS node, driven by the scripted operator over DDS on localhost;

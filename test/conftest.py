@@ -58,6 +58,17 @@ def pytest_collection_modifyitems(config, items):
         item.add_marker(pytest.mark.xdist_group('dds' if module in DDS_MODULES else module))
 
 
+def pytest_terminal_summary(terminalreporter, config):
+    """Name the random order's seed (pytest-randomly) at the end too: a failure replays."""
+    seed = getattr(config.option, 'randomly_seed', None)
+    if config.pluginmanager.hasplugin('randomly') and isinstance(seed, int) \
+            and config.getoption('randomly_reorganize', True):
+        terminalreporter.write_line(
+            'the test order: --randomly-seed=%d (replay: pytest -p randomly '
+            '--randomly-seed=%d with the same files, or make test RANDOMLY_SEED=%d)'
+            % (seed, seed, seed))
+
+
 _WARM = []
 
 
