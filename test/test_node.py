@@ -536,7 +536,7 @@ def test_a_shared_parameter_file_key_of_another_node_is_ignored_with_a_warning(
     path.write_text('/**:\n  ros__parameters:\n    cutoff_pressure_bar: 30.0\n'
                     '    robot_speed: 2.5\n    planner:\n      horizon_s: 4.0\n')
     node = (ManagedSimNode if managed else SimNode)(
-        node_name='crimp_twin_shared', context=context,
+        node_name='crimp_twin_shared', namespace='shared', context=context,
         cli_args=['--ros-args', '--params-file', str(path)])
     try:
         assert node.ignored_parameters == ['planner.horizon_s', 'robot_speed']
@@ -628,7 +628,7 @@ def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context
     path.write_text(text)
     with pytest.raises(ParamError, match="'params_file': .*stiff.yaml: the model fails in its "
                        'first 20 ms .IntegrationError: integrator step size underflow'):
-        SimNode(node_name='crimp_twin_stiff', context=context,
+        SimNode(node_name='crimp_twin_stiff', namespace='stiff', context=context,
                 parameter_overrides=[Parameter('params_file', value=str(path))])
 
 
@@ -903,7 +903,7 @@ def test_voltage_problem(value, ok):
 def test_reset_applies_the_inputs_queued_before_it(context):
     # a press and release that arrived before the reset request, but after the last tick,
     # act before the reset: the next tick must not replay them on the reset model
-    node = SimNode(node_name='crimp_twin_queued', context=context)  # not spun: driven here
+    node = SimNode(node_name='crimp_twin_queued', namespace='queued', context=context)  # not spun
     try:
         node._stop_ticking()  # no tick thread either: this test calls the tick itself
         node._on_tick()
@@ -930,8 +930,9 @@ def test_under_use_sim_time_the_model_follows_clock(context):
     from builtin_interfaces.msg import Time as TimeMsg
     from rosgraph_msgs.msg import Clock
 
-    node = SimNode(node_name='crimp_twin_simtime', context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('real_time_factor', value=4.0)])
+    node = SimNode(node_name='crimp_twin_simtime', namespace='simtime', context=context,
+                   parameter_overrides=[Parameter('use_sim_time', value=True),
+                                        Parameter('real_time_factor', value=4.0)])
     feeder = Node('clock_feeder', context=context)
     clock_pub = feeder.create_publisher(Clock, '/clock', 10)
     reports = []
