@@ -32,6 +32,40 @@ def packed(*overrides, connector=CONNECTOR):
     return pack(tool(*overrides), connector)
 
 
+@functools.lru_cache(maxsize=None)
+def as_is_crimp():
+    """
+    Return (CrimpSummary, SimResult) of the as-is crimp: the packaged tool, defaults.
+
+    The reference a test compares another path with (a study's row, a document's figure),
+    instead of the figures written into the test; run once per process.
+    """
+    from crimp_twin.model.crimp import run_crimp
+    return run_crimp(tool(), CONNECTOR)
+
+
+def within_paper(key, value):
+    """Assert ``value`` meets the paper's figure ``key`` (crimp_twin.paper.PUBLISHED)."""
+    from crimp_twin.paper import PUBLISHED, within
+    published = {p.key: p for p in PUBLISHED}[key]
+    assert within(published, value), (key, value, published.paper, published.tolerance_pct)
+
+
+def wait_for(predicate, what, timeout=30.0, poll_s=0.005):
+    """
+    Wait until ``predicate()`` is true; fail naming ``what`` after ``timeout`` seconds.
+
+    The tests' one way to wait for another thread or process (no sleep that hopes it is
+    done by then): the deadline only ends a wait on something that never happens.
+    """
+    import time
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+        time.sleep(poll_s)
+
+
 def fd_jacobian(fun, x, rel=1e-6):
     """Central-difference Jacobian of fun at x (for checking the analytic one)."""
     from crimp_twin.model.simulate import tolerances

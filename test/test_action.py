@@ -32,6 +32,7 @@ from crimp_twin.config import DEFAULT_CONNECTOR
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import IntegrationError
 from crimp_twin.node import action
+import helpers
 import pytest
 import rclpy
 from rclpy.action import ActionClient
@@ -49,10 +50,7 @@ SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < end, 'timed out after %g s waiting for %s' % (timeout, what)
-        time.sleep(0.005)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Cell:
@@ -391,8 +389,12 @@ def test_the_cutoff_floor_is_the_return_spring_at_the_die_contact(cell):
     tool = cell.node.tool
     cyl, load = tool.cylinder, tool.connectors[DEFAULT_CONNECTOR]
     force_n = cyl.spring_rate_n_per_m * (cyl.spring_preload_m + load.contact_position_m)
-    floor = force_n / (math.pi / 4 * cyl.ram_diameter_m ** 2)
-    assert floor == pytest.approx(1.857e5, rel=1e-3)  # 295 N on a 45 mm bore
+    area_m2 = math.pi / 4 * cyl.ram_diameter_m ** 2
+    floor = force_n / area_m2
+    # above the preload's pressure (the spring compressed on to the contact) and, the
+    # whole no-load stroke, under the paper's 1 % of the 700 bar sensor
+    assert cyl.spring_rate_n_per_m * cyl.spring_preload_m / area_m2 < floor
+    helpers.within_paper('cylinder_no_load_pressure_bar', floor / 1e5)
     assert settings.cutoff_floor_pa(tool, DEFAULT_CONNECTOR) == pytest.approx(floor)
     described = cell.node.describe_parameter('cutoff_pressure_bar')
     assert described.floating_point_range[0].from_value == pytest.approx(floor / 1e5)

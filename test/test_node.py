@@ -41,6 +41,7 @@ from crimp_twin.node import settings
 from crimp_twin.node.sim_node import COMMAND_QOS, SimNode, STATE_QOS, WITH_MESSAGE_INFO
 from crimp_twin.twin import realtime
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import helpers
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -58,11 +59,7 @@ QUIET_S = 0.5  # [s] of no input arriving: the probe's messages have all landed
 
 
 def wait_for(predicate, what, timeout=WAIT_S):
-    end = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > end:
-            raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
-        time.sleep(0.005)
+    helpers.wait_for(predicate, what, timeout)
 
 
 class Probe(Node):
@@ -250,7 +247,8 @@ def test_crimp_rises_cuts_off_and_matches_offline(rig):
     rising = list(probe.cylinder)
     assert rising[-1] > rising[0] + CUTOFF_BAR * 1e5 * 0.9
     # motor off after the cutoff: the winding current has decayed to zero
-    time.sleep(0.1)
+    wait_for(lambda: abs(probe.value('motor_current')) <= 1e-6,
+             'the winding current to decay after the cutoff')
     assert probe.fresh('motor_current') == pytest.approx(0.0, abs=1e-6)
     energy_topic = probe.fresh('energy')
     rig.press(trigger=False)
@@ -539,7 +537,7 @@ def test_a_shared_parameter_file_key_of_another_node_is_ignored_with_a_warning(
     path.write_text('/**:\n  ros__parameters:\n    cutoff_pressure_bar: 30.0\n'
                     '    robot_speed: 2.5\n    planner:\n      horizon_s: 4.0\n')
     node = (ManagedSimNode if managed else SimNode)(
-        node_name='crimp_twin_shared', context=context,
+        node_name='crimp_twin_shared', namespace='shared', context=context,
         cli_args=['--ros-args', '--params-file', str(path)])
     try:
         assert node.ignored_parameters == ['planner.horizon_s', 'robot_speed']
@@ -631,7 +629,7 @@ def test_a_params_file_whose_model_fails_at_warm_up_is_a_parameter_error(context
     path.write_text(text)
     with pytest.raises(ParamError, match="'params_file': .*stiff.yaml: the model fails in its "
                        'first 20 ms .IntegrationError: integrator step size underflow'):
-        SimNode(node_name='crimp_twin_stiff', context=context,
+        SimNode(node_name='crimp_twin_stiff', namespace='stiff', context=context,
                 parameter_overrides=[Parameter('params_file', value=str(path))])
 
 
@@ -733,7 +731,8 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
         wait_for(lambda: probe.state == 'CUTOFF', 'CUTOFF')
         probe.pub_trigger.publish(Bool(data=False))
         wait_for(lambda: probe.state == 'IDLE' and node.outputs['trigger'] is False, 'IDLE')
-        time.sleep(0.1)
+        t_idle = node.stepper.t
+        wait_for(lambda: node.stepper.t > t_idle + 0.1, '0.1 s of the model after IDLE')
     finally:
         ex.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
@@ -905,7 +904,7 @@ def test_voltage_problem(value, ok):
 def test_reset_applies_the_inputs_queued_before_it(context):
     # a press and release that arrived before the reset request, but after the last tick,
     # act before the reset: the next tick must not replay them on the reset model
-    node = SimNode(node_name='crimp_twin_queued', context=context)  # not spun: driven here
+    node = SimNode(node_name='crimp_twin_queued', namespace='queued', context=context)  # not spun
     try:
         node.ticking.stop()  # no tick thread either: this test calls the tick itself
         node.ticking.on_timer()
@@ -916,7 +915,9 @@ def test_reset_applies_the_inputs_queued_before_it(context):
             response = node._reset(Trigger.Request(), Trigger.Response())
         assert response.success
         assert len(node.inputs) == 0
-        time.sleep(0.05)
+        # the node's clock past the queued inputs by two samples: the tick steps beyond them
+        wait_for(lambda: node.model_clock.model_time(node.get_clock().now().nanoseconds)
+                 > t0 + 0.004 + 2 * node.sample_period_s, 'the clock past the inputs')
         node.ticking.on_timer()
         out = node.outputs
         assert out['t'] > t0 + 0.004
@@ -931,8 +932,9 @@ def test_under_use_sim_time_the_model_follows_clock(context):
     from builtin_interfaces.msg import Time as TimeMsg
     from rosgraph_msgs.msg import Clock
 
-    node = SimNode(node_name='crimp_twin_simtime', context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('real_time_factor', value=4.0)])
+    node = SimNode(node_name='crimp_twin_simtime', namespace='simtime', context=context,
+                   parameter_overrides=[Parameter('use_sim_time', value=True),
+                                        Parameter('real_time_factor', value=4.0)])
     feeder = Node('clock_feeder', context=context)
     clock_pub = feeder.create_publisher(Clock, '/clock', 10)
     reports = []
@@ -950,10 +952,18 @@ def test_under_use_sim_time_the_model_follows_clock(context):
                  and 'no /clock received' in reports[-1].message, 'a WARN without /clock')
         assert node.stats.total.ticks == 0  # no /clock yet: no ticks
         start_ns = 1000 * 10**9
+
+        def taken(stamp):
+            # each /clock taken before the next (rclpy's /clock is best effort, depth 1:
+            # one not taken yet is sent again)
+            if node.get_clock().now().nanoseconds == stamp:
+                return True
+            clock_pub.publish(Clock(clock=TimeMsg(sec=stamp // 10**9, nanosec=stamp % 10**9)))
+            return False
+
         for i in range(151):  # 1.5 s of simulated time in 10 ms steps
             stamp = start_ns + i * 10**7
-            clock_pub.publish(Clock(clock=TimeMsg(sec=stamp // 10**9, nanosec=stamp % 10**9)))
-            time.sleep(0.004)
+            wait_for(lambda: taken(stamp), 'the /clock of %d ns' % stamp)
         wait_for(lambda: node.get_clock().now().nanoseconds == start_ns + 150 * 10**7,
                  'the last /clock')
         assert node.model_clock.rtf == 1.0  # real_time_factor ignored under use_sim_time
