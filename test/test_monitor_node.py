@@ -22,6 +22,10 @@ estimates.
 """
 
 import json
+import os
+import signal
+import subprocess
+import sys
 import threading
 
 from crimp_twin.bag.reader import read_bag
@@ -61,7 +65,6 @@ def offline(bags, tmp_path_factory):
 
 
 def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context, tmp_path):
-    import os
     import yaml
     from crimp_twin.config import default_params_file, read_yaml
     recordings = [read_bag(os.path.join(bags, 'crimp_%03d' % k), required=['trigger'])
@@ -136,7 +139,6 @@ def test_offline_and_live_monitors_agree_on_the_same_bags(bags, offline, context
 
 def test_a_clock_that_steps_back_starts_a_new_crimp_and_says_so(bags, context):
     """Issue 29.7: the same bag played twice (a loop) gave no verdict the second time."""
-    import os
     rec = read_bag(os.path.join(bags, 'crimp_%03d' % INDICES[0]), required=['trigger'])
     node = MonitorNode(Monitor(load_tool(), DEFAULT_CONNECTOR), namespace='mon_loop',
                        context=context,
@@ -212,10 +214,6 @@ def test_the_live_monitor_takes_the_recorded_temperatures(context):
 
 def test_ros2_run_monitor_out_dir_writes_the_outputs_into_dir(bags, context, tmp_path):
     """The live monitor's ``--out DIR`` (no bags): DIR was taken for a bag (issue 28)."""
-    import os
-    import signal
-    import subprocess
-    import sys
     rec = read_bag(os.path.join(bags, 'crimp_%03d' % INDICES[0]), required=['trigger'])
     out = tmp_path / 'live'   # created by the monitor
     topics = ['--map=%s=/mon_out/%s' % (k, k) for k in
@@ -225,18 +223,19 @@ def test_ros2_run_monitor_out_dir_writes_the_outputs_into_dir(bags, context, tmp
                             + [a for t in topics for a in t.split('=', 1)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     driver = Node('mon_out_driver', namespace='mon_out', context=context)
+
+    def alive_and(condition):
+        def check():
+            assert proc.poll() is None, proc.communicate()  # the monitor died: say why
+            return condition()
+        return check
     try:
-        deadline = time.monotonic() + 120.0   # the monitor's reference crimp runs first
-        while driver.count_subscribers('/mon_out/trigger') == 0:
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, 'the live monitor did not subscribe'
-            time.sleep(0.1)
+        # (the monitor's reference crimp runs first)
+        wait_for(alive_and(lambda: driver.count_subscribers('/mon_out/trigger') > 0),
+                 'the live monitor to subscribe', 120.0)
         replay_realtime([rec], driver)
-        deadline = time.monotonic() + 60.0
-        while not (out / 'monitor.json').exists():
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, 'no outputs written into %s' % out
-            time.sleep(0.1)
+        wait_for(alive_and((out / 'monitor.json').exists),
+                 'the outputs written into %s' % out, 60.0)
     finally:
         driver.destroy_node()
         proc.send_signal(signal.SIGINT)
