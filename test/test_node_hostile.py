@@ -322,6 +322,23 @@ def _spin_both(executor, peer, predicate, what, timeout=WAIT_S):
         peer.executor.spin_once(timeout_sec=0.0)
 
 
+def _send_until(executor, peer, send, predicate, what, timeout=WAIT_S, every_s=0.5):
+    """
+    Send (``send()``) until ``predicate`` holds, again every ``every_s`` while it does not.
+
+    rclpy's /clock subscription is best effort, depth 1: a message sent as the peer first
+    sees the subscription may be lost before the subscriber has matched the publisher.
+    """
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, 'timed out waiting for %s' % what
+        send()
+        until = time.monotonic() + every_s
+        while not predicate() and time.monotonic() < until:
+            executor.spin_once(timeout_sec=0.02)
+            peer.executor.spin_once(timeout_sec=0.0)
+
+
 @pytest.mark.parametrize('sim_time_first', [False, True])
 def test_a_clock_message_of_negative_seconds_does_not_end_the_sim(context, sim_time_first):
     """Issue 29.1: /clock sec=-1 raised in rclpy's time source and ended spin()."""
@@ -374,12 +391,17 @@ def test_a_clock_message_of_negative_seconds_does_not_end_the_live_monitor(conte
     try:
         _spin_both(executor, peer, lambda: peer.clock.get_subscription_count() > 0,
                    'the /clock subscription')
-        peer.publish_clock(-1, 5)  # before: ValueError out of spin_once
-        _spin_both(executor, peer, lambda: refused_by(node) == 1, 'the refused /clock message')
-        peer.publish_clock(7)
-        _spin_both(executor, peer, lambda: node.get_clock().now().nanoseconds == 7 * 10**9,
-                   'the next valid /clock')
-        assert node.clock_guard.refused == 1
+        # a valid /clock taken first: the subscriber has matched the peer's publisher
+        _send_until(executor, peer, lambda: peer.publish_clock(3),
+                    lambda: node.get_clock().now().nanoseconds == 3 * 10**9, 'the /clock at 3 s')
+        _send_until(executor, peer, lambda: peer.publish_clock(-1, 5),  # before: ValueError
+                    lambda: (refused_by(node) or 0) >= 1, 'the refused /clock message')
+        refused = refused_by(node)
+        assert node.get_clock().now().nanoseconds == 3 * 10**9  # the clock held its time
+        _send_until(executor, peer, lambda: peer.publish_clock(7),
+                    lambda: node.get_clock().now().nanoseconds == 7 * 10**9,
+                    'the next valid /clock')
+        assert node.clock_guard.refused == refused  # the valid ones are taken
     finally:
         peer.close()
         executor.shutdown(timeout_sec=5.0)
