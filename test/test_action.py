@@ -192,9 +192,21 @@ def crimps_as_offline(cell):
     assert max(m.data for m in cell.stamped) >= result.energy_j - 1e-9
 
 
-def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(cell):
-    idle_and_home(cell)
-    crimps_as_offline(cell)
+@pytest.fixture
+def fresh(interfaces):
+    """
+    A Cell whose twin has run no goal yet, in a namespace of its own.
+
+    The offline reference starts from rest; the module's ``cell`` carries what earlier goals
+    left (oil, ram within HOME_TOLERANCE_M), about 2 % on a 40 bar crimp, so a comparison
+    within 1 % needs a twin that starts from rest whatever ran before (random order).
+    """
+    yield from opened(interfaces, ready, namespace=NS + '_fresh')
+
+
+def test_goal_with_its_set_point_crimps_to_the_cutoff_as_offline(fresh):
+    idle_and_home(fresh)
+    crimps_as_offline(fresh)
 
 
 def test_a_second_goal_and_trigger_messages_are_refused_while_a_goal_runs(cell):
