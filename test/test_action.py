@@ -195,7 +195,7 @@ def crimps_as_offline(cell):
 @pytest.fixture
 def fresh(interfaces):
     """
-    A Cell whose twin has run no goal yet, in a namespace of its own.
+    Yield a Cell whose twin has run no goal yet, in a namespace of its own.
 
     The offline reference starts from rest; the module's ``cell`` carries what earlier goals
     left (oil, ram within HOME_TOLERANCE_M), about 2 % on a 40 bar crimp, so a comparison
