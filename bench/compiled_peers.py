@@ -191,7 +191,9 @@ def _land(x, prm, regions, slot_fired, n_slots):
             surface = 0.0 if kind == integrator.EV_SEAT else prm[b + V.X_MAX]
             x[ix] = surface      # the root: on the surface, at rest (plastic impact)
             x[ix + 1] = 0.0
-    integrator.land_balls(x, prm)
+    # (the twin's books of the landings are not kept here: scratch counters)
+    integrator.land_balls(x, prm, np.zeros(integrator.N_STATS, np.int64),
+                          np.zeros(integrator.N_BOOKS))
     new = valve_regions(x, prm)
     out = np.array([new[0], new[1]], np.int64)
     for slot in range(n_slots):

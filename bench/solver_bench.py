@@ -406,7 +406,8 @@ class _Hybrid:
                 if (y[ix] - surface) * (1.0 if kind == integrator.EV_SEAT else -1.0) >= 0.0:
                     y[ix] = surface
                     y[ix + 1] = 0.0
-        integrator.land_balls(y, self.prm)
+        integrator.land_balls(y, self.prm, np.zeros(integrator.N_STATS, np.int64),
+                              np.zeros(integrator.N_BOOKS))
         regions = list(valve_regions(y, self.prm))
         for j, kind in fired:
             if kind == integrator.EV_LEAVE_SEAT and regions[j] == SEATED:

@@ -21,7 +21,11 @@ Integrator: the compiled fast path against references.
 * the plain-Python reference path (the same kernels interpreted, NUMBA_DISABLE_JIT=1,
   in a subprocess) across a cutoff, a trigger release and a retraction;
 * the plain-Python reference path step for step: the same steps, to the last bit, as
-  the compiled one on a crimp (the whole as-is crimp in the slow suite);
+  the compiled one on a crimp (the whole as-is crimp in the slow suite), and the same
+  books of the balls' landings;
+* a landing books the ball's kinetic energy and its spring's change (against the energy
+  of Eq. 13 before and after), and a ball let go from its stop lands with the analytic
+  speed of the overdamped oscillator and books its 0.5 m v^2;
 * the LU of the steps (unrolled on rhs.JAC_PATTERN) is the path taken on a crimp's
   Jacobians and agrees with the dense LU with partial pivoting, which takes a tiny pivot
   or an entry off the pattern; the unrolled LU current with its pattern, the pattern
@@ -35,8 +39,8 @@ from crimp_twin.config import load_pack
 from crimp_twin.model import integrator, rhs, static_lu
 from crimp_twin.model.crimp import run_crimp
 from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
-from crimp_twin.model.simulate import tolerances
-from crimp_twin.model.states import N_STATES, S
+from crimp_twin.model.simulate import initial_state, tolerances
+from crimp_twin.model.states import N_STATES, P, S
 from helpers import (as_is_crimp, CONNECTOR, packed, run_python, script_module, tool,
                      within_paper)
 import numpy as np
@@ -95,7 +99,8 @@ if span is None:
 else:
     r, extra = simulate(tool, '750mcm_cu_splice', InputSchedule.constant(), span), {}
 json.dump(dict(extra, stats=r.stats, t=r.t.tolist(), x=r.x.tolist(), jit=__import__(
-    'crimp_twin.model._jit', fromlist=['DISABLED']).DISABLED), sys.stdout)
+    'crimp_twin.model._jit', fromlist=['DISABLED']).DISABLED,
+    impacts=[r.ball_impacts_j, r.ball_impacts_kinetic_j]), sys.stdout)
 """
 
 
@@ -115,6 +120,8 @@ def test_plain_python_reference_path_takes_the_same_steps_to_the_bit():
     """The interpreted kernels are the reference: the compiled ones take the same steps."""
     out = _same_steps(0.5)
     assert out['stats']['valve_events'] > 0 and out['stats']['rejected'] > 0
+    # and book the same landings, to the bit (the ball impacts of the energy budget)
+    assert out['stats']['ball_landings'] > 0 and out['impacts'][1] > 0.0
 
 
 @pytest.mark.slow
@@ -292,16 +299,111 @@ def test_event_fraction_finds_the_root_of_the_quadratic_and_falls_back_to_the_se
     assert integrator.event_fraction(0.0, 0.0, 1.0) == 0.0
 
 
+def _books():
+    return np.zeros(integrator.N_STATS, np.int64), np.zeros(integrator.N_BOOKS)
+
+
+def _ball_energy(valve, x_b, v_b):
+    """Mechanical energy of a ball of Eq. 13 [J]: kinetic plus its spring's."""
+    return (0.5 * valve.ball_mass_kg * v_b ** 2
+            + 0.5 * valve.spring_rate_n_per_m * (x_b + valve.spring_preload_m) ** 2)
+
+
 def test_land_balls_puts_a_ball_past_its_seat_or_stop_on_it_at_rest():
     prm = packed()
     xmax = tool().outlet_valve.lift_max_m
     x = np.zeros(N_STATES)
     x[S.XB_IN], x[S.VB_IN] = -3e-9, -0.02
     x[S.XB_OUT], x[S.VB_OUT] = xmax + 1e-9, 0.05
-    assert integrator.land_balls(x, prm) == 2
+    stats, books = _books()
+    assert integrator.land_balls(x, prm, stats, books) == 2
     assert (x[S.XB_IN], x[S.VB_IN], x[S.XB_OUT], x[S.VB_OUT]) == (0.0, 0.0, xmax, 0.0)
+    assert stats[integrator.ST_LANDINGS] == 2
     x[S.XB_OUT], x[S.VB_OUT] = 0.5 * xmax, 0.05
-    assert integrator.land_balls(x, prm) == 0 and x[S.VB_OUT] == 0.05
+    booked = books.copy()
+    assert integrator.land_balls(x, prm, stats, books) == 0 and x[S.VB_OUT] == 0.05
+    assert stats[integrator.ST_LANDINGS] == 2 and np.array_equal(books, booked)
+
+
+def test_a_landing_books_the_balls_kinetic_energy_and_its_springs_change():
+    """
+    The analytic limit: a landing takes 0.5 m_b v^2 and the spring energy of its move.
+
+    Against the ball's energy before less after (an independent path: the difference of
+    the two energies of Eq. 13, not the landing's own formula), per ball and both.
+    """
+    t = tool()
+    prm = packed()
+    xmax = t.outlet_valve.lift_max_m
+    before = {'in': (-4e-9, -0.31), 'out': (xmax + 2e-9, 0.27)}
+    x = np.zeros(N_STATES)
+    x[S.XB_IN], x[S.VB_IN] = before['in']
+    x[S.XB_OUT], x[S.VB_OUT] = before['out']
+    stats, books = _books()
+    integrator.land_balls(x, prm, stats, books)
+    lost = (_ball_energy(t.inlet_valve, *before['in']) - _ball_energy(t.inlet_valve, 0.0, 0.0)
+            + _ball_energy(t.outlet_valve, *before['out'])
+            - _ball_energy(t.outlet_valve, xmax, 0.0))
+    kinetic = (0.5 * t.inlet_valve.ball_mass_kg * 0.31 ** 2
+               + 0.5 * t.outlet_valve.ball_mass_kg * 0.27 ** 2)
+    assert books[integrator.B_IMPACT_KINETIC_J] == pytest.approx(kinetic, rel=1e-14)
+    assert books[integrator.B_IMPACT_J] == pytest.approx(lost, rel=1e-10)
+    # the spring's share: the seated ball pushed up 4 nm compresses its spring (a gain
+    # of the ball's, negative), the ball past its stop moved back 2 nm relaxes it
+    k_in, k_out = t.inlet_valve.spring_rate_n_per_m, t.outlet_valve.spring_rate_n_per_m
+    spring = (-k_in * 4e-9 * t.inlet_valve.spring_preload_m
+              + k_out * 2e-9 * (xmax + t.outlet_valve.spring_preload_m))
+    assert books[integrator.B_IMPACT_J] - kinetic == pytest.approx(spring, rel=1e-5)
+
+
+def _overdamped_landing(valve):
+    """Time [s] and speed [m/s] at which a free ball let go at rest on its stop, no
+    pressure difference, lands on its seat: m y'' + c y' + k y = 0, y = x_b + x_cv."""
+    from scipy.optimize import brentq
+    m, c, k = valve.ball_mass_kg, valve.damping_n_s_per_m, valve.spring_rate_n_per_m
+    disc = np.sqrt(c * c - 4.0 * m * k)          # overdamped: two real roots
+    r1, r2 = (-c + disc) / (2.0 * m), (-c - disc) / (2.0 * m)
+    y0 = valve.lift_max_m + valve.spring_preload_m
+    a, b = -r2 * y0 / (r1 - r2), r1 * y0 / (r1 - r2)
+
+    def y(t):
+        return a * np.exp(r1 * t) + b * np.exp(r2 * t)
+    t_land = brentq(lambda t: y(t) - valve.spring_preload_m, 0.0, 1.0, xtol=1e-15)
+    return t_land, r1 * a * np.exp(r1 * t_land) + r2 * b * np.exp(r2 * t_land)
+
+
+def test_a_ball_let_go_from_its_stop_lands_with_the_analytic_speed_and_books_its_energy():
+    """
+    One ball, dropped: the integrator's books hold the overdamped oscillator's 0.5 m v^2.
+
+    The tool at rest with the motor off and no pressure anywhere (the reservoir at gauge
+    0): the outlet ball, put on its stop at rest, is free (its stop margin is the spring's
+    force alone) and falls onto its seat under Eq. 13 with dp = 0, a linear oscillator.
+    """
+    t = tool()
+    prm = packed()
+    assert prm[P.P_OR] == 0.0
+    valve = t.outlet_valve
+    t_land, v_land = _overdamped_landing(valve)
+    assert 1e-4 < t_land < 0.01 and v_land < 0.0
+    rtol, atol = tolerances(t, rtol=1e-9, atol_scale=1e-5)
+    x = initial_state(t)
+    x[S.XB_OUT] = valve.lift_max_m
+    stats = np.zeros(integrator.N_STATS, np.int64)
+    w = integrator.make_work(N_STATES)
+    u = np.array([0.0, 18.0, 0.0])      # motor off
+    status, _ = integrator.advance(x, 0.0, 2.0 * t_land, u, prm, rtol, atol, 1e-7, 1e-3,
+                                   stats, w)
+    assert status == integrator.OK
+    assert stats[integrator.ST_LANDINGS] == 1 and x[S.XB_OUT] == 0.0 and x[S.VB_OUT] == 0.0
+    # the ram settles by nanometres on its rear stop (initial_state's contact is smoothed)
+    # and the pressures with it, by some 15 Pa on both sides of the ball: 1 Pa across it
+    # is 1.4e-5 of its 0.7 bar cracking pressure, no force on the ball at 1e-4
+    assert abs(x[S.P_PUMP] - x[S.P_CYL]) < 1.0
+    kinetic = 0.5 * valve.ball_mass_kg * v_land ** 2
+    assert w.books[integrator.B_IMPACT_KINETIC_J] == pytest.approx(kinetic, rel=1e-4)
+    # the ball ends within its event tolerance past the seat: the spring's share is nil
+    assert w.books[integrator.B_IMPACT_J] == pytest.approx(kinetic, rel=1e-4)
 
 
 def test_first_event_is_the_earliest_of_the_locked_regions_events():

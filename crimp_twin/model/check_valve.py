@@ -26,7 +26,9 @@ section 4 allows penalty contacts or events).  A ball is in one of three regions
 
 A free ball that reaches its seat or stop stops there (its velocity is set to zero: the
 impact is plastic) and is held if the force keeps it there; a held ball is released when
-its margin changes sign.  The integrator locates these events (``integrator.advance``)
+its margin changes sign.  What a landing takes out of the ball (``landing_loss``: its
+kinetic energy, and the spring energy of the small move onto the surface) is booked by
+the integrator (``integrator.land_balls``) into the energy budget's ball impacts.  The integrator locates these events (``integrator.advance``)
 and holds each valve's region constant over a step, so the right-hand side is smooth
 within every step.  Until issue 22 the seat and stop were penalty contacts (1e7 N/m,
 70 N s/m, a 0.2 um smoothed onset); their microsecond transients at every impact set most
@@ -140,3 +142,18 @@ def ball_acceleration(x_b, v_b, dp, apb, dapb, prm, b, region):
     force = dp * apb - prm[b + V.C_B] * v_b - k * (x_b + prm[b + V.X_CV])
     dforce_dx = dp * dapb - k
     return force * inv_m, dforce_dx * inv_m, -prm[b + V.C_B] * inv_m, apb * inv_m
+
+
+@kernel
+def landing_loss(x_b, v_b, x_to, prm, b):
+    """
+    Energy a plastic landing takes out of a ball moved from (x_b, v_b) to (x_to, 0) [J].
+
+    The ball's mechanical energy (Eq. 13) is 0.5 m_b v_b^2 + 0.5 k_cv (x_b + x_cv)^2; the
+    landing removes all of the first and changes the second by the move onto the surface,
+    0.5 k_cv (x_b - x_to) (x_b + x_to + 2 x_cv) (negative for a ball put back up onto its
+    seat: the spring is compressed a little more).  Returns (total, kinetic).
+    """
+    kinetic = 0.5 * prm[b + V.M_B] * v_b * v_b
+    spring = 0.5 * prm[b + V.K_CV] * (x_b - x_to) * (x_b + x_to + 2.0 * prm[b + V.X_CV])
+    return kinetic + spring, kinetic

@@ -80,6 +80,7 @@ BUDGET_ITEMS = (
     ('viscous_damping_j', 'viscous damping of piston (c_p) and ram (c_r)'),
     ('leakage_j', 'leakage past the piston'),
     ('valve_throttling_j', 'throttling in the check valves (and the return valve)'),
+    ('ball_impacts_j', 'check-valve ball impacts (plastic landings on seat and stop)'),
     ('oil_compression_j', 'oil compression in the pump chamber and the cylinder'),
     ('spring_j', 'return spring (stored)'),
     ('connector_work_j', 'work on the connector'),
@@ -103,11 +104,19 @@ def energy_budget(tool: ToolParams, res):
     work, oil compression in the cylinder, spring) over the gear efficiency: the energy
     of the same crimp with a lossless motor, drive and pump.
 
+    ``ball_impacts_j`` is not a power: it is what the plastic landings of the check-valve
+    balls took out of them (their kinetic energy, and the spring energy of the move onto
+    the seat or stop), booked by the integrator at each landing
+    (``SimResult.ball_impacts_j``, ``integrator.land_balls``); ``ball_landings`` counts
+    them.  The balls' own energy is the work of the pressure on them (Eq. 13), which the
+    pump continuity (Eq. 8) does not draw from the oil, so the item sits inside the
+    closure's tolerance (docs/model.md, energy budget).
+
     Returns
     -------
     dict
         The BUDGET_ITEMS [J], ``details`` (the parts of the lumped items [J]),
-        ``electrical_j``, ``sum_j``, ``closure_pct`` (sum over electrical, minus 1, in
+        ``ball_landings``, ``electrical_j``, ``sum_j``, ``closure_pct`` (sum over electrical, minus 1, in
         %), ``delivered_at_cylinder_j`` and ``lower_bound_j``.
 
     """
@@ -136,6 +145,8 @@ def energy_budget(tool: ToolParams, res):
         'ram_kinetic_j': float(ram_ke),
         'end_stops_j': -integral(Y.P_STOP),
         'reservoir_j': integral(Y.P_RESERVOIR),
+        # the ball impacts' kinetic part (the rest: the spring energy of the landings' moves)
+        'ball_impacts_kinetic_j': float(getattr(res, 'ball_impacts_kinetic_j', 0.0)),
     }
     items = {
         'no_load_j': integral(Y.P_NO_LOAD),
@@ -145,6 +156,7 @@ def energy_budget(tool: ToolParams, res):
         'viscous_damping_j': details['piston_damping_j'] + details['ram_damping_j'],
         'leakage_j': integral(Y.P_LEAK_LOSS),
         'valve_throttling_j': integral(Y.P_THROTTLE),
+        'ball_impacts_j': float(getattr(res, 'ball_impacts_j', 0.0)),
         'oil_compression_j': (details['oil_compression_pump_j']
                               + details['oil_compression_cylinder_j']),
         'spring_j': float(spring),
@@ -159,7 +171,8 @@ def energy_budget(tool: ToolParams, res):
                  + items['spring_j'])
     out = dict(items)
     out.update({
-        'details': details, 'electrical_j': electrical, 'sum_j': total,
+        'details': details, 'ball_landings': int(res.stats.get('ball_landings', 0)),
+        'electrical_j': electrical, 'sum_j': total,
         'closure_pct': (total / electrical - 1.0) * 100.0 if electrical > 0 else math.nan,
         'delivered_at_cylinder_j': delivered,
         'lower_bound_j': delivered / tool.gear.efficiency,

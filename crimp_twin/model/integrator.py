@@ -41,6 +41,11 @@ at a valve event (``_aim_at_event``), G factored (``factor_g``), the six stages
 (``_stages``), the error estimate (``_error_norm``), then accept or reject
 (``_accepted_step``, ``_rejected_step``) and the valve event the accepted step met
 (``_passes_event``, ``land_balls``).  The arrays they share are one ``Work``.
+
+A landing moves the state without a right-hand side: what it takes out of the ball is
+booked in ``Work.books`` and counted in the statistics (``ST_LANDINGS``), beside the
+steps, so that the energy budget holds the ball impacts (crimp.energy_budget); the
+books only accumulate and never feed back into a step.
 """
 
 from collections import namedtuple
@@ -50,7 +55,7 @@ import numpy as np
 
 from . import static_lu
 from ._jit import kernel
-from .check_valve import FREE, seat_margin, SEATED, stop_margin
+from .check_valve import FREE, landing_loss, seat_margin, SEATED, stop_margin
 from .rhs import rhs_jac, valve_regions
 from .states import N_INPUTS, N_STATES, P, S, U, V
 
@@ -112,7 +117,8 @@ ST_JAC = 3
 ST_DENSE = 4    # attempts factored by the dense, pivoting LU (DENSE)
 ST_EVENTS = 5   # valve events (a ball reaching or leaving its seat or stop) stepped onto
 ST_EVENT_RETRIES = 6  # attempts repeated shorter to end on a valve event
-N_STATS = 7
+ST_LANDINGS = 7  # balls put on their seat or stop at rest (land_balls), of both valves
+N_STATS = 8
 
 # Valve events (check_valve): each step holds the valve regions of its start; a step in
 # which a ball leaves its region is repeated shorter until it ends just past the event,
@@ -137,6 +143,11 @@ M_H = 1         # size of the last accepted step [s], 0 before the first
 M_REJECTED = 2  # 1 if the last attempt was rejected
 N_MEMORY = 3
 
+# Fields of the books (``Work.books``), accumulated across calls like the statistics.
+B_IMPACT_J = 0          # energy the landings took out of the balls [J] (landing_loss)
+B_IMPACT_KINETIC_J = 1  # its kinetic part, the sum of 0.5 m_b v_b^2 [J]
+N_BOOKS = 2
+
 # The arrays ``advance`` works in, made once by ``make_work`` and kept across calls.
 Work = namedtuple('Work', (
     'f',        # (n,) the rates at the start of the step
@@ -149,6 +160,7 @@ Work = namedtuple('Work', (
     'y',        # (n,) the state a stage is evaluated at
     'xnew',     # (n,) the state at the end of the attempt
     'ul',       # (N_INPUTS + 2,) the inputs with the valve regions locked at the start
+    'books',    # (N_BOOKS,) what the landings took out of the balls, accumulated
     'memory',   # (N_MEMORY,) the step-size controller's state (last: stepper.reset)
 ))
 
@@ -215,7 +227,7 @@ def make_work(n):
     jac = np.zeros((n, n))
     return Work(np.empty(n), jac, jac.view(np.int64), np.empty((n, n)), np.empty(n, np.int64),
                 np.zeros(n), np.empty((6, n)), np.empty(n), np.empty(n),
-                np.zeros(N_INPUTS + 2), memory)
+                np.zeros(N_INPUTS + 2), np.zeros(N_BOOKS), memory)
 
 
 @kernel
@@ -372,25 +384,29 @@ def event_tolerance(j, kind, prm, rtol, atol):
 
 
 @kernel
-def land_balls(x, prm):
+def land_balls(x, prm, stats, books):
     """
     Plastic impacts: a ball past its seat or stop is put on it at rest.
 
     Returns the number of balls moved (a step ends at most EVENT_LIFT_PER_ATOL lift
-    tolerances past the surface, so the move is that small).
+    tolerances past the surface, so the move is that small).  Each landing is counted in
+    ``stats[ST_LANDINGS]`` and what it takes out of the ball (check_valve.landing_loss:
+    the kinetic energy, and the spring energy of that move) added to ``books``.
     """
     moved = 0
     for j in range(2):
         ix = S.XB_IN if j == 0 else S.XB_OUT
-        xm = prm[(P.VALVE_IN if j == 0 else P.VALVE_OUT) + V.X_MAX]
-        if x[ix] < 0.0:
-            x[ix] = 0.0
+        b = P.VALVE_IN if j == 0 else P.VALVE_OUT
+        xm = prm[b + V.X_MAX]
+        x_to = 0.0 if x[ix] < 0.0 else xm
+        if x[ix] < 0.0 or x[ix] > xm:
+            total, kinetic = landing_loss(x[ix], x[ix + 1], x_to, prm, b)
+            books[B_IMPACT_J] += total
+            books[B_IMPACT_KINETIC_J] += kinetic
+            x[ix] = x_to
             x[ix + 1] = 0.0
             moved += 1
-        elif x[ix] > xm:
-            x[ix] = xm
-            x[ix + 1] = 0.0
-            moved += 1
+    stats[ST_LANDINGS] += moved
     return moved
 
 
@@ -662,7 +678,7 @@ def advance(x, t, t_end, u, prm, rtol, atol, h, hmax, stats, w):
         if j >= 0:
             stats[ST_EVENTS] += 1
             ev_j = -1
-            landed = land_balls(xnew, prm) > 0
+            landed = land_balls(xnew, prm, stats, w.books) > 0
         # accepted
         for i in range(x.shape[0]):
             x[i] = xnew[i]

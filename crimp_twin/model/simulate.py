@@ -23,8 +23,8 @@ import numpy as np
 
 from . import driver
 from . import faults as fault_set
-from .integrator import (make_work, N_STATS, NON_FINITE, OK, ST_EVENT_RETRIES, ST_EVENTS,
-                         STEP_TOO_SMALL)
+from .integrator import (B_IMPACT_J, B_IMPACT_KINETIC_J, make_work, N_STATS, NON_FINITE, OK,
+                         ST_EVENT_RETRIES, ST_EVENTS, ST_LANDINGS, STEP_TOO_SMALL)
 from .params import pack, ParamError, ToolParams
 from .rhs import outputs_into
 from .states import E, N_ELECTRONICS, N_OUTPUTS, N_PACK_STATE, N_STATES, P, PS, S, V, Y
@@ -94,6 +94,10 @@ class SimResult:
     pack_state: Optional[np.ndarray] = None  # final pack state (states.PS), None if ideal
     pack_state0: Optional[np.ndarray] = None  # initial pack state
     prm: Optional[np.ndarray] = None         # the packed parameters of the run
+    # what the balls' plastic landings took out of them over the run (integrator.land_balls;
+    # the count is stats['ball_landings']) [J], and its kinetic part [J]
+    ball_impacts_j: float = 0.0
+    ball_impacts_kinetic_j: float = 0.0
 
     def state(self, s):
         """Column of state ``s`` (a states.S member)."""
@@ -296,11 +300,14 @@ def simulate(tool: ToolParams, connector: str, schedule: InputSchedule, t_end: f
         stats={'steps': int(stats[0]), 'rejected': int(stats[1]), 'rhs': int(stats[2]),
                'jacobians': int(stats[3]), 'dense_lu': int(stats[4]),
                'valve_events': int(stats[ST_EVENTS]),
-               'event_retries': int(stats[ST_EVENT_RETRIES]), 'status': int(status)},
+               'event_retries': int(stats[ST_EVENT_RETRIES]),
+               'ball_landings': int(stats[ST_LANDINGS]), 'status': int(status)},
         wall_time_s=wall,
         uv_cutoff_time_s=est[E.UV_CUTOFF_T] if est[E.UV_CUTOFF_T] >= 0 else float('nan'),
         pack_state=pst.copy() if battery is not None else None,
-        pack_state0=pst0 if battery is not None else None, prm=prm.copy())
+        pack_state0=pst0 if battery is not None else None, prm=prm.copy(),
+        ball_impacts_j=float(work.books[B_IMPACT_J]),
+        ball_impacts_kinetic_j=float(work.books[B_IMPACT_KINETIC_J]))
 
 
 CURRENTS = ('paper', 'physical')
