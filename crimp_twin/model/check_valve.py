@@ -26,13 +26,14 @@ section 4 allows penalty contacts or events).  A ball is in one of three regions
 
 A free ball that reaches its seat or stop stops there (its velocity is set to zero: the
 impact is plastic) and is held if the force keeps it there; a held ball is released when
-its margin changes sign.  What a landing takes out of the ball (``landing_loss``: its
-kinetic energy, and the spring energy of the small move onto the surface) is booked by
-the integrator (``integrator.land_balls``) into the energy budget's ball impacts.  The integrator locates these events (``integrator.advance``)
+its margin changes sign.  The integrator locates these events (``integrator.advance``)
 and holds each valve's region constant over a step, so the right-hand side is smooth
 within every step.  Until issue 22 the seat and stop were penalty contacts (1e7 N/m,
 70 N s/m, a 0.2 um smoothed onset); their microsecond transients at every impact set most
-of the integrator's steps (docs/model.md, numerics).
+of the integrator's steps (docs/model.md, numerics).  What a landing takes out of the
+ball (``landing_loss``: its kinetic energy, and the spring energy of the small move onto
+the surface) is booked by the integrator (``integrator.land_balls``) as the energy
+budget's ball impacts.
 """
 
 import math
