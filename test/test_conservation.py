@@ -121,3 +121,63 @@ def test_energy_budget_closes_for_every_table2_design(reading):
         _assert_closes(row['energy_budget'], row['energy_j'])
         slip = row['energy_budget']['as_computed_slip_j']
         assert (slip < -0.1 * row['energy_j']) if reading == 'as-computed' else slip == 0.0
+
+
+@pytest.fixture(scope='module')
+def pack_crimp():
+    from crimp_twin.config import load_pack
+    return run_crimp(tool(), CONNECTOR, battery=load_pack('cp2.0'))
+
+
+# Issue 30 item 5: the whole chain closes within this (cells, or the ideal source, to the
+# connector, every sink and store of the pack and the tool).
+CHAIN_CLOSURE_PCT = 0.1
+
+
+@pytest.mark.parametrize('source', ['ideal', 'cp2.0'])
+def test_the_ball_impacts_are_booked_and_close_the_books_no_worse(source, crimp, pack_crimp):
+    """
+    The balls' landings in the budget, the tool's and the whole chain's.
+
+    The impacts are some 4 mJ of 2.3 to 2.6 kJ, under 2e-4 % (docs/model.md, energy
+    budget): hundreds of times below CHAIN_CLOSURE_PCT and the 1 kHz quadrature's
+    residual, so a budget that dropped them would still close.  The accounting is therefore checked
+    term by term: the item is the integrator's books, it is in the sum to its last
+    digits, and the pack's whole-chain closure holds it.
+    """
+    summary, res = crimp if source == 'ideal' else pack_crimp
+    b = summary.energy_budget
+    impacts = b['ball_impacts_j']
+    assert impacts == res.ball_impacts_j and b['ball_landings'] == res.stats['ball_landings']
+    assert 0.0 < impacts < 1e-2 * CHAIN_CLOSURE_PCT / 100.0 * b['electrical_j']
+    # each ball seats once per pump stroke at least (the pump delivers: the inlet shuts
+    # on the delivery stroke, the outlet on the suction stroke)
+    prm = packed()
+    strokes = (res.x[-1, S.THETA_M] - res.x[0, S.THETA_M]) / (2.0 * np.pi * prm[P.R_GT])
+    assert b['ball_landings'] >= 2 * (int(strokes) - 1)
+    # the landings' spring share: each move onto the surface is within the event
+    # tolerance (integrator.EVENT_LIFT_PER_ATOL lift tolerances), against the stiffer
+    # spring's force at the stop
+    from crimp_twin.model import integrator
+    from crimp_twin.model.simulate import tolerances
+    _, atol = tolerances(tool())
+    ov = tool().outlet_valve
+    move = integrator.EVENT_LIFT_PER_ATOL * max(atol[S.XB_IN], atol[S.XB_OUT])
+    spring = move * ov.spring_rate_n_per_m * (ov.lift_max_m + ov.spring_preload_m)
+    kinetic = b['details']['ball_impacts_kinetic_j']
+    assert abs(impacts - kinetic) <= b['ball_landings'] * spring and kinetic > 0.0
+    # in the sum, to its last digits (a sum that left it out is short by exactly this)
+    others = sum(b[k] for k, _ in BUDGET_ITEMS if k != 'ball_impacts_j')
+    assert b['sum_j'] - others == pytest.approx(impacts, rel=1e-6)
+    # the closure with the impacts no worse than without, and within the issue's bound
+    without = (b['sum_j'] - impacts) / b['electrical_j'] * 100.0 - 100.0
+    assert abs(b['closure_pct']) <= abs(without) and abs(b['closure_pct']) < CHAIN_CLOSURE_PCT
+    if source == 'cp2.0':
+        books = summary.pack
+        chain = books['closure_with_tool_pct']
+        # chemical = pack heat + RC store + the tool's items, the impacts among them
+        whole = (books['pack_heat_j'] + books['rc_stored_j'] + b['sum_j'])
+        assert chain == pytest.approx((books['chemical_j'] - whole) / books['chemical_j']
+                                      * 100.0, rel=1e-9)
+        assert abs(chain) <= abs(chain + impacts / books['chemical_j'] * 100.0)
+        assert abs(chain) < CHAIN_CLOSURE_PCT
