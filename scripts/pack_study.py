@@ -77,13 +77,27 @@ def current_figures(res):
             'rms_a': float(np.sqrt(np.mean(i[on] ** 2))), 'mean_a': float(i[on].mean())}
 
 
+def ball_figures(summary):
+    """Return the balls' landings in the budget: count, energy, closures with and without."""
+    b = summary.energy_budget
+    out = {'ball_landings': b['ball_landings'], 'ball_impacts_j': b['ball_impacts_j'],
+           'budget_closure_pct': b['closure_pct'],
+           'budget_closure_without_impacts_pct':
+               ((b['sum_j'] - b['ball_impacts_j']) / b['electrical_j'] - 1.0) * 100.0}
+    if summary.pack:
+        chem = summary.pack['chemical_j']
+        out['closure_with_tool_without_impacts_pct'] = (
+            summary.pack['closure_with_tool_pct'] + b['ball_impacts_j'] / chem * 100.0)
+    return out
+
+
 def crimp_figures(tool, battery):
     """Run the as-is crimp with the ideal source (Eq. 5) and with ``battery`` in the loop."""
     ideal, ires = run_crimp(tool, CONNECTOR)
     summ, res = run_crimp(tool, CONNECTOR, battery=battery)
     on = res.motor_on > 0.5
     books = summ.pack
-    return {
+    figs = {
         'ideal': {'energy_j': ideal.energy_j, 'crimp_time_s': ideal.crimp_time_s,
                   'steps': ideal.steps, 'current': current_figures(ires),
                   'min_terminal_v': float(ires.y[ires.motor_on > 0.5, Y.TERMINAL_V].min())},
@@ -107,7 +121,10 @@ def crimp_figures(tool, battery):
                  'crimp_time_s': summ.crimp_time_s, 'steps': summ.steps,
                  'current': current_figures(res)},
         'paper': {'energy_j': PAPER_ENERGY_J, 'crimp_time_s': PAPER_TIME_S},
-    }, res
+    }
+    figs['ideal'].update(ball_figures(ideal))
+    figs['pack'].update(ball_figures(summ))
+    return figs, res
 
 
 def crimp_profile(res):
@@ -264,8 +281,16 @@ def doc_lines(figs):
         '| energy left in the RC pairs [J] | | | %.1f |' % p['rc_stored_j'],
         '| pack books residual (chemical less the terminals, heat and store) | | | %.2g %% |'
         % p['residual_pct'],
-        '| whole chain: chemical less pack and every item of the tool budget | | | %.2g %% |'
-        % p['closure_with_tool_pct'],
+        '| whole chain: chemical less pack and every item of the tool budget (without the '
+        'ball impacts) | | | %+.4f %% (%+.4f %%) |'
+        % (p['closure_with_tool_pct'], p['closure_with_tool_without_impacts_pct']),
+        '| check-valve ball impacts (in the tool budget) [mJ], landings | | %.2f, %d '
+        '| %.2f, %d |' % (i['ball_impacts_j'] * 1e3, i['ball_landings'],
+                          p['ball_impacts_j'] * 1e3, p['ball_landings']),
+        '| tool budget closure (sum / electrical - 1): with the impacts (without) | | '
+        '%+.4f %% (%+.4f %%) | %+.4f %% (%+.4f %%) |'
+        % (i['budget_closure_pct'], i['budget_closure_without_impacts_pct'],
+           p['budget_closure_pct'], p['budget_closure_without_impacts_pct']),
         '| minimum terminal voltage [V] (after the first %.1f s) | | %.2f | %.2f (%.2f) |'
         % (STARTUP_S, i['min_terminal_v'], p['min_terminal_v'],
            p['min_terminal_after_startup_v']),

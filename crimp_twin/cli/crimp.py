@@ -105,6 +105,13 @@ def format_summary(s):
         '  wall time               %8.3f s (%.1f x real time)'
         % (s.wall_time_s, s.real_time_factor),
     ]
+    b = s.energy_budget
+    if b:
+        # the tool's books: the items against the electrical energy, the balls' landings
+        # among them (crimp.energy_budget)
+        lines[-1:-1] = [
+            '  energy budget closure   %8.4f %% (ball impacts %.2f mJ in %d landings)'
+            % (b['closure_pct'], b['ball_impacts_j'] * 1e3, b['ball_landings'])]
     if s.pack:
         b = s.pack
         lines[4:4] = [
@@ -112,6 +119,7 @@ def format_summary(s):
             '  pack heat               %8.1f J (R0 %.1f, RC %.1f, contacts %.1f)'
             % (b['pack_heat_j'], b['heat_r0_j'], b['heat_rc_j'], b['heat_contact_j']),
             '  pack books residual     %8.4f %%' % b['residual_pct'],
+            '  whole chain closure     %8.4f %%' % b['closure_with_tool_pct'],
         ]
     if s.faults:
         lines += ['  fault                   %s' % f['spec'] for f in s.faults]
