@@ -325,9 +325,15 @@ def conditions_of(rec, args):
     name = args.pack or DEFAULT_PACK
     try:
         pack = load_pack(name)
-        thermal = load_thermal() if args.temperatures == 'recorded' else None
     except (ParamError, OSError, ValueError) as exc:
         raise UsageError('--pack %s: %s' % (name, str(exc).splitlines()[0])) from None
+    try:
+        thermal = load_thermal() if args.temperatures == 'recorded' else None
+    except (ParamError, OSError, ValueError) as exc:
+        # the packaged thermal laws, not the pack: a broken install, not a bad --pack
+        raise UsageError('--temperatures recorded: the packaged thermal file did not load '
+                         '(%s); --temperatures calibration runs without it'
+                         % str(exc).splitlines()[0]) from None
     return Conditions(thermal=thermal, share_ohm=pack.lumped_share_ohm(),
                       terminal_of=pack if terminal else None, pack_label=name)
 
