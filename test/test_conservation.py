@@ -181,3 +181,20 @@ def test_the_ball_impacts_are_booked_and_close_the_books_no_worse(source, crimp,
                                       * 100.0, rel=1e-9)
         assert abs(chain) <= abs(chain + impacts / books['chemical_j'] * 100.0)
         assert abs(chain) < CHAIN_CLOSURE_PCT
+
+
+def test_the_ball_figures_of_docs_pack_are_those_of_todays_crimps(crimp, pack_crimp):
+    """docs/pack.json (scripts/pack_study.py --doc) holds these crimps' landings and books."""
+    import json
+    import os
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
+                        'pack.json')
+    with open(path, encoding='utf-8') as fh:
+        figs = json.load(fh)
+    for key, (summary, _) in (('ideal', crimp), ('pack', pack_crimp)):
+        b, f = summary.energy_budget, figs[key]
+        assert f['ball_landings'] == b['ball_landings'], key
+        assert f['ball_impacts_j'] == pytest.approx(b['ball_impacts_j'], rel=1e-9), key
+        assert f['budget_closure_pct'] == pytest.approx(b['closure_pct'], rel=1e-6), key
+    assert figs['pack']['closure_with_tool_pct'] == pytest.approx(
+        pack_crimp[0].pack['closure_with_tool_pct'], rel=1e-6)
