@@ -38,8 +38,8 @@ import inspect
 from crimp_twin.config import load_pack
 from crimp_twin.model import integrator, rhs, static_lu
 from crimp_twin.model.crimp import run_crimp
-from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
 from crimp_twin.model.simulate import initial_state, tolerances
+from crimp_twin.model.simulate import InputSchedule, packed as simulate_packed, simulate
 from crimp_twin.model.states import N_STATES, P, S
 from helpers import (as_is_crimp, CONNECTOR, packed, run_python, script_module, tool,
                      within_paper)
@@ -357,8 +357,12 @@ def test_a_landing_books_the_balls_kinetic_energy_and_its_springs_change():
 
 
 def _overdamped_landing(valve):
-    """Time [s] and speed [m/s] at which a free ball let go at rest on its stop, no
-    pressure difference, lands on its seat: m y'' + c y' + k y = 0, y = x_b + x_cv."""
+    """
+    Return the time [s] and speed [m/s] of a ball let go at rest on its stop, landing.
+
+    Free, with no pressure difference: m y'' + c y' + k y = 0, y = x_b + x_cv, from
+    y = x_max + x_cv at rest to y = x_cv (its seat).
+    """
     from scipy.optimize import brentq
     m, c, k = valve.ball_mass_kg, valve.damping_n_s_per_m, valve.spring_rate_n_per_m
     disc = np.sqrt(c * c - 4.0 * m * k)          # overdamped: two real roots

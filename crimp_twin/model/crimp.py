@@ -109,15 +109,16 @@ def energy_budget(tool: ToolParams, res):
     the seat or stop), booked by the integrator at each landing
     (``SimResult.ball_impacts_j``, ``integrator.land_balls``); ``ball_landings`` counts
     them.  The balls' own energy is the work of the pressure on them (Eq. 13), which the
-    pump continuity (Eq. 8) does not draw from the oil, so the item sits inside the
+    pump continuity (Eq. 8) does not draw from the oil: it does not pass through the
+    electrical energy, and its share of it, a few millionths, is far inside the
     closure's tolerance (docs/model.md, energy budget).
 
     Returns
     -------
     dict
         The BUDGET_ITEMS [J], ``details`` (the parts of the lumped items [J]),
-        ``ball_landings``, ``electrical_j``, ``sum_j``, ``closure_pct`` (sum over electrical, minus 1, in
-        %), ``delivered_at_cylinder_j`` and ``lower_bound_j``.
+        ``ball_landings``, ``electrical_j``, ``sum_j``, ``closure_pct`` (sum over
+        electrical, minus 1, in %), ``delivered_at_cylinder_j`` and ``lower_bound_j``.
 
     """
     t, y, x = res.t, res.y, res.x
