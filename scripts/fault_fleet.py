@@ -244,7 +244,8 @@ def healthy(fl, followers, tools, crimps, battery=False):
         out.append({'seed': seed, 'crimps': crimps,
                     'in_alarm': sum(r.diagnosis.status == 'alarm' for r in recs),
                     'notices': sum(r.diagnosis.status == 'notice' for r in recs),
-                    'wear_filter_alarms': sum(bool(r.alarms) for r in recs),
+                    'wear_filter_alarms': sum(bool(r.wear_alarms) for r in recs),
+                    'monitor_alarms': sum(bool(r.alarms) for r in recs),
                     'messages': sorted({r.diagnosis.message for r in recs
                                         if r.diagnosis.status == 'alarm'})})
     return out
@@ -271,7 +272,10 @@ def confounders(fl, followers, n=24):
             'named': named_any, 'message_last': recs[-1].diagnosis.message,
             'leakage_alone': sum(named(r) == ['leakage'] for r in recs),
             'coverage': coverage(recs, truths, wear_keys),
-            'wear_filter_alarm_crimps': sum(bool(r.alarms) for r in recs),
+            'wear_filter_alarm_crimps': sum(bool(r.wear_alarms) for r in recs),
+            # the monitor's own alarms (Record.alarms: the diagnosis's, the filter deferring)
+            'monitor_alarm_crimps': sum(bool(r.alarms) for r in recs),
+            'monitor_alarms': sorted({a for r in recs for a in r.alarms}),
             'wear_filter_coverage': kf_coverage(recs)}
         print(name, json.dumps(out[name]), flush=True)
         return recs
@@ -454,15 +458,17 @@ def lines(result):
     conf = result.get('confounders')
     if conf:
         out += ['', '| case | crimps | crimps in alarm | parts named | leakage named alone '
-                '| coverage of the truth | wear filter: crimps in alarm, coverage | last '
-                'diagnosis |', '|---|---:|---:|---|---:|---:|---|---|']
+                "| coverage of the truth | the monitor's alarms: crimps, parts | wear filter "
+                'alone (`wear_alarms`): crimps in alarm, coverage | last diagnosis |',
+                '|---|---:|---:|---|---:|---:|---|---|---|']
         for name in ('air_1_to_3_pct', 'voltage_16_to_20_v', 'connector_0_8_mm',
                      'warm_motor'):
             c = conf[name]
-            out.append('| %s | %d | %d | %s | %d | %.0f %%%s | %d, %.0f %% | %s |' % (
+            out.append('| %s | %d | %d | %s | %d | %.0f %%%s | %d, %s | %d, %.0f %% | %s |' % (
                 c['note'], c['crimps'], c['alarm_crimps'], ', '.join(c['named']) or '-',
                 c['leakage_alone'], 100 * c['coverage'],
                 ' (air: %.0f %%)' % (100 * c['air_coverage']) if 'air_coverage' in c else '',
+                c['monitor_alarm_crimps'], ', '.join(c['monitor_alarms']) or '-',
                 c['wear_filter_alarm_crimps'], 100 * c['wear_filter_coverage'],
                 c['message_last'].replace('|', '/')))
         st = conf['sensor_stuck']

@@ -46,9 +46,10 @@ SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 # other module is a group of its own (its module fixtures run once), on either worker.
 DDS_MODULES = frozenset((
     'test_action', 'test_calibrate', 'test_dependencies', 'test_live', 'test_monitor_node',
-    'test_node', 'test_node_faults', 'test_node_heat', 'test_node_hostile',
-    'test_node_loading', 'test_node_locks', 'test_node_pack', 'test_node_subprocess',
-    'test_recover', 'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup', 'test_warmup'))
+    'test_monitor_node_diagnosis', 'test_node', 'test_node_faults', 'test_node_heat',
+    'test_node_hostile', 'test_node_loading', 'test_node_locks', 'test_node_pack',
+    'test_node_subprocess', 'test_recover', 'test_ros2_cli', 'test_ros2_pack',
+    'test_venv_setup', 'test_warmup'))
 
 
 def pytest_collection_modifyitems(config, items):

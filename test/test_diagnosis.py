@@ -22,6 +22,7 @@ issue's done-when cases (air drift, voltage, connector, warm motor, stuck sensor
 whole (24 crimps each, about half a minute).
 """
 
+import argparse
 import csv
 import json
 import math
@@ -128,6 +129,24 @@ def test_a_healthy_window_names_nothing():
     assert out.status == 'ok' and out.causes == []
 
 
+def _diagnosis(dg, status, causes=()):
+    return dg.Diagnosis(status, status, list(causes), [], None, math.nan, 5, {})
+
+
+def test_the_alarms_are_the_diagnosis_s_and_the_wear_filter_s_apart():
+    """Record.alarms with a Diagnoser: its causes; unexplained; a crimp unused keeps them."""
+    from crimp_twin.monitor import core, diagnosis as dg
+    m = core.Monitor.__new__(core.Monitor)
+    m.records = []
+    assert m.diagnosed_alarms(_diagnosis(dg, 'ok')) == []
+    named = m.diagnosed_alarms(_diagnosis(dg, 'alarm', ['leakage', 'air']))
+    assert named == ['leakage', 'air']
+    m.records = [argparse.Namespace(alarms=named)]
+    assert m.diagnosed_alarms(_diagnosis(dg, 'unused')) == ['leakage', 'air']
+    assert m.diagnosed_alarms(_diagnosis(dg, 'notice')) == []
+    assert m.diagnosed_alarms(_diagnosis(dg, 'alarm')) == [core.UNEXPLAINED]
+
+
 def test_the_clopper_pearson_bound_is_the_exact_one(ff):
     # no event in n: the bound solves (1 - p)^n = 0.05
     assert ff.clopper_pearson_upper(0, 240) == pytest.approx(1 - 0.05 ** (1 / 240), rel=1e-9)
@@ -223,9 +242,14 @@ def test_an_air_drift_is_never_leakage_alone(ff, fleet, followers):
     air = out['air_1_to_3_pct']
     assert air['leakage_alone'] == 0
     assert 'air' in air['named']
+    # the monitor's alarms are the diagnosis's: air, never the wear filter's leakage,
+    # which alarms on its own (kept as wear_alarms)
+    assert air['monitor_alarms'] == ['air'] and air['monitor_alarm_crimps'] > 0
+    assert air['wear_filter_alarm_crimps'] > 0
     for name in ('voltage_16_to_20_v', 'connector_0_8_mm', 'warm_motor'):
         c = out[name]
         assert c['alarm_crimps'] == 0, (name, c)
+        assert c['monitor_alarm_crimps'] == 0 and c['monitor_alarms'] == [], (name, c)
         assert c['coverage'] >= 0.9, (name, c)
     assert out['sensor_stuck']['named'][-1] == ['pressure sensor']
     assert math.isfinite(out['connector_0_8_mm']['connector_last'][0])

@@ -14,6 +14,7 @@
 
 """``monitor BAGS... --out DIR``: follow a tool crimp after crimp (verdict, wear, alarms)."""
 
+import argparse
 import math
 import os
 import signal
@@ -31,7 +32,7 @@ from ..files import check_output
 from ..model.params import ParamError
 from ..monitor import crimps as cr
 from ..monitor import report
-from ..monitor.service import build_monitor
+from ..monitor.service import attach_diagnoser, build_monitor
 
 DESCRIPTION = ('Follow one tool through its recorded crimps, in the order they were pressed: '
                'a verdict per crimp (pass, or fail with the reason), the wear state (leakage '
@@ -139,8 +140,11 @@ def load_crimps(paths, args, atmospheric_pa):
 
 
 def line(rec):
+    # beside a diagnosis the wear filter's alarm is its estimate above the band, not the
+    # tool's alarm (core.Monitor.diagnosed_alarms)
+    mark = ' ALARM' if rec.diagnosis is None else ' above band'
     wear = '  '.join('%s %.3fx [%.3f, %.3f]%s' % (
-        p.label, p.multiplier, p.ci95[0], p.ci95[1], ' ALARM' if p.status == 'alarm' else '')
+        p.label, p.multiplier, p.ci95[0], p.ci95[1], mark if p.status == 'alarm' else '')
         for p in rec.parameters)
     verdict = rec.verdict if not rec.reason else '%s: %s' % (rec.verdict, rec.reason)
     return '%4d  %-34s %s' % (rec.crimp, verdict, wear)
@@ -155,7 +159,7 @@ def body(args):
         if os.path.isdir(args.out):
             check_output(os.path.join(args.out, name), '--out')
     paths = expand_bags(args.bags)
-    monitor = build_monitor(args)
+    monitor = build_monitor(args, diagnose=False)   # (its diagnoser once --pack is known)
     crimps, terminal = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
     if terminal and args.pack is None:
         # the node on a pack: its BatteryState is the terminal voltage (validate's rule)
@@ -165,13 +169,12 @@ def body(args):
                              '--pack NAME that all are' % (terminal[0], next(
                                  p for p in paths if p not in terminal)))
         args.pack = DEFAULT_PACK
-        monitor = build_monitor(args)
+        monitor = build_monitor(args, diagnose=False)
         if not args.quiet:
             print("voltage read as the terminal voltage of pack %s (the bags' BatteryState; "
                   '--pack NAME for another)' % args.pack)
     if args.diagnose:
-        from ..monitor.diagnosis import diagnoser_for
-        monitor.diagnoser = diagnoser_for(monitor, args.pack)
+        attach_diagnoser(monitor, args.pack)
     if not crimps:
         raise UsageError('%s: no crimp with pressure samples in the bags' % args.bags[0])
     records = [monitor.process(c) for c in crimps]
@@ -187,7 +190,9 @@ def body(args):
         for rec in records:
             print(line(rec))
             for label in rec.new_alarms:
-                p = next(q for q in rec.parameters if q.label == label)
+                p = next((q for q in rec.parameters if q.label == label), None)
+                if rec.diagnosis is not None or p is None:
+                    continue   # the diagnosis names the part: its line below
                 left = ('%.0f crimps left before the cutoff is unreachable at the present '
                         'drift' % p.crimps_left if math.isfinite(p.crimps_left)
                         else 'no credible drift toward an unreachable cutoff')
@@ -212,6 +217,11 @@ def add_live_arguments(parser):
     parser.add_argument('--out', metavar='DIR',
                         help='rewrite DIR/monitor.csv, .json and trend.png after each crimp '
                              '(DIR is created)')
+    parser.add_argument('--diagnose', action=argparse.BooleanOptionalAction, default=True,
+                        help='name the failing part (as the offline --diagnose) on '
+                             '/diagnostics and in each record; about 40 full-model runs '
+                             'more to start (default: on; --no-diagnose for the wear filter '
+                             'alone)')
 
 
 LIVE_DESCRIPTION = ('Follow a tool over DDS crimp by crimp: verdict, wear state and alarms '

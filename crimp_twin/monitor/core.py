@@ -39,6 +39,7 @@ from ..model.thermal import adjusted
 
 LEAD_S = 0.5
 CLEARED, OK, ALARM = 'cleared', 'ok', 'alarm'
+UNEXPLAINED = 'unexplained fault'   # the alarm of a diagnosis that names no part
 
 
 @dataclasses.dataclass
@@ -125,10 +126,11 @@ class Record:
     mahalanobis2: float
     state: str              # the tool's after this crimp: OK or ALARM (CLEARED is before one)
     parameters: list
-    alarms: list            # labels of the parameters in alarm
-    new_alarms: list        # those that became credible at this crimp
+    alarms: list            # the parts in alarm: the diagnosis's, else the wear filter's
+    new_alarms: list        # those that were not in alarm at the crimp before
     update_wall_s: float
     diagnosis: object = None  # diagnosis.Diagnosis after this crimp, with a Diagnoser
+    wear_alarms: list = dataclasses.field(default_factory=list)  # the wear filter's own
 
     def as_dict(self):
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
@@ -308,8 +310,10 @@ class Monitor:
         if j.passed and known is not None:
             upd = self.filter.update(j.features, self.h, known)
         params = self.parameter_states()
-        alarms = [p.label for p in params if p.status == ALARM]
-        new = [p.label for p, was in zip(params, before) if p.status == ALARM and not was]
+        wear = [p.label for p in params if p.status == ALARM]
+        alarms = wear if diag is None else self.diagnosed_alarms(diag)
+        new = ([p.label for p, was in zip(params, before) if p.status == ALARM and not was]
+               if diag is None else [a for a in alarms if a not in self.previous_alarms()])
         rec = Record(
             crimp=self.count, source=crimp.source, press_ns=int(crimp.press_ns),
             verdict=j.verdict, reason=j.reason, detail=detail, cutoff_s=j.cutoff_s,
@@ -321,9 +325,29 @@ class Monitor:
             mahalanobis2=upd.mahalanobis2 if upd else math.nan,
             state=ALARM if alarms else OK, parameters=params, alarms=alarms, new_alarms=new,
             update_wall_s=time.perf_counter() - started,
-            diagnosis=diag)
+            diagnosis=diag, wear_alarms=wear)
         self.records.append(rec)
         return rec
+
+    def previous_alarms(self):
+        """Return the alarms of the last crimp followed ([] after the baseline)."""
+        return list(self.records[-1].alarms) if self.records else []
+
+    def diagnosed_alarms(self, diag):
+        """
+        Return the alarms with a Diagnoser: the parts its diagnosis names (issue 32).
+
+        The wear filter's lumped leakage and resistance read an air drift as leakage and a
+        changed connector as wear: beside a diagnosis its alarms are kept as ``wear_alarms``
+        and never contradict the part named.  A fault no single cause explains is an alarm
+        naming no part (UNEXPLAINED); a crimp that gives no signature (no cutoff) leaves the
+        diagnosis, and its alarms, as they were.
+        """
+        if diag.status == 'unused':
+            return self.previous_alarms()
+        if diag.status != 'alarm':
+            return []
+        return list(diag.causes) or [UNEXPLAINED]
 
     def summary(self):
         """Return the settings and the baseline, for monitor.json."""

@@ -81,6 +81,9 @@ class Crimp:
     pressure_topic: str = ''
     winding_c: float = None       # recorded winding temperature at the press [degC]
     oil_c: float = None           # recorded oil temperature at the press [degC]
+    # (t_s, gauge Pa): the tool's own transducer where it is recorded beside the cylinder
+    # pressure (the node's /pressure_sensor): what the diagnosis reads a sensor fault in
+    sensor: tuple = None
 
     @property
     def end_s(self):
@@ -336,7 +339,8 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
 
     The recording is in the node's units (``validate.open_recording``: absolute Pa, m).
     Each crimp's series start ``lead_s`` before its press; the pressure is the cylinder
-    pressure, else the tool's pressure sensor.  Returns a list of Crimp.
+    pressure, else the tool's pressure sensor (with both, the sensor's is ``sensor``).
+    Returns a list of Crimp.
     """
     key = next((k for k in PRESSURE_KEYS if k in rec.series), None)
     if key is None:
@@ -363,6 +367,10 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
         pressure = cut(rec.series[key], 'value', atmospheric_pa)
         if pressure[0].size < 2:
             continue   # a press with no pressure samples: nothing to judge
+        sensor = None
+        if key == 'cylinder_pressure' and 'pressure_sensor' in rec.series:
+            sensor = cut(rec.series['pressure_sensor'], 'value', atmospheric_pa)
+            sensor = sensor if sensor[0].size >= 2 else None
         out.append(Crimp(
             press_ns=edge, source=rec.path, trigger=(tt, tv > 0.5), pressure=pressure,
             voltage=cut(voltage, 'value') if voltage is not None else None,
@@ -371,5 +379,6 @@ def crimps_of(rec, atmospheric_pa, *, voltage_v=None, lead_s=0.5):
             current=(cut(rec.series['motor_current'], 'value')
                      if 'motor_current' in rec.series else None),
             pressure_topic=rec.series[key].topic,
+            sensor=sensor,
             **{f: at_press(rec, k, edge) for f, k in TEMPERATURE_KEYS.items()}))
     return out

@@ -460,8 +460,15 @@ class Diagnoser:
         return f
 
     def process(self, crimp, voltage_v):
-        """Take one crimp (its mean voltage given); return the Diagnosis after it."""
+        """
+        Take one crimp (its mean voltage given); return the Diagnosis after it.
+
+        A sensor fault is in the tool's own reading: where the crimp has it beside the
+        cylinder pressure (``Crimp.sensor``: the node publishes both), it is read.
+        """
         self.count += 1
+        if crimp.sensor is not None:
+            crimp = dataclasses.replace(crimp, pressure=crimp.sensor)
         stuck = stuck_sensor(crimp, self.cutoff_pa)
         feats = signature(crimp, self.curve_x, self.curve_p, self.cutoff_pa)
         z = np.array([feats[k] for k in FEATURES])

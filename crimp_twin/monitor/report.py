@@ -47,7 +47,7 @@ def csv_text(records):
     for lab in labels:
         head += ['%s_x' % lab, '%s_ci95_low' % lab, '%s_ci95_high' % lab, '%s_status' % lab,
                  '%s_crimps_left' % lab]
-    head += ['state', 'alarms', 'diagnosis']
+    head += ['state', 'alarms', 'diagnosis', 'wear_alarms']
     w.writerow(head)
     for r in records:
         row = [r.crimp, r.source, _iso(r.press_ns) if r.press_ns > 0 else '', r.verdict,
@@ -60,25 +60,32 @@ def csv_text(records):
                     _num(p.ci95[1], '%.4f'), p.status,
                     _num(p.crimps_left, '%.1f') if math.isfinite(p.crimps_left) else '']
         row += [r.state, ';'.join(r.alarms),
-                '' if r.diagnosis is None else r.diagnosis.message]
+                '' if r.diagnosis is None else r.diagnosis.message, ';'.join(r.wear_alarms)]
         w.writerow(row)
     return buf.getvalue()
 
 
 def json_text(monitor, records, extra=None):
-    alarms = {}
+    wear = {}
     for r in records:
         for p in r.parameters:
-            if p.status == 'alarm' and p.label not in alarms:
-                alarms[p.label] = {'first_credible_crimp': p.first_credible_crimp,
-                                   'source': next(x.source for x in records
-                                                  if x.crimp == p.first_credible_crimp)}
+            if p.status == 'alarm' and p.label not in wear:
+                wear[p.label] = {'first_credible_crimp': p.first_credible_crimp,
+                                 'source': next(x.source for x in records
+                                                if x.crimp == p.first_credible_crimp)}
+    alarms = wear
+    if getattr(monitor, 'diagnoser', None) is not None:
+        # the parts the diagnosis named, each from the crimp it first did (core.Record)
+        alarms = {}
+        for r in records:
+            for label in r.alarms:
+                alarms.setdefault(label, {'first_credible_crimp': r.crimp, 'source': r.source})
     last = records[-1] if records else None
     doc = dict(monitor.summary(), crimps=len(records),
                passed=sum(r.verdict == 'pass' for r in records),
                failed={reason: sum(r.reason == reason for r in records)
                        for reason in sorted({r.reason for r in records if r.reason})},
-               state=last.state if last else 'cleared', alarms=alarms,
+               state=last.state if last else 'cleared', alarms=alarms, wear_alarms=wear,
                wear=[p.as_dict() for p in last.parameters] if last else [],
                records=[r.as_dict() for r in records])
     doc.update(extra or {})

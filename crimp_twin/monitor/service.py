@@ -24,6 +24,7 @@ import dataclasses
 import math
 
 from .core import Monitor
+from .diagnosis import diagnoser_for
 from .estimator import WEAR
 from ..config import check_connector, check_voltage, clip, load_pack, load_tool
 from ..files import UsageError
@@ -53,11 +54,22 @@ def wear_parameters(args):
     return tuple(params.values())
 
 
-def build_monitor(args, baseline=None):
+def attach_diagnoser(monitor, pack=None):
+    """Give ``monitor`` its Diagnoser (``diagnoser_for``) and return it; UsageError if none."""
+    try:
+        monitor.diagnoser = diagnoser_for(monitor, pack)
+    except (ParamError, OSError, ValueError) as exc:
+        raise UsageError('--diagnose: %s' % str(exc).splitlines()[0]) from None
+    return monitor
+
+
+def build_monitor(args, baseline=None, *, diagnose=None):
     """
     Load the baseline and run the reference crimp; UsageError on bad input.
 
     ``baseline`` (a parameter file) replaces ``--baseline``: the live service reset.
+    ``diagnose`` (default ``args.diagnose``, where the verb has it): with its Diagnoser,
+    the full model's curves of each cause run too (``attach_diagnoser``).
     """
     baseline = args.baseline if baseline is None else (baseline or None)
     params = wear_parameters(args)
@@ -71,11 +83,14 @@ def build_monitor(args, baseline=None):
         except (ParamError, OSError, ValueError) as exc:
             raise UsageError('--pack %s: %s' % (args.pack, str(exc).splitlines()[0])) from None
     try:
-        return Monitor(tool, args.connector, voltage_v=args.reference_voltage, params=params,
-                       baseline_label=baseline or BASELINE_LABEL,
-                       pack_share_ohm=share, terminal=share is not None)
+        monitor = Monitor(tool, args.connector, voltage_v=args.reference_voltage,
+                          params=params, baseline_label=baseline or BASELINE_LABEL,
+                          pack_share_ohm=share, terminal=share is not None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if getattr(args, 'diagnose', False) if diagnose is None else diagnose:
+        attach_diagnoser(monitor, getattr(args, 'pack', None))
+    return monitor
 
 
 def service_reset(monitor, reload=None, baseline=None):

@@ -379,20 +379,60 @@ class MonitorNode(Node):
                                 values=[KeyValue(key=k, value=_text(v))
                                         for k, v in values.items()])
 
-    def _wear_statuses(self, params):
+    def _wear_statuses(self, params, record=None):
         out = []
         for p in params:
             message = '%s %.3fx baseline [%.3f, %.3f]' % (p.status, p.multiplier, p.ci95[0],
                                                           p.ci95[1])
+            level = LEVEL[p.status]
             if p.status == 'alarm':
                 message += ', above %.2fx since crimp %d' % (p.band[1], p.first_credible_crimp)
-            out.append(self._status(LEVEL[p.status], '%s: wear %s' % (self.get_name(), p.label),
+                if record is not None and record.diagnosis is not None:
+                    # the wear filter defers to the diagnosis (core.Monitor.diagnosed_alarms)
+                    level = DiagnosticStatus.WARN
+                    message += '; the diagnosis: %s' % record.diagnosis.message
+            out.append(self._status(level, '%s: wear %s' % (self.get_name(), p.label),
                                     message, {
                 'multiplier': p.multiplier, 'ci95_low': p.ci95[0], 'ci95_high': p.ci95[1],
                 'value': p.value, 'key': p.key, 'rate_per_crimp': p.rate_per_crimp,
                 'crimps_left': p.crimps_left, 'first_credible_crimp': p.first_credible_crimp,
                 'band_high': p.band[1], 'status': p.status}))
         return out
+
+    def _diagnosis_status(self, record):
+        """
+        Return the diagnosis's status (WARN when it names a part, else OK), or None.
+
+        Keys: ``diagnosis`` (its sentence), ``status``, ``causes`` (the parts named, ';'),
+        ``alarms``, ``wear_alarms`` (the wear filter's, which defer to it), ``crimp``, and
+        per cause named its estimate and 95 % interval (``<key>``, ``<key>_ci95_low``,
+        ``<key>_ci95_high``), and the connector's shift when it differs.
+        """
+        if self.monitor.diagnoser is None:
+            return None
+        d = None if record is None else record.diagnosis
+        if d is None:
+            return self._status(DiagnosticStatus.OK, '%s: diagnosis' % self.get_name(),
+                                'no crimp yet', {'diagnosis': 'no crimp yet', 'status': 'ok',
+                                                 'causes': '', 'crimp': 0})
+        values = {'diagnosis': d.message, 'status': d.status, 'causes': ';'.join(d.causes),
+                  'alarms': ';'.join(record.alarms), 'wear_alarms': ';'.join(record.wear_alarms),
+                  'crimp': record.crimp}
+        for e in d.estimates:
+            if e.label in d.causes:
+                values.update({e.key: e.value, e.key + '_ci95_low': e.ci95[0],
+                               e.key + '_ci95_high': e.ci95[1], e.key + '_unit': e.unit})
+        if d.connector_differs:
+            values.update(connector_mm=d.connector_mm[0], connector_ci95_low=d.connector_mm[1],
+                          connector_ci95_high=d.connector_mm[2])
+        level = DiagnosticStatus.WARN if record.alarms else DiagnosticStatus.OK
+        return self._status(level, '%s: diagnosis' % self.get_name(), d.message, values)
+
+    def _health(self, record, params):
+        """Return the statuses of /diagnostics: the wear per parameter, the diagnosis."""
+        out = self._wear_statuses(params, record)
+        diag = self._diagnosis_status(record)
+        return out if diag is None else out + [diag]
 
     def _publish(self, record, wall_s):
         stamp = record.press_ns + int(1e9 * (record.cutoff_s if math.isfinite(record.cutoff_s)
@@ -407,17 +447,17 @@ class MonitorNode(Node):
                   'used': record.used, 'outlier': record.outlier},
                  **dict(record.features)))
         self.pub_verdict.publish(self._array(stamp, [verdict]))
-        wear = self._wear_statuses(record.parameters)
+        wear = self._wear_statuses(record.parameters, record)
         self.pub_wear.publish(self._array(stamp, wear))
-        self.pub_diag.publish(self._array(stamp, wear))
+        self.pub_diag.publish(self._array(stamp, self._health(record, record.parameters)))
         doc = dict(record.as_dict(), node_wall_s=wall_s)   # buffers to outputs written
         self.pub_record.publish(String(data=json.dumps(doc, default=float)))
 
     def _publish_diagnostics(self):
-        params = self.monitor.records[-1].parameters if self.monitor.records else \
-            self.monitor.parameter_states()
+        last = self.monitor.records[-1] if self.monitor.records else None
+        params = last.parameters if last is not None else self.monitor.parameter_states()
         self.pub_diag.publish(self._array(self.get_clock().now().nanoseconds,
-                                          self._wear_statuses(params)))
+                                          self._health(last, params)))
 
     def _on_reset(self, request, response):
         baseline = self.get_parameter('baseline').value if self.reload is not None else None
