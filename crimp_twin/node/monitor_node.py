@@ -32,6 +32,11 @@ the press (node clock) when neither comes.  Per crimp it publishes
 ``~/verdict`` and ``~/wear`` (diagnostic_msgs/DiagnosticArray, stamped with the crimp's
 cutoff or release), ``~/record`` (std_msgs/String, the monitor.json record) and the
 parameters' states on ``/diagnostics`` (ERROR while in alarm; also once a second).
+With a diagnoser on the Monitor (``ros2 run crimp_twin monitor`` makes one unless
+``--no-diagnose``) ``/diagnostics`` carries the diagnosis too, a status ``NAME: diagnosis``:
+WARN while it names a part (key ``causes``; each named cause's estimate and 95 % interval;
+``diagnosis``, its sentence), OK otherwise; the record's ``alarms`` are the diagnosis's,
+and a wear parameter's own alarm (``wear_alarms``) is a WARN that defers to it.
 A stamp more than STEP_BACK_S behind its topic's newest one (a bag played in a loop, an
 NTP step) is a clock that stepped back: the node says so in a warning, drops its buffers
 and the crimp it follows, and goes on with the new timeline (a shorter step back is a
