@@ -219,7 +219,9 @@ def test_ros2_run_monitor_out_dir_writes_the_outputs_into_dir(bags, context, tmp
     topics = ['--map=%s=/mon_out/%s' % (k, k) for k in
               ('trigger', 'battery_voltage', 'cylinder_pressure', 'ram', 'motor_current')]
     # the option values (DIR, KEY=TOPIC) are no bags: the live node, not the offline verb
-    proc = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'monitor', '--out', str(out)]
+    # (--no-diagnose: the wear filter alone starts sooner; test_ros2_faults runs the default)
+    proc = subprocess.Popen([sys.executable, '-m', 'crimp_twin', 'monitor', '--no-diagnose',
+                             '--out', str(out)]
                             + [a for t in topics for a in t.split('=', 1)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     driver = Node('mon_out_driver', namespace='mon_out', context=context)
