@@ -21,7 +21,7 @@ its trigger let go at 4 s, replayed with a stepped ``/clock`` into a MonitorNode
 ``ros2 run crimp_twin monitor`` builds it (the live verb's default: with a diagnoser).
 The first crimp is healthy (diagnosis OK), the second names the sensor: WARN on
 /diagnostics, ``alarms`` in the record on ``~/record`` and in ``--out``'s monitor.json and
-monitor.csv, the wear filter's own alarms apart.
+monitor.csv, the wear filter's own alarms apart; ``~/reset_baseline`` clears the diagnosis.
 """
 
 import argparse
@@ -42,6 +42,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 STUCK_AT_S = 14.0    # after crimp 0 (its cutoff near 11.4 s), before crimp 1 (at 15 s)
 
@@ -101,6 +102,17 @@ def test_the_live_monitor_names_a_stuck_sensor_on_diagnostics_and_in_its_record(
         wait_for(lambda: any(s.level == DiagnosticStatus.WARN
                              for s in _diagnosis_statuses(got['diagnostics'])),
                  'the diagnosis WARN on /diagnostics', 30.0)
+        # the service reset clears the diagnosis's window with the wear state
+        reset = driver.create_client(Trigger, 'crimp_twin_monitor/reset_baseline')
+        assert reset.wait_for_service(timeout_sec=30.0)
+        seen = len(got['diagnostics'])
+        answer = reset.call_async(Trigger.Request())
+        wait_for(answer.done, "the reset's answer", 30.0)
+        assert answer.result().success
+        wait_for(lambda: any(s.message == 'no crimp yet' for s in
+                             _diagnosis_statuses(got['diagnostics'][seen:])),
+                 'the diagnosis cleared on /diagnostics', 30.0)
+        assert node.monitor.diagnoser.residuals == [] and node.monitor.records == []
     finally:
         ex.shutdown(timeout_sec=5.0)
         thread.join(timeout=5.0)
