@@ -259,12 +259,10 @@ class Fault:
             raise FaultError('%s: magnitude must be in [%g, %g] %s (%s), got %r'
                              % (where, mode.low, mode.high, mode.unit, mode.basis,
                                 self.magnitude))
-        if not 0.0 <= self.onset_s <= MAX_ONSET_S:
-            raise FaultError('%s: onset_s must be in [0, %g] s, got %r'
-                             % (where, MAX_ONSET_S, self.onset_s))
-        if not 0.0 <= self.ramp_s <= MAX_ONSET_S:
-            raise FaultError('%s: ramp_s must be in [0, %g] s, got %r'
-                             % (where, MAX_ONSET_S, self.ramp_s))
+        for field, value in (('onset_s', self.onset_s), ('ramp_s', self.ramp_s)):
+            if not 0.0 <= value <= MAX_ONSET_S:
+                raise FaultError('%s: %s must be in [0, %g] s, got %r'
+                                 % (where, field, MAX_ONSET_S, value))
         if mode.step_only and self.ramp_s != 0.0:
             raise FaultError('%s: ramp_s must be 0: this mode is a step, got %r'
                              % (where, self.ramp_s))

@@ -54,7 +54,7 @@ from typing import Tuple
 import numpy as np
 
 from ._jit import kernel
-from .params import check_number, param_field, ParamError, parse_entry, Validated
+from .params import check_number, check_sections, param_field, ParamError, parse_entry, Validated
 from .states import K, MAX_CELLS, MAX_OCV, N_PACK_STATE, P, PS, S
 
 KELVIN = 273.15
@@ -425,15 +425,7 @@ class Pack:
     @classmethod
     def from_mapping(cls, mapping):
         """Build from a whole pack document (already parsed from YAML); refuse bad input."""
-        if not isinstance(mapping, dict):
-            raise ParamError('pack file: expected a mapping at the top level')
-        unknown = sorted(set(mapping) - set(cls.SECTIONS))
-        if unknown:
-            raise ParamError('%s: unknown section (valid: %s)'
-                             % (unknown[0], ', '.join(cls.SECTIONS)))
-        for sec in cls.SECTIONS:
-            if sec not in mapping:
-                raise ParamError('%s: missing section' % sec)
+        check_sections(mapping, 'pack file', cls.SECTIONS)
         if not isinstance(mapping['pack_name'], str) or not mapping['pack_name'].strip():
             raise ParamError('pack_name: expected the name of the pack')
         cell = CellParams.from_mapping(mapping['cell'], 'cell')

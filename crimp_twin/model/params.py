@@ -75,6 +75,23 @@ def check_number(where, value, check):
     return value
 
 
+def check_sections(mapping, what, valid, order=None):
+    """
+    Refuse a whole document that is not a mapping of the sections ``valid`` (ParamError).
+
+    ``what`` names the document in the error ('pack file'); the first missing section is
+    the first of ``order`` (default: ``valid``) the mapping lacks.
+    """
+    if not isinstance(mapping, dict):
+        raise ParamError('%s: expected a mapping at the top level' % what)
+    unknown = sorted(set(mapping) - set(valid))
+    if unknown:
+        raise ParamError('%s: unknown section (valid: %s)' % (unknown[0], ', '.join(valid)))
+    missing = [sec for sec in (order or valid) if sec not in mapping]
+    if missing:
+        raise ParamError('%s: missing section' % missing[0])
+
+
 class Validated:
     """Mixin: type, finiteness and range checks of every float field."""
 
@@ -505,16 +522,9 @@ class ToolParams:
     @classmethod
     def from_mapping(cls, mapping):
         """Build from the whole parameter document (already parsed from YAML)."""
-        if not isinstance(mapping, dict):
-            raise ParamError('parameter file: expected a mapping at the top level')
-        allowed = set(cls.SECTIONS) | {'tool', 'connectors'}
-        unknown = sorted(set(mapping) - allowed)
-        if unknown:
-            raise ParamError('%s: unknown section (valid: %s)'
-                             % (unknown[0], ', '.join(sorted(allowed))))
-        for sec in ['tool', 'connectors'] + list(cls.SECTIONS):
-            if sec not in mapping:
-                raise ParamError('%s: missing section' % sec)
+        check_sections(mapping, 'parameter file',
+                       sorted(set(cls.SECTIONS) | {'tool', 'connectors'}),
+                       ['tool', 'connectors'] + list(cls.SECTIONS))
         tool = mapping['tool']
         if not isinstance(tool, dict) or not isinstance(tool.get('name'), str):
             raise ParamError('tool.name: missing or not a string')

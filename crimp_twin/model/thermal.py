@@ -49,7 +49,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .params import check_number, param_field, ParamError, Validated
+from .params import check_number, check_sections, param_field, ParamError, Validated
 
 KELVIN = 273.15
 WALTHER_SHIFT_CST = 0.7   # ASTM D341: log log (nu + 0.7), nu in mm^2/s (cSt)
@@ -154,15 +154,7 @@ class ThermalParams:
     @classmethod
     def from_mapping(cls, mapping):
         """Build from a thermal document (parsed YAML); refuse anything else."""
-        if not isinstance(mapping, dict):
-            raise ParamError('thermal file: expected a mapping at the top level')
-        unknown = sorted(set(mapping) - set(cls.SECTIONS))
-        if unknown:
-            raise ParamError('%s: unknown section (valid: %s)'
-                             % (unknown[0], ', '.join(cls.SECTIONS)))
-        missing = [s for s in cls.SECTIONS if s not in mapping]
-        if missing:
-            raise ParamError('%s: missing section' % missing[0])
+        check_sections(mapping, 'thermal file', cls.SECTIONS)
         return cls(motor=MotorThermal.from_mapping(mapping['motor'], 'motor'),
                    oil=OilThermal.from_mapping(mapping['oil'], 'oil'),
                    cell=CellThermal.from_mapping(mapping['cell'], 'cell'))
