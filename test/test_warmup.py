@@ -42,7 +42,7 @@ tool = load_tool()
 counts = {}
 run_crimp(tool, DEFAULT_CONNECTOR, time_limit_s=0.05)
 counts['crimp'] = _jit.compile_counts()
-stepper = Stepper(tool, DEFAULT_CONNECTOR, record_rows=10)
+stepper = Stepper(tool, DEFAULT_CONNECTOR)
 stepper.set_input(trigger=True)
 stepper.step_until(0.05)
 stepper.outputs()

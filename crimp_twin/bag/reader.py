@@ -67,7 +67,6 @@ ALTERNATIVES = {
     # BatteryState's current is negative while discharging; the motor draws it
     'motor_current': {BATTERY_STATE: lambda msg: -float(msg.current)},
 }
-TEXT_KEYS = ('tool_state',)
 STAMPED = (FLUID_PRESSURE, JOINT_STATE, BATTERY_STATE, TEMPERATURE)
 _READ_ERRORS = (Exception,)
 

@@ -347,11 +347,6 @@ class BagRecorder:
             self._flush_due = time.monotonic()  # the first message goes to disk at once
         return self
 
-    def storage_file(self):
-        """Return the storage file inside the bag folder."""
-        return os.path.join(self.inner, os.path.basename(self.inner)
-                            + EXTENSIONS[self.storage])
-
     def flush(self):
         """
         Put everything written so far into the file, readable after a kill.

@@ -34,13 +34,6 @@ def pos(z, d):
 
 
 @kernel
-def pos_curvature(z, d):
-    """Second derivative of ``pos`` with respect to z."""
-    r2 = z * z + d * d
-    return 0.5 * d * d / (r2 * math.sqrt(r2))
-
-
-@kernel
 def sabs(z, d):
     """Smooth absolute value sqrt(z^2 + d^2) - d; returns (value, d/dz)."""
     r = math.sqrt(z * z + d * d)
@@ -61,13 +54,6 @@ def cap(a, b):
     r = math.sqrt(math.sqrt(s))
     inv = 1.0 / (s * r)     # one division for both
     return a * b * s * inv, b4 * b * inv
-
-
-@kernel
-def smin(a, b, d):
-    """Smooth minimum of a and b; returns (value, d/da)."""
-    r = math.sqrt((a - b) * (a - b) + d * d)
-    return 0.5 * (a + b - r), 0.5 * (1.0 - (a - b) / r)
 
 
 @kernel

@@ -41,7 +41,7 @@ class Stepper:
     """
 
     def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
-                 cutoff_pressure_pa=None, record_rows=0, battery=None, current='paper'):
+                 cutoff_pressure_pa=None, battery=None, current='paper'):
         """
         Build a stepper at rest.
 
@@ -55,8 +55,6 @@ class Stepper:
             Initial battery voltage [V] (default: the pack's nominal voltage).
         cutoff_pressure_pa : float, optional
             Cutoff set point [Pa, gauge] (default: from the parameters).
-        record_rows : int
-            Size of a ring of recorded samples (0: no recording); see ``drain``.
         battery : pack.Pack, optional
             The pack in the loop (its EMF and resistance drive the motor; the voltage
             input is then not used); None: the ideal source at the voltage input.
@@ -74,15 +72,12 @@ class Stepper:
         self.rtol, self.atol = tolerances(tool, physical_current=self.prm[P.PHYS_I] > 0.5)
         self._work = make_work(N_STATES)
         self.stats = np.zeros(N_STATS, dtype=np.int64)
-        self._record = np.empty((max(int(record_rows), 1), driver.N_COLS))
-        self._record_on = record_rows > 0
-        self._rows = 0
+        self._no_record = np.empty((0, driver.N_COLS))   # the driver records no rows here
         self._u = np.zeros(3)
         v0 = tool.battery.nominal_voltage_v if voltage_v is None else float(voltage_v)
         self._trigger = 0.0
         self._retract = 0.0
         self._voltage = v0
-        self._initial_voltage = v0
         self.reset()
 
     def reset(self):
@@ -106,11 +101,6 @@ class Stepper:
     def t(self):
         """Model time [s]: the time of the next sample to run."""
         return self.est[E.SAMPLE] * self.sample_period_s
-
-    def set_time(self, t):
-        """Place the sample clock at time t (used when a shell starts on a wall clock)."""
-        self.est[E.SAMPLE] = math.floor(t / self.sample_period_s + 1e-9)
-        self._k = int(self.est[E.SAMPLE])
 
     def set_input(self, *, trigger=None, retract=None, voltage_v=None):
         """Set the inputs applied from the next sample on; None leaves one unchanged."""
@@ -173,15 +163,12 @@ class Stepper:
         if n <= 0:
             return 0
         sched = np.array([0.0])
-        rows_free = self._record.shape[0] - self._rows if self._record_on else 0
-        status, self.h, done, rows = driver.run(
+        status, self.h, done, _ = driver.run(
             self.x, self.est, self.pst, n, sched, np.array([self._trigger]),
             np.array([self._voltage]),
             np.array([self._retract]), self.prm, self.rtol, self.atol,
             self.tool.solver.max_step_s, self.h, self.stats, self._work,
-            self._record[self._rows:] if rows_free > 0 else self._record[:0],
-            1 if rows_free > 0 else 0, 0, -1.0, self._u)
-        self._rows += rows
+            self._no_record, 0, 0, -1.0, self._u)
         self._k = int(self.est[E.SAMPLE])
         check_status(status, self.t)
         return done
@@ -192,12 +179,6 @@ class Stepper:
         if k > self.est[E.SAMPLE]:
             self.est[E.SAMPLE] = k
             self._k = k
-
-    def drain(self):
-        """Return and clear the recorded rows, shape (n, driver.N_COLS)."""
-        rows = self._record[:self._rows].copy()
-        self._rows = 0
-        return rows
 
     def outputs(self):
         """

@@ -107,14 +107,6 @@ def with_multipliers(tool, keys, multipliers):
     return tool
 
 
-def baseline_values(tool, keys):
-    out = []
-    for key in keys:
-        section, field = key.split('.', 1)
-        out.append(float(getattr(getattr(tool, section), field)))
-    return out
-
-
 @dataclasses.dataclass(frozen=True)
 class Known:
     """
