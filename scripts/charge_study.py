@@ -47,7 +47,7 @@ from crimp_twin.model.params import ToolParams  # noqa: E402
 from crimp_twin.paper import PUBLISHED  # noqa: E402
 from crimp_twin.sweep import table2  # noqa: E402
 sys.path.insert(0, os.path.join(REPO, 'scripts'))
-from docblock import write_study_doc  # noqa: E402, I100
+from docblock import write_json, write_study_doc  # noqa: E402, I100
 
 DOC_MD = os.path.join(REPO, 'docs', 'charge.md')
 DOC_JSON = os.path.join(REPO, 'docs', 'charge.json')
@@ -395,16 +395,13 @@ def main(argv=None):
             if key not in figs:
                 figs[key] = run()
                 if args.doc:   # each stage kept as it is done
-                    with open(DOC_JSON, 'w', encoding='utf-8') as fh:
-                        fh.write(json.dumps(figs, indent=1, sort_keys=True) + '\n')
-    text = json.dumps(figs, indent=1, sort_keys=True)
+                    write_json(DOC_JSON, figs)
     if args.json:
-        with open(args.json, 'w', encoding='utf-8') as fh:
-            fh.write(text + '\n')
+        write_json(args.json, figs)
     if args.doc:
         write_doc(figs)
     if not args.json and not args.doc:
-        print(text)
+        print(json.dumps(figs, indent=1, sort_keys=True))
     return 0
 
 

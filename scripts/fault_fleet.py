@@ -47,10 +47,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
+from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
 import make_reference_bag as fleet  # noqa: E402
 import numpy as np  # noqa: E402
 
-CONNECTOR = '750mcm_cu_splice'
 RTOL = 3e-3                 # the fleets' true tool (monitor_scenarios.FLEET_RTOL)
 INTERVAL_S = 15.0
 ONSET = 4                   # healthy crimps before the fault

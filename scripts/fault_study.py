@@ -26,7 +26,6 @@ Run:  python scripts/fault_study.py [--doc]
 """
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -39,6 +38,8 @@ from crimp_twin.config import load_pack, load_tool  # noqa: E402
 from crimp_twin.model import faults  # noqa: E402
 from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.states import F  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, 'scripts'))
+from docblock import write_blocks, write_json  # noqa: E402, I100
 
 TIME_LIMIT_S = 20.0
 DOC = os.path.join(ROOT, 'docs', 'faults.md')
@@ -157,25 +158,11 @@ def case_lines(doc):
     return lines
 
 
-def replace_block(text, name, lines):
-    """Replace the generated block ``name`` of ``text`` with ``lines``."""
-    begin = BEGIN % name
-    i = text.index(begin) + len(begin)
-    j = text.index(END, i)
-    return text[:i] + '\n' + '\n'.join(lines) + '\n' + text[j:]
-
-
 def write_doc(doc):
-    from crimp_twin.files import atomic_write
-    with atomic_write(JSON) as fh:
-        json.dump(doc, fh, indent=1, sort_keys=True)
-        fh.write('\n')
-    with open(DOC, encoding='utf-8') as fh:
-        text = fh.read()
-    text = replace_block(text, 'units', units_lines())
-    text = replace_block(text, 'cases', case_lines(doc))
-    with atomic_write(DOC) as fh:
-        fh.write(text)
+    """Write docs/faults.json and the two generated blocks of docs/faults.md."""
+    write_json(JSON, doc)
+    write_blocks(DOC, [(BEGIN % 'units', END, units_lines()),
+                       (BEGIN % 'cases', END, case_lines(doc))])
 
 
 def main(argv=None):

@@ -37,6 +37,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
 
 from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
+from docblock import write_blocks  # noqa: E402, I100
 import make_reference_bag as fleet  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -187,12 +188,8 @@ def write_docs(result, records, truth, monitor):
     with atomic_write(os.path.join(docs, 'monitor_leakage.png'), 'wb') as fh:
         report.plot(records, fh, truth={'leakage': truth},
                     title='synthetic fleet: leakage 1x to 3x over 60 crimps')
-    path = os.path.join(docs, 'monitor.md')
-    with open(path) as fh:
-        text = fh.read()
-    a, b = text.index(BEGIN), text.index(END)
-    with atomic_write(path) as fh:
-        fh.write(text[:a + len(BEGIN)] + '\n\n' + markdown(result) + '\n' + text[b:])
+    write_blocks(os.path.join(docs, 'monitor.md'),
+                 [(BEGIN, END, [''] + markdown(result).split('\n'))])
 
 
 def main(argv=None):

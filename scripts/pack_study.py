@@ -50,7 +50,7 @@ from crimp_twin.model.crimp import run_crimp  # noqa: E402
 from crimp_twin.model.simulate import packed  # noqa: E402
 from crimp_twin.model.states import PS, S, Y  # noqa: E402
 sys.path.insert(0, os.path.join(ROOT, 'scripts'))
-from docblock import write_study_doc  # noqa: E402, I100
+from docblock import write_json, write_study_doc  # noqa: E402, I100
 
 PAPER_ENERGY_J = 2625.0
 PAPER_TIME_S = 11.4
@@ -336,11 +336,9 @@ def main(argv=None):
         figs['oracle_fifty']['wall_s'] = time.perf_counter() - start
     if args.bench:
         figs['bench'] = bench(tool, battery, args.bench)
-    text = json.dumps(figs, indent=1, sort_keys=True)
-    print(text)
+    print(json.dumps(figs, indent=1, sort_keys=True))
     if args.json:
-        with open(args.json, 'w') as fh:
-            fh.write(text + '\n')
+        write_json(args.json, figs)
     if args.doc:
         write_doc(figs)
     return 0

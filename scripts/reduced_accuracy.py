@@ -33,6 +33,8 @@ from crimp_twin.config import DEFAULT_CONNECTOR as CONNECTOR  # noqa: E402
 from crimp_twin.model.params import ToolParams  # noqa: E402
 from crimp_twin.model.reduced import run_crimp_reduced  # noqa: E402
 from crimp_twin.sweep import accuracy_designs, reading_slip, run_sweep  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from docblock import write_blocks  # noqa: E402, I100
 
 DOC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
                    'reduced.md')
@@ -86,18 +88,13 @@ def main(argv=None):
     full = run_sweep(doc, CONNECTOR, designs, jobs=args.jobs, model='full')
     t_full = time.perf_counter() - start
     rows, worst_e, worst_t = table(designs, full, red)
-    lines = [BEGIN, '',
+    lines = ['',
              'Both models on the %d designs of `crimp_twin.sweep.accuracy_designs` (%s): the '
              'reduced model in %.2f s in one process, the full model in %.1f s on %d local '
              'workers.' % (len(designs), CONNECTOR, t_red, t_full, args.jobs), '',
              'Largest error where the reduced model is valid: energy %.2f %%, crimp time '
-             '%.2f %%.' % (worst_e, worst_t), ''] + rows + ['', END]
-    with open(DOC, 'r', encoding='utf-8') as fh:
-        text = fh.read()
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    with open(DOC, 'w', encoding='utf-8') as fh:
-        fh.write(head + '\n'.join(lines) + tail)
+             '%.2f %%.' % (worst_e, worst_t), ''] + rows + ['']
+    write_blocks(DOC, [(BEGIN, END, lines)])
     print('energy within %.2f %%, crimp time within %.2f %% where valid' % (worst_e, worst_t))
     return 0
 

@@ -31,9 +31,7 @@ def study():
 def test_docs_charge_renders_docs_charge_json(study):
     with open(study.DOC_JSON, encoding='utf-8') as fh:
         figs = json.load(fh)
-    with open(study.DOC_MD, encoding='utf-8') as fh:
-        text = fh.read()
-    block = text.split(study.BEGIN)[1].split(study.END)[0].strip('\n').splitlines()
+    block = script_module('docblock').read_block(study.DOC_MD, study.BEGIN, study.END)
     assert block == study.doc_lines(figs)
     # every design x pack x temperature x age of the study is in it
     st = figs['study']

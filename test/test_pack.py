@@ -293,9 +293,7 @@ def test_docs_pack_is_the_study_of_today(cp_crimp):
     import json
     with open(study.DOC_JSON, encoding='utf-8') as fh:
         figs = json.load(fh)
-    with open(study.DOC_MD, encoding='utf-8') as fh:
-        text = fh.read()
-    block = text.split(study.BEGIN)[1].split(study.END)[0].strip('\n').splitlines()
+    block = script_module('docblock').read_block(study.DOC_MD, study.BEGIN, study.END)
     assert block == study.doc_lines(figs)
     tool, battery, (summary, res) = cp_crimp
     p = figs['pack']

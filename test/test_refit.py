@@ -143,9 +143,7 @@ def test_the_pack_file_is_the_packaged_one_but_where_the_refit_moved_it():
 
 def test_the_refit_block_renders_its_json_and_agrees_with_the_records():
     figs = _record(study.DOC_JSON)
-    with open(study.DOC_MD, encoding='utf-8') as fh:
-        text = fh.read()
-    block = text.split(study.BEGIN)[1].split(study.END)[0].strip('\n').splitlines()
+    block = script_module('docblock').read_block(study.DOC_MD, study.BEGIN, study.END)
     assert block == study.doc_lines(figs)
     packaged, refit = _record(calibrate.RECORD), _record(calibrate.PACK_RECORD)
     s = figs['split']
