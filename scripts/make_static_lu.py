@@ -77,6 +77,25 @@ N = %d
 FILL = (
 %s
 )
+# (row, column) of the nonzeros of J the pattern allows, row by row
+PATTERN = (
+%s
+)
+# ``outside`` reads J's bits through this mask: all but the sign bit (-0.0 is a zero)
+# off the pattern and the diagonal, none on them
+MASK = np.full((N, N), ABS_BITS)
+for _i, _j in PATTERN + tuple((k, k) for k in range(N)):
+    MASK[_i, _j] = 0
+
+
+@kernel
+def outside(jbits):
+    """Tell whether J (``jbits``: its int64 view) has a nonzero the pattern lacks."""
+    acc = np.int64(0)
+    for i in range(N):       # every entry through the mask: as fast as the unrolled reads
+        for j in range(N):
+            acc |= jbits[i, j] & MASK[i, j]
+    return acc != 0
 '''
 
 FACTOR_DOC = """    \"\"\"
@@ -104,6 +123,14 @@ def fill_pattern(n, pattern):
     return fill
 
 
+def _pairs(entries, n):
+    """Return the (row, column) pairs ``entries`` as the lines of a tuple, row by row."""
+    return ',\n'.join(
+        textwrap.fill(', '.join('(%d, %d)' % e for e in entries if e[0] == i), width=95,
+                      initial_indent='    ', subsequent_indent='    ')
+        for i in range(n) if any(e[0] == i for e in entries))
+
+
 def generate():
     n = N_STATES
     fill = fill_pattern(n, JAC_PATTERN)
@@ -112,25 +139,12 @@ def generate():
     def v(i, j):
         return 'g%d_%d' % (i, j)
 
-    rows = ',\n'.join(
-        textwrap.fill(', '.join('(%d, %d)' % e for e in entries if e[0] == i), width=95,
-                      initial_indent='    ', subsequent_indent='    ') for i in range(n))
-    out = [HEADER % (len(entries), n, rows)]
-    out.append('')
     pattern = [[False] * n for _ in range(n)]
     for i, cols in enumerate(JAC_PATTERN):
         for j in cols:
             pattern[i][j] = True
-    outside = [(i, j) for i in range(n) for j in range(n) if not pattern[i][j] and i != j]
-    out.append('@kernel')
-    out.append('def outside(jbits):')
-    out.append('    """%s"""' % 'Tell whether J (``jbits``: its int64 view) has a nonzero the '
-               'pattern lacks.')
-    out.append('    acc = jbits[%d, %d]' % outside[0])
-    for i, j in outside[1:]:
-        out.append('    acc |= jbits[%d, %d]' % (i, j))
-    out.append('    return acc & ABS_BITS != 0')
-    out.append('')
+    nonzeros = [(i, j) for i in range(n) for j in range(n) if pattern[i][j]]
+    out = [HEADER % (len(entries), n, _pairs(entries, n), _pairs(nonzeros, n))]
     out.append('')
     out.append('@kernel')
     out.append('def factor(jac, shift, tol, lu, dinv):')

@@ -278,6 +278,18 @@ def test_a_jacobian_entry_outside_the_pattern_takes_the_dense_lu():
     assert np.allclose((10.0 * np.eye(N_STATES) - jac) @ x, b)
 
 
+def test_outside_sees_every_entry_the_pattern_lacks_and_only_those():
+    """One nonzero at each place of J in turn against rhs.JAC_MASK; -0.0 is a zero."""
+    for i in range(N_STATES):
+        for j in range(N_STATES):
+            jac = np.zeros((N_STATES, N_STATES))
+            jac[i, j] = 1e-300
+            lacks = not rhs.JAC_MASK[i, j]      # the mask holds the diagonal
+            assert static_lu.outside(jac.view(np.int64)) == lacks, (i, j)
+            jac[i, j] = -0.0
+            assert not static_lu.outside(jac.view(np.int64)), (i, j)
+
+
 # -- valve events (check_valve: rigid seat and lift stop, plastic impacts) --------------
 
 def test_event_fraction_finds_the_root_of_the_quadratic_and_falls_back_to_the_secant():

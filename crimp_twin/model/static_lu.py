@@ -52,164 +52,38 @@ FILL = (
     (13, 0), (13, 2), (13, 3), (13, 4), (13, 5), (13, 6), (13, 7), (13, 8), (13, 9), (13, 10),
     (13, 13)
 )
+# (row, column) of the nonzeros of J the pattern allows, row by row
+PATTERN = (
+    (0, 0), (0, 2),
+    (1, 2),
+    (2, 0), (2, 1), (2, 2), (2, 3),
+    (3, 1), (3, 2), (3, 3), (3, 4), (3, 6), (3, 8),
+    (4, 5),
+    (5, 3), (5, 4), (5, 5),
+    (6, 7),
+    (7, 3), (7, 6), (7, 7), (7, 8),
+    (8, 3), (8, 6), (8, 8), (8, 9), (8, 10),
+    (9, 10),
+    (10, 8), (10, 9), (10, 10),
+    (11, 0), (11, 1), (11, 2), (11, 3),
+    (12, 0),
+    (13, 0)
+)
+# ``outside`` reads J's bits through this mask: all but the sign bit (-0.0 is a zero)
+# off the pattern and the diagonal, none on them
+MASK = np.full((N, N), ABS_BITS)
+for _i, _j in PATTERN + tuple((k, k) for k in range(N)):
+    MASK[_i, _j] = 0
 
 
 @kernel
 def outside(jbits):
     """Tell whether J (``jbits``: its int64 view) has a nonzero the pattern lacks."""
-    acc = jbits[0, 1]
-    acc |= jbits[0, 3]
-    acc |= jbits[0, 4]
-    acc |= jbits[0, 5]
-    acc |= jbits[0, 6]
-    acc |= jbits[0, 7]
-    acc |= jbits[0, 8]
-    acc |= jbits[0, 9]
-    acc |= jbits[0, 10]
-    acc |= jbits[0, 11]
-    acc |= jbits[0, 12]
-    acc |= jbits[0, 13]
-    acc |= jbits[1, 0]
-    acc |= jbits[1, 3]
-    acc |= jbits[1, 4]
-    acc |= jbits[1, 5]
-    acc |= jbits[1, 6]
-    acc |= jbits[1, 7]
-    acc |= jbits[1, 8]
-    acc |= jbits[1, 9]
-    acc |= jbits[1, 10]
-    acc |= jbits[1, 11]
-    acc |= jbits[1, 12]
-    acc |= jbits[1, 13]
-    acc |= jbits[2, 4]
-    acc |= jbits[2, 5]
-    acc |= jbits[2, 6]
-    acc |= jbits[2, 7]
-    acc |= jbits[2, 8]
-    acc |= jbits[2, 9]
-    acc |= jbits[2, 10]
-    acc |= jbits[2, 11]
-    acc |= jbits[2, 12]
-    acc |= jbits[2, 13]
-    acc |= jbits[3, 0]
-    acc |= jbits[3, 5]
-    acc |= jbits[3, 7]
-    acc |= jbits[3, 9]
-    acc |= jbits[3, 10]
-    acc |= jbits[3, 11]
-    acc |= jbits[3, 12]
-    acc |= jbits[3, 13]
-    acc |= jbits[4, 0]
-    acc |= jbits[4, 1]
-    acc |= jbits[4, 2]
-    acc |= jbits[4, 3]
-    acc |= jbits[4, 6]
-    acc |= jbits[4, 7]
-    acc |= jbits[4, 8]
-    acc |= jbits[4, 9]
-    acc |= jbits[4, 10]
-    acc |= jbits[4, 11]
-    acc |= jbits[4, 12]
-    acc |= jbits[4, 13]
-    acc |= jbits[5, 0]
-    acc |= jbits[5, 1]
-    acc |= jbits[5, 2]
-    acc |= jbits[5, 6]
-    acc |= jbits[5, 7]
-    acc |= jbits[5, 8]
-    acc |= jbits[5, 9]
-    acc |= jbits[5, 10]
-    acc |= jbits[5, 11]
-    acc |= jbits[5, 12]
-    acc |= jbits[5, 13]
-    acc |= jbits[6, 0]
-    acc |= jbits[6, 1]
-    acc |= jbits[6, 2]
-    acc |= jbits[6, 3]
-    acc |= jbits[6, 4]
-    acc |= jbits[6, 5]
-    acc |= jbits[6, 8]
-    acc |= jbits[6, 9]
-    acc |= jbits[6, 10]
-    acc |= jbits[6, 11]
-    acc |= jbits[6, 12]
-    acc |= jbits[6, 13]
-    acc |= jbits[7, 0]
-    acc |= jbits[7, 1]
-    acc |= jbits[7, 2]
-    acc |= jbits[7, 4]
-    acc |= jbits[7, 5]
-    acc |= jbits[7, 9]
-    acc |= jbits[7, 10]
-    acc |= jbits[7, 11]
-    acc |= jbits[7, 12]
-    acc |= jbits[7, 13]
-    acc |= jbits[8, 0]
-    acc |= jbits[8, 1]
-    acc |= jbits[8, 2]
-    acc |= jbits[8, 4]
-    acc |= jbits[8, 5]
-    acc |= jbits[8, 7]
-    acc |= jbits[8, 11]
-    acc |= jbits[8, 12]
-    acc |= jbits[8, 13]
-    acc |= jbits[9, 0]
-    acc |= jbits[9, 1]
-    acc |= jbits[9, 2]
-    acc |= jbits[9, 3]
-    acc |= jbits[9, 4]
-    acc |= jbits[9, 5]
-    acc |= jbits[9, 6]
-    acc |= jbits[9, 7]
-    acc |= jbits[9, 8]
-    acc |= jbits[9, 11]
-    acc |= jbits[9, 12]
-    acc |= jbits[9, 13]
-    acc |= jbits[10, 0]
-    acc |= jbits[10, 1]
-    acc |= jbits[10, 2]
-    acc |= jbits[10, 3]
-    acc |= jbits[10, 4]
-    acc |= jbits[10, 5]
-    acc |= jbits[10, 6]
-    acc |= jbits[10, 7]
-    acc |= jbits[10, 11]
-    acc |= jbits[10, 12]
-    acc |= jbits[10, 13]
-    acc |= jbits[11, 4]
-    acc |= jbits[11, 5]
-    acc |= jbits[11, 6]
-    acc |= jbits[11, 7]
-    acc |= jbits[11, 8]
-    acc |= jbits[11, 9]
-    acc |= jbits[11, 10]
-    acc |= jbits[11, 12]
-    acc |= jbits[11, 13]
-    acc |= jbits[12, 1]
-    acc |= jbits[12, 2]
-    acc |= jbits[12, 3]
-    acc |= jbits[12, 4]
-    acc |= jbits[12, 5]
-    acc |= jbits[12, 6]
-    acc |= jbits[12, 7]
-    acc |= jbits[12, 8]
-    acc |= jbits[12, 9]
-    acc |= jbits[12, 10]
-    acc |= jbits[12, 11]
-    acc |= jbits[12, 13]
-    acc |= jbits[13, 1]
-    acc |= jbits[13, 2]
-    acc |= jbits[13, 3]
-    acc |= jbits[13, 4]
-    acc |= jbits[13, 5]
-    acc |= jbits[13, 6]
-    acc |= jbits[13, 7]
-    acc |= jbits[13, 8]
-    acc |= jbits[13, 9]
-    acc |= jbits[13, 10]
-    acc |= jbits[13, 11]
-    acc |= jbits[13, 12]
-    return acc & ABS_BITS != 0
+    acc = np.int64(0)
+    for i in range(N):       # every entry through the mask: as fast as the unrolled reads
+        for j in range(N):
+            acc |= jbits[i, j] & MASK[i, j]
+    return acc != 0
 
 
 @kernel
