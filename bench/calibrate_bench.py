@@ -26,7 +26,6 @@ Usage: python bench/calibrate_bench.py [--jobs 2] [--only-joint]
 """
 
 import argparse
-import importlib.util
 import json
 import os
 import platform
@@ -40,6 +39,8 @@ sys.path.insert(0, ROOT)
 from crimp_twin.cli import calibrate  # noqa: E402, I100
 from crimp_twin.config import bounded_parameters, default_params_file, read_yaml  # noqa: E402
 from crimp_twin.config import DEFAULT_CONNECTOR as C  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, 'scripts'))
+import make_reference_bag as recipe  # noqa: E402, I100
 
 
 def perturbations():
@@ -83,10 +84,6 @@ def main(argv=None):
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--only-joint', action='store_true', help='skip the single fits')
     args = ap.parse_args(argv)
-    spec = importlib.util.spec_from_file_location(
-        'make_reference_bag', os.path.join(ROOT, 'scripts', 'make_reference_bag.py'))
-    recipe = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(recipe)
     base, perts = perturbations()
     results = {'machine': '%s, %d cores' % (platform.machine(), os.cpu_count() or 1),
                'jobs': args.jobs, 'single': [], 'joint': None}
