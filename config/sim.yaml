@@ -14,8 +14,10 @@
     max_lag_s: 0.1
     record_bag: ''         # a new bag folder to record into; empty: no recording
     record_storage: mcap
-    battery_source: topic  # topic: the ideal source at battery_voltage; pack: battery_pack
-    battery_pack: cp2.0    # the pack of battery_source pack (docs/pack.md)
+    # pack: battery_pack stepped in the loop; topic: battery_voltage is battery_pack's
+    # terminal voltage at the tool; ideal: battery_voltage an ideal source (the paper's)
+    battery_source: pack
+    battery_pack: cp2.0    # the pack of battery_source pack and topic (docs/pack.md)
     ambient_temperature_c: 25.0        # battery_source pack: the room (node/heat.py)
     swap_battery_soc: 1.0              # the pack ~/swap_battery puts in
     swap_battery_temperature_c: 25.0

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The node's battery: battery_source topic (the ideal source) or pack (docs/node.md)."""
+"""The node's battery: battery_source pack (the default), topic or ideal (docs/node.md)."""
 
 from crimp_twin.model.params import ParamError
 from crimp_twin.node import settings
@@ -24,7 +24,9 @@ from rclpy.serialization import deserialize_message
 
 
 @pytest.mark.parametrize('overrides, words', [
-    ({'battery_source': 'mains'}, "'battery_source': expected one of topic, pack"),
+    ({'battery_source': 'mains'}, "'battery_source': expected one of pack, topic, ideal, "
+                                  "got 'mains'"),
+    ({'battery_source': 'topic', 'battery_pack': 'cp9.0'}, "'battery_pack': .*cannot read"),
     ({'battery_source': 'pack', 'battery_pack': 'cp9.0'},
      "'battery_pack': .*cannot read"),
     ({'battery_source': 'pack', 'battery_pack': 7}, "'battery_pack': expected a string"),
@@ -35,18 +37,22 @@ def test_bad_battery_parameters_are_refused_at_start(context, overrides, words):
                 parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
 
 
-def test_the_default_is_the_voltage_topic():
-    assert settings.DEFAULT_BATTERY_SOURCE == 'topic'
-    assert settings.check_battery('topic', 'cp2.0') is None
-    assert settings.check_battery('pack', 'xc5.0').pack.parallel == 2
+def test_the_default_is_the_pack_and_each_source_loads_what_it_uses():
+    assert settings.DEFAULT_BATTERY_SOURCE == 'pack'
+    assert settings.check_battery('ideal', 'cp9.0') == ('ideal', None)  # not read
+    source, pack = settings.check_battery('topic', 'cp2.0')
+    assert source == 'topic' and pack.pack.n_cells == 5
+    source, pack = settings.check_battery('pack', 'xc5.0')
+    assert source == 'pack' and pack.pack.parallel == 2
 
 
-def test_a_node_with_the_pack_in_the_loop(context):
+def test_a_node_with_the_pack_in_the_loop_by_default(context):
     node = SimNode(node_name='crimp_twin_pack', context=context, parameter_overrides=[
-        Parameter('battery_source', value='pack'), Parameter('battery_pack', value='cp2.0'),
         # the node's own ticks move its model by a microsecond a second: this test steps it
         Parameter('real_time_factor', value=settings.RTF_MIN)])
     try:
+        assert node.get_parameter('battery_source').value == 'pack'
+        assert node.twin.battery_source == 'pack' and node.heat is not None
         stepper = node.stepper
         assert stepper.battery is not None and stepper.battery.pack.n_cells == 5
         assert node.describe_parameter('battery_source').read_only
@@ -66,6 +72,24 @@ def test_a_node_with_the_pack_in_the_loop(context):
         assert len(msg.cell_voltage) == 5
         assert msg.voltage == pytest.approx(later['terminal_voltage_v'], rel=1e-6)
         assert msg.percentage < stepper.battery.state.soc[0]
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('source', ['topic', 'ideal'])
+def test_the_node_passes_the_voltage_sources_to_its_twin(context, source):
+    """The physics of each source is the twin's (test_twin); the node hands it over."""
+    from crimp_twin.config import load_pack
+    from crimp_twin.model.simulate import packed
+    node = SimNode(node_name='crimp_twin_%s' % source, context=context, parameter_overrides=[
+        Parameter('battery_source', value=source), Parameter('battery_pack', value='xc5.0'),
+        Parameter('real_time_factor', value=settings.RTF_MIN)])
+    try:
+        assert node.twin.battery_source == source
+        assert node.twin.battery is None and node.heat is None   # no pack stepped
+        want, _ = packed(node.tool, node.connector, node.cutoff_pressure_pa,
+                         terminal_of=load_pack('xc5.0') if source == 'topic' else None)
+        assert (node.stepper.prm == want).all()
     finally:
         node.destroy_node()
 

@@ -243,3 +243,65 @@ def test_a_twin_with_a_lock_refuses_a_caller_that_does_not_hold_it(tool):
         assert lock.held()
         assert twin.advance(TICK_NS, 1.0).state == ToolState.IDLE
     assert not lock.held()
+
+
+def _crimp_at_18v(tool, cutoff_pa, **source):
+    """Press a fresh twin at a constant 18 V until its cutoff; return the CrimpRecord."""
+    twin = Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=cutoff_pa, **source)
+    twin.put(TRIGGER, True, 0.0)
+    clock_ns = 0
+    while not twin.crimps:
+        clock_ns += 100 * TICK_NS
+        twin.advance(clock_ns, 1.0)
+        assert twin.t < 40.0, 'no cutoff within 40 s of model time'
+    return twin, twin.crimps[-1]
+
+
+def test_the_topic_source_reads_a_terminal_voltage_as_offline_simulate_does(tool):
+    """battery_source topic: the voltage input is cp2.0's terminal voltage at the tool."""
+    from crimp_twin.config import load_pack
+    from crimp_twin.model.crimp import POST_CUTOFF_S
+    from crimp_twin.model.simulate import InputSchedule, simulate
+    from crimp_twin.model.states import P, S
+    battery = load_pack('cp2.0')
+    twin, record = _crimp_at_18v(tool, CUTOFF_PA, battery=battery, battery_source='topic')
+    assert twin.battery is None and twin.heat is None   # no pack stepped
+    # the independent path: the whole-crimp integrator on the same terminal voltage
+    ref = simulate(tool, C, InputSchedule.constant(trigger=True, voltage_v=18.0), 40.0,
+                   stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=CUTOFF_PA,
+                   terminal_of=battery)
+    assert record.crimp_time_s == pytest.approx(ref.cutoff_time_s, abs=1e-9)
+    at_cut = ref.t <= ref.cutoff_time_s + 1e-9
+    assert record.energy_j == pytest.approx(ref.x[at_cut][-1, S.ENERGY], rel=1e-9)
+    # the pack's share taken out of the lumped resistance once, the physical current
+    prm = twin.stepper.prm
+    assert prm[P.R_F] == pytest.approx(tool.motor.resistance_ohm - battery.lumped_share_ohm())
+    assert prm[P.PHYS_I] == 1.0 and prm[P.I_DRIVE] == battery.pack.drive_draw_a
+    # read as the ideal source's voltage the same 18 V runs slower: its share twice
+    _, ideal = _crimp_at_18v(tool, CUTOFF_PA, battery=battery, battery_source='ideal')
+    assert ideal.crimp_time_s - record.crimp_time_s > 0.03  # 2.27 s against 2.22 s
+
+
+def test_the_ideal_source_is_the_as_is_crimp(tool):
+    """battery_source ideal: the paper's reading, today's offline crimp at 18 V exactly."""
+    from crimp_twin.config import load_pack
+    from helpers import as_is_crimp
+    ref = as_is_crimp()[0]
+    twin, record = _crimp_at_18v(tool, tool.electronics.cutoff_pressure_pa,
+                                 battery=load_pack('cp2.0'), battery_source='ideal')
+    assert twin.battery is None and twin.battery_source == 'ideal'
+    assert record.crimp_time_s == pytest.approx(ref.crimp_time_s, abs=1e-9)
+    assert record.energy_j == pytest.approx(ref.energy_j, rel=1e-9)
+    # the README's as-is figures (the offline crimp's own test holds them to the paper)
+    assert (round(record.energy_j, 1), round(record.crimp_time_s, 3)) == (2623.1, 11.378)
+
+
+def test_the_battery_source_is_checked(tool):
+    from crimp_twin.config import load_pack
+    assert Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA).battery_source == 'ideal'
+    with pytest.raises(TwinError, match="battery_source: expected one of pack, topic, ideal, "
+                                        "got 'mains'"):
+        Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA, battery_source='mains',
+             battery=load_pack('cp2.0'))
+    with pytest.raises(TwinError, match='battery_source topic: needs the pack'):
+        Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA, battery_source='topic')

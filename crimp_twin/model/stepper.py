@@ -41,7 +41,8 @@ class Stepper:
     """
 
     def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
-                 cutoff_pressure_pa=None, record_rows=0, battery=None, current='paper'):
+                 cutoff_pressure_pa=None, record_rows=0, battery=None, current='paper',
+                 terminal_of=None):
         """
         Build a stepper at rest.
 
@@ -62,13 +63,16 @@ class Stepper:
             input is then not used); None: the ideal source at the voltage input.
         current : str
             With the ideal source, 'paper' (Eq. 5) or 'physical' (simulate.packed).
+        terminal_of : pack.Pack, optional
+            The voltage input is the terminal voltage of this pack at the tool
+            (simulate.packed: its share of the lumped resistance is not applied again).
 
         """
         self.tool = tool
         self.connector = connector
         self.battery = battery
         self.prm, self._pst0 = packed(tool, connector, cutoff_pressure_pa, battery=battery,
-                                      current=current)
+                                      current=current, terminal_of=terminal_of)
         self.pst = self._pst0.copy()
         self.sample_period_s = float(self.prm[P.T_SAMPLE])
         self.rtol, self.atol = tolerances(tool, physical_current=self.prm[P.PHYS_I] > 0.5)

@@ -151,9 +151,12 @@ class Parameters:
         self.faults_enabled = bool(self._declare('faults_enabled', False))
         self.reliability = settings.check_reliability(
             self._declare('qos_reliability', settings.DEFAULT_RELIABILITY))
-        self.battery = settings.check_battery(
+        # the twin makes the physics of the source (twin.core.make_stepper); ``battery``
+        # is the pack in the loop (battery_source pack), None otherwise
+        self.battery_source, self.battery_pack = settings.check_battery(
             self._declare('battery_source', settings.DEFAULT_BATTERY_SOURCE),
             self._declare('battery_pack', settings.DEFAULT_BATTERY_PACK))
+        self.battery = self.battery_pack if self.battery_source == 'pack' else None
         self.ambient_c = self._declare('ambient_temperature_c', settings.DEFAULT_AMBIENT_C,
                                        limits)
         self._declare('swap_battery_soc', settings.SWAP_SOC_DEFAULT, limits)

@@ -26,7 +26,7 @@ import math
 from ..bag.storage import DEFAULT_STORAGE, STORAGES  # noqa: F401  (the node's default)
 from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack  # noqa: F401  (the node's)
 from ..model.params import ParamError, voltage_problem
-from ..twin.core import contact_position_m
+from ..twin.core import BATTERY_SOURCES, contact_position_m, PACK
 
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -82,11 +82,14 @@ SPECS = (
     Spec('qos_reliability', 'reliability of the output streams: reliable (REP 2003 '
          'default) or best_effort (sensor-data profile)', True),
     # the battery (docs/pack.md, docs/node.md): the pack in the loop, or the voltage topic
-    Spec('battery_source', 'topic: the ideal source at the battery_voltage topic (Eq. 5, '
-         "the paper's reading); pack: the node steps battery_pack, whose terminal voltage "
-         'drives the motor (battery_voltage messages are then not applied)', True),
-    Spec('battery_pack', 'pack of battery_source pack: cp2.0, xc5.0 or a pack file, in its '
-         'file state', True),
+    Spec('battery_source', 'pack: the node steps battery_pack, whose terminal voltage '
+         'drives the motor (battery_voltage messages are then not applied); topic: the '
+         'battery_voltage topic is the terminal voltage of battery_pack at the tool (its '
+         "resistance not applied again); ideal: the topic's voltage as the ideal source "
+         "behind the lumped resistance (Eq. 5, the paper's reading)", True),
+    Spec('battery_pack', 'pack of battery_source pack (stepped, in its file state) or '
+         'topic (whose resistance the recorded voltage holds): cp2.0, xc5.0 or a pack file',
+         True),
     Spec('faults_enabled', 'serve ~/inject_fault (docs/faults.md); false: every call is '
          'refused, as a tool in service', True),
     # the heat with the pack in the loop (twin/heat.py) and ~/swap_battery's pack
@@ -98,8 +101,7 @@ SPECS = (
 )
 SWAP_SOC_DEFAULT = 1.0
 DEFAULT_AMBIENT_C = 25.0
-BATTERY_SOURCES = ('topic', 'pack')
-DEFAULT_BATTERY_SOURCE = 'topic'
+DEFAULT_BATTERY_SOURCE = PACK  # BATTERY_SOURCES: the twin's (twin.core.make_stepper)
 DEFAULT_BATTERY_PACK = DEFAULT_PACK
 PACING = ('publish_rate_hz', 'real_time_factor', 'max_lag_s')  # check_pacing's arguments
 
@@ -292,12 +294,17 @@ def check_reliability(value):
 
 
 def check_battery(source, pack):
-    """Return the pack in the loop (model.pack.Pack) or None for the voltage topic."""
+    """
+    Return (battery_source, model.pack.Pack or None), the pack loaded where it is used.
+
+    With ``pack`` and ``topic`` the node needs battery_pack (stepped, or whose share of
+    the lumped resistance the topic's terminal voltage holds); with ``ideal`` it is not read.
+    """
     source = choice('battery_source', source, BATTERY_SOURCES)
     name = text('battery_pack', pack)
-    if source == 'topic':
-        return None
+    if source not in (PACK, 'topic'):
+        return source, None
     try:
-        return load_pack(name)
+        return source, load_pack(name)
     except ParamError as exc:
         raise ParamError('%s: %s' % (_where('battery_pack'), exc)) from None

@@ -56,7 +56,6 @@ from .recording import Recording
 from .tick import Ticking
 from ..config import clip, default_params_file
 from ..model.params import ParamError
-from ..model.stepper import Stepper
 from ..twin import core, OwnedLock, Twin
 
 # the node's names, as before the split into modules (importers use them from here)
@@ -65,10 +64,11 @@ __all__ = ['COMMAND_QOS', 'DIAGNOSTICS_PERIOD_S', 'DIAGNOSTICS_QOS', 'LATE_WARN_
            'STREAM_QOS', 'warm_up', 'WARN_HOLD_S', 'WARN_THROTTLE_S', 'WITH_MESSAGE_INFO']
 
 
-def warm_up(tool, connector, voltage_v, cutoff_pressure_pa, battery=None):
+def warm_up(tool, connector, voltage_v, cutoff_pressure_pa, battery=None, battery_source=None):
     """Load (or compile) the model's kernels on a throwaway stepper, for a punctual start."""
-    stepper = Stepper(tool, connector, voltage_v=voltage_v,
-                      cutoff_pressure_pa=cutoff_pressure_pa, battery=battery)
+    stepper = core.make_stepper(tool, connector, voltage_v=voltage_v,
+                                cutoff_pressure_pa=cutoff_pressure_pa,
+                                battery_source=battery_source, battery=battery)
     stepper.set_input(trigger=True)
     stepper.step_until(0.01)
     stepper.set_input(trigger=False, retract=True)
@@ -163,7 +163,8 @@ class SimNode(Node):
                                % (tool.name, p.connector, voltage, p.cutoff_pressure_pa / 1e5))
         with loading.loading(self):
             try:
-                warm_up(tool, p.connector, voltage, p.cutoff_pressure_pa, p.battery)
+                warm_up(tool, p.connector, voltage, p.cutoff_pressure_pa, p.battery_pack,
+                        p.battery_source)
             except Exception as exc:  # noqa: B902  (a valid file whose model cannot run)
                 raise ParamError("parameter 'params_file': %s: the model fails in its first "
                                  '20 ms (%s: %s)'
@@ -172,7 +173,8 @@ class SimNode(Node):
                                     clip(exc))) from None
         with self.lock:
             self.twin = Twin(tool, p.connector, voltage_v=voltage,
-                             cutoff_pressure_pa=p.cutoff_pressure_pa, battery=p.battery,
+                             cutoff_pressure_pa=p.cutoff_pressure_pa,
+                             battery=p.battery_pack, battery_source=p.battery_source,
                              ambient_c=p.ambient_c, clock_ns=self.get_clock().now().nanoseconds,
                              rtf=p.effective_rtf(), stall=self, log=self.get_logger(),
                              record=self.recording.record, lock=self.lock)

@@ -17,11 +17,11 @@ The crimper twin without ROS: the model, its inputs, faults, heat and the crimp 
 
 ``Twin`` owns what the node used to keep across its mixins: the stepper (electronics and
 pressure cutoff inside), the input queue (changes replayed at their model times), the
-pack's heat (``battery_source: pack``), the fault state (a failed integration holds the
-model until ``reset``), the crimps the cutoff latched, the latest outputs and state, and
-the ``~/crimp`` goal's state machine.  It is stepped by a clock it is handed: ``advance``
-takes a clock time in nanoseconds and maps it through its ``ModelClock``; it never reads
-a clock itself.  What it has to say goes to ``log`` (info, warning, error) and what it
+battery source and the pack's heat (``battery_source``, ``make_stepper``), the fault
+state (a failed integration holds the model until ``reset``), the crimps the cutoff
+latched, the latest outputs and state, and the ``~/crimp`` goal's state machine.  It is
+stepped by a clock it is handed: ``advance`` takes a clock time in nanoseconds and maps it
+through its ``ModelClock``; it never reads a clock itself.  What it has to say goes to ``log`` (info, warning, error) and what it
 records to ``record(method, model_s, ...)`` (a bag writer's method name and arguments);
 both are the caller's.  With ``lock`` (the node's model lock, ``OwnedLock``) every entry
 point refuses a caller that does not hold it: a hole in the locking is an error, not a race.
@@ -59,6 +59,10 @@ ELAPSED_DIGITS = 6
 HEAT_WARN_PERIOD_S = 5.0
 
 CUTOFF, STALL, FAULT, CANCELLED, ABORTED = 'cutoff', 'stall', 'fault', 'cancelled', 'aborted'
+# what drives the motor (docs/node.md): the pack stepped in the loop; the voltage input as
+# the terminal voltage of that pack at the tool; the voltage input as an ideal source
+PACK, TOPIC, IDEAL = 'pack', 'topic', 'ideal'
+BATTERY_SOURCES = (PACK, TOPIC, IDEAL)
 # phases of a goal, driven by ``advance``
 START, PRESS, RETRACT_PHASE, SETTLE = 'start', 'press', 'retract', 'settle'
 
@@ -128,6 +132,38 @@ def contact_position_m(tool, connector):
     return float(tool.cylinder.stroke_m)
 
 
+def make_stepper(tool, connector, *, voltage_v, cutoff_pressure_pa, battery_source=None,
+                 battery=None):
+    """
+    Return the Stepper of ``battery_source`` (one of BATTERY_SOURCES) and ``battery``.
+
+    ``pack``: ``battery`` (pack.Pack) in the loop, its EMF behind its resistance, the
+    physical current; the voltage input is not used.  ``topic``: the voltage input is the
+    terminal voltage of ``battery`` at the tool, as ``simulate(terminal_of=battery)`` reads
+    a recorded one: the motor's own resistance (motor.resistance_ohm less the pack's share
+    of the lumped fit, not applied a second time), the drive's draw, the physical current.
+    ``ideal``: the voltage input is an ideal source behind the lumped resistance, Eq. 5's
+    current (the paper's reading); ``battery`` is not used.  None: ``pack`` with a
+    battery, else ``ideal``.
+    """
+    source = source_of(battery_source, battery)
+    return Stepper(tool, connector, voltage_v=voltage_v, cutoff_pressure_pa=cutoff_pressure_pa,
+                   battery=battery if source == PACK else None,
+                   terminal_of=battery if source == TOPIC else None)
+
+
+def source_of(battery_source, battery):
+    """Return the battery source meant (None: pack with a battery, else ideal); checked."""
+    if battery_source is None:
+        return IDEAL if battery is None else PACK
+    if battery_source not in BATTERY_SOURCES:
+        raise TwinError('battery_source: expected one of %s, got %r'
+                        % (', '.join(BATTERY_SOURCES), battery_source))
+    if battery_source != IDEAL and battery is None:
+        raise TwinError('battery_source %s: needs the pack (battery)' % battery_source)
+    return battery_source
+
+
 @dataclasses.dataclass
 class CrimpResult:
     """The end of a goal: the fields of the Crimp action's result."""
@@ -183,21 +219,24 @@ class Twin:
     """The crimper twin, ROS-free: inputs in, stepped to the clock it is handed, outputs out."""
 
     def __init__(self, tool, connector, *, voltage_v, cutoff_pressure_pa, battery=None,
-                 ambient_c=25.0, clock_ns=0, rtf=1.0, stall=None, log=None, record=None,
-                 lock=None):
+                 battery_source=None, ambient_c=25.0, clock_ns=0, rtf=1.0, stall=None,
+                 log=None, record=None, lock=None):
         self.tool = tool
         self.connector = connector
-        self.battery = battery
+        # the source of the motor's voltage (make_stepper); ``battery`` the pack in the loop
+        self.battery_source = source_of(battery_source, battery)
+        self.battery = battery if self.battery_source == PACK else None
         self.cutoff_pressure_pa = float(cutoff_pressure_pa)  # the set point between goals
         self.log = log or _Quiet()
         self.record = record  # record(method, model_s, *args, **kwargs), or None
         self.stall = stall or self  # the stall rule (an object with the three attributes)
         self.lock = lock
-        self.stepper = Stepper(tool, connector, voltage_v=voltage_v,
-                               cutoff_pressure_pa=cutoff_pressure_pa, battery=battery)
+        self.stepper = make_stepper(tool, connector, voltage_v=voltage_v,
+                                    cutoff_pressure_pa=cutoff_pressure_pa,
+                                    battery_source=self.battery_source, battery=battery)
         self.heat = None
-        if battery is not None:
-            self.heat = PackHeat(self.stepper, battery, ambient_c)
+        if self.battery is not None:
+            self.heat = PackHeat(self.stepper, self.battery, ambient_c)
             self.heat.press(self.stepper)  # the tool at the room's temperature
         self.sample_period_s = self.stepper.sample_period_s
         self.clock = realtime.ModelClock(clock_ns, self.stepper.t, rtf)
@@ -606,5 +645,6 @@ class Twin:
                             else state, ABORTED, why)
 
 
-__all__ = ['contact_position_m', 'CrimpResult', 'Goal', 'OwnedLock', 'Tick', 'Twin',
+__all__ = ['BATTERY_SOURCES', 'contact_position_m', 'CrimpResult', 'Goal', 'IDEAL',
+           'make_stepper', 'OwnedLock', 'PACK', 'source_of', 'Tick', 'TOPIC', 'Twin',
            'TwinError']
