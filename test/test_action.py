@@ -60,7 +60,10 @@ class Cell:
         from crimp_twin.node.sim_node import SimNode
         self.Crimp, self.Stamped = types
         self.namespace = namespace
-        params = [Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+        # the paper's reading: its goals are compared with the offline crimp, and a goal's
+        # voltage_v drives the motor (with the default pack it would not)
+        params = [Parameter('battery_source', value='ideal'),
+                  Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
                   Parameter('real_time_factor', value=4.0),
                   Parameter('max_lag_s', value=5.0)]  # a loaded machine: lag, never jump
         self.node = (node_class or SimNode)(context=context, namespace=namespace,

@@ -53,6 +53,9 @@ from std_srvs.srv import Trigger
 
 CUTOFF_BAR = 30.0
 RTF = 4.0
+# the paper's reading (battery_voltage an ideal source, Eq. 5's current): the nodes that
+# are compared with the offline crimp, or driven by the voltage topic (the default: pack)
+IDEAL = Parameter('battery_source', value='ideal')
 ATM = 101325.0
 WAIT_S = 30.0
 QUIET_S = 0.5  # [s] of no input arriving: the probe's messages have all landed
@@ -177,7 +180,7 @@ class Rig:
 @pytest.fixture(scope='module')
 def rig(context):
     node = SimNode(context=context, parameter_overrides=[
-        Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+        IDEAL, Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
         Parameter('real_time_factor', value=RTF),
         # generous: a loaded CI machine must not make the model jump ahead mid-crimp
         Parameter('max_lag_s', value=2.0)])
@@ -705,7 +708,7 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     bag = str(tmp_path / 'run')
     node = SimNode(node_name='crimp_twin_rec', namespace='rec', context=context,
                    parameter_overrides=[
-                       Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+                       IDEAL, Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
                        Parameter('max_lag_s', value=2.0),
                        Parameter('record_bag', value=bag),
                        Parameter('record_storage', value=storage)])
@@ -1069,7 +1072,7 @@ def test_stepped_by_clock_the_node_crimps_exactly_as_offline(context):
     from rosgraph_msgs.msg import Clock
 
     node = SimNode(node_name='crimp_twin_stepped', namespace='stepped', context=context,
-                   parameter_overrides=[Parameter('use_sim_time', value=True),
+                   parameter_overrides=[Parameter('use_sim_time', value=True), IDEAL,
                                         Parameter('cutoff_pressure_bar', value=CUTOFF_BAR)])
     driver = Node('clock_driver', namespace='stepped', context=context)
     clock_pub = driver.create_publisher(Clock, '/clock', 10)

@@ -126,7 +126,7 @@ def test_refused_while_faults_are_disabled(srv):
     (('pump:stuck:1',), "unknown unit 'pump'"),
     (('sensor:stuck:900',), 'sensor:stuck: magnitude must be in [0, 700] bar'),
     (('oil:air',), 'oil:air: magnitude: missing'),
-    (('cell1:capacity:0.5',), 'a cell fault needs a battery pack'),
+    (('cell9:capacity:0.5',), 'the pack has cells cell1 ... cell5'),   # (the default cp2.0)
     (('sensor:off', 'sensor:off'), 'sensor:off: given twice'),
     (('sensor:offset:1:-2',), 'onset_s must be in [0, 600] s'),
 ])

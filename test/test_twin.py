@@ -305,3 +305,18 @@ def test_the_battery_source_is_checked(tool):
              battery=load_pack('cp2.0'))
     with pytest.raises(TwinError, match='battery_source topic: needs the pack'):
         Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA, battery_source='topic')
+
+
+def test_a_fault_injected_on_a_pack_outlives_the_press(tool):
+    """The heat sets the tool's parameters at each press: the injected faults stay."""
+    from crimp_twin.config import load_pack
+    run = Ticks(tool, battery=load_pack('cp2.0'))
+    run.tick()
+    run.twin.inject_faults([parse('sensor:stuck:0')])
+    run.twin.put(TRIGGER, True)
+    # past the 40 bar cutoff of a healthy sensor (2.2 s) the motor runs on
+    run.until(lambda t: t.out['cylinder_pressure_pa'] > 2 * CUTOFF_PA, limit_s=10.0)
+    out = run.twin.outputs
+    assert out['motor_on'] and run.twin.t > 2.0
+    assert out['sensor_pa'] == 0.0 and not out['latched']
+    assert run.twin.injected_faults() == ['sensor:stuck:0:0:0']

@@ -153,6 +153,19 @@ class Stepper:
         self._faults_t0 = self.t
         return self._faults
 
+    def renew_parameters(self, prm):
+        """
+        Take new healthy packed parameters ``prm`` (the tool at other temperatures).
+
+        The cutoff set point in force and the injected faults stay, on their schedule:
+        each fault acts on the new healthy values.
+        """
+        cutoff = self.prm[P.P_CUT]
+        self.prm[:] = prm
+        self.prm[P.P_CUT] = cutoff
+        if getattr(self, '_faults', ()):
+            fault_set.install(self.prm, self._faults, t0_s=-self._faults_t0)
+
     def active_faults(self):
         """Return the injected faults' ground truth now (faults.truth, onsets from injection)."""
         faults = getattr(self, '_faults', ())

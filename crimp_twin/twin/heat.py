@@ -174,9 +174,7 @@ class PackHeat:
             self.held = str(exc)
             return self.held
         self.held = None
-        cutoff = stepper.prm[P.P_CUT]
-        stepper.prm[:] = prm
-        stepper.prm[P.P_CUT] = cutoff
+        stepper.renew_parameters(prm)  # (the set point and the injected faults kept)
         pack_model.refresh(stepper.pst, stepper.prm)
         return None
 
@@ -196,9 +194,7 @@ class PackHeat:
         temps = self.temps.copy()
         temps[th.CELL0:] = temperature_c
         prm, pst = self._packed(temps, soc=soc)
-        cutoff = stepper.prm[P.P_CUT]
-        stepper.prm[:] = prm
-        stepper.prm[P.P_CUT] = cutoff
+        stepper.renew_parameters(prm)
         # the model's charge integrals run on: the new pack counts from where they are
         pst[PS.LAST_Q], pst[PS.LAST_Q2] = stepper.pst[PS.LAST_Q], stepper.pst[PS.LAST_Q2]
         stepper.pst[:] = pst
