@@ -20,11 +20,12 @@ pressure cutoff inside), the input queue (changes replayed at their model times)
 battery source and the pack's heat (``battery_source``, ``make_stepper``), the fault
 state (a failed integration holds the model until ``reset``), the crimps the cutoff
 latched, the latest outputs and state, and the ``~/crimp`` goal's state machine.  It is
-stepped by a clock it is handed: ``advance`` takes a clock time in nanoseconds and maps it
-through its ``ModelClock``; it never reads a clock itself.  What it has to say goes to
-``log`` (info, warning, error) and what it records to ``record(method, model_s, ...)`` (a bag writer's method name and arguments);
-both are the caller's.  With ``lock`` (the node's model lock, ``OwnedLock``) every entry
-point refuses a caller that does not hold it: a hole in the locking is an error, not a race.
+stepped by a clock it is handed: ``advance`` takes a clock time in nanoseconds and maps
+it through its ``ModelClock``; it never reads a clock itself.  What it has to say goes to
+``log`` (info, warning, error) and what it records to ``record(method, model_s, ...)`` (a
+bag writer's method name and arguments); both are the caller's.  With ``lock`` (the
+node's model lock, ``OwnedLock``) every entry point refuses a caller that does not hold
+it: a hole in the locking is an error, not a race.
 """
 
 import dataclasses
