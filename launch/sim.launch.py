@@ -17,6 +17,7 @@ Start the crimper twin, and optionally the scripted operator, under one namespac
 
     ros2 launch crimp_twin sim.launch.py namespace:=tool1 publish_rate_hz:=200 operator:=true
     ros2 launch crimp_twin sim.launch.py namespace:=t1 robot_state_publisher:=true
+    ros2 launch crimp_twin sim.launch.py battery_source:=ideal   # the paper's reading
 
 With ``robot_state_publisher:=true`` the URDF of the tool, its frames under the node's
 frame_id (``crimp_twin.layouts.urdf``: tool body FRAME, links FRAME/ram_link and
@@ -45,6 +46,7 @@ ARGUMENTS = (
     ('use_sim_time', 'false', 'follow /clock instead of the system clock'),
     ('record_bag', '', 'record inputs and outputs into this new bag folder; empty: off'),
     ('publish_rate_hz', '', 'timer rate [Hz]; empty: the parameter file'),
+    ('battery_source', '', "pack, topic or ideal (docs/node.md); empty: the parameter file's"),
     ('managed', 'false', 'start the lifecycle node sim_managed (unconfigured) instead of sim'),
     ('operator', 'false', 'also start the scripted operator'),
     ('crimps', '1', 'crimps the operator makes'),
@@ -71,6 +73,8 @@ def _nodes(context):
         overrides['record_bag'] = arg['record_bag']
     if arg['publish_rate_hz']:
         overrides['publish_rate_hz'] = float(arg['publish_rate_hz'])
+    if arg['battery_source']:  # (the node checks the word: one line and exit 2)
+        overrides['battery_source'] = arg['battery_source']
     if arg['frame_id']:
         overrides['frame_id'] = arg['frame_id']
     nodes = [Node(package=PACKAGE, executable='sim_managed' if _true(arg['managed']) else 'sim',

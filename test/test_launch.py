@@ -127,3 +127,13 @@ def test_the_frame_id_argument_goes_to_the_node_and_the_urdf(sim_launch, monkeyp
                                                                'frame_id': 'arm_tool'}]
     assert found['robot_state_publisher'].kwargs['parameters'][0]['robot_description'] == \
         layouts.urdf(load_tool(), 'arm_tool')
+
+
+def test_the_battery_source_argument_goes_to_the_node(sim_launch, monkeypatch):
+    found = by_executable(nodes(sim_launch, monkeypatch, installed=True, namespace='t1',
+                                battery_source='ideal'))
+    assert found['sim'].kwargs['parameters'] == [SIM_YAML, {'use_sim_time': False,
+                                                            'battery_source': 'ideal'}]
+    # left empty, the parameter file's (config/sim.yaml: the pack)
+    found = by_executable(nodes(sim_launch, monkeypatch, installed=True, namespace='t1'))
+    assert 'battery_source' not in found['sim'].kwargs['parameters'][1]

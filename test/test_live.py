@@ -54,7 +54,10 @@ def reference(references):
 
 @pytest.fixture(scope='module')
 def sim():
+    # the synthetic reference is the ideal source's crimp (scripts/make_reference_bag.py):
+    # the node reads its battery_voltage the same way (the paper's reading)
     with running(namespace=NAMESPACE, parameter_overrides=[
+            Parameter('battery_source', value='ideal'),
             Parameter('publish_rate_hz', value=1000.0)]) as node:
         yield node
 

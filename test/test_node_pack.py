@@ -114,3 +114,19 @@ def test_destroying_an_active_node_thaws_the_heap_it_froze(context):
     assert gc.get_freeze_count() > 0  # active from the start: frozen while it ticks
     node.destroy_node()
     assert gc.get_freeze_count() == 0
+
+
+def test_config_sim_yaml_holds_the_node_defaults(context):
+    """config/sim.yaml says it holds the defaults: a node given nothing has its values."""
+    import os
+    import yaml
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                        'config', 'sim.yaml')
+    with open(path, encoding='utf-8') as fh:
+        given = yaml.safe_load(fh)['/**']['ros__parameters']
+    assert given['battery_source'] == 'pack'
+    node = SimNode(node_name='crimp_twin_defaults', context=context)
+    try:
+        assert {k: node.get_parameter(k).value for k in given} == given
+    finally:
+        node.destroy_node()

@@ -183,7 +183,9 @@ def test_sigkill_of_a_recording_node_then_recover_then_validate(tmp_path, capsys
         [sys.executable, '-m', 'crimp_twin', 'sim', '--ros-args', '-p', 'record_bag:=' + bag,
          '-p', 'record_storage:=' + storage, '-p', 'publish_rate_hz:=%d.0' % rate_hz,
          '-p', 'record_diagnostics:=%s' % str(rate_hz == 100).lower(),
-         '-r', '__ns:=/killed_' + storage],
+         # the paper's reading: the as-is crimp (11.4 s), which validate replays from the
+         # bag's battery_voltage as the offline model's ideal source
+         '-p', 'battery_source:=ideal', '-r', '__ns:=/killed_' + storage],
         cwd=str(tmp_path), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     context = rclpy.Context()
     rclpy.init(context=context)

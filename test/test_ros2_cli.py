@@ -258,8 +258,10 @@ def test_ros2_action_send_goal_crimps_under_a_namespace_and_a_cancel_retracts(
     from crimp_twin.model.crimp import run_crimp
     if importlib.util.find_spec('ros2action') is None:
         pytest.skip('the ros2 command here lacks the action verb (ros2action)')
+    # the paper's reading (the default is the pack): the goal is the offline as-is crimp's
     launch = Started([ros2, 'launch', 'crimp_twin', 'sim.launch.py', 'namespace:=t1',
-                      'robot_state_publisher:=true'], env, str(tmp_path / 'launch.out'))
+                      'robot_state_publisher:=true', 'battery_source:=ideal'], env,
+                     str(tmp_path / 'launch.out'))
     goal = [ros2, 'action', 'send_goal', '--feedback', '/t1/crimp_twin/crimp',
             'crimp_twin_interfaces/action/Crimp', '{connector: %s}' % DEFAULT_CONNECTOR]
     try:
