@@ -310,6 +310,7 @@ def test_a_bag_recorded_by_the_node(tmp_path, capsys):
     from std_msgs.msg import Bool
     bag = str(tmp_path / 'node')
     with running(namespace='/', parameter_overrides=[
+            Parameter('battery_source', value='ideal'),   # calibrate's model: the ideal source
             Parameter('cutoff_pressure_bar', value=40.0),
             Parameter('publish_rate_hz', value=200.0),
             Parameter('record_bag', value=bag)]) as node:

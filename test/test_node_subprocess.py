@@ -93,6 +93,8 @@ def test_the_installed_package_is_the_one_imported(env, workspace):
     ('sim', ['--ros-args', '-p', 'publish_rate_hz:=-5.0'], 'publish_rate_hz'),
     ('sim', ['--ros-args', '-p', 'connector:=nope'], 'unknown connector'),
     ('sim', ['--frobnicate'], 'unrecognized arguments'),
+    ('sim', ['--ros-args', '-p', 'battery_source:=mains'],
+     "'battery_source': expected one of pack, topic, ideal, got 'mains'"),
     ('operator', ['--crimps', '0'], '--crimps'),
     ('operator', ['--voltage', 'nan'], '--voltage'),
 ])

@@ -299,7 +299,7 @@ def test_the_ideal_source_is_the_as_is_crimp(tool):
 def test_the_battery_source_is_checked(tool):
     from crimp_twin.config import load_pack
     assert Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA).battery_source == 'ideal'
-    with pytest.raises(TwinError, match="battery_source: expected one of pack, topic, ideal, "
+    with pytest.raises(TwinError, match='battery_source: expected one of pack, topic, ideal, '
                                         "got 'mains'"):
         Twin(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA, battery_source='mains',
              battery=load_pack('cp2.0'))
@@ -320,3 +320,16 @@ def test_a_fault_injected_on_a_pack_outlives_the_press(tool):
     assert out['motor_on'] and run.twin.t > 2.0
     assert out['sensor_pa'] == 0.0 and not out['latched']
     assert run.twin.injected_faults() == ['sensor:stuck:0:0:0']
+
+
+@pytest.mark.parametrize('source', ['pack', 'topic', 'ideal'])
+def test_a_fresh_twin_crimps_as_the_reference_crimp_of_its_source(tool, source):
+    """The stepper's ticks against the whole-crimp integrator, each source (the demo's)."""
+    from crimp_twin.config import load_pack
+    battery = load_pack('cp2.0')
+    twin, record = _crimp_at_18v(tool, CUTOFF_PA, battery=battery, battery_source=source)
+    ref = core.reference_crimp(tool, C, voltage_v=18.0, cutoff_pressure_pa=CUTOFF_PA,
+                               battery_source=source, battery=battery)
+    assert record.crimp_time_s == pytest.approx(ref.crimp_time_s, abs=1e-9)
+    assert record.energy_j == pytest.approx(ref.energy_j, rel=1e-9)
+    assert (twin.heat is not None) == (source == 'pack')

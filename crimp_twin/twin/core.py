@@ -35,7 +35,10 @@ import threading
 from . import realtime
 from .heat import PackHeat
 from .realtime import RETRACT, ToolState, TRIGGER, VOLTAGE
-from ..model.simulate import IntegrationError
+from ..charge import load_thermal
+from ..model import thermal as th
+from ..model.crimp import POST_CUTOFF_S, run_crimp, summarise
+from ..model.simulate import InputSchedule, IntegrationError, simulate
 from ..model.stepper import Stepper
 
 # the ram is home within this distance of its rear stop [m]
@@ -151,6 +154,34 @@ def make_stepper(tool, connector, *, voltage_v, cutoff_pressure_pa, battery_sour
     return Stepper(tool, connector, voltage_v=voltage_v, cutoff_pressure_pa=cutoff_pressure_pa,
                    battery=battery if source == PACK else None,
                    terminal_of=battery if source == TOPIC else None)
+
+
+def reference_crimp(tool, connector, *, voltage_v, cutoff_pressure_pa, battery_source=None,
+                    battery=None, ambient_c=25.0):
+    """
+    Return the offline CrimpSummary of a fresh twin's first crimp: the trigger held from rest.
+
+    The whole-crimp integrator (``simulate``), not the stepper's ticks: the reference a
+    twin's (or the node's) crimp is compared with.  ``pack``: the pack at its state with
+    its cells at ``ambient_c``, the tool at the room's temperature (the heat's first
+    press, ``PackHeat``); ``topic``: ``voltage_v`` the pack's terminal voltage
+    (``simulate(terminal_of=battery)``); ``ideal``: ``voltage_v`` the ideal source (Eq. 5).
+    """
+    source = source_of(battery_source, battery)
+    cutoff = float(cutoff_pressure_pa)
+    if source == PACK:
+        share = battery.lumped_share_ohm()
+        warm = th.adjusted(tool, load_thermal(), ambient_c, ambient_c, share,
+                           tool.motor.resistance_ohm - share)
+        return run_crimp(warm, connector, cutoff_pressure_pa=cutoff,
+                         battery=battery.with_state(temperature_c=ambient_c))[0]
+    if source == TOPIC:
+        limit = tool.solver.time_limit_s
+        res = simulate(tool, connector, InputSchedule.constant(trigger=True, voltage_v=voltage_v),
+                       limit, stop_after_cutoff=POST_CUTOFF_S, cutoff_pressure_pa=cutoff,
+                       terminal_of=battery)
+        return summarise(tool, connector, float(voltage_v), res, limit, ())
+    return run_crimp(tool, connector, voltage_v=voltage_v, cutoff_pressure_pa=cutoff)[0]
 
 
 def source_of(battery_source, battery):
@@ -647,5 +678,6 @@ class Twin:
 
 
 __all__ = ['BATTERY_SOURCES', 'contact_position_m', 'CrimpResult', 'Goal', 'IDEAL',
-           'make_stepper', 'OwnedLock', 'PACK', 'source_of', 'Tick', 'TOPIC', 'Twin',
+           'make_stepper', 'OwnedLock', 'PACK', 'reference_crimp', 'source_of', 'Tick',
+           'TOPIC', 'Twin',
            'TwinError']

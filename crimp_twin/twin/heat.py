@@ -50,7 +50,7 @@ from ..model import thermal as th
 from ..model.params import ParamError
 from ..model.rhs import outputs_into
 from ..model.simulate import packed
-from ..model.states import E, N_OUTPUTS, P, PS, S, U, Y
+from ..model.states import E, N_OUTPUTS, PS, S, U, Y
 
 
 class PackHeat:
