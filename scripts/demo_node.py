@@ -15,6 +15,17 @@
 """
 Demo of the node (``make demo``): start ``sim``, run the operator for one crimp, stop.
 
+Twice: the node as configured (its defaults: the CP2.0 pack in the loop,
+``battery_source: pack``, and the ``--ros-args`` given), then, unless ``--no-ideal`` or
+the first run was on it, on the ideal source (``battery_source:=ideal``, the paper's
+reading: the as-is crimp, 2623.1 J and 11.378 s).  After each run its first crimp is
+printed beside the offline reference of the same source and state
+(``twin.core.reference_crimp``: the whole-crimp integrator from rest) and their
+difference; the node's own crimp is its goal's result, to the operator's 1 ms and 0.1 J.
+The reference takes ``params_file``, ``connector``, ``cutoff_pressure_bar``,
+``initial_voltage_v``, ``battery_source``, ``battery_pack`` and ``ambient_temperature_c``
+from the ``-p NAME:=VALUE`` of ``--ros-args`` (not from a parameter file).
+
 Runs ``python -m crimp_twin sim`` from this source tree, or, with ``--install PREFIX``,
 the colcon-installed executables resolved as ``ros2 run`` does (``PREFIX/lib/crimp_twin``)
 with the environment ``PREFIX/setup.bash`` would give.  Every process runs with
@@ -74,6 +85,8 @@ def parse_args(argv):
     parser.add_argument('--crimps', type=int, default=1)
     parser.add_argument('--timeout', type=float, default=90.0,
                         help='operator timeout, s (the first start may compile the model)')
+    parser.add_argument('--no-ideal', action='store_true',
+                        help='only the node as configured, not also on the ideal source')
     parser.add_argument('--ros-args', dest='ros_args', nargs=argparse.REMAINDER, default=[],
                         help='passed to sim, e.g. --ros-args -p cutoff_pressure_bar:=300.0')
     return parser.parse_args(argv)
@@ -110,12 +123,71 @@ def command(args, env, executable):
                      % (executable, args.install))
 
 
-def main(argv=None):
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    env = environment(args)
-    ros_args = args.ros_args
-    if ros_args and ros_args[0] != '--ros-args':
-        ros_args = ['--ros-args'] + ros_args
+# the node's settings the offline reference follows, and how -p gives each
+REFERENCE_PARAMETERS = {'params_file': str, 'connector': str, 'cutoff_pressure_bar': float,
+                        'initial_voltage_v': float, 'battery_source': str,
+                        'battery_pack': str, 'ambient_temperature_c': float}
+
+
+def node_settings(ros_args):
+    """Return {name: value} of REFERENCE_PARAMETERS that ``-p NAME:=VALUE`` in ``ros_args`` set."""
+    found = {}
+    for flag, given in zip(ros_args, ros_args[1:]):
+        name, sep, value = given.partition(':=')
+        if flag in ('-p', '--param') and sep and name in REFERENCE_PARAMETERS:
+            found[name] = REFERENCE_PARAMETERS[name](value)
+    return found
+
+
+def reference(given):
+    """
+    Return (words, CrimpSummary): the offline crimp of a fresh node with ``given`` settings.
+
+    The node's defaults (node/settings.py) where ``given`` has none; the first crimp of a
+    fresh node is that of a fresh twin (``twin.core.reference_crimp``).
+    """
+    from crimp_twin.config import DEFAULT_CONNECTOR, load_pack, load_tool
+    from crimp_twin.node import settings
+    from crimp_twin.twin.core import reference_crimp
+    tool = load_tool(given.get('params_file') or None)
+    source = given.get('battery_source', settings.DEFAULT_BATTERY_SOURCE)
+    name = given.get('battery_pack', settings.DEFAULT_BATTERY_PACK)
+    ambient = given.get('ambient_temperature_c', settings.DEFAULT_AMBIENT_C)
+    voltage = given.get('initial_voltage_v', tool.battery.nominal_voltage_v)
+    cutoff_bar = given.get('cutoff_pressure_bar', tool.electronics.cutoff_pressure_pa / 1e5)
+    battery = None if source == 'ideal' else load_pack(name)
+    summary = reference_crimp(tool, given.get('connector', DEFAULT_CONNECTOR),
+                              voltage_v=voltage, cutoff_pressure_pa=cutoff_bar * 1e5,
+                              battery_source=source, battery=battery, ambient_c=ambient)
+    words = {'pack': 'the %s pack in the loop at its file state, the tool and cells at %g degC'
+                     % (name, ambient),
+             'topic': 'battery_voltage %g V as the %s terminal voltage at the tool'
+                      % (voltage, name),
+             'ideal': "the ideal source at %g V, the paper's reading" % voltage}[source]
+    return 'battery_source %s: %s' % (source, words), summary
+
+
+def first_crimp(text):
+    """Return (time_s, energy_j) of the operator's line ``crimp 1: T s, E J``, or None."""
+    for line in text.splitlines():
+        if line.startswith('crimp 1: '):
+            t, e = line[len('crimp 1: '):].split(',')
+            return float(t.split()[0]), float(e.split()[0])
+    return None
+
+
+def compared(node, ref):
+    """Return the line of the node's first crimp beside the offline reference."""
+    line = ('offline reference (twin.core.reference_crimp): %.3f s, %.1f J'
+            % (ref.crimp_time_s, ref.energy_j))
+    if node is None:
+        return line
+    return line + '; node - offline: %+.3f s, %+.2f %% energy' % (
+        node[0] - ref.crimp_time_s, 100.0 * (node[1] / ref.energy_j - 1.0))
+
+
+def run_node(args, env, ros_args):
+    """Start sim with ``ros_args``, run the operator, stop sim; return (op, sim_rc)."""
     sim = subprocess.Popen(command(args, env, 'sim') + ros_args, env=env, cwd=ROOT)
     try:
         op = subprocess.run(command(args, env, 'operator')
@@ -129,12 +201,28 @@ def main(argv=None):
         except subprocess.TimeoutExpired:
             sim.kill()
             sim_rc = sim.wait()
-    print('\noperator summary:')
-    print(op.stdout.rstrip() or '(no crimp completed)')
+    return op, sim_rc
+
+
+def main(argv=None):
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    env = environment(args)
+    ros_args = args.ros_args
+    if ros_args and ros_args[0] != '--ros-args':
+        ros_args = ['--ros-args'] + ros_args
+    runs = [ros_args]
+    if not args.no_ideal and node_settings(ros_args).get('battery_source') != 'ideal':
+        runs.append((ros_args or ['--ros-args']) + ['-p', 'battery_source:=ideal'])
+    status = 0
+    for run_args in runs:
+        words, ref = reference(node_settings(run_args))
+        op, sim_rc = run_node(args, env, run_args)
+        print('\noperator summary (%s):' % words)
+        print(op.stdout.rstrip() or '(no crimp completed)')
+        print(compared(first_crimp(op.stdout), ref))
+        status = status or op.returncode or (0 if sim_rc == 0 else 1)
     print(watch_hint(env['ROS_DOMAIN_ID'], install=args.install))
-    if op.returncode != 0:
-        return op.returncode
-    return 0 if sim_rc == 0 else 1
+    return status
 
 
 if __name__ == '__main__':

@@ -130,3 +130,22 @@ def test_config_sim_yaml_holds_the_node_defaults(context):
         assert {k: node.get_parameter(k).value for k in given} == given
     finally:
         node.destroy_node()
+
+
+def test_the_demo_compares_each_run_with_the_reference_of_its_source():
+    """scripts/demo_node.py (make demo): the -p settings its offline reference follows."""
+    from helpers import as_is_crimp, script_module
+    demo = script_module('demo_node')
+    given = demo.node_settings(['--ros-args', '-p', 'battery_source:=ideal', '-r', '__ns:=/a',
+                                '-p', 'cutoff_pressure_bar:=690', '-p', 'frame_id:=x'])
+    assert given == {'battery_source': 'ideal', 'cutoff_pressure_bar': 690.0}
+    words, ref = demo.reference(given)
+    assert words.startswith('battery_source ideal: the ideal source at 18 V')
+    as_is = as_is_crimp()[0]
+    assert (ref.energy_j, ref.crimp_time_s) == (as_is.energy_j, as_is.crimp_time_s)
+    assert demo.first_crimp('crimp 1: 11.378 s, 2623.1 J\nmean: ...') == (11.378, 2623.1)
+    line = demo.compared((11.378, 2623.1), ref)
+    assert line.endswith('node - offline: +0.000 s, -0.00 % energy')
+    # the default: the pack in the loop
+    words, _ = demo.reference(demo.node_settings([]))
+    assert words.startswith('battery_source pack: the cp2.0 pack in the loop')
