@@ -16,12 +16,15 @@
 Benchmark of the node in real time: late ticks and model-vs-clock lag during a crimp.
 
 Starts ``python -m crimp_twin sim`` (default settings unless told: 100 Hz, real-time
-factor 1, 750 MCM, 18 V, the file's 690 bar cutoff) as its own process, presses the
+factor 1, 750 MCM, 18 V, the file's 690 bar cutoff; ``battery_source`` ideal, the
+reading bench/results.json was measured in, where the node's own default is the pack:
+``--battery-source pack``) as its own process, presses the
 trigger from this process over DDS, and reads the node's own counters from
 /diagnostics: ticks and late ticks during the crimp, the largest per-window lag, and the
 mean lag.  ``--load`` adds busy-loop processes (one per core but one, by default), so
 the node competes for the CPU.  The crimp time and energy the node latched are compared
-with the offline ``run_crimp`` of the same inputs.  Prints JSON (and writes it with
+with the offline crimp of the same inputs and source (``twin.core.reference_crimp``).
+Prints JSON (and writes it with
 ``--out``).
 
 The per-crimp window runs from the diagnostics report before the press to the one
@@ -173,6 +176,7 @@ def tick_sections(rate=1000.0, ticks=2000):
     load_before = os.getloadavg()[0]
     rclpy.init()
     node = SimNode(node_name='crimp_bench_tick_sections', parameter_overrides=[
+        Parameter('battery_source', value='ideal'),   # (the recorded figures' reading)
         Parameter('publish_rate_hz', value=float(rate)),
         Parameter('max_lag_s', value=max(0.1, 2.0 / rate))])
     keys = ('step', 'outputs', 'fill', 'publish')
@@ -253,6 +257,9 @@ def parse_args(argv):
     parser.add_argument('--rate', type=float, default=100.0, help='publish_rate_hz')
     parser.add_argument('--cutoff-bar', type=float, default=None)
     parser.add_argument('--voltage', type=float, default=18.0)
+    parser.add_argument('--battery-source', choices=('ideal', 'pack', 'topic'),
+                        default='ideal', help="the sim's battery_source (battery_pack its "
+                        "default, cp2.0); default: ideal, the recorded figures' reading")
     parser.add_argument('--connector', default=DEFAULT_CONNECTOR)
     parser.add_argument('--retract-s', type=float, default=2.5)
     parser.add_argument('--domain-id', type=int, default=None,
@@ -324,9 +331,9 @@ def main(argv=None):
     from rclpy.qos import qos_profile_sensor_data
     from std_msgs.msg import Bool, Float64, String
 
-    from crimp_twin.config import load_tool
-    from crimp_twin.model.crimp import run_crimp
+    from crimp_twin.config import DEFAULT_PACK, load_pack, load_tool
     from crimp_twin.node.sim_node import COMMAND_QOS, STATE_QOS
+    from crimp_twin.twin.core import reference_crimp
 
     tool = load_tool()
     cutoff_bar = (tool.electronics.cutoff_pressure_pa / 1e5 if args.cutoff_bar is None
@@ -336,6 +343,7 @@ def main(argv=None):
                 '-p', 'initial_voltage_v:=%r' % args.voltage,
                 '-p', 'cutoff_pressure_bar:=%r' % cutoff_bar,
                 '-p', 'connector:=%s' % args.connector,
+                '-p', 'battery_source:=%s' % args.battery_source,
                 '-p', 'max_lag_s:=%r' % max(0.1, 2.0 * args.real_time_factor / args.rate)]
     n_load = (os.cpu_count() or 2) - 1 if args.load < 0 else args.load
     load_before = os.getloadavg()[0]
@@ -438,8 +446,11 @@ def main(argv=None):
             proc.wait()
 
     load_after = os.getloadavg()[0]
-    summary, _ = run_crimp(tool, args.connector, voltage_v=args.voltage,
-                           cutoff_pressure_pa=cutoff_bar * 1e5)
+    summary = reference_crimp(tool, args.connector, voltage_v=args.voltage,
+                              cutoff_pressure_pa=cutoff_bar * 1e5,
+                              battery_source=args.battery_source,
+                              battery=(None if args.battery_source == 'ideal'
+                                       else load_pack(DEFAULT_PACK)))
     first = results[0]
     report = {
         'load_average_before': load_before, 'load_average_after': load_after,
@@ -448,6 +459,7 @@ def main(argv=None):
         'settings': {'publish_rate_hz': args.rate, 'real_time_factor': args.real_time_factor,
                      'executor': args.executor,
                      'cutoff_bar': cutoff_bar, 'voltage_v': args.voltage,
+                     'battery_source': args.battery_source,
                      'connector': args.connector, 'load_processes': n_load},
         'crimps': results,
         'late_tick_percent_max': max(r['late_tick_percent'] for r in results),
