@@ -168,8 +168,10 @@ def test_swap_battery_and_the_published_temperatures(context):
         node.destroy_node()
 
 
-def test_a_node_without_a_pack_has_no_heat_and_no_swap(context):
+@pytest.mark.parametrize('source', ['topic', 'ideal'])   # (no pack stepped; pack the default)
+def test_a_node_without_a_pack_has_no_heat_and_no_swap(context, source):
     node = SimNode(node_name='crimp_twin_no_pack', context=context, parameter_overrides=[
+        Parameter('battery_source', value=source),
         Parameter('real_time_factor', value=settings.RTF_MIN)])
     try:
         assert node.heat is None
