@@ -540,7 +540,9 @@ def _live_table(bag, rate_hz):
     pin_to_localhost()  # before rclpy starts: DDS stays on this host
     from rclpy.parameter import Parameter
     from crimp_twin.node.sim_node import running
+    # the synthetic reference is the ideal source's crimp: the node reads it the same way
     with running(namespace='/docs', parameter_overrides=[
+            Parameter('battery_source', value='ideal'),
             Parameter('publish_rate_hz', value=float(rate_hz))]):
         return _validate_table(['--live', bag, '--namespace', '/docs'])
 
