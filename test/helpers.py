@@ -66,6 +66,35 @@ def wait_for(predicate, what, timeout=30.0, poll_s=0.005):
         time.sleep(poll_s)
 
 
+class Spinning:
+    """
+    Nodes, each spun by a SingleThreadedExecutor of its own in a daemon thread.
+
+    The node tests' harness (a twin and its client nodes, each executor in its thread, as
+    a process of several nodes runs them); ``stop`` shuts the executors down and joins the
+    threads, and leaves the nodes to their owner to destroy.
+    """
+
+    def __init__(self, context, nodes, names=None):
+        import threading
+        from rclpy.executors import SingleThreadedExecutor
+        self.executors, self.threads = [], []
+        for k, node in enumerate(nodes):
+            ex = SingleThreadedExecutor(context=context)
+            ex.add_node(node)
+            thread = threading.Thread(target=ex.spin, daemon=True,
+                                      name=None if names is None else names[k])
+            thread.start()
+            self.executors.append(ex)
+            self.threads.append(thread)
+
+    def stop(self, timeout_s=5.0):
+        for ex in self.executors:
+            ex.shutdown(timeout_sec=timeout_s)
+        for thread in self.threads:
+            thread.join(timeout=timeout_s)
+
+
 def fd_jacobian(fun, x, rel=1e-6):
     """Central-difference Jacobian of fun at x (for checking the analytic one)."""
     from crimp_twin.model.simulate import tolerances

@@ -79,14 +79,7 @@ class Cell:
         self.client_node.create_subscription(
             FluidPressure, 'pressure_sensor',
             lambda m: self.sensor_abs_pa.append(m.fluid_pressure), 10)
-        self.executors, self.threads = [], []
-        for n in (self.node, self.client_node):
-            ex = SingleThreadedExecutor(context=context)
-            ex.add_node(n)
-            thread = threading.Thread(target=ex.spin, daemon=True)
-            thread.start()
-            self.executors.append(ex)
-            self.threads.append(thread)
+        self.spinning = helpers.Spinning(context, (self.node, self.client_node))
 
     def result_of(self, future, what):
         wait_for(future.done, what)
@@ -100,10 +93,7 @@ class Cell:
         return handle, feedback
 
     def close(self):
-        for ex in self.executors:
-            ex.shutdown(timeout_sec=5.0)
-        for thread in self.threads:
-            thread.join(timeout=5.0)
+        self.spinning.stop()
         self.client.destroy()
         self.client_node.destroy_node()
         self.node.destroy_node()

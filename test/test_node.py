@@ -185,14 +185,7 @@ def rig(context):
         # generous: a loaded CI machine must not make the model jump ahead mid-crimp
         Parameter('max_lag_s', value=2.0)])
     probe = Probe(context)
-    executors, threads = [], []
-    for n in (node, probe):
-        ex = SingleThreadedExecutor(context=context)
-        ex.add_node(n)
-        th = threading.Thread(target=ex.spin, daemon=True)
-        th.start()
-        executors.append(ex)
-        threads.append(th)
+    spinning = helpers.Spinning(context, (node, probe))
     rig = Rig(node, probe)
     try:
         wait_for(lambda: probe.pub_trigger.get_subscription_count() > 0
@@ -202,10 +195,7 @@ def rig(context):
                  and probe.counts['energy'] > 0, 'discovery of the twin and the probe')
         yield rig
     finally:
-        for ex in executors:
-            ex.shutdown(timeout_sec=5.0)
-        for th in threads:
-            th.join(timeout=5.0)
+        spinning.stop()
         probe.destroy_node()
         node.destroy_node()
 

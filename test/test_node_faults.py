@@ -21,13 +21,11 @@ the published cylinder pressure in its band, and the diagnostics name the fault.
 """
 
 import gc
-import threading
 
 from crimp_twin.model.states import F
 import helpers
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import FluidPressure
@@ -57,14 +55,7 @@ class Bench:
         self.pressure = []
         self.client_node.create_subscription(FluidPressure, 'cylinder_pressure',
                                              self.pressure.append, 10)
-        self.executors, self.threads = [], []
-        for n in (self.node, self.client_node):
-            ex = SingleThreadedExecutor(context=context)
-            ex.add_node(n)
-            thread = threading.Thread(target=ex.spin, daemon=True)
-            thread.start()
-            self.executors.append(ex)
-            self.threads.append(thread)
+        self.spinning = helpers.Spinning(context, (self.node, self.client_node))
         assert self.client.wait_for_service(timeout_sec=WAIT_S)
         wait_for(lambda: self.trigger.get_subscription_count() > 0, 'the trigger subscription')
 
@@ -79,10 +70,7 @@ class Bench:
         wait_for(lambda: self.node.stepper.t > t0 + 0.05, 'the model clock to advance')
 
     def close(self):
-        for ex in self.executors:
-            ex.shutdown(timeout_sec=5.0)
-        for thread in self.threads:
-            thread.join(timeout=5.0)
+        self.spinning.stop()
         self.client_node.destroy_node()
         self.node.destroy_node()
 

@@ -28,9 +28,9 @@ import threading
 
 from crimp_twin.node import action, ticker
 from crimp_twin.node.sim_node import SimNode
+import helpers
 import rclpy
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from test_node_faults import wait_for, WAIT_S
@@ -96,13 +96,8 @@ def test_an_action_result_is_delivered_on_the_executor(interfaces, monkeypatch):
                                         Parameter('max_lag_s', value=5.0)])
     client_node = Node('locks_cell', namespace='/locks_act', context=context)
     client = ActionClient(client_node, crimp_type, 'crimp_twin/crimp')
-    executors, threads = [], []
-    for n, name in ((node, 'sim-executor'), (client_node, 'cell-executor')):
-        ex = SingleThreadedExecutor(context=context)
-        ex.add_node(n)
-        threads.append(threading.Thread(target=ex.spin, daemon=True, name=name))
-        threads[-1].start()
-        executors.append(ex)
+    spinning = helpers.Spinning(context, (node, client_node),
+                                names=('sim-executor', 'cell-executor'))
     try:
         assert node.ticking.thread is not None  # the tick runs in a thread of its own
         assert client.wait_for_server(timeout_sec=WAIT_S)
@@ -116,10 +111,7 @@ def test_an_action_result_is_delivered_on_the_executor(interfaces, monkeypatch):
         # ended by the tick thread, resolved by the node's executor
         assert resolved == ['sim-executor']
     finally:
-        for ex in executors:
-            ex.shutdown(timeout_sec=5.0)
-        for thread in threads:
-            thread.join(timeout=5.0)
+        spinning.stop()
         client.destroy()
         client_node.destroy_node()
         node.destroy_node()
