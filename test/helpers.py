@@ -95,6 +95,29 @@ class Spinning:
             thread.join(timeout=timeout_s)
 
 
+def in_context(make, setup=None):
+    """
+    Yield ``make(context)`` in an rclpy context of its own, once ``setup(made)`` is done.
+
+    Then close it (its ``close()``), shut the context down and collect the rclpy objects
+    here, not in a process forked later (flake8's workers).
+    """
+    import gc
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    made = make(context)
+    try:
+        if setup is not None:
+            setup(made)
+        yield made
+    finally:
+        made.close()
+        rclpy.try_shutdown(context=context)
+        del made
+        gc.collect()
+
+
 def fd_jacobian(fun, x, rel=1e-6):
     """Central-difference Jacobian of fun at x (for checking the analytic one)."""
     from crimp_twin.model.simulate import tolerances

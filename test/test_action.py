@@ -107,18 +107,7 @@ def ready(cell):
 
 def opened(types, setup, **cell_kwargs):
     """Yield a Cell in a context of its own once ``setup(cell)`` is done; close both."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    cell = Cell(context, types, **cell_kwargs)
-    try:
-        setup(cell)
-        yield cell
-    finally:
-        cell.close()
-        rclpy.try_shutdown(context=context)
-        # collect the rclpy objects here: not in a process forked later (flake8's workers)
-        del cell
-        gc.collect()
+    yield from helpers.in_context(lambda context: Cell(context, types, **cell_kwargs), setup)
 
 
 @pytest.fixture(scope='module')

@@ -20,12 +20,9 @@ the node ticks on; a stuck sensor injected into a running twin: the relief valve
 the published cylinder pressure in its band, and the diagnostics name the fault.
 """
 
-import gc
-
 from crimp_twin.model.states import F
 import helpers
 import pytest
-import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import FluidPressure
@@ -84,16 +81,7 @@ def srv(interfaces):
 
 
 def _bench(srv, namespace, enabled, bag=None):
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    bench = Bench(context, srv, namespace, enabled, bag)
-    try:
-        yield bench
-    finally:
-        bench.close()
-        rclpy.try_shutdown(context=context)
-        del bench
-        gc.collect()
+    yield from helpers.in_context(lambda context: Bench(context, srv, namespace, enabled, bag))
 
 
 @pytest.fixture(scope='module')
