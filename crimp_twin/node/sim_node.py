@@ -159,8 +159,12 @@ class SimNode(Node):
         if p.bag_path:
             self.recording.start(p.bag_path, p.storage, voltage)
         self.streams.make_status()  # LOADING and diagnostics at once, while it loads
-        self.get_logger().info('loading the model (%s, %s, %.1f V, cutoff %.1f bar)'
-                               % (tool.name, p.connector, voltage, p.cutoff_pressure_pa / 1e5))
+        pack = self.get_parameter('battery_pack').value
+        source = {'pack': 'battery_source pack %s' % pack,
+                  'topic': 'battery_source topic, %.1f V at the terminals of %s' % (voltage, pack),
+                  'ideal': 'battery_source ideal, %.1f V' % voltage}[p.battery_source]
+        self.get_logger().info('loading the model (%s, %s, %s, cutoff %.1f bar)'
+                               % (tool.name, p.connector, source, p.cutoff_pressure_pa / 1e5))
         with loading.loading(self):
             try:
                 warm_up(tool, p.connector, voltage, p.cutoff_pressure_pa, p.battery_pack,
