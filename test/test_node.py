@@ -742,6 +742,9 @@ def test_record_bag_holds_inputs_and_published_outputs(context, tmp_path, capsys
     assert list(rec.series['battery_voltage'].columns['value']) == [18.0]
     assert rec.series['tool_state'].text == ['IDLE', 'ADVANCING', 'CUTOFF', 'IDLE']
     assert 'crimp_twin sim node /rec/crimp_twin_rec' in rec.metadata_text()
+    # what its battery_voltage means: the ideal source's voltage
+    assert (rec.custom_data['battery_source'], rec.custom_data['battery_pack']) == (
+        'ideal', 'cp2.0')
     ram = rec.series['ram'].t_ns
     assert set(published) <= set(ram.tolist())  # the stamps the node published
     # the bag holds the samples from before the probe's subscription matched; from its

@@ -79,6 +79,10 @@ class Recording:
             'params_file': node.get_parameter('params_file').value or default_params_file(),
             'cutoff_pressure_bar': '%g' % (params.cutoff_pressure_pa / 1e5),
             'initial_voltage_v': '%g' % voltage,
+            # what battery_voltage means in this bag (docs/node.md): a terminal voltage of
+            # the pack (topic), the ideal source's (ideal); with the pack, not applied
+            'battery_source': params.battery_source,
+            'battery_pack': node.get_parameter('battery_pack').value,
             'real_time_factor': '%g' % params.effective_rtf(),
             'use_sim_time': str(params.sim_time()).lower(),
             'stamps': 'node clock of the model state; log time = header stamp',
