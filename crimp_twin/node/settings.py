@@ -26,7 +26,7 @@ import math
 from ..bag.storage import DEFAULT_STORAGE, STORAGES  # noqa: F401  (the node's default)
 from ..config import DEFAULT_CONNECTOR, DEFAULT_PACK, load_pack  # noqa: F401  (the node's)
 from ..model.params import ParamError, voltage_problem
-from ..twin.core import BATTERY_SOURCES, contact_position_m, PACK
+from ..twin.core import BATTERY_SOURCES, contact_position_m, IDEAL, PACK
 
 DEFAULT_PUBLISH_RATE_HZ = 100.0
 DEFAULT_REAL_TIME_FACTOR = 1.0
@@ -302,7 +302,7 @@ def check_battery(source, pack):
     """
     source = choice('battery_source', source, BATTERY_SOURCES)
     name = text('battery_pack', pack)
-    if source not in (PACK, 'topic'):
+    if source == IDEAL:
         return source, None
     try:
         return source, load_pack(name)
