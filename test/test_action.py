@@ -60,7 +60,10 @@ class Cell:
         from crimp_twin.node.sim_node import SimNode
         self.Crimp, self.Stamped = types
         self.namespace = namespace
-        params = [Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
+        # the paper's reading: its goals are compared with the offline crimp, and a goal's
+        # voltage_v drives the motor (with the default pack it would not)
+        params = [Parameter('battery_source', value='ideal'),
+                  Parameter('cutoff_pressure_bar', value=CUTOFF_BAR),
                   Parameter('real_time_factor', value=4.0),
                   Parameter('max_lag_s', value=5.0)]  # a loaded machine: lag, never jump
         self.node = (node_class or SimNode)(context=context, namespace=namespace,
@@ -76,14 +79,7 @@ class Cell:
         self.client_node.create_subscription(
             FluidPressure, 'pressure_sensor',
             lambda m: self.sensor_abs_pa.append(m.fluid_pressure), 10)
-        self.executors, self.threads = [], []
-        for n in (self.node, self.client_node):
-            ex = SingleThreadedExecutor(context=context)
-            ex.add_node(n)
-            thread = threading.Thread(target=ex.spin, daemon=True)
-            thread.start()
-            self.executors.append(ex)
-            self.threads.append(thread)
+        self.spinning = helpers.Spinning(context, (self.node, self.client_node))
 
     def result_of(self, future, what):
         wait_for(future.done, what)
@@ -97,10 +93,7 @@ class Cell:
         return handle, feedback
 
     def close(self):
-        for ex in self.executors:
-            ex.shutdown(timeout_sec=5.0)
-        for thread in self.threads:
-            thread.join(timeout=5.0)
+        self.spinning.stop()
         self.client.destroy()
         self.client_node.destroy_node()
         self.node.destroy_node()
@@ -114,18 +107,7 @@ def ready(cell):
 
 def opened(types, setup, **cell_kwargs):
     """Yield a Cell in a context of its own once ``setup(cell)`` is done; close both."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    cell = Cell(context, types, **cell_kwargs)
-    try:
-        setup(cell)
-        yield cell
-    finally:
-        cell.close()
-        rclpy.try_shutdown(context=context)
-        # collect the rclpy objects here: not in a process forked later (flake8's workers)
-        del cell
-        gc.collect()
+    yield from helpers.in_context(lambda context: Cell(context, types, **cell_kwargs), setup)
 
 
 @pytest.fixture(scope='module')

@@ -20,14 +20,9 @@ the node ticks on; a stuck sensor injected into a running twin: the relief valve
 the published cylinder pressure in its band, and the diagnostics name the fault.
 """
 
-import gc
-import threading
-
 from crimp_twin.model.states import F
 import helpers
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import FluidPressure
@@ -57,14 +52,7 @@ class Bench:
         self.pressure = []
         self.client_node.create_subscription(FluidPressure, 'cylinder_pressure',
                                              self.pressure.append, 10)
-        self.executors, self.threads = [], []
-        for n in (self.node, self.client_node):
-            ex = SingleThreadedExecutor(context=context)
-            ex.add_node(n)
-            thread = threading.Thread(target=ex.spin, daemon=True)
-            thread.start()
-            self.executors.append(ex)
-            self.threads.append(thread)
+        self.spinning = helpers.Spinning(context, (self.node, self.client_node))
         assert self.client.wait_for_service(timeout_sec=WAIT_S)
         wait_for(lambda: self.trigger.get_subscription_count() > 0, 'the trigger subscription')
 
@@ -79,10 +67,7 @@ class Bench:
         wait_for(lambda: self.node.stepper.t > t0 + 0.05, 'the model clock to advance')
 
     def close(self):
-        for ex in self.executors:
-            ex.shutdown(timeout_sec=5.0)
-        for thread in self.threads:
-            thread.join(timeout=5.0)
+        self.spinning.stop()
         self.client_node.destroy_node()
         self.node.destroy_node()
 
@@ -96,16 +81,7 @@ def srv(interfaces):
 
 
 def _bench(srv, namespace, enabled, bag=None):
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    bench = Bench(context, srv, namespace, enabled, bag)
-    try:
-        yield bench
-    finally:
-        bench.close()
-        rclpy.try_shutdown(context=context)
-        del bench
-        gc.collect()
+    yield from helpers.in_context(lambda context: Bench(context, srv, namespace, enabled, bag))
 
 
 @pytest.fixture(scope='module')
@@ -126,7 +102,7 @@ def test_refused_while_faults_are_disabled(srv):
     (('pump:stuck:1',), "unknown unit 'pump'"),
     (('sensor:stuck:900',), 'sensor:stuck: magnitude must be in [0, 700] bar'),
     (('oil:air',), 'oil:air: magnitude: missing'),
-    (('cell1:capacity:0.5',), 'a cell fault needs a battery pack'),
+    (('cell9:capacity:0.5',), 'the pack has cells cell1 ... cell5'),   # (the default cp2.0)
     (('sensor:off', 'sensor:off'), 'sensor:off: given twice'),
     (('sensor:offset:1:-2',), 'onset_s must be in [0, 600] s'),
 ])

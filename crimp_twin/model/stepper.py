@@ -41,7 +41,7 @@ class Stepper:
     """
 
     def __init__(self, tool: ToolParams, connector: str, *, voltage_v=None,
-                 cutoff_pressure_pa=None, battery=None, current='paper'):
+                 cutoff_pressure_pa=None, battery=None, current='paper', terminal_of=None):
         """
         Build a stepper at rest.
 
@@ -60,13 +60,16 @@ class Stepper:
             input is then not used); None: the ideal source at the voltage input.
         current : str
             With the ideal source, 'paper' (Eq. 5) or 'physical' (simulate.packed).
+        terminal_of : pack.Pack, optional
+            The voltage input is the terminal voltage of this pack at the tool
+            (simulate.packed: its share of the lumped resistance is not applied again).
 
         """
         self.tool = tool
         self.connector = connector
         self.battery = battery
         self.prm, self._pst0 = packed(tool, connector, cutoff_pressure_pa, battery=battery,
-                                      current=current)
+                                      current=current, terminal_of=terminal_of)
         self.pst = self._pst0.copy()
         self.sample_period_s = float(self.prm[P.T_SAMPLE])
         self.rtol, self.atol = tolerances(tool, physical_current=self.prm[P.PHYS_I] > 0.5)
@@ -138,6 +141,19 @@ class Stepper:
         self._faults = fault_set.install(self.prm, faults, t0_s=-self.t)
         self._faults_t0 = self.t
         return self._faults
+
+    def renew_parameters(self, prm):
+        """
+        Take new healthy packed parameters ``prm`` (the tool at other temperatures).
+
+        The cutoff set point in force and the injected faults stay, on their schedule:
+        each fault acts on the new healthy values.
+        """
+        cutoff = self.prm[P.P_CUT]
+        self.prm[:] = prm
+        self.prm[P.P_CUT] = cutoff
+        if getattr(self, '_faults', ()):
+            fault_set.install(self.prm, self._faults, t0_s=-self._faults_t0)
 
     def active_faults(self):
         """Return the injected faults' ground truth now (faults.truth, onsets from injection)."""

@@ -50,7 +50,7 @@ from ..model import thermal as th
 from ..model.params import ParamError
 from ..model.rhs import outputs_into
 from ..model.simulate import packed
-from ..model.states import E, N_OUTPUTS, P, PS, S, U, Y
+from ..model.states import E, N_OUTPUTS, PS, S, U, Y
 
 
 class PackHeat:
@@ -174,9 +174,7 @@ class PackHeat:
             self.held = str(exc)
             return self.held
         self.held = None
-        cutoff = stepper.prm[P.P_CUT]
-        stepper.prm[:] = prm
-        stepper.prm[P.P_CUT] = cutoff
+        stepper.renew_parameters(prm)  # (the set point and the injected faults kept)
         pack_model.refresh(stepper.pst, stepper.prm)
         return None
 
@@ -196,9 +194,7 @@ class PackHeat:
         temps = self.temps.copy()
         temps[th.CELL0:] = temperature_c
         prm, pst = self._packed(temps, soc=soc)
-        cutoff = stepper.prm[P.P_CUT]
-        stepper.prm[:] = prm
-        stepper.prm[P.P_CUT] = cutoff
+        stepper.renew_parameters(prm)
         # the model's charge integrals run on: the new pack counts from where they are
         pst[PS.LAST_Q], pst[PS.LAST_Q2] = stepper.pst[PS.LAST_Q], stepper.pst[PS.LAST_Q2]
         stepper.pst[:] = pst
