@@ -63,7 +63,7 @@ def test_ros2_a_stuck_sensor_the_relief_valve_holds_and_the_monitor_names_it(
     # battery_source explicit (its default is not this test's business); the factor 4
     # shortens the crimp: the stamps are clock time, the model runs 4x faster
     sim = Started([ros2, 'run', 'crimp_twin', 'sim', '--ros-args', '-r', '__ns:=' + NS,
-                   '-p', 'faults_enabled:=true', '-p', 'battery_source:=topic',
+                   '-p', 'faults_enabled:=true', '-p', 'battery_source:=ideal',
                    '-p', 'initial_voltage_v:=%r' % VOLTAGE_V, '-p', 'real_time_factor:=4.0',
                    '-p', 'max_lag_s:=5.0'], env, str(tmp_path / 'sim.out'))
     monitor = Started([ros2, 'run', 'crimp_twin', 'monitor', '--voltage', repr(VOLTAGE_V),

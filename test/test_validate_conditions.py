@@ -17,6 +17,7 @@
 import types
 
 from crimp_twin import config
+from crimp_twin.bag.reader import Recording
 from crimp_twin.cli import validate
 from crimp_twin.cli.common import UsageError
 import pytest
@@ -27,7 +28,13 @@ def _args(**kw):
                                          'temperatures': 'recorded'}, **kw))
 
 
-REC = types.SimpleNamespace(substituted=())     # a bag with its own voltage topic
+def _recording(custom=None, substituted=None):
+    return Recording(path='bag', storage='mcap', topics={}, series={},
+                     custom_data=dict(custom or {}), start_ns=0,
+                     substituted=dict(substituted or {}))
+
+
+REC = _recording()     # a bag with its own voltage topic, of no node
 
 
 def test_a_thermal_file_that_fails_to_load_is_not_called_a_bad_pack(tmp_path, monkeypatch):
@@ -50,3 +57,34 @@ def test_a_pack_that_fails_to_load_is_named_with_its_option(tmp_path):
     with pytest.raises(UsageError) as err:
         validate.conditions_of(REC, _args(pack=str(bad)))
     assert str(err.value).startswith('--pack %s: ' % bad)
+
+
+@pytest.mark.parametrize('custom, substituted, pack', [
+    ({}, {}, None),                                          # a tool's voltage topic
+    ({'battery_source': 'ideal'}, {}, None),                 # the paper's reading
+    ({'battery_source': 'topic', 'battery_pack': 'xc5.0'}, {}, 'xc5.0'),
+    ({'battery_source': 'pack', 'battery_pack': 'xc5.0'},
+     {'battery_voltage': ('/battery_voltage', '/battery')}, 'xc5.0'),
+    ({}, {'battery_voltage': ('/battery_voltage', '/battery')}, config.DEFAULT_PACK),
+])
+def test_the_voltage_is_a_terminal_voltage_where_the_node_recorded_one(
+        custom, substituted, pack):
+    """
+    A node on a pack, or with battery_source topic, recorded a terminal voltage (issue 30).
+
+    Validate then takes the pack the bag names (an older bag: the default pack) and does
+    not apply its resistance again; an ideal source's or a tool's topic stays the source
+    voltage behind the lumped fit; ``--pack`` or ``--voltage`` given say otherwise.
+    """
+    rec = _recording(custom, substituted)
+    assert rec.terminal_pack(config.DEFAULT_PACK) == pack
+    cond = validate.conditions_of(rec, _args(temperatures='calibration'))
+    if pack is None:
+        assert cond.terminal_of is None
+    else:
+        assert cond.terminal_of is not None and cond.pack_label == pack
+        assert cond.terminal_of.lumped_share_ohm() == pytest.approx(
+            config.load_pack(pack).lumped_share_ohm())
+    assert validate.conditions_of(rec, _args(voltage=18.0)).terminal_of is None
+    named = validate.conditions_of(rec, _args(pack='cp2.0', temperatures='calibration'))
+    assert named.terminal_of is not None and named.pack_label == 'cp2.0'

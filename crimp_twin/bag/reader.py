@@ -103,6 +103,21 @@ class Recording:
         """Return the bag's custom_data as 'key: value' lines."""
         return '\n'.join('%s: %s' % kv for kv in sorted(self.custom_data.items()))
 
+    def terminal_pack(self, default):
+        """
+        Return the pack whose terminal voltage the recorded battery_voltage is, else None.
+
+        The node on a pack (its BatteryState read for battery_voltage: ``substituted``) and
+        the node whose ``battery_source`` is ``topic`` (a terminal voltage at the tool,
+        docs/node.md) record a terminal voltage; their bags name the pack in custom_data
+        (``battery_pack``), a bag of a node that did not: ``default``.  A tool's voltage
+        topic, or the ideal source's: None, the source behind the lumped fit.
+        """
+        source = self.custom_data.get('battery_source')
+        if 'battery_voltage' in self.substituted or source in ('pack', 'topic'):
+            return self.custom_data.get('battery_pack') or default
+        return None
+
 
 def default_names():
     """Topic key -> the node's bag topic name."""

@@ -123,16 +123,17 @@ def load_crimps(paths, args, atmospheric_pa):
     """
     Every crimp of the bags, in the order they were pressed, and the bags of a pack node.
 
-    Returns (crimps, [path of each bag of the node on a pack: its voltage is the pack's
-    BatteryState on /battery]).
+    Returns (crimps, [(path, pack) of each bag whose voltage is a pack's terminal voltage:
+    the node on a pack, its BatteryState on /battery; the node with battery_source topic]).
     """
     maps = mappings(args)
     crimps, terminal = [], []
     try:
         for path in paths:
             rec = open_recording(path, args, maps, atmospheric_pa)
-            if 'battery_voltage' in rec.substituted:  # (validate.conditions_of's rule)
-                terminal.append(path)
+            pack = rec.terminal_pack(DEFAULT_PACK)  # (validate.conditions_of's rule)
+            if pack is not None:
+                terminal.append((path, pack))
             crimps += cr.crimps_of(rec, atmospheric_pa, voltage_v=args.voltage)
     except BagError as exc:
         raise UsageError(str(exc)) from None
@@ -161,17 +162,22 @@ def body(args):
     paths = expand_bags(args.bags)
     monitor = build_monitor(args, diagnose=False)   # (its diagnoser once --pack is known)
     crimps, terminal = load_crimps(paths, args, monitor.tool.fluid.atmospheric_pressure_pa)
-    if terminal and args.pack is None:
-        # the node on a pack: its BatteryState is the terminal voltage (validate's rule)
+    if terminal and args.pack is None and args.voltage is None:
+        # the node recorded its pack's terminal voltage (validate's rule)
+        bags = [path for path, _ in terminal]
         if len(terminal) < len(paths):
-            raise UsageError("%s: the voltage is a pack's terminal voltage (BatteryState), "
-                             'in %s not: monitor the two kinds of bag apart, or say with '
-                             '--pack NAME that all are' % (terminal[0], next(
-                                 p for p in paths if p not in terminal)))
-        args.pack = DEFAULT_PACK
+            raise UsageError("%s: the voltage is a pack's terminal voltage, in %s not: "
+                             'monitor the two kinds of bag apart, or say with --pack NAME '
+                             'that all are' % (bags[0], next(
+                                 p for p in paths if p not in bags)))
+        packs = sorted({pack for _, pack in terminal})
+        if len(packs) > 1:
+            raise UsageError('%s: the bags name different packs (%s): monitor them apart, '
+                             'or say with --pack NAME which one' % (bags[0], ', '.join(packs)))
+        args.pack = packs[0]
         monitor = build_monitor(args, diagnose=False)
         if not args.quiet:
-            print("voltage read as the terminal voltage of pack %s (the bags' BatteryState; "
+            print('voltage read as the terminal voltage of pack %s (as the bags record; '
                   '--pack NAME for another)' % args.pack)
     if args.diagnose:
         attach_diagnoser(monitor, args.pack)

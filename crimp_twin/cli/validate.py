@@ -313,16 +313,18 @@ def conditions_of(rec, args):
     """
     Return the compare.Conditions of a recording: its temperatures, whose voltage it is.
 
-    The voltage is a pack's terminal voltage where ``--pack`` says so or where the node on
-    a pack recorded it (no /battery_voltage, its BatteryState on /battery read instead:
-    ``open_recording``): then ``--pack``'s pack, default ``DEFAULT_PACK``.  A voltage topic
+    The voltage is a pack's terminal voltage where ``--pack`` says so or where the node
+    recorded one (``Recording.terminal_pack``: the node on a pack, whose BatteryState on
+    /battery is read for the missing /battery_voltage, ``open_recording``; the node with
+    ``battery_source`` topic): then ``--pack``'s pack, else the one the bag names, else
+    ``DEFAULT_PACK``.  A voltage topic
     given with --map is the source voltage behind the lumped fit unless ``--pack`` says
     otherwise.  The part of motor.resistance_ohm that is not copper is the pack's share
     of the lumped fit (``DEFAULT_PACK``'s without a pack), as the monitor takes it.
     """
-    terminal = args.voltage is None and (
-        args.pack is not None or 'battery_voltage' in rec.substituted)
-    name = args.pack or DEFAULT_PACK
+    recorded = None if args.voltage is not None else rec.terminal_pack(DEFAULT_PACK)
+    terminal = args.voltage is None and (args.pack is not None or recorded is not None)
+    name = args.pack or recorded or DEFAULT_PACK
     try:
         pack = load_pack(name)
     except (ParamError, OSError, ValueError) as exc:
