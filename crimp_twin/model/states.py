@@ -53,7 +53,8 @@ class U(IntEnum):
     """Input vector u of the right-hand side (piecewise constant)."""
 
     MOTOR_ON = 0  # 1 when the electronics drive the motor, else 0
-    VOLTAGE = 1   # battery terminal voltage [V]
+    VOLTAGE = 1   # the voltage input [V]: the ideal source's behind the lumped R_f, a
+    #               pack's EMF behind R_SRC, or a terminal voltage (docs/model.md)
     RETURN = 2    # 1 when the return (release) valve is open, else 0
     # Only in the integrator's copy of u (integrator.advance): the valve regions it locks
     # over a step (check_valve.SEATED, FREE, AT_STOP); without them rhs_jac takes the
