@@ -35,7 +35,7 @@ import threading
 from . import realtime
 from .heat import PackHeat
 from .realtime import RETRACT, ToolState, TRIGGER, VOLTAGE
-from ..charge import load_thermal
+from ..config import load_thermal
 from ..model import thermal as th
 from ..model.crimp import POST_CUTOFF_S, run_crimp, summarise
 from ..model.simulate import InputSchedule, IntegrationError, simulate

@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from ..charge import load_thermal
+from ..config import load_thermal
 from ..model import pack as pack_model
 from ..model import thermal as th
 from ..model.params import ParamError
