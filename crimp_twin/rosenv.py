@@ -68,6 +68,34 @@ def free_domain_id(start=None):
     return order[0]
 
 
+def worker_domain_id(index, count, base=None):
+    """
+    Return the ROS domain id of worker ``index`` of the ``count`` processes of one session.
+
+    Worker i tries ``base + i`` first (``base``: the caller's ROS_DOMAIN_ID; without one, an
+    id derived from the parent process id, which the workers share), then the ids of
+    DOMAIN_IDS equal to it modulo ``count``, upwards and wrapping around; it takes the first
+    with no participant on this host (when all are taken, the first tried).  Each worker
+    searches its own residue class, so no two workers of the session take the same id, even
+    before any of them has started a participant.  ``base + i`` outside DOMAIN_IDS is tried
+    only as the caller's own id (worker 0).
+    """
+    ids = list(DOMAIN_IDS)
+    given = base is not None
+    if not given:
+        base = ids[0] + (os.getppid() - ids[0]) % len(ids)
+    first = int(base) + int(index)
+    mine = [d for d in ids if (d - first) % count == 0]
+    order = [d for d in mine if d > first] + [d for d in mine if d < first]
+    if first in DOMAIN_IDS or (given and index == 0):
+        order.insert(0, first)
+    ports = bound_udp_ports()
+    for domain in order:
+        if not domain_in_use(domain, ports):
+            return domain
+    return order[0]
+
+
 def pin_to_localhost(domain_id=None, *, start=None):
     """
     Set localhost-only discovery and a ROS domain in os.environ; return a copy of it.
@@ -81,3 +109,15 @@ def pin_to_localhost(domain_id=None, *, start=None):
     elif not os.environ.get('ROS_DOMAIN_ID', '').strip():
         os.environ['ROS_DOMAIN_ID'] = str(free_domain_id(start))
     return dict(os.environ)
+
+
+def pin_worker_to_localhost(index, count):
+    """
+    Pin worker ``index`` of ``count`` (pytest-xdist) to localhost and a domain of its own.
+
+    ``worker_domain_id`` of the caller's ROS_DOMAIN_ID (else of the parent's pid): the
+    workers of one session run their DDS tests side by side and never meet.
+    """
+    given = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    base = int(given) if given.isdigit() else None
+    return pin_to_localhost(worker_domain_id(index, max(1, int(count)), base))

@@ -18,21 +18,23 @@ import os
 import sys
 
 # Before any test module can import rclpy: every node a test starts talks only to this
-# host (always), on the caller's ROS_DOMAIN_ID when one is set, else on a domain no
-# participant on this host uses (crimp_twin.rosenv.free_domain_id; pytest-xdist workers
-# start the search at the controller's pid plus their index, so they try different ids).
+# host (always), on a domain of its process's own. A single pytest process keeps the
+# caller's ROS_DOMAIN_ID when one is set, else takes a domain no participant on this host
+# uses (crimp_twin.rosenv.free_domain_id). Each pytest-xdist worker takes its own one, even
+# when the caller set one: the caller's id (else one from the controller's pid) plus the
+# worker's index, or the next free id of its residue class modulo the number of workers
+# (crimp_twin.rosenv.worker_domain_id), so two workers never take the same domain.
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if REPO_ROOT not in sys.path:
     sys.path.insert(0, REPO_ROOT)
 
-from crimp_twin.rosenv import pin_to_localhost  # noqa: E402  (numpy-free, ROS-free)
+from crimp_twin.rosenv import pin_to_localhost, pin_worker_to_localhost  # noqa: E402
 
 _worker = os.environ.get('PYTEST_XDIST_WORKER', '')
 if _worker[2:].isdigit():
-    _start = os.getppid() + int(_worker[2:])
+    pin_worker_to_localhost(int(_worker[2:]), os.environ.get('PYTEST_XDIST_WORKER_COUNT', 1))
 else:
-    _start = os.getpid()
-pin_to_localhost(start=_start)
+    pin_to_localhost(start=os.getpid())
 
 import pytest  # noqa: E402  (after the environment is pinned)
 
@@ -40,22 +42,30 @@ SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 
 
 # The modules whose tests start DDS participants (rclpy in this process, or a node or the
-# ros2 client in a subprocess). `make test` runs the suite in two pytest-xdist workers
-# (--dist loadgroup): these modules all go to one of them, one test at a time, on the one
-# ROS_DOMAIN_ID of the session, so no two of their nodes, topics or services meet; every
-# other module is a group of its own (its module fixtures run once), on either worker.
-DDS_MODULES = frozenset((
-    'test_action', 'test_calibrate', 'test_dependencies', 'test_live', 'test_monitor_node',
-    'test_node', 'test_node_faults', 'test_node_heat', 'test_node_hostile',
-    'test_node_loading', 'test_node_locks', 'test_node_pack', 'test_node_subprocess',
-    'test_recover', 'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup', 'test_warmup'))
+# ros2 client in a subprocess), in two groups of about equal run time. `make test` runs the
+# suite in two pytest-xdist workers (--dist loadgroup); a worker runs one test at a time, on
+# its own domain (above), so no two tests' nodes, topics or services meet. The groups are
+# for the schedule: the DDS tests are about half of the suite's time (waits on live nodes,
+# in real time), and in one group they were its critical path (issue 28). xdist hands out
+# the groups with the most tests first: these two start at once, one in each worker, and
+# the other modules (each a group of its own: its module fixtures run once) fill in
+# around them. A module added here goes to the group whose modules' time (pytest
+# --durations 0 in a make test) is the smaller.
+DDS_GROUPS = {
+    'dds0': ('test_action', 'test_live', 'test_node', 'test_node_locks', 'test_node_pack',
+             'test_recover', 'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup'),
+    'dds1': ('test_calibrate', 'test_dependencies', 'test_monitor_node', 'test_node_faults',
+             'test_node_heat', 'test_node_hostile', 'test_node_loading',
+             'test_node_subprocess', 'test_warmup')}
+DDS_GROUP = {module: group for group, modules in DDS_GROUPS.items() for module in modules}
+DDS_MODULES = frozenset(DDS_GROUP)
 
 
 def pytest_collection_modifyitems(config, items):
-    """Group the tests for pytest-xdist's loadgroup: the DDS modules together (above)."""
+    """Group the tests for pytest-xdist's loadgroup: the DDS modules in theirs (above)."""
     for item in items:
         module = item.module.__name__.rpartition('.')[2]
-        item.add_marker(pytest.mark.xdist_group('dds' if module in DDS_MODULES else module))
+        item.add_marker(pytest.mark.xdist_group(DDS_GROUP.get(module, module)))
 
 
 def pytest_terminal_summary(terminalreporter, config):
@@ -79,11 +89,24 @@ def compiled_kernels(request):
 
     What a build does for an install (crimp_twin.warmup): no test's output then holds the
     one-off warm-up lines a tool prints when it finds no compiled kernels.  The linter
-    tests do not need it.
+    tests do not need it.  The cache folder is locked meanwhile: of two workers that find
+    it empty, one compiles and the other then loads (not both compile the same kernels).
     """
     if not _WARM and request.node.get_closest_marker('linter') is None:
+        import fcntl
         from crimp_twin import warmup
-        warmup.ensure_compiled('test session')
+        from crimp_twin.model import _jit
+        try:
+            fd = os.open(_jit.cache_folder(), os.O_RDONLY)
+        except (OSError, TypeError):  # (no cache folder: the kernels compile in memory)
+            fd = None
+        try:
+            if fd is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            warmup.ensure_compiled('test session')
+        finally:
+            if fd is not None:
+                os.close(fd)  # (releases the lock)
         _WARM.append(True)
 
 

@@ -34,7 +34,9 @@ PROBE = ('import importlib.util, os, sys; sys.path.insert(0, %r); '
 
 
 def _probe(**env):
-    base = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    # (a single pytest process unless `env` names a worker: not this session's worker)
+    base = {k: v for k, v in os.environ.items()
+            if k != 'ROS_DOMAIN_ID' and not k.startswith('PYTEST_XDIST_')}
     done = subprocess.run([sys.executable, '-c', PROBE], env=dict(base, **env),
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
@@ -50,6 +52,47 @@ def test_the_session_keeps_a_domain_the_caller_set(given):
 def test_without_one_the_session_picks_a_free_domain(env):
     domain, rng = _probe(**env)
     assert int(domain) in rosenv.DOMAIN_IDS and rng == 'LOCALHOST'
+
+
+def _free_pair(ports, step=1):
+    """Return an id d of DOMAIN_IDS with d and d + step free on this host."""
+    return next(d for d in rosenv.DOMAIN_IDS[:-step]
+                if not rosenv.domain_in_use(d, ports)
+                and not rosenv.domain_in_use(d + step, ports))
+
+
+def _workers(count, **env):
+    return [_probe(PYTEST_XDIST_WORKER='gw%d' % i, PYTEST_XDIST_WORKER_COUNT=str(count),
+                   **env) for i in range(count)]
+
+
+def test_each_worker_takes_the_callers_domain_plus_its_index():
+    given = _free_pair(rosenv.bound_udp_ports())
+    assert _workers(2, ROS_DOMAIN_ID=str(given)) == [
+        [str(given), 'LOCALHOST'], [str(given + 1), 'LOCALHOST']]
+
+
+@pytest.mark.parametrize('env', [{}, {'ROS_DOMAIN_ID': ''}])
+def test_without_one_each_worker_picks_a_free_domain_of_its_own(env):
+    chosen = _workers(3, **env)
+    assert all(rng == 'LOCALHOST' and int(d) in rosenv.DOMAIN_IDS for d, rng in chosen)
+    assert len({d for d, _ in chosen}) == 3
+
+
+def test_worker_domains_differ_when_the_callers_ones_are_taken():
+    ports = rosenv.bound_udp_ports()
+    start = next(d for d in rosenv.DOMAIN_IDS[:-3]
+                 if not any(rosenv.domain_in_use(d + i, ports) for i in range(4)))
+    low = rosenv.PORT_BASE + rosenv.DOMAIN_GAIN * start
+    # domains `start` and `start + 1` taken, before any worker has started a participant:
+    # worker 0 goes on to start + 2, worker 1 to start + 3 (not both to start + 2)
+    with _bind(low + 12), _bind(low + rosenv.DOMAIN_GAIN + 12):
+        assert [rosenv.worker_domain_id(i, 2, start) for i in (0, 1)] == [start + 2, start + 3]
+    assert [rosenv.worker_domain_id(i, 2, start) for i in (0, 1)] == [start, start + 1]
+    # a caller's id outside the range is worker 0's own; the others stay in the range
+    taken = rosenv.domain_in_use(150)  # (its ports are in the ephemeral range)
+    assert rosenv.worker_domain_id(0, 2, 150) == 150 or taken
+    assert rosenv.worker_domain_id(1, 2, 150) in rosenv.DOMAIN_IDS
 
 
 def _bind(port):
@@ -90,7 +133,7 @@ DDS_SIGNS = re.compile(r'rclpy\.(init|create_node)\(|SimNode\(|MonitorNode\(|\br
 
 
 def test_every_module_that_starts_dds_is_in_the_dds_group():
-    """Two workers run make test: a DDS module outside conftest.DDS_MODULES could meet another."""
+    """Each DDS module is in a DDS group of conftest: those start first, one per worker."""
     import conftest
     folder = os.path.dirname(os.path.abspath(__file__))
     found = set()
@@ -100,4 +143,5 @@ def test_every_module_that_starts_dds_is_in_the_dds_group():
                 if DDS_SIGNS.search(fh.read()):
                     found.add(name[:-3])
     assert found - conftest.DDS_MODULES == set()
+    assert sum(map(len, conftest.DDS_GROUPS.values())) == len(conftest.DDS_MODULES)  # one each
     assert 'test_node' in found and 'test_ros2_cli' in found  # the scan sees them
