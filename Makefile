@@ -22,8 +22,9 @@ COLCON_ENV = PATH=$(abspath $(VENV))/bin:$$PATH \
 
 # Every process started from here (colcon, pytest, the demo) stays on this host and on its
 # own DDS domain. The discovery range is not overridable; the domain id is the caller's
-# (make test ROS_DOMAIN_ID=7), else the tests and the demo pick one no participant on this
-# host uses (crimp_twin.rosenv.free_domain_id).
+# (make test ROS_DOMAIN_ID=7; the test workers take 7 and 8, or free ones of their own:
+# crimp_twin.rosenv.worker_domain_id), else the tests and the demo pick one no participant
+# on this host uses (crimp_twin.rosenv.free_domain_id).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 # PyBaMM (the cell model's test oracle) sends nothing: its telemetry stays off in every
 # process started from here, whatever a user's PyBaMM config says
@@ -94,8 +95,9 @@ build: venv
 	# (a shell glob: make expands the whole recipe before colcon has made install/)
 	PYTHONPATH="$$(echo $(CURDIR)/install/lib/python3*/site-packages)" install/lib/crimp_twin/compile --check
 
-# The suite, in two processes (the DDS tests all in one: test/conftest.py), with its 20
-# longest tests listed; the long runs marked `slow` (pytest.ini) are left to `make bench`.
+# The suite, in two processes, each on a ROS domain of its own, the DDS tests in two groups
+# that run side by side (test/conftest.py), with its 20 longest tests listed; the long runs
+# marked `slow` (pytest.ini) are left to `make bench`.
 # The tests run in a random order (pytest-randomly), its seed said before the run and in
 # its summary: `make test RANDOMLY_SEED=N` replays the order of a run (CONTRIBUTING.md).
 test: venv build
