@@ -50,13 +50,14 @@ SCRIPT = os.path.join(REPO_ROOT, 'scripts', 'make_reference_bag.py')
 # the groups with the most tests first: these two start at once, one in each worker, and
 # the other modules (each a group of its own: its module fixtures run once) fill in
 # around them. A module added here goes to the group whose modules' time (pytest
-# --durations 0 in a make test) is the smaller.
+# --durations 0 in a make test) is the smaller; the ros2 client's tests weigh more on an
+# idle host, the model's (calibrate, monitor) on a busy one.
 DDS_GROUPS = {
     'dds0': ('test_action', 'test_live', 'test_node', 'test_node_locks', 'test_node_pack',
-             'test_recover', 'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup'),
+             'test_ros2_cli', 'test_ros2_pack', 'test_venv_setup'),
     'dds1': ('test_calibrate', 'test_dependencies', 'test_monitor_node', 'test_node_faults',
              'test_node_heat', 'test_node_hostile', 'test_node_loading',
-             'test_node_subprocess', 'test_warmup')}
+             'test_node_subprocess', 'test_recover', 'test_warmup')}
 DDS_GROUP = {module: group for group, modules in DDS_GROUPS.items() for module in modules}
 DDS_MODULES = frozenset(DDS_GROUP)
 
