@@ -53,23 +53,35 @@ def make_executor(kind):
     return SingleThreadedExecutor()
 
 
+# the signals SIGINT and SIGTERM received (``run`` notes them; rclpy's handler, installed
+# after, shuts the context down and then calls the one noting them)
+SIGNALLED = []
+SPIN_WAIT_S = 0.2   # the longest wait of one spin_once: a missed wake-up ends this late
+
+
 def spin(executor):
-    """Spin until shutdown (SIGINT or SIGTERM shut the context down)."""
+    """
+    Spin until shutdown (SIGINT or SIGTERM shut the context down) or a signal is noted.
+
+    Each ``spin_once`` runs the ready callbacks, or waits up to SPIN_WAIT_S: a signal ends
+    the loop between two calls even where the executor missed the context's shutdown (once
+    ``sim_managed`` sat in rcl_wait 60 s after a SIGINT, under load: test_ros2_cli, seed
+    36036, with ``executor.spin()``).  The EventsExecutor's ``spin()`` of the Kilted wheels
+    never returns, nor dispatches here; its signals are noted here, not by rclpy.
+    """
     # rclpy only here: the offline tools run without ROS
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     if isinstance(executor, SingleThreadedExecutor):
-        executor.spin()
+        while rclpy.ok() and not SIGNALLED:
+            executor.spin_once(timeout_sec=SPIN_WAIT_S)
         return
-    # EventsExecutor.spin() of the Kilted wheels never returns, nor dispatches here;
-    # spin_once does both (each call runs the ready events, then waits up to 0.2 s).  A
-    # signal is noted here and ends the loop between two calls.
     stop = []
     handlers = {s: signal.signal(s, lambda signum, frame: stop.append(signum))
                 for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         while rclpy.ok() and not stop:
-            executor.spin_once(timeout_sec=0.2)
+            executor.spin_once(timeout_sec=SPIN_WAIT_S)
     finally:
         for s, handler in handlers.items():
             signal.signal(s, handler)
@@ -92,8 +104,11 @@ def run(prog, argv, description, managed=False):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     # SIGINT shuts the context down (rclpy's handler), which ends spin(); Python's own
-    # KeyboardInterrupt would land wherever the main thread is, even in a __del__
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
+    # KeyboardInterrupt would land wherever the main thread is, even in a __del__.  The
+    # handlers set here only note the signal (SIGNALLED): rclpy's, installed by init,
+    # calls them after its own
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda signum, frame: SIGNALLED.append(signum))
     try:
         rclpy.init(args=[prog] + argv)
     except Exception as exc:  # noqa: B902
