@@ -309,11 +309,15 @@ def test_bad_voltage_is_rejected_and_the_node_lives_on(rig, bad):
     probe.pub_voltage.publish(Float64(data=bad))
     wait_for(lambda: node.rejected_inputs == rejected + 1, 'the rejection')
     assert node.inputs.latest['voltage_v'] == 18.0
-    wait_for(lambda: len(probe.diagnostics) > n_diag
-             and probe.diagnostics[-1].status[0].level == DiagnosticStatus.WARN,
-             'a WARN diagnostics report', timeout=5.0)
-    status = probe.diagnostics[-1].status[0]
-    assert 'battery_voltage' in status.message
+    # the report naming the rejection: one published just before it was handled may be a
+    # WARN of late ticks on a busy machine (CI seed 2920342576)
+
+    def naming():
+        return [d.status[0] for d in probe.diagnostics[n_diag:]
+                if d.status[0].level == DiagnosticStatus.WARN
+                and 'battery_voltage' in d.status[0].message]
+    wait_for(naming, 'a WARN diagnostics report naming battery_voltage', timeout=5.0)
+    status = naming()[0]
     values = {kv.key: kv.value for kv in status.values}
     assert int(values['rejected_inputs']) >= rejected + 1
     assert float(values['voltage_v']) == 18.0
