@@ -107,6 +107,7 @@ def run(prog, argv, description, managed=False):
     # KeyboardInterrupt would land wherever the main thread is, even in a __del__.  The
     # handlers set here only note the signal (SIGNALLED): rclpy's, installed by init,
     # calls them after its own
+    del SIGNALLED[:]   # (a signal of an earlier run in this process is not this one's)
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda signum, frame: SIGNALLED.append(signum))
     try:
